@@ -1,0 +1,49 @@
+"""hammr: language-guided robot manipulation with explainable plans and a human approval gate.
+
+The public API. Names are imported lazily, so ``from hammr import Planner`` does not load the
+simulator, and the simulator does not load the language models.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+__version__ = "0.1.0"
+
+_EXPORTS: dict[str, str] = {
+    # errors
+    "HammrError": "hammr.errors",
+    "InvalidInputError": "hammr.errors",
+    "WorkspaceError": "hammr.errors",
+    "PlanningError": "hammr.errors",
+    "EditError": "hammr.errors",
+    "ApprovalError": "hammr.errors",
+    "PerceptionError": "hammr.errors",
+    "MotionError": "hammr.errors",
+    "BackendError": "hammr.errors",
+    # the robot protocol
+    "RobotBackend": "hammr.backend",
+    "TaskInfo": "hammr.backend",
+    "Observation": "hammr.backend",
+    "MoveResult": "hammr.backend",
+    "GripperResult": "hammr.backend",
+    "RobotState": "hammr.backend",
+    # the default robot
+    "MujocoBackend": "hammr.sim",
+}
+
+__all__ = ["__version__", *_EXPORTS]
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'hammr' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)
