@@ -1,0 +1,119 @@
+"""PushButton: press the button whose base has the named colour.
+
+Layout (world frame): one button somewhere in the 0.43 x 0.565 workspace boundary around the
+workspace centre, with a random yaw. Its base is a fixed 0.1 x 0.1 x 0.02 box in the
+variation's colour; its cap is a red cylinder of diameter 0.056 on a vertical prismatic joint
+(``button_joint``, metres, positive up) with a spring of 250 N/m, travel -0.007..+0.003. The
+cap is gravity-compensated, so the spring rests at 0.
+
+Variations: 18, the base colour: the 20 RLBench colours minus red and lime.
+
+Success: the cap moved more than 0.003 from its start.
+"""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import numpy as np
+
+from hammr.colors import COLOR_NAMES
+from hammr.sim.tasks.base import Layout, SceneObject, Task, World
+from hammr.sim.tasks.common import (
+    CONTACT,
+    check_variation,
+    fmt,
+    layout_frame,
+    rgba,
+    yaw_quat_str,
+)
+from hammr.sim.tasks.placement import Boundary, place_objects, random_yaw
+
+__all__ = ["PushButton"]
+
+COLORS: tuple[str, ...] = tuple(c for c in COLOR_NAMES if c not in ("red", "lime"))
+"""Base colours, in RLBench order without red and lime (variation ``i`` uses ``COLORS[i]``)."""
+
+
+class PushButton(Task):
+    """Push the spring-loaded button with the variation's base colour."""
+
+    name: ClassVar[str] = "push_button"
+    aliases: ClassVar[tuple[str, ...]] = ("PushButton",)
+    num_variations: ClassVar[int] = len(COLORS)
+
+    BOUNDARY: ClassVar[Boundary] = Boundary((0.0, 0.0), (0.43, 0.565))
+    BASE_SIZE: ClassVar[tuple[float, float, float]] = (0.1, 0.1, 0.02)
+    CAP_DIAMETER: ClassVar[float] = 0.056
+    CAP_HEIGHT: ClassVar[float] = 0.02
+    CAP_GAP: ClassVar[float] = 0.008
+    """Height of the cap's bottom above the base's top at rest, metres (exceeds the travel)."""
+    STIFFNESS: ClassVar[float] = 250.0
+    """Spring stiffness, N/m."""
+    DAMPING: ClassVar[float] = 3.0
+    """Joint damping, N s/m (about critical for the cap's mass)."""
+    CAP_MASS: ClassVar[float] = 0.02
+    TRAVEL: ClassVar[tuple[float, float]] = (-0.007, 0.003)
+    THRESHOLD: ClassVar[float] = 0.003
+    """Displacement that counts as pressed, metres."""
+
+    def parameters(self, variation: int) -> dict[str, object]:
+        return {"color": COLORS[check_variation(self.name, variation, self.num_variations)]}
+
+    def descriptions(self, variation: int) -> tuple[str, ...]:
+        color = COLORS[check_variation(self.name, variation, self.num_variations)]
+        return (
+            f"push the {color} button",
+            f"press the {color} button",
+            f"push down the {color} button",
+            f"press the button with the {color} base",
+            f"press down on the {color} button",
+        )
+
+    def sample(self, rng: np.random.Generator, variation: int) -> Layout:
+        color = COLORS[check_variation(self.name, variation, self.num_variations)]
+        frame = layout_frame(random_yaw(rng))
+        (spot,) = place_objects(
+            rng, [self.BASE_SIZE[:2]], [self.BOUNDARY], min_distance=0.0, rotate=True
+        )
+        bx, by, bz = self.BASE_SIZE[0] / 2, self.BASE_SIZE[1] / 2, self.BASE_SIZE[2] / 2
+        pos = frame.to_world(spot.x, spot.y, bz)
+        yaw = frame.world_yaw(spot.yaw)
+        cap_r, cap_h = self.CAP_DIAMETER / 2, self.CAP_HEIGHT / 2
+        cap_z = bz + self.CAP_GAP + cap_h
+        lo, hi = self.TRAVEL
+        xml = (
+            f'<body name="button" pos="{fmt(pos)}" quat="{yaw_quat_str(yaw)}">'
+            f'<geom name="button_base_geom" type="box" size="{fmt((bx, by, bz))}" '
+            f'rgba="{rgba(color)}" {CONTACT}/>'
+            f'<body name="button_cap" pos="{fmt((0.0, 0.0, cap_z))}" gravcomp="1">'
+            f'<joint name="button_joint" type="slide" axis="0 0 1" limited="true" '
+            f'range="{lo:.6f} {hi:.6f}" stiffness="{self.STIFFNESS:.6f}" springref="0" '
+            f'damping="{self.DAMPING:.6f}"/>'
+            f'<geom name="button_cap_geom" type="cylinder" size="{cap_r:.6f} {cap_h:.6f}" '
+            f'mass="{self.CAP_MASS:.6f}" rgba="{rgba("red")}" {CONTACT}/>'
+            "</body></body>"
+        )
+        height = self.BASE_SIZE[2] + self.CAP_GAP + self.CAP_HEIGHT
+        objects = {
+            "button": SceneObject("button", "button", color, self.BASE_SIZE),
+            "cap": SceneObject(
+                "button_cap", "button", "red", (self.CAP_DIAMETER,) * 2 + (self.CAP_HEIGHT,)
+            ),
+        }
+        return Layout(
+            xml=xml,
+            objects=objects,
+            info={
+                "joint": "button_joint",
+                "start": 0.0,
+                "threshold": self.THRESHOLD,
+                "cap_top_height": height,
+            },
+            initial_joints={"button_joint": 0.0},
+        )
+
+    def success(self, world: World, layout: Layout) -> bool:
+        start = float(layout.info["start"])  # type: ignore[arg-type]
+        moved = abs(world.joint_position("button_joint") - start)
+        return moved > self.THRESHOLD

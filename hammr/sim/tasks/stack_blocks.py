@@ -1,0 +1,147 @@
+"""StackBlocks: stack N blocks of the named colour on the green target plane.
+
+Layout (layout frame at the workspace centre, randomly yawed): a flat 0.075 x 0.075 light-green
+target plane at the centre; 4 target cubes of the variation's colour and 4 distractor cubes of
+one other colour (all 0.05, 0.125 kg) placed around it in RLBench's four boundaries: two
+0.6 x 0.36 strips centred at y = +-0.225 and two 0.1 x 0.25 strips centred at x = +-0.175,
+at least 0.1 apart, each with a random yaw.
+
+Variations: 60 = 20 colours x {2, 3, 4} blocks to stack: variation ``v`` uses colour
+``COLOR_NAMES[v // 3]`` and ``2 + v % 3`` blocks.
+
+Success: at least N target blocks have their centres in the column above the plane (within
+its half width, in the plane's frame) AND the gripper holds nothing.
+"""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import numpy as np
+
+from hammr.colors import COLOR_NAMES
+from hammr.sim.tasks.base import Layout, SceneObject, Task, World
+from hammr.sim.tasks.common import (
+    CUBE_SIZE,
+    NO_CONTACT,
+    check_variation,
+    cube_body,
+    fmt,
+    layout_frame,
+    other_colors,
+    yaw_quat_str,
+)
+from hammr.sim.tasks.placement import Boundary, Placement, place_objects, random_yaw
+
+__all__ = ["StackBlocks"]
+
+_COUNTS: tuple[int, ...] = (2, 3, 4)
+
+
+class StackBlocks(Task):
+    """Stack N blocks of the variation's colour on the target plane, then let go."""
+
+    name: ClassVar[str] = "stack_blocks"
+    aliases: ClassVar[tuple[str, ...]] = ("StackBlocks",)
+    num_variations: ClassVar[int] = len(COLOR_NAMES) * len(_COUNTS)
+
+    BOUNDARIES: ClassVar[tuple[Boundary, ...]] = (
+        Boundary((0.0, 0.225), (0.6, 0.36)),
+        Boundary((0.0, -0.225), (0.6, 0.36)),
+        Boundary((0.175, 0.0), (0.1, 0.25)),
+        Boundary((-0.175, 0.0), (0.1, 0.25)),
+    )
+    MIN_DISTANCE: ClassVar[float] = 0.1
+    PLANE_SIZE: ClassVar[float] = 0.075
+    PLANE_THICKNESS: ClassVar[float] = 0.001
+    PLANE_RGB: ClassVar[tuple[float, float, float]] = (0.5, 1.0, 0.5)
+    COLUMN_HEIGHT: ClassVar[float] = 0.5
+    """Height of the success column above the table, metres."""
+    NUM_TARGETS: ClassVar[int] = 4
+    NUM_DISTRACTORS: ClassVar[int] = 4
+
+    def _split(self, variation: int) -> tuple[str, int]:
+        v = check_variation(self.name, variation, self.num_variations)
+        return COLOR_NAMES[v // len(_COUNTS)], _COUNTS[v % len(_COUNTS)]
+
+    def parameters(self, variation: int) -> dict[str, object]:
+        color, count = self._split(variation)
+        return {"color": color, "num_blocks": count}
+
+    def descriptions(self, variation: int) -> tuple[str, ...]:
+        color, n = self._split(variation)
+        return (
+            f"stack {n} {color} blocks",
+            f"place {n} of the {color} cubes on top of each other",
+            f"pick up and set down {n} {color} blocks on top of each other",
+            f"build a tower out of {n} {color} cubes",
+            f"arrange {n} {color} blocks in a vertical stack on the green target",
+            f"set {n} {color} cubes on top of each other",
+        )
+
+    def sample(self, rng: np.random.Generator, variation: int) -> Layout:
+        color, count = self._split(variation)
+        (distractor_color,) = other_colors(rng, color, 1)
+        frame = layout_frame(random_yaw(rng))
+        plane = Placement(0.0, 0.0, 0.0, (self.PLANE_SIZE, self.PLANE_SIZE))
+        total = self.NUM_TARGETS + self.NUM_DISTRACTORS
+        spots = place_objects(
+            rng,
+            [(CUBE_SIZE, CUBE_SIZE)] * total,
+            self.BOUNDARIES,
+            min_distance=self.MIN_DISTANCE,
+            obstacles=[plane],
+        )
+        half = self.PLANE_SIZE / 2.0
+        plane_pos = frame.to_world(0.0, 0.0, self.PLANE_THICKNESS / 2.0)
+        xml = [
+            f'<body name="stack_plane" pos="{fmt(plane_pos)}" quat="{yaw_quat_str(frame.yaw)}">'
+            f'<geom name="stack_plane_geom" type="box" '
+            f'size="{fmt((half, half, self.PLANE_THICKNESS / 2.0))}" '
+            f'rgba="{fmt((*self.PLANE_RGB, 1.0))}" {NO_CONTACT}/></body>'
+        ]
+        objects: dict[str, SceneObject] = {
+            "plane": SceneObject(
+                "stack_plane",
+                "plate",
+                None,
+                (self.PLANE_SIZE, self.PLANE_SIZE, self.PLANE_THICKNESS),
+            )
+        }
+        for i, spot in enumerate(spots):
+            is_target = i < self.NUM_TARGETS
+            role = f"target{i}" if is_target else f"distractor{i - self.NUM_TARGETS}"
+            body = f"stack_block{i}"
+            c = color if is_target else distractor_color
+            pos = frame.to_world(spot.x, spot.y, CUBE_SIZE / 2.0)
+            xml.append(cube_body(body, pos, frame.world_yaw(spot.yaw), c))
+            objects[role] = SceneObject(body, "cube", c, (CUBE_SIZE,) * 3)
+        info = {
+            "num_blocks": count,
+            "plane_half": half,
+            "column_height": self.COLUMN_HEIGHT,
+            "targets": tuple(f"target{i}" for i in range(self.NUM_TARGETS)),
+        }
+        return Layout(xml="".join(xml), objects=objects, info=info)
+
+    def stacked(self, world: World, layout: Layout) -> int:
+        """How many target blocks have their centres in the column above the plane."""
+        plane = layout.objects["plane"].body
+        rotation = world.body_rotation(plane)
+        origin = world.body_position(plane)
+        half = float(layout.info["plane_half"])  # type: ignore[arg-type]
+        count = 0
+        for role in layout.info["targets"]:  # type: ignore[attr-defined]
+            local = rotation.T @ (world.body_position(layout.objects[role].body) - origin)
+            height = float(local[2])
+            if (
+                abs(local[0]) <= half
+                and abs(local[1]) <= half
+                and 0.0 < height < self.COLUMN_HEIGHT
+            ):
+                count += 1
+        return count
+
+    def success(self, world: World, layout: Layout) -> bool:
+        needed = int(layout.info["num_blocks"])  # type: ignore[call-overload]
+        return self.stacked(world, layout) >= needed and not world.holding_anything()
