@@ -96,6 +96,8 @@ class PickAndLift(Task):
         )
         objects["zone"] = SceneObject("lift_zone", "zone", None, (self.ZONE_DIAMETER,) * 3)
         info = {
+            "layout_origin": frame.origin,
+            "layout_yaw": frame.yaw,
             "zone_centre": zone,
             "zone_low": self.ZONE_LOW,
             "zone_high": self.ZONE_HIGH,

@@ -105,6 +105,8 @@ class PushButton(Task):
             xml=xml,
             objects=objects,
             info={
+                "layout_origin": frame.origin,
+                "layout_yaw": frame.yaw,
                 "joint": "button_joint",
                 "start": 0.0,
                 "threshold": self.THRESHOLD,

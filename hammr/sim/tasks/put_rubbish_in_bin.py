@@ -104,6 +104,8 @@ class PutRubbishInBin(Task):
         }
         inner = self.BIN_SIZE[0] / 2.0 - self.BIN_WALL
         info = {
+            "layout_origin": frame.origin,
+            "layout_yaw": frame.yaw,
             "swap": swap,
             "bin_inner_half": inner,
             "bin_floor": -self.BIN_SIZE[2] / 2.0 + self.BIN_WALL,

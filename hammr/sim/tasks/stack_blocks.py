@@ -117,6 +117,8 @@ class StackBlocks(Task):
             xml.append(cube_body(body, pos, frame.world_yaw(spot.yaw), c))
             objects[role] = SceneObject(body, "cube", c, (CUBE_SIZE,) * 3)
         info = {
+            "layout_origin": frame.origin,
+            "layout_yaw": frame.yaw,
             "num_blocks": count,
             "plane_half": half,
             "column_height": self.COLUMN_HEIGHT,
