@@ -1,0 +1,486 @@
+"""``MujocoBackend``: the simulated Panda as a :class:`hammr.backend.RobotBackend`.
+
+Everything the protocol returns is in the robot base frame (x forward, y left, z up, metres;
+radians). The base stands at ``hammr.sim.scene.ROBOT_BASE_POS`` in the world with the world's
+axes, so ``p_base = p_world - ROBOT_BASE_POS``.
+
+Ground truth lives outside the protocol: :meth:`MujocoBackend.ground_truth` and
+:attr:`MujocoBackend.world` are the evaluation interface, for oracles and scoring only.
+"""
+
+from __future__ import annotations
+
+import math
+import secrets
+from collections.abc import Mapping
+from dataclasses import dataclass
+from numbers import Integral, Real
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from hammr.backend import (
+    GRIPPER_ACTIONS,
+    GripperResult,
+    MoveResult,
+    Observation,
+    RobotState,
+    TaskInfo,
+)
+from hammr.errors import BackendError, InvalidInputError, WorkspaceError
+from hammr.sim import robot, scene
+from hammr.sim.cameras import CameraRig
+from hammr.sim.controller import (
+    ArmController,
+    ControllerSettings,
+    _ArmIK,
+    nearest_yaw,
+    tool_yaw,
+)
+from hammr.sim.tasks.base import Layout, Task
+from hammr.sim.workspace import DEFAULT_WORKSPACE, Workspace
+from hammr.sim.world import SimWorld
+
+__all__ = ["GroundTruth", "MujocoBackend", "ObjectTruth"]
+
+DEFAULT_SPEED = 0.3
+"""Default peak tool speed of a move, m/s."""
+MAX_SPEED = 1.0
+"""Highest tool speed a move accepts, m/s."""
+MAX_WAIT = 60.0
+"""Longest single :meth:`MujocoBackend.wait`, simulated seconds."""
+SETTLE_TIME = 0.3
+"""Simulated seconds objects are left to settle after a task is loaded."""
+
+
+@dataclass(frozen=True, eq=False)
+class ObjectTruth:
+    """Ground truth of one layout object (robot base frame).
+
+    Attributes:
+        body: MJCF body name.
+        kind: object kind (``"cube"``, ``"sphere"``, ...).
+        color: RLBench colour name or ``None``.
+        size: full extents of the bounding box in the body frame, m.
+        position: ``(3,)`` body origin, base frame, m.
+        rotation: ``(3, 3)`` body orientation in the base frame.
+        yaw: rotation of the body's x axis about base +z, rad.
+    """
+
+    body: str
+    kind: str
+    color: str | None
+    size: tuple[float, float, float]
+    position: NDArray[np.float64]
+    rotation: NDArray[np.float64]
+    yaw: float
+
+
+@dataclass(frozen=True, eq=False)
+class GroundTruth:
+    """The simulator's evaluation view of an episode; never handed to agents.
+
+    Attributes:
+        task: canonical task name.
+        variation: variation index.
+        seed: the seed the episode was laid out from (drawn when none was given).
+        objects: layout role -> ground truth of that object.
+        info: the layout's task internals (world frame, as the task wrote them).
+        success: whether the task's success condition holds now.
+    """
+
+    task: str
+    variation: int
+    seed: int
+    objects: Mapping[str, ObjectTruth]
+    info: Mapping[str, object]
+    success: bool
+
+
+@dataclass
+class _Episode:
+    task: Task
+    layout: Layout
+    variation: int
+    seed: int
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    controller: ArmController
+    world: SimWorld
+    rig: CameraRig | None
+
+
+def _is_int(value: object) -> bool:
+    return isinstance(value, Integral) and not isinstance(value, bool)
+
+
+def _real(value: object) -> float | None:
+    """``value`` as a float when it is a real number (not a bool), else ``None``."""
+    if isinstance(value, Real) and not isinstance(value, bool):
+        return float(value)
+    return None
+
+
+class _Recorder:
+    """Renders one camera at a fixed frame rate of simulated time."""
+
+    def __init__(self, episode: _Episode, camera: str, fps: float) -> None:
+        assert episode.rig is not None
+        self.rig = episode.rig
+        self.data = episode.data
+        self.camera = camera
+        self.period = 1.0 / fps
+        self.next_time = float(episode.data.time)
+        self.frames: list[NDArray[np.uint8]] = []
+
+    def __call__(self) -> None:
+        if self.data.time + 1e-9 >= self.next_time:
+            self.frames.append(self.rig.rgb(self.camera, self.data))
+            self.next_time += self.period
+
+
+class MujocoBackend:
+    """A simulated Franka-Panda-like arm on a table, in MuJoCo, driven by mink IK.
+
+    Args:
+        width, height: camera image size in pixels (16 to 4096).
+        render: create cameras; ``False`` runs physics only (observations then raise
+            :class:`BackendError`).
+        speed: default peak tool speed of a move, m/s, in (0, ``MAX_SPEED``].
+        settings: controller tuning; the defaults follow FACTS.md section 4.
+    """
+
+    def __init__(
+        self,
+        *,
+        width: int = 640,
+        height: int = 480,
+        render: bool = True,
+        speed: float = DEFAULT_SPEED,
+        settings: ControllerSettings | None = None,
+    ) -> None:
+        for label, value in (("width", width), ("height", height)):
+            if not _is_int(value) or not 16 <= int(value) <= 4096:
+                raise InvalidInputError(
+                    f"{label} must be an integer number of pixels from 16 to 4096, got {value!r}."
+                )
+        if not isinstance(render, bool):
+            raise InvalidInputError(f"render must be True or False, got {render!r}.")
+        self._check_speed(speed)
+        self.width = int(width)
+        self.height = int(height)
+        self.render = render
+        self.default_speed = float(speed)
+        self.settings = settings or ControllerSettings()
+        self._ik = _ArmIK(self.settings)
+        self._episode: _Episode | None = None
+        self._recorder: _Recorder | None = None
+
+    # --- helpers ------------------------------------------------------------------------
+    @staticmethod
+    def _check_speed(speed: object) -> float:
+        value = _real(speed)
+        if value is None or not 0 < value <= MAX_SPEED:  # NaN fails the comparison too
+            raise InvalidInputError(
+                f"speed must be a number of m/s in (0, {MAX_SPEED}], got {speed!r}."
+            )
+        return value
+
+    def _require_episode(self, call: str) -> _Episode:
+        if self._episode is None:
+            raise BackendError(f"{call} needs a task: call load_task(name) first.")
+        return self._episode
+
+    @property
+    def workspace(self) -> Workspace:
+        """Tool positions :meth:`move_to_position` accepts (base frame, m)."""
+        return DEFAULT_WORKSPACE
+
+    @property
+    def base_position(self) -> NDArray[np.float64]:
+        """World position of the robot base, m (base axes are the world's)."""
+        return np.array(scene.ROBOT_BASE_POS)
+
+    # --- RobotBackend -------------------------------------------------------------------
+    def load_task(
+        self, name: str, *, seed: int | None = None, variation: int | None = None
+    ) -> TaskInfo:
+        """Reset to a new episode of task ``name`` laid out from ``seed``.
+
+        ``seed`` ``None`` draws a fresh seed; ``variation`` ``None`` draws one from the seeded
+        generator. The arm starts at the home posture with the gripper open and the objects
+        are left to settle for ``SETTLE_TIME`` simulated seconds.
+
+        Raises:
+            InvalidInputError: unknown task, a seed that is not a non-negative integer, or a
+                variation outside ``[0, num_variations)``.
+            BackendError: the layout does not compile (a task bug).
+        """
+        from hammr.sim.tasks import get_task
+
+        task = get_task(name)
+        if seed is not None and (not _is_int(seed) or int(seed) < 0):
+            raise InvalidInputError(f"seed must be None or a non-negative integer, got {seed!r}.")
+        n = task.num_variations
+        if variation is not None and (not _is_int(variation) or not 0 <= int(variation) < n):
+            raise InvalidInputError(
+                f"variation must be None or an integer from 0 to {n - 1} for {task.name}, "
+                f"got {variation!r}."
+            )
+        drawn_seed = int(seed) if seed is not None else secrets.randbits(63)
+        rng = np.random.default_rng(drawn_seed)
+        var = int(variation) if variation is not None else int(rng.integers(n))
+        layout = task.sample(rng, var)
+        try:
+            model = scene.build_model(layout, offscreen=(self.width, self.height))
+        except ValueError as exc:
+            raise BackendError(f"The layout of {task.name} does not compile: {exc}") from exc
+
+        data = mujoco.MjData(model)
+        controller = ArmController(model, data, self.settings, ik=self._ik)
+        for joint, value in layout.initial_joints.items():
+            data.qpos[model.joint(joint).qposadr[0]] = value
+        controller.set_posture(robot.HOME_ARM_QPOS, robot.GRIPPER_OPEN)
+        controller.hold(SETTLE_TIME)
+
+        self.stop_recording()
+        if self._episode is not None and self._episode.rig is not None:
+            self._episode.rig.close()
+        rig = CameraRig(model, self.width, self.height) if self.render else None
+        self._episode = _Episode(
+            task, layout, var, drawn_seed, model, data, controller, SimWorld(model, data), rig
+        )
+        return TaskInfo(
+            name=task.name,
+            variation=var,
+            num_variations=n,
+            parameters=dict(task.parameters(var)),
+            descriptions=tuple(task.descriptions(var)),
+            seed=None if seed is None else int(seed),
+        )
+
+    def cameras(self) -> tuple[str, ...]:
+        """Names of the cameras: ``("front", "overhead", "wrist")``."""
+        return scene.CAMERA_NAMES
+
+    def get_camera_observation(self, camera: str = "front") -> Observation:
+        """RGB, depth (m), base-frame point cloud, intrinsics and pose of one camera."""
+        if not isinstance(camera, str) or camera not in scene.CAMERA_NAMES:
+            raise InvalidInputError(
+                f"Unknown camera {camera!r}; the cameras are {', '.join(scene.CAMERA_NAMES)}."
+            )
+        episode = self._require_episode("get_camera_observation")
+        if episode.rig is None:
+            raise BackendError(
+                "This backend was created with render=False; create MujocoBackend(render=True) "
+                "to get camera observations."
+            )
+        return episode.rig.observe(camera, episode.data)
+
+    def _validate_target(
+        self, position: object, yaw: object, speed: object
+    ) -> tuple[NDArray[np.float64], float | None, float]:
+        try:
+            raw = np.asarray(position)
+        except (TypeError, ValueError):
+            raw = np.asarray(None)
+        if raw.shape != (3,) or raw.dtype.kind not in "iuf":
+            raise InvalidInputError(
+                f"position must be three numbers (x, y, z) in metres in the base frame, "
+                f"got {position!r}."
+            )
+        target = raw.astype(float)
+        if not np.all(np.isfinite(target)):
+            raise InvalidInputError(
+                f"position must be finite (no NaN or infinity), got {target.tolist()}."
+            )
+        yaw_value = _real(yaw)
+        if yaw is not None and (yaw_value is None or not math.isfinite(yaw_value)):
+            raise InvalidInputError(f"yaw must be None or a finite angle in radians, got {yaw!r}.")
+        speed_value = self._check_speed(self.default_speed if speed is None else speed)
+        problems = self.workspace.violations(target)
+        if problems:
+            raise WorkspaceError(
+                f"Target {np.round(target, 4).tolist()} m is outside the reachable workspace: "
+                f"{'; '.join(problems)}. The workspace is {self.workspace.describe()}."
+            )
+        return target, yaw_value, speed_value
+
+    def move_to_position(
+        self,
+        position: NDArray[np.float64] | tuple[float, float, float] | list[float],
+        *,
+        yaw: float | None = None,
+        speed: float | None = None,
+    ) -> MoveResult:
+        """Move the TCP in a straight line to ``position`` (base frame, m), tool pointing down.
+
+        ``yaw`` (rad) is the finger-opening axis's rotation about base +z; the symmetric
+        gripper treats ``yaw`` and ``yaw + pi`` alike and takes the one nearer the current
+        yaw. ``None`` keeps the current yaw. ``speed`` is the peak tool speed in m/s.
+
+        Raises:
+            InvalidInputError: malformed, NaN or infinite position, yaw or speed.
+            WorkspaceError: ``position`` outside :attr:`workspace` (the message names the bound).
+            BackendError: no task loaded.
+        """
+        target, yaw_value, speed_value = self._validate_target(position, yaw, speed)
+        episode = self._require_episode("move_to_position")
+        controller = episode.controller
+        current = tool_yaw(controller.tcp_rotation())
+        if yaw_value is None:
+            goal_yaw = current
+        else:
+            goal_yaw = nearest_yaw(yaw_value, current, float(controller.arm_command[6]))
+        outcome = controller.move_linear(target + scene.ROBOT_BASE_POS, goal_yaw, speed_value)
+        return MoveResult(
+            success=outcome.reached,
+            position=outcome.position - scene.ROBOT_BASE_POS,
+            error=outcome.error,
+            steps=outcome.steps,
+            sim_time=outcome.sim_time,
+            task_completed=self._success(episode),
+            reason=outcome.reason,
+        )
+
+    def control_gripper(self, action: str) -> GripperResult:
+        """Open or close the gripper and run physics until the fingers stop.
+
+        ``action`` must be exactly ``"open"`` or ``"close"``. The returned opening and holding
+        are measured (pad distance; contacts of both fingers with one object).
+        """
+        if not isinstance(action, str) or action not in GRIPPER_ACTIONS:
+            raise InvalidInputError(
+                f"Gripper action must be exactly 'open' or 'close', got {action!r}."
+            )
+        episode = self._require_episode("control_gripper")
+        target = robot.GRIPPER_OPEN if action == "open" else robot.GRIPPER_CLOSED
+        start = episode.data.time
+        steps = episode.controller.actuate_gripper(target)
+        return GripperResult(
+            action="open" if action == "open" else "close",
+            opening=episode.world.pad_opening(),
+            holding=episode.world.holding_anything(),
+            task_completed=self._success(episode),
+            steps=steps,
+            sim_time=float(episode.data.time - start),
+        )
+
+    def get_state(self) -> RobotState:
+        """Measured tool pose (base frame), joints, pad opening and grasp."""
+        episode = self._require_episode("get_state")
+        controller = episode.controller
+        rotation = controller.tcp_rotation()
+        return RobotState(
+            tool_position=controller.tcp_position() - scene.ROBOT_BASE_POS,
+            tool_rotation=rotation,
+            tool_yaw=tool_yaw(rotation),
+            joint_positions=controller.arm_q,
+            gripper_opening=episode.world.pad_opening(),
+            holding=episode.world.holding_anything(),
+            extras={
+                "sim_time": float(episode.data.time),
+                "gripper_command": (
+                    "open" if controller.gripper_command > robot.GRIPPER_OPEN / 2 else "close"
+                ),
+            },
+        )
+
+    @staticmethod
+    def _success(episode: _Episode) -> bool:
+        return bool(episode.task.success(episode.world, episode.layout))
+
+    def task_success(self) -> bool:
+        """Whether the loaded task's success condition holds now."""
+        return self._success(self._require_episode("task_success"))
+
+    # --- evaluation interface (not part of RobotBackend) --------------------------------
+    @property
+    def world(self) -> SimWorld:
+        """The simulated world (world frame, ground truth). For evaluation only."""
+        return self._require_episode("world").world
+
+    @property
+    def controller(self) -> ArmController:
+        """The arm controller of the current episode (world frame). For evaluation only."""
+        return self._require_episode("controller").controller
+
+    @property
+    def model(self) -> mujoco.MjModel:
+        """The current episode's MuJoCo model."""
+        return self._require_episode("model").model
+
+    @property
+    def data(self) -> mujoco.MjData:
+        """The current episode's MuJoCo data."""
+        return self._require_episode("data").data
+
+    def ground_truth(self) -> GroundTruth:
+        """Task name, variation, seed, object poses (base frame), layout info and success."""
+        episode = self._require_episode("ground_truth")
+        objects = {}
+        for role, obj in episode.layout.objects.items():
+            rotation = episode.world.body_rotation(obj.body)
+            objects[role] = ObjectTruth(
+                body=obj.body,
+                kind=obj.kind,
+                color=obj.color,
+                size=obj.size,
+                position=episode.world.body_position(obj.body) - scene.ROBOT_BASE_POS,
+                rotation=rotation,
+                yaw=float(math.atan2(rotation[1, 0], rotation[0, 0])),
+            )
+        return GroundTruth(
+            task=episode.task.name,
+            variation=episode.variation,
+            seed=episode.seed,
+            objects=objects,
+            info=dict(episode.layout.info),
+            success=self._success(episode),
+        )
+
+    def wait(self, seconds: float) -> int:
+        """Step physics for ``seconds`` (simulated, 0 to ``MAX_WAIT``) with the arm holding
+        still; returns the physics steps taken."""
+        value = _real(seconds)
+        if value is None or not 0 <= value <= MAX_WAIT:
+            raise InvalidInputError(
+                f"seconds must be a number from 0 to {MAX_WAIT}, got {seconds!r}."
+            )
+        episode = self._require_episode("wait")
+        return episode.controller.hold(value)
+
+    def start_recording(self, camera: str = "front", fps: float = 25.0) -> None:
+        """Render ``camera`` every ``1/fps`` simulated seconds during moves, grips and waits.
+
+        Frames are ``(H, W, 3)`` uint8; collect them with :meth:`stop_recording`.
+        """
+        if not isinstance(camera, str) or camera not in scene.CAMERA_NAMES:
+            raise InvalidInputError(
+                f"Unknown camera {camera!r}; the cameras are {', '.join(scene.CAMERA_NAMES)}."
+            )
+        rate = _real(fps)
+        if rate is None or not 1 <= rate <= 100:
+            raise InvalidInputError(f"fps must be a number from 1 to 100, got {fps!r}.")
+        episode = self._require_episode("start_recording")
+        if episode.rig is None:
+            raise BackendError("Recording needs rendering: create MujocoBackend(render=True).")
+        self.stop_recording()
+        self._recorder = _Recorder(episode, camera, rate)
+        episode.controller.tick_callbacks.append(self._recorder)
+
+    def stop_recording(self) -> list[NDArray[np.uint8]]:
+        """Stop recording; the frames recorded since :meth:`start_recording` (empty if none)."""
+        recorder, self._recorder = self._recorder, None
+        if recorder is None:
+            return []
+        if self._episode is not None and recorder in self._episode.controller.tick_callbacks:
+            self._episode.controller.tick_callbacks.remove(recorder)
+        return recorder.frames
+
+    def close(self) -> None:
+        """Release rendering resources."""
+        self.stop_recording()
+        if self._episode is not None and self._episode.rig is not None:
+            self._episode.rig.close()
