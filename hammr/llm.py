@@ -28,16 +28,21 @@ import os
 import re
 import time
 from collections.abc import Callable, Mapping, Sequence
-from typing import TYPE_CHECKING, Any, Literal, TypeVar
+from typing import Any, Literal, TypeVar
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from hammr.colors import COLOR_NAMES
 from hammr.errors import EditError, InvalidInputError, PlanningError
-
-if TYPE_CHECKING:
-    from hammr.language import EditOp, TaskSpec
-    from hammr.plan import Plan
+from hammr.language import (
+    MAX_COMMAND_LENGTH,
+    EditOp,
+    ParameterEdit,
+    StepEdit,
+    TaskSpec,
+    canonical_spec,
+)
+from hammr.plan import Category, Plan
 
 # litellm fetches a price list over the network at import unless told not to (FACTS 7).
 os.environ.setdefault("LITELLM_LOCAL_MODEL_COST_MAP", "True")
@@ -45,7 +50,6 @@ os.environ.setdefault("LITELLM_LOCAL_MODEL_COST_MAP", "True")
 __all__ = [
     "DEFAULT_NUM_RETRIES",
     "DEFAULT_TIMEOUT_S",
-    "MAX_COMMAND_CHARS",
     "MAX_JUSTIFICATION_CHARS",
     "LLMCall",
     "LLMInterpreter",
@@ -56,9 +60,6 @@ DEFAULT_TIMEOUT_S = 60.0
 
 DEFAULT_NUM_RETRIES = 2
 """Further attempts after the first, for transient failures only."""
-
-MAX_COMMAND_CHARS = 500
-"""Longest command or edit text sent to a model, characters."""
 
 MAX_JUSTIFICATION_CHARS = 160
 """Longest step justification a model may word, characters."""
@@ -145,7 +146,7 @@ class CommandReply(_Reply):
     category: Literal["reach", "push", "pick_and_lift", "pick_and_place", "stack"] | None
     color: str | None = Field(json_schema_extra=_color_enum)
     count: int = Field(ge=1, le=4)
-    objects: list[str] = Field(max_length=4)
+    objects: list[str] = Field(min_length=1, max_length=4)
     destination: str | None
 
     @field_validator("color")
@@ -311,14 +312,15 @@ class LLMInterpreter:
     def interpret_command(self, command: str) -> tuple[TaskSpec, LLMCall]:
         """Map a command the rules could not classify to a task spec.
 
-        Raises:
-            InvalidInputError: ``command`` is not a non-empty string of at most
-                :data:`MAX_COMMAND_CHARS` characters.
-            PlanningError: the call failed, the reply is invalid, or it names no supported task.
-        """
-        from hammr.language import TaskSpec
+        The reply is validated here and put in canonical form by
+        :func:`hammr.language.canonical_spec`, the same check a rule-made spec passes.
 
-        text = _check_text(command, "command")
+        Raises:
+            PlanningError: the command is not one line of text of at most
+                ``hammr.language.MAX_COMMAND_LENGTH`` characters; the call failed; the reply
+                is invalid, names no supported task, or describes one hammr cannot plan.
+        """
+        text = _check_text(command, "command", PlanningError)
         reply, call = self._ask(
             _command_messages(text), CommandReply, PlanningError, purpose="command"
         )
@@ -328,17 +330,20 @@ class LLMInterpreter:
                 f"{_categories_sentence()}."
             )
         try:
-            spec = TaskSpec(
-                category=reply.category,
-                color=reply.color,
-                count=reply.count,
-                objects=tuple(reply.objects),
-                destination=reply.destination,
+            spec = canonical_spec(
+                TaskSpec(
+                    category=Category(reply.category),
+                    color=reply.color,
+                    count=reply.count,
+                    objects=tuple(reply.objects),
+                    destination=reply.destination,
+                )
             )
-        except ValidationError as exc:
+        except (ValidationError, PlanningError) as exc:
+            reason = _first_problem(exc) if isinstance(exc, ValidationError) else str(exc)
             raise PlanningError(
-                f"The model {self.model!r} described {text!r} as a task hammr cannot plan: "
-                f"{_first_problem(exc)}."
+                f"The model {self.model!r} read {text!r} as a task hammr cannot plan: "
+                f"{reason.rstrip('.')}."
             ) from None
         return spec, call
 
@@ -349,14 +354,12 @@ class LLMInterpreter:
         every edit it names must refer to one of these.
 
         Raises:
-            InvalidInputError: ``text`` is not a non-empty string of at most
-                :data:`MAX_COMMAND_CHARS` characters.
-            EditError: the call failed, the reply is invalid, names an unknown parameter or
-                step, or contains no edit.
+            InvalidInputError: ``plan`` is not a :class:`~hammr.plan.Plan`.
+            EditError: ``text`` is not one line of text of at most
+                ``hammr.language.MAX_COMMAND_LENGTH`` characters; the call failed; the reply
+                is invalid, names an unknown parameter or step, or contains no edit.
         """
-        from hammr.language import ParameterEdit, StepEdit
-
-        request = _check_text(text, "edit")
+        request = _check_text(text, "edit request", EditError)
         context = _PlanContext.of(plan)
         reply, call = self._ask(
             _edit_messages(request, context), EditReply, EditError, purpose="edit"
@@ -679,23 +682,29 @@ def _first_problem(exc: ValidationError) -> str:
     problems = []
     for item in exc.errors()[:3]:
         where = ".".join(str(part) for part in item["loc"]) or "reply"
-        message = item["msg"]
         if item["type"] == "extra_forbidden":
-            message = "is not allowed (the reply may hold only the listed keys)"
-        problems.append(f"{where} {message}")
+            problems.append(f"the key {where!r} is not allowed")
+            continue
+        message = str(item["msg"]).removeprefix("Value error, ")
+        problems.append(f"{where}: {message[0].lower()}{message[1:]}" if message else where)
     more = len(exc.errors()) - len(problems)
     return "; ".join(problems) + (f" (and {more} more)" if more > 0 else "")
 
 
-def _check_text(text: object, what: str) -> str:
-    if not isinstance(text, str) or not text.strip():
-        raise InvalidInputError(f"The {what} must be a non-empty string, not {text!r}.")
+def _check_text(text: object, what: str, error: type[_Error]) -> str:
+    """The stripped text, or ``error``: same limits as the rules (``hammr.language``)."""
+    if not isinstance(text, str):
+        raise error(f"The {what} must be text (str), not {type(text).__name__}.")
     stripped = text.strip()
-    if len(stripped) > MAX_COMMAND_CHARS:
-        raise InvalidInputError(
-            f"The {what} is {len(stripped)} characters long; at most {MAX_COMMAND_CHARS} are "
-            "sent to a model."
+    if not stripped:
+        raise error(f"The {what} is empty: say in words what the robot should do.")
+    if len(stripped) > MAX_COMMAND_LENGTH:
+        raise error(
+            f"The {what} is {len(stripped)} characters long; at most {MAX_COMMAND_LENGTH} are "
+            "accepted."
         )
+    if any(not ch.isprintable() for ch in stripped):
+        raise error(f"The {what} contains control characters; give plain text on one line.")
     return stripped
 
 
@@ -736,8 +745,6 @@ class _PlanContext:
 
     @classmethod
     def of(cls, plan: Plan) -> _PlanContext:
-        from hammr.plan import Plan
-
         if not isinstance(plan, Plan):
             raise InvalidInputError(f"Expected a hammr Plan, not {type(plan).__name__}.")
         parameters = [
@@ -778,17 +785,19 @@ def _command_messages(command: str) -> list[dict[str, str]]:
     instructions = (
         "Map the command to one supported task. Reply with a JSON object with exactly these "
         "keys:\n"
-        '- "category": one of "reach" (move the gripper to a coloured target), "push" (push a '
-        'button), "pick_and_lift" (pick up a block and lift it), "pick_and_place" (pick up an '
-        'object and put it somewhere, e.g. rubbish into the bin), "stack" (stack blocks), or '
-        "null when the command asks for none of these.\n"
+        '- "category": one of "reach" (move the gripper to a coloured target sphere), "push" '
+        '(press a coloured button), "pick_and_lift" (pick up a coloured block and lift it to '
+        'the lift target), "pick_and_place" (put the rubbish into the bin), "stack" (stack 2 to '
+        "4 blocks of one colour on the target plane), or null when the command asks for none "
+        "of these.\n"
         f'- "color": the colour of the object to act on, one of {", ".join(COLOR_NAMES)}; '
-        "or null.\n"
-        '- "count": how many objects (1 to 4; e.g. "stack 3 blocks" is 3); 1 when unsaid.\n'
-        '- "objects": the nouns of the objects to act on, e.g. ["block"], ["button"], '
-        '["target"], ["rubbish"].\n'
-        '- "destination": where the object goes, a noun such as "bin" or "target"; or null.\n'
-        "Only these keys; no coordinates; words in lower case."
+        "null for the rubbish (it has no colour to choose by).\n"
+        '- "count": the number of blocks to stack (2, 3 or 4) for "stack", otherwise 1.\n'
+        '- "objects": one phrase naming the object: "COLOUR sphere", "COLOUR button", '
+        '"COLOUR cube" or "rubbish", e.g. ["red cube"].\n'
+        '- "destination": "lift target" for pick_and_lift, "bin" for pick_and_place, '
+        '"target plane" for stack, null otherwise.\n'
+        "Only these keys; lower-case words; no coordinates."
     )
     return [
         {"role": "system", "content": _SYSTEM + "\n\n" + instructions},
