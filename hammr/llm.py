@@ -61,7 +61,7 @@ DEFAULT_TIMEOUT_S = 60.0
 DEFAULT_NUM_RETRIES = 2
 """Further attempts after the first, for transient failures only."""
 
-MAX_JUSTIFICATION_CHARS = 160
+MAX_JUSTIFICATION_CHARS = 240
 """Longest step justification a model may word, characters."""
 
 MAX_EDITS = 8
@@ -102,7 +102,6 @@ class LLMCall(BaseModel):
         latency_s: wall-clock seconds from the first request to the validated reply, retries
             and back-off included.
         attempts: requests made (1 plus the retries that were needed).
-        purpose: what the call was for.
     """
 
     model_config = ConfigDict(frozen=True, extra="forbid")
@@ -112,7 +111,6 @@ class LLMCall(BaseModel):
     completion_tokens: int | None = Field(default=None, ge=0)
     latency_s: float = Field(ge=0.0, allow_inf_nan=False)
     attempts: int = Field(default=1, ge=1)
-    purpose: Literal["command", "edit", "justifications"] | None = None
 
 
 # --- the wire schemas: what a model may say (sent as response_format, validated here) -------
@@ -321,9 +319,7 @@ class LLMInterpreter:
                 is invalid, names no supported task, or describes one hammr cannot plan.
         """
         text = _check_text(command, "command", PlanningError)
-        reply, call = self._ask(
-            _command_messages(text), CommandReply, PlanningError, purpose="command"
-        )
+        reply, call = self._ask(_command_messages(text), CommandReply, PlanningError)
         if reply.category is None:
             raise PlanningError(
                 f"The model {self.model!r} found no supported task in {text!r}: hammr can "
@@ -361,9 +357,7 @@ class LLMInterpreter:
         """
         request = _check_text(text, "edit request", EditError)
         context = _PlanContext.of(plan)
-        reply, call = self._ask(
-            _edit_messages(request, context), EditReply, EditError, purpose="edit"
-        )
+        reply, call = self._ask(_edit_messages(request, context), EditReply, EditError)
         if not reply.edits:
             raise EditError(
                 f"The model {self.model!r} found no edit it could make from {request!r}: "
@@ -411,9 +405,7 @@ class LLMInterpreter:
                 repeated step.
         """
         context = _PlanContext.of(plan)
-        reply, call = self._ask(
-            _wording_messages(context), WordingReply, PlanningError, purpose="justifications"
-        )
+        reply, call = self._ask(_wording_messages(context), WordingReply, PlanningError)
         wording: dict[int, str] = {}
         for item in reply.justifications:
             if item.step not in context.step_numbers:
@@ -436,8 +428,6 @@ class LLMInterpreter:
         messages: list[dict[str, str]],
         schema: type[_ReplyT],
         error: type[_Error],
-        *,
-        purpose: Literal["command", "edit", "justifications"],
     ) -> tuple[_ReplyT, LLMCall]:
         litellm = _import_litellm(error)
         start = time.perf_counter()
@@ -470,7 +460,6 @@ class LLMInterpreter:
             completion_tokens=_token_count(usage, "completion_tokens"),
             latency_s=time.perf_counter() - start,
             attempts=attempts,
-            purpose=purpose,
         )
         return reply, call
 
@@ -829,9 +818,10 @@ def _wording_messages(context: _PlanContext) -> list[dict[str, str]]:
     instructions = (
         "Reword each step's justification so that a person approving the plan understands why "
         'the step is there. Reply with a JSON object {"justifications": [{"step": INDEX, '
-        f'"text": TEXT}}, ...]}}: one line each, at most {MAX_JUSTIFICATION_CHARS} characters, '
-        "no digits or numbers (the values are shown elsewhere), no claims about safety, risk or "
-        "approval, no new steps.\n\n"
+        f'"text": TEXT}}, ...]}}: one line each, at most {MAX_JUSTIFICATION_CHARS} characters; '
+        "keep the names of the step's parameters in the text (e.g. 'approach height'); no "
+        "digits or numbers (the values are shown elsewhere); no claims about safety, risk or "
+        "approval; no new steps.\n\n"
         f"Steps: {json.dumps(context.steps)}"
     )
     return [
