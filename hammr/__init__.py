@@ -54,6 +54,11 @@ _EXPORTS: dict[str, str] = {
     "AuditLog": "hammr.audit",
     "AuditReport": "hammr.audit",
     "verify_audit_log": "hammr.audit",
+    # perception: words to 3D positions
+    "detect_object_3d": "hammr.perception",
+    "detect_objects_3d": "hammr.perception",
+    "ColorDetector": "hammr.perception",
+    "GroundingDinoDetector": "hammr.perception",
     # the default robot
     "MujocoBackend": "hammr.sim",
 }
