@@ -237,12 +237,12 @@ _SUPPORTED = (
 
 
 # ========================================================================= commands
-def _check_text(text: object, what: str, error: type[Exception]) -> str:
+def _check_text(text: object, what: str, error: type[Exception], hint: str = "") -> str:
     if not isinstance(text, str):
         raise error(f"The {what} must be text (str), not {type(text).__name__}.")
     stripped = text.strip()
     if not stripped:
-        raise error(f"The {what} is empty: say what the robot should do. {_SUPPORTED}")
+        raise error(f"The {what} is empty. {hint or _SUPPORTED}")
     if len(stripped) > MAX_COMMAND_LENGTH:
         raise error(
             f"The {what} is {len(stripped)} characters long; at most {MAX_COMMAND_LENGTH} are "
@@ -345,6 +345,8 @@ def parse_command(text: object) -> TaskSpec:
     has_bin = _mentions_bin(tokens)
     stack_cue = bool(words & _STACK_VERBS) or "on top of each other" in joined
 
+    if stack_cue and (has_sphere or has_button) and not has_cube:
+        raise PlanningError(f"Only blocks can be stacked ({command!r}). {_SUPPORTED}")
     claimed: list[Category] = []
     if has_rubbish:
         claimed.append(Category.PICK_AND_PLACE)
@@ -354,7 +356,7 @@ def parse_command(text: object) -> TaskSpec:
         claimed.append(Category.STACK)
     if has_cube and not stack_cue and not has_rubbish:
         claimed.append(Category.PICK_AND_LIFT)
-    if has_sphere or (has_target and not (has_cube or has_button or has_rubbish or stack_cue)):
+    if has_sphere or (has_target and not (has_cube or has_rubbish or stack_cue)):
         claimed.append(Category.REACH)
 
     if not claimed:
@@ -409,8 +411,8 @@ def parse_command(text: object) -> TaskSpec:
                 f"{_SUPPORTED}"
             )
         raise CommandNotUnderstood(
-            f"Could not tell what to do with the {category.value.replace('_', ' ')} object in "
-            f"{command!r}: no action word hammr knows. {_SUPPORTED}"
+            f"Could not tell what to do with the {_NOUN[category]} in {command!r}: no action "
+            f"word hammr knows. {_SUPPORTED}"
         )
 
     if len(distinct) > 1:
@@ -419,14 +421,9 @@ def parse_command(text: object) -> TaskSpec:
             f"the colour of the object to act on. {_SUPPORTED}"
         )
     if not distinct and category is not Category.PUSH:
-        noun = {
-            Category.REACH: "target",
-            Category.PUSH: "button",
-            Category.PICK_AND_LIFT: "block",
-            Category.STACK: "blocks",
-        }[category]
         raise PlanningError(
-            f"The command {command!r} does not say which {noun}: the scene holds several, so "
+            f"The command {command!r} does not say which {_NOUN[category]}: the scene holds "
+            "several, so "
             f"name its colour, one of: {', '.join(COLOR_NAMES)}."
         )
     color = distinct[0] if distinct else None
@@ -436,13 +433,12 @@ def parse_command(text: object) -> TaskSpec:
         if len(numbers) != 1:
             raise PlanningError(
                 f"Say how many {color} blocks to stack, once ({command!r}): "
-                f"{', '.join(map(str, STACK_COUNTS))}; e.g. 'stack 3 {color} blocks'."
+                f"{_COUNTS_TEXT}; e.g. 'stack 3 {color} blocks'."
             )
         value = numbers[0]
         if value != int(value) or int(value) not in STACK_COUNTS:
             raise PlanningError(
-                f"A stack can have {', '.join(map(str, STACK_COUNTS))} blocks; the command "
-                f"asks for {value:g}."
+                f"A stack can have {_COUNTS_TEXT} blocks; the command asks for {value:g}."
             )
         count = int(value)
     elif numbers:
@@ -505,6 +501,15 @@ def _spec(category: Category, color: str | None, count: int) -> TaskSpec:
     )
 
 
+_NOUN = {
+    Category.REACH: "target",
+    Category.PUSH: "button",
+    Category.PICK_AND_LIFT: "block",
+    Category.PICK_AND_PLACE: "rubbish",
+    Category.STACK: "blocks",
+}
+_COUNTS_TEXT = "2, 3 or 4"
+
 _DESTINATIONS: dict[Category, str | None] = {
     Category.REACH: None,
     Category.PUSH: None,
@@ -552,9 +557,7 @@ def canonical_spec(spec: object) -> TaskSpec:
         raise PlanningError(f"A {category.value} task needs the colour of its object.")
     if category is Category.STACK:
         if spec.count not in STACK_COUNTS:
-            raise PlanningError(
-                f"A stack can have {', '.join(map(str, STACK_COUNTS))} blocks, not {spec.count}."
-            )
+            raise PlanningError(f"A stack can have {_COUNTS_TEXT} blocks, not {spec.count}.")
     elif spec.count != 1:
         raise PlanningError(f"A {category.value} task acts on one object, not {spec.count}.")
     if len(spec.objects) != 1:
@@ -735,7 +738,7 @@ def parse_edits(text: object, parameter_names: Iterable[str]) -> list[ParameterE
         EditError: the request is empty, too long or not text, names a parameter the plan
             does not have, omits a unit, or is self-contradictory.
     """
-    request = _check_text(text, "edit request", EditError)
+    request = _check_text(text, "edit request", EditError, _EDIT_EXAMPLES)
     names = list(parameter_names)
     ops: list[ParameterEdit | StepEdit] = []
     pending: list[str] = []
@@ -806,8 +809,11 @@ def _parse_clause(
 
     if not quantities:
         if params:
-            return [], [*pending, *params], direction or pending_direction, None
-        if rest_words - _FILLER - {"_"}:
+            return [], [*pending, *params], _combine(direction, pending_direction, clause), None
+        content = rest_words - _FILLER - {"_"}
+        if content and content <= _INCREASE | _DECREASE:
+            return [], pending, _combine(direction, pending_direction, clause), last_structural
+        if content:
             if re.search(r"\b(?:height|offset|depth|distance)\b", clause):
                 raise EditError(
                     f"Which parameter does {clause!r} mean? This plan has: {', '.join(names)}."
@@ -834,7 +840,7 @@ def _parse_clause(
             f"Values are given as positive sizes ({number} in {clause!r}); to lower a "
             "parameter say 'decrease ... by' or 'set ... to'."
         )
-    direction = direction or pending_direction
+    direction = _combine(direction, pending_direction, clause)
     before = rest[: quantities[0].start()].split()
     if "by" in before:
         if direction is None:
@@ -860,6 +866,16 @@ def _parse_clause(
     unit = _UNIT_WORDS[unit_word]
     edits = [ParameterEdit(parameter=p, op=op, value=value, unit=unit) for p in targets]
     return list(edits), [], None, None
+
+
+def _combine(
+    direction: Literal["increase", "decrease"] | None,
+    pending: Literal["increase", "decrease"] | None,
+    clause: str,
+) -> Literal["increase", "decrease"] | None:
+    if direction and pending and direction != pending:
+        raise EditError(f"The request asks to both increase and decrease ({clause!r}); say one.")
+    return direction or pending
 
 
 def _direction(words: set[str], clause: str) -> Literal["increase", "decrease"] | None:
