@@ -204,9 +204,12 @@ class MujocoBackend:
 
     # --- RobotBackend -------------------------------------------------------------------
     def load_task(
-        self, name: str, *, seed: int | None = None, variation: int | None = None
+        self, name: str | Task, *, seed: int | None = None, variation: int | None = None
     ) -> TaskInfo:
         """Reset to a new episode of task ``name`` laid out from ``seed``.
+
+        ``name`` is a registered task name or alias (``hammr.sim.tasks.get_task``), or a
+        :class:`~hammr.sim.tasks.base.Task` instance (a task of your own).
 
         ``seed`` ``None`` draws a fresh seed; ``variation`` ``None`` draws one from the seeded
         generator. The arm starts at the home posture with the gripper open and the objects
@@ -219,7 +222,7 @@ class MujocoBackend:
         """
         from hammr.sim.tasks import get_task
 
-        task = get_task(name)
+        task = name if isinstance(name, Task) else get_task(name)
         if seed is not None and (not _is_int(seed) or int(seed) < 0):
             raise InvalidInputError(f"seed must be None or a non-negative integer, got {seed!r}.")
         n = task.num_variations
@@ -230,7 +233,10 @@ class MujocoBackend:
             )
         drawn_seed = int(seed) if seed is not None else secrets.randbits(63)
         rng = np.random.default_rng(drawn_seed)
-        var = int(variation) if variation is not None else int(rng.integers(n))
+        # Draw the variation even when it is given, so that (seed, variation) lays out the
+        # same scene whether the variation was drawn or named.
+        drawn_variation = int(rng.integers(n))
+        var = int(variation) if variation is not None else drawn_variation
         layout = task.sample(rng, var)
         try:
             model = scene.build_model(layout, offscreen=(self.width, self.height))

@@ -118,10 +118,10 @@ def build_xml(
     dressing = ""
     if scene_dressing:
         dressing = f"""
-    <light name="top" directional="true" pos="0 0 3" dir="0 0 -1" diffuse="0.48 0.48 0.48"
+    <light name="top" directional="true" pos="0 0 3" dir="0 0 -1" diffuse="0.40 0.40 0.40"
            specular="0.05 0.05 0.05" castshadow="false"/>
     <light name="side" directional="true" pos="2 1 2.5" dir="-0.6 -0.3 -0.74"
-           diffuse="0.22 0.22 0.22" specular="0 0 0" castshadow="false"/>
+           diffuse="0.16 0.16 0.16" specular="0 0 0" castshadow="false"/>
     <geom name="floor" type="plane" size="2.2 2.2 0.05" material="floor" contype="0"
           conaffinity="0"/>
     <camera name="front" pos="{" ".join(f"{v:.6f}" for v in front_pos)}"
@@ -136,7 +136,7 @@ def build_xml(
   <statistic extent="2" center="0 0 0.8"/>
   <visual>
     <global offwidth="{max(width, 640)}" offheight="{max(height, 480)}"/>
-    <headlight ambient="0.28 0.28 0.28" diffuse="0.12 0.12 0.12" specular="0 0 0"/>
+    <headlight ambient="0.25 0.25 0.25" diffuse="0.10 0.10 0.10" specular="0 0 0"/>
     <map znear="0.005" zfar="20"/>
   </visual>
   <default>{panda.default}

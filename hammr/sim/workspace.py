@@ -1,8 +1,12 @@
 """The region of base-frame positions the simulated arm's tool centre point can reach pointing down.
 
-Measured for this arm (tool straight down, any yaw): a box, cut by a minimum horizontal distance
-from the base axis (the arm cannot fold onto itself) and by a sphere around a point above the
-base (the arm's reach). All in the robot base frame, metres.
+Measured for this arm (tool straight down, yaws 0, +-pi/4 and pi/2, each move started from the
+home posture): a box, less an inner sphere the arm cannot fold into, cut by an outer sphere (the
+arm's reach). All in the robot base frame, metres. Measured boundary (horizontal radius at
+height z): outer 0.78 m up to z = 0.3, 0.74 at 0.4, 0.69 at 0.5, 0.61 at 0.6, 0.50 at 0.7; inner
+0.21 at z = 0.015 (0.11 sideways), 0.25 at 0.1, 0.16 at 0.3, 0.08 at 0.4, none from 0.5 up.
+Tool positions closer than about 12 mm above the table top are refused at run time by the
+collision avoidance (the fingertips reach 9 mm below the tool centre point).
 """
 
 from __future__ import annotations
@@ -28,16 +32,18 @@ class Workspace:
     Attributes:
         min: ``(3,)`` lower corner of the bounding box.
         max: ``(3,)`` upper corner of the bounding box.
-        min_radius: least horizontal distance from the base's z axis.
+        inner_centre: ``(3,)`` centre of the sphere the tool cannot enter (arm folded).
+        inner_radius: radius of that sphere.
         reach_centre: ``(3,)`` centre of the reach sphere.
         reach_radius: radius of the reach sphere.
     """
 
     min: NDArray[np.float64] = field(default_factory=lambda: _array((-0.10, -0.80, 0.0)))
     max: NDArray[np.float64] = field(default_factory=lambda: _array((0.80, 0.80, 0.70)))
-    min_radius: float = 0.20
-    reach_centre: NDArray[np.float64] = field(default_factory=lambda: _array((0.0, 0.0, 0.15)))
-    reach_radius: float = 0.80
+    inner_centre: NDArray[np.float64] = field(default_factory=lambda: _array((0.0, 0.0, 0.15)))
+    inner_radius: float = 0.27
+    reach_centre: NDArray[np.float64] = field(default_factory=lambda: _array((0.0, 0.0, 0.10)))
+    reach_radius: float = 0.78
 
     def violations(self, position: NDArray[np.float64]) -> list[str]:
         """Sentences naming each bound ``position`` (base frame, m) breaks; empty when inside."""
@@ -49,11 +55,12 @@ class Workspace:
                     f"{name} = {p[axis]:.3f} m is outside [{self.min[axis]:.2f}, "
                     f"{self.max[axis]:.2f}] m"
                 )
-        radius = float(np.hypot(p[0], p[1]))
-        if radius < self.min_radius:
+        inner = float(np.linalg.norm(p - self.inner_centre))
+        if inner < self.inner_radius:
+            c = self.inner_centre
             problems.append(
-                f"the horizontal distance from the base axis, {radius:.3f} m, is below "
-                f"{self.min_radius:.2f} m"
+                f"it is {inner:.3f} m from ({c[0]:.2f}, {c[1]:.2f}, {c[2]:.2f}) m, closer to the "
+                f"base than {self.inner_radius:.2f} m"
             )
         reach = float(np.linalg.norm(p - self.reach_centre))
         if reach > self.reach_radius:
@@ -70,12 +77,12 @@ class Workspace:
 
     def describe(self) -> str:
         """One sentence stating the bounds."""
-        lo, hi, c = self.min, self.max, self.reach_centre
+        lo, hi, c, i = self.min, self.max, self.reach_centre, self.inner_centre
         return (
             f"x in [{lo[0]:.2f}, {hi[0]:.2f}] m, y in [{lo[1]:.2f}, {hi[1]:.2f}] m, "
-            f"z in [{lo[2]:.2f}, {hi[2]:.2f}] m, at least {self.min_radius:.2f} m horizontally "
-            f"from the base axis and within {self.reach_radius:.2f} m of "
-            f"({c[0]:.2f}, {c[1]:.2f}, {c[2]:.2f}) m (robot base frame)"
+            f"z in [{lo[2]:.2f}, {hi[2]:.2f}] m, within {self.reach_radius:.2f} m of "
+            f"({c[0]:.2f}, {c[1]:.2f}, {c[2]:.2f}) m and at least {self.inner_radius:.2f} m "
+            f"from ({i[0]:.2f}, {i[1]:.2f}, {i[2]:.2f}) m (robot base frame)"
         )
 
 
