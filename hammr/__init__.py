@@ -44,6 +44,8 @@ _EXPORTS: dict[str, str] = {
     "parse_command": "hammr.language",
     "parse_edits": "hammr.language",
     "Planner": "hammr.planner",
+    "LLMInterpreter": "hammr.llm",
+    "LLMCall": "hammr.llm",
     "Decision": "hammr.approval",
     "ApprovedPlan": "hammr.approval",
     "request_approval": "hammr.approval",

@@ -44,7 +44,7 @@ from hammr.language import (
 )
 from hammr.plan import Category, Plan
 
-# litellm fetches a price list over the network at import unless told not to (FACTS 7).
+# litellm fetches a price list over the network at import unless told not to.
 os.environ.setdefault("LITELLM_LOCAL_MODEL_COST_MAP", "True")
 
 __all__ = [
@@ -67,9 +67,6 @@ MAX_JUSTIFICATION_CHARS = 240
 MAX_EDITS = 8
 """Most structured edits accepted from one free-form edit request."""
 
-CATEGORIES: tuple[str, ...] = ("reach", "push", "pick_and_lift", "pick_and_place", "stack")
-"""Task categories the templates support, the only ones a model may name."""
-
 _RESERVED_OPTIONS = frozenset(
     {
         "model",
@@ -87,7 +84,7 @@ _RESERVED_OPTIONS = frozenset(
 """Options hammr sets itself (or forbids): a model must answer once, in JSON, with no tools."""
 
 _WORD = re.compile(r"^[a-z][a-z' -]{0,39}$")
-"""An object or destination word: lower-case letters and spaces; no digits, so no coordinates."""
+"""An object or destination phrase: lower-case letters, spaces, hyphens; no digits or signs."""
 
 _Error = TypeVar("_Error", PlanningError, EditError)
 
@@ -125,8 +122,8 @@ class _Reply(BaseModel):
 def _check_word(value: str | None) -> str | None:
     if value is not None and not _WORD.match(value):
         raise ValueError(
-            "must be a short lower-case noun such as 'block' or 'bin' (letters and spaces only, "
-            "no numbers or coordinates)"
+            "must be a short lower-case phrase such as 'red cube' or 'bin' (letters and spaces "
+            "only, no numbers or coordinates)"
         )
     return value
 
