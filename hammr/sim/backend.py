@@ -413,6 +413,14 @@ class MujocoBackend:
         return self._require_episode("controller").controller
 
     @property
+    def camera_rig(self) -> CameraRig:
+        """The current episode's camera renderer (raises BackendError when rendering is off)."""
+        rig = self._require_episode("camera_rig").rig
+        if rig is None:
+            raise BackendError("This backend renders nothing: create MujocoBackend(render=True).")
+        return rig
+
+    @property
     def model(self) -> mujoco.MjModel:
         """The current episode's MuJoCo model."""
         return self._require_episode("model").model
