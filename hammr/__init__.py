@@ -63,6 +63,9 @@ _EXPORTS: dict[str, str] = {
     "GroundingDinoDetector": "hammr.perception",
     # the default robot
     "MujocoBackend": "hammr.sim",
+    # the simulated tasks
+    "get_task": "hammr.sim.tasks",
+    "task_names": "hammr.sim.tasks",
 }
 
 __all__ = ["__version__", *_EXPORTS]

@@ -8,7 +8,7 @@ cap is gravity-compensated, so the spring rests at 0.
 
 Variations: 18, the base colour: the 20 RLBench colours minus red and lime.
 
-Success: the cap moved more than 0.003 from its start.
+Success: the cap moved more than 0.003 from its start (along the base's up axis).
 """
 
 from __future__ import annotations
@@ -109,6 +109,7 @@ class PushButton(Task):
                 "layout_yaw": frame.yaw,
                 "joint": "button_joint",
                 "start": 0.0,
+                "cap_rest_offset": cap_z,
                 "threshold": self.THRESHOLD,
                 "cap_top_height": height,
             },
@@ -116,6 +117,10 @@ class PushButton(Task):
         )
 
     def success(self, world: World, layout: Layout) -> bool:
-        start = float(layout.info["start"])  # type: ignore[arg-type]
-        moved = abs(world.joint_position("button_joint") - start)
-        return moved > self.THRESHOLD
+        # The cap's travel is measured from the poses of the two bodies (it equals the
+        # joint's displacement), along the base's up axis.
+        base = layout.objects["button"].body
+        cap = layout.objects["cap"].body
+        local = world.body_rotation(base).T @ (world.body_position(cap) - world.body_position(base))
+        rest = float(layout.info["cap_rest_offset"])  # type: ignore[arg-type]
+        return abs(float(local[2]) - rest) > self.THRESHOLD

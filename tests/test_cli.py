@@ -1,0 +1,51 @@
+"""The ``hammr`` command: ``hammr demo`` records a scripted PickAndLift episode."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cv2
+import pytest
+
+from hammr.cli import main
+
+
+def test_demo_writes_video_and_image(tmp_path: Path, capsys) -> None:
+    out = tmp_path / "demo"
+    code = main(["demo", "--out", str(out), "--seed", "0", "--width", "160", "--height", "120"])
+    printed = capsys.readouterr().out
+    video, image = out / "demo.mp4", out / "front.png"
+    assert code == 0
+    assert str(video) in printed and str(image) in printed and "success: yes" in printed
+    png = cv2.imread(str(image))
+    assert png is not None and png.shape == (120, 160, 3)
+    capture = cv2.VideoCapture(str(video))
+    try:
+        frames = 0
+        ok, frame = capture.read()
+        while ok:
+            assert frame.shape == (120, 160, 3)
+            frames += 1
+            ok, frame = capture.read()
+    finally:
+        capture.release()
+    assert frames > 25  # several simulated seconds at 25 frames per second
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [[], ["fly"], ["demo", "--seed", "-1"], ["demo", "--width", "0"], ["demo", "--seed", "x"]],
+)
+def test_bad_command_lines_exit_with_usage_error(argv: list[str], capsys) -> None:
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2
+    assert "usage: hammr" in capsys.readouterr().err
+
+
+def test_demo_reports_a_bad_variation(tmp_path: Path, capsys) -> None:
+    code = main(
+        ["demo", "--out", str(tmp_path), "--variation", "20", "--width", "64", "--height", "48"]
+    )
+    assert code == 2
+    assert "variation" in capsys.readouterr().err
