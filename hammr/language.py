@@ -750,7 +750,7 @@ def parse_edits(text: object, parameter_names: Iterable[str]) -> list[ParameterE
         )
         ops.extend(op)
     if pending:
-        raise EditError(
+        raise EditNotUnderstood(
             f"The request {request!r} names {', '.join(pending)} but gives no value; say e.g. "
             f"'set {pending[0].replace('_', ' ')} to 12 cm'."
         )

@@ -296,7 +296,6 @@ def test_parameter_edit_converts_units() -> None:
         ("reset grasp offset", "Resetting one parameter"),
         ("raise and lower the lift by 2 cm", "both increase and decrease"),
         ("set approach height to 12 cm 13 cm", "one value"),
-        ("set approach height", "gives no value"),
         ("", "empty"),
     ],
 )
@@ -307,7 +306,14 @@ def test_edit_rejections(text: str, why: str) -> None:
 
 
 @pytest.mark.parametrize(
-    "text", ["go a bit lower when grabbing", "make it better", "increase the height by 2 cm"]
+    "text",
+    [
+        "go a bit lower when grabbing",
+        "make it better",
+        "increase the height by 2 cm",
+        "grip it a little deeper",
+        "set approach height",
+    ],
 )
 def test_edit_not_understood(text: str) -> None:
     with pytest.raises(EditNotUnderstood):
