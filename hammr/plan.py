@@ -231,8 +231,10 @@ class Step(BaseModel):
         parameters: names of the plan parameters it uses.
         justification: why this step, naming its parameters and their physical reason.
         gripper_after: the gripper state expected after the step, ``None`` while unknown.
-        stack_level: blocks already on the destination when this step runs (stack
-            TRANSPORT_TO / PLACE only; 0 elsewhere).
+        stack_level: in a stack plan, how many blocks were stacked before this step's
+            grasp-place cycle began (0 for the first cycle): the cycle handles the
+            ``stack_level + 1``-th block of the target colour, and its TRANSPORT_TO / PLACE
+            heights add ``stack_level * stack_spacing``. 0 in every other plan.
     """
 
     model_config = _MODEL

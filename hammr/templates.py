@@ -146,12 +146,12 @@ def _raw(
     )
 
 
-def _grasp(obj: str) -> list[Step]:
+def _grasp(obj: str, level: int = 0) -> list[Step]:
     return [
-        _raw(P.APPROACH_ABOVE, obj, ("approach_height",)),
-        _raw(P.DESCEND_TO_GRASP, obj, ("grasp_offset",)),
-        _raw(P.CLOSE_GRIPPER),
-        _raw(P.LIFT, None, ("lift_height",)),
+        _raw(P.APPROACH_ABOVE, obj, ("approach_height",), level),
+        _raw(P.DESCEND_TO_GRASP, obj, ("grasp_offset",), level),
+        _raw(P.CLOSE_GRIPPER, None, (), level),
+        _raw(P.LIFT, None, ("lift_height",), level),
     ]
 
 
@@ -184,11 +184,11 @@ def build_steps(spec: TaskSpec, parameters: Mapping[str, Parameter]) -> tuple[St
         for level in range(spec.count):
             spacing = ("stack_spacing",) if level else ()
             raw += [
-                *_grasp(obj),
+                *_grasp(obj, level),
                 _raw(P.TRANSPORT_TO, dest, ("approach_height", *spacing), level),
                 _raw(P.PLACE, dest, ("drop_height", *spacing), level),
-                _raw(P.OPEN_GRIPPER),
-                _raw(P.RETRACT, None, ("approach_height",)),
+                _raw(P.OPEN_GRIPPER, None, (), level),
+                _raw(P.RETRACT, None, ("approach_height",), level),
             ]
     return justify_steps(spec, raw, parameters)
 
@@ -201,11 +201,8 @@ def justify_steps(
     out: list[Step] = []
     gripper: str | None = None
     holding = False
-    cycle = 0
     for i, step in enumerate(steps, start=1):
-        if step.primitive is P.APPROACH_ABOVE:
-            cycle += 1
-        text = _reason(spec, step, parameters, holding, cycle)
+        text = _reason(spec, step, parameters, holding, step.stack_level + 1)
         if step.primitive is P.OPEN_GRIPPER:
             gripper, holding = "open", False
         elif step.primitive is P.CLOSE_GRIPPER:
@@ -235,7 +232,7 @@ def _reason(
     cycle: int,
 ) -> str:
     cat, obj, dest = spec.category, spec.objects[0], spec.destination
-    which = f" (block {cycle} of {spec.count})" if cat is Category.STACK and cycle else ""
+    which = f" (block {cycle} of {spec.count})" if cat is Category.STACK else ""
     prim = step.primitive
     if prim is P.APPROACH_ABOVE:
         if cat is Category.REACH:
@@ -405,6 +402,12 @@ def check_sequence(spec: TaskSpec, steps: Sequence[Step]) -> None:
 
 def _precondition(spec: TaskSpec, s: _State, step: Step) -> str | None:
     prim = step.primitive
+    if (
+        spec.category is Category.STACK
+        and prim in {P.APPROACH_ABOVE, P.PLACE}
+        and step.stack_level != s.delivered
+    ):
+        return f"expects {step.stack_level} block(s) stacked, but {s.delivered} would be"
     moves_sideways = prim in {P.APPROACH_ABOVE, P.TRANSPORT_TO, P.MOVE_TO}
     if moves_sideways and _low(s):
         return (
@@ -427,8 +430,6 @@ def _precondition(spec: TaskSpec, s: _State, step: Step) -> str | None:
             return "needs a grasped object"
         if s.pose != ("above", step.target):
             return f"needs the TRANSPORT_TO({step.target}) right before it"
-        if spec.category is Category.STACK and step.stack_level != s.delivered:
-            return f"expects {step.stack_level} block(s) stacked, but {s.delivered} would be"
     if prim is P.PRESS and s.pose != ("above", step.target):
         return f"needs the APPROACH_ABOVE({step.target}) right before it"
     if (

@@ -117,6 +117,8 @@ def test_step_sequences(category: Category, primitives: list[Primitive]) -> None
 def test_stack_repeats_the_cycle_with_growing_levels() -> None:
     spec, steps = _steps(Category.STACK)
     assert len(steps) == 1 + 8 * 3
+    # every step of cycle k carries k - 1: the executor picks the k-th block by it
+    assert [s.stack_level for s in steps] == [0] * 9 + [1] * 8 + [2] * 8
     assert sum(s.primitive is P.CLOSE_GRIPPER for s in steps) == 3
     places = [s for s in steps if s.primitive is P.PLACE]
     assert [s.stack_level for s in places] == [0, 1, 2]
@@ -132,7 +134,7 @@ def test_stack_repeats_the_cycle_with_growing_levels() -> None:
 
 @pytest.mark.parametrize("category", list(Category))
 def test_every_justification_names_its_parameters_and_values(category: Category) -> None:
-    spec, steps = _steps(category)
+    _, steps = _steps(category)
     params = default_parameters(category)
     for step in steps:
         assert len(step.justification) > 30
