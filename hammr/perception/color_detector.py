@@ -131,9 +131,53 @@ def describe_regions(
         x0, y0, x1, y1 = box
         crop = labels[y0:y1, x0:x1] == lab_id
         region = _describe(obs, crop, box, tz)
-        if region is not None:
+        if region is not None and _fits_some_kind(region):
             regions.append(region)
+            continue
+        # fits nothing: perhaps objects touching in 3D (a block against the robot); part them
+        # where the colour changes
+        sub_labels, sub_kept = label_regions(
+            crop & ~_color_edges(obs.rgb[y0:y1, x0:x1]), min_pixels=min_pixels
+        )
+        for sub_id, (sx0, sy0, sx1, sy1) in sub_kept:
+            sub_box = (x0 + sx0, y0 + sy0, x0 + sx1, y0 + sy1)
+            sub_crop = sub_labels[sy0:sy1, sx0:sx1] == sub_id
+            sub = _describe(obs, sub_crop, sub_box, tz)
+            if sub is not None and _fits_some_kind(sub):
+                regions.append(sub)
     return regions
+
+
+def _fits_some_kind(region: Region, min_score: float = 0.3) -> bool:
+    return any(kind_score(region, k) >= min_score for k in KINDS)
+
+
+def _color_edges(rgb: NDArray[np.uint8]) -> NDArray[np.bool_]:
+    """Pixels where the hue turns sharply or colour meets grey (shading-insensitive).
+
+    Shading moves lightness, not the direction of (a*, b*); so neighbours part when both are
+    coloured (chroma > 15) and their hues differ by more than 35 degrees, or when one is
+    coloured and the other nearly grey (chroma < 8).
+    """
+    lab = cv2.cvtColor(rgb, cv2.COLOR_RGB2LAB).astype(np.float32)
+    a = lab[..., 1] - 128.0
+    b = lab[..., 2] - 128.0
+    c = np.sqrt(a * a + b * b)
+    edges = np.zeros(rgb.shape[:2], dtype=bool)
+    cos_lim = np.float32(np.cos(np.radians(35.0)))
+    for sl0, sl1 in (
+        ((slice(None), slice(1, None)), (slice(None), slice(None, -1))),
+        ((slice(1, None), slice(None)), (slice(None, -1), slice(None))),
+    ):
+        c0, c1 = c[sl0], c[sl1]
+        dot = a[sl0] * a[sl1] + b[sl0] * b[sl1]
+        both = (c0 > 15.0) & (c1 > 15.0)
+        turn = both & (dot < cos_lim * c0 * c1)
+        grey = ((c0 > 20.0) & (c1 < 8.0)) | ((c1 > 20.0) & (c0 < 8.0))
+        e = turn | grey
+        edges[sl0] |= e
+        edges[sl1] |= e
+    return edges
 
 
 def _describe(
