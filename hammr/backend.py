@@ -178,6 +178,15 @@ class RobotBackend(Protocol):
         """Reset the world to a new episode of task ``name`` and return what it is."""
         ...
 
+    @property
+    def tip_offset(self) -> float:
+        """How far the lowest point of the closed fingers lies below the tool centre point, m.
+
+        Used to press things with the fingertips; the tool centre point itself is where a
+        grasp closes (between the finger pads).
+        """
+        ...
+
     def cameras(self) -> tuple[str, ...]:
         """Names of the cameras :meth:`get_camera_observation` accepts."""
         ...

@@ -198,6 +198,11 @@ class MujocoBackend:
         return DEFAULT_WORKSPACE
 
     @property
+    def tip_offset(self) -> float:
+        """How far the fingertips reach below the tool centre point, m."""
+        return robot.TIP_OFFSET
+
+    @property
     def base_position(self) -> NDArray[np.float64]:
         """World position of the robot base, m (base axes are the world's)."""
         return np.array(scene.ROBOT_BASE_POS)

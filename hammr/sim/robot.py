@@ -37,6 +37,7 @@ __all__ = [
     "RIGHT_PAD_GEOM",
     "ROBOT_BODIES",
     "TCP_OFFSET",
+    "TIP_OFFSET",
     "TCP_SITE",
     "VELOCITY_LIMITS",
     "RobotMjcf",
@@ -65,6 +66,9 @@ GRIPPER_CLOSED = 0.0
 TCP_SITE = "panda_tcp"
 TCP_OFFSET = 0.1034
 """Distance of the tool centre point from the hand origin along hand +z, metres."""
+TIP_OFFSET = 0.0584 + 0.045 + 0.009 - TCP_OFFSET
+"""How far the fingertips (finger origin 0.0584 + tip geom centre 0.045 + its half height
+0.009 along hand +z) reach below the tool centre point, metres."""
 HAND_BODY = "panda_hand"
 LEFT_FINGER_BODY = "panda_left_finger"
 RIGHT_FINGER_BODY = "panda_right_finger"

@@ -1,0 +1,354 @@
+"""MotionAgent: execute an approved plan's steps on a robot, halting on the first failure.
+
+It accepts only an :class:`~hammr.approval.ApprovedPlan`, re-checks its digest before the first
+motion, and turns each symbolic step into tool positions relative to the perceived objects
+(robot base frame, metres, z up; the geometry of each primitive is documented in
+:mod:`hammr.plan`). Every action and its measured result is written to the audit log.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from hammr.agents.perception import SceneEstimate
+from hammr.approval import ApprovedPlan, require_approval
+from hammr.audit import AuditLog
+from hammr.backend import RobotBackend
+from hammr.errors import HammrError, InvalidInputError
+from hammr.perception.ground import Object3D
+from hammr.plan import Category, Plan, Primitive, Step
+
+__all__ = ["ExecutionResult", "MotionAgent", "StepOutcome"]
+
+_SQUARE = 0.005
+"""Footprints whose sides differ by less than this (m) are grasped across either side."""
+
+
+@dataclass(frozen=True, eq=False)
+class StepOutcome:
+    """What one step did.
+
+    Attributes:
+        index: the step's index in the plan.
+        primitive: the step's primitive.
+        target: the step's symbolic target, or ``None``.
+        success: whether the step achieved what it should.
+        detail: a sentence on what happened (the reason when it failed).
+        commanded: ``(3,)`` last commanded tool position (base frame, m), or ``None``.
+        reached: ``(3,)`` measured tool position afterwards (base frame, m), or ``None``.
+        sim_time: robot seconds the step took.
+    """
+
+    index: int
+    primitive: Primitive
+    target: str | None
+    success: bool
+    detail: str
+    commanded: NDArray[np.float64] | None = None
+    reached: NDArray[np.float64] | None = None
+    sim_time: float = 0.0
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain data for logs."""
+        return {
+            "index": self.index,
+            "primitive": self.primitive.value,
+            "target": self.target,
+            "success": self.success,
+            "detail": self.detail,
+            "commanded": None if self.commanded is None else _round(self.commanded),
+            "reached": None if self.reached is None else _round(self.reached),
+            "sim_time": round(self.sim_time, 4),
+        }
+
+
+@dataclass(frozen=True, eq=False)
+class ExecutionResult:
+    """Outcome of executing a plan.
+
+    Attributes:
+        digest: digest of the plan that was executed.
+        outcomes: one entry per step carried out, in order (the failed one last).
+        success: every step succeeded.
+        task_completed: the backend reported the task complete after some action (as in
+            RLBench, an episode is solved the moment its success condition first holds: a
+            button springs back once released).
+        completed_at: index of the first step after which the task was complete, or ``None``.
+        failed_step: index of the step that failed, or ``None``.
+        error: why it failed, or ``None``.
+        sim_time: robot seconds spent moving; ``wall_time``: wall seconds.
+    """
+
+    digest: str
+    outcomes: tuple[StepOutcome, ...]
+    success: bool
+    task_completed: bool
+    completed_at: int | None = None
+    failed_step: int | None = None
+    error: str | None = None
+    sim_time: float = 0.0
+    wall_time: float = 0.0
+
+
+@dataclass
+class _Run:
+    """Mutable state of one execution."""
+
+    plan: Plan
+    scene: SceneEstimate
+    target: Object3D | None = None  # the object the last approach / grasp was about
+    held: Object3D | None = None  # the object held since the last successful grasp
+    sim_time: float = 0.0
+    task_completed: bool = False  # reported by the backend after the latest action
+    completed_at: int | None = None
+    yaw: float | None = None  # tool yaw chosen for the current object
+
+
+class MotionAgent:
+    """Carries out approved plans through a :class:`RobotBackend`.
+
+    Args:
+        backend: the robot.
+        audit: where every action is recorded, or ``None``.
+        speed: tool speed of free moves (m/s); ``None`` uses the backend's default.
+        slow_speed: tool speed of descents, presses and placements (m/s).
+        tip_offset: how far the closed fingertips reach below the tool centre point (m), used
+            when pressing; ``None`` reads the backend's ``tip_offset``.
+    """
+
+    def __init__(
+        self,
+        backend: RobotBackend,
+        *,
+        audit: AuditLog | None = None,
+        speed: float | None = None,
+        slow_speed: float = 0.15,
+        tip_offset: float | None = None,
+    ) -> None:
+        if not (isinstance(slow_speed, (int, float)) and 0.0 < slow_speed <= 1.0):
+            raise InvalidInputError("slow_speed must be a speed in (0, 1] m/s.")
+        self._backend = backend
+        self._audit = audit
+        self._speed = speed
+        self._slow = float(slow_speed)
+        self._tip = float(tip_offset if tip_offset is not None else backend.tip_offset)
+
+    def execute(self, approved: ApprovedPlan, scene: SceneEstimate) -> ExecutionResult:
+        """Execute ``approved`` with object positions from ``scene``.
+
+        Raises:
+            ApprovalError: ``approved`` is not a valid ApprovedPlan (nothing moves).
+        """
+        plan = require_approval(approved)
+        started = time.perf_counter()
+        run = _Run(plan=plan, scene=scene)
+        self._log("execution_started", digest=plan.digest, steps=len(plan.steps))
+        outcomes: list[StepOutcome] = []
+        for step in plan.steps:
+            try:
+                outcome = self._step(run, step)
+            except HammrError as exc:
+                outcome = StepOutcome(step.index, step.primitive, step.target, False, str(exc))
+            run.sim_time += outcome.sim_time
+            if run.task_completed and run.completed_at is None:
+                run.completed_at = step.index
+            outcomes.append(outcome)
+            self._log("action", digest=plan.digest, **outcome.to_dict())
+            if not outcome.success:
+                break
+        failed = outcomes[-1] if outcomes and not outcomes[-1].success else None
+        result = ExecutionResult(
+            digest=plan.digest,
+            outcomes=tuple(outcomes),
+            success=failed is None,
+            task_completed=run.completed_at is not None,
+            completed_at=run.completed_at,
+            failed_step=None if failed is None else failed.index,
+            error=None if failed is None else failed.detail,
+            sim_time=run.sim_time,
+            wall_time=time.perf_counter() - started,
+        )
+        self._log(
+            "execution_finished" if failed is None else "execution_halted",
+            digest=plan.digest,
+            success=result.success,
+            task_completed=result.task_completed,
+            failed_step=result.failed_step,
+            error=result.error,
+            sim_time=round(result.sim_time, 4),
+        )
+        return result
+
+    # ------------------------------------------------------------------ steps
+    def _step(self, run: _Run, step: Step) -> StepOutcome:
+        p = step.primitive
+        if p is Primitive.OPEN_GRIPPER or p is Primitive.CLOSE_GRIPPER:
+            return self._gripper(run, step)
+        position, speed = self._goal(run, step)
+        if p is Primitive.TRANSPORT_TO:
+            return self._transport(run, step, position)
+        return self._move(run, step, [position], speed)
+
+    def _gripper(self, run: _Run, step: Step) -> StepOutcome:
+        action = "open" if step.primitive is Primitive.OPEN_GRIPPER else "close"
+        result = self._backend.control_gripper(action)
+        run.task_completed = result.task_completed
+        grasping = action == "close" and run.target is not None and self._after_descent(run, step)
+        if grasping and not result.holding:
+            detail = (
+                f"Closed on {_name(run.target)} but nothing is held (finger gap "
+                f"{result.opening * 100:.1f} cm): the grasp missed."
+            )
+            return StepOutcome(
+                step.index, step.primitive, None, False, detail, None, None, result.sim_time
+            )
+        if grasping:
+            run.held = run.target
+        if action == "open":
+            run.held = None
+        detail = f"Gripper {action}: finger gap {result.opening * 100:.1f} cm" + (
+            ", object held." if result.holding else "."
+        )
+        return StepOutcome(
+            step.index, step.primitive, None, True, detail, None, None, result.sim_time
+        )
+
+    def _after_descent(self, run: _Run, step: Step) -> bool:
+        previous = [s for s in run.plan.steps if s.index < step.index]
+        return bool(previous) and previous[-1].primitive is Primitive.DESCEND_TO_GRASP
+
+    def _goal(self, run: _Run, step: Step) -> tuple[NDArray[np.float64], float | None]:
+        """Commanded tool position (base frame, m) and speed for a motion step."""
+        plan, p = run.plan, step.primitive
+        here = np.asarray(self._backend.get_state().tool_position, dtype=float)
+        values = {name: param.value for name, param in plan.parameters.items()}
+        if p is Primitive.LIFT:
+            return here + [0.0, 0.0, values["lift_height"]], None
+        if p is Primitive.RETRACT:
+            return here + [0.0, 0.0, values["approach_height"]], None
+        obj = self._object(run, step)
+        if p is Primitive.APPROACH_ABOVE:
+            run.target = obj
+            run.yaw = self._grasp_yaw(obj)
+            return _xy(obj, obj.position[2] + values["approach_height"]), None
+        if p is Primitive.DESCEND_TO_GRASP:
+            run.target = obj
+            return _xy(obj, obj.top_z - values["grasp_offset"]), self._slow
+        if p is Primitive.MOVE_TO:
+            return np.array(obj.position, dtype=float), self._slow
+        if p is Primitive.PRESS:
+            return _xy(obj, obj.top_z + self._tip - values["push_depth"]), self._slow
+        level = step.stack_level * values.get("stack_spacing", 0.0)
+        if p is Primitive.TRANSPORT_TO:
+            if plan.category is Category.PICK_AND_LIFT:
+                return np.array(obj.position, dtype=float), None
+            return _xy(obj, obj.top_z + values["approach_height"] + level), None
+        if p is Primitive.PLACE:
+            held = run.held
+            if held is None:
+                raise InvalidInputError(f"Step {step.index} places an object, but none is held.")
+            underside = obj.top_z + values["drop_height"] + level
+            height = float(held.size[2])
+            return _xy(obj, underside + height - values["grasp_offset"]), self._slow
+        raise InvalidInputError(f"Step {step.index}: primitive {p.value} is not executable.")
+
+    def _transport(self, run: _Run, step: Step, goal: NDArray[np.float64]) -> StepOutcome:
+        """Rise to the goal's height first, then travel level to it."""
+        here = np.asarray(self._backend.get_state().tool_position, dtype=float)
+        waypoints = []
+        if goal[2] > here[2] + 1e-3:
+            waypoints.append(np.array([here[0], here[1], goal[2]]))
+        waypoints.append(goal)
+        return self._move(run, step, waypoints, None)
+
+    def _move(
+        self, run: _Run, step: Step, waypoints: list[NDArray[np.float64]], speed: float | None
+    ) -> StepOutcome:
+        sim_time = 0.0
+        result = None
+        for point in waypoints:
+            result = self._backend.move_to_position(
+                point, yaw=run.yaw, speed=speed if speed is not None else self._speed
+            )
+            sim_time += result.sim_time
+            run.task_completed = result.task_completed
+            if not result.success:
+                detail = f"Move to {_fmt(point)} failed: {result.reason}"
+                return StepOutcome(
+                    step.index,
+                    step.primitive,
+                    step.target,
+                    False,
+                    detail,
+                    point,
+                    np.asarray(result.position, dtype=float),
+                    sim_time,
+                )
+        assert result is not None
+        detail = f"Tool at {_fmt(result.position)} ({result.error * 1000:.1f} mm from the goal)."
+        return StepOutcome(
+            step.index,
+            step.primitive,
+            step.target,
+            True,
+            detail,
+            waypoints[-1],
+            np.asarray(result.position, dtype=float),
+            sim_time,
+        )
+
+    # ------------------------------------------------------------------ objects
+    def _object(self, run: _Run, step: Step) -> Object3D:
+        if step.target is None:
+            raise InvalidInputError(f"Step {step.index} ({step.primitive.value}) has no target.")
+        instances = run.scene.instances(step.target)
+        if run.plan.category is Category.STACK and step.target in run.plan.objects:
+            if step.stack_level >= len(instances):
+                raise InvalidInputError(
+                    f"Step {step.index} needs block {step.stack_level + 1}, but only "
+                    f"{len(instances)} {step.target!r} were located."
+                )
+            return instances[step.stack_level]
+        return instances[0]
+
+    def _grasp_yaw(self, obj: Object3D) -> float | None:
+        """Tool yaw (rad) that closes the fingers across the object's narrower side."""
+        if obj.yaw is None:
+            return None
+        sx, sy = float(obj.size[0]), float(obj.size[1])
+        if abs(sx - sy) > _SQUARE:
+            return obj.yaw if sx < sy else obj.yaw + math.pi / 2
+        current = float(self._backend.get_state().tool_yaw)
+        candidates = (obj.yaw, obj.yaw + math.pi / 2)
+        return min(candidates, key=lambda yaw: abs(_wrap_half_pi(yaw - current)))
+
+    def _log(self, event: str, **data: Any) -> None:
+        if self._audit is not None:
+            self._audit.record(event, **data)
+
+
+def _name(obj: Object3D | None) -> str:
+    return "the object" if obj is None else repr(obj.phrase)
+
+
+def _xy(obj: Object3D, z: float) -> NDArray[np.float64]:
+    return np.array([obj.position[0], obj.position[1], z], dtype=float)
+
+
+def _wrap_half_pi(angle: float) -> float:
+    """Angle wrapped to [-pi/2, pi/2): yaws of a two-finger gripper repeat every pi."""
+    return (angle + math.pi / 2) % math.pi - math.pi / 2
+
+
+def _round(v: NDArray[np.float64]) -> list[float]:
+    return [round(float(x), 4) for x in v]
+
+
+def _fmt(v: NDArray[np.float64]) -> str:
+    return "(" + ", ".join(f"{float(x):.3f}" for x in v) + ") m"
