@@ -229,9 +229,9 @@ class MotionAgent:
         here = np.asarray(self._backend.get_state().tool_position, dtype=float)
         values = {name: param.value for name, param in plan.parameters.items()}
         if p is Primitive.LIFT:
-            return here + [0.0, 0.0, values["lift_height"]], None
+            return here + np.array([0.0, 0.0, values["lift_height"]]), None
         if p is Primitive.RETRACT:
-            return here + [0.0, 0.0, values["approach_height"]], None
+            return here + np.array([0.0, 0.0, values["approach_height"]]), None
         obj = self._object(run, step)
         if p is Primitive.APPROACH_ABOVE:
             run.target = obj
