@@ -135,11 +135,31 @@ def _grasp_yaw(truth: GroundTruth, role: str, candidates: Sequence[float], curre
     return best
 
 
+def _within_reach(
+    run: _Run, goal: NDArray[np.float64], radial: float, vertical: float
+) -> NDArray[np.float64]:
+    """``goal``, or the point nearest it inside the backend's workspace that lies at most
+    ``radial`` farther out from the base axis and ``vertical`` higher or lower (m)."""
+    workspace = run.backend.workspace
+    if workspace.contains(goal):
+        return goal
+    radius = math.hypot(goal[0], goal[1])
+    out = np.array([goal[0], goal[1], 0.0]) / max(radius, 1e-9)
+    for shift in np.linspace(0.0, radial, 8):
+        for dz in sorted(np.linspace(-vertical, vertical, 9), key=abs):
+            candidate = goal + shift * out + np.array([0.0, 0.0, dz])
+            if workspace.contains(candidate):
+                return candidate
+    return goal
+
+
 def _cube_yaws(yaw: float) -> list[float]:
     return [_wrap(yaw), _wrap(yaw + math.pi / 2.0)]
 
 
-def _pick(run: _Run, role: str, yaws: Sequence[float], grasp_height: float) -> bool:
+def _pick(
+    run: _Run, role: str, yaws: Sequence[float], grasp_height: float, side_ok: bool = True
+) -> bool:
     """Open, approach ``role`` at the roomiest of ``yaws``, close, and lift it clear.
 
     ``grasp_height`` is the tool height above the object's centre at the grasp, m. Objects
@@ -149,11 +169,12 @@ def _pick(run: _Run, role: str, yaws: Sequence[float], grasp_height: float) -> b
     """
     truth = run.truth()
     obj = truth.objects[role]
-    if math.hypot(*obj.position[:2]) < NEAR_RADIUS:
+    if side_ok and math.hypot(*obj.position[:2]) < NEAR_RADIUS:
         return _pick_from_side(run, role, yaws, grasp_height)
     yaw = _grasp_yaw(truth, role, yaws, run.tool_yaw())
     run.grip("open")
-    above = obj.position + np.array([0.0, 0.0, APPROACH_HEIGHT])
+    rise = _approach_height(run, obj.position)
+    above = obj.position + np.array([0.0, 0.0, rise])
     run.move(above, yaw=yaw)
     obj = run.truth().objects[role]  # re-measure: nothing should have moved, but be sure
     grasp = obj.position + np.array([0.0, 0.0, grasp_height])
@@ -163,8 +184,16 @@ def _pick(run: _Run, role: str, yaws: Sequence[float], grasp_height: float) -> b
     if not held:
         run.notes.append(f"the gripper closed on nothing at {role}")
         return False
-    run.move(run.tool() + np.array([0.0, 0.0, APPROACH_HEIGHT]), speed=SLOW_SPEED)
+    run.move(run.tool() + np.array([0.0, 0.0, rise]), speed=SLOW_SPEED)
     return True
+
+
+def _approach_height(run: _Run, position: NDArray[np.float64]) -> float:
+    """The first of the approach heights above ``position`` that the workspace accepts, m."""
+    for rise in (APPROACH_HEIGHT, 0.09, 0.07, 0.05, 0.2, 0.3):
+        if run.backend.workspace.contains(position + np.array([0.0, 0.0, rise])):
+            return rise
+    return APPROACH_HEIGHT
 
 
 def _pick_from_side(run: _Run, role: str, yaws: Sequence[float], grasp_height: float) -> bool:
@@ -209,7 +238,8 @@ def _reach_target(run: _Run) -> None:
     target = run.truth().objects["target"].position
     goal = np.array(target, float)
     goal[2] = max(goal[2], TIP_BELOW_TCP + 0.02)  # fingertips stay off the table
-    run.move(goal)
+    # Success allows 0.05 m radially and 0.04 m vertically; stay well inside that.
+    run.move(_within_reach(run, goal, 0.04, 0.03))
 
 
 def _push_button(run: _Run) -> None:
@@ -231,14 +261,9 @@ def _pick_and_lift(run: _Run) -> None:
     zone = truth.objects["zone"].position
     offset = truth.objects["target"].position - run.tool()
     height = 0.5 * (float(info["zone_low"]) + float(info["zone_high"]))  # type: ignore[arg-type]
-    radius = math.hypot(zone[0], zone[1])
-    if radius < NEAR_RADIUS:
-        # Near the base the arm points down only high up: aim at the zone's upper part and
-        # its outer side, still inside it.
-        height = float(info["zone_high"]) - 0.004  # type: ignore[arg-type]
-        shift = min(0.6 * float(info["zone_radius"]), NEAR_RADIUS - radius)  # type: ignore[arg-type]
-        zone = zone + shift * np.array([zone[0], zone[1], 0.0]) / max(radius, 1e-9)
     goal = np.array([zone[0], zone[1], height]) - offset
+    # Near the base, aim at the zone's outer side if its centre is out of reach.
+    goal = _within_reach(run, goal, 0.8 * float(info["zone_radius"]), 0.02)  # type: ignore[arg-type]
     run.move(goal, speed=SLOW_SPEED)
     run.wait(0.3)
 
@@ -246,7 +271,7 @@ def _pick_and_lift(run: _Run) -> None:
 def _put_rubbish_in_bin(run: _Run) -> None:
     rubbish = run.truth().objects["rubbish"]
     yaws = [_wrap(rubbish.yaw + math.pi / 2.0)]  # close across the paper's narrow core
-    if not _pick(run, "rubbish", yaws, 0.0):
+    if not _pick(run, "rubbish", yaws, 0.0, side_ok=False):  # its lobes block a side entry
         return
     bin_pos = run.truth().objects["bin"].position
     tool = run.tool()
