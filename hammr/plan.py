@@ -39,7 +39,7 @@ from pydantic import (
     BaseModel,
     ConfigDict,
     Field,
-    WrapSerializer,
+    PlainSerializer,
     field_validator,
     model_validator,
 )
@@ -167,8 +167,8 @@ def _freeze(value: Mapping[str, Any]) -> FrozenMapping:
     return FrozenMapping(value)
 
 
-def _thaw(value: Mapping[str, Any], handler: Any) -> Any:
-    return handler(dict(value))
+def _thaw(value: Mapping[str, Any]) -> dict[str, Any]:
+    return dict(value)
 
 
 _MODEL = ConfigDict(frozen=True, extra="forbid")
@@ -288,7 +288,9 @@ class Plan(BaseModel):
     risk: RiskLevel
     risk_reason: str = Field(min_length=1)
     parameters: Annotated[
-        Mapping[str, Parameter], AfterValidator(_freeze), WrapSerializer(_thaw)
+        Mapping[str, Parameter],
+        AfterValidator(_freeze),
+        PlainSerializer(_thaw, return_type=dict[str, Parameter]),
     ] = Field(default_factory=lambda: FrozenMapping({}))
     history: tuple[Revision, ...] = ()
     version: int = Field(default=1, ge=1)
