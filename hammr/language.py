@@ -12,6 +12,7 @@ language model) and puts its phrases in canonical form.
 
 from __future__ import annotations
 
+import functools
 import math
 import re
 from collections.abc import Iterable, Sequence
@@ -699,24 +700,23 @@ def _clauses(text: str) -> list[str]:
     return [p.strip(" .") for p in parts if p.strip(" .")]
 
 
+@functools.lru_cache(maxsize=64)
+def _alias_pattern(names: tuple[str, ...]) -> tuple[re.Pattern[str], dict[str, str]]:
+    """One regex matching any parameter phrase (longest first), and phrase -> name."""
+    phrases = {alias: name for name, group in _PARAMETER_ALIASES.items() for alias in group}
+    for name in names:
+        phrases.setdefault(name.replace("_", " "), name)
+    ordered = sorted(phrases, key=len, reverse=True)
+    pattern = re.compile(r"\b(" + "|".join(re.escape(p) for p in ordered) + r")\b")
+    return pattern, phrases
+
+
 def _find_parameters(clause: str, names: Sequence[str]) -> tuple[list[str], str]:
     """Canonical parameter names in the clause (in order), and the clause without them."""
-    found: list[tuple[int, str]] = []
-    aliases = sorted(
-        ((alias, name) for name, group in _PARAMETER_ALIASES.items() for alias in group),
-        key=lambda pair: -len(pair[0]),
-    )
-    for name in names:
-        phrase = name.replace("_", " ")
-        if name not in _PARAMETER_ALIASES:
-            aliases.insert(0, (phrase, name))
-    rest = clause
-    for alias, name in aliases:
-        for match in re.finditer(rf"\b{re.escape(alias)}\b", rest):
-            found.append((match.start(), name))
-        rest = re.sub(rf"\b{re.escape(alias)}\b", " _ ", rest)
-    found.sort()
-    return list(dict.fromkeys(name for _, name in found)), " ".join(rest.split())
+    pattern, phrases = _alias_pattern(tuple(names))
+    found = [phrases[m.group(1)] for m in pattern.finditer(clause)]
+    rest = pattern.sub(" _ ", clause)
+    return list(dict.fromkeys(found)), " ".join(rest.split())
 
 
 def _step_number(clause: str) -> int | None:

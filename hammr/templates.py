@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Literal
 
 from hammr.errors import EditError
 from hammr.language import TaskSpec
@@ -199,7 +200,7 @@ def justify_steps(
 ) -> tuple[Step, ...]:
     """Renumber ``steps`` from 1 and write each one's justification and gripper state."""
     out: list[Step] = []
-    gripper: str | None = None
+    gripper: Literal["open", "closed"] | None = None
     holding = False
     for i, step in enumerate(steps, start=1):
         text = _reason(spec, step, parameters, holding, step.stack_level + 1)
@@ -209,15 +210,17 @@ def justify_steps(
             holding = bool(out) and out[-1].primitive is P.DESCEND_TO_GRASP
             gripper = "closed"
         out.append(
-            step.model_copy(
-                update={
-                    "index": i,
-                    "justification": text,
-                    "gripper_after": gripper,
-                }
+            Step(
+                index=i,
+                primitive=step.primitive,
+                target=step.target,
+                parameters=step.parameters,
+                justification=text,
+                gripper_after=gripper,
+                stack_level=step.stack_level,
             )
         )
-    return tuple(Step.model_validate(s.model_dump()) for s in out)
+    return tuple(out)
 
 
 def _len(parameters: Mapping[str, Parameter], name: str) -> str:
