@@ -338,6 +338,13 @@ def parse_command(text: object) -> TaskSpec:
             f"do. {_SUPPORTED}"
         )
 
+    repeated = words & {"twice", "thrice", "again", "repeatedly", "times"}
+    if repeated:
+        raise PlanningError(
+            f"Repeating an action ({', '.join(sorted(repeated))}) is not supported: give one "
+            f"task, once. {_SUPPORTED}"
+        )
+
     has_cube = bool(words & _CUBE)
     has_sphere = bool(words & _SPHERE)
     has_target = bool(words & _TARGET)

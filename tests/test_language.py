@@ -169,6 +169,8 @@ def test_not_understood(command: str) -> None:
         ("pick up 2 red blocks", "Numbers"),
         ("pick up both red blocks", "one object"),
         ("press the red button and hold it up", "pressed, not picked up"),
+        ("push the button twice", "Repeating"),
+        ("reach the red target 3 times", "Repeating"),
     ],
 )
 def test_rejections_say_why(command: str, why: str) -> None:
