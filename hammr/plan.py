@@ -44,6 +44,8 @@ from pydantic import (
     model_validator,
 )
 
+from hammr.errors import InvalidInputError
+
 __all__ = [
     "TASKS",
     "Category",
@@ -346,11 +348,10 @@ class Plan(BaseModel):
 
     def value(self, name: str) -> float:
         """The value of parameter ``name``, metres."""
-        try:
-            return self.parameters[name].value
-        except KeyError:
+        if name not in self.parameters:
             names = ", ".join(self.parameters) or "none"
-            raise KeyError(f"the plan has no parameter {name!r}; it has: {names}") from None
+            raise InvalidInputError(f"The plan has no parameter {name!r}; it has: {names}.")
+        return self.parameters[name].value
 
     def place_height(self, step: Step) -> float:
         """For a PLACE step: the held object's underside above the destination's top, metres.
@@ -358,8 +359,9 @@ class Plan(BaseModel):
         ``drop_height + stack_level * stack_spacing`` (``stack_spacing`` only where the plan
         has it).
         """
-        if step.primitive is not Primitive.PLACE:
-            raise ValueError(f"step {step.index} is {step.primitive.value}, not PLACE")
+        if not isinstance(step, Step) or step.primitive is not Primitive.PLACE:
+            what = step.primitive.value if isinstance(step, Step) else type(step).__name__
+            raise InvalidInputError(f"place_height needs a PLACE step, not {what}.")
         height = self.value("drop_height")
         if step.stack_level:
             height += step.stack_level * self.value("stack_spacing")

@@ -9,6 +9,7 @@ import pickle
 import pytest
 from pydantic import ValidationError
 
+from hammr.errors import InvalidInputError
 from hammr.plan import Category, Parameter, Plan, Primitive, RiskLevel, Step, format_length
 from hammr.planner import Planner
 
@@ -168,9 +169,9 @@ def test_place_height_grows_with_the_stack(stack_plan: Plan) -> None:
     places = [s for s in stack_plan.steps if s.primitive is Primitive.PLACE]
     heights = [stack_plan.place_height(s) for s in places]
     assert heights == pytest.approx([0.01, 0.06, 0.11])
-    with pytest.raises(ValueError, match="not PLACE"):
+    with pytest.raises(InvalidInputError, match="needs a PLACE step"):
         stack_plan.place_height(stack_plan.steps[0])
-    with pytest.raises(KeyError, match="no parameter"):
+    with pytest.raises(InvalidInputError, match="no parameter"):
         stack_plan.value("push_depth")
 
 

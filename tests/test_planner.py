@@ -259,6 +259,9 @@ def test_model_edit_fallback(stack: Plan) -> None:
     assert edited.parameters["grasp_offset"].value == pytest.approx(0.02)
     assert edited.history[-1].interpreted_by == "llm:fake-model"
     assert edited.metadata["llm_calls"][-1]["purpose"] == "interpret_edit"
+    with pytest.raises(EditError, match="between"):  # understood but invalid: not asked
+        Planner(interpreter=fake).edit(stack, "set grasp offset to 9 cm")
+    assert fake.calls == ["edit:grip it a little deeper"]
     out_of_range = FakeInterpreter(
         ops=[ParameterEdit(parameter="grasp_offset", op="set", value=9, unit="cm")]
     )
