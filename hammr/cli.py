@@ -2,6 +2,12 @@
 
 Subcommands:
 
+* ``hammr run "COMMAND"``: plan the command, show the plan and ask for approval at the console
+  (y / n / an edit in words), then sense, perceive and move the robot (the simulated Panda by
+  default). ``--yes`` approves with the explicit always-approve approver (named in the audit
+  log); ``--auto-approve-low`` runs LOW-risk plans without asking and asks about the rest.
+* ``hammr plan "COMMAND" [--edit TEXT ...]``: only plan (and edit), print the plan.
+* ``hammr eval``: many episodes of the five tasks through the whole pipeline.
 * ``hammr demo [--out DIR] [--seed S]``: a scripted PickAndLift episode on the simulated
   robot (the ground-truth oracle, no language or perception), recorded from the front camera
   into ``DIR/demo.mp4`` with a still of the end in ``DIR/front.png``.
@@ -19,8 +25,17 @@ import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
 
 from hammr.errors import HammrError
+
+if TYPE_CHECKING:
+    from hammr.approval import Approver, Decision
+    from hammr.plan import Plan
+    from hammr.planner import Planner
 
 __all__ = ["build_parser", "main", "run_demo"]
 
@@ -68,7 +83,174 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--height", type=_positive_int, default=480, help="image height, pixels")
     demo.add_argument("--fps", type=_positive_int, default=25, help="video frames per second")
     demo.set_defaults(handler=_demo_command)
+
+    run = commands.add_parser(
+        "run",
+        help="plan a command, ask for approval, then execute it on the robot",
+        description=(
+            "Plan COMMAND, show the plan and ask for approval (y / n / an edit in words), then "
+            "sense, perceive and move the simulated robot. Nothing moves without approval."
+        ),
+    )
+    run.add_argument("text", metavar="COMMAND", help="the instruction, in quotes")
+    approval = run.add_mutually_exclusive_group()
+    approval.add_argument(
+        "--yes",
+        action="store_true",
+        help="approve without asking (the audit log names the always-approve approver)",
+    )
+    approval.add_argument(
+        "--auto-approve-low",
+        action="store_true",
+        help="run LOW-risk plans without asking; ask about MEDIUM and HIGH",
+    )
+    run.add_argument("--seed", type=_seed, default=None, help="episode seed")
+    run.add_argument(
+        "--variation",
+        type=int,
+        default=None,
+        help="task variation (default: one matching the command)",
+    )
+    run.add_argument("--audit", default=None, help="append the audit log to this JSONL file")
+    run.add_argument("--video", default=None, help="record the front camera to this MP4 file")
+    _add_llm(run)
+    _add_detector(run)
+    run.set_defaults(handler=_run_command)
+
+    plan = commands.add_parser(
+        "plan",
+        help="plan a command and print the plan (nothing moves)",
+        description="Plan COMMAND, apply any --edit requests in order, and print the plan.",
+    )
+    plan.add_argument("text", metavar="COMMAND", help="the instruction, in quotes")
+    plan.add_argument(
+        "--edit",
+        action="append",
+        default=[],
+        metavar="TEXT",
+        help="an edit in words, e.g. 'increase grasp offset to 0.02m' (repeatable)",
+    )
+    plan.add_argument("--format", choices=("text", "markdown", "json"), default="text")
+    _add_llm(plan)
+    plan.set_defaults(handler=_plan_command)
+
+    evaluate = commands.add_parser(
+        "eval",
+        help="many episodes of the five tasks through the whole pipeline",
+        add_help=False,
+    )
+    evaluate.set_defaults(handler=None)
     return parser
+
+
+def _add_llm(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--llm",
+        default=None,
+        metavar="MODEL",
+        help="a litellm model string (e.g. openai/gpt-5-mini, ollama/qwen2.5) to read commands "
+        "and edits the rules do not understand",
+    )
+    parser.add_argument("--llm-api-base", default=None, help="server address for --llm")
+    parser.add_argument("--llm-timeout", type=float, default=None, help="seconds per request")
+
+
+def _add_detector(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--detector",
+        choices=("color", "dino"),
+        default="color",
+        help="2D detector: the embedded colour detector, or GroundingDINO (hammr[vision])",
+    )
+    parser.add_argument(
+        "--dino-model",
+        default="IDEA-Research/grounding-dino-tiny",
+        help="GroundingDINO model id or local folder (with --detector dino)",
+    )
+
+
+def _planner(args: argparse.Namespace) -> Planner:
+    from hammr.planner import Planner
+
+    if args.llm is None:
+        return Planner()
+    options: dict[str, object] = {}
+    if args.llm_api_base:
+        options["api_base"] = args.llm_api_base
+    if args.llm_timeout is not None:
+        options["timeout"] = args.llm_timeout
+    return Planner(llm=args.llm, llm_options=options)
+
+
+def _plan_command(args: argparse.Namespace) -> int:
+    planner = _planner(args)
+    plan = planner.plan(args.text)
+    for text in args.edit:
+        plan = planner.edit(plan, text)
+    if args.format == "json":
+        print(plan.model_dump_json(indent=2))
+    elif args.format == "markdown":
+        print(plan.to_markdown())
+    else:
+        print(plan.to_text())
+    return 0
+
+
+def _show_and_approve(plan: Plan) -> Decision:
+    """``--yes``: print the plan, then approve it with the named always-approve approver."""
+    from hammr.approval import always_approve
+
+    print(plan.to_text())
+    print("Approved with --yes (approver: always_approve).")
+    return always_approve(plan)
+
+
+def _run_command(args: argparse.Namespace) -> int:
+    from hammr.approval import ConsoleApprover, auto_approve
+    from hammr.pipeline import run
+    from hammr.plan import RiskLevel
+    from hammr.sim.backend import MujocoBackend
+
+    planner = _planner(args)
+    console = ConsoleApprover("console user")
+    approve: Approver
+    if args.yes:
+        approve = _show_and_approve
+    elif args.auto_approve_low:
+        approve = auto_approve(RiskLevel.LOW, person=console)
+    else:
+        approve = console
+    detector = None
+    if args.detector == "dino":
+        from hammr.perception.grounding_dino import GroundingDinoDetector
+
+        detector = GroundingDinoDetector(args.dino_model)
+    backend = MujocoBackend()
+    on_loaded = (lambda task: backend.start_recording("front", fps=25.0)) if args.video else None
+    try:
+        result = run(
+            args.text,
+            approve=approve,
+            backend=backend,
+            planner=planner,
+            detector=detector,
+            audit=args.audit,
+            seed=args.seed,
+            variation=args.variation,
+            on_task_loaded=on_loaded,
+        )
+        frames = backend.stop_recording() if args.video else []
+    finally:
+        backend.close()
+    if result.execution is not None:
+        for outcome in result.execution.outcomes:
+            mark = "ok  " if outcome.success else "FAIL"
+            print(f"  {mark} {outcome.index:>2}. {outcome.primitive.value:<16} {outcome.detail}")
+    print(result.summary())
+    if args.video and frames:
+        _write_video(Path(args.video), frames, 25)
+        print(f"video: {args.video}")
+    return 0 if result.success else 1
 
 
 def run_demo(
@@ -110,19 +292,28 @@ def run_demo(
     finally:
         backend.close()
 
+    _write_video(video_path, frames, fps)
+    if not cv2.imwrite(str(image_path), cv2.cvtColor(last, cv2.COLOR_RGB2BGR)):
+        raise OSError(f"Could not write {image_path}.")
+    return video_path, image_path, success, info.descriptions[0]
+
+
+def _write_video(path: Path, frames: Sequence[NDArray[np.uint8]], fps: float) -> None:
+    """Write RGB frames to an MP4 file (mp4v)."""
+    import cv2
+
+    height, width = frames[0].shape[:2]
+    path.parent.mkdir(parents=True, exist_ok=True)
     writer = cv2.VideoWriter(
-        str(video_path), cv2.VideoWriter.fourcc(*"mp4v"), float(fps), (width, height)
+        str(path), cv2.VideoWriter.fourcc(*"mp4v"), float(fps), (width, height)
     )
     if not writer.isOpened():
-        raise OSError(f"Could not open {video_path} for writing an MP4 video.")
+        raise OSError(f"Could not open {path} for writing an MP4 video.")
     try:
         for frame in frames:
             writer.write(cv2.cvtColor(frame, cv2.COLOR_RGB2BGR))
     finally:
         writer.release()
-    if not cv2.imwrite(str(image_path), cv2.cvtColor(last, cv2.COLOR_RGB2BGR)):
-        raise OSError(f"Could not write {image_path}.")
-    return video_path, image_path, success, info.descriptions[0]
 
 
 def _demo_command(args: argparse.Namespace) -> int:
@@ -143,6 +334,11 @@ def _demo_command(args: argparse.Namespace) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``hammr`` console script; returns the exit status."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:1] == ["eval"]:
+        from hammr.evaluation import main as evaluation_main
+
+        return evaluation_main(argv[1:])
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import os
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -87,6 +87,7 @@ def run(
     variation: int | None = None,
     load_task: bool = True,
     cameras: Sequence[str] | None = None,
+    on_task_loaded: Callable[[TaskInfo], object] | None = None,
 ) -> EpisodeResult:
     """Plan ``command``, ask ``approve``, then sense, perceive and move.
 
@@ -103,6 +104,8 @@ def run(
             given.
         load_task: load the plan's task first (``False`` works in the scene as it is).
         cameras: cameras to capture (``None``: front, overhead and wrist where present).
+        on_task_loaded: called with the TaskInfo right after the task is loaded (e.g. to start
+            recording a video).
 
     Raises:
         ApprovalError: the plan was rejected, or approval failed.
@@ -132,6 +135,8 @@ def run(
         task = sensing.load_task(plan.task, seed=seed, variation=chosen)
         if log is not None:
             log.record("task_loaded", name=task.name, variation=task.variation, seed=task.seed)
+        if on_task_loaded is not None:
+            on_task_loaded(task)
     observed = sensing.capture(task)
     timings["sensing"] = time.perf_counter() - t
 

@@ -49,3 +49,43 @@ def test_demo_reports_a_bad_variation(tmp_path: Path, capsys) -> None:
     )
     assert code == 2
     assert "variation" in capsys.readouterr().err
+
+
+def test_plan_prints_the_edited_plan(capsys) -> None:
+    code = main(["plan", "stack 3 green blocks", "--edit", "set drop height to 2 cm"])
+    out = capsys.readouterr().out
+    assert code == 0
+    assert "HIGH" in out and "AWAITING APPROVAL" in out and "version 2" in out
+
+
+def test_plan_json_round_trips(capsys) -> None:
+    from hammr.plan import Plan
+
+    assert main(["plan", "tap the button", "--format", "json"]) == 0
+    plan = Plan.model_validate_json(capsys.readouterr().out)
+    assert plan.task == "push_button" and plan.is_intact()
+
+
+def test_plan_refuses_what_it_does_not_understand(capsys) -> None:
+    assert main(["plan", "make me a sandwich"]) == 2
+    assert "hammr plan:" in capsys.readouterr().err
+
+
+def test_run_without_an_answer_moves_nothing(monkeypatch, tmp_path: Path, capsys) -> None:
+    import io
+    import json
+
+    monkeypatch.setattr("sys.stdin", io.StringIO(""))  # the operator never answers
+    log = tmp_path / "audit.jsonl"
+    code = main(["run", "reach the red target", "--seed", "1", "--audit", str(log)])
+    assert code == 2
+    assert "Nothing will execute" in capsys.readouterr().err
+    events = [json.loads(line)["event"] for line in log.read_text().splitlines()]
+    assert events == ["plan", "decision"]
+
+
+def test_run_with_yes_executes_and_says_who_approved(tmp_path: Path, capsys) -> None:
+    code = main(["run", "reach the red target", "--yes", "--seed", "1"])
+    out = capsys.readouterr().out
+    assert code == 0
+    assert "always_approve" in out and "SUCCESS" in out

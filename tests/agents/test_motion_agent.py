@@ -1,0 +1,149 @@
+"""MotionAgent: approval is re-checked, geometry follows the plan, the first failure halts."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from fake_backend import FakeBackend
+
+from hammr.agents import MotionAgent, SceneEstimate
+from hammr.approval import Decision, always_approve, request_approval
+from hammr.audit import AuditLog, verify
+from hammr.errors import ApprovalError
+from hammr.perception.ground import Object3D
+from hammr.planner import Planner
+
+
+def cube(phrase: str, xy: tuple[float, float], yaw: float = 0.3) -> Object3D:
+    return Object3D(
+        phrase, np.array([*xy, 0.025]), 0.05, yaw, np.array([0.05, 0.05, 0.05]), 0.9, "red",
+        ("front",), "cube",
+    )
+
+
+def zone() -> Object3D:
+    return Object3D(
+        "lift target", np.array([0.45, 0.1, 0.25]), 0.29, None, np.full(3, 0.08), 0.9, None,
+        ("front",), "zone",
+    )
+
+
+def pick_scene() -> SceneEstimate:
+    return SceneEstimate({"red cube": (cube("red cube", (0.5, -0.1)),), "lift target": (zone(),)})
+
+
+PLANNER = Planner()
+
+
+def approved(command: str):  # noqa: ANN201
+    return request_approval(PLANNER.plan(command), always_approve)
+
+
+def test_refuses_anything_but_an_approved_plan() -> None:
+    backend = FakeBackend()
+    plan = PLANNER.plan("pick up the red block and lift it up to the target")
+    with pytest.raises(ApprovalError):
+        MotionAgent(backend).execute(plan, pick_scene())  # type: ignore[arg-type]
+    assert backend.motions() == []
+
+
+def test_pick_and_lift_geometry() -> None:
+    backend = FakeBackend()
+    result = MotionAgent(backend).execute(
+        approved("pick up the red block and lift it up to the target"), pick_scene()
+    )
+    assert result.success and result.failed_step is None
+    moves = [c[1] for c in backend.calls if c[0] == "move"]
+    (approach, yaw), (grasp, _), (lift, _), *transport = moves
+    # 15 cm above the cube's centre, turned to the cube's yaw (0.3 or 0.3 + pi/2).
+    assert approach == pytest.approx((0.5, -0.1, 0.025 + 0.15))
+    assert yaw == pytest.approx(0.3)
+    # grasp_offset 1.5 cm below the top face, then straight up by lift_height.
+    assert grasp == pytest.approx((0.5, -0.1, 0.05 - 0.015))
+    assert lift == pytest.approx((0.5, -0.1, 0.035 + 0.10))
+    # Rise first, then level to the lift target's centre.
+    assert transport[-1][0] == pytest.approx((0.45, 0.1, 0.25))
+    assert transport[0][0][2] == pytest.approx(0.25)
+    assert [c[1] for c in backend.calls if c[0] == "gripper"] == ["open", "close"]
+
+
+def test_edited_parameter_changes_the_motion() -> None:
+    plan = PLANNER.edit(
+        PLANNER.plan("pick up the red block and lift it up to the target"),
+        "increase grasp offset to 0.02m",
+    )
+    backend = FakeBackend()
+    MotionAgent(backend).execute(request_approval(plan, always_approve), pick_scene())
+    grasp = [c[1][0] for c in backend.calls if c[0] == "move"][1]
+    assert grasp[2] == pytest.approx(0.05 - 0.02)
+
+
+def test_halts_on_the_first_failed_move(tmp_path) -> None:  # noqa: ANN001
+    backend = FakeBackend(fail_move=2)
+    log = AuditLog(tmp_path / "audit.jsonl")
+    result = MotionAgent(backend, audit=log).execute(
+        approved("pick up the red block and lift it up to the target"), pick_scene()
+    )
+    assert not result.success
+    assert result.failed_step == 3  # OPEN, APPROACH (move 1), DESCEND (move 2) fails
+    assert [o.index for o in result.outcomes] == [1, 2, 3]
+    assert "blocked" in (result.error or "")
+    assert backend.moves == 2 and ("gripper", "close") not in backend.calls
+    assert verify(tmp_path / "audit.jsonl")
+    events = [line for line in (tmp_path / "audit.jsonl").read_text().splitlines()]
+    assert any('"execution_halted"' in e for e in events)
+
+
+def test_a_missed_grasp_is_a_failure() -> None:
+    backend = FakeBackend(holds=False)
+    result = MotionAgent(backend).execute(
+        approved("pick up the red block and lift it up to the target"), pick_scene()
+    )
+    assert not result.success and result.failed_step == 4
+    assert "nothing is held" in (result.error or "")
+    assert backend.moves == 2  # no lift after the miss
+
+
+def test_press_uses_the_fingertips() -> None:
+    button = Object3D(
+        "button", np.array([0.5, 0.0, 0.01]), 0.048, 0.2, np.array([0.1, 0.1, 0.048]), 0.9,
+        "maroon", ("front",), "button",
+    )
+    backend = FakeBackend()
+    result = MotionAgent(backend).execute(
+        approved("push the button"), SceneEstimate({"button": (button,)})
+    )
+    assert result.success
+    press = [c[1][0] for c in backend.calls if c[0] == "move"][1]
+    push_depth = PLANNER.plan("push the button").parameters["push_depth"].value
+    assert press[2] == pytest.approx(0.048 + backend.tip_offset - push_depth)
+
+
+def test_stack_uses_each_block_once_and_builds_up() -> None:
+    blocks = tuple(cube("green cube", xy) for xy in [(0.5, 0.2), (0.45, -0.2), (0.6, 0.1)])
+    plane = Object3D(
+        "target plane", np.array([0.45, 0.0, 0.0005]), 0.001, 0.0, np.array([0.075, 0.075, 0.001]),
+        0.9, "green", ("front",), "plate",
+    )
+    backend = FakeBackend()
+    plan = PLANNER.plan("stack 3 green blocks")
+    result = MotionAgent(backend).execute(
+        request_approval(plan, always_approve),
+        SceneEstimate({"green cube": blocks, "target plane": (plane,)}),
+    )
+    assert result.success
+    moves = [c[1][0] for c in backend.calls if c[0] == "move"]
+    grasp_z = 0.05 - plan.parameters["grasp_offset"].value
+    grasps = [m for m in moves if m[2] == pytest.approx(grasp_z)]
+    assert [g[:2] for g in grasps] == [pytest.approx(b.position[:2]) for b in blocks]
+    places = [o.commanded for o in result.outcomes if o.primitive.value == "PLACE"]
+    assert all(p is not None and p[:2] == pytest.approx((0.45, 0.0)) for p in places)
+    heights = [float(p[2]) for p in places if p is not None]
+    spacing = plan.parameters["stack_spacing"].value
+    assert np.diff(heights) == pytest.approx([spacing, spacing])
+
+
+def test_rejection_means_nothing_moves() -> None:
+    plan = PLANNER.plan("pick up the red block and lift it up to the target")
+    with pytest.raises(ApprovalError):
+        request_approval(plan, lambda p: Decision.reject("not now", "operator"))
