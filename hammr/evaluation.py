@@ -101,8 +101,11 @@ def evaluate(
             records.append(record)
             if progress:
                 mark = "ok " if success else "FAIL"
-                print(f"  {mark} {name} #{episode} v{variation}: {command!r}"
-                      + ("" if success else f" - {error}"), file=sys.stderr)
+                print(
+                    f"  {mark} {name} #{episode} v{variation}: {command!r}"
+                    + ("" if success else f" - {error}"),
+                    file=sys.stderr,
+                )
     return records
 
 

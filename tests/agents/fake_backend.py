@@ -24,7 +24,7 @@ class FakeBackend:
         self.closed = False
         self.moves = 0
 
-    def load_task(self, name, *, seed=None, variation=None):  # noqa: ANN001, ANN201
+    def load_task(self, name, *, seed=None, variation=None):
         self.calls.append(("load_task", name))
         return TaskInfo(name, variation or 0, 1, {}, ("do it",), seed)
 
@@ -43,7 +43,7 @@ class FakeBackend:
             np.eye(4),
         )
 
-    def move_to_position(self, position, *, yaw=None, speed=None):  # noqa: ANN001, ANN201
+    def move_to_position(self, position, *, yaw=None, speed=None):
         self.moves += 1
         target = np.asarray(position, dtype=float)
         self.calls.append(("move", (tuple(np.round(target, 4)), yaw)))
@@ -60,8 +60,9 @@ class FakeBackend:
         self.calls.append(("gripper", action))
         self.closed = action == "close"
         holding = self.closed and self.holds
-        return GripperResult(action, 0.05 if holding else (0.0 if self.closed else 0.08),
-                             holding, False, 10, 0.2)  # type: ignore[arg-type]
+        return GripperResult(
+            action, 0.05 if holding else (0.0 if self.closed else 0.08), holding, False, 10, 0.2
+        )  # type: ignore[arg-type]
 
     def get_state(self) -> RobotState:
         return RobotState(self.position.copy(), np.eye(3), self.yaw, np.zeros(7), 0.08, False)

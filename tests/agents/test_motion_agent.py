@@ -16,15 +16,29 @@ from hammr.planner import Planner
 
 def cube(phrase: str, xy: tuple[float, float], yaw: float = 0.3) -> Object3D:
     return Object3D(
-        phrase, np.array([*xy, 0.025]), 0.05, yaw, np.array([0.05, 0.05, 0.05]), 0.9, "red",
-        ("front",), "cube",
+        phrase,
+        np.array([*xy, 0.025]),
+        0.05,
+        yaw,
+        np.array([0.05, 0.05, 0.05]),
+        0.9,
+        "red",
+        ("front",),
+        "cube",
     )
 
 
 def zone() -> Object3D:
     return Object3D(
-        "lift target", np.array([0.45, 0.1, 0.25]), 0.29, None, np.full(3, 0.08), 0.9, None,
-        ("front",), "zone",
+        "lift target",
+        np.array([0.45, 0.1, 0.25]),
+        0.29,
+        None,
+        np.full(3, 0.08),
+        0.9,
+        None,
+        ("front",),
+        "zone",
     )
 
 
@@ -35,7 +49,7 @@ def pick_scene() -> SceneEstimate:
 PLANNER = Planner()
 
 
-def approved(command: str):  # noqa: ANN201
+def approved(command: str):
     return request_approval(PLANNER.plan(command), always_approve)
 
 
@@ -78,7 +92,7 @@ def test_edited_parameter_changes_the_motion() -> None:
     assert grasp[2] == pytest.approx(0.05 - 0.02)
 
 
-def test_halts_on_the_first_failed_move(tmp_path) -> None:  # noqa: ANN001
+def test_halts_on_the_first_failed_move(tmp_path) -> None:
     backend = FakeBackend(fail_move=2)
     log = AuditLog(tmp_path / "audit.jsonl")
     result = MotionAgent(backend, audit=log).execute(
@@ -106,8 +120,15 @@ def test_a_missed_grasp_is_a_failure() -> None:
 
 def test_press_uses_the_fingertips() -> None:
     button = Object3D(
-        "button", np.array([0.5, 0.0, 0.01]), 0.048, 0.2, np.array([0.1, 0.1, 0.048]), 0.9,
-        "maroon", ("front",), "button",
+        "button",
+        np.array([0.5, 0.0, 0.01]),
+        0.048,
+        0.2,
+        np.array([0.1, 0.1, 0.048]),
+        0.9,
+        "maroon",
+        ("front",),
+        "button",
     )
     backend = FakeBackend()
     result = MotionAgent(backend).execute(
@@ -122,8 +143,15 @@ def test_press_uses_the_fingertips() -> None:
 def test_stack_uses_each_block_once_and_builds_up() -> None:
     blocks = tuple(cube("green cube", xy) for xy in [(0.5, 0.2), (0.45, -0.2), (0.6, 0.1)])
     plane = Object3D(
-        "target plane", np.array([0.45, 0.0, 0.0005]), 0.001, 0.0, np.array([0.075, 0.075, 0.001]),
-        0.9, "green", ("front",), "plate",
+        "target plane",
+        np.array([0.45, 0.0, 0.0005]),
+        0.001,
+        0.0,
+        np.array([0.075, 0.075, 0.001]),
+        0.9,
+        "green",
+        ("front",),
+        "plate",
     )
     backend = FakeBackend()
     plan = PLANNER.plan("stack 3 green blocks")

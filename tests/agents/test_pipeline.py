@@ -13,7 +13,7 @@ from hammr.errors import ApprovalError
 from hammr.pipeline import run
 
 
-def test_rejected_plan_never_reaches_the_robot(tmp_path) -> None:  # noqa: ANN001
+def test_rejected_plan_never_reaches_the_robot(tmp_path) -> None:
     backend = FakeBackend()
     with pytest.raises(ApprovalError):
         run(
@@ -38,7 +38,7 @@ def test_perception_failure_stops_before_motion() -> None:
     ("command", "seed"),
     [("pick up the red block and lift it up to the target", 3), ("push the maroon button", 1)],
 )
-def test_simulated_episode_succeeds(command: str, seed: int, tmp_path) -> None:  # noqa: ANN001
+def test_simulated_episode_succeeds(command: str, seed: int, tmp_path) -> None:
     from hammr.sim import MujocoBackend
 
     log_path = tmp_path / "audit.jsonl"
