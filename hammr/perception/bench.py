@@ -11,7 +11,9 @@ colour, never ground truth): ``"<colour> sphere"``, ``"<colour> button"``, ``"<c
 and ``"lift target"``, ``"rubbish"`` and ``"bin"``, every ``"<colour> cube"`` and the
 ``"target plane"`` for stacking. Only after detecting are the results compared with the
 simulator's evaluation interface (``MujocoBackend.ground_truth()``). An object counts as
-detected when the returned position lies within ``--match-mm`` of the true one.
+detected when the returned position lies within ``--match-mm`` of the true one. Objects the
+layout put inside the robot's base cylinder (within 75 mm of the base axis) are out of every
+camera's sight; they are counted apart and reported, not scored.
 
 Latency is the detector's time per camera frame (``detect`` only; rendering excluded); run with
 one core (``taskset -c 0`` and ``OMP_NUM_THREADS=1``) to reproduce the one-core figure.
@@ -59,8 +61,12 @@ class _TimedDetector:
         return out
 
 
+_BASE_RADIUS = 0.075  # m: the robot base cylinder; a block centred inside it is never in view
+
+
 @dataclass
 class _Tally:
+    hidden: int = 0
     asked: int = 0
     found: int = 0
     errors_m: list[float] = field(default_factory=list)
@@ -70,10 +76,13 @@ class _Tally:
     def summary(self) -> dict[str, Any]:
         e = np.asarray(self.errors_m) * 1000.0
         y = np.degrees(np.asarray(self.yaw_errors_rad))
+        total = self.asked + self.hidden
         return {
             "objects": self.asked,
             "detected": self.found,
             "detection_rate": self.found / self.asked if self.asked else math.nan,
+            "inside_robot_base": self.hidden,
+            "detection_rate_including_inside_robot_base": self.found / total if total else math.nan,
             "median_error_mm": float(np.median(e)) if e.size else math.nan,
             "p95_error_mm": float(np.percentile(e, 95)) if e.size else math.nan,
             "max_error_mm": float(e.max()) if e.size else math.nan,
@@ -110,10 +119,17 @@ def _score(
     match_m: float,
     label: str,
 ) -> None:
-    """Match detections to true objects (nearest first) and record errors."""
-    tally.asked += len(truths)
+    """Match detections to true objects (nearest first) and record errors.
+
+    Objects laid out with their centre inside the robot's base cylinder cannot be seen by any
+    camera; they are counted apart (``inside_robot_base``), not as misses.
+    """
     free = list(found)
     for gt in truths:
+        if float(np.hypot(gt.position[0], gt.position[1])) < _BASE_RADIUS:
+            tally.hidden += 1
+            continue
+        tally.asked += 1
         if not free:
             tally.missing.append(label)
             continue

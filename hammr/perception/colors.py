@@ -87,10 +87,11 @@ class Lighting:
     A material colour ``c`` (linear RGB in [0, 1]) appears as the sRGB value
     ``clip(gain * c + offset, 0, 1)``. ``l_weight`` scales lightness differences when naming
     (shading moves L* more than hue). The defaults were measured on the simulated scenes' top
-    faces (front camera: gain 0.97, offset 0; overhead: gain 1.04, offset 0.02).
+    faces of the 20 colours (front camera: gain 0.81, offset 0.00; overhead: 0.87, 0.02; wrist:
+    0.87, 0.01).
     """
 
-    gain: float = 1.0
+    gain: float = 0.85
     offset: float = 0.01
     l_weight: float = 0.6
     extra_looks: Mapping[str, tuple[float, float, float]] = field(
@@ -182,41 +183,41 @@ def match_color(
     color: str,
     labs: Sequence[ArrayLike],
     *,
-    tolerance: float = 12.0,
+    tolerance: float = 8.0,
     max_distance: float = 45.0,
     lighting: Lighting = DEFAULT_LIGHTING,
 ) -> list[tuple[int, float]]:
     """Which of the scene's objects (their ``labs``) carry the prompt's ``color``.
 
     Matching is relative to the scene, not naming in isolation: the objects whose nearest
-    reference is ``color`` match; when none is, the objects nearest to ``color`` (within
-    ``tolerance`` of the nearest one, and within ``max_distance`` absolutely) match, provided
-    that none of them is nearer to a colour another object in the scene is named by.
+    reference is ``color`` match. When none is, the object nearest to ``color`` matches (if
+    within ``max_distance``), together with the objects that look like it (within
+    ``tolerance`` of its CIELAB), since lighting may shift one colour towards a neighbour (a
+    dim white towards silver) but shifts all objects of that colour alike.
 
     Returns:
-        ``(index, distance)`` pairs, nearest first; empty when no object matches.
+        ``(index, distance to color)`` pairs, nearest first; empty when no object matches.
     """
     key = normalize_color_word(color)
     if key is None:
         allowed = ", ".join([*COLORS, *lighting.extra_looks])
         raise InvalidInputError(f"Unknown colour {color!r}; use one of: {allowed}.")
     include_looks = key in lighting.extra_looks
-    dists = [color_distances(x, include_looks=include_looks, lighting=lighting) for x in labs]
+    arr = [np.asarray(x, dtype=np.float64) for x in labs]
+    dists = [color_distances(x, include_looks=include_looks, lighting=lighting) for x in arr]
     if not dists:
         return []
     named = [min(d, key=d.__getitem__) for d in dists]
     exact = [(i, d[key]) for i, d in enumerate(dists) if named[i] == key]
     if exact:
         return sorted(exact, key=lambda t: t[1])
-    nearest = min(d[key] for d in dists)
-    if nearest > max_distance:
+    best = min(range(len(dists)), key=lambda i: dists[i][key])
+    if dists[best][key] > max_distance:
         return []
-    close = [(i, d[key]) for i, d in enumerate(dists) if d[key] <= nearest + tolerance]
-    out = []
-    for i, dk in close:
-        # the object's own best name must not be a colour that the prompt did not ask for while
-        # clearly fitting it better than the asked colour does.
-        own = dists[i][named[i]]
-        if dk - own <= max(tolerance, 0.5 * dk):
-            out.append((i, dk))
-    return sorted(out, key=lambda t: t[1])
+    w = np.array([lighting.l_weight, 1.0, 1.0])
+    alike = [
+        (i, dists[i][key])
+        for i in range(len(dists))
+        if named[i] == named[best] and float(np.linalg.norm((arr[i] - arr[best]) * w)) <= tolerance
+    ]
+    return sorted(alike, key=lambda t: t[1])

@@ -13,6 +13,7 @@ for tests and for timing the code path.
 from __future__ import annotations
 
 import os
+import re
 from pathlib import Path
 from typing import Any
 
@@ -147,15 +148,20 @@ class GroundingDinoDetector:
 
     @staticmethod
     def _match_phrase(label: str, known: dict[str, Any]) -> str | None:
-        """The prompt phrase a model label answers (labels are sub-spans of the prompt)."""
-        label = " ".join(label.lower().split())
-        if not label:
-            return None
-        if label in known:
-            return label
+        """The prompt phrase a model label answers (labels are spans of the prompt's tokens).
+
+        Special tokens are dropped; a label spanning several phrases answers the first phrase
+        whose words it holds most of.
+        """
+        text = re.sub(r"\[(?:CLS|SEP|PAD|UNK|MASK)\]", " ", label, flags=re.IGNORECASE)
+        fragments = [" ".join(f.lower().split()) for f in text.split(".")]
+        fragments = [f for f in fragments if f]
+        for f in fragments:
+            if f in known:
+                return f
         best: str | None = None
         best_overlap = 0
-        words = set(label.split())
+        words = {w for f in fragments for w in f.split()}
         for phrase in known:
             overlap = len(words & set(phrase.split()))
             if overlap > best_overlap:
