@@ -283,16 +283,32 @@ def _find_colors(tokens: Sequence[str]) -> list[str]:
     return found
 
 
+_STACK_PLACES = _PLANE | _TARGET | {"area", "zone", "goal"}
+"""Nouns that, in a stacking command, name where the stack goes (the target plane)."""
+_PLANE_COLOUR_WORDS = {"light", "pale", "bright", "green", "lime"}
+"""Words that may describe the (light green) target plane's colour."""
+
+
 def _strip_plane_colour(tokens: list[str]) -> list[str]:
-    """Drop the colour of the stack's (light green) target plane, so it is not the blocks'."""
+    """Drop the colour of the stack's (light green) target plane, so it is not the blocks'.
+
+    In a stacking command "the green target", "the light green plane" or "the green target
+    plane" name the destination; only green / lime (with light, pale or bright) is the
+    plane's colour, so another colour there ("the blue target") is still read as a colour
+    and a command naming it is refused as naming several. A place noun directly followed by
+    a block noun ("target blocks") describes the blocks, not the place.
+    """
     out = list(tokens)
     for i in range(len(out)):
-        if out[i] in _PLANE or (out[i] in _TARGET and i + 1 < len(out) and out[i + 1] in _PLANE):
-            j = i - 1
-            while j >= 0 and out[j] in {"target", "light", "green", "lime"}:
-                if out[j] != "target":
-                    out[j] = "_"
-                j -= 1
+        if out[i] not in _STACK_PLACES:
+            continue
+        if i + 1 < len(out) and out[i + 1] in _CUBE:
+            continue
+        j = i - 1
+        while j >= 0 and out[j] in _PLANE_COLOUR_WORDS | _STACK_PLACES:
+            if out[j] in _PLANE_COLOUR_WORDS:
+                out[j] = "_"
+            j -= 1
     return out
 
 
@@ -662,6 +678,8 @@ _DECREASE = {
     "cut",
 }
 _SET = {"set", "make", "change", "use", "put", "adjust"}
+_LIST_WORDS = {"both", "to", "by", "of", "it", "its", "=", "each", "all"}
+"""Words allowed beside parameter names that share a value given later ("set both ... to")."""
 _REMOVE = {"remove", "delete", "skip", "drop", "omit", "cut", "leave"}
 _FILLER = {"please", "ok", "okay", "also", "then", "and", "the", "a", "thanks", "plus"}
 
@@ -696,7 +714,7 @@ _EDIT_EXAMPLES = (
 def _edit_words(text: str) -> str:
     text = text.lower().replace("\u2019", "'").replace("_", " ")
     text = re.sub(r"(?<=[a-z])-(?=[a-z])", " ", text)
-    text = re.sub(r"[^a-z0-9.+=\-\s]", " ", text)
+    text = re.sub(r"[^a-z0-9.+=,;\-\s]", " ", text)
     for word, number in {**_NUMBER_WORDS, **_ORDINALS}.items():
         text = re.sub(rf"\b{word}\b", str(number), text)
     return " ".join(text.split())
@@ -740,6 +758,12 @@ def parse_edits(text: object, parameter_names: Iterable[str]) -> list[ParameterE
     in natural words ("approach height", "grasp", "drop"). Values need a unit (m, cm, mm).
     Step numbers refer to the plan as it was shown, before this edit.
 
+    A parameter named without a value the rules can read ("make it gentler on the
+    approach", "raise the approach height a bit") is not understood, so a language model
+    may be asked; the message says what to write instead. Parameters named without a value
+    share the value of a following clause only when that clause has no verb of its own
+    ("increase the approach and lift height by 2 cm").
+
     Raises:
         EditNotUnderstood: some part of the request could not be read.
         EditError: the request is empty, too long or not text, names a parameter the plan
@@ -757,10 +781,7 @@ def parse_edits(text: object, parameter_names: Iterable[str]) -> list[ParameterE
         )
         ops.extend(op)
     if pending:
-        raise EditNotUnderstood(
-            f"The request {request!r} names {', '.join(pending)} but gives no value; say e.g. "
-            f"'set {pending[0].replace('_', ' ')} to 12 cm'."
-        )
+        raise _no_value(request, pending)
     if not ops:
         raise EditNotUnderstood(f"Could not read an edit in {request!r}. {_EDIT_EXAMPLES}")
     return ops
@@ -790,7 +811,8 @@ def _parse_clause(
                 f"Resetting one parameter is not supported ({clause!r}); say 'reset parameters' "
                 f"to restore every default, or set {params[0].replace('_', ' ')} to a value."
             )
-        return [StepEdit(op="reset_parameters", step=step)], [], None, "reset_parameters"
+        ops: list[ParameterEdit | StepEdit] = [StepEdit(op="reset_parameters", step=step)]
+        return ops, pending, pending_direction, "reset_parameters"
     step = _step_number(clause)
     if step is not None or (last_structural and re.fullmatch(r"\d+", clause)):
         if step is None:
@@ -816,6 +838,11 @@ def _parse_clause(
 
     if not quantities:
         if params:
+            loose = rest_words - _FILLER - _SET - _INCREASE - _DECREASE - _LIST_WORDS - {"_"}
+            if loose:
+                # e.g. "make it gentler on the approach": a parameter, but no value and no
+                # amount the rules can read; a language model may read it.
+                raise _no_value(request, params)
             return [], [*pending, *params], _combine(direction, pending_direction, clause), None
         content = rest_words - _FILLER - {"_"}
         if content and content <= _INCREASE | _DECREASE:
@@ -829,6 +856,15 @@ def _parse_clause(
         return [], pending, pending_direction, last_structural
     if len(quantities) > 1:
         raise EditError(f"Give one value per parameter ({clause!r}). {_EDIT_EXAMPLES}")
+    before = rest[: quantities[0].start()].split()
+    if set(before) - _FILLER - _SET - _INCREASE - _DECREASE - _LIST_WORDS - {"_"}:
+        # "make it gentler on the approach and set ... to 5 cm": words the rules cannot read
+        # stand between the parameter and its value.
+        raise EditNotUnderstood(f"Could not read {clause!r} in {request!r}. {_EDIT_EXAMPLES}")
+    if pending and set(before) & (_SET | _INCREASE | _DECREASE):
+        # "raise the approach height and set the lift height to 5 cm": the value has its own
+        # verb, so it does not also belong to the parameters named before it.
+        raise _no_value(request, pending)
     targets = [*pending, *params]
     if not targets:
         raise EditNotUnderstood(
@@ -848,7 +884,7 @@ def _parse_clause(
             "parameter say 'decrease ... by' or 'set ... to'."
         )
     direction = _combine(direction, pending_direction, clause)
-    before = rest[: quantities[0].start()].split()
+    after = set(rest[quantities[0].end() :].split())
     if "by" in before:
         if direction is None:
             raise EditError(
@@ -868,11 +904,27 @@ def _parse_clause(
             f"Say 'to' for a new value or 'by' for a change in {clause!r} "
             f"(e.g. '{direction} {targets[0].replace('_', ' ')} by {number} {unit_word}')."
         )
+    elif after - _FILLER - _LIST_WORDS - {"_"}:
+        # "make the approach 2 cm gentler": a value whose meaning the rules cannot read.
+        raise EditNotUnderstood(
+            f"Could not read what {number} {unit_word} should do in {clause!r}; say 'set "
+            f"{targets[0].replace('_', ' ')} to {number} {unit_word}' or 'increase / decrease "
+            f"{targets[0].replace('_', ' ')} by {number} {unit_word}'."
+        )
     else:
         op = "set"
     unit = _UNIT_WORDS[unit_word]
     edits = [ParameterEdit(parameter=p, op=op, value=value, unit=unit) for p in targets]
     return list(edits), [], None, None
+
+
+def _no_value(request: str, params: Sequence[str]) -> EditNotUnderstood:
+    """The error for a request that names parameters but gives them no readable value."""
+    first = params[0].replace("_", " ")
+    return EditNotUnderstood(
+        f"The request {request!r} names {', '.join(params)} but gives no value the rules can "
+        f"read; say e.g. 'set {first} to 12 cm' or 'increase {first} by 2 cm'."
+    )
 
 
 def _combine(

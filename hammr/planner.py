@@ -64,7 +64,9 @@ class Planner:
             understand a command or edit; ``None`` (default) uses the rules only.
         llm_options: extra options for the language-model interpreter.
         llm_justifications: let the language model reword step justifications (text only;
-            a rewording that drops a step's parameter names is not used).
+            a rewording that drops a step's parameter names is not used; if the call fails or
+            the reply is invalid, the template wording stays and
+            ``plan.metadata["justifications_error"]`` says why).
         interpreter: bring your own interpreter object instead of ``llm`` (see
             :class:`Interpreter`).
     """
@@ -183,7 +185,16 @@ class Planner:
     def _reword(self, plan: Plan) -> Plan:
         if not self._llm_justifications or self._interpreter is None:
             return plan
-        wording, call = self._interpreter.word_justifications(plan)
+        try:
+            wording, call = self._interpreter.word_justifications(plan)
+        except (PlanningError, EditError) as exc:
+            # Wording is optional text: a failed call or an invalid reply keeps the
+            # template wording, and the reason is kept outside the digest.
+            meta = dict(plan.metadata)
+            meta["justifications_reworded"] = []
+            meta["justifications_refused"] = []
+            meta["justifications_error"] = f"{type(exc).__name__}: {exc}"
+            return _rebuild(plan, metadata=meta)
         record = _call_record(call, "word_justifications")
         steps = list(plan.steps)
         used: list[int] = []

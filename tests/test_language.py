@@ -93,6 +93,12 @@ PHRASINGS = [
     ("Please stack FOUR teal blocks.", ST, "teal", 4),
     ("stack 2 grey blocks on the pad", ST, "gray", 2),
     ("stack three dark green cubes", ST, "green", 3),
+    # in a stack, "the green target" / "green plane" is the destination, not a block colour
+    ("arrange 3 maroon blocks in a vertical stack on the green target", ST, "maroon", 3),
+    ("stack 2 red blocks on the green target", ST, "red", 2),
+    ("stack 4 lime cubes on the light green target plane", ST, "lime", 4),
+    ("stack 2 blue blocks onto the green target area", ST, "blue", 2),
+    ("pile 3 green blocks on the green plane", ST, "green", 3),
 ]
 
 
@@ -170,6 +176,11 @@ def test_not_understood(command: str) -> None:
         ("pick up both red blocks", "one object"),
         ("press the red button and hold it up", "pressed, not picked up"),
         ("push the button twice", "Repeating"),
+        ("pick up the red and blue blocks", "several colours"),
+        ("stack the red and green blocks", "several colours"),
+        ("stack 3 red and green blocks on the green target", "several colours"),
+        ("stack 3 red blocks on the blue target", "several colours"),
+        ("stack 3 blocks on the green target", "which blocks"),
         ("reach the red target 3 times", "Repeating"),
     ],
 )
@@ -315,11 +326,43 @@ def test_edit_rejections(text: str, why: str) -> None:
         "increase the height by 2 cm",
         "grip it a little deeper",
         "set approach height",
+        "make it gentler on the approach",
+        "lower the lift height a bit",
+        "make the approach 2 cm gentler",
+        # a value-less clause does not borrow the value of a clause with its own verb
+        "raise the approach height and set the lift height to 5 cm",
+        "make it gentler on the approach, set lift height to 5 cm",
+        "make it gentler on the approach set lift height to 5 cm",
+        # nor is it dropped beside a structural edit
+        "raise the approach height and reset parameters",
+        "remove step 3 and make the approach gentler",
     ],
 )
 def test_edit_not_understood(text: str) -> None:
     with pytest.raises(EditNotUnderstood):
         parse_edits(text, STACK_PARAMS)
+
+
+def test_named_parameter_without_a_value_says_what_to_write() -> None:
+    with pytest.raises(EditError, match="set approach height to 12 cm") as info:
+        parse_edits("make it gentler on the approach", STACK_PARAMS)
+    assert isinstance(info.value, EditNotUnderstood)
+    assert "approach_height" in str(info.value)
+
+
+def test_commas_separate_clauses() -> None:
+    assert parse_edits("remove steps 9, 17", STACK_PARAMS) == [
+        StepEdit(op="remove", step=9),
+        StepEdit(op="remove", step=17),
+    ]
+    assert parse_edits("set approach height to 12 cm, remove step 3", STACK_PARAMS) == [
+        _p("approach_height", "set", 12, "cm"),
+        StepEdit(op="remove", step=3),
+    ]
+    assert parse_edits("raise both approach height and lift height by 2 cm", STACK_PARAMS) == [
+        _p("approach_height", "increase", 2, "cm"),
+        _p("lift_height", "increase", 2, "cm"),
+    ]
 
 
 def test_edit_non_text() -> None:

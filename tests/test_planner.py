@@ -10,7 +10,7 @@ from typing import Any
 import pytest
 
 from hammr.errors import EditError, InvalidInputError, PlanningError
-from hammr.language import ParameterEdit, StepEdit, TaskSpec
+from hammr.language import EditNotUnderstood, ParameterEdit, StepEdit, TaskSpec
 from hammr.plan import Category, Plan, Primitive, RiskLevel
 from hammr.planner import Planner, apply_edits
 
@@ -161,7 +161,7 @@ def test_edit_refuses_altered_or_foreign_plans(planner: Planner, stack: Plan) ->
 
 
 def test_apply_edits_directly(stack: Plan) -> None:
-    ops = [
+    ops: list[ParameterEdit | StepEdit] = [
         ParameterEdit(parameter="lift_height", op="increase", value=20, unit="mm"),
         StepEdit(op="remove", step=25),
     ]
@@ -291,6 +291,46 @@ def test_model_wording_replaces_text_only_when_it_names_the_parameters() -> None
     assert [s.primitive for s in plan.steps] == [s.primitive for s in rules.steps]
     assert plan.risk == rules.risk and plan.parameters == rules.parameters
     assert fake.calls == ["words"]
+
+
+class FailingWords(FakeInterpreter):
+    """Rewording fails the way hammr.llm reports an invalid reply or a dead server."""
+
+    def word_justifications(self, plan: Plan) -> tuple[dict[int, str], Call]:
+        self.calls.append("words")
+        raise PlanningError("The model 'fake-words' could not be reached at http://127.0.0.1:9.")
+
+
+def test_failed_rewording_keeps_the_template_wording(stack: Plan) -> None:
+    fake = FailingWords()
+    planner = Planner(interpreter=fake, llm_justifications=True)
+    plan = planner.plan("pick up the red block")
+    rules = Planner().plan("pick up the red block")
+    assert [s.justification for s in plan.steps] == [s.justification for s in rules.steps]
+    assert plan.digest == rules.digest and plan.is_intact()
+    assert "could not be reached" in plan.metadata["justifications_error"]
+    assert plan.metadata["justifications_reworded"] == []
+    assert plan.metadata["interpreted_by"] == "rules"
+    assert fake.calls == ["words"]
+    # an edit is applied too, and the failure is recorded on the edited plan
+    edited = planner.edit(stack, "set approach height to 12 cm")
+    assert edited.parameters["approach_height"].value == pytest.approx(0.12)
+    assert "PlanningError" in edited.metadata["justifications_error"]
+    assert edited.steps == Planner().edit(stack, "set approach height to 12 cm").steps
+
+
+def test_a_named_parameter_without_a_value_is_left_to_the_model(stack: Plan) -> None:
+    ops = [ParameterEdit(parameter="approach_height", op="increase", value=2, unit="cm")]
+    fake = FakeInterpreter(ops=ops)
+    edited = Planner(interpreter=fake).edit(stack, "make it gentler on the approach")
+    assert fake.calls == ["edit:make it gentler on the approach"]
+    before = stack.parameters["approach_height"].value
+    assert edited.parameters["approach_height"].value == pytest.approx(before + 0.02)
+    assert edited.history[-1].interpreted_by == "llm:fake-model"
+    # without a model the user is told what to write, and the plan is unchanged
+    with pytest.raises(EditNotUnderstood, match="set approach height to 12 cm"):
+        Planner().edit(stack, "make it gentler on the approach")
+    assert stack.is_intact() and stack.version == 1
 
 
 def test_llm_name_builds_the_interpreter_lazily(monkeypatch: pytest.MonkeyPatch) -> None:

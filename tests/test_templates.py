@@ -5,8 +5,8 @@ from __future__ import annotations
 import pytest
 
 from hammr.errors import EditError
-from hammr.language import parse_command
-from hammr.plan import Category, Primitive, RiskLevel
+from hammr.language import TaskSpec, parse_command
+from hammr.plan import Category, Primitive, RiskLevel, Step
 from hammr.templates import (
     PARAMETER_SPECS,
     assess_risk,
@@ -70,7 +70,7 @@ def test_every_category_has_its_parameters() -> None:
     }
 
 
-def _steps(category: Category):  # type: ignore[no-untyped-def]
+def _steps(category: Category) -> tuple[TaskSpec, tuple[Step, ...]]:
     spec = parse_command(COMMANDS[category])
     return spec, build_steps(spec, default_parameters(category))
 
