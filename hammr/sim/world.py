@@ -62,9 +62,9 @@ class SimWorld:
             raise InvalidInputError(
                 f"There is no joint named {joint!r} in the scene; use a joint of the task layout."
             ) from None
-        if self.model.jnt_type[j.id] not in (
-            mujoco.mjtJoint.mjJNT_HINGE,
-            mujoco.mjtJoint.mjJNT_SLIDE,
+        if int(self.model.jnt_type[j.id]) not in (
+            int(mujoco.mjtJoint.mjJNT_HINGE),
+            int(mujoco.mjtJoint.mjJNT_SLIDE),
         ):
             raise InvalidInputError(
                 f"Joint {joint!r} is not a hinge or slide; only 1-DoF joints have one position."

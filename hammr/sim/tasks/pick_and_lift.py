@@ -7,6 +7,11 @@ in the same boundary, shown as a translucent, non-collidable sphere of diameter 
 
 Variations: 20, the target's colour; the distractors get two other distinct colours.
 
+Reachability (``hammr.sim.tasks.reach``): a layout is resampled from the same generator until
+the arm's workspace holds the target's centre with the column ``reach.WORK_COLUMN`` above it
+(grasp, approach and lift) and the zone's centre with the column down to 0.198 above the
+table (where the block is held); the distractors may lie anywhere.
+
 Success: the target is held by the gripper AND its centre lies inside the zone: within 0.04 of
 the zone centre horizontally and 0.198-0.248 above the table.
 """
@@ -30,6 +35,7 @@ from hammr.sim.tasks.common import (
     other_colors,
 )
 from hammr.sim.tasks.placement import Boundary, place_objects, random_yaw
+from hammr.sim.tasks.reach import column, sample_reachable
 
 __all__ = ["PickAndLift"]
 
@@ -68,6 +74,10 @@ class PickAndLift(Task):
 
     def sample(self, rng: np.random.Generator, variation: int) -> Layout:
         color = COLOR_NAMES[check_variation(self.name, variation, self.num_variations)]
+        return sample_reachable(self.name, lambda: self._draw(rng, color))
+
+    def _draw(self, rng: np.random.Generator, color: str) -> Layout:
+        """One candidate layout; its work points are the target's and the zone's columns."""
         colors = [color, *other_colors(rng, color, 2)]
         frame = layout_frame(random_yaw(rng))
         spots = place_objects(
@@ -95,6 +105,9 @@ class PickAndLift(Task):
             f'rgba="{self.ZONE_RGBA}" {NO_CONTACT}/></body>'
         )
         objects["zone"] = SceneObject("lift_zone", "zone", None, (self.ZONE_DIAMETER,) * 3)
+        target = frame.to_world(spots[0].x, spots[0].y, CUBE_SIZE / 2.0)
+        zone_low = frame.to_world(zone_spot.x, zone_spot.y, self.ZONE_LOW)
+        points = (*column(target), *column(zone_low, self.ZONE_CENTRE_HEIGHT - self.ZONE_LOW))
         info = {
             "layout_origin": frame.origin,
             "layout_yaw": frame.yaw,
@@ -102,6 +115,7 @@ class PickAndLift(Task):
             "zone_low": self.ZONE_LOW,
             "zone_high": self.ZONE_HIGH,
             "zone_radius": self.ZONE_RADIUS,
+            "work_points": points,
         }
         return Layout(xml="".join(xml), objects=objects, info=info)
 

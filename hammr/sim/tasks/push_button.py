@@ -8,6 +8,10 @@ cap is gravity-compensated, so the spring rests at 0.
 
 Variations: 18, the base colour: the 20 RLBench colours minus red and lime.
 
+Reachability (``hammr.sim.tasks.reach``): a layout is resampled from the same generator until
+the column from the cap's top up to ``reach.WORK_COLUMN`` above it (where the tool presses and
+approaches) lies inside the arm's workspace.
+
 Success: the cap moved more than 0.003 from its start (along the base's up axis).
 """
 
@@ -28,6 +32,7 @@ from hammr.sim.tasks.common import (
     yaw_quat_str,
 )
 from hammr.sim.tasks.placement import Boundary, place_objects, random_yaw
+from hammr.sim.tasks.reach import column, sample_reachable
 
 __all__ = ["PushButton"]
 
@@ -72,6 +77,10 @@ class PushButton(Task):
 
     def sample(self, rng: np.random.Generator, variation: int) -> Layout:
         color = COLORS[check_variation(self.name, variation, self.num_variations)]
+        return sample_reachable(self.name, lambda: self._draw(rng, color))
+
+    def _draw(self, rng: np.random.Generator, color: str) -> Layout:
+        """One candidate layout; its work points are the column above the cap's top."""
         frame = layout_frame(random_yaw(rng))
         (spot,) = place_objects(
             rng, [self.BASE_SIZE[:2]], [self.BOUNDARY], min_distance=0.0, rotate=True
@@ -95,6 +104,7 @@ class PushButton(Task):
             "</body></body>"
         )
         height = self.BASE_SIZE[2] + self.CAP_GAP + self.CAP_HEIGHT
+        cap_top = frame.to_world(spot.x, spot.y, height)
         objects = {
             "button": SceneObject("button", "button", color, self.BASE_SIZE),
             "cap": SceneObject(
@@ -112,6 +122,7 @@ class PushButton(Task):
                 "cap_rest_offset": cap_z,
                 "threshold": self.THRESHOLD,
                 "cap_top_height": height,
+                "work_points": tuple(column(cap_top)),
             },
             initial_joints={"button_joint": 0.0},
         )

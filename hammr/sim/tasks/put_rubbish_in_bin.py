@@ -11,6 +11,11 @@ ends; across the core's width (its local y) it fits between the open fingers.
 
 Variations: 1.
 
+Reachability (``hammr.sim.tasks.reach``): a layout is resampled from the same generator until
+the arm's workspace holds, at all three item spots (the rubbish may stand on any), the column
+from the rubbish's centre up to ``CARRY_HEIGHT`` (grasp, approach, lift), and the point
+``CARRY_HEIGHT`` above the bin's centre (where the rubbish is let go).
+
 Success: the rubbish's centre lies inside the bin (within its inner walls, between its floor
 and its rim).
 """
@@ -32,6 +37,7 @@ from hammr.sim.tasks.common import (
     yaw_quat_str,
 )
 from hammr.sim.tasks.placement import LayoutFrame, random_yaw
+from hammr.sim.tasks.reach import column, sample_reachable
 
 __all__ = ["PutRubbishInBin"]
 
@@ -61,6 +67,8 @@ class PutRubbishInBin(Task):
     RUBBISH_MASS: ClassVar[float] = 0.03
     TOMATO_SIZE: ClassVar[tuple[float, float, float]] = (0.065, 0.065, 0.075)
     TOMATO_MASS: ClassVar[float] = 0.1
+    CARRY_HEIGHT: ClassVar[float] = 0.30
+    """Height above the table of the tool carrying the rubbish over the bin's rim, metres."""
 
     def parameters(self, variation: int) -> dict[str, object]:
         check_variation(self.name, variation, self.num_variations)
@@ -79,6 +87,10 @@ class PutRubbishInBin(Task):
 
     def sample(self, rng: np.random.Generator, variation: int) -> Layout:
         check_variation(self.name, variation, self.num_variations)
+        return sample_reachable(self.name, lambda: self._draw(rng))
+
+    def _draw(self, rng: np.random.Generator) -> Layout:
+        """One candidate layout; its work points are the spots' columns and the drop point."""
         base = layout_frame(random_yaw(rng))
         jx, jy = self.ORIGIN_JITTER
         ox, oy, oz = base.to_world(float(rng.uniform(-jx, jx)), float(rng.uniform(-jy, jy)), 0.0)
@@ -103,6 +115,13 @@ class PutRubbishInBin(Task):
             "tomato1": SceneObject("tomato1", "tomato", "red", self.TOMATO_SIZE),
         }
         inner = self.BIN_SIZE[0] / 2.0 - self.BIN_WALL
+        lift = self.CARRY_HEIGHT - self.RUBBISH_SIZE[2] / 2.0
+        points = [
+            p
+            for spot in self.ITEM_SPOTS
+            for p in column(frame.to_world(*spot, self.RUBBISH_SIZE[2] / 2.0), lift)
+        ]
+        points.append(frame.to_world(*self.BIN_SPOT, self.CARRY_HEIGHT))
         info = {
             "layout_origin": frame.origin,
             "layout_yaw": frame.yaw,
@@ -111,6 +130,8 @@ class PutRubbishInBin(Task):
             "bin_floor": -self.BIN_SIZE[2] / 2.0 + self.BIN_WALL,
             "bin_rim": self.BIN_SIZE[2] / 2.0,
             "rubbish_grasp_axis": "y",
+            "carry_height": self.CARRY_HEIGHT,
+            "work_points": tuple(points),
         }
         return Layout(xml="".join(xml), objects=objects, info=info)
 

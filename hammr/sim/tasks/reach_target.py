@@ -7,6 +7,9 @@ x +-0.225, y +-0.325, z 0.025-0.475 above the table, at least 0.2 apart. The lay
 Variations: 20, the target's colour (``hammr.colors.COLOR_NAMES[variation]``); the
 distractors get two other distinct colours.
 
+Reachability (``hammr.sim.tasks.reach``): a layout is resampled from the same generator until
+the target's centre lies inside the arm's workspace; the distractors may lie anywhere.
+
 Success: the tool centre point within 0.05 of the target centre horizontally and within
 0.04 vertically.
 """
@@ -23,6 +26,7 @@ from hammr.sim.scene import WORKSPACE_CENTRE
 from hammr.sim.tasks.base import Layout, SceneObject, Task, World
 from hammr.sim.tasks.common import NO_CONTACT, check_variation, fmt, other_colors, rgba
 from hammr.sim.tasks.placement import sample_points
+from hammr.sim.tasks.reach import sample_reachable
 
 __all__ = ["ReachTarget"]
 
@@ -59,6 +63,10 @@ class ReachTarget(Task):
 
     def sample(self, rng: np.random.Generator, variation: int) -> Layout:
         color = COLOR_NAMES[check_variation(self.name, variation, self.num_variations)]
+        return sample_reachable(self.name, lambda: self._draw(rng, color))
+
+    def _draw(self, rng: np.random.Generator, color: str) -> Layout:
+        """One candidate layout; its work point is the target's centre (world frame)."""
         colors = [color, *other_colors(rng, color, 2)]
         centres = sample_points(rng, self.LOW, self.HIGH, 3, min_distance=self.MIN_DISTANCE)
         origin = np.asarray(WORKSPACE_CENTRE, dtype=np.float64)
@@ -75,7 +83,9 @@ class ReachTarget(Task):
                 f'rgba="{rgba(c)}" {NO_CONTACT}/></body>'
             )
             objects[role] = SceneObject(body, "sphere", c, (self.DIAMETER,) * 3)
-        return Layout(xml="".join(xml), objects=objects, info={"target_body": bodies[0]})
+        target = tuple(float(v) for v in origin + centres[0])
+        info = {"target_body": bodies[0], "work_points": (target,)}
+        return Layout(xml="".join(xml), objects=objects, info=info)
 
     def success(self, world: World, layout: Layout) -> bool:
         target = world.body_position(layout.objects["target"].body)

@@ -9,6 +9,11 @@ at least 0.1 apart, each with a random yaw.
 Variations: 60 = 20 colours x {2, 3, 4} blocks to stack: variation ``v`` uses colour
 ``COLOR_NAMES[v // 3]`` and ``2 + v % 3`` blocks.
 
+Reachability (``hammr.sim.tasks.reach``): a layout is resampled from the same generator until
+the arm's workspace holds every target block's centre with the column ``reach.WORK_COLUMN``
+above it (grasp, approach, lift) and the column above the plane from the lowest block's centre
+up to ``reach.WORK_COLUMN`` above the N-th block's; the distractors may lie anywhere.
+
 Success: at least N target blocks have their centres in the column above the plane (within
 its half width, in the plane's frame) AND the gripper holds nothing.
 """
@@ -32,6 +37,7 @@ from hammr.sim.tasks.common import (
     yaw_quat_str,
 )
 from hammr.sim.tasks.placement import Boundary, Placement, place_objects, random_yaw
+from hammr.sim.tasks.reach import WORK_COLUMN, column, sample_reachable
 
 __all__ = ["StackBlocks"]
 
@@ -81,6 +87,10 @@ class StackBlocks(Task):
 
     def sample(self, rng: np.random.Generator, variation: int) -> Layout:
         color, count = self._split(variation)
+        return sample_reachable(self.name, lambda: self._draw(rng, color, count))
+
+    def _draw(self, rng: np.random.Generator, color: str, count: int) -> Layout:
+        """One candidate layout; its work points are the targets' and the stack's columns."""
         (distractor_color,) = other_colors(rng, color, 1)
         frame = layout_frame(random_yaw(rng))
         plane = Placement(0.0, 0.0, 0.0, (self.PLANE_SIZE, self.PLANE_SIZE))
@@ -108,6 +118,8 @@ class StackBlocks(Task):
                 (self.PLANE_SIZE, self.PLANE_SIZE, self.PLANE_THICKNESS),
             )
         }
+        stack_base = frame.to_world(0.0, 0.0, CUBE_SIZE / 2.0)
+        points = column(stack_base, CUBE_SIZE * (count - 1) + WORK_COLUMN)
         for i, spot in enumerate(spots):
             is_target = i < self.NUM_TARGETS
             role = f"target{i}" if is_target else f"distractor{i - self.NUM_TARGETS}"
@@ -116,6 +128,8 @@ class StackBlocks(Task):
             pos = frame.to_world(spot.x, spot.y, CUBE_SIZE / 2.0)
             xml.append(cube_body(body, pos, frame.world_yaw(spot.yaw), c))
             objects[role] = SceneObject(body, "cube", c, (CUBE_SIZE,) * 3)
+            if is_target:
+                points.extend(column(pos))
         info = {
             "layout_origin": frame.origin,
             "layout_yaw": frame.yaw,
@@ -123,6 +137,7 @@ class StackBlocks(Task):
             "plane_half": half,
             "column_height": self.COLUMN_HEIGHT,
             "targets": tuple(f"target{i}" for i in range(self.NUM_TARGETS)),
+            "work_points": tuple(points),
         }
         return Layout(xml="".join(xml), objects=objects, info=info)
 
