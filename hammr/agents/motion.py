@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from hammr.agents.grasp import GripperGeometry, choose_grasp_yaw
 from hammr.agents.perception import SceneEstimate
 from hammr.approval import ApprovedPlan, require_approval
 from hammr.audit import AuditLog
@@ -138,6 +139,7 @@ class MotionAgent:
         self._speed = speed
         self._slow = float(slow_speed)
         self._tip = float(tip_offset if tip_offset is not None else backend.tip_offset)
+        self._geometry = GripperGeometry(tip_offset=self._tip)
 
     def execute(self, approved: ApprovedPlan, scene: SceneEstimate) -> ExecutionResult:
         """Execute ``approved`` with object positions from ``scene``.
@@ -235,7 +237,7 @@ class MotionAgent:
         obj = self._object(run, step)
         if p is Primitive.APPROACH_ABOVE:
             run.target = obj
-            run.yaw = self._grasp_yaw(obj)
+            run.yaw = self._grasp_yaw(run, step, obj, values.get("grasp_offset"))
             return _xy(obj, obj.position[2] + values["approach_height"]), None
         if p is Primitive.DESCEND_TO_GRASP:
             run.target = obj
@@ -308,23 +310,47 @@ class MotionAgent:
         if step.target is None:
             raise InvalidInputError(f"Step {step.index} ({step.primitive.value}) has no target.")
         instances = run.scene.instances(step.target)
-        if run.plan.category is Category.STACK and step.target in run.plan.objects:
-            if step.stack_level >= len(instances):
-                raise InvalidInputError(
-                    f"Step {step.index} needs block {step.stack_level + 1}, but only "
-                    f"{len(instances)} {step.target!r} were located."
-                )
-            return instances[step.stack_level]
-        return instances[0]
+        index = self._instance_index(run, step)
+        if index >= len(instances):
+            raise InvalidInputError(
+                f"Step {step.index} needs block {index + 1}, but only {len(instances)} "
+                f"{step.target!r} were located."
+            )
+        return instances[index]
 
-    def _grasp_yaw(self, obj: Object3D) -> float | None:
-        """Tool yaw (rad) that closes the fingers across the object's narrower side."""
+    @staticmethod
+    def _instance_index(run: _Run, step: Step) -> int:
+        """Which instance of the step's target it means: the stack cycle's block, else 0."""
+        if run.plan.category is Category.STACK and step.target in run.plan.objects:
+            return step.stack_level
+        return 0
+
+    def _grasp_yaw(
+        self, run: _Run, step: Step, obj: Object3D, grasp_offset: float | None
+    ) -> float | None:
+        """Tool yaw (rad) for the grasp that follows this approach.
+
+        From the points around the object: the yaw whose fingers land in free space with the
+        most room (see :mod:`hammr.agents.grasp`). Where the points allow none, or the approach
+        is not for a grasp: across the narrower side of the object's footprint.
+        """
+        current = float(self._backend.get_state().tool_yaw)
+        if grasp_offset is not None and step.target is not None:
+            index = self._instance_index(run, step)
+            yaw = choose_grasp_yaw(
+                run.scene.points_around(step.target, index).astype(np.float64),
+                obj.position,
+                obj.top_z - grasp_offset,
+                gripper=self._geometry,
+                preferred=current,
+            )
+            if yaw is not None:
+                return yaw
         if obj.yaw is None:
             return None
         sx, sy = float(obj.size[0]), float(obj.size[1])
         if abs(sx - sy) > _SQUARE:
             return obj.yaw if sx < sy else obj.yaw + math.pi / 2
-        current = float(self._backend.get_state().tool_yaw)
         candidates = (obj.yaw, obj.yaw + math.pi / 2)
         return min(candidates, key=lambda yaw: abs(_wrap_half_pi(yaw - current)))
 

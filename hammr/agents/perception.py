@@ -8,9 +8,10 @@ that cannot be found raises :class:`~hammr.errors.PerceptionError`.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import NDArray
 
 from hammr.backend import Observation
 from hammr.errors import InvalidInputError, PerceptionError
@@ -25,11 +26,28 @@ _ON_DESTINATION = 0.05
 """Horizontal distance (m) under which a block counts as already standing on the destination."""
 
 
+_SURROUNDING = 0.06
+"""How far beyond an object's footprint (m) its surrounding points are kept."""
+_HAND_REACH = 0.11
+"""Least radius (m) around an object's centre within which points are kept: the hand of a
+gripper centred on the object covers about this much."""
+
+
 @dataclass(frozen=True, eq=False)
 class SceneEstimate:
-    """Objects found for a plan: phrase -> instances, best first (robot base frame)."""
+    """Objects found for a plan: phrase -> instances, best first (robot base frame).
+
+    ``surroundings`` holds, per instance, the measured surface points (``(N, 3)``, base frame,
+    m) on and around the object above its supporting surface: what a grasp must fit between.
+    """
 
     objects: Mapping[str, tuple[Object3D, ...]]
+    surroundings: Mapping[str, tuple[NDArray[np.float32], ...]] = field(default_factory=dict)
+
+    def points_around(self, phrase: str, index: int = 0) -> NDArray[np.float32]:
+        """Surface points around instance ``index`` of ``phrase`` (empty if none were kept)."""
+        kept = self.surroundings.get(phrase, ())
+        return kept[index] if index < len(kept) else np.empty((0, 3), np.float32)
 
     def first(self, phrase: str) -> Object3D:
         """The best instance of ``phrase``."""
@@ -89,9 +107,8 @@ class PerceptionAgent:
             return self._perceive_stack(observations, plan)
         phrases = [*plan.objects, *([plan.destination] if plan.destination else [])]
         found = detect_object_3d(observations, " . ".join(phrases), detector=self._detector)
-        return SceneEstimate(
-            {phrase: (obj,) for phrase, obj in zip(phrases, found.objects, strict=True)}
-        )
+        objects = {phrase: (obj,) for phrase, obj in zip(phrases, found.objects, strict=True)}
+        return SceneEstimate(objects, _surroundings(observations, objects))
 
     def _perceive_stack(self, observations: Sequence[Observation], plan: Plan) -> SceneEstimate:
         if plan.destination is None or len(plan.objects) != 1:
@@ -108,4 +125,28 @@ class PerceptionAgent:
                 f"The plan stacks {plan.count} x {phrase!r}, but only {len(blocks)} were found "
                 f"off the {destination}; check the scene or lower the count."
             )
-        return SceneEstimate({phrase: tuple(blocks), destination: (base,)})
+        objects = {phrase: tuple(blocks), destination: (base,)}
+        return SceneEstimate(objects, _surroundings(observations, objects))
+
+
+def _surroundings(
+    observations: Sequence[Observation], objects: Mapping[str, tuple[Object3D, ...]]
+) -> dict[str, tuple[NDArray[np.float32], ...]]:
+    """Per instance, the points within its footprint + a margin, above its underside."""
+    cloud = np.concatenate([o.points.reshape(-1, 3) for o in observations])
+    cloud = cloud[np.all(np.isfinite(cloud), axis=1)]
+    kept: dict[str, tuple[NDArray[np.float32], ...]] = {}
+    for phrase, instances in objects.items():
+        around = []
+        for obj in instances:
+            footprint = float(np.hypot(obj.size[0], obj.size[1])) / 2.0
+            radius = max(footprint + _SURROUNDING, _HAND_REACH)
+            bottom = float(obj.top_z - obj.size[2])
+            near = (
+                (np.hypot(*(cloud[:, :2] - obj.position[:2]).T) < radius)
+                & (cloud[:, 2] > bottom + 0.004)
+                & (cloud[:, 2] < obj.top_z + 0.15)
+            )
+            around.append(cloud[near])
+        kept[phrase] = tuple(around)
+    return kept
