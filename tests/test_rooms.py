@@ -1,0 +1,52 @@
+"""Who may import what (DESIGN.md "Rooms"): checked on the source, module by module."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+PACKAGE = Path(__file__).resolve().parents[1] / "hammr"
+MODULES = sorted(p for p in PACKAGE.rglob("*.py"))
+
+
+def imported(path: Path) -> set[str]:
+    """Every module name an import statement in ``path`` names (at any depth, lazy included)."""
+    names: set[str] = set()
+    for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+        if isinstance(node, ast.Import):
+            names.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names.add(node.module)
+    return names
+
+
+def rel(path: Path) -> str:
+    return path.relative_to(PACKAGE.parent).as_posix()
+
+
+def uses(names: set[str], root: str) -> bool:
+    return any(n == root or n.startswith(root + ".") for n in names)
+
+
+@pytest.mark.parametrize("path", MODULES, ids=rel)
+def test_rooms(path: Path) -> None:
+    name, names = rel(path), imported(path)
+    in_sim = name.startswith("hammr/sim/")
+    if not in_sim:
+        assert not uses(names, "mujoco") and not uses(names, "mink"), "only hammr.sim runs MuJoCo"
+    if name != "hammr/llm.py":
+        assert not uses(names, "litellm"), "only hammr/llm.py imports litellm"
+    if name not in ("hammr/perception/grounding_dino.py", "hammr/perception/bench.py"):
+        assert not uses(names, "torch") and not uses(names, "transformers"), (
+            "only the GroundingDINO detector imports torch or transformers"
+        )
+    if name.startswith(("hammr/agents/", "hammr/perception/")) and name != (
+        "hammr/perception/bench.py"
+    ):
+        assert not uses(names, "hammr.sim"), "agents and perception speak only the protocol"
+    planning = ("plan", "language", "templates", "planner", "approval", "audit", "llm")
+    if name in {f"hammr/{m}.py" for m in planning}:
+        for room in ("hammr.backend", "hammr.sim", "hammr.agents", "hammr.pipeline"):
+            assert not uses(names, room), "the planning side sees no robot"
