@@ -29,7 +29,9 @@ from numpy.typing import NDArray
 
 from hammr.errors import HammrError, InvalidInputError, WorkspaceError
 from hammr.sim.backend import GroundTruth, MujocoBackend
+from hammr.sim.robot import TIP_OFFSET
 from hammr.sim.tasks import TASKS, get_task
+from hammr.sim.workspace import Workspace
 
 __all__ = [
     "EpisodeOutcome",
@@ -42,20 +44,14 @@ __all__ = [
 ]
 
 APPROACH_HEIGHT = 0.12
-"""Height of the tool above a grasp point before descending, m."""
-TRANSIT_HEIGHT = 0.30
-"""Tool height for carrying over the bin, m."""
+"""Height of the tool above a grasp point before descending, m (within the layouts' work
+column, ``hammr.sim.tasks.reach.WORK_COLUMN``)."""
 SPEED = 0.35
 """Peak tool speed of ordinary moves, m/s."""
 SLOW_SPEED = 0.15
 """Peak tool speed close to objects, m/s."""
-TIP_BELOW_TCP = 0.009
-"""How far the fingertips reach below the tool centre point, m."""
-NEAR_RADIUS = 0.27
-"""Horizontal distance from the base axis below which the arm cannot point straight down at
-mid heights (about 0.06-0.22 m above the table), so grasps there come from the side, m."""
-SIDE_DISTANCE = 0.10
-"""How far outwards from a near object a side approach starts, m."""
+STACK_CLEARANCE = 0.03
+"""Least height of the fingertips above the stack's top while the empty hand passes, m."""
 
 
 class OracleFailure(HammrError, RuntimeError):
@@ -77,11 +73,21 @@ class _Run:
     def move(
         self, position: NDArray[np.float64], yaw: float | None = None, speed: float = SPEED
     ) -> None:
+        """One straight move of the tool to ``position`` (base frame, m)."""
         result = self.backend.move_to_position(np.asarray(position, float), yaw=yaw, speed=speed)
         self.sim_time += result.sim_time
         self.completed = self.completed or result.task_completed
         if not result.success:
             self.notes.append(f"move to {np.round(position, 3).tolist()}: {result.reason}")
+
+    def travel(
+        self, position: NDArray[np.float64], yaw: float | None = None, speed: float = SPEED
+    ) -> None:
+        """Move to ``position``, by way of a point farther out from the base when the straight
+        line would cut through the region near the base that the arm cannot point down in."""
+        goal = np.asarray(position, float)
+        for point in _route(self.backend.workspace, self.tool(), goal):
+            self.move(point, yaw=yaw, speed=speed)
 
     def grip(self, action: str) -> bool:
         result = self.backend.control_gripper(action)
@@ -135,22 +141,32 @@ def _grasp_yaw(truth: GroundTruth, role: str, candidates: Sequence[float], curre
     return best
 
 
-def _within_reach(
-    run: _Run, goal: NDArray[np.float64], radial: float, vertical: float
-) -> NDArray[np.float64]:
-    """``goal``, or the point nearest it inside the backend's workspace that lies at most
-    ``radial`` farther out from the base axis and ``vertical`` higher or lower (m)."""
-    workspace = run.backend.workspace
-    if workspace.contains(goal):
-        return goal
-    radius = math.hypot(goal[0], goal[1])
-    out = np.array([goal[0], goal[1], 0.0]) / max(radius, 1e-9)
-    for shift in np.linspace(0.0, radial, 8):
-        for dz in sorted(np.linspace(-vertical, vertical, 9), key=abs):
-            candidate = goal + shift * out + np.array([0.0, 0.0, dz])
-            if workspace.contains(candidate):
-                return candidate
-    return goal
+def _segment_inside(
+    workspace: Workspace, a: NDArray[np.float64], b: NDArray[np.float64], samples: int = 24
+) -> bool:
+    """Whether the straight line from ``a`` to ``b`` (base frame, m) stays in ``workspace``."""
+    return all(workspace.contains(a + t * (b - a)) for t in np.linspace(0.0, 1.0, samples + 1))
+
+
+def _route(
+    workspace: Workspace, start: NDArray[np.float64], goal: NDArray[np.float64]
+) -> list[NDArray[np.float64]]:
+    """Points to move through from ``start`` to ``goal`` (base frame, m): ``[goal]`` when the
+    straight line stays in ``workspace``, else a detour point above the two ends' mid-bearing
+    farther out from the base axis first (the region near the base is what a line may cut)."""
+    if not workspace.contains(start) or _segment_inside(workspace, start, goal):
+        return [goal]
+    z = max(float(start[2]), float(goal[2]))
+    bearing = 0.5 * (start[:2] / max(float(np.linalg.norm(start[:2])), 1e-9))
+    bearing += 0.5 * (goal[:2] / max(float(np.linalg.norm(goal[:2])), 1e-9))
+    if float(np.linalg.norm(bearing)) < 1e-6:
+        bearing = np.array([1.0, 0.0])
+    bearing /= float(np.linalg.norm(bearing))
+    for radius in np.arange(0.30, 0.72, 0.02):
+        via = np.array([*(radius * bearing), z])
+        if _segment_inside(workspace, start, via) and _segment_inside(workspace, via, goal):
+            return [via, goal]
+    return [goal]
 
 
 def _cube_yaws(yaw: float) -> list[float]:
@@ -158,76 +174,34 @@ def _cube_yaws(yaw: float) -> list[float]:
 
 
 def _pick(
-    run: _Run, role: str, yaws: Sequence[float], grasp_height: float, side_ok: bool = True
+    run: _Run, role: str, yaws: Sequence[float], grasp_height: float, clear_z: float = 0.0
 ) -> bool:
-    """Open, approach ``role`` at the roomiest of ``yaws``, close, and lift it clear.
+    """Open, come down on ``role`` from straight above at the roomiest of ``yaws``, close, and
+    lift it back to the approach height.
 
-    ``grasp_height`` is the tool height above the object's centre at the grasp, m. Objects
-    farther than ``NEAR_RADIUS`` from the base axis are approached from straight above; nearer
-    ones from the side (see :func:`_pick_from_side`), because this arm cannot point down there
-    at mid heights.
+    ``grasp_height`` is the tool height above the object's centre at the grasp, m. The tool
+    passes over to the object at least ``clear_z`` (base frame, m) high and ``APPROACH_HEIGHT``
+    above the object: it first rises in place if it is lower.
     """
     truth = run.truth()
     obj = truth.objects[role]
-    if side_ok and math.hypot(*obj.position[:2]) < NEAR_RADIUS:
-        return _pick_from_side(run, role, yaws, grasp_height)
     yaw = _grasp_yaw(truth, role, yaws, run.tool_yaw())
     run.grip("open")
-    rise = _approach_height(run, obj.position)
-    above = obj.position + np.array([0.0, 0.0, rise])
-    run.move(above, yaw=yaw)
+    above_z = max(float(obj.position[2]) + APPROACH_HEIGHT, clear_z)
+    tool = run.tool()
+    if tool[2] < above_z - 0.005:
+        run.move(np.array([tool[0], tool[1], above_z]), speed=SLOW_SPEED)
+    run.travel(np.array([*obj.position[:2], above_z]), yaw=yaw)
     obj = run.truth().objects[role]  # re-measure: nothing should have moved, but be sure
     grasp = obj.position + np.array([0.0, 0.0, grasp_height])
-    grasp[2] = max(grasp[2], TIP_BELOW_TCP + 0.006)
+    grasp[2] = max(grasp[2], TIP_OFFSET + 0.006)
     run.move(grasp, yaw=yaw, speed=SLOW_SPEED)
     held = run.grip("close")
     if not held:
         run.notes.append(f"the gripper closed on nothing at {role}")
         return False
-    run.move(run.tool() + np.array([0.0, 0.0, rise]), speed=SLOW_SPEED)
-    return True
-
-
-def _approach_height(run: _Run, position: NDArray[np.float64]) -> float:
-    """The first of the approach heights above ``position`` that the workspace accepts, m."""
-    for rise in (APPROACH_HEIGHT, 0.09, 0.07, 0.05, 0.2, 0.3):
-        if run.backend.workspace.contains(position + np.array([0.0, 0.0, rise])):
-            return rise
-    return APPROACH_HEIGHT
-
-
-def _pick_from_side(run: _Run, role: str, yaws: Sequence[float], grasp_height: float) -> bool:
-    """Grasp an object near the base: come in low along the fingers' gap, leave low outwards.
-
-    The tool descends at a point ``SIDE_DISTANCE`` outwards from the object, slides in at
-    grasp height with the object passing between the open fingers (the travel is across the
-    finger-opening axis), closes, slides back out holding it just off the table, then rises.
-    """
-    obj = run.truth().objects[role]
-    centre = obj.position[:2]
-    radial = centre / max(float(np.linalg.norm(centre)), 1e-9)
-
-    def alignment(yaw: float) -> float:
-        axis = _opening_axis(yaw)
-        return abs(float(-axis[1] * radial[0] + axis[0] * radial[1]))
-
-    yaw = max(yaws, key=alignment)
-    axis = _opening_axis(yaw)
-    across = np.array([-axis[1], axis[0]])
-    if float(across @ radial) < 0.0:
-        across = -across
-    start_xy = centre + SIDE_DISTANCE * across
-    z = max(float(obj.position[2]) + grasp_height, TIP_BELOW_TCP + 0.006)
-    run.grip("open")
-    run.move(np.array([*start_xy, APPROACH_HEIGHT]), yaw=yaw)
-    run.move(np.array([*start_xy, z]), yaw=yaw, speed=SLOW_SPEED)
-    run.move(np.array([*centre, z]), yaw=yaw, speed=SLOW_SPEED)
-    held = run.grip("close")
-    if not held:
-        run.notes.append(f"the gripper closed on nothing at {role} (side approach)")
-        return False
-    run.move(np.array([*start_xy, z + 0.008]), speed=SLOW_SPEED)
-    run.move(np.array([*start_xy, APPROACH_HEIGHT]), speed=SLOW_SPEED)
+    tool = run.tool()
+    run.move(np.array([tool[0], tool[1], above_z]), speed=SLOW_SPEED)
     return True
 
 
@@ -235,21 +209,20 @@ def _pick_from_side(run: _Run, role: str, yaws: Sequence[float], grasp_height: f
 
 
 def _reach_target(run: _Run) -> None:
-    target = run.truth().objects["target"].position
-    goal = np.array(target, float)
-    goal[2] = max(goal[2], TIP_BELOW_TCP + 0.02)  # fingertips stay off the table
-    # Success allows 0.05 m radially and 0.04 m vertically; stay well inside that.
-    run.move(_within_reach(run, goal, 0.04, 0.03))
+    goal = np.array(run.truth().objects["target"].position, float)
+    goal[2] = max(goal[2], TIP_OFFSET + 0.02)  # fingertips stay off the table
+    run.travel(goal)
 
 
 def _push_button(run: _Run) -> None:
     cap = run.truth().objects["cap"]
     top = cap.position[2] + cap.size[2] / 2.0
+    above = np.array([*cap.position[:2], top + TIP_OFFSET + 0.06])
     run.grip("close")
-    run.move(np.array([*cap.position[:2], top + TIP_BELOW_TCP + 0.06]))
-    run.move(np.array([*cap.position[:2], top + TIP_BELOW_TCP - 0.0055]), speed=SLOW_SPEED)
+    run.travel(above)
+    run.move(np.array([*cap.position[:2], top + TIP_OFFSET - 0.0055]), speed=SLOW_SPEED)
     run.wait(0.2)
-    run.move(np.array([*cap.position[:2], top + TIP_BELOW_TCP + 0.06]), speed=SLOW_SPEED)
+    run.move(above, speed=SLOW_SPEED)
 
 
 def _pick_and_lift(run: _Run) -> None:
@@ -261,22 +234,21 @@ def _pick_and_lift(run: _Run) -> None:
     zone = truth.objects["zone"].position
     offset = truth.objects["target"].position - run.tool()
     height = 0.5 * (float(info["zone_low"]) + float(info["zone_high"]))  # type: ignore[arg-type]
-    goal = np.array([zone[0], zone[1], height]) - offset
-    # Near the base, aim at the zone's outer side if its centre is out of reach.
-    goal = _within_reach(run, goal, 0.8 * float(info["zone_radius"]), 0.02)  # type: ignore[arg-type]
-    run.move(goal, speed=SLOW_SPEED)
+    run.travel(np.array([zone[0], zone[1], height]) - offset, speed=SLOW_SPEED)
     run.wait(0.3)
 
 
 def _put_rubbish_in_bin(run: _Run) -> None:
-    rubbish = run.truth().objects["rubbish"]
+    truth = run.truth()
+    rubbish = truth.objects["rubbish"]
+    carry = float(truth.info["carry_height"])  # type: ignore[arg-type]
     yaws = [_wrap(rubbish.yaw + math.pi / 2.0)]  # close across the paper's narrow core
-    if not _pick(run, "rubbish", yaws, 0.0, side_ok=False):  # its lobes block a side entry
+    if not _pick(run, "rubbish", yaws, 0.0):
         return
     bin_pos = run.truth().objects["bin"].position
     tool = run.tool()
-    run.move(np.array([tool[0], tool[1], TRANSIT_HEIGHT]), speed=SLOW_SPEED)
-    run.move(np.array([bin_pos[0], bin_pos[1], TRANSIT_HEIGHT]), speed=SLOW_SPEED)
+    run.move(np.array([tool[0], tool[1], carry]), speed=SLOW_SPEED)
+    run.travel(np.array([bin_pos[0], bin_pos[1], carry]), speed=SLOW_SPEED)
     run.grip("open")
     run.wait(0.6)
 
@@ -285,13 +257,10 @@ def _stack_blocks(run: _Run) -> None:
     truth = run.truth()
     needed = int(truth.info["num_blocks"])  # type: ignore[call-overload]
     plane = truth.objects["plane"]
-    # Blocks standing where the arm points straight down come first, nearest the plane first.
+    # Nearest the plane first: the shortest carries.
     targets = sorted(
         truth.info["targets"],  # type: ignore[call-overload]
-        key=lambda r: (
-            math.hypot(*truth.objects[r].position[:2]) < NEAR_RADIUS,
-            float(np.linalg.norm(truth.objects[r].position[:2] - plane.position[:2])),
-        ),
+        key=lambda r: float(np.linalg.norm(truth.objects[r].position[:2] - plane.position[:2])),
     )
     base_xy = plane.position[:2].copy()
     base_yaw = plane.yaw
@@ -301,8 +270,9 @@ def _stack_blocks(run: _Run) -> None:
         if placed == needed:
             break
         block = run.truth().objects[role]
+        clear_z = top + TIP_OFFSET + STACK_CLEARANCE if placed else 0.0
         try:
-            picked = _pick(run, role, _cube_yaws(block.yaw), 0.0)
+            picked = _pick(run, role, _cube_yaws(block.yaw), 0.0, clear_z=clear_z)
         except WorkspaceError as exc:  # out of reach: try another target block
             run.notes.append(f"{role}: {exc}")
             picked = False
@@ -333,19 +303,23 @@ def _stack_blocks(run: _Run) -> None:
         carry = top + 2.0 * bottom_below_centre + 0.08
         goal_xy = base_xy - offset_new
         release_z = top + drop + bottom_below_centre - offset_world[2]
-        run.move(np.array([tool[0], tool[1], max(tool[2], carry - offset_world[2])]))
-        run.move(np.array([goal_xy[0], goal_xy[1], carry - offset_world[2]]), yaw=new_yaw)
+        carry_z = max(float(tool[2]), carry - float(offset_world[2]))
+        run.travel(np.array([goal_xy[0], goal_xy[1], carry_z]), yaw=new_yaw)
         run.move(np.array([goal_xy[0], goal_xy[1], release_z]), yaw=new_yaw, speed=SLOW_SPEED)
         run.grip("open")
         run.wait(0.3)
-        run.move(run.tool() + np.array([0.0, 0.0, 0.06]), speed=SLOW_SPEED)
         settled = run.truth().objects[role]
+        # Rise straight up until the fingertips clear the stack's new top.
+        new_top = float(settled.position[2] + 0.5 * settled.size[2])
+        tool = run.tool()
+        rise_z = max(float(tool[2]) + 0.03, new_top + TIP_OFFSET + STACK_CLEARANCE)
+        run.move(np.array([tool[0], tool[1], rise_z]), speed=SLOW_SPEED)
         half_plane = float(run.truth().info["plane_half"])  # type: ignore[arg-type]
         if float(np.linalg.norm(settled.position[:2] - plane.position[:2])) > half_plane:
             run.notes.append(f"{role} fell off the stack")
             continue
         placed += 1
-        top = float(settled.position[2] + 0.5 * settled.size[2])
+        top = new_top
         base_xy = settled.position[:2].copy()
         base_yaw = settled.yaw
     run.wait(0.3)
