@@ -4,6 +4,7 @@ Run::
 
     python -m hammr.perception.bench --scenes 200 --seed 0 [--detector color|dino]
         [--cameras front,overhead,wrist] [--json PATH] [--time-dino] [--dino-model PATH]
+        [--depth-noise SIGMA]
 
 Scenes cycle through the five tasks, each with a variation drawn from the seed. For every scene
 the phrases a pipeline would ask are formed from the task and its parameters (the instruction's
@@ -72,6 +73,7 @@ class _Tally:
     errors_m: list[float] = field(default_factory=list)
     yaw_errors_rad: list[float] = field(default_factory=list)
     missing: list[str] = field(default_factory=list)
+    worst: list[tuple[float, str]] = field(default_factory=list)
 
     def summary(self) -> dict[str, Any]:
         e = np.asarray(self.errors_m) * 1000.0
@@ -88,6 +90,7 @@ class _Tally:
             "max_error_mm": float(e.max()) if e.size else math.nan,
             "median_yaw_error_deg": float(np.median(y)) if y.size else math.nan,
             "p95_yaw_error_deg": float(np.percentile(y, 95)) if y.size else math.nan,
+            "worst_mm": [[round(d * 1000.0, 2), what] for d, what in self.worst],
         }
 
 
@@ -141,8 +144,27 @@ def _score(
         obj = free.pop(k)
         tally.found += 1
         tally.errors_m.append(dists[k])
+        tally.worst = sorted([*tally.worst, (dists[k], f"{label} {gt.body}")], reverse=True)[:5]
         if gt.kind == "cube" and obj.yaw is not None:
             tally.yaw_errors_rad.append(_yaw_error(obj.yaw, gt.yaw, math.pi / 2))
+
+
+def _noisy(obs: Observation, sigma: float, rng: np.random.Generator) -> Observation:
+    """``obs`` with relative Gaussian depth noise, its points recomputed (no-hit stays 0)."""
+    from hammr.perception.geometry import points_base_from_depth
+
+    depth = obs.depth.astype(np.float64)
+    hit = depth > 0.0
+    noisy = np.where(hit, depth * (1.0 + sigma * rng.standard_normal(depth.shape)), 0.0)
+    points = points_base_from_depth(noisy, obs.intrinsics, obs.T_base_camera)
+    return Observation(
+        camera=obs.camera,
+        rgb=obs.rgb,
+        depth=noisy.astype(np.float32),
+        points=points.astype(np.float32),
+        intrinsics=obs.intrinsics,
+        T_base_camera=obs.T_base_camera,
+    )
 
 
 def _make_detector(kind: str, dino_model: str | None, tmp: Path) -> Detector:
@@ -167,9 +189,15 @@ def run_bench(
     match_mm: float = 25.0,
     time_dino: bool = False,
     dino_model: str | None = None,
+    depth_noise: float = 0.0,
     progress: bool = False,
 ) -> dict[str, Any]:
-    """Run the benchmark; returns the figures written to ``--json``."""
+    """Run the benchmark; returns the figures written to ``--json``.
+
+    ``depth_noise`` adds Gaussian noise to every depth pixel with a standard deviation of
+    ``depth_noise * depth`` (relative, like a stereo or time-of-flight sensor: 0.001 is 1 mm
+    at 1 m) and recomputes the point cloud from it; 0 keeps the simulator's exact depth.
+    """
     import cv2
 
     from hammr.perception.ground import detect_objects_3d
@@ -178,6 +206,7 @@ def run_bench(
 
     cv2.setNumThreads(1)
     rng = np.random.default_rng(seed)
+    noise_rng = np.random.default_rng(seed + 1)
     backend = MujocoBackend()
     with tempfile.TemporaryDirectory() as tmpdir:
         tmp = Path(tmpdir)
@@ -199,6 +228,8 @@ def run_bench(
             variation = int(rng.integers(TASKS[task].num_variations))
             info = backend.load_task(task, seed=seed * 100_003 + i, variation=variation)
             obs = [backend.get_camera_observation(c) for c in cameras]
+            if depth_noise > 0.0:
+                obs = [_noisy(o, depth_noise, noise_rng) for o in obs]
             frames += len(obs)
             gt = backend.ground_truth()  # read only to score what was detected below
             for phrase, prefix in _asks(task, dict(info.parameters)):
@@ -241,6 +272,7 @@ def run_bench(
             "cameras": list(cameras),
             "frames": frames,
             "match_mm": match_mm,
+            "depth_noise": depth_noise,
             "per_task": {t: per_task[t].summary() for t in TASK_ORDER},
             "cluttered_stack_blocks": cluttered.summary(),
             "missing": overall.missing + cluttered.missing,
@@ -262,11 +294,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--match-mm", type=float, default=25.0)
     ap.add_argument("--time-dino", action="store_true")
     ap.add_argument("--dino-model", default=None)
+    ap.add_argument("--depth-noise", type=float, default=0.0)
     ap.add_argument("--json", default=None)
     ap.add_argument("--progress", action="store_true")
     args = ap.parse_args(argv)
     if args.scenes < 1:
         ap.error("--scenes must be at least 1")
+    if not 0.0 <= args.depth_noise < 0.1:
+        ap.error("--depth-noise must be a relative standard deviation in [0, 0.1)")
     res = run_bench(
         args.scenes,
         args.seed,
@@ -275,6 +310,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         match_mm=args.match_mm,
         time_dino=args.time_dino,
         dino_model=args.dino_model,
+        depth_noise=args.depth_noise,
         progress=args.progress,
     )
     keys = (

@@ -27,13 +27,13 @@ from hammr.errors import InvalidInputError
 from hammr.perception.colors import (
     DEFAULT_LIGHTING,
     Lighting,
-    color_distances,
     match_color,
     name_color,
     region_lab,
 )
 from hammr.perception.detector import Detection2D
 from hammr.perception.localize import fit_sphere, footprint
+from hammr.perception.localize import mode_height as _mode_z
 from hammr.perception.phrases import KINDS, Query, parse_prompt
 from hammr.perception.segment import depth_edges, label_regions
 from hammr.perception.surface import estimate_table_height
@@ -214,7 +214,7 @@ def _describe(
     with np.errstate(invalid="ignore"):
         low = crop & (hz_crop < top - 0.006)
     if low.sum() >= 10:
-        low_top = float(np.percentile(hz_crop[low], 99.0))
+        low_top = _mode_z(np.asarray(hz_crop[low], dtype=np.float64))  # the base's top face
         with np.errstate(invalid="ignore"):
             level = low & (np.abs(hz_crop - low_top) < 0.003)
         if level.sum() >= 5:
@@ -272,12 +272,12 @@ def kind_score(region: Region, kind: str) -> float:
             * _band(r.fill, 0.8, 1.0, 0.1)
         )
     if kind == "sphere":
-        return _sphere_fit_ok(r, 0.02, 0.03, 0.02)
+        return _sphere_fit_ok(r, 0.02, 0.03, 0.06)
     if kind == "zone":
-        return _sphere_fit_ok(r, 0.034, 0.05, 0.02)
+        return _sphere_fit_ok(r, 0.034, 0.05, 0.06)
     if kind == "tomato":
         return (
-            _sphere_fit_ok(r, 0.028, 0.045, 0.06)
+            _sphere_fit_ok(r, 0.028, 0.045, 0.08)
             * _band(r.height, 0.055, 0.09, 0.015)
             * _band(r.flat_top, 0.0, 0.25, 0.1)
         )
@@ -374,8 +374,10 @@ class ColorDetector:
             mask, box = r.mask, r.box
             if kind == "button":
                 mask, box = _join_caps(r, regions)
-            name, _ = name_color(lab, lighting=self.lighting)
-            color = q.color if q.color is not None and dist <= _color_ok(lab, q.color) else name
+            # a colour word that matched is confirmed; otherwise report the measured name
+            color: str | None = q.color or name_color(lab, lighting=self.lighting)[0]
+            if kind == "zone":
+                color = None  # translucent: its pixels show what lies behind it
             score = float(np.clip(s * np.exp(-dist / 40.0), 0.0, 1.0))
             dets.append(
                 Detection2D(
@@ -390,12 +392,6 @@ class ColorDetector:
         if kind == "button" and region.lab_low is not None and region.height > 0.03:
             return region.lab_low  # base and cap in one region: the base's colour
         return region.lab
-
-
-def _color_ok(lab: FloatArray, color: str) -> float:
-    """Distance up to which ``lab`` is reported as the asked ``color`` (its own best + margin)."""
-    d = color_distances(lab)
-    return min(d.values()) + 15.0
 
 
 def _join_caps(

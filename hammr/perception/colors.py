@@ -184,16 +184,19 @@ def match_color(
     labs: Sequence[ArrayLike],
     *,
     tolerance: float = 8.0,
+    ambiguity: float = 6.0,
     max_distance: float = 45.0,
     lighting: Lighting = DEFAULT_LIGHTING,
 ) -> list[tuple[int, float]]:
     """Which of the scene's objects (their ``labs``) carry the prompt's ``color``.
 
     Matching is relative to the scene, not naming in isolation: the objects whose nearest
-    reference is ``color`` match. When none is, the object nearest to ``color`` matches (if
-    within ``max_distance``), together with the objects that look like it (within
-    ``tolerance`` of its CIELAB), since lighting may shift one colour towards a neighbour (a
-    dim white towards silver) but shifts all objects of that colour alike.
+    reference is ``color`` match. When none is, the object nearest to ``color`` matches if it
+    is ambiguous between its own name and ``color`` (no more than ``ambiguity`` farther from
+    ``color`` than from its own nearest reference, and within ``max_distance``), together with
+    the objects that look like it (within ``tolerance`` of its CIELAB): lighting may shift a
+    colour towards a neighbour (a dim white towards silver), and shifts all objects of that
+    colour alike. A clearly different colour (a red block asked for as maroon) never matches.
 
     Returns:
         ``(index, distance to color)`` pairs, nearest first; empty when no object matches.
@@ -212,7 +215,8 @@ def match_color(
     if exact:
         return sorted(exact, key=lambda t: t[1])
     best = min(range(len(dists)), key=lambda i: dists[i][key])
-    if dists[best][key] > max_distance:
+    own = dists[best][named[best]]
+    if dists[best][key] > max_distance or dists[best][key] - own > ambiguity:
         return []
     w = np.array([lighting.l_weight, 1.0, 1.0])
     alike = [

@@ -29,6 +29,7 @@ __all__ = [
     "estimate_pose",
     "fit_sphere",
     "footprint",
+    "mode_height",
     "reject_outliers",
 ]
 
@@ -141,8 +142,8 @@ def _top_z(z: FloatArray) -> float:
     return float(np.median(top))
 
 
-def _mode_z(z: FloatArray, bin_size: float = 0.002) -> float:
-    """The most common height (a flat face seen from above), refined by a median."""
+def mode_height(z: FloatArray, bin_size: float = 0.002) -> float:
+    """The most common of heights ``z`` (a flat face seen from above), refined by a median."""
     lo = float(z.min())
     idx = np.floor((z - lo) / bin_size).astype(np.int64)
     k = int(np.argmax(np.bincount(idx)))
@@ -198,7 +199,7 @@ def estimate_pose(points: NDArray[np.floating], kind: str | None, table_z: float
     elif kind == "button":
         # the base's centre: half the height of its top face, the lower of the two levels
         low = z[z < top_z - 0.006]
-        base_top = _mode_z(low) if low.size >= 10 else top_z
+        base_top = mode_height(low) if low.size >= 10 else top_z
         zc = table_z + max(base_top - table_z, 0.0) / 2.0
     else:
         zc = table_z + max(height, 0.0) / 2.0

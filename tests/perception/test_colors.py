@@ -58,6 +58,7 @@ def test_match_is_relative_to_the_scene() -> None:
     twin = dim_white + np.array([1.0, 0.0, 0.0])  # the same colour, lit a little differently
     assert sorted(i for i, _ in match_color("white", [dim_white, red, twin])) == [0, 2]
     assert match_color("blue", [red, silver]) == []
+    assert match_color("maroon", [red, silver]) == []  # close in hue, clearly another colour
     with pytest.raises(InvalidInputError):
         match_color("chartreuse", [red])
 
