@@ -125,15 +125,32 @@ def box_iou(a: tuple[int, int, int, int], b: tuple[int, int, int, int]) -> float
     return inter / union if union > 0 else 0.0
 
 
+def _overlap(a: Detection2D, b: Detection2D) -> float:
+    """IoU of two detections: of their masks when both have one, else of their boxes."""
+    box_iou_ab = box_iou(a.box, b.box)
+    if a.mask is None or b.mask is None or box_iou_ab == 0.0:
+        return box_iou_ab
+    x0, y0 = min(a.box[0], b.box[0]), min(a.box[1], b.box[1])
+    x1, y1 = max(a.box[2], b.box[2]), max(a.box[3], b.box[3])
+    ma, mb = a.mask[y0:y1, x0:x1], b.mask[y0:y1, x0:x1]
+    union = int(np.count_nonzero(ma | mb))
+    return int(np.count_nonzero(ma & mb)) / union if union else 0.0
+
+
 def non_max_suppression(
     detections: Sequence[Detection2D], iou_threshold: float = 0.5
 ) -> list[Detection2D]:
-    """Keep the best of overlapping detections of the same phrase (box IoU > threshold)."""
+    """Keep the best of overlapping detections of the same phrase.
+
+    Two detections overlap when their intersection over union exceeds ``iou_threshold``: of
+    their masks where both have one (objects behind one another keep their own pixels), else
+    of their boxes.
+    """
     if not 0.0 <= iou_threshold <= 1.0:
         raise InvalidInputError("iou_threshold must lie in [0, 1].")
     kept: list[Detection2D] = []
     for det in sorted(detections, key=lambda d: -d.score):
-        if all(k.phrase != det.phrase or box_iou(k.box, det.box) <= iou_threshold for k in kept):
+        if all(k.phrase != det.phrase or _overlap(k, det) <= iou_threshold for k in kept):
             kept.append(det)
     return kept
 

@@ -185,8 +185,19 @@ def estimate_pose(points: NDArray[np.floating], kind: str | None, table_z: float
         width = float(np.max(np.ptp(p[:, :2], axis=0)))
         pos = np.array([xy[0], xy[1], table_z + height / 2.0])
         return Pose(pos, top_z, None, np.array([width, width, height]), p.shape[0], res)
-    # prisms: footprint from every point (side faces lie on the footprint's outline)
+    # prisms: footprint from every point (side faces lie on the footprint's outline); the top
+    # face is the most common height near the top, which noise in depth does not push upwards
+    hi = float(np.percentile(z, 99.0))
+    top_z = mode_height(z[z >= hi - 0.008])
     xy, sides, yaw = footprint(p[:, :2])
+    if kind in ("cube", "bin"):
+        # a whole top face outlines the footprint too, and depth noise widens it evenly on
+        # every side, where seen side faces widen it only towards the camera
+        top = p[z >= top_z - 0.004]
+        if top.shape[0] >= 30:
+            xy_t, sides_t, yaw_t = footprint(top[:, :2])
+            if float(sides_t.min()) >= 0.8 * float(sides.min()):
+                xy, sides, yaw = xy_t, sides_t, yaw_t
     height = top_z - table_z
     if kind == "cube":
         yaw = _wrap(yaw, np.pi / 2)

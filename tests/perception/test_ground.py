@@ -147,3 +147,23 @@ def test_perception_does_not_import_torch() -> None:
         "'transformers' not in sys.modules"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_non_max_suppression_keeps_the_best_of_duplicates() -> None:
+    from hammr.perception import Detection2D, non_max_suppression
+
+    a = Detection2D("red cube", (10, 10, 50, 50), 0.9)
+    b = Detection2D("red cube", (12, 12, 52, 52), 0.6)  # the same object, boxed again
+    c = Detection2D("red cube", (100, 10, 140, 50), 0.5)
+    d = Detection2D("lift target", (10, 10, 50, 50), 0.4)  # another phrase: kept
+    assert non_max_suppression([b, c, a, d]) == [a, c, d]
+    # masks decide when both have one: an object behind another shares its box, not its pixels
+    front = np.zeros((60, 60), bool)
+    front[20:50, 10:50] = True
+    back = np.zeros((60, 60), bool)
+    back[10:20, 12:52] = True
+    m1 = Detection2D("red cube", (10, 10, 50, 50), 0.9, mask=front)
+    m2 = Detection2D("red cube", (12, 10, 52, 50), 0.8, mask=back)
+    assert non_max_suppression([m1, m2]) == [m1, m2]
+    with pytest.raises(InvalidInputError):
+        non_max_suppression([a], iou_threshold=2.0)
