@@ -20,7 +20,7 @@ from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 
 from hammr.approval import always_approve
-from hammr.errors import HammrError
+from hammr.errors import HammrError, InvalidInputError
 from hammr.perception.detector import Detector
 from hammr.pipeline import run
 from hammr.planner import Planner
@@ -50,15 +50,20 @@ def evaluate(
     *,
     episodes: int = 15,
     seed: int = 0,
+    variation: int | None = None,
     detector: Detector | None = None,
     progress: bool = False,
 ) -> list[EpisodeRecord]:
-    """Run ``episodes`` episodes of each task (variation = episode index modulo variations)."""
+    """Run ``episodes`` episodes of each task.
+
+    Episode ``i`` uses variation ``i`` modulo the task's variations, or ``variation`` for every
+    episode when given (the paper's protocol: variation 0, 15 trials per task).
+    """
     from hammr.sim import MujocoBackend
     from hammr.sim.tasks import get_task, task_names
 
     if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
-        raise HammrError("episodes must be a positive integer.")
+        raise InvalidInputError("episodes must be a positive integer.")
     names = [get_task(t).name for t in (tasks or task_names())]
     backend = MujocoBackend()
     planner = Planner()
@@ -66,8 +71,8 @@ def evaluate(
     for name in names:
         task = get_task(name)
         for episode in range(episodes):
-            variation = episode % task.num_variations
-            phrasings = task.descriptions(variation)
+            v = episode % task.num_variations if variation is None else variation
+            phrasings = task.descriptions(v)
             command = phrasings[episode % len(phrasings)]
             episode_seed = seed * 100_003 + episode
             started = time.perf_counter()
@@ -79,7 +84,7 @@ def evaluate(
                     planner=planner,
                     detector=detector,
                     seed=episode_seed,
-                    variation=variation,
+                    variation=v,
                 )
                 success, error = result.success, result.error
                 timings, sim_time = dict(result.timings), result.sim_time
@@ -88,7 +93,7 @@ def evaluate(
             record = EpisodeRecord(
                 task=name,
                 episode=episode,
-                variation=variation,
+                variation=v,
                 seed=episode_seed,
                 command=command,
                 success=success,
@@ -102,7 +107,7 @@ def evaluate(
             if progress:
                 mark = "ok " if success else "FAIL"
                 print(
-                    f"  {mark} {name} #{episode} v{variation}: {command!r}"
+                    f"  {mark} {name} #{episode} v{v}: {command!r}"
                     + ("" if success else f" - {error}"),
                     file=sys.stderr,
                 )
@@ -146,13 +151,23 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--episodes", type=int, default=15, help="episodes per task")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--tasks", nargs="+", help="task names (default: all five)")
+    parser.add_argument(
+        "--variation",
+        type=int,
+        default=None,
+        help="use this variation in every episode (default: rotate through them)",
+    )
     parser.add_argument("--json", help="write the summary and every episode as JSON")
     parser.add_argument("--csv", help="write one row per episode as CSV")
     parser.add_argument("--quiet", action="store_true", help="no per-episode lines")
     args = parser.parse_args(argv)
     try:
         records = evaluate(
-            args.tasks, episodes=args.episodes, seed=args.seed, progress=not args.quiet
+            args.tasks,
+            episodes=args.episodes,
+            seed=args.seed,
+            variation=args.variation,
+            progress=not args.quiet,
         )
     except HammrError as exc:
         print(f"error: {exc}", file=sys.stderr)
