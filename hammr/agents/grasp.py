@@ -37,7 +37,7 @@ class GripperGeometry:
 
     max_opening: float = 0.08
     width: float = 0.021
-    thickness: float = 0.012
+    thickness: float = 0.020
     tip_offset: float = 0.009
     hand_half_length: float = 0.095
     hand_half_width: float = 0.025

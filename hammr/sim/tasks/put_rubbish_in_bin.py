@@ -211,15 +211,17 @@ class PutRubbishInBin(Task):
     def _tomato_xml(self, name: str, pos: tuple[float, float, float], yaw: float) -> str:
         r = self.TOMATO_SIZE[0] / 2.0
         h = self.TOMATO_SIZE[2] / 2.0
-        # A flat-bottomed collision cylinder (group 3, not rendered) keeps the tomato upright;
-        # cameras see the ellipsoid and its stem.
+        # The visible ellipsoid collides, so what cameras see is what the hand can touch; a
+        # flat-bottomed cylinder (group 3, not rendered) inside its lower part keeps it upright.
+        low = 0.5 * h  # half-height of the cylinder, which spans the lower half of the tomato
         return (
             f'<body name="{name}" pos="{fmt(pos)}" quat="{yaw_quat_str(yaw)}">'
             f'<freejoint name="{name}_free"/>'
-            f'<geom name="{name}_col" type="cylinder" size="{r * 0.9:.6f} {h:.6f}" group="3" '
-            f'mass="{self.TOMATO_MASS:.6f}" rgba="1 0 0 0" {CONTACT}/>'
+            f'<geom name="{name}_col" type="cylinder" size="{r * 0.8:.6f} {low:.6f}" '
+            f'pos="{fmt((0.0, 0.0, low - h))}" group="3" mass="{self.TOMATO_MASS:.6f}" '
+            f'rgba="1 0 0 0" {CONTACT}/>'
             f'<geom name="{name}_flesh" type="ellipsoid" size="{fmt((r, r, h))}" mass="0.0001" '
-            f'rgba="{rgba("red")}" {NO_CONTACT}/>'
+            f'rgba="{rgba("red")}" {CONTACT}/>'
             f'<geom name="{name}_stem" type="cylinder" size="0.005 0.004" '
             f'pos="{fmt((0.0, 0.0, h - 0.004))}" mass="0.0001" rgba="{_STEM_RGBA}" {NO_CONTACT}/>'
             "</body>"
