@@ -140,9 +140,10 @@ def run(
     observed = sensing.capture(task)
     timings["sensing"] = time.perf_counter() - t
 
+    perception = PerceptionAgent(detector)
     t = time.perf_counter()
     try:
-        scene = PerceptionAgent(detector).perceive(observed.observations, plan)
+        scene = perception.perceive(observed.observations, plan)
     except PerceptionError as exc:
         timings["perception"] = time.perf_counter() - t
         timings["total"] = time.perf_counter() - started
@@ -154,7 +155,11 @@ def run(
         log.record("perceived", digest=plan.digest, objects=scene.summary())
 
     t = time.perf_counter()
-    execution = MotionAgent(robot, audit=log).execute(approved, scene)
+
+    def relocate(current_plan: Plan, current: SceneEstimate) -> SceneEstimate:
+        return perception.relocate(sensing.capture(task).observations, current_plan, current)
+
+    execution = MotionAgent(robot, audit=log, relocate=relocate).execute(approved, scene)
     timings["motion"] = time.perf_counter() - t
     success = execution.task_completed or robot.task_success()
     timings["total"] = time.perf_counter() - started

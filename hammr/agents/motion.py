@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -109,6 +110,7 @@ class _Run:
     task_completed: bool = False  # reported by the backend after the latest action
     completed_at: int | None = None
     yaw: float | None = None  # tool yaw chosen for the current object
+    first_level: int = 0  # stack level of the scene estimate's first block (after a re-look)
 
 
 class MotionAgent:
@@ -121,6 +123,9 @@ class MotionAgent:
         slow_speed: tool speed of descents, presses and placements (m/s).
         tip_offset: how far the closed fingertips reach below the tool centre point (m), used
             when pressing; ``None`` reads the backend's ``tip_offset``.
+        relocate: called before each stack cycle after the first, with the plan and the current
+            scene estimate, to look again (blocks already stacked are left out, nudged ones are
+            found where they now are); ``None`` keeps the first estimate throughout.
     """
 
     def __init__(
@@ -131,6 +136,7 @@ class MotionAgent:
         speed: float | None = None,
         slow_speed: float = 0.15,
         tip_offset: float | None = None,
+        relocate: Callable[[Plan, SceneEstimate], SceneEstimate] | None = None,
     ) -> None:
         if not (isinstance(slow_speed, (int, float)) and 0.0 < slow_speed <= 1.0):
             raise InvalidInputError("slow_speed must be a speed in (0, 1] m/s.")
@@ -140,6 +146,7 @@ class MotionAgent:
         self._slow = float(slow_speed)
         self._tip = float(tip_offset if tip_offset is not None else backend.tip_offset)
         self._geometry = GripperGeometry(tip_offset=self._tip)
+        self._relocate = relocate
 
     def execute(self, approved: ApprovedPlan, scene: SceneEstimate) -> ExecutionResult:
         """Execute ``approved`` with object positions from ``scene``.
@@ -192,6 +199,8 @@ class MotionAgent:
         p = step.primitive
         if p is Primitive.OPEN_GRIPPER or p is Primitive.CLOSE_GRIPPER:
             return self._gripper(run, step)
+        if self._starts_later_cycle(run, step):
+            self._look_again(run, step)
         position, speed = self._goal(run, step)
         if p is Primitive.TRANSPORT_TO:
             return self._transport(run, step, position)
@@ -322,8 +331,27 @@ class MotionAgent:
     def _instance_index(run: _Run, step: Step) -> int:
         """Which instance of the step's target it means: the stack cycle's block, else 0."""
         if run.plan.category is Category.STACK and step.target in run.plan.objects:
-            return step.stack_level
+            return step.stack_level - run.first_level
         return 0
+
+    def _starts_later_cycle(self, run: _Run, step: Step) -> bool:
+        return (
+            self._relocate is not None
+            and run.plan.category is Category.STACK
+            and step.primitive is Primitive.APPROACH_ABOVE
+            and step.stack_level > run.first_level
+        )
+
+    def _look_again(self, run: _Run, step: Step) -> None:
+        """Re-locate the remaining blocks; on failure keep the earlier estimate (and log)."""
+        assert self._relocate is not None
+        try:
+            run.scene = self._relocate(run.plan, run.scene)
+        except HammrError as exc:
+            self._log("relocate_failed", digest=run.plan.digest, step=step.index, error=str(exc))
+            return
+        run.first_level = step.stack_level
+        self._log("relocated", digest=run.plan.digest, step=step.index, objects=run.scene.summary())
 
     def _grasp_yaw(
         self, run: _Run, step: Step, obj: Object3D, grasp_offset: float | None

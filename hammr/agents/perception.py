@@ -110,22 +110,44 @@ class PerceptionAgent:
         objects = {phrase: (obj,) for phrase, obj in zip(phrases, found.objects, strict=True)}
         return SceneEstimate(objects, _surroundings(observations, objects))
 
+    def relocate(
+        self, observations: Sequence[Observation], plan: Plan, previous: SceneEstimate
+    ) -> SceneEstimate:
+        """Look again at a stack in progress: the blocks still to be stacked, best first.
+
+        The destination keeps its earlier estimate (the growing stack now hides it); blocks
+        standing on it are left out. Raises PerceptionError when no block is left to take.
+        """
+        if plan.category is not Category.STACK or plan.destination is None:
+            raise InvalidInputError("relocate looks again only at a stack in progress.")
+        base = previous.first(plan.destination)
+        blocks = self._blocks_off(observations, plan.objects[0], base)
+        if not blocks:
+            raise PerceptionError(f"No {plan.objects[0]!r} is left off the {plan.destination}.")
+        objects = {plan.objects[0]: blocks, plan.destination: (base,)}
+        return SceneEstimate(objects, _surroundings(observations, objects))
+
+    def _blocks_off(
+        self, observations: Sequence[Observation], phrase: str, base: Object3D
+    ) -> tuple[Object3D, ...]:
+        return tuple(
+            b
+            for b in self.locate(observations, phrase)
+            if np.hypot(*(b.position[:2] - base.position[:2])) > _ON_DESTINATION
+        )
+
     def _perceive_stack(self, observations: Sequence[Observation], plan: Plan) -> SceneEstimate:
         if plan.destination is None or len(plan.objects) != 1:
             raise InvalidInputError("A stack plan names one block phrase and a destination.")
         phrase, destination = plan.objects[0], plan.destination
         base = detect_object_3d(observations, destination, detector=self._detector).objects[0]
-        blocks = [
-            b
-            for b in self.locate(observations, phrase)
-            if np.hypot(*(b.position[:2] - base.position[:2])) > _ON_DESTINATION
-        ]
+        blocks = self._blocks_off(observations, phrase, base)
         if len(blocks) < plan.count:
             raise PerceptionError(
                 f"The plan stacks {plan.count} x {phrase!r}, but only {len(blocks)} were found "
                 f"off the {destination}; check the scene or lower the count."
             )
-        objects = {phrase: tuple(blocks), destination: (base,)}
+        objects = {phrase: blocks, destination: (base,)}
         return SceneEstimate(objects, _surroundings(observations, objects))
 
 

@@ -175,3 +175,61 @@ def test_rejection_means_nothing_moves() -> None:
     plan = PLANNER.plan("pick up the red block and lift it up to the target")
     with pytest.raises(ApprovalError):
         request_approval(plan, lambda p: Decision.reject("not now", "operator"))
+
+
+def _stack_scene(blocks: tuple[Object3D, ...]) -> SceneEstimate:
+    plane = Object3D(
+        "target plane",
+        np.array([0.45, 0.0, 0.0005]),
+        0.001,
+        0.0,
+        np.array([0.075, 0.075, 0.001]),
+        0.9,
+        "green",
+        ("front",),
+        "plate",
+    )
+    return SceneEstimate({"green cube": blocks, "target plane": (plane,)})
+
+
+def test_stack_looks_again_before_each_later_cycle() -> None:
+    first = tuple(cube("green cube", xy) for xy in [(0.5, 0.2), (0.45, -0.2), (0.6, 0.1)])
+    seen: list[int] = []
+
+    def relocate(plan, scene):
+        seen.append(len(seen))
+        # The block meant for the next cycle was nudged by 2 cm; the stacked one is gone.
+        remaining = scene.instances("green cube")[1:]
+        nudged = cube("green cube", (remaining[0].position[0] + 0.02, remaining[0].position[1]))
+        return _stack_scene((nudged, *remaining[1:]))
+
+    backend = FakeBackend()
+    plan = PLANNER.plan("stack 3 green blocks")
+    result = MotionAgent(backend, relocate=relocate).execute(
+        request_approval(plan, always_approve), _stack_scene(first)
+    )
+    assert result.success and seen == [0, 1]
+    grasp_z = 0.05 - plan.parameters["grasp_offset"].value
+    grasps = [
+        c[1][0] for c in backend.calls if c[0] == "move" and c[1][0][2] == pytest.approx(grasp_z)
+    ]
+    assert [g[:2] for g in grasps] == [
+        pytest.approx((0.5, 0.2)),
+        pytest.approx((0.47, -0.2)),
+        pytest.approx((0.62, 0.1)),
+    ]
+
+
+def test_a_failed_look_keeps_the_first_estimate(tmp_path) -> None:
+    from hammr.errors import PerceptionError
+
+    def relocate(plan, scene):
+        raise PerceptionError("the hand hides the blocks")
+
+    blocks = tuple(cube("green cube", xy) for xy in [(0.5, 0.2), (0.45, -0.2)])
+    log = AuditLog(tmp_path / "audit.jsonl")
+    result = MotionAgent(FakeBackend(), audit=log, relocate=relocate).execute(
+        approved("stack 2 green blocks"), _stack_scene(blocks)
+    )
+    assert result.success
+    assert '"relocate_failed"' in (tmp_path / "audit.jsonl").read_text()
