@@ -1,6 +1,6 @@
 """One template per category: its parameters (defaults, ranges), its steps and their reasons.
 
-Defaults and ranges start from the reference system's table (FACTS.md section 1) and add
+Defaults and ranges start from the HAMMR reference system's parameter table and add
 the numbers it left fixed (lift height, drop height, stack spacing). Every justification names
 the parameters its step uses, with their current values, and the physical reason.
 

@@ -1,4 +1,4 @@
-"""Who may import what (DESIGN.md "Rooms"): checked on the source, module by module."""
+"""Who may import what (docs/architecture.md): checked on the source, module by module."""
 
 from __future__ import annotations
 

@@ -17,7 +17,7 @@ from hammr.templates import (
 
 P = Primitive
 
-# The reference system's table (FACTS.md section 1): default, min, max.
+# The HAMMR reference system's parameter table: default, min, max.
 REFERENCE = {
     Category.REACH: {"approach_height": (0.10, 0.05, 0.15)},
     Category.PICK_AND_LIFT: {

@@ -148,7 +148,7 @@ class MujocoBackend:
         render: create cameras; ``False`` runs physics only (observations then raise
             :class:`BackendError`).
         speed: default peak tool speed of a move, m/s, in (0, ``MAX_SPEED``].
-        settings: controller tuning; the defaults follow FACTS.md section 4.
+        settings: controller tuning (see :class:`ControllerSettings`).
     """
 
     def __init__(

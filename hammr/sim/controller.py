@@ -40,7 +40,7 @@ TickCallback = Callable[[], None]
 
 @dataclass(frozen=True)
 class ControllerSettings:
-    """Tuning of the arm controller (FACTS.md section 4).
+    """Tuning of the arm controller (settings seen to give a stable friction grasp).
 
     Attributes:
         control_dt: control period, s (physics steps per tick = control_dt / timestep).

@@ -92,7 +92,7 @@ ROBOT_BODIES: tuple[str, ...] = (
     RIGHT_FINGER_BODY,
 )
 
-# (kp, kv, force limit) per arm joint, FACTS.md section 3.
+# (kp, kv, force limit) per arm joint, as on the Franka Panda.
 _ARM_GAINS = [(4500, 450, 87), (4500, 450, 87), (3500, 350, 87), (3500, 350, 87)] + [
     (2000, 200, 12)
 ] * 3
