@@ -52,12 +52,14 @@ def evaluate(
     seed: int = 0,
     variation: int | None = None,
     detector: Detector | None = None,
+    depth_noise: float = 0.0,
     progress: bool = False,
 ) -> list[EpisodeRecord]:
     """Run ``episodes`` episodes of each task.
 
     Episode ``i`` uses variation ``i`` modulo the task's variations, or ``variation`` for every
     episode when given (the paper's protocol: variation 0, 15 trials per task).
+    ``depth_noise`` is the cameras' relative depth noise (see ``MujocoBackend``).
     """
     from hammr.sim import MujocoBackend
     from hammr.sim.tasks import get_task, task_names
@@ -65,7 +67,7 @@ def evaluate(
     if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
         raise InvalidInputError("episodes must be a positive integer.")
     names = [get_task(t).name for t in (tasks or task_names())]
-    backend = MujocoBackend()
+    backend = MujocoBackend(depth_noise=depth_noise)
     planner = Planner()
     records = []
     for name in names:
@@ -157,6 +159,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         default=None,
         help="use this variation in every episode (default: rotate through them)",
     )
+    parser.add_argument(
+        "--depth-noise",
+        type=float,
+        default=0.0,
+        help="relative depth noise of the cameras, e.g. 0.001 = 1 mm at 1 m (default: exact)",
+    )
     parser.add_argument("--json", help="write the summary and every episode as JSON")
     parser.add_argument("--csv", help="write one row per episode as CSV")
     parser.add_argument("--quiet", action="store_true", help="no per-episode lines")
@@ -167,6 +175,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             episodes=args.episodes,
             seed=args.seed,
             variation=args.variation,
+            depth_noise=args.depth_noise,
             progress=not args.quiet,
         )
     except HammrError as exc:

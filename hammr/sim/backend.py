@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 import secrets
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from numbers import Integral, Real
 
 import mujoco
@@ -30,7 +30,7 @@ from hammr.backend import (
 )
 from hammr.errors import BackendError, InvalidInputError, WorkspaceError
 from hammr.sim import robot, scene
-from hammr.sim.cameras import CameraRig
+from hammr.sim.cameras import CameraRig, depth_to_points
 from hammr.sim.controller import (
     ArmController,
     ControllerSettings,
@@ -149,6 +149,10 @@ class MujocoBackend:
             :class:`BackendError`).
         speed: default peak tool speed of a move, m/s, in (0, ``MAX_SPEED``].
         settings: controller tuning (see :class:`ControllerSettings`).
+        depth_noise: relative Gaussian depth noise of the cameras: each valid depth pixel gets a
+            standard deviation of ``depth_noise * depth`` (0.001 is 1 mm at 1 m, like a good
+            RGB-D sensor); the point cloud is computed from the noisy depth. Reproducible per
+            episode seed. 0 (the default) renders exact depth.
     """
 
     def __init__(
@@ -159,6 +163,7 @@ class MujocoBackend:
         render: bool = True,
         speed: float = DEFAULT_SPEED,
         settings: ControllerSettings | None = None,
+        depth_noise: float = 0.0,
     ) -> None:
         for label, value in (("width", width), ("height", height)):
             if not _is_int(value) or not 16 <= int(value) <= 4096:
@@ -168,6 +173,13 @@ class MujocoBackend:
         if not isinstance(render, bool):
             raise InvalidInputError(f"render must be True or False, got {render!r}.")
         self._check_speed(speed)
+        noise = _real(depth_noise)
+        if noise is None or not 0.0 <= noise <= 0.05:
+            raise InvalidInputError(
+                f"depth_noise must be a number from 0 to 0.05 (relative), got {depth_noise!r}."
+            )
+        self.depth_noise = noise
+        self._noise_rng = np.random.default_rng(0)
         self.width = int(width)
         self.height = int(height)
         self.render = render
@@ -238,6 +250,7 @@ class MujocoBackend:
             )
         drawn_seed = int(seed) if seed is not None else secrets.randbits(63)
         rng = np.random.default_rng(drawn_seed)
+        self._noise_rng = np.random.default_rng([drawn_seed, 1])
         # Draw the variation even when it is given, so that (seed, variation) lays out the
         # same scene whether the variation was drawn or named.
         drawn_variation = int(rng.integers(n))
@@ -287,7 +300,19 @@ class MujocoBackend:
                 "This backend was created with render=False; create MujocoBackend(render=True) "
                 "to get camera observations."
             )
-        return episode.rig.observe(camera, episode.data)
+        observation = episode.rig.observe(camera, episode.data)
+        if self.depth_noise > 0.0:
+            observation = self._with_depth_noise(observation)
+        return observation
+
+    def _with_depth_noise(self, obs: Observation) -> Observation:
+        """``obs`` with relative Gaussian depth noise and the points recomputed from it."""
+        depth = obs.depth.copy()
+        valid = depth > 0.0
+        noise = self._noise_rng.standard_normal(int(valid.sum())) * self.depth_noise
+        depth[valid] *= (1.0 + noise).astype(np.float32)
+        points = depth_to_points(depth, obs.intrinsics, obs.T_base_camera)
+        return replace(obs, depth=depth, points=points)
 
     def _validate_target(
         self, position: object, yaw: object, speed: object

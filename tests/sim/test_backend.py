@@ -277,3 +277,23 @@ def test_registered_task_loads_by_alias(backend: MujocoBackend) -> None:
     assert info.name == "pick_and_lift" and info.descriptions
     truth = backend.ground_truth()
     assert "target" in truth.objects and not truth.success
+
+
+def test_depth_noise_is_relative_reproducible_and_validated() -> None:
+    exact = MujocoBackend(width=64, height=48)
+    exact.load_task("reach_target", seed=5, variation=0)
+    clean = exact.get_camera_observation("front")
+    noisy = []
+    for _ in range(2):
+        b = MujocoBackend(width=64, height=48, depth_noise=0.002)
+        b.load_task("reach_target", seed=5, variation=0)
+        noisy.append(b.get_camera_observation("front"))
+    valid = clean.depth > 0
+    rel = (noisy[0].depth[valid] - clean.depth[valid]) / clean.depth[valid]
+    assert 0.001 < float(rel.std()) < 0.003
+    assert np.array_equal(noisy[0].depth, noisy[1].depth)  # same seed, same noise
+    assert np.array_equal(noisy[0].depth > 0, valid)  # no-hit pixels stay 0
+    assert not np.allclose(noisy[0].points[valid], clean.points[valid])
+    for bad in (-0.1, 0.5, float("nan"), True, "0.01"):
+        with pytest.raises(InvalidInputError):
+            MujocoBackend(depth_noise=bad)
