@@ -46,6 +46,21 @@ def pick_scene() -> SceneEstimate:
     return SceneEstimate({"red cube": (cube("red cube", (0.5, -0.1)),), "lift target": (zone(),)})
 
 
+def _stack_scene(blocks: tuple[Object3D, ...]) -> SceneEstimate:
+    plane = Object3D(
+        "target plane",
+        np.array([0.45, 0.0, 0.0005]),
+        0.001,
+        0.0,
+        np.array([0.075, 0.075, 0.001]),
+        0.9,
+        "green",
+        ("front",),
+        "plate",
+    )
+    return SceneEstimate({"green cube": blocks, "target plane": (plane,)})
+
+
 PLANNER = Planner()
 
 
@@ -142,22 +157,10 @@ def test_press_uses_the_fingertips() -> None:
 
 def test_stack_uses_each_block_once_and_builds_up() -> None:
     blocks = tuple(cube("green cube", xy) for xy in [(0.5, 0.2), (0.45, -0.2), (0.6, 0.1)])
-    plane = Object3D(
-        "target plane",
-        np.array([0.45, 0.0, 0.0005]),
-        0.001,
-        0.0,
-        np.array([0.075, 0.075, 0.001]),
-        0.9,
-        "green",
-        ("front",),
-        "plate",
-    )
     backend = FakeBackend()
     plan = PLANNER.plan("stack 3 green blocks")
     result = MotionAgent(backend).execute(
-        request_approval(plan, always_approve),
-        SceneEstimate({"green cube": blocks, "target plane": (plane,)}),
+        request_approval(plan, always_approve), _stack_scene(blocks)
     )
     assert result.success
     moves = [c[1][0] for c in backend.calls if c[0] == "move"]
@@ -175,21 +178,6 @@ def test_rejection_means_nothing_moves() -> None:
     plan = PLANNER.plan("pick up the red block and lift it up to the target")
     with pytest.raises(ApprovalError):
         request_approval(plan, lambda p: Decision.reject("not now", "operator"))
-
-
-def _stack_scene(blocks: tuple[Object3D, ...]) -> SceneEstimate:
-    plane = Object3D(
-        "target plane",
-        np.array([0.45, 0.0, 0.0005]),
-        0.001,
-        0.0,
-        np.array([0.075, 0.075, 0.001]),
-        0.9,
-        "green",
-        ("front",),
-        "plate",
-    )
-    return SceneEstimate({"green cube": blocks, "target plane": (plane,)})
 
 
 def test_stack_looks_again_before_each_later_cycle() -> None:
