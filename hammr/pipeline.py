@@ -154,11 +154,11 @@ def run(
     if log is not None:
         log.record("perceived", digest=plan.digest, objects=scene.summary())
 
-    t = time.perf_counter()
-
     def relocate(current_plan: Plan, current: SceneEstimate) -> SceneEstimate:
+        """Look again between stack cycles: capture every camera, re-locate the blocks."""
         return perception.relocate(sensing.capture(task).observations, current_plan, current)
 
+    t = time.perf_counter()
     execution = MotionAgent(robot, audit=log, relocate=relocate).execute(approved, scene)
     timings["motion"] = time.perf_counter() - t
     success = execution.task_completed or robot.task_success()
