@@ -209,7 +209,6 @@ def _run_command(args: argparse.Namespace) -> int:
     from hammr.plan import RiskLevel
     from hammr.sim.backend import MujocoBackend
 
-    planner = _planner(args)
     console = ConsoleApprover("console user")
     approve: Approver
     if args.yes:
@@ -222,7 +221,11 @@ def _run_command(args: argparse.Namespace) -> int:
     if args.detector == "dino":
         from hammr.perception.grounding_dino import GroundingDinoDetector
 
+        # Load before planning, so a missing model fails before anyone is asked to approve.
+        print(f"Loading GroundingDINO from {args.dino_model!r} ...", file=sys.stderr)
         detector = GroundingDinoDetector(args.dino_model)
+        detector.load()
+    planner = _planner(args)
     backend = MujocoBackend()
     on_loaded = (lambda task: backend.start_recording("front", fps=25.0)) if args.video else None
     try:

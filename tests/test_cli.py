@@ -89,3 +89,27 @@ def test_run_with_yes_executes_and_says_who_approved(tmp_path: Path, capsys) -> 
     out = capsys.readouterr().out
     assert code == 0
     assert "always_approve" in out and "SUCCESS" in out
+
+
+def test_run_with_a_missing_dino_model_fails_before_approval(tmp_path: Path, capsys) -> None:
+    log = tmp_path / "audit.jsonl"
+    missing = tmp_path / "no-such-model"
+    missing.mkdir()
+    argv = ["run", "reach the red target", "--detector", "dino", "--dino-model", str(missing)]
+    assert main([*argv, "--audit", str(log)]) == 2
+    assert "GroundingDINO" in capsys.readouterr().err
+    assert not log.exists()  # nothing was planned, shown or approved
+
+
+def test_run_with_the_tiny_dino_model_goes_through_the_real_loading_path(
+    tmp_path: Path, capsys
+) -> None:
+    from hammr.perception.grounding_dino import build_tiny_grounding_dino
+
+    folder = build_tiny_grounding_dino(tmp_path / "tiny-dino")
+    argv = ["run", "reach the red target", "--yes", "--seed", "1", "--detector", "dino"]
+    code = main([*argv, "--dino-model", str(folder)])
+    out = capsys.readouterr().out
+    # Random weights find nothing real: the episode ends in perception, before any motion.
+    assert code in (0, 1)
+    assert "always_approve" in out and ("SUCCESS" in out or "FAILED" in out)

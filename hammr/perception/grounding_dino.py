@@ -91,7 +91,7 @@ class GroundingDinoDetector:
             model = transformers.AutoModelForZeroShotObjectDetection.from_pretrained(
                 self.model_name
             )
-        except OSError as exc:
+        except (OSError, ValueError) as exc:  # missing files, or a folder that is no model
             where = "folder" if local else "model id (cached or downloadable)"
             raise PerceptionError(
                 f"Could not load GroundingDINO from {self.model_name!r}; pass a model {where}."
