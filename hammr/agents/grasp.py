@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["GripperGeometry", "choose_grasp_yaw"]
+__all__ = ["GripperGeometry", "choose_grasp_yaw", "wrap_half_pi"]
 
 
 @dataclass(frozen=True)
@@ -96,13 +96,13 @@ def choose_grasp_yaw(
         obstructions = int(np.count_nonzero(landing) + np.count_nonzero(under_hand))
         between = au[band & (au < inner - g.margin)]
         room = inner - (float(between.max()) if len(between) else 0.0)
-        room -= 0.0 if preferred is None else 1e-3 * abs(_wrap(float(yaw) - preferred))
+        room -= 0.0 if preferred is None else 1e-3 * abs(wrap_half_pi(float(yaw) - preferred))
         key = (-obstructions, room, float(yaw))
         if best is None or key[:2] > best[:2]:
             best = key
     return None if best is None else best[2]
 
 
-def _wrap(angle: float) -> float:
+def wrap_half_pi(angle: float) -> float:
     """Angle wrapped to ``[-pi/2, pi/2)``: a two-finger grasp repeats every pi."""
     return (angle + math.pi / 2) % math.pi - math.pi / 2

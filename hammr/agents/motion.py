@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from hammr.agents.grasp import GripperGeometry, choose_grasp_yaw
+from hammr.agents.grasp import GripperGeometry, choose_grasp_yaw, wrap_half_pi
 from hammr.agents.perception import SceneEstimate
 from hammr.approval import ApprovedPlan, require_approval
 from hammr.audit import AuditLog
@@ -380,7 +380,7 @@ class MotionAgent:
         if abs(sx - sy) > _SQUARE:
             return obj.yaw if sx < sy else obj.yaw + math.pi / 2
         candidates = (obj.yaw, obj.yaw + math.pi / 2)
-        return min(candidates, key=lambda yaw: abs(_wrap_half_pi(yaw - current)))
+        return min(candidates, key=lambda yaw: abs(wrap_half_pi(yaw - current)))
 
     def _log(self, event: str, **data: Any) -> None:
         if self._audit is not None:
@@ -393,11 +393,6 @@ def _name(obj: Object3D | None) -> str:
 
 def _xy(obj: Object3D, z: float) -> NDArray[np.float64]:
     return np.array([obj.position[0], obj.position[1], z], dtype=float)
-
-
-def _wrap_half_pi(angle: float) -> float:
-    """Angle wrapped to [-pi/2, pi/2): yaws of a two-finger gripper repeat every pi."""
-    return (angle + math.pi / 2) % math.pi - math.pi / 2
 
 
 def _round(v: NDArray[np.float64]) -> list[float]:
