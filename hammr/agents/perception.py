@@ -156,7 +156,11 @@ def _surroundings(
 ) -> dict[str, tuple[NDArray[np.float32], ...]]:
     """Per instance, the points within its footprint + a margin, above its underside."""
     cloud = np.concatenate([o.points.reshape(-1, 3) for o in observations])
-    cloud = cloud[np.all(np.isfinite(cloud), axis=1)]
+    every = [obj for instances in objects.values() for obj in instances]
+    lowest = min(float(o.top_z - o.size[2]) for o in every) + 0.004
+    highest = max(float(o.top_z) for o in every) + 0.15
+    with np.errstate(invalid="ignore"):  # NaN where a camera saw nothing
+        cloud = cloud[(cloud[:, 2] > lowest) & (cloud[:, 2] < highest)]  # drops the table once
     kept: dict[str, tuple[NDArray[np.float32], ...]] = {}
     for phrase, instances in objects.items():
         around = []
