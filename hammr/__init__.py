@@ -63,6 +63,14 @@ _EXPORTS: dict[str, str] = {
     "GroundingDinoDetector": "hammr.perception",
     # the default robot
     "MujocoBackend": "hammr.sim",
+    # the agents and the pipeline
+    "SensingAgent": "hammr.agents",
+    "PerceptionAgent": "hammr.agents",
+    "MotionAgent": "hammr.agents",
+    "SceneEstimate": "hammr.agents",
+    "ExecutionResult": "hammr.agents",
+    "run": "hammr.pipeline",
+    "EpisodeResult": "hammr.pipeline",
     # the simulated tasks
     "get_task": "hammr.sim.tasks",
     "task_names": "hammr.sim.tasks",

@@ -50,3 +50,22 @@ def test_rooms(path: Path) -> None:
     if name in {f"hammr/{m}.py" for m in planning}:
         for room in ("hammr.backend", "hammr.sim", "hammr.agents", "hammr.pipeline"):
             assert not uses(names, room), "the planning side sees no robot"
+
+
+def test_every_public_name_resolves() -> None:
+    import hammr
+
+    missing = [name for name in hammr.__all__ if getattr(hammr, name, None) is None]
+    assert not missing
+
+
+def test_planning_loads_neither_the_simulator_nor_litellm() -> None:
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; from hammr import Planner, run; Planner().plan('stack 2 red blocks'); "
+        "print(sorted(m for m in ('mujoco', 'mink', 'litellm', 'torch') if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
