@@ -121,17 +121,23 @@ def run(
     text = plan.command
     timings["planning"] = time.perf_counter() - t
 
+    robot = backend if backend is not None else _default_backend()
+    # Settled before anyone is asked: edits change parameters and steps, never the task.
+    chosen = variation
+    if load_task and variation is None:
+        chosen = _matching_variation(robot, plan)
+    elif load_task:
+        _check_variation(robot, plan, variation)
+
     t = time.perf_counter()
     approved = request_approval(plan, approve, planner=planner, audit=log)
     plan = approved.plan
     timings["approval"] = time.perf_counter() - t
 
-    robot = backend if backend is not None else _default_backend()
     sensing = SensingAgent(robot, cameras)
     t = time.perf_counter()
     task: TaskInfo | None = None
     if load_task:
-        chosen = variation if variation is not None else _matching_variation(robot, plan)
         task = sensing.load_task(plan.task, seed=seed, variation=chosen)
         if log is not None:
             log.record("task_loaded", name=task.name, variation=task.variation, seed=task.seed)
@@ -183,6 +189,21 @@ def _default_backend() -> RobotBackend:
     from hammr.sim import MujocoBackend
 
     return MujocoBackend()
+
+
+def _check_variation(robot: RobotBackend, plan: Plan, variation: int | None) -> None:
+    """On the simulated backend, refuse a variation the plan's task does not have."""
+    from hammr.sim import MujocoBackend
+
+    if not isinstance(robot, MujocoBackend):
+        return
+    from hammr.sim.tasks import get_task
+
+    n = get_task(plan.task).num_variations
+    if isinstance(variation, bool) or not isinstance(variation, int) or not 0 <= variation < n:
+        raise InvalidInputError(
+            f"variation must be an integer from 0 to {n - 1} for {plan.task}, got {variation!r}."
+        )
 
 
 def _matching_variation(robot: RobotBackend, plan: Plan) -> int | None:

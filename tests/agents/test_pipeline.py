@@ -52,3 +52,23 @@ def test_simulated_episode_succeeds(command: str, seed: int, tmp_path) -> None:
     assert events[:2] == ["plan", "decision"]
     assert events.index("decision") < events.index("task_loaded") < events.index("action")
     assert events.count("action") == len(result.execution.outcomes)
+
+
+def test_a_bad_variation_is_refused_before_anyone_is_asked() -> None:
+    from hammr.errors import InvalidInputError
+    from hammr.sim import MujocoBackend
+
+    asked: list[object] = []
+
+    def approver(plan):
+        asked.append(plan)
+        return always_approve(plan)
+
+    with pytest.raises(InvalidInputError, match="from 0 to 19"):
+        run(
+            "pick up the red block and lift it up to the target",
+            approve=approver,
+            backend=MujocoBackend(width=64, height=48),
+            variation=99,
+        )
+    assert asked == []
