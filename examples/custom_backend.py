@@ -26,8 +26,25 @@ class FencedBackend:
         self.log: list[str] = []
 
     @property
-    def tip_offset(self) -> float:
-        return self.inner.tip_offset
+    def protocol_version(self) -> int:
+        return self.inner.protocol_version
+
+    @property
+    def gripper(self):
+        return self.inner.gripper
+
+    @property
+    def capabilities(self):
+        return self.inner.capabilities
+
+    def task_variations(self, name):
+        return self.inner.task_variations(name)
+
+    def reachable(self, position, *, yaw=None, approach=None):
+        return self.inner.reachable(position, yaw=yaw, approach=approach)
+
+    def stop(self) -> None:
+        self.inner.stop()
 
     def load_task(self, name, *, seed=None, variation=None):
         return self.inner.load_task(name, seed=seed, variation=variation)
@@ -35,17 +52,17 @@ class FencedBackend:
     def cameras(self):
         return self.inner.cameras()
 
-    def get_camera_observation(self, camera="front"):
+    def get_camera_observation(self, camera):
         return self.inner.get_camera_observation(camera)
 
-    def move_to_position(self, position, *, yaw=None, speed=None):
+    def move_to_position(self, position, *, yaw=None, speed=None, approach=None):
         p = np.asarray(position, dtype=float)
         if np.any(p < self.low) or np.any(p > self.high):
             raise WorkspaceError(
                 f"{p.round(3)} m is outside the cell's fence {self.low}..{self.high}"
             )
         self.log.append(f"move {p.round(3)}")
-        return self.inner.move_to_position(p, yaw=yaw, speed=speed)
+        return self.inner.move_to_position(p, yaw=yaw, speed=speed, approach=approach)
 
     def control_gripper(self, action):
         self.log.append(f"gripper {action}")
@@ -54,7 +71,7 @@ class FencedBackend:
     def get_state(self):
         return self.inner.get_state()
 
-    def task_success(self) -> bool:
+    def task_success(self) -> bool:  # the scorer, for the evaluation only
         return self.inner.task_success()
 
 

@@ -167,7 +167,7 @@ def run(
     t = time.perf_counter()
     execution = MotionAgent(robot, audit=log, relocate=relocate).execute(approved, scene)
     timings["motion"] = time.perf_counter() - t
-    success = execution.task_completed or robot.task_success()
+    success = execution.task_completed or _scored(robot)
     timings["total"] = time.perf_counter() - started
     if log is not None:
         log.record("episode", digest=plan.digest, success=success, timings=timings)
@@ -183,6 +183,12 @@ def run(
         timings,
         execution.sim_time,
     )
+
+
+def _scored(robot: RobotBackend) -> bool:
+    """TRANSITIONAL: the backend's own scorer where it has one (moves to hammr.backend.Scorer)."""
+    score = getattr(robot, "task_success", None)
+    return bool(score()) if callable(score) else False
 
 
 def _default_backend() -> RobotBackend:

@@ -144,7 +144,9 @@ class MotionAgent:
         self._audit = audit
         self._speed = speed
         self._slow = float(slow_speed)
-        self._tip = float(tip_offset if tip_offset is not None else backend.tip_offset)
+        gripper = getattr(backend, "gripper", None)  # TRANSITIONAL: v1 backends via an adapter
+        default_tip = gripper.tip_offset if gripper is not None else backend.tip_offset
+        self._tip = float(tip_offset if tip_offset is not None else default_tip)
         self._geometry = GripperGeometry(tip_offset=self._tip)
         self._relocate = relocate
 

@@ -22,9 +22,13 @@ from numpy.typing import NDArray
 
 from hammr.backend import (
     GRIPPER_ACTIONS,
+    PROTOCOL_VERSION,
+    Capabilities,
+    GripperGeometry,
     GripperResult,
     MoveResult,
     Observation,
+    Reachability,
     RobotState,
     TaskInfo,
 )
@@ -220,6 +224,57 @@ class MujocoBackend:
         return np.array(scene.ROBOT_BASE_POS)
 
     # --- RobotBackend -------------------------------------------------------------------
+    @property
+    def protocol_version(self) -> int:
+        """The RobotBackend protocol version spoken here."""
+        return PROTOCOL_VERSION
+
+    @property
+    def gripper(self) -> GripperGeometry:
+        """The simulated Panda hand's geometry (m)."""
+        return robot.GRIPPER_GEOMETRY
+
+    @property
+    def capabilities(self) -> Capabilities:
+        """Top-down tool only; any wrist yaw (the hand is symmetric); speeds in m/s."""
+        return Capabilities(
+            approach="down",
+            max_tilt=0.0,
+            yaw_range=(-math.pi, math.pi),
+            default_speed=self.default_speed,
+            max_speed=MAX_SPEED,
+            position_tolerance=self.settings.position_tolerance,
+        )
+
+    def task_variations(self, name: str) -> tuple[Mapping[str, object], ...]:
+        """The parameters of each variation of task ``name``; moves nothing."""
+        from hammr.sim.tasks import get_task
+
+        task = get_task(name)
+        return tuple(task.parameters(v) for v in range(task.num_variations))
+
+    def reachable(
+        self,
+        position: NDArray[np.float64] | tuple[float, float, float] | list[float],
+        *,
+        yaw: float | None = None,
+        approach: tuple[float, float, float] | None = None,
+    ) -> Reachability:
+        """Whether ``position`` lies in the top-down workspace; moves nothing."""
+        if approach is not None and tuple(float(a) for a in approach) != (0.0, 0.0, -1.0):
+            return Reachability(False, "this arm's tool points straight down only")
+        try:
+            self._validate_target(position, yaw, None)
+        except WorkspaceError as exc:
+            return Reachability(False, str(exc))
+        return Reachability(True)
+
+    def stop(self) -> None:
+        """Cut the move in progress short; the arm holds where it is. Thread-safe."""
+        episode = self._episode
+        if episode is not None:
+            episode.controller.stop_requested.set()
+
     def load_task(
         self, name: str | Task, *, seed: int | None = None, variation: int | None = None
     ) -> TaskInfo:
@@ -349,6 +404,7 @@ class MujocoBackend:
         *,
         yaw: float | None = None,
         speed: float | None = None,
+        approach: tuple[float, float, float] | None = None,
     ) -> MoveResult:
         """Move the TCP in a straight line to ``position`` (base frame, m), tool pointing down.
 
@@ -361,6 +417,11 @@ class MujocoBackend:
             WorkspaceError: ``position`` outside :attr:`workspace` (the message names the bound).
             BackendError: no task loaded.
         """
+        if approach is not None and tuple(float(a) for a in approach) != (0.0, 0.0, -1.0):
+            raise InvalidInputError(
+                f"This arm's tool points straight down only; approach must be None or "
+                f"(0, 0, -1), got {approach!r}."
+            )
         target, yaw_value, speed_value = self._validate_target(position, yaw, speed)
         episode = self._require_episode("move_to_position")
         controller = episode.controller

@@ -15,6 +15,7 @@ finger-opening axis, measured from +x (base and world axes are the same).
 from __future__ import annotations
 
 import math
+import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -238,6 +239,8 @@ class ArmController:
         self.substeps = max(1, round(self.settings.control_dt / model.opt.timestep))
         self.tick_callbacks: list[TickCallback] = []
         """Called after every control tick (e.g. to record video frames or check limits)."""
+        self.stop_requested = threading.Event()
+        """Set (from any thread) to cut the move in progress short; cleared by each new move."""
         self.ik.reset(self.arm_q, self.finger_q)
 
     # --- measurement -------------------------------------------------------------------
@@ -314,7 +317,10 @@ class ArmController:
         ticks = math.ceil(duration / s.control_dt)
         ik_error = 0.0
         start_time = self.data.time
+        self.stop_requested.clear()
         for k in range(1, ticks + 1):
+            if self.stop_requested.is_set():
+                return self._halted(start_time)
             p = min_jerk(k / ticks)
             target_pos = start_pos + p * (position - start_pos)
             target_rot = (start_rot @ mink.SO3.exp(p * rot_delta)).as_matrix()
@@ -357,6 +363,22 @@ class ArmController:
             steps=steps,
             sim_time=float(self.data.time - start_time),
             reason=reason,
+        )
+
+    def _halted(self, start_time: float) -> MoveOutcome:
+        """Hold where the arm is now (after :attr:`stop_requested`): the servos take the
+        measured joint angles as their command."""
+        self.data.ctrl[self._arm_act] = self.arm_q
+        self._tick()
+        steps = round((self.data.time - start_time) / self.model.opt.timestep)
+        return MoveOutcome(
+            reached=False,
+            position=self.tcp_position(),
+            error=float("nan"),
+            ik_error=0.0,
+            steps=steps,
+            sim_time=float(self.data.time - start_time),
+            reason="stopped",
         )
 
     def actuate_gripper(self, target: float, timeout: float = 2.0) -> int:

@@ -20,11 +20,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hammr.backend import GripperGeometry
+
 __all__ = [
     "ARM_JOINTS",
     "FINGER_JOINTS",
     "GRIPPER_ACTUATOR",
     "GRIPPER_CLOSED",
+    "GRIPPER_GEOMETRY",
     "GRIPPER_OPEN",
     "HAND_BODY",
     "HAND_COLLISION_GEOMS",
@@ -69,6 +72,16 @@ TCP_OFFSET = 0.1034
 TIP_OFFSET = 0.0584 + 0.045 + 0.009 - TCP_OFFSET
 """How far the fingertips (finger origin 0.0584 + tip geom centre 0.045 + its half height
 0.009 along hand +z) reach below the tool centre point, metres."""
+GRIPPER_GEOMETRY = GripperGeometry(
+    max_opening=2 * GRIPPER_OPEN,
+    finger_width=0.021,
+    finger_depth=0.020,
+    tip_offset=TIP_OFFSET,
+    hand_half_length=0.095,
+    hand_half_width=0.025,
+    hand_clearance=0.045,
+)
+"""The simulated hand as the RobotBackend protocol describes it (m)."""
 HAND_BODY = "panda_hand"
 LEFT_FINGER_BODY = "panda_left_finger"
 RIGHT_FINGER_BODY = "panda_right_finger"
