@@ -145,7 +145,9 @@ class MotionAgent:
         self._speed = speed
         self._slow = float(slow_speed)
         gripper = getattr(backend, "gripper", None)  # TRANSITIONAL: v1 backends via an adapter
-        default_tip = gripper.tip_offset if gripper is not None else backend.tip_offset
+        default_tip = (
+            gripper.tip_offset if gripper is not None else getattr(backend, "tip_offset", 0.0)
+        )
         self._tip = float(tip_offset if tip_offset is not None else default_tip)
         self._geometry = GripperGeometry(tip_offset=self._tip)
         self._relocate = relocate
