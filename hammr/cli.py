@@ -132,12 +132,15 @@ def build_parser() -> argparse.ArgumentParser:
     _add_llm(plan)
     plan.set_defaults(handler=_plan_command)
 
+    from hammr.evaluation.cli import DESCRIPTION, add_arguments
+
     evaluate = commands.add_parser(
         "eval",
-        help="many episodes of the five tasks through the whole pipeline",
-        add_help=False,
+        help="many episodes of the simulated tasks through the whole pipeline",
+        description=DESCRIPTION,
     )
-    evaluate.set_defaults(handler=None)
+    add_arguments(evaluate)
+    evaluate.set_defaults(handler=_eval_command)
     return parser
 
 
@@ -317,6 +320,12 @@ def _write_video(path: Path, frames: Sequence[NDArray[np.uint8]], fps: float) ->
         writer.release()
 
 
+def _eval_command(args: argparse.Namespace) -> int:
+    from hammr.evaluation.cli import run_from_args
+
+    return run_from_args(args)
+
+
 def _demo_command(args: argparse.Namespace) -> int:
     video, image, success, instruction = run_demo(
         args.out,
@@ -336,10 +345,6 @@ def _demo_command(args: argparse.Namespace) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``hammr`` console script; returns the exit status."""
     argv = list(sys.argv[1:] if argv is None else argv)
-    if argv[:1] == ["eval"]:
-        from hammr.evaluation import main as evaluation_main
-
-        return evaluation_main(argv[1:])
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

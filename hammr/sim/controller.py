@@ -241,6 +241,8 @@ class ArmController:
         """Called after every control tick (e.g. to record video frames or check limits)."""
         self.stop_requested = threading.Event()
         """Set (from any thread) to cut the move in progress short; cleared by each new move."""
+        self.move_goal: NDArray[np.float64] | None = None
+        """Goal of the latest :meth:`move_linear` (world frame, m), for recordings."""
         self.ik.reset(self.arm_q, self.finger_q)
 
     # --- measurement -------------------------------------------------------------------
@@ -302,6 +304,7 @@ class ArmController:
         position tolerance and still, or ``settings.settle_timeout`` passes.
         """
         s = self.settings
+        self.move_goal = np.array(position, dtype=float)
         start_pos = self.ik.tcp_position()
         start_rot = mink.SO3.from_matrix(
             np.array(self.ik.configuration.data.site_xmat[self.ik._site]).reshape(3, 3)

@@ -1,0 +1,112 @@
+"""``hammr eval``: its own help, outputs checked before anything runs, Ctrl-C keeps what finished."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from hammr.cli import main
+
+
+def test_help_names_hammr_eval_and_explains_every_option(capsys) -> None:
+    with pytest.raises(SystemExit) as exc:
+        main(["eval", "--help"])
+    assert exc.value.code == 0
+    out = capsys.readouterr().out
+    assert out.startswith("usage: hammr eval")
+    for option in ("--workers", "--ray", "--jsonl", "--resume", "--plot", "--randomize"):
+        assert option in out
+
+
+def test_files_are_written(tmp_path: Path, capsys) -> None:
+    out = {k: tmp_path / f"eval.{k}" for k in ("json", "csv", "jsonl", "png")}
+    argv = ["eval", "--episodes", "1", "--tasks", "push_button", "--variation", "3", "--quiet"]
+    argv += ["--json", str(out["json"]), "--csv", str(out["csv"])]
+    argv += ["--jsonl", str(out["jsonl"]), "--plot", str(out["png"])]
+    assert main(argv) == 0
+    data = json.loads(out["json"].read_text())
+    assert data["summary"]["push_button"]["episodes"] == 1
+    assert data["episodes"][0]["variation"] == 3
+    assert "layouts_kept" in data
+    rows = list(csv.DictReader(out["csv"].open()))
+    assert rows[0]["task"] == "push_button"
+    lines = out["jsonl"].read_text().splitlines()
+    assert [json.loads(x)["type"] for x in lines] == ["config", "episode"]
+    assert out["png"].read_bytes()[:4] == b"\x89PNG"
+    assert "push_button" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("option", ["--json", "--csv", "--jsonl", "--plot", "--videos"])
+def test_an_unwritable_output_is_one_line_before_any_episode(
+    option: str, tmp_path: Path, capsys
+) -> None:
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    journal = tmp_path / "journal.jsonl"
+    argv = ["eval", "--episodes", "1", "--tasks", "reach_target", "--quiet"]
+    if option != "--jsonl":
+        argv += ["--jsonl", str(journal)]
+    bad = blocker / ("out.png" if option == "--plot" else "out")
+    assert main([*argv, option, str(bad)]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    assert len(captured.err.strip().splitlines()) == 1 and str(bad) in captured.err
+    assert not journal.exists()  # no episode ran
+
+
+def test_a_plot_must_be_an_image_file(tmp_path: Path, capsys) -> None:
+    assert main(["eval", "--episodes", "1", "--plot", str(tmp_path / "plot.txt")]) == 2
+    assert ".png" in capsys.readouterr().err
+
+
+def test_randomize_is_refused_until_the_simulator_offers_it(capsys) -> None:
+    from hammr.evaluation.runner import check_randomize
+    from hammr.errors import InvalidInputError
+
+    try:
+        check_randomize()
+    except InvalidInputError:
+        assert main(["eval", "--episodes", "1", "--randomize", "--quiet"]) == 2
+        assert "andomi" in capsys.readouterr().err
+    else:
+        pytest.skip("randomised worlds are available: covered by the episode tests")
+
+
+def test_ctrl_c_writes_what_finished_exits_130_and_resume_completes(tmp_path: Path) -> None:
+    journal, summary = tmp_path / "eval.jsonl", tmp_path / "eval.json"
+    argv = [sys.executable, "-m", "hammr.evaluation", "--episodes", "3", "--tasks"]
+    argv += ["reach_target", "--jsonl", str(journal), "--json", str(summary)]
+    process = subprocess.Popen(
+        argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=os.environ.copy()
+    )
+    try:
+        while _episodes(journal) < 1 and process.poll() is None:
+            time.sleep(0.05)
+        process.send_signal(signal.SIGINT)
+        out, err = process.communicate(timeout=120)
+    finally:
+        process.kill()
+    if process.returncode == 0:
+        pytest.skip("the evaluation finished before the interrupt arrived")
+    assert process.returncode == 130, err
+    assert len(err.strip().splitlines()) == 1 and "interrupted" in err and "Traceback" not in err
+    finished = json.loads(summary.read_text())["episodes"]
+    assert 1 <= len(finished) < 3 and len(finished) == _episodes(journal)
+
+    assert main(["eval", "--episodes", "3", "--tasks", "reach_target", "--quiet", "--resume",
+                 "--jsonl", str(journal), "--json", str(summary)]) == 0  # fmt: skip
+    assert [e["episode"] for e in json.loads(summary.read_text())["episodes"]] == [0, 1, 2]
+
+
+def _episodes(journal: Path) -> int:
+    if not journal.exists():
+        return 0
+    return sum('"type": "episode"' in line for line in journal.read_text().splitlines())
