@@ -1,0 +1,69 @@
+"""Streamable HTTP: loopback only, and no request gets through without the bearer token."""
+
+from __future__ import annotations
+
+import json
+import socket
+import subprocess
+import sys
+import time
+import urllib.error
+import urllib.request
+
+from conftest import server_env
+
+from hammr.mcp import McpBackend
+from hammr.mcp.cli import main
+
+TOKEN = "test-token-0123456789abcdef"
+
+
+def test_http_needs_the_token(audit_file):
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    args = ["-m", "hammr.mcp", "--http", "--port", str(port), "--token", TOKEN]
+    proc = subprocess.Popen(
+        [sys.executable, *args, "--audit", str(audit_file)],
+        env=server_env(),
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert proc.stderr is not None
+        banner = ""
+        while "bearer token" not in banner:
+            line = proc.stderr.readline()
+            assert line, f"the server stopped: {banner}"
+            banner += line
+        assert f"http://127.0.0.1:{port}/mcp" in banner and TOKEN in banner
+        url = f"http://127.0.0.1:{port}/mcp"
+        hello = json.dumps({"jsonrpc": "2.0", "id": 1, "method": "tools/list"}).encode()
+        for headers in ({}, {"Authorization": "Bearer wrong-token-0123456789"}):
+            assert _status(url, hello, headers) == 401
+        with McpBackend.http(url, TOKEN) as backend:
+            assert "front" in backend.cameras()
+    finally:
+        proc.terminate()
+        proc.wait(timeout=20)
+
+
+def test_http_listens_on_loopback_only(capsys):
+    assert main(["--http", "--host", "0.0.0.0"]) == 2
+    assert "loopback" in capsys.readouterr().err
+
+
+def _status(url: str, body: bytes, headers: dict[str, str]) -> int:
+    """The HTTP status of a POST (retried while uvicorn is still binding the port)."""
+    request = urllib.request.Request(
+        url, data=body, headers={"Content-Type": "application/json", **headers}
+    )
+    for _ in range(100):
+        try:
+            with urllib.request.urlopen(request, timeout=10) as answer:
+                return int(answer.status)
+        except urllib.error.HTTPError as refused:
+            return int(refused.code)
+        except urllib.error.URLError:
+            time.sleep(0.1)
+    raise AssertionError("the server never answered")

@@ -1,0 +1,172 @@
+"""The operator core: only the operator's side approves; approvals are used once; manual
+sessions bound raw moves; one controller at a time; stop; everything audited."""
+
+from __future__ import annotations
+
+import json
+import threading
+
+import numpy as np
+import pytest
+
+from hammr.approval import Decision
+from hammr.audit import AuditLog, verify
+from hammr.backend import (
+    PROTOCOL_VERSION,
+    Capabilities,
+    GripperGeometry,
+    GripperResult,
+    MoveResult,
+    Observation,
+    Reachability,
+    RobotState,
+    TaskInfo,
+)
+from hammr.errors import ApprovalError
+from hammr.operator import UNGATED_APPROVER, Bounds, ControlError, Operator
+
+
+class ScriptedRobot:
+    """A v2 backend with no physics; records the thread and the arguments of every motion."""
+
+    protocol_version = PROTOCOL_VERSION
+    gripper = GripperGeometry(0.08, 0.02, 0.01, 0.009, 0.1, 0.03, 0.06)
+    capabilities = Capabilities(default_speed=0.3, max_speed=1.0)
+
+    def __init__(self) -> None:
+        self.motions: list[tuple[str, object]] = []
+        self.threads: set[str] = set()
+        self.position = np.array([0.4, 0.0, 0.3])
+        self.stops = 0
+
+    def task_variations(self, name):
+        return ({},)
+
+    def load_task(self, name, *, seed=None, variation=None):
+        self.threads.add(threading.current_thread().name)
+        return TaskInfo(name, 0, 1, {}, ("do it",), seed)
+
+    def cameras(self):
+        return ("front",)
+
+    def get_camera_observation(self, camera):
+        self.threads.add(threading.current_thread().name)
+        z = np.zeros((4, 4), np.float32)
+        return Observation(
+            camera,
+            np.zeros((4, 4, 3), np.uint8),
+            z,
+            np.zeros((4, 4, 3), np.float32),
+            np.eye(3),
+            np.eye(4),
+        )
+
+    def move_to_position(self, position, *, yaw=None, speed=None, approach=None):
+        self.threads.add(threading.current_thread().name)
+        self.motions.append(("move", speed))
+        self.position = np.asarray(position, float)
+        return MoveResult(True, self.position.copy(), 0.0, 1, 0.1)
+
+    def reachable(self, position, *, yaw=None, approach=None):
+        return Reachability(True)
+
+    def control_gripper(self, action):
+        self.motions.append(("gripper", action))
+        return GripperResult(action, 0.08 if action == "open" else 0.0, False)
+
+    def get_state(self):
+        return RobotState(self.position.copy(), np.eye(3), 0.0, np.zeros(7), 0.08, False)
+
+    def stop(self):
+        self.stops += 1
+
+
+@pytest.fixture
+def robot():
+    return ScriptedRobot()
+
+
+def make(robot, tmp_path, **kwargs):
+    return Operator(robot, audit=AuditLog(tmp_path / "audit.jsonl"), **kwargs)
+
+
+def events(tmp_path):
+    lines = (tmp_path / "audit.jsonl").read_text().splitlines()
+    return [json.loads(line) for line in lines]
+
+
+def test_unapproved_plan_is_refused_and_an_approval_is_used_once(robot, tmp_path):
+    op = make(robot, tmp_path)
+    record = op.propose("client", "reach the red target")
+    with pytest.raises(ApprovalError, match="awaiting the operator's approval"):
+        op.execute("client", record.plan.digest)
+    assert robot.motions == []
+    op.approve(record.plan.digest, "alice")
+    result = op.execute("client", record.plan.digest)  # the scripted images hold no target
+    assert result.approved.approver == "alice" and result.error
+    assert robot.threads == {"hammr-robot_0"}
+    with pytest.raises(ApprovalError, match="used once"):
+        op.execute("client", record.plan.digest)
+    op.close()
+    assert verify(tmp_path / "audit.jsonl").ok
+
+
+def test_rejected_and_edited_plans(robot, tmp_path):
+    op = make(robot, tmp_path)
+    first = op.propose("client", "pick up the red block and lift it up to the target")
+    op.reject(first.plan.digest, "not now", "alice")
+    with pytest.raises(ApprovalError, match="rejected"):
+        op.execute("client", first.plan.digest)
+    edited = op.edit("client", first.plan.digest, "set the approach height to 12 cm")
+    assert edited.plan.digest != first.plan.digest and edited.parent == first.plan.digest
+    assert op.plans.get(edited.plan.digest).status == "awaiting_approval"
+    op.close()
+
+
+def test_operator_callback_that_edits_names_the_new_digest(robot, tmp_path):
+    answers = iter(
+        [Decision.edit("set the approach height to 12 cm", "bob"), Decision.approve("bob")]
+    )
+    op = make(robot, tmp_path, approver=lambda plan: next(answers))
+    record = op.propose("client", "pick up the red block and lift it up to the target")
+    with pytest.raises(ApprovalError, match="edited plan") as info:
+        op.execute("client", record.plan.digest)
+    new = [r for r in op.plans.records() if r.status == "approved"]
+    assert len(new) == 1 and new[0].plan.digest in str(info.value)
+    assert robot.motions == []
+    op.close()
+
+
+def test_manual_session_bounds_and_speed_cap(robot, tmp_path):
+    op = make(robot, tmp_path)
+    with pytest.raises(ApprovalError, match="manual session"):
+        op.move("client", [0.4, 0.0, 0.2])
+    with pytest.raises(ApprovalError, match="manual session"):
+        op.gripper("client", "close")
+    op.open_manual_session(Bounds((0.2, -0.3, 0.05), (0.6, 0.3, 0.5)), 0.1, "alice")
+    with pytest.raises(ApprovalError, match="outside"):
+        op.move("client", [0.7, 0.0, 0.2])
+    op.move("client", [0.4, 0.0, 0.2], speed=0.5)
+    op.gripper("client", "close")
+    assert robot.motions == [("move", 0.1), ("gripper", "close")]
+    op.close_manual_session("alice")
+    with pytest.raises(ApprovalError):
+        op.move("client", [0.4, 0.0, 0.2])
+    op.close()
+
+
+def test_one_controller_stop_and_ungated_audit(robot, tmp_path):
+    op = make(robot, tmp_path, gated=False)
+    op.move("client-a", [0.4, 0.0, 0.2])
+    with pytest.raises(ControlError, match="controlled by client-a"):
+        op.move("client-b", [0.4, 0.0, 0.2])
+    op.stop("client-b")  # anyone may stop
+    assert robot.stops == 1
+    assert op.backend.move_to_position([0.4, 0.0, 0.25]).stopped  # a stopped run never resumes
+    op.lease.release("client-a")
+    record = op.propose("client-b", "reach the red target")
+    assert op.execute("client-b", record.plan.digest).approved.approver == UNGATED_APPROVER
+    op.close()
+    log = events(tmp_path)
+    assert log[0]["event"] == "operator.started" and log[0]["data"]["gated"] is False
+    assert "stop" in [e["event"] for e in log]
