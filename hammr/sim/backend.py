@@ -40,10 +40,13 @@ from hammr.sim.controller import (
     ControllerSettings,
     _ArmIK,
     nearest_yaw,
+    site_to_tool,
+    tool_rotation,
     tool_yaw,
 )
 from hammr.sim.tasks.base import Layout, Task
-from hammr.sim.workspace import DEFAULT_WORKSPACE, Workspace
+from hammr.sim.tasks.reach import LAYOUT_DRAWS
+from hammr.sim.workspace import DEFAULT_WORKSPACE, MAX_TILT, TILTED_REACH, Workspace
 from hammr.sim.world import SimWorld
 
 __all__ = ["GroundTruth", "MujocoBackend", "ObjectTruth"]
@@ -92,6 +95,8 @@ class GroundTruth:
         objects: layout role -> ground truth of that object.
         info: the layout's task internals (world frame, as the task wrote them).
         success: whether the task's success condition holds now.
+        layout_draws: how many layouts were drawn before this one was kept (1: the first
+            RLBench-style draw was workable; see ``hammr.sim.tasks.reach``).
     """
 
     task: str
@@ -100,6 +105,7 @@ class GroundTruth:
     objects: Mapping[str, ObjectTruth]
     info: Mapping[str, object]
     success: bool
+    layout_draws: int = 1
 
 
 @dataclass
@@ -190,6 +196,7 @@ class MujocoBackend:
         self.default_speed = float(speed)
         self.settings = settings or ControllerSettings()
         self._ik = _ArmIK(self.settings)
+        self._probe_ik = _ArmIK(self.settings)
         self._episode: _Episode | None = None
         self._recorder: _Recorder | None = None
 
@@ -236,10 +243,11 @@ class MujocoBackend:
 
     @property
     def capabilities(self) -> Capabilities:
-        """Top-down tool only; any wrist yaw (the hand is symmetric); speeds in m/s."""
+        """Approach directions tilted up to ``MAX_TILT`` from straight down; any wrist yaw
+        (the hand is symmetric); speeds in m/s."""
         return Capabilities(
-            approach="down",
-            max_tilt=0.0,
+            approach="any",
+            max_tilt=MAX_TILT,
             yaw_range=(-math.pi, math.pi),
             default_speed=self.default_speed,
             max_speed=MAX_SPEED,
@@ -260,14 +268,76 @@ class MujocoBackend:
         yaw: float | None = None,
         approach: tuple[float, float, float] | None = None,
     ) -> Reachability:
-        """Whether ``position`` lies in the top-down workspace; moves nothing."""
-        if approach is not None and tuple(float(a) for a in approach) != (0.0, 0.0, -1.0):
-            return Reachability(False, "this arm's tool points straight down only")
+        """Whether the tool can move in a straight line from where it is to ``position`` (base
+        frame, m) with the finger-opening axis at ``yaw`` (rad; ``None`` keeps the current
+        one) and the approach ``approach`` (unit vector, base frame; ``None`` straight down).
+
+        Answered by the arm's own inverse kinematics from the current posture (joint limits,
+        speed limits, the table), on a model of its own: nothing in the simulation moves.
+        Malformed input raises InvalidInputError as :meth:`move_to_position` does.
+        """
+        target, yaw_value, _ = self._validate_target(position, yaw, None, check_bounds=False)
+        direction = self._validate_approach(approach)
+        return self._probe(target, yaw_value, direction)
+
+    def _probe(
+        self, target: NDArray[np.float64], yaw: float | None, approach: NDArray[np.float64]
+    ) -> Reachability:
+        """IK probe of a straight move to ``target`` (base frame) from the current posture."""
+        tilted = float(approach[2]) > -1.0 + 1e-12
+        where = self.workspace.violations(target) if not tilted else []
+        if not tilted and where:
+            return Reachability(False, f"pointing down: {'; '.join(where)}")
+        if tilted:
+            outside = TILTED_REACH.violation(target)
+            if outside is not None:
+                return Reachability(False, f"outside the arm's reach at any tilt: {outside}")
+        episode = self._episode
+        if episode is not None:
+            start_q = episode.controller.ik.arm_q
+            finger_q = episode.controller.finger_q
+            current = tool_yaw(episode.controller.tcp_rotation())
+            joint7 = float(episode.controller.arm_command[6])
+        else:
+            start_q = robot.HOME_ARM_QPOS
+            finger_q = np.full(2, robot.GRIPPER_OPEN)
+            current, joint7 = 0.0, float(robot.HOME_ARM_QPOS[6])
+        goal_yaw = current if yaw is None else nearest_yaw(yaw, current, joint7)
         try:
-            self._validate_target(position, yaw, None)
-        except WorkspaceError as exc:
-            return Reachability(False, str(exc))
-        return Reachability(True)
+            rotation = tool_rotation(goal_yaw, approach)
+        except ValueError as exc:
+            raise InvalidInputError(f"approach and yaw do not define a tool pose: {exc}.") from exc
+        result = self._probe_ik.probe(start_q, finger_q, target + scene.ROBOT_BASE_POS, rotation)
+        return Reachability(result.reachable, result.reason())
+
+    def _validate_approach(self, approach: object) -> NDArray[np.float64]:
+        """``approach`` as a unit base-frame vector within ``MAX_TILT`` of straight down."""
+        if approach is None:
+            return np.array([0.0, 0.0, -1.0])
+        try:
+            raw = np.asarray(approach, dtype=float)
+        except (TypeError, ValueError):
+            raw = np.asarray(None)
+        if raw.shape != (3,) or not np.all(np.isfinite(raw.astype(float, copy=False))):
+            raise InvalidInputError(
+                f"approach must be None or three finite numbers (a unit vector in the base "
+                f"frame), got {approach!r}."
+            )
+        norm = float(np.linalg.norm(raw))
+        if abs(norm - 1.0) > 1e-3:
+            raise InvalidInputError(
+                f"approach must be a unit vector (length 1), got length {norm:.4f}."
+            )
+        direction = raw / norm
+        tilt = math.acos(max(-1.0, min(1.0, -float(direction[2]))))
+        if tilt > MAX_TILT + 1e-9:
+            raise InvalidInputError(
+                f"approach is tilted {math.degrees(tilt):.1f} deg from straight down; this arm "
+                f"takes at most {math.degrees(MAX_TILT):.0f} deg (capabilities.max_tilt)."
+            )
+        if tilt < 1e-9:
+            direction = np.array([0.0, 0.0, -1.0])
+        return direction
 
     def stop(self) -> None:
         """Cut the move in progress short; the arm holds where it is. Thread-safe."""
@@ -370,7 +440,7 @@ class MujocoBackend:
         return replace(obs, depth=depth, points=points)
 
     def _validate_target(
-        self, position: object, yaw: object, speed: object
+        self, position: object, yaw: object, speed: object, *, check_bounds: bool = True
     ) -> tuple[NDArray[np.float64], float | None, float]:
         try:
             raw = np.asarray(position)
@@ -390,7 +460,7 @@ class MujocoBackend:
         if yaw is not None and (yaw_value is None or not math.isfinite(yaw_value)):
             raise InvalidInputError(f"yaw must be None or a finite angle in radians, got {yaw!r}.")
         speed_value = self._check_speed(self.default_speed if speed is None else speed)
-        problems = self.workspace.violations(target)
+        problems = self.workspace.violations(target) if check_bounds else []
         if problems:
             raise WorkspaceError(
                 f"Target {np.round(target, 4).tolist()} m is outside the reachable workspace: "
@@ -406,31 +476,46 @@ class MujocoBackend:
         speed: float | None = None,
         approach: tuple[float, float, float] | None = None,
     ) -> MoveResult:
-        """Move the TCP in a straight line to ``position`` (base frame, m), tool pointing down.
+        """Move the TCP in a straight line to ``position`` (base frame, m).
 
         ``yaw`` (rad) is the finger-opening axis's rotation about base +z; the symmetric
         gripper treats ``yaw`` and ``yaw + pi`` alike and takes the one nearer the current
         yaw. ``None`` keeps the current yaw. ``speed`` is the peak tool speed in m/s.
+        ``approach`` is the tool's approach direction (unit vector, base frame; ``None``
+        straight down), tilted at most ``capabilities.max_tilt``; the finger-opening axis is
+        then the yaw's horizontal direction made perpendicular to it. A tilted move is checked
+        first by :meth:`reachable` (the arm's IK from the current posture) and refused when
+        out of reach. A move stopped by contact ends early with ``blocked=True``.
 
         Raises:
-            InvalidInputError: malformed, NaN or infinite position, yaw or speed.
-            WorkspaceError: ``position`` outside :attr:`workspace` (the message names the bound).
+            InvalidInputError: malformed, NaN or infinite position, yaw, speed or approach;
+                an approach tilted beyond ``capabilities.max_tilt``.
+            WorkspaceError: a downward ``position`` outside :attr:`workspace`, or a tilted pose
+                the arm cannot reach (the message says why). Nothing moves.
             BackendError: no task loaded.
         """
-        if approach is not None and tuple(float(a) for a in approach) != (0.0, 0.0, -1.0):
-            raise InvalidInputError(
-                f"This arm's tool points straight down only; approach must be None or "
-                f"(0, 0, -1), got {approach!r}."
-            )
-        target, yaw_value, speed_value = self._validate_target(position, yaw, speed)
+        direction = self._validate_approach(approach)
+        tilted = float(direction[2]) > -1.0 + 1e-12
+        target, yaw_value, speed_value = self._validate_target(
+            position, yaw, speed, check_bounds=not tilted
+        )
         episode = self._require_episode("move_to_position")
+        if tilted:
+            answer = self._probe(target, yaw_value, direction)
+            if not answer.reachable:
+                raise WorkspaceError(
+                    f"Target {np.round(target, 4).tolist()} m with approach "
+                    f"{np.round(direction, 3).tolist()} is out of reach: {answer.reason}."
+                )
         controller = episode.controller
         current = tool_yaw(controller.tcp_rotation())
         if yaw_value is None:
             goal_yaw = current
         else:
             goal_yaw = nearest_yaw(yaw_value, current, float(controller.arm_command[6]))
-        outcome = controller.move_linear(target + scene.ROBOT_BASE_POS, goal_yaw, speed_value)
+        outcome = controller.move_linear(
+            target + scene.ROBOT_BASE_POS, goal_yaw, speed_value, direction
+        )
         return MoveResult(
             success=outcome.reached,
             position=outcome.position - scene.ROBOT_BASE_POS,
@@ -439,6 +524,8 @@ class MujocoBackend:
             sim_time=outcome.sim_time,
             task_completed=self._success(episode),
             reason=outcome.reason,
+            blocked=outcome.blocked,
+            stopped=outcome.reason == "stopped",
         )
 
     def control_gripper(self, action: str) -> GripperResult:
@@ -471,7 +558,7 @@ class MujocoBackend:
         rotation = controller.tcp_rotation()
         return RobotState(
             tool_position=controller.tcp_position() - scene.ROBOT_BASE_POS,
-            tool_rotation=rotation,
+            tool_rotation=site_to_tool(rotation),
             tool_yaw=tool_yaw(rotation),
             joint_positions=controller.arm_q,
             gripper_opening=episode.world.pad_opening(),
@@ -543,6 +630,7 @@ class MujocoBackend:
             objects=objects,
             info=dict(episode.layout.info),
             success=self._success(episode),
+            layout_draws=int(episode.layout.info.get(LAYOUT_DRAWS, 1)),  # type: ignore[call-overload]
         )
 
     def wait(self, seconds: float) -> int:

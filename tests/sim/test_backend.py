@@ -297,3 +297,60 @@ def test_depth_noise_is_relative_reproducible_and_validated() -> None:
     for bad in (-0.1, 0.5, float("nan"), True, "0.01"):
         with pytest.raises(InvalidInputError):
             MujocoBackend(depth_noise=bad)
+
+
+def _lean(position: list[float], tilt_deg: float) -> tuple[float, float, float]:
+    """Approach tilted by ``tilt_deg`` in the vertical plane through the base and ``position``
+    (positive: leaning away from the base)."""
+    r = math.hypot(position[0], position[1])
+    t = math.radians(tilt_deg)
+    return (
+        position[0] / r * math.sin(t),
+        position[1] / r * math.sin(t),
+        -math.cos(t),
+    )
+
+
+def test_capabilities_declare_tilted_approaches(backend: MujocoBackend) -> None:
+    caps = backend.capabilities
+    assert caps.approach == "any"
+    assert 0.0 < caps.max_tilt < math.pi / 2
+
+
+def test_reachable_answers_from_the_arm_and_moves_nothing(backend: MujocoBackend) -> None:
+    backend.load_task(OneCube(), seed=0)
+    before = _snapshot(backend)
+    far = [0.84, 0.1, 0.08]
+    assert backend.reachable([0.45, 0.0, 0.1]).reachable
+    down = backend.reachable(far)
+    assert not down.reachable and down.reason
+    tilted = backend.reachable(far, yaw=0.3, approach=_lean(far, 35.0))
+    assert tilted.reachable, tilted.reason
+    beyond = backend.reachable([1.2, 0.0, 0.1], approach=_lean([1.2, 0.0, 0.1], 40.0))
+    assert not beyond.reachable and "reach" in (beyond.reason or "")
+    _assert_unchanged(backend, before)
+    for bad in ({"approach": (0.0, 0.0, -2.0)}, {"approach": (1.0, 0.0, 0.0)}, {"yaw": "x"}):
+        with pytest.raises(InvalidInputError):
+            backend.reachable([0.5, 0.0, 0.1], **bad)  # type: ignore[arg-type]
+    _assert_unchanged(backend, before)
+
+
+def test_tilted_move_takes_the_approach_and_refusals_leave_state(backend: MujocoBackend) -> None:
+    backend.load_task(OneCube(), seed=0)
+    before = _snapshot(backend)
+    with pytest.raises(InvalidInputError, match="tilted"):
+        backend.move_to_position([0.5, 0.0, 0.1], approach=_lean([0.5, 0.0, 0.1], 80.0))
+    with pytest.raises(WorkspaceError, match="out of reach"):
+        backend.move_to_position([1.2, 0.0, 0.1], approach=_lean([1.2, 0.0, 0.1], 40.0))
+    _assert_unchanged(backend, before)
+    goal = [0.84, 0.1, 0.08]
+    approach = _lean(goal, 35.0)
+    result = backend.move_to_position(goal, yaw=0.3, approach=approach)
+    assert result.success, result.reason
+    state = backend.get_state()
+    np.testing.assert_allclose(state.tool_rotation[:, 2], approach, atol=0.02)
+    finger_axis = state.tool_rotation[:, 0]
+    assert abs(finger_axis @ np.array(approach)) < 0.03
+    yaw_error = (state.tool_yaw - 0.3 + math.pi / 2) % math.pi - math.pi / 2
+    assert abs(yaw_error) < 0.02
+    np.testing.assert_allclose(state.tool_position, goal, atol=0.003)

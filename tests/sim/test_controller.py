@@ -151,3 +151,96 @@ def test_collision_avoidance_keeps_fingers_off_the_table(arm: ArmController) -> 
     assert not outcome.reached
     assert outcome.reason is not None and "cannot reach" in outcome.reason
     assert lowest[0] > scene.TABLE_HEIGHT
+
+
+@pytest.mark.parametrize(
+    ("approach", "yaw"),
+    [((0.0, 0.0, -1.0), 0.3), ((0.5, 0.0, -math.sqrt(0.75)), 0.0), ((0.0, -0.6, -0.8), 1.0)],
+)
+def test_tool_frame_convention(approach: tuple[float, float, float], yaw: float) -> None:
+    from hammr.sim.controller import site_to_tool, tilt_of, tool_frame
+
+    a = np.array(approach)
+    frame = tool_frame(yaw, a)
+    np.testing.assert_allclose(frame.T @ frame, np.eye(3), atol=1e-12)
+    assert np.linalg.det(frame) == pytest.approx(1.0)
+    np.testing.assert_allclose(frame[:, 2], a)
+    # the finger-opening axis is perpendicular to the approach, its horizontal part along yaw
+    d = np.array([math.cos(yaw), math.sin(yaw), 0.0])
+    h = frame[:2, 0] / np.linalg.norm(frame[:2, 0])
+    np.testing.assert_allclose(h, d[:2], atol=1e-12)
+    assert abs(frame[:, 0] @ a) < 1e-12
+    site = tool_rotation(yaw, a)
+    np.testing.assert_allclose(site_to_tool(site), frame, atol=1e-12)
+    assert tool_yaw(site) == pytest.approx(yaw)
+    assert tilt_of(site) == pytest.approx(math.acos(-a[2]))
+    with pytest.raises(ValueError):
+        tool_frame(0.0, np.array([0.0, 1.0, 0.0]))  # horizontal
+    with pytest.raises(ValueError):
+        tool_frame(0.0, np.array([0.0, 0.0, -2.0]))
+
+
+@pytest.mark.parametrize(
+    ("position", "tilt"),
+    [((0.84, 0.0, 0.10), 30.0), ((0.16, 0.12, 0.06), -45.0)],
+)
+def test_tilted_moves_reach_beyond_the_top_down_workspace(
+    arm: ArmController, position: tuple[float, float, float], tilt: float
+) -> None:
+    """At the far edge the approach leans away from the base, near it towards the base."""
+    from hammr.sim.controller import tilt_of
+
+    p = np.array(position)
+    assert not DEFAULT_WORKSPACE.contains(p)
+    radial = np.array([p[0], p[1], 0.0]) / math.hypot(p[0], p[1])
+    t = math.radians(tilt)
+    approach = radial * math.sin(t) + np.array([0.0, 0.0, -math.cos(t)])
+    yaw = math.atan2(radial[1], radial[0]) + math.pi / 2
+    arm.set_posture(robot.HOME_ARM_QPOS, robot.GRIPPER_OPEN)
+    outcome = arm.move_linear(p + BASE, yaw, 0.3, approach)
+    assert outcome.reached, outcome.reason
+    R = arm.tcp_rotation()
+    np.testing.assert_allclose(R[:, 2], approach, atol=0.02)
+    assert tilt_of(R) == pytest.approx(abs(t), abs=0.02)
+
+
+def test_probe_moves_nothing_and_says_why(arm: ArmController) -> None:
+    arm.set_posture(robot.HOME_ARM_QPOS, robot.GRIPPER_OPEN)
+    ik = arm.ik
+    before = (ik.arm_q.copy(), np.array(arm.data.qpos), float(arm.data.time))
+    from hammr.sim.controller import ControllerSettings, _ArmIK
+
+    probe_ik = _ArmIK(ControllerSettings())
+    ok = probe_ik.probe(
+        arm.arm_q, arm.finger_q, BASE + np.array([0.5, 0.0, 0.2]), tool_rotation(0.0)
+    )
+    far = probe_ik.probe(
+        arm.arm_q, arm.finger_q, BASE + np.array([1.1, 0.0, 0.2]), tool_rotation(0.0)
+    )
+    assert ok.reachable and ok.reason() is None
+    assert not far.reachable and "short of the pose" in (far.reason() or "")
+    np.testing.assert_array_equal(ik.arm_q, before[0])
+    np.testing.assert_array_equal(arm.data.qpos, before[1])
+    assert arm.data.time == before[2]
+
+
+def test_a_move_into_an_obstacle_stops_early_as_blocked() -> None:
+    from hammr.sim.tasks.base import Layout
+
+    top = BASE + np.array([0.5, 0.0, 0.06])
+    box = (
+        f'<body name="post" pos="{top[0]} {top[1]} {top[2] - 0.03}">'
+        '<geom type="box" size="0.03 0.03 0.03" condim="4"/></body>'
+    )
+    model = scene.build_model(Layout(xml=box), scene_dressing=False)
+    post = ArmController(model, mujoco.MjData(model))
+    post.set_posture(robot.HOME_ARM_QPOS, robot.GRIPPER_CLOSED)
+    post.move_linear(top + np.array([0.0, 0.0, 0.08]), 0.0, 0.3)
+    # 3 cm into the post's top: the closed fingertips stop on it
+    goal = top + np.array([0.0, 0.0, robot.TIP_OFFSET - 0.03])
+    path_time = 1.875 * float(np.linalg.norm(goal - post.tcp_position())) / 0.1
+    outcome = post.move_linear(goal, 0.0, 0.1)
+    assert not outcome.reached and outcome.blocked, outcome.reason
+    assert outcome.sim_time < path_time  # stopped on contact, before the path even ended
+    assert outcome.position[2] > top[2] + robot.TIP_OFFSET - 0.01
+    assert "blocked" in (outcome.reason or "")

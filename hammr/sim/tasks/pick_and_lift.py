@@ -35,7 +35,7 @@ from hammr.sim.tasks.common import (
     other_colors,
 )
 from hammr.sim.tasks.placement import Boundary, place_objects, random_yaw
-from hammr.sim.tasks.reach import column, sample_reachable
+from hammr.sim.tasks.reach import column, robot_obstacle, sample_reachable
 
 __all__ = ["PickAndLift"]
 
@@ -81,7 +81,11 @@ class PickAndLift(Task):
         colors = [color, *other_colors(rng, color, 2)]
         frame = layout_frame(random_yaw(rng))
         spots = place_objects(
-            rng, [(CUBE_SIZE, CUBE_SIZE)] * 3, [self.BOUNDARY], min_distance=self.MIN_DISTANCE
+            rng,
+            [(CUBE_SIZE, CUBE_SIZE)] * 3,
+            [self.BOUNDARY],
+            min_distance=self.MIN_DISTANCE,
+            obstacles=[robot_obstacle(frame)],
         )
         (zone_spot,) = place_objects(
             rng,

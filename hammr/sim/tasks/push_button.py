@@ -32,7 +32,7 @@ from hammr.sim.tasks.common import (
     yaw_quat_str,
 )
 from hammr.sim.tasks.placement import Boundary, place_objects, random_yaw
-from hammr.sim.tasks.reach import column, sample_reachable
+from hammr.sim.tasks.reach import column, robot_obstacle, sample_reachable
 
 __all__ = ["PushButton"]
 
@@ -83,7 +83,12 @@ class PushButton(Task):
         """One candidate layout; its work points are the column above the cap's top."""
         frame = layout_frame(random_yaw(rng))
         (spot,) = place_objects(
-            rng, [self.BASE_SIZE[:2]], [self.BOUNDARY], min_distance=0.0, rotate=True
+            rng,
+            [self.BASE_SIZE[:2]],
+            [self.BOUNDARY],
+            min_distance=0.0,
+            rotate=True,
+            obstacles=[robot_obstacle(frame)],
         )
         bx, by, bz = self.BASE_SIZE[0] / 2, self.BASE_SIZE[1] / 2, self.BASE_SIZE[2] / 2
         pos = frame.to_world(spot.x, spot.y, bz)

@@ -10,9 +10,10 @@ Variations: 60 = 20 colours x {2, 3, 4} blocks to stack: variation ``v`` uses co
 ``COLOR_NAMES[v // 3]`` and ``2 + v % 3`` blocks.
 
 Reachability (``hammr.sim.tasks.reach``): a layout is resampled from the same generator until
-the arm's workspace holds every target block's centre with the column ``reach.WORK_COLUMN``
-above it (grasp, approach, lift) and the column above the plane from the lowest block's centre
-up to ``reach.WORK_COLUMN`` above the N-th block's; the distractors may lie anywhere.
+the arm reaches the column above the plane from the lowest block's centre up to
+``reach.WORK_COLUMN`` above the N-th block's, and at least N of the four target blocks' centres
+with the column ``reach.WORK_COLUMN`` above each (grasp, approach, lift); the other target
+blocks and the distractors may lie anywhere.
 
 Success: at least N target blocks have their centres in the column above the plane (within
 its half width, in the plane's frame) AND the gripper holds nothing.
@@ -37,7 +38,7 @@ from hammr.sim.tasks.common import (
     yaw_quat_str,
 )
 from hammr.sim.tasks.placement import Boundary, Placement, place_objects, random_yaw
-from hammr.sim.tasks.reach import WORK_COLUMN, column, sample_reachable
+from hammr.sim.tasks.reach import WORK_COLUMN, column, robot_obstacle, sample_reachable
 
 __all__ = ["StackBlocks"]
 
@@ -100,7 +101,7 @@ class StackBlocks(Task):
             [(CUBE_SIZE, CUBE_SIZE)] * total,
             self.BOUNDARIES,
             min_distance=self.MIN_DISTANCE,
-            obstacles=[plane],
+            obstacles=[plane, robot_obstacle(frame)],
         )
         half = self.PLANE_SIZE / 2.0
         plane_pos = frame.to_world(0.0, 0.0, self.PLANE_THICKNESS / 2.0)
@@ -120,6 +121,7 @@ class StackBlocks(Task):
         }
         stack_base = frame.to_world(0.0, 0.0, CUBE_SIZE / 2.0)
         points = column(stack_base, CUBE_SIZE * (count - 1) + WORK_COLUMN)
+        options: list[tuple[tuple[float, float, float], ...]] = []
         for i, spot in enumerate(spots):
             is_target = i < self.NUM_TARGETS
             role = f"target{i}" if is_target else f"distractor{i - self.NUM_TARGETS}"
@@ -129,7 +131,7 @@ class StackBlocks(Task):
             xml.append(cube_body(body, pos, frame.world_yaw(spot.yaw), c))
             objects[role] = SceneObject(body, "cube", c, (CUBE_SIZE,) * 3)
             if is_target:
-                points.extend(column(pos))
+                options.append(tuple(column(pos)))
         info = {
             "layout_origin": frame.origin,
             "layout_yaw": frame.yaw,
@@ -138,6 +140,7 @@ class StackBlocks(Task):
             "column_height": self.COLUMN_HEIGHT,
             "targets": tuple(f"target{i}" for i in range(self.NUM_TARGETS)),
             "work_points": tuple(points),
+            "work_options": (count, tuple(options)),
         }
         return Layout(xml="".join(xml), objects=objects, info=info)
 
