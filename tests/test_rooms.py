@@ -36,8 +36,8 @@ def test_rooms(path: Path) -> None:
     in_sim = name.startswith("hammr/sim/")
     if not in_sim:
         assert not uses(names, "mujoco") and not uses(names, "mink"), "only hammr.sim runs MuJoCo"
-    if name != "hammr/llm.py":
-        assert not uses(names, "litellm"), "only hammr/llm.py imports litellm"
+    if name != "hammr/llm/transport.py":
+        assert not uses(names, "litellm"), "only hammr/llm/transport.py imports litellm"
     if name not in ("hammr/perception/grounding_dino.py", "hammr/perception/bench.py"):
         assert not uses(names, "torch") and not uses(names, "transformers"), (
             "only the GroundingDINO detector imports torch or transformers"
@@ -47,7 +47,7 @@ def test_rooms(path: Path) -> None:
     ):
         assert not uses(names, "hammr.sim"), "agents and perception speak only the protocol"
     planning = ("plan", "language", "templates", "planner", "approval", "audit", "llm")
-    if name in {f"hammr/{m}.py" for m in planning}:
+    if name.removesuffix(".py").split("/")[1] in planning:
         for room in ("hammr.backend", "hammr.sim", "hammr.agents", "hammr.pipeline"):
             assert not uses(names, room), "the planning side sees no robot"
 

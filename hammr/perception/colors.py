@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from hammr.colors import COLORS
+from hammr.colors import COLOR_SYNONYMS, COLORS
 from hammr.errors import InvalidInputError
 
 __all__ = [
@@ -41,9 +41,6 @@ LOOKS: dict[str, tuple[float, float, float]] = {
 }
 """Material colours (RGB in [0, 1]) of objects known by their look rather than a colour name:
 a ripe tomato, crumpled silver paper, the light-green target plane, the dark bin."""
-
-COLOR_SYNONYMS: dict[str, str] = {"grey": "gray", "pink": "rose", "aqua": "cyan"}
-"""Words accepted for an RLBench colour name."""
 
 _D65 = np.array([0.95047, 1.0, 1.08883])
 _RGB_TO_XYZ = np.array(
