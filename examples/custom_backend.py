@@ -71,13 +71,19 @@ class FencedBackend:
     def get_state(self):
         return self.inner.get_state()
 
-    def task_success(self) -> bool:  # the scorer, for the evaluation only
-        return self.inner.task_success()
 
-
-robot = FencedBackend(MujocoBackend(), low=(0.15, -0.45, 0.0), high=(0.75, 0.45, 0.45))
+simulator = MujocoBackend()
+robot = FencedBackend(simulator, low=(0.15, -0.45, 0.0), high=(0.75, 0.45, 0.45))
 assert isinstance(robot, RobotBackend)  # the protocol is runtime-checkable
 # Variation 0 of reach_target has the red target (see get_task("reach_target").parameters(0)).
-result = run("reach the red target", approve=always_approve, backend=robot, seed=4, variation=0)
+# The simulator's scorer judges the episode; the agents never see it.
+result = run(
+    "reach the red target",
+    approve=always_approve,
+    backend=robot,
+    scorer=simulator.scorer,
+    seed=4,
+    variation=0,
+)
 print("\n".join(robot.log))
 print(result.summary())

@@ -22,6 +22,7 @@ _EXPORTS: dict[str, str] = {
     "PerceptionError": "hammr.errors",
     "MotionError": "hammr.errors",
     "BackendError": "hammr.errors",
+    "VariationError": "hammr.errors",
     # the robot protocol
     "RobotBackend": "hammr.backend",
     "TaskInfo": "hammr.backend",
@@ -29,6 +30,11 @@ _EXPORTS: dict[str, str] = {
     "MoveResult": "hammr.backend",
     "GripperResult": "hammr.backend",
     "RobotState": "hammr.backend",
+    "GripperGeometry": "hammr.backend",
+    "Capabilities": "hammr.backend",
+    "Reachability": "hammr.backend",
+    "Scorer": "hammr.backend",
+    "PROTOCOL_VERSION": "hammr.backend",
     # plans, the planner, the approval gate and the audit log
     "Plan": "hammr.plan",
     "Step": "hammr.plan",

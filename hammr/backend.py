@@ -31,7 +31,7 @@ members they lack with safe values; see docs/backends.md.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Literal, Protocol, runtime_checkable
 
 import numpy as np
@@ -223,7 +223,6 @@ class MoveResult:
     error: float
     steps: int
     sim_time: float
-    task_completed: bool = False  # TRANSITIONAL: removed when scoring moves to Scorer
     reason: str | None = None
     blocked: bool = False
     stopped: bool = False
@@ -244,7 +243,6 @@ class GripperResult:
     action: GripperAction
     opening: float
     holding: bool
-    task_completed: bool = False  # TRANSITIONAL: removed when scoring moves to Scorer
     steps: int = 0
     sim_time: float = 0.0
 
@@ -271,7 +269,6 @@ class RobotState:
     gripper_opening: float
     holding: bool
     time: float = 0.0
-    extras: Mapping[str, object] = field(default_factory=dict)  # TRANSITIONAL: removed
 
 
 @dataclass(frozen=True)
@@ -381,8 +378,14 @@ class RobotBackend(Protocol):
 
 @runtime_checkable
 class Scorer(Protocol):
-    """Judges whether the loaded task is solved (held by an evaluation, never by agents)."""
+    """Judges whether the loaded task is solved (held by an evaluation, never by agents).
+
+    Not part of :class:`RobotBackend`: a simulator offers one beside its backend (e.g.
+    ``MujocoBackend.scorer``), a real cell may offer a person's judgement or none at all.
+    :func:`hammr.pipeline.run` consults it after every robot action and once at the end, so
+    a task solved for a moment (a button that springs back) still counts.
+    """
 
     def task_success(self) -> bool:
-        """Whether the loaded task's success condition holds now."""
+        """Whether the loaded task's success condition holds now (moves nothing)."""
         ...

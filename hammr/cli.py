@@ -233,6 +233,7 @@ def _run_command(args: argparse.Namespace) -> int:
             args.text,
             approve=approve,
             backend=backend,
+            scorer=backend.scorer,
             planner=planner,
             detector=detector,
             audit=args.audit,

@@ -16,6 +16,7 @@ __all__ = [
     "MotionError",
     "PerceptionError",
     "PlanningError",
+    "VariationError",
     "WorkspaceError",
 ]
 
@@ -30,6 +31,10 @@ class InvalidInputError(HammrError, ValueError):
 
 class WorkspaceError(InvalidInputError):
     """A commanded position lies outside the robot's reachable workspace."""
+
+
+class VariationError(InvalidInputError):
+    """The backend has no variation of the task that is asked for or that matches the plan."""
 
 
 class PlanningError(HammrError, ValueError):

@@ -30,7 +30,11 @@ __all__ = ["EpisodeRecord", "evaluate", "main"]
 
 @dataclass(frozen=True)
 class EpisodeRecord:
-    """One scored episode (times in seconds; ``sim_time`` is robot time)."""
+    """One scored episode (times in seconds; ``sim_time`` is robot time).
+
+    ``success`` is ``EpisodeResult.success``: the plan executed in full and the simulator's
+    scorer judged the task solved; ``executed`` and ``solved`` say the two apart.
+    """
 
     task: str
     episode: int
@@ -43,6 +47,8 @@ class EpisodeRecord:
     planning_time: float
     perception_time: float
     sim_time: float
+    executed: bool = False
+    solved: bool | None = None
 
 
 def evaluate(
@@ -83,15 +89,18 @@ def evaluate(
                     command,
                     approve=always_approve,
                     backend=backend,
+                    scorer=backend.scorer,
                     planner=planner,
                     detector=detector,
                     seed=episode_seed,
                     variation=v,
                 )
                 success, error = result.success, result.error
+                executed, solved = result.executed, result.solved
                 timings, sim_time = dict(result.timings), result.sim_time
             except HammrError as exc:  # a command the planner refused counts as a failure
                 success, error, timings, sim_time = False, str(exc), {}, 0.0
+                executed, solved = False, None
             record = EpisodeRecord(
                 task=name,
                 episode=episode,
@@ -104,6 +113,8 @@ def evaluate(
                 planning_time=timings.get("planning", 0.0),
                 perception_time=timings.get("perception", 0.0),
                 sim_time=sim_time,
+                executed=executed,
+                solved=solved,
             )
             records.append(record)
             if progress:

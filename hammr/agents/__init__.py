@@ -4,11 +4,12 @@ Sensing loads the task and captures the cameras; Perception turns the plan's wor
 in the robot base frame; Motion executes the approved steps, halting on the first failure.
 """
 
-from hammr.agents.motion import ExecutionResult, MotionAgent, StepOutcome
+from hammr.agents.motion import ActionRecord, ExecutionResult, MotionAgent, StepOutcome
 from hammr.agents.perception import PerceptionAgent, SceneEstimate
 from hammr.agents.sensing import SensingAgent, SensingResult
 
 __all__ = [
+    "ActionRecord",
     "ExecutionResult",
     "MotionAgent",
     "PerceptionAgent",

@@ -4,6 +4,10 @@ It accepts only an :class:`~hammr.approval.ApprovedPlan`, re-checks its digest b
 motion, and turns each symbolic step into tool positions relative to the perceived objects
 (robot base frame, metres, z up; the geometry of each primitive is documented in
 :mod:`hammr.plan`). Every action and its measured result is written to the audit log.
+
+The agent never sees a scorer: whether the task is solved is not its business. Whoever holds
+one (``hammr.pipeline.run``, an evaluation) passes ``after_action``, which is called after every
+robot action with its :class:`ActionRecord`, and asks the scorer there.
 """
 
 from __future__ import annotations
@@ -21,12 +25,12 @@ from hammr.agents.grasp import GripperGeometry, choose_grasp_yaw, wrap_half_pi
 from hammr.agents.perception import SceneEstimate
 from hammr.approval import ApprovedPlan, require_approval
 from hammr.audit import AuditLog
-from hammr.backend import RobotBackend
+from hammr.backend import GripperResult, MoveResult, RobotBackend
 from hammr.errors import HammrError, InvalidInputError
 from hammr.perception.ground import Object3D
 from hammr.plan import Category, Plan, Primitive, Step
 
-__all__ = ["ExecutionResult", "MotionAgent", "StepOutcome"]
+__all__ = ["ActionRecord", "ExecutionResult", "MotionAgent", "StepOutcome"]
 
 _SQUARE = 0.005
 """Footprints whose sides differ by less than this (m) are grasped across either side."""
@@ -71,17 +75,29 @@ class StepOutcome:
 
 
 @dataclass(frozen=True, eq=False)
+class ActionRecord:
+    """One robot action the agent carried out, as passed to ``after_action``.
+
+    Attributes:
+        step: index of the plan step it belongs to.
+        primitive: that step's primitive.
+        result: the backend's measured result of the action (a move or a gripper action).
+    """
+
+    step: int
+    primitive: Primitive
+    result: MoveResult | GripperResult
+
+
+@dataclass(frozen=True, eq=False)
 class ExecutionResult:
     """Outcome of executing a plan.
 
     Attributes:
         digest: digest of the plan that was executed.
         outcomes: one entry per step carried out, in order (the failed one last).
-        success: every step succeeded.
-        task_completed: the backend reported the task complete after some action (as in
-            RLBench, an episode is solved the moment its success condition first holds: a
-            button springs back once released).
-        completed_at: index of the first step after which the task was complete, or ``None``.
+        success: every step succeeded (the plan executed; whether the task is solved is a
+            scorer's judgement, see ``hammr.pipeline.EpisodeResult``).
         failed_step: index of the step that failed, or ``None``.
         error: why it failed, or ``None``.
         sim_time: robot seconds spent moving; ``wall_time``: wall seconds.
@@ -90,8 +106,6 @@ class ExecutionResult:
     digest: str
     outcomes: tuple[StepOutcome, ...]
     success: bool
-    task_completed: bool
-    completed_at: int | None = None
     failed_step: int | None = None
     error: str | None = None
     sim_time: float = 0.0
@@ -107,8 +121,6 @@ class _Run:
     target: Object3D | None = None  # the object the last approach / grasp was about
     held: Object3D | None = None  # the object held since the last successful grasp
     sim_time: float = 0.0
-    task_completed: bool = False  # reported by the backend after the latest action
-    completed_at: int | None = None
     yaw: float | None = None  # tool yaw chosen for the current object
     first_level: int = 0  # stack level of the scene estimate's first block (after a re-look)
 
@@ -121,11 +133,12 @@ class MotionAgent:
         audit: where every action is recorded, or ``None``.
         speed: tool speed of free moves (m/s); ``None`` uses the backend's default.
         slow_speed: tool speed of descents, presses and placements (m/s).
-        tip_offset: how far the closed fingertips reach below the tool centre point (m), used
-            when pressing; ``None`` reads the backend's ``tip_offset``.
         relocate: called before each stack cycle after the first, with the plan and the current
             scene estimate, to look again (blocks already stacked are left out, nudged ones are
             found where they now are); ``None`` keeps the first estimate throughout.
+        after_action: called after every robot action (each move and gripper action) with its
+            :class:`ActionRecord`, e.g. to consult a scorer; ``None`` calls nothing. A
+            HammrError it raises fails the step (and halts); other exceptions propagate.
     """
 
     def __init__(
@@ -135,8 +148,8 @@ class MotionAgent:
         audit: AuditLog | None = None,
         speed: float | None = None,
         slow_speed: float = 0.15,
-        tip_offset: float | None = None,
         relocate: Callable[[Plan, SceneEstimate], SceneEstimate] | None = None,
+        after_action: Callable[[ActionRecord], object] | None = None,
     ) -> None:
         if not (isinstance(slow_speed, (int, float)) and 0.0 < slow_speed <= 1.0):
             raise InvalidInputError("slow_speed must be a speed in (0, 1] m/s.")
@@ -144,13 +157,10 @@ class MotionAgent:
         self._audit = audit
         self._speed = speed
         self._slow = float(slow_speed)
-        gripper = getattr(backend, "gripper", None)  # TRANSITIONAL: v1 backends via an adapter
-        default_tip = (
-            gripper.tip_offset if gripper is not None else getattr(backend, "tip_offset", 0.0)
-        )
-        self._tip = float(tip_offset if tip_offset is not None else default_tip)
+        self._tip = float(backend.gripper.tip_offset)
         self._geometry = GripperGeometry(tip_offset=self._tip)
         self._relocate = relocate
+        self._after_action = after_action
 
     def execute(self, approved: ApprovedPlan, scene: SceneEstimate) -> ExecutionResult:
         """Execute ``approved`` with object positions from ``scene``.
@@ -169,8 +179,6 @@ class MotionAgent:
             except HammrError as exc:
                 outcome = StepOutcome(step.index, step.primitive, step.target, False, str(exc))
             run.sim_time += outcome.sim_time
-            if run.task_completed and run.completed_at is None:
-                run.completed_at = step.index
             outcomes.append(outcome)
             self._log("action", digest=plan.digest, **outcome.to_dict())
             if not outcome.success:
@@ -180,8 +188,6 @@ class MotionAgent:
             digest=plan.digest,
             outcomes=tuple(outcomes),
             success=failed is None,
-            task_completed=run.completed_at is not None,
-            completed_at=run.completed_at,
             failed_step=None if failed is None else failed.index,
             error=None if failed is None else failed.detail,
             sim_time=run.sim_time,
@@ -191,7 +197,6 @@ class MotionAgent:
             "execution_finished" if failed is None else "execution_halted",
             digest=plan.digest,
             success=result.success,
-            task_completed=result.task_completed,
             failed_step=result.failed_step,
             error=result.error,
             sim_time=round(result.sim_time, 4),
@@ -213,7 +218,7 @@ class MotionAgent:
     def _gripper(self, run: _Run, step: Step) -> StepOutcome:
         action = "open" if step.primitive is Primitive.OPEN_GRIPPER else "close"
         result = self._backend.control_gripper(action)
-        run.task_completed = result.task_completed
+        self._acted(step, result)
         grasping = action == "close" and run.target is not None and self._after_descent(run, step)
         if grasping and not result.holding:
             detail = (
@@ -292,7 +297,7 @@ class MotionAgent:
                 point, yaw=run.yaw, speed=speed if speed is not None else self._speed
             )
             sim_time += result.sim_time
-            run.task_completed = result.task_completed
+            self._acted(step, result)
             if not result.success:
                 detail = f"Move to {_fmt(point)} failed: {result.reason}"
                 return StepOutcome(
@@ -385,6 +390,10 @@ class MotionAgent:
             return obj.yaw if sx < sy else obj.yaw + math.pi / 2
         candidates = (obj.yaw, obj.yaw + math.pi / 2)
         return min(candidates, key=lambda yaw: abs(wrap_half_pi(yaw - current)))
+
+    def _acted(self, step: Step, result: MoveResult | GripperResult) -> None:
+        if self._after_action is not None:
+            self._after_action(ActionRecord(step.index, step.primitive, result))
 
     def _log(self, event: str, **data: Any) -> None:
         if self._audit is not None:

@@ -4,8 +4,9 @@ Everything the protocol returns is in the robot base frame (x forward, y left, z
 radians). The base stands at ``hammr.sim.scene.ROBOT_BASE_POS`` in the world with the world's
 axes, so ``p_base = p_world - ROBOT_BASE_POS``.
 
-Ground truth lives outside the protocol: :meth:`MujocoBackend.ground_truth` and
-:attr:`MujocoBackend.world` are the evaluation interface, for oracles and scoring only.
+Ground truth lives outside the protocol: :meth:`MujocoBackend.ground_truth`,
+:meth:`MujocoBackend.task_success` (:attr:`MujocoBackend.scorer`) and :attr:`MujocoBackend.world`
+are the evaluation interface, for oracles and scoring only.
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ from hammr.backend import (
     Observation,
     Reachability,
     RobotState,
+    Scorer,
     TaskInfo,
 )
 from hammr.errors import BackendError, InvalidInputError, WorkspaceError
@@ -144,6 +146,17 @@ class _Recorder:
             self.next_time += self.period
 
 
+class _SimScorer:
+    """The simulator's success check as a :class:`~hammr.backend.Scorer`."""
+
+    def __init__(self, backend: MujocoBackend) -> None:
+        self._backend = backend
+
+    def task_success(self) -> bool:
+        """Whether the loaded task's success condition holds now."""
+        return self._backend.task_success()
+
+
 class MujocoBackend:
     """A simulated Franka-Panda-like arm on a table, in MuJoCo, driven by mink IK.
 
@@ -212,11 +225,6 @@ class MujocoBackend:
     def workspace(self) -> Workspace:
         """Tool positions :meth:`move_to_position` accepts (base frame, m)."""
         return DEFAULT_WORKSPACE
-
-    @property
-    def tip_offset(self) -> float:
-        """How far the fingertips reach below the tool centre point, m."""
-        return robot.TIP_OFFSET
 
     @property
     def base_position(self) -> NDArray[np.float64]:
@@ -437,7 +445,6 @@ class MujocoBackend:
             error=outcome.error,
             steps=outcome.steps,
             sim_time=outcome.sim_time,
-            task_completed=self._success(episode),
             reason=outcome.reason,
         )
 
@@ -459,7 +466,6 @@ class MujocoBackend:
             action="open" if action == "open" else "close",
             opening=episode.world.pad_opening(),
             holding=episode.world.holding_anything(),
-            task_completed=self._success(episode),
             steps=steps,
             sim_time=float(episode.data.time - start),
         )
@@ -476,23 +482,25 @@ class MujocoBackend:
             joint_positions=controller.arm_q,
             gripper_opening=episode.world.pad_opening(),
             holding=episode.world.holding_anything(),
-            extras={
-                "sim_time": float(episode.data.time),
-                "gripper_command": (
-                    "open" if controller.gripper_command > robot.GRIPPER_OPEN / 2 else "close"
-                ),
-            },
+            time=float(episode.data.time),
         )
 
     @staticmethod
     def _success(episode: _Episode) -> bool:
         return bool(episode.task.success(episode.world, episode.layout))
 
+    # --- evaluation interface (not part of RobotBackend) --------------------------------
     def task_success(self) -> bool:
-        """Whether the loaded task's success condition holds now."""
+        """Whether the loaded task's success condition holds now (ground truth; the
+        :class:`~hammr.backend.Scorer` of this simulator, for evaluation only)."""
         return self._success(self._require_episode("task_success"))
 
-    # --- evaluation interface (not part of RobotBackend) --------------------------------
+    @property
+    def scorer(self) -> Scorer:
+        """This simulator's :class:`~hammr.backend.Scorer` (for the evaluation, never for
+        agents): it judges the episode loaded at the time it is asked."""
+        return _SimScorer(self)
+
     @property
     def world(self) -> SimWorld:
         """The simulated world (world frame, ground truth). For evaluation only."""

@@ -76,7 +76,7 @@ class _Run:
         """One straight move of the tool to ``position`` (base frame, m)."""
         result = self.backend.move_to_position(np.asarray(position, float), yaw=yaw, speed=speed)
         self.sim_time += result.sim_time
-        self.completed = self.completed or result.task_completed
+        self.score()
         if not result.success:
             self.notes.append(f"move to {np.round(position, 3).tolist()}: {result.reason}")
 
@@ -92,13 +92,17 @@ class _Run:
     def grip(self, action: str) -> bool:
         result = self.backend.control_gripper(action)
         self.sim_time += result.sim_time
-        self.completed = self.completed or result.task_completed
+        self.score()
         return result.holding
 
     def wait(self, seconds: float) -> None:
         self.backend.wait(seconds)
         self.sim_time += seconds
-        self.completed = self.completed or self.backend.task_success()
+        self.score()
+
+    def score(self) -> None:
+        """Ask the simulator's scorer after an action: a task solved for a moment counts."""
+        self.completed = self.completed or self.backend.scorer.task_success()
 
     def tool(self) -> NDArray[np.float64]:
         return np.asarray(self.backend.get_state().tool_position, float)
@@ -371,7 +375,7 @@ def solve(backend: MujocoBackend) -> tuple[bool, float, tuple[str, ...]]:
         SOLVERS[task](run)
     except HammrError as exc:  # e.g. a target outside the workspace: the script fails
         run.notes.append(f"{type(exc).__name__}: {exc}")
-    success = run.completed or backend.task_success()
+    success = run.completed or backend.scorer.task_success()
     return success, run.sim_time, tuple(run.notes)
 
 

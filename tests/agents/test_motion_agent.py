@@ -152,7 +152,7 @@ def test_press_uses_the_fingertips() -> None:
     assert result.success
     press = [c[1][0] for c in backend.calls if c[0] == "move"][1]
     push_depth = PLANNER.plan("push the button").parameters["push_depth"].value
-    assert press[2] == pytest.approx(0.048 + backend.tip_offset - push_depth)
+    assert press[2] == pytest.approx(0.048 + backend.gripper.tip_offset - push_depth)
 
 
 def test_stack_uses_each_block_once_and_builds_up() -> None:

@@ -4,13 +4,16 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
-from fake_backend import FakeBackend
+from fake_backend import FakeBackend, FakeScorer
 
+from hammr.agents import SceneEstimate
 from hammr.approval import Decision, always_approve
 from hammr.audit import verify
-from hammr.errors import ApprovalError
-from hammr.pipeline import run
+from hammr.errors import ApprovalError, InvalidInputError, VariationError
+from hammr.perception.ground import Object3D
+from hammr.pipeline import EpisodeResult, run
 
 
 def test_rejected_plan_never_reaches_the_robot(tmp_path) -> None:
@@ -30,6 +33,7 @@ def test_perception_failure_stops_before_motion() -> None:
     backend = FakeBackend()  # its cameras see an empty black scene
     result = run("reach the red target", approve=always_approve, backend=backend)
     assert not result.success and result.execution is None and result.scene is None
+    assert not result.executed and result.solved is None  # no scorer was given
     assert result.error
     assert backend.motions() == []
 
@@ -43,8 +47,16 @@ def test_simulated_episode_succeeds(command: str, seed: int, tmp_path) -> None:
 
     log_path = tmp_path / "audit.jsonl"
     backend = MujocoBackend(width=320, height=240)
-    result = run(command, approve=always_approve, backend=backend, seed=seed, audit=log_path)
+    result = run(
+        command,
+        approve=always_approve,
+        backend=backend,
+        scorer=backend.scorer,
+        seed=seed,
+        audit=log_path,
+    )
     assert result.success, result.error
+    assert result.executed and result.solved and result.solved_at is not None
     assert result.execution is not None and result.execution.success
     assert result.task is not None and result.task.name == result.plan.task
     assert verify(log_path)
@@ -55,7 +67,6 @@ def test_simulated_episode_succeeds(command: str, seed: int, tmp_path) -> None:
 
 
 def test_a_bad_variation_is_refused_before_anyone_is_asked() -> None:
-    from hammr.errors import InvalidInputError
     from hammr.sim import MujocoBackend
 
     asked: list[object] = []
@@ -64,11 +75,123 @@ def test_a_bad_variation_is_refused_before_anyone_is_asked() -> None:
         asked.append(plan)
         return always_approve(plan)
 
-    with pytest.raises(InvalidInputError, match="from 0 to 19"):
+    with pytest.raises(VariationError, match="from 0 to 19"):
         run(
             "pick up the red block and lift it up to the target",
             approve=approver,
             backend=MujocoBackend(width=64, height=48),
             variation=99,
         )
+    assert asked == []
+
+
+class _Perceived:
+    """Stands in for perception: one red cube and the lift target, wherever asked."""
+
+    def __init__(self) -> None:
+        cube = Object3D(
+            "red cube",
+            np.array([0.5, -0.1, 0.025]),
+            0.05,
+            0.3,
+            np.full(3, 0.05),
+            0.9,
+            "red",
+            ("front",),
+            "cube",
+        )
+        zone = Object3D(
+            "lift target",
+            np.array([0.45, 0.1, 0.25]),
+            0.29,
+            None,
+            np.full(3, 0.08),
+            0.9,
+            None,
+            ("front",),
+            "zone",
+        )
+        self.scene = SceneEstimate({"red cube": (cube,), "lift target": (zone,)})
+
+    def __call__(self, observations, plan) -> SceneEstimate:
+        return self.scene
+
+
+@pytest.fixture
+def perceived(monkeypatch):
+    fake = _Perceived()
+    monkeypatch.setattr(
+        "hammr.pipeline.PerceptionAgent.perceive", lambda self, obs, plan: fake(obs, plan)
+    )
+    return fake
+
+
+PICK = "pick up the red block and lift it up to the target"
+
+
+def test_a_task_solved_for_a_moment_counts(perceived) -> None:
+    scorer = FakeScorer(solved_after=3)  # solved after the third action only, then not again
+    result = run(PICK, approve=always_approve, backend=FakeBackend(), scorer=scorer)
+    assert result.executed and result.solved is True and result.success
+    assert result.solved_at == 3  # OPEN (1), APPROACH (2), DESCEND (3): the third action
+    assert scorer.calls == 3  # once solved, it is not asked again
+
+
+def test_executed_but_not_solved_is_no_success(perceived) -> None:
+    scorer, backend = FakeScorer(), FakeBackend()
+    result = run(PICK, approve=always_approve, backend=backend, scorer=scorer)
+    assert result.executed and result.solved is False and not result.success
+    assert scorer.calls == len(backend.motions()) + 1  # after every action, and at the end
+    assert result.error is None and "solved: no" in result.summary()
+
+
+def test_without_a_scorer_success_means_executed(perceived) -> None:
+    result = run(PICK, approve=always_approve, backend=FakeBackend())
+    assert result.executed and result.solved is None and result.success
+
+
+def test_a_failed_step_is_no_success_even_when_solved(perceived) -> None:
+    scorer = FakeScorer(solved_after=1, stays=True)
+    result = run(PICK, approve=always_approve, backend=FakeBackend(fail_move=3), scorer=scorer)
+    assert result.solved is True and not result.executed and not result.success
+    assert result.error and "blocked" in result.error
+
+
+def test_an_episode_result_never_says_success_with_an_error(perceived) -> None:
+    result = run(PICK, approve=always_approve, backend=FakeBackend())
+    with pytest.raises(InvalidInputError):
+        EpisodeResult(
+            result.command,
+            result.plan,
+            result.approved,
+            None,
+            result.scene,
+            result.execution,
+            True,
+            True,
+            "a step failed",
+        )
+    with pytest.raises(InvalidInputError):  # not executed, and no reason given
+        EpisodeResult(result.command, result.plan, result.approved, None, None, None, False, None)
+
+
+def test_variations_come_from_the_backend(perceived) -> None:
+    variations = ({"color": "green"}, {"color": "red"})
+    backend = FakeBackend(variations=variations)
+    run(PICK, approve=always_approve, backend=backend)
+    assert backend.calls[0] == ("load_task", ("pick_and_lift", 1))  # the red one
+    asked: list[object] = []
+
+    def approver(plan):
+        asked.append(plan)
+        return always_approve(plan)
+
+    with pytest.raises(VariationError, match="no variation with"):
+        run(
+            "pick up the blue block and lift it up to the target",
+            approve=approver,
+            backend=FakeBackend(variations=variations),
+        )
+    with pytest.raises(VariationError, match="from 0 to 1"):
+        run(PICK, approve=approver, backend=FakeBackend(variations=variations), variation=2)
     assert asked == []

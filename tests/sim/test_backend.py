@@ -204,7 +204,7 @@ def test_friction_grasp_holds_through_a_lift(backend: MujocoBackend) -> None:
     assert grip.opening == pytest.approx(0.05, abs=3e-3)
     start = backend.ground_truth().objects["target"].position
     lift = backend.move_to_position(cube.position + np.array([0.0, 0.0, 0.2]))
-    assert lift.success and lift.task_completed
+    assert lift.success and backend.scorer.task_success()
     backend.wait(0.5)
     end = backend.ground_truth().objects["target"].position
     slip = 0.2 - (end[2] - start[2])
