@@ -157,6 +157,9 @@ class MujocoBackend:
             standard deviation of ``depth_noise * depth`` (0.001 is 1 mm at 1 m, like a good
             RGB-D sensor); the point cloud is computed from the noisy depth. Reproducible per
             episode seed. 0 (the default) renders exact depth.
+        robot_mask: render each observation's ``robot_mask`` (a segmentation render: pixels
+            showing a geom of the robot's links, hand or fingers); ``False`` leaves it
+            ``None`` and saves that render.
     """
 
     def __init__(
@@ -168,6 +171,7 @@ class MujocoBackend:
         speed: float = DEFAULT_SPEED,
         settings: ControllerSettings | None = None,
         depth_noise: float = 0.0,
+        robot_mask: bool = True,
     ) -> None:
         for label, value in (("width", width), ("height", height)):
             if not _is_int(value) or not 16 <= int(value) <= 4096:
@@ -176,6 +180,9 @@ class MujocoBackend:
                 )
         if not isinstance(render, bool):
             raise InvalidInputError(f"render must be True or False, got {render!r}.")
+        if not isinstance(robot_mask, bool):
+            raise InvalidInputError(f"robot_mask must be True or False, got {robot_mask!r}.")
+        self.robot_mask = robot_mask
         self._check_speed(speed)
         noise = _real(depth_noise)
         if noise is None or not 0.0 <= noise <= 0.05:
@@ -344,7 +351,8 @@ class MujocoBackend:
         return scene.CAMERA_NAMES
 
     def get_camera_observation(self, camera: str = "front") -> Observation:
-        """RGB, depth (m), base-frame point cloud, intrinsics and pose of one camera."""
+        """RGB, depth (m), base-frame point cloud, intrinsics and pose of one camera, and the
+        robot mask (unless the backend was created with ``robot_mask=False``)."""
         if not isinstance(camera, str) or camera not in scene.CAMERA_NAMES:
             raise InvalidInputError(
                 f"Unknown camera {camera!r}; the cameras are {', '.join(scene.CAMERA_NAMES)}."
@@ -355,7 +363,7 @@ class MujocoBackend:
                 "This backend was created with render=False; create MujocoBackend(render=True) "
                 "to get camera observations."
             )
-        observation = episode.rig.observe(camera, episode.data)
+        observation = episode.rig.observe(camera, episode.data, mask=self.robot_mask)
         if self.depth_noise > 0.0:
             observation = self._with_depth_noise(observation)
         return observation

@@ -8,7 +8,7 @@ prints a table of:
 * the control loop's cost (IK, min-jerk paths, grasp checks) as a ratio to plain ``mj_step``
   over the same number of physics steps of the same model;
 * milliseconds per 640 x 480 front-camera RGB + depth frame, and per full observation (RGB,
-  depth, point cloud).
+  depth, point cloud) with and without the robot mask (a segmentation render).
 """
 
 from __future__ import annotations
@@ -95,14 +95,14 @@ def bench_episodes(episodes: int, seed: int) -> dict[str, float]:
 
 
 def bench_render(frames: int, seed: int, width: int = 640, height: int = 480) -> dict[str, float]:
-    """Milliseconds per front-camera RGB + depth frame and per full observation."""
+    """Milliseconds per front-camera RGB + depth frame and per full observation, with and
+    without the robot mask (medians over ``frames`` frames, interleaved)."""
     backend = MujocoBackend(width=width, height=height)
     backend.load_task("pick_and_lift", seed=seed)
     rig = backend.camera_rig
     data = backend.data
-    rig.rgb("front", data)  # warm up the context
-    rgb_depth = []
-    observation = []
+    rig.observe("front", data)  # warm up the context
+    rgb_depth, observation, unmasked = [], [], []
     for _ in range(frames):
         t0 = time.perf_counter()
         rig.rgb("front", data)
@@ -110,8 +110,11 @@ def bench_render(frames: int, seed: int, width: int = 640, height: int = 480) ->
         t1 = time.perf_counter()
         backend.get_camera_observation("front")
         t2 = time.perf_counter()
+        rig.observe("front", data, mask=False)
+        t3 = time.perf_counter()
         rgb_depth.append(t1 - t0)
         observation.append(t2 - t1)
+        unmasked.append(t3 - t2)
     backend.close()
     return {
         "frames": frames,
@@ -119,6 +122,7 @@ def bench_render(frames: int, seed: int, width: int = 640, height: int = 480) ->
         "height": height,
         "rgb_depth_ms": statistics.median(rgb_depth) * 1e3,
         "observation_ms": statistics.median(observation) * 1e3,
+        "observation_no_mask_ms": statistics.median(unmasked) * 1e3,
     }
 
 
@@ -134,7 +138,8 @@ def _table(episodes: dict[str, float], render: dict[str, float]) -> str:
         ("plain mj_step, us per step", f"{episodes['mj_step_us']:.1f}"),
         ("control loop / plain mj_step", f"{episodes['control_loop_ratio']:.2f}"),
         (f"RGB + depth {render['width']}x{render['height']}, ms", f"{render['rgb_depth_ms']:.1f}"),
-        ("observation (+ point cloud), ms", f"{render['observation_ms']:.1f}"),
+        ("observation (+ point cloud, mask), ms", f"{render['observation_ms']:.1f}"),
+        ("observation without robot mask, ms", f"{render['observation_no_mask_ms']:.1f}"),
     ]
     width = max(len(name) for name, _ in rows)
     return "\n".join(f"{name:<{width}}  {value}" for name, value in rows)

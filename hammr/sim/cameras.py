@@ -8,7 +8,9 @@ Conventions (those of :mod:`hammr.backend`):
 * ``T_base_camera`` maps OpenCV camera coordinates (x right, y down, z forward) to the robot
   base frame; a MuJoCo camera looks along its -z with +y up, hence the axis flip;
 * depth is the distance along the optical axis in metres, ``0.0`` where a ray hits nothing;
-  the point cloud is ``NaN`` there.
+  the point cloud is ``NaN`` there;
+* the robot mask is ``True`` where the pixel shows a geom of the robot (any body under the
+  robot's root body ``panda_link0``: links, hand, fingers), from a segmentation render.
 """
 
 from __future__ import annotations
@@ -20,9 +22,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hammr.backend import Observation
-from hammr.sim import scene
+from hammr.sim import robot, scene
 
-__all__ = ["CameraRig", "depth_to_points", "intrinsics_matrix"]
+__all__ = ["CameraRig", "depth_to_points", "intrinsics_matrix", "robot_geoms"]
 
 _MUJOCO_TO_OPENCV = np.diag([1.0, -1.0, -1.0])
 
@@ -31,6 +33,12 @@ def intrinsics_matrix(fovy_deg: float, width: int, height: int) -> NDArray[np.fl
     """``(3, 3)`` pinhole matrix of a camera with vertical field of view ``fovy_deg`` degrees."""
     f = 0.5 * height / math.tan(math.radians(fovy_deg) / 2.0)
     return np.array([[f, 0.0, (width - 1) / 2.0], [0.0, f, (height - 1) / 2.0], [0.0, 0.0, 1.0]])
+
+
+def robot_geoms(model: mujoco.MjModel, root_body: str = robot.ROOT_BODY) -> NDArray[np.bool_]:
+    """``(ngeom,)`` bool: which geoms belong to a body under ``root_body`` (the robot)."""
+    root = model.body(root_body).id
+    return np.asarray(model.body_rootid[model.geom_bodyid] == root, dtype=bool)
 
 
 class CameraRig:
@@ -59,6 +67,7 @@ class CameraRig:
         )
         # The far clipping distance in metres; the depth buffer returns it where nothing is hit.
         self._far = float(model.vis.map.zfar * model.stat.extent)
+        self._robot_geoms = robot_geoms(model)
 
     def _get_renderer(self) -> mujoco.Renderer:
         if self._renderer is None:
@@ -104,15 +113,46 @@ class CameraRig:
         depth[depth >= 0.999 * self._far] = 0.0
         return depth
 
-    def observe(self, camera: str, data: mujoco.MjData) -> Observation:
-        """RGB, depth, base-frame point cloud, intrinsics and pose of ``camera``."""
-        rgb = self.rgb(camera, data)
-        depth = self.depth(camera, data)
+    def robot_mask(self, camera: str, data: mujoco.MjData) -> NDArray[np.bool_]:
+        """``(H, W)`` bool, ``True`` where ``camera`` sees a geom of the robot."""
+        renderer = self._get_renderer()
+        renderer.update_scene(data, camera=camera)
+        return self._segment(renderer)
+
+    def _segment(self, renderer: mujoco.Renderer) -> NDArray[np.bool_]:
+        renderer.enable_segmentation_rendering()
+        try:
+            segmentation = renderer.render()
+        finally:
+            renderer.disable_segmentation_rendering()
+        ids = segmentation[..., 0]
+        is_geom = (segmentation[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM)) & (ids >= 0)
+        return np.asarray(is_geom & self._robot_geoms[np.where(is_geom, ids, 0)], dtype=bool)
+
+    def observe(self, camera: str, data: mujoco.MjData, *, mask: bool = True) -> Observation:
+        """RGB, depth, base-frame point cloud, intrinsics and pose of ``camera``, and (with
+        ``mask``) the robot mask; the scene is updated once for all renders."""
+        renderer = self._get_renderer()
+        renderer.update_scene(data, camera=camera)
+        rgb = np.array(renderer.render(), dtype=np.uint8)
+        renderer.enable_depth_rendering()
+        try:
+            depth = np.array(renderer.render(), dtype=np.float32)
+        finally:
+            renderer.disable_depth_rendering()
+        depth[depth >= 0.999 * self._far] = 0.0
+        robot_mask = self._segment(renderer) if mask else None
         K = self.intrinsics(camera)
         T = self.T_base_camera(camera, data)
         points = depth_to_points(depth, K, T)
         return Observation(
-            camera=camera, rgb=rgb, depth=depth, points=points, intrinsics=K, T_base_camera=T
+            camera=camera,
+            rgb=rgb,
+            depth=depth,
+            points=points,
+            intrinsics=K,
+            T_base_camera=T,
+            robot_mask=robot_mask,
         )
 
 

@@ -1,9 +1,12 @@
 """The simulated Franka-Panda-like arm, written in MJCF with primitive geometry.
 
 Kinematics, joint ranges, masses and gains follow the Franka Panda (MuJoCo Menagerie's model);
-the geometry is our own capsules and boxes. The arm is gravity-compensated and driven by joint
-position servos; the two fingers are coupled by a fixed tendon and driven by one position
-servo on it (kp 800, strong enough to hold a 1 kg block by friction).
+the geometry is our own capsules and boxes. Every geom is rendered: the arm's visual capsules
+in group 1, the hand's and fingers' collision boxes (which are also what the cameras show of
+the hand) in group 2, both shown by MuJoCo's default render options. The arm is
+gravity-compensated and driven by joint position servos; the two fingers are coupled by a
+fixed tendon and driven by one position servo on it (kp 800, strong enough to hold a 1 kg
+block by friction).
 
 Frames: the robot's own frame is the base frame (x forward, y left, z up, metres). Every hinge
 axis is its link's local z. The tool-centre-point site ``tcp`` sits on the hand between the
@@ -24,6 +27,7 @@ from hammr.backend import GripperGeometry
 
 __all__ = [
     "ARM_JOINTS",
+    "FINGER_BODIES",
     "FINGER_JOINTS",
     "GRIPPER_ACTUATOR",
     "GRIPPER_CLOSED",
@@ -39,6 +43,7 @@ __all__ = [
     "RIGHT_FINGER_BODY",
     "RIGHT_PAD_GEOM",
     "ROBOT_BODIES",
+    "ROOT_BODY",
     "TCP_OFFSET",
     "TCP_SITE",
     "TIP_OFFSET",
@@ -85,6 +90,7 @@ GRIPPER_GEOMETRY = GripperGeometry(
 HAND_BODY = "panda_hand"
 LEFT_FINGER_BODY = "panda_left_finger"
 RIGHT_FINGER_BODY = "panda_right_finger"
+FINGER_BODIES: tuple[str, str] = (LEFT_FINGER_BODY, RIGHT_FINGER_BODY)
 LEFT_PAD_GEOM = "panda_left_pad"
 RIGHT_PAD_GEOM = "panda_right_pad"
 GRIPPER_ACTUATOR = "panda_gripper"
@@ -98,6 +104,8 @@ HAND_COLLISION_GEOMS: tuple[str, ...] = (
     RIGHT_PAD_GEOM,
 )
 """Geoms of the hand and fingers that collide with the world (and that IK keeps off the table)."""
+ROOT_BODY = "panda_link0"
+"""The robot's root body: every robot geom hangs under it (cameras' robot masks use it)."""
 ROBOT_BODIES: tuple[str, ...] = (
     *(f"panda_link{i}" for i in range(8)),
     HAND_BODY,
@@ -166,11 +174,11 @@ def panda_mjcf(base_pos: np.ndarray | tuple[float, float, float]) -> RobotMjcf:
       <geom type="capsule" contype="0" conaffinity="0" group="1" density="0"
             material="panda_white"/>
       <default class="panda_col">
-        <geom contype="2" conaffinity="1" group="3" condim="4" friction="1 0.005 0.0001"
+        <geom contype="2" conaffinity="1" group="2" condim="4" friction="1 0.005 0.0001"
               solref="0.01 1" solimp="0.95 0.99 0.001" density="0" material="panda_dark"/>
       </default>
       <default class="panda_pad">
-        <geom contype="2" conaffinity="1" group="3" condim="4" friction="1.5 0.005 0.0001"
+        <geom contype="2" conaffinity="1" group="2" condim="4" friction="1.5 0.005 0.0001"
               solref="0.01 1" solimp="0.95 0.99 0.001" priority="1" density="0"
               material="panda_pad"/>
       </default>

@@ -9,7 +9,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from hammr.sim import scene
+from hammr.sim import robot, scene
 from hammr.sim.cameras import CameraRig, depth_to_points, intrinsics_matrix
 from hammr.sim.tasks.base import Layout, SceneObject
 
@@ -158,3 +158,100 @@ def test_white_does_not_saturate(rig_and_data: tuple[CameraRig, mujoco.MjData]) 
     white = (rgb.min(axis=-1) > 150) & (np.ptp(rgb, axis=-1) < 20)
     assert white.sum() > 20  # the white cube's top face is seen
     assert rgb[white].max() < 250
+
+
+# --- the robot as the cameras see it ------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def home_rig() -> tuple[CameraRig, mujoco.MjData]:
+    """The marker scene with the arm at its home posture (hand down over the table)."""
+    model = scene.build_model(_marker_layout(), offscreen=(W, H))
+    data = mujoco.MjData(model)
+    for joint, q in zip(robot.ARM_JOINTS, robot.HOME_ARM_QPOS, strict=True):
+        data.qpos[model.joint(joint).qposadr[0]] = q
+    for joint in robot.FINGER_JOINTS:
+        data.qpos[model.joint(joint).qposadr[0]] = robot.GRIPPER_OPEN
+    mujoco.mj_forward(model, data)
+    rig = CameraRig(model, W, H)
+    yield rig, data
+    rig.close()
+
+
+def _hand_geoms(model: mujoco.MjModel) -> np.ndarray:
+    bodies = {model.body(b).id for b in (robot.HAND_BODY, *robot.FINGER_BODIES)}
+    return np.array([int(model.geom_bodyid[g]) in bodies for g in range(model.ngeom)])
+
+
+@pytest.mark.parametrize("camera", scene.CAMERA_NAMES)
+def test_hand_and_fingers_are_rendered(
+    home_rig: tuple[CameraRig, mujoco.MjData], camera: str
+) -> None:
+    rig, data = home_rig
+    model = rig.model
+    hand = _hand_geoms(model)
+    option = mujoco.MjvOption()  # the default render options
+    assert all(option.geomgroup[int(g)] for g in model.geom_group[hand])
+    renderer = mujoco.Renderer(model, H, W)
+    try:
+        renderer.update_scene(data, camera=camera)
+        with_hand = renderer.render().copy()
+        hidden = mujoco.MjvOption()
+        for group in set(model.geom_group[hand].tolist()):
+            hidden.geomgroup[group] = 0
+        renderer.update_scene(data, camera=camera, scene_option=hidden)
+        without_hand = renderer.render().copy()
+    finally:
+        renderer.close()
+    changed = np.any(with_hand != without_hand, axis=-1)
+    assert changed.sum() > 50, f"the hand is not seen by {camera}"
+
+
+@pytest.mark.parametrize("camera", scene.CAMERA_NAMES)
+def test_robot_mask_covers_the_robot_and_nothing_else(
+    home_rig: tuple[CameraRig, mujoco.MjData], camera: str
+) -> None:
+    rig, data = home_rig
+    obs = rig.observe(camera, data)
+    mask = obs.robot_mask
+    assert mask is not None and mask.shape == (H, W) and mask.dtype == bool
+    assert mask.any()
+    # Every masked pixel back-projects near a robot body; pixels off the mask do not lie on
+    # the hand: the hand's geoms rendered alone fall inside the mask.
+    bodies = [rig.model.body(b).id for b in robot.ROBOT_BODIES]
+    origins = data.xpos[bodies] - scene.ROBOT_BASE_POS
+    points = obs.points[mask & obs.valid].astype(float)
+    nearest = np.min(np.linalg.norm(points[:, None, :] - origins[None], axis=-1), axis=1)
+    assert nearest.max() < 0.25
+    option = mujoco.MjvOption()
+    hand = _hand_geoms(rig.model)
+    only_hand_group = 5  # render the hand alone by moving its geoms to a group of their own
+    saved = rig.model.geom_group.copy()
+    rig.model.geom_group[hand] = only_hand_group
+    option.geomgroup[:] = 0
+    option.geomgroup[only_hand_group] = 1
+    renderer = mujoco.Renderer(rig.model, H, W)
+    try:
+        renderer.update_scene(data, camera=camera, scene_option=option)
+        renderer.enable_depth_rendering()
+        alone = renderer.render()
+    finally:
+        renderer.close()
+        rig.model.geom_group[:] = saved
+    hand_pixels = alone < 0.999 * rig.model.vis.map.zfar * rig.model.stat.extent
+    visible = hand_pixels & (np.abs(alone - obs.depth) < 1e-3)  # not hidden behind something
+    assert visible.sum() > 20
+    assert mask[visible].mean() > 0.99
+    # The marker and the white cube are not the robot.
+    marker_base = MARKER_WORLD - scene.ROBOT_BASE_POS
+    (u, v), _ = _project(obs.T_base_camera, obs.intrinsics, marker_base)
+    if camera != "wrist" and 0 <= u < W and 0 <= v < H:
+        assert not mask[round(v), round(u)]
+
+
+def test_observation_without_mask(home_rig: tuple[CameraRig, mujoco.MjData]) -> None:
+    rig, data = home_rig
+    assert rig.observe("front", data, mask=False).robot_mask is None
+    np.testing.assert_array_equal(
+        rig.robot_mask("overhead", data), rig.observe("overhead", data).robot_mask
+    )
