@@ -4,8 +4,9 @@ Everything the protocol returns is in the robot base frame (x forward, y left, z
 radians). The base stands at ``hammr.sim.scene.ROBOT_BASE_POS`` in the world with the world's
 axes, so ``p_base = p_world - ROBOT_BASE_POS``.
 
-Ground truth lives outside the protocol: :meth:`MujocoBackend.ground_truth` and
-:attr:`MujocoBackend.world` are the evaluation interface, for oracles and scoring only.
+Ground truth lives outside the protocol: :meth:`MujocoBackend.ground_truth`,
+:meth:`MujocoBackend.task_success` (:attr:`MujocoBackend.scorer`) and :attr:`MujocoBackend.world`
+are the evaluation interface, for oracles and scoring only.
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ from hammr.backend import (
     Observation,
     Reachability,
     RobotState,
+    Scorer,
     TaskInfo,
 )
 from hammr.errors import BackendError, InvalidInputError, WorkspaceError
@@ -150,6 +152,17 @@ class _Recorder:
             self.next_time += self.period
 
 
+class _SimScorer:
+    """The simulator's success check as a :class:`~hammr.backend.Scorer`."""
+
+    def __init__(self, backend: MujocoBackend) -> None:
+        self._backend = backend
+
+    def task_success(self) -> bool:
+        """Whether the loaded task's success condition holds now."""
+        return self._backend.task_success()
+
+
 class MujocoBackend:
     """A simulated Franka-Panda-like arm on a table, in MuJoCo, driven by mink IK.
 
@@ -163,6 +176,9 @@ class MujocoBackend:
             standard deviation of ``depth_noise * depth`` (0.001 is 1 mm at 1 m, like a good
             RGB-D sensor); the point cloud is computed from the noisy depth. Reproducible per
             episode seed. 0 (the default) renders exact depth.
+        robot_mask: render each observation's ``robot_mask`` (a segmentation render: pixels
+            showing a geom of the robot's links, hand or fingers); ``False`` leaves it
+            ``None`` and saves that render.
     """
 
     def __init__(
@@ -174,6 +190,7 @@ class MujocoBackend:
         speed: float = DEFAULT_SPEED,
         settings: ControllerSettings | None = None,
         depth_noise: float = 0.0,
+        robot_mask: bool = True,
     ) -> None:
         for label, value in (("width", width), ("height", height)):
             if not _is_int(value) or not 16 <= int(value) <= 4096:
@@ -182,6 +199,9 @@ class MujocoBackend:
                 )
         if not isinstance(render, bool):
             raise InvalidInputError(f"render must be True or False, got {render!r}.")
+        if not isinstance(robot_mask, bool):
+            raise InvalidInputError(f"robot_mask must be True or False, got {robot_mask!r}.")
+        self.robot_mask = robot_mask
         self._check_speed(speed)
         noise = _real(depth_noise)
         if noise is None or not 0.0 <= noise <= 0.05:
@@ -219,11 +239,6 @@ class MujocoBackend:
     def workspace(self) -> Workspace:
         """Tool positions :meth:`move_to_position` accepts (base frame, m)."""
         return DEFAULT_WORKSPACE
-
-    @property
-    def tip_offset(self) -> float:
-        """How far the fingertips reach below the tool centre point, m."""
-        return robot.TIP_OFFSET
 
     @property
     def base_position(self) -> NDArray[np.float64]:
@@ -414,7 +429,8 @@ class MujocoBackend:
         return scene.CAMERA_NAMES
 
     def get_camera_observation(self, camera: str = "front") -> Observation:
-        """RGB, depth (m), base-frame point cloud, intrinsics and pose of one camera."""
+        """RGB, depth (m), base-frame point cloud, intrinsics and pose of one camera, and the
+        robot mask (unless the backend was created with ``robot_mask=False``)."""
         if not isinstance(camera, str) or camera not in scene.CAMERA_NAMES:
             raise InvalidInputError(
                 f"Unknown camera {camera!r}; the cameras are {', '.join(scene.CAMERA_NAMES)}."
@@ -425,7 +441,7 @@ class MujocoBackend:
                 "This backend was created with render=False; create MujocoBackend(render=True) "
                 "to get camera observations."
             )
-        observation = episode.rig.observe(camera, episode.data)
+        observation = episode.rig.observe(camera, episode.data, mask=self.robot_mask)
         if self.depth_noise > 0.0:
             observation = self._with_depth_noise(observation)
         return observation
@@ -522,7 +538,6 @@ class MujocoBackend:
             error=outcome.error,
             steps=outcome.steps,
             sim_time=outcome.sim_time,
-            task_completed=self._success(episode),
             reason=outcome.reason,
             blocked=outcome.blocked,
             stopped=outcome.reason == "stopped",
@@ -546,7 +561,6 @@ class MujocoBackend:
             action="open" if action == "open" else "close",
             opening=episode.world.pad_opening(),
             holding=episode.world.holding_anything(),
-            task_completed=self._success(episode),
             steps=steps,
             sim_time=float(episode.data.time - start),
         )
@@ -563,23 +577,25 @@ class MujocoBackend:
             joint_positions=controller.arm_q,
             gripper_opening=episode.world.pad_opening(),
             holding=episode.world.holding_anything(),
-            extras={
-                "sim_time": float(episode.data.time),
-                "gripper_command": (
-                    "open" if controller.gripper_command > robot.GRIPPER_OPEN / 2 else "close"
-                ),
-            },
+            time=float(episode.data.time),
         )
 
     @staticmethod
     def _success(episode: _Episode) -> bool:
         return bool(episode.task.success(episode.world, episode.layout))
 
+    # --- evaluation interface (not part of RobotBackend) --------------------------------
     def task_success(self) -> bool:
-        """Whether the loaded task's success condition holds now."""
+        """Whether the loaded task's success condition holds now (ground truth; the
+        :class:`~hammr.backend.Scorer` of this simulator, for evaluation only)."""
         return self._success(self._require_episode("task_success"))
 
-    # --- evaluation interface (not part of RobotBackend) --------------------------------
+    @property
+    def scorer(self) -> Scorer:
+        """This simulator's :class:`~hammr.backend.Scorer` (for the evaluation, never for
+        agents): it judges the episode loaded at the time it is asked."""
+        return _SimScorer(self)
+
     @property
     def world(self) -> SimWorld:
         """The simulated world (world frame, ground truth). For evaluation only."""
