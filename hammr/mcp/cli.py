@@ -115,6 +115,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _serve(args: argparse.Namespace) -> int:
     from hammr.audit import AuditLog
+    from hammr.backend import Scorer
     from hammr.mcp.http import check_loopback
     from hammr.mcp.observations import ObservationStore
     from hammr.mcp.server import build_server
@@ -130,12 +131,15 @@ def _serve(args: argparse.Namespace) -> int:
         approver = _tty_approver(operator_name)
     bounds = Bounds.parse(args.manual) if args.manual else None
     backend = _load(args.backend, "--backend")
-    scoring = getattr(backend, "task_success", None) if args.scoring else None
-    if args.scoring and not callable(scoring):
+    if args.scoring and not isinstance(backend, Scorer):
         raise InvalidInputError("--scoring needs a backend with a task_success() check.")
     audit_file = _audit_path(args.audit)
     operator = Operator(
-        backend, audit=AuditLog(audit_file), approver=approver, gated=not args.ungated
+        backend,
+        audit=AuditLog(audit_file),
+        approver=approver,
+        gated=not args.ungated,
+        scorer=backend if args.scoring else None,
     )
     if bounds is not None:
         operator.open_manual_session(
@@ -147,7 +151,7 @@ def _serve(args: argparse.Namespace) -> int:
     print(say, file=sys.stderr, flush=True)
     with tempfile.TemporaryDirectory(prefix="hammr-mcp-") as folder:
         store = ObservationStore(Path(folder))
-        server = build_server(operator, store, scoring=scoring)
+        server = build_server(operator, store)
         try:
             if args.http:
                 _serve_http(server, args.host, args.port, args.token or secrets.token_urlsafe(32))

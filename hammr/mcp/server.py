@@ -54,16 +54,14 @@ robot base frame (x forward, y left, z up) in metres; angles in radians; speeds 
 stop() halts the arm at once and is never refused."""
 
 
-def build_server(
-    operator: Operator, store: ObservationStore, *, scoring: Callable[[], bool] | None = None
-) -> MCPServer:
+def build_server(operator: Operator, store: ObservationStore) -> MCPServer:
     """The MCP server of ``operator``'s robot.
 
     Args:
-        operator: the operator core holding the robot.
+        operator: the operator core holding the robot. When it holds a scorer (evaluation
+            set-ups only: it reveals ground truth), a ``task_success`` tool is offered and
+            ``execute_plan`` reports ``solved``.
         store: where observation arrays are kept for clients to fetch.
-        scoring: the evaluation's success check; given, a ``task_success`` tool is offered
-            (evaluation set-ups only: it reveals ground truth).
     """
     server = _AuditedServer(operator, "hammr", instructions=INSTRUCTIONS, log_level="WARNING")
 
@@ -268,12 +266,13 @@ def build_server(
         server; an approval is used once."""
         return _episode(operator.execute(who(ctx), digest))
 
-    if scoring is not None:
+    scorer = operator.scorer
+    if scorer is not None:
 
         @tool
         def task_success(ctx: Context) -> dict[str, Any]:
             """Evaluation only: whether the loaded task's success condition holds now."""
-            return {"success": bool(operator.call(scoring))}
+            return {"success": bool(operator.call(scorer.task_success))}
 
     @server.resource(
         URI_PREFIX + "{key}",
@@ -360,7 +359,8 @@ def _episode(result: EpisodeResult) -> dict[str, Any]:
     return {
         "digest": result.plan.digest,
         "approver": result.approved.approver,
-        "executed": execution is not None and execution.success,
+        "executed": result.executed,
+        "solved": result.solved,
         "error": result.error,
         "failed_step": None if execution is None else execution.failed_step,
         "steps": [] if execution is None else [o.to_dict() for o in execution.outcomes],

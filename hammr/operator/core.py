@@ -32,6 +32,7 @@ from hammr.backend import (
     Observation,
     RobotBackend,
     RobotState,
+    Scorer,
     TaskInfo,
 )
 from hammr.errors import ApprovalError, InvalidInputError
@@ -69,6 +70,8 @@ class Operator:
         gated: ``False`` executes plans and raw moves with no operator decision (trusted
             set-ups only; recorded in the audit log).
         cameras: cameras the agents capture (``None``: every camera the backend has).
+        scorer: an evaluation's success check, asked during executions (``None``: executions
+            are not scored; a real robot has none).
     """
 
     def __init__(
@@ -81,6 +84,7 @@ class Operator:
         detector: Detector | None = None,
         gated: bool = True,
         cameras: Sequence[str] | None = None,
+        scorer: Scorer | None = None,
     ) -> None:
         if not isinstance(audit, AuditLog):
             raise InvalidInputError("The operator core needs an AuditLog: every call is recorded.")
@@ -96,6 +100,7 @@ class Operator:
         self._planner = planner or Planner()
         self._detector = detector
         self._cameras = tuple(cameras) if cameras is not None else None
+        self.scorer = scorer
         self._robot = RobotThread(backend)
         self._stopped = threading.Event()
         self._guarded = StopGuard(backend, self._stopped)
@@ -325,6 +330,7 @@ class Operator:
                     plan,
                     approve=same_plan,
                     backend=self._guarded,
+                    scorer=self.scorer,
                     planner=self._planner,
                     detector=self._detector,
                     audit=self.audit,

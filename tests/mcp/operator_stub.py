@@ -6,3 +6,26 @@ from hammr.approval import Decision
 def approver():
     """Approves every plan as "test operator" (the operator's side: the server's own program)."""
     return lambda plan: Decision.approve("test operator")
+
+
+def robot():
+    """A robot with no simulator behind it, for transport tests (``--backend``)."""
+    import numpy as np
+
+    from hammr.backend import PROTOCOL_VERSION, Capabilities, GripperGeometry, RobotState
+
+    class StillRobot:
+        protocol_version = PROTOCOL_VERSION
+        gripper = GripperGeometry(0.08, 0.02, 0.01, 0.009, 0.1, 0.03, 0.06)
+        capabilities = Capabilities()
+
+        def cameras(self):
+            return ("front",)
+
+        def get_state(self):
+            return RobotState(np.zeros(3), np.eye(3), 0.0, np.zeros(7), 0.08, False)
+
+        def stop(self):
+            pass
+
+    return StillRobot()

@@ -32,9 +32,9 @@ def test_pick_and_lift_episodes_through_mcp(served):
     scorer = served.scorer()
 
     # Raw: hammr's gate here, every move and grip a tool call inside the manual session.
-    result = run(COMMAND, approve=always_approve, backend=served, seed=0, variation=0)
-    assert result.error is None and result.execution is not None
-    assert result.execution.success and scorer.task_success()
+    result = run(COMMAND, approve=always_approve, backend=served, scorer=scorer, seed=0)
+    assert result.task is not None and result.task.parameters == {"color": "red"}
+    assert result.executed and result.solved, result.error
     assert len(result.execution.outcomes) == len(result.plan.steps)
 
     with pytest.raises(ApprovalError, match="outside the operator's manual-session bounds"):
@@ -46,7 +46,7 @@ def test_pick_and_lift_episodes_through_mcp(served):
     served.load_task("pick_and_lift", seed=1, variation=0)
     plan = served.propose_plan(COMMAND)
     episode = served.execute_plan(plan["digest"])
-    assert episode["approver"] == "test operator" and episode["executed"]
-    assert scorer.task_success()
+    assert episode["approver"] == "test operator"
+    assert episode["executed"] and episode["solved"], episode["error"]
     with pytest.raises(ApprovalError, match="used once"):
         served.execute_plan(plan["digest"])

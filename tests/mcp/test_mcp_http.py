@@ -23,6 +23,7 @@ def test_http_needs_the_token(audit_file):
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
     args = ["-m", "hammr.mcp", "--http", "--port", str(port), "--token", TOKEN]
+    args += ["--backend", "operator_stub:robot"]
     proc = subprocess.Popen(
         [sys.executable, *args, "--audit", str(audit_file)],
         env=server_env(),
