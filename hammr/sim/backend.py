@@ -42,6 +42,7 @@ from hammr.sim.controller import (
     nearest_yaw,
     tool_yaw,
 )
+from hammr.sim.randomize import Randomizer
 from hammr.sim.tasks.base import Layout, Task
 from hammr.sim.workspace import DEFAULT_WORKSPACE, Workspace
 from hammr.sim.world import SimWorld
@@ -66,10 +67,13 @@ class ObjectTruth:
         body: MJCF body name.
         kind: object kind (``"cube"``, ``"sphere"``, ...).
         color: RLBench colour name or ``None``.
-        size: full extents of the bounding box in the body frame, m.
+        size: actual full extents of the bounding box in the body frame, m (randomised
+            values in a randomised world).
         position: ``(3,)`` body origin, base frame, m.
         rotation: ``(3, 3)`` body orientation in the base frame.
         yaw: rotation of the body's x axis about base +z, rad.
+        rgb: actual linear RGB of its main geom (a shade of ``color`` when randomised), or
+            ``None`` when the task does not record it.
     """
 
     body: str
@@ -79,6 +83,7 @@ class ObjectTruth:
     position: NDArray[np.float64]
     rotation: NDArray[np.float64]
     yaw: float
+    rgb: tuple[float, float, float] | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -92,6 +97,9 @@ class GroundTruth:
         objects: layout role -> ground truth of that object.
         info: the layout's task internals (world frame, as the task wrote them).
         success: whether the task's success condition holds now.
+        randomized: whether the episode was laid out in the randomised world.
+        look: the actual lights, surface colours, camera poses and sensor noise of the
+            episode (:class:`hammr.sim.scene.SceneLook`; the nominal one when not randomised).
     """
 
     task: str
@@ -100,6 +108,8 @@ class GroundTruth:
     objects: Mapping[str, ObjectTruth]
     info: Mapping[str, object]
     success: bool
+    randomized: bool = False
+    look: scene.SceneLook = scene.NOMINAL_LOOK
 
 
 @dataclass
@@ -113,6 +123,8 @@ class _Episode:
     controller: ArmController
     world: SimWorld
     rig: CameraRig | None
+    randomized: bool = False
+    look: scene.SceneLook = scene.NOMINAL_LOOK
 
 
 def _is_int(value: object) -> bool:
@@ -160,6 +172,10 @@ class MujocoBackend:
         robot_mask: render each observation's ``robot_mask`` (a segmentation render: pixels
             showing a geom of the robot's links, hand or fingers); ``False`` leaves it
             ``None`` and saves that render.
+        randomize: lay every episode out in the randomised world
+            (:mod:`hammr.sim.randomize`: lights, sizes, colour shades, table and floor
+            colours, camera poses and fields of view, RGB and depth noise), reproducible from
+            the episode seed; :meth:`load_task` may override it per episode.
     """
 
     def __init__(
@@ -172,6 +188,7 @@ class MujocoBackend:
         settings: ControllerSettings | None = None,
         depth_noise: float = 0.0,
         robot_mask: bool = True,
+        randomize: bool = False,
     ) -> None:
         for label, value in (("width", width), ("height", height)):
             if not _is_int(value) or not 16 <= int(value) <= 4096:
@@ -183,6 +200,9 @@ class MujocoBackend:
         if not isinstance(robot_mask, bool):
             raise InvalidInputError(f"robot_mask must be True or False, got {robot_mask!r}.")
         self.robot_mask = robot_mask
+        if not isinstance(randomize, bool):
+            raise InvalidInputError(f"randomize must be True or False, got {randomize!r}.")
+        self.randomize = randomize
         self._check_speed(speed)
         noise = _real(depth_noise)
         if noise is None or not 0.0 <= noise <= 0.05:
@@ -283,7 +303,12 @@ class MujocoBackend:
             episode.controller.stop_requested.set()
 
     def load_task(
-        self, name: str | Task, *, seed: int | None = None, variation: int | None = None
+        self,
+        name: str | Task,
+        *,
+        seed: int | None = None,
+        variation: int | None = None,
+        randomize: bool | None = None,
     ) -> TaskInfo:
         """Reset to a new episode of task ``name`` laid out from ``seed``.
 
@@ -294,9 +319,15 @@ class MujocoBackend:
         generator. The arm starts at the home posture with the gripper open and the objects
         are left to settle for ``SETTLE_TIME`` simulated seconds.
 
+        ``randomize`` (``None``: the constructor's choice) lays the episode out in the
+        randomised world; its actual values come from the seed as well, and only the
+        evaluation interface (:meth:`ground_truth`) reports them: ``TaskInfo.objects`` always
+        holds the task's nominal descriptions. Object positions of a seed do not depend on
+        ``randomize`` except where randomised sizes change which layouts fit.
+
         Raises:
-            InvalidInputError: unknown task, a seed that is not a non-negative integer, or a
-                variation outside ``[0, num_variations)``.
+            InvalidInputError: unknown task, a seed that is not a non-negative integer, a
+                variation outside ``[0, num_variations)``, or a non-bool ``randomize``.
             BackendError: the layout does not compile (a task bug).
         """
         from hammr.sim.tasks import get_task
@@ -310,6 +341,9 @@ class MujocoBackend:
                 f"variation must be None or an integer from 0 to {n - 1} for {task.name}, "
                 f"got {variation!r}."
             )
+        if randomize is not None and not isinstance(randomize, bool):
+            raise InvalidInputError(f"randomize must be None, True or False, got {randomize!r}.")
+        randomized = self.randomize if randomize is None else randomize
         drawn_seed = int(seed) if seed is not None else secrets.randbits(63)
         rng = np.random.default_rng(drawn_seed)
         self._noise_rng = np.random.default_rng([drawn_seed, 1])
@@ -317,9 +351,15 @@ class MujocoBackend:
         # same scene whether the variation was drawn or named.
         drawn_variation = int(rng.integers(n))
         var = int(variation) if variation is not None else drawn_variation
-        layout = task.sample(rng, var)
+        if randomized:
+            randomizer = Randomizer(np.random.default_rng([drawn_seed, 2]))
+            layout = task.sample(rng, var, randomizer)
+            look = randomizer.scene_look()
+        else:
+            layout = task.sample(rng, var)
+            look = scene.NOMINAL_LOOK
         try:
-            model = scene.build_model(layout, offscreen=(self.width, self.height))
+            model = scene.build_model(layout, offscreen=(self.width, self.height), look=look)
         except ValueError as exc:
             raise BackendError(f"The layout of {task.name} does not compile: {exc}") from exc
 
@@ -335,7 +375,17 @@ class MujocoBackend:
             self._episode.rig.close()
         rig = CameraRig(model, self.width, self.height) if self.render else None
         self._episode = _Episode(
-            task, layout, var, drawn_seed, model, data, controller, SimWorld(model, data), rig
+            task,
+            layout,
+            var,
+            drawn_seed,
+            model,
+            data,
+            controller,
+            SimWorld(model, data),
+            rig,
+            randomized,
+            look,
         )
         return TaskInfo(
             name=task.name,
@@ -344,6 +394,7 @@ class MujocoBackend:
             parameters=dict(task.parameters(var)),
             descriptions=tuple(task.descriptions(var)),
             seed=None if seed is None else int(seed),
+            objects=tuple(task.objects(var)),
         )
 
     def cameras(self) -> tuple[str, ...]:
@@ -364,18 +415,28 @@ class MujocoBackend:
                 "to get camera observations."
             )
         observation = episode.rig.observe(camera, episode.data, mask=self.robot_mask)
-        if self.depth_noise > 0.0:
-            observation = self._with_depth_noise(observation)
+        # The constructor's depth noise and a randomised episode's add as independent terms.
+        depth_noise = math.hypot(self.depth_noise, episode.look.depth_noise)
+        if depth_noise > 0.0:
+            observation = self._with_depth_noise(observation, depth_noise)
+        if episode.look.rgb_noise > 0.0:
+            observation = self._with_rgb_noise(observation, episode.look.rgb_noise)
         return observation
 
-    def _with_depth_noise(self, obs: Observation) -> Observation:
+    def _with_depth_noise(self, obs: Observation, relative: float) -> Observation:
         """``obs`` with relative Gaussian depth noise and the points recomputed from it."""
         depth = obs.depth.copy()
         valid = depth > 0.0
-        noise = self._noise_rng.standard_normal(int(valid.sum())) * self.depth_noise
+        noise = self._noise_rng.standard_normal(int(valid.sum())) * relative
         depth[valid] *= (1.0 + noise).astype(np.float32)
         points = depth_to_points(depth, obs.intrinsics, obs.T_base_camera)
         return replace(obs, depth=depth, points=points)
+
+    def _with_rgb_noise(self, obs: Observation, sigma: float) -> Observation:
+        """``obs`` with Gaussian RGB noise of ``sigma`` 8-bit levels (clipped to 0-255)."""
+        noise = self._noise_rng.standard_normal(obs.rgb.shape) * sigma
+        rgb = np.clip(obs.rgb.astype(np.float64) + noise, 0.0, 255.0).round().astype(np.uint8)
+        return replace(obs, rgb=rgb)
 
     def _validate_target(
         self, position: object, yaw: object, speed: object
@@ -543,6 +604,7 @@ class MujocoBackend:
                 position=episode.world.body_position(obj.body) - scene.ROBOT_BASE_POS,
                 rotation=rotation,
                 yaw=float(math.atan2(rotation[1, 0], rotation[0, 0])),
+                rgb=obj.rgb,
             )
         return GroundTruth(
             task=episode.task.name,
@@ -551,6 +613,8 @@ class MujocoBackend:
             objects=objects,
             info=dict(episode.layout.info),
             success=self._success(episode),
+            randomized=episode.randomized,
+            look=episode.look,
         )
 
     def wait(self, seconds: float) -> int:

@@ -230,11 +230,9 @@ def _pick_and_lift(run: _Run) -> None:
     if not _pick(run, "target", _cube_yaws(target.yaw), 0.0):
         return
     truth = run.truth()
-    info = truth.info
-    zone = truth.objects["zone"].position
+    zone = truth.objects["zone"].position  # the lift-target sphere's centre
     offset = truth.objects["target"].position - run.tool()
-    height = 0.5 * (float(info["zone_low"]) + float(info["zone_high"]))  # type: ignore[arg-type]
-    run.travel(np.array([zone[0], zone[1], height]) - offset, speed=SLOW_SPEED)
+    run.travel(zone - offset, speed=SLOW_SPEED)
     run.wait(0.3)
 
 

@@ -50,6 +50,7 @@ __all__ = [
     "VELOCITY_LIMITS",
     "RobotMjcf",
     "panda_mjcf",
+    "robot_xml",
 ]
 
 ARM_JOINTS: tuple[str, ...] = tuple(f"panda_joint{i}" for i in range(1, 8))
@@ -282,3 +283,33 @@ def panda_mjcf(base_pos: np.ndarray | tuple[float, float, float]) -> RobotMjcf:
     )
     actuator = "\n    ".join(servos)
     return RobotMjcf(default, asset, body, tendon, equality, actuator)
+
+
+def robot_xml(
+    base_pos: np.ndarray | tuple[float, float, float],
+    extra_body: str = "",
+    extra_assets: str = "",
+) -> str:
+    """A whole MJCF model holding only the robot (base at ``base_pos``, world frame, m), from
+    which the scene's ``MjSpec`` starts; ``extra_body`` and ``extra_assets`` are raw MJCF
+    elements for ``<worldbody>`` and ``<asset>`` (a task of one's own written as MJCF)."""
+    panda = panda_mjcf(base_pos)
+    return f"""<mujoco model="hammr_scene">
+  <compiler angle="radian" autolimits="true"/>
+  <default>{panda.default}
+  </default>
+  <asset>{panda.asset}
+    {extra_assets}
+  </asset>
+  <worldbody>
+    {panda.body}
+    {extra_body}
+  </worldbody>
+  <tendon>{panda.tendon}
+  </tendon>
+  <equality>{panda.equality}
+  </equality>
+  <actuator>
+    {panda.actuator}
+  </actuator>
+</mujoco>"""

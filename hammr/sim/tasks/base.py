@@ -18,6 +18,10 @@ from typing import ClassVar, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from hammr.backend import ObjectDescription
+from hammr.sim.parts import Body
+from hammr.sim.randomize import Randomizer
+
 __all__ = ["Layout", "SceneObject", "Task", "World"]
 
 
@@ -59,12 +63,15 @@ class SceneObject:
     """Ground-truth description of one object a layout adds (for evaluation only).
 
     Attributes:
-        body: MJCF body name; the body origin is the centre of the object's bounding box.
+        body: body name; the body origin is the centre of the object's bounding box.
         kind: ``"cube"``, ``"sphere"``, ``"button"``, ``"bin"``, ``"rubbish"``, ``"tomato"``,
             ``"plate"`` or ``"zone"`` (a non-physical marker).
         color: RLBench colour name (``hammr.colors``), or ``None`` where it has none.
-        size: ``(3,)`` full extents of the bounding box in the body frame, metres.
+        size: ``(3,)`` actual full extents of the bounding box in the body frame, metres (the
+            randomised values in a randomised world).
         visible: whether cameras see it (a zone marker may be invisible).
+        rgb: the actual linear RGB of its main geom (a shade of ``color`` when randomised),
+            or ``None`` when not recorded.
     """
 
     body: str
@@ -72,6 +79,7 @@ class SceneObject:
     color: str | None
     size: tuple[float, float, float]
     visible: bool = True
+    rgb: tuple[float, float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -79,20 +87,24 @@ class Layout:
     """One episode's objects.
 
     Attributes:
-        xml: MJCF elements to insert inside ``<worldbody>`` (bodies, free joints, geoms, sites).
-        assets: MJCF elements to insert inside ``<asset>`` (meshes, materials); may be empty.
+        bodies: the objects as data (:class:`hammr.sim.parts.Body`), added to the scene's
+            ``MjSpec`` under the world body (world frame).
         objects: semantic role -> object, e.g. ``{"target": SceneObject("block0", "cube",
             "red", (0.05, 0.05, 0.05)), "distractor0": ...}``; the evaluation interface reports
             ground truth under these roles.
-        info: task internals for success checks and oracles (e.g. the lift-zone centre).
+        info: task internals for success checks and oracles (e.g. the lift-zone centre), with
+            the actual (possibly randomised) sizes the checks need.
         initial_joints: initial positions of non-free joints in the layout (joint -> value).
+        xml, assets: raw MJCF elements for ``<worldbody>`` and ``<asset>``, for a task of one's
+            own written as MJCF (hammr's tasks leave them empty).
     """
 
-    xml: str
-    assets: str = ""
+    bodies: tuple[Body, ...] = ()
     objects: Mapping[str, SceneObject] = field(default_factory=dict)
     info: Mapping[str, object] = field(default_factory=dict)
     initial_joints: Mapping[str, float] = field(default_factory=dict)
+    xml: str = ""
+    assets: str = ""
 
 
 class Task(abc.ABC):
@@ -112,9 +124,18 @@ class Task(abc.ABC):
     def descriptions(self, variation: int) -> tuple[str, ...]:
         """Natural-language instructions for the variation, several phrasings."""
 
+    def objects(self, variation: int) -> tuple[ObjectDescription, ...]:
+        """Nominal descriptions of the variation's objects, as a task description gives them
+        (never the randomised actual values); reported in ``TaskInfo.objects``."""
+        return ()
+
     @abc.abstractmethod
-    def sample(self, rng: np.random.Generator, variation: int) -> Layout:
-        """Lay out one episode. Must be a pure function of ``rng``'s state and ``variation``."""
+    def sample(
+        self, rng: np.random.Generator, variation: int, randomizer: Randomizer | None = None
+    ) -> Layout:
+        """Lay out one episode. Must be a pure function of ``rng``'s state, ``variation`` and
+        the randomiser's state. ``randomizer`` draws the actual sizes and colours (``None``:
+        the nominal ones); positions come from ``rng`` alone."""
 
     @abc.abstractmethod
     def success(self, world: World, layout: Layout) -> bool:

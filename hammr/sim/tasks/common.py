@@ -1,9 +1,7 @@
-"""What the five tasks share: variation checks and MJCF snippets for their objects.
+"""What the tasks share: variation checks, colour picks, cubes and the layout frame.
 
-MJCF positions are world-frame metres, orientations are unit quaternions ``(w, x, y, z)``.
-Object physics follow the settings seen to give stable friction grasps: elliptic cones are set
-by the scene; every collidable object geom here has ``condim 4``, ``solref "0.01 1"``,
-``solimp "0.95 0.99 0.001"`` and sliding friction 1.
+Positions are world-frame metres, orientations unit quaternions ``(w, x, y, z)``. Objects are
+:class:`hammr.sim.parts.Body` values; collidable geoms get the grasp contact settings there.
 """
 
 from __future__ import annotations
@@ -14,43 +12,37 @@ import numpy as np
 
 from hammr.colors import COLORS
 from hammr.errors import InvalidInputError
+from hammr.sim.parts import Body, Geom, Joint
+from hammr.sim.randomize import Randomizer
 from hammr.sim.scene import WORKSPACE_CENTRE
 from hammr.sim.tasks.placement import LayoutFrame, yaw_quat
 
 __all__ = [
-    "CONTACT",
     "CUBE_MASS",
     "CUBE_SIZE",
-    "NO_CONTACT",
     "check_variation",
     "cube_body",
-    "fmt",
+    "cube_mass",
     "layout_frame",
     "other_colors",
-    "rgba",
-    "yaw_quat_str",
+    "shade",
+    "vec3",
 ]
 
 CUBE_SIZE = 0.05
-"""Edge of every block, metres."""
+"""Nominal edge of every block, metres (a randomised world draws 4-6 cm)."""
 CUBE_MASS = 0.125
-"""Mass of every block, kg."""
-
-CONTACT = 'condim="4" solref="0.01 1" solimp="0.95 0.99 0.001" friction="1 0.005 0.0001"'
-"""MJCF attributes of a collidable object geom."""
-NO_CONTACT = 'contype="0" conaffinity="0"'
-"""MJCF attributes of a geom that nothing collides with (markers, visual detail)."""
+"""Mass of a nominal block, kg (other edges keep its density)."""
 
 
-def fmt(values: Sequence[float]) -> str:
-    """Space-separated numbers for an MJCF attribute (6 decimals, no ``-0``)."""
-    return " ".join(f"{(0.0 if abs(v) < 5e-7 else v):.6f}" for v in values)
+def vec3(values: Sequence[float]) -> tuple[float, float, float]:
+    """Three floats (metres) from any sequence of three numbers."""
+    return (float(values[0]), float(values[1]), float(values[2]))
 
 
-def rgba(color: str | tuple[float, float, float], alpha: float = 1.0) -> str:
-    """MJCF ``rgba`` string of an RLBench colour name or an RGB triple in ``[0, 1]``."""
-    rgb = COLORS[color] if isinstance(color, str) else color
-    return fmt((*rgb, alpha))
+def cube_mass(size: float) -> float:
+    """Mass of a block of edge ``size`` m with the nominal block's density, kg."""
+    return CUBE_MASS * (size / CUBE_SIZE) ** 3
 
 
 def check_variation(task_name: str, variation: object, num_variations: int) -> int:
@@ -79,27 +71,22 @@ def other_colors(rng: np.random.Generator, exclude: str, count: int) -> list[str
     return [names[int(i)] for i in picks]
 
 
-def yaw_quat_str(yaw: float) -> str:
-    """MJCF ``quat`` of a rotation by ``yaw`` radians about +z."""
-    return fmt(yaw_quat(yaw))
-
-
 def cube_body(
     name: str,
     position: Sequence[float],
     yaw: float,
-    color: str,
+    rgba: tuple[float, float, float, float],
     size: float = CUBE_SIZE,
-    mass: float = CUBE_MASS,
-) -> str:
-    """A free-floating cube: body ``name`` (origin at its centre), joint ``name_free``."""
+) -> Body:
+    """A free-floating cube of edge ``size`` m: body ``name`` (origin at its centre), joint
+    ``name_free``, geom ``name_geom``, the nominal block's density."""
     half = size / 2.0
-    return (
-        f'<body name="{name}" pos="{fmt(position)}" quat="{yaw_quat_str(yaw)}">'
-        f'<freejoint name="{name}_free"/>'
-        f'<geom name="{name}_geom" type="box" size="{fmt((half, half, half))}" '
-        f'mass="{mass:.6f}" rgba="{rgba(color)}" {CONTACT}/>'
-        "</body>"
+    return Body(
+        name=name,
+        pos=vec3(position),
+        quat=yaw_quat(yaw),
+        joints=(Joint(f"{name}_free"),),
+        geoms=(Geom(f"{name}_geom", "box", (half, half, half), rgba, mass=cube_mass(size)),),
     )
 
 
@@ -107,3 +94,11 @@ def layout_frame(yaw: float = 0.0) -> LayoutFrame:
     """The layout frame at the workspace centre on the table top, turned by ``yaw`` radians."""
     x, y, z = (float(v) for v in WORKSPACE_CENTRE)
     return LayoutFrame((x, y, z), yaw)
+
+
+def shade(randomizer: Randomizer | None, color: str) -> tuple[float, float, float, float]:
+    """The RGBA of named ``color`` in this episode (a shade of it when randomising)."""
+    return (randomizer or _NOMINAL).rgba(color)
+
+
+_NOMINAL = Randomizer(None)

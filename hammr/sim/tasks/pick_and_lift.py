@@ -12,8 +12,12 @@ the arm's workspace holds the target's centre with the column ``reach.WORK_COLUM
 (grasp, approach and lift) and the zone's centre with the column down to 0.198 above the
 table (where the block is held); the distractors may lie anywhere.
 
-Success: the target is held by the gripper AND its centre lies inside the zone: within 0.04 of
-the zone centre horizontally and 0.198-0.248 above the table.
+Randomised world: one cube edge in 4-6 cm for all three cubes (mass keeps the density), the
+zone's diameter about +-20 %, shades of the named colours.
+
+Success (RLBench's): the target is held by the gripper (both fingers touch it with the gripper
+closed: a contact check, for scoring only) AND its centre lies inside the lift-target sphere
+(within the zone's actual radius of its centre).
 """
 
 from __future__ import annotations
@@ -23,14 +27,15 @@ from typing import ClassVar
 
 import numpy as np
 
+from hammr.backend import ObjectDescription
 from hammr.colors import COLOR_NAMES
+from hammr.sim.parts import Body, Geom
+from hammr.sim.randomize import NOMINAL, Randomizer
 from hammr.sim.tasks.base import Layout, SceneObject, Task, World
 from hammr.sim.tasks.common import (
     CUBE_SIZE,
-    NO_CONTACT,
     check_variation,
     cube_body,
-    fmt,
     layout_frame,
     other_colors,
 )
@@ -52,12 +57,10 @@ class PickAndLift(Task):
     ZONE_DIAMETER: ClassVar[float] = 0.08
     ZONE_CENTRE_HEIGHT: ClassVar[float] = 0.248
     """Height of the zone centre above the table, metres."""
-    ZONE_LOW: ClassVar[float] = 0.198
-    ZONE_HIGH: ClassVar[float] = 0.248
-    """Heights above the table between which the held block's centre must be, metres."""
-    ZONE_RADIUS: ClassVar[float] = 0.04
-    """Horizontal distance from the zone centre within which the block's centre must be."""
-    ZONE_RGBA: ClassVar[str] = "1 1 1 0.3"
+    ZONE_WORK_DEPTH: ClassVar[float] = 0.05
+    """How far below the zone centre the arm must reach with the block (the work column),
+    metres (RLBench's zone reached 0.198-0.248 above the table)."""
+    ZONE_RGBA: ClassVar[tuple[float, float, float, float]] = (1.0, 1.0, 1.0, 0.3)
 
     def parameters(self, variation: int) -> dict[str, object]:
         return {"color": COLOR_NAMES[check_variation(self.name, variation, self.num_variations)]}
@@ -72,52 +75,64 @@ class PickAndLift(Task):
             f"take the {color} block and hold it up at the target",
         )
 
-    def sample(self, rng: np.random.Generator, variation: int) -> Layout:
+    def objects(self, variation: int) -> tuple[ObjectDescription, ...]:
         color = COLOR_NAMES[check_variation(self.name, variation, self.num_variations)]
-        return sample_reachable(self.name, lambda: self._draw(rng, color))
+        cube = (CUBE_SIZE,) * 3
+        return (
+            ObjectDescription(f"{color} cube", "cube", color, cube),
+            ObjectDescription("cube", "cube", None, cube, count=2),
+            ObjectDescription("lift target", "zone", None, (self.ZONE_DIAMETER,) * 3),
+        )
 
-    def _draw(self, rng: np.random.Generator, color: str) -> Layout:
+    def sample(
+        self, rng: np.random.Generator, variation: int, randomizer: Randomizer | None = None
+    ) -> Layout:
+        color = COLOR_NAMES[check_variation(self.name, variation, self.num_variations)]
+        look = randomizer or NOMINAL
+        return sample_reachable(self.name, lambda: self._draw(rng, color, look))
+
+    def _draw(self, rng: np.random.Generator, color: str, look: Randomizer) -> Layout:
         """One candidate layout; its work points are the target's and the zone's columns."""
         colors = [color, *other_colors(rng, color, 2)]
         frame = layout_frame(random_yaw(rng))
+        edge = look.cube_size(CUBE_SIZE)
+        zone_diameter = self.ZONE_DIAMETER * look.scale()
         spots = place_objects(
-            rng, [(CUBE_SIZE, CUBE_SIZE)] * 3, [self.BOUNDARY], min_distance=self.MIN_DISTANCE
+            rng, [(edge, edge)] * 3, [self.BOUNDARY], min_distance=self.MIN_DISTANCE
         )
         (zone_spot,) = place_objects(
             rng,
-            [(self.ZONE_DIAMETER, self.ZONE_DIAMETER)],
+            [(zone_diameter, zone_diameter)],
             [self.BOUNDARY],
             min_distance=0.0,
             rotate=False,
         )
-        xml = []
+        bodies = []
         objects: dict[str, SceneObject] = {}
         roles = ("target", "distractor0", "distractor1")
         for i, (role, c, spot) in enumerate(zip(roles, colors, spots, strict=True)):
             body = f"block{i}"
-            pos = frame.to_world(spot.x, spot.y, CUBE_SIZE / 2.0)
-            xml.append(cube_body(body, pos, frame.world_yaw(spot.yaw), c))
-            objects[role] = SceneObject(body, "cube", c, (CUBE_SIZE,) * 3)
+            pos = frame.to_world(spot.x, spot.y, edge / 2.0)
+            rgba = look.rgba(c)
+            bodies.append(cube_body(body, pos, frame.world_yaw(spot.yaw), rgba, edge))
+            objects[role] = SceneObject(body, "cube", c, (edge,) * 3, rgb=rgba[:3])
         zone = frame.to_world(zone_spot.x, zone_spot.y, self.ZONE_CENTRE_HEIGHT)
-        xml.append(
-            f'<body name="lift_zone" pos="{fmt(zone)}">'
-            f'<geom name="lift_zone_geom" type="sphere" size="{self.ZONE_DIAMETER / 2:.6f}" '
-            f'rgba="{self.ZONE_RGBA}" {NO_CONTACT}/></body>'
-        )
-        objects["zone"] = SceneObject("lift_zone", "zone", None, (self.ZONE_DIAMETER,) * 3)
-        target = frame.to_world(spots[0].x, spots[0].y, CUBE_SIZE / 2.0)
-        zone_low = frame.to_world(zone_spot.x, zone_spot.y, self.ZONE_LOW)
-        points = (*column(target), *column(zone_low, self.ZONE_CENTRE_HEIGHT - self.ZONE_LOW))
+        radius = zone_diameter / 2.0
+        marker = Geom("lift_zone_geom", "sphere", (radius, 0.0, 0.0), self.ZONE_RGBA, collide=False)
+        bodies.append(Body("lift_zone", zone, geoms=(marker,)))
+        objects["zone"] = SceneObject("lift_zone", "zone", None, (zone_diameter,) * 3)
+        target = frame.to_world(spots[0].x, spots[0].y, edge / 2.0)
+        depth = self.ZONE_WORK_DEPTH
+        zone_low = frame.to_world(zone_spot.x, zone_spot.y, self.ZONE_CENTRE_HEIGHT - depth)
+        points = (*column(target), *column(zone_low, depth))
         info = {
             "layout_origin": frame.origin,
             "layout_yaw": frame.yaw,
             "zone_centre": zone,
-            "zone_low": self.ZONE_LOW,
-            "zone_high": self.ZONE_HIGH,
-            "zone_radius": self.ZONE_RADIUS,
+            "zone_radius": radius,
             "work_points": points,
         }
-        return Layout(xml="".join(xml), objects=objects, info=info)
+        return Layout(bodies=tuple(bodies), objects=objects, info=info)
 
     def success(self, world: World, layout: Layout) -> bool:
         body = layout.objects["target"].body
@@ -125,6 +140,4 @@ class PickAndLift(Task):
             return False
         block = world.body_position(body)
         zone = world.body_position(layout.objects["zone"].body)
-        radial = math.hypot(float(block[0] - zone[0]), float(block[1] - zone[1]))
-        height = float(block[2]) - world.table_height
-        return radial <= self.ZONE_RADIUS and self.ZONE_LOW <= height <= self.ZONE_HIGH
+        return math.dist(block, zone) <= float(layout.info["zone_radius"])  # type: ignore[arg-type]

@@ -12,6 +12,9 @@ Reachability (``hammr.sim.tasks.reach``): a layout is resampled from the same ge
 the column from the cap's top up to ``reach.WORK_COLUMN`` above it (where the tool presses and
 approaches) lies inside the arm's workspace.
 
+Randomised world: the whole button (base and cap) is scaled by about +-20 % (its travel and
+spring are kept), its colours are shades of the named ones.
+
 Success: the cap moved more than 0.003 from its start (along the base's up axis).
 """
 
@@ -21,17 +24,13 @@ from typing import ClassVar
 
 import numpy as np
 
+from hammr.backend import ObjectDescription
 from hammr.colors import COLOR_NAMES
+from hammr.sim.parts import Body, Geom, Joint
+from hammr.sim.randomize import NOMINAL, Randomizer
 from hammr.sim.tasks.base import Layout, SceneObject, Task, World
-from hammr.sim.tasks.common import (
-    CONTACT,
-    check_variation,
-    fmt,
-    layout_frame,
-    rgba,
-    yaw_quat_str,
-)
-from hammr.sim.tasks.placement import Boundary, place_objects, random_yaw
+from hammr.sim.tasks.common import check_variation, layout_frame
+from hammr.sim.tasks.placement import Boundary, place_objects, random_yaw, yaw_quat
 from hammr.sim.tasks.reach import column, sample_reachable
 
 __all__ = ["PushButton"]
@@ -75,44 +74,72 @@ class PushButton(Task):
             f"press down on the {color} button",
         )
 
-    def sample(self, rng: np.random.Generator, variation: int) -> Layout:
+    def objects(self, variation: int) -> tuple[ObjectDescription, ...]:
         color = COLORS[check_variation(self.name, variation, self.num_variations)]
-        return sample_reachable(self.name, lambda: self._draw(rng, color))
+        height = self.BASE_SIZE[2] + self.CAP_GAP + self.CAP_HEIGHT
+        return (
+            ObjectDescription(f"{color} button", "button", color, (*self.BASE_SIZE[:2], height)),
+        )
 
-    def _draw(self, rng: np.random.Generator, color: str) -> Layout:
+    def sample(
+        self, rng: np.random.Generator, variation: int, randomizer: Randomizer | None = None
+    ) -> Layout:
+        color = COLORS[check_variation(self.name, variation, self.num_variations)]
+        look = randomizer or NOMINAL
+        return sample_reachable(self.name, lambda: self._draw(rng, color, look))
+
+    def _draw(self, rng: np.random.Generator, color: str, look: Randomizer) -> Layout:
         """One candidate layout; its work points are the column above the cap's top."""
+        k = look.scale()
+        base_size = (self.BASE_SIZE[0] * k, self.BASE_SIZE[1] * k, self.BASE_SIZE[2] * k)
+        cap_diameter, cap_height = self.CAP_DIAMETER * k, self.CAP_HEIGHT * k
         frame = layout_frame(random_yaw(rng))
         (spot,) = place_objects(
-            rng, [self.BASE_SIZE[:2]], [self.BOUNDARY], min_distance=0.0, rotate=True
+            rng, [base_size[:2]], [self.BOUNDARY], min_distance=0.0, rotate=True
         )
-        bx, by, bz = self.BASE_SIZE[0] / 2, self.BASE_SIZE[1] / 2, self.BASE_SIZE[2] / 2
+        bx, by, bz = base_size[0] / 2, base_size[1] / 2, base_size[2] / 2
         pos = frame.to_world(spot.x, spot.y, bz)
         yaw = frame.world_yaw(spot.yaw)
-        cap_r, cap_h = self.CAP_DIAMETER / 2, self.CAP_HEIGHT / 2
+        cap_r, cap_h = cap_diameter / 2, cap_height / 2
         cap_z = bz + self.CAP_GAP + cap_h
-        lo, hi = self.TRAVEL
-        xml = (
-            f'<body name="button" pos="{fmt(pos)}" quat="{yaw_quat_str(yaw)}">'
-            f'<geom name="button_base_geom" type="box" size="{fmt((bx, by, bz))}" '
-            f'rgba="{rgba(color)}" {CONTACT}/>'
-            f'<body name="button_cap" pos="{fmt((0.0, 0.0, cap_z))}" gravcomp="1">'
-            f'<joint name="button_joint" type="slide" axis="0 0 1" limited="true" '
-            f'range="{lo:.6f} {hi:.6f}" stiffness="{self.STIFFNESS:.6f}" springref="0" '
-            f'damping="{self.DAMPING:.6f}"/>'
-            f'<geom name="button_cap_geom" type="cylinder" size="{cap_r:.6f} {cap_h:.6f}" '
-            f'mass="{self.CAP_MASS:.6f}" rgba="{rgba("red")}" {CONTACT}/>'
-            "</body></body>"
+        base_rgba = look.rgba(color)
+        cap_rgba = look.rgba("red")
+        cap = Body(
+            "button_cap",
+            (0.0, 0.0, cap_z),
+            gravcomp=1.0,
+            joints=(
+                Joint(
+                    "button_joint",
+                    "slide",
+                    range=self.TRAVEL,
+                    stiffness=self.STIFFNESS,
+                    damping=self.DAMPING,
+                ),
+            ),
+            geoms=(
+                Geom(
+                    "button_cap_geom", "cylinder", (cap_r, cap_h, 0.0), cap_rgba, mass=self.CAP_MASS
+                ),
+            ),
         )
-        height = self.BASE_SIZE[2] + self.CAP_GAP + self.CAP_HEIGHT
+        button = Body(
+            "button",
+            pos,
+            yaw_quat(yaw),
+            geoms=(Geom("button_base_geom", "box", (bx, by, bz), base_rgba),),
+            children=(cap,),
+        )
+        height = base_size[2] + self.CAP_GAP + cap_height
         cap_top = frame.to_world(spot.x, spot.y, height)
         objects = {
-            "button": SceneObject("button", "button", color, self.BASE_SIZE),
+            "button": SceneObject("button", "button", color, base_size, rgb=base_rgba[:3]),
             "cap": SceneObject(
-                "button_cap", "button", "red", (self.CAP_DIAMETER,) * 2 + (self.CAP_HEIGHT,)
+                "button_cap", "button", "red", (cap_diameter,) * 2 + (cap_height,), rgb=cap_rgba[:3]
             ),
         }
         return Layout(
-            xml=xml,
+            bodies=(button,),
             objects=objects,
             info={
                 "layout_origin": frame.origin,

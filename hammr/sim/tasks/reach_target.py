@@ -10,8 +10,11 @@ distractors get two other distinct colours.
 Reachability (``hammr.sim.tasks.reach``): a layout is resampled from the same generator until
 the target's centre lies inside the arm's workspace; the distractors may lie anywhere.
 
-Success: the tool centre point within 0.05 of the target centre horizontally and within
-0.04 vertically.
+Randomised world: the spheres' diameter varies by about +-20 % (one draw for all three) and
+their colours are shades of the named ones.
+
+Success (RLBench's): the tool centre point, the fingertip point between the pads, lies inside
+the target sphere (within its actual radius of its centre).
 """
 
 from __future__ import annotations
@@ -21,10 +24,13 @@ from typing import ClassVar
 
 import numpy as np
 
+from hammr.backend import ObjectDescription
 from hammr.colors import COLOR_NAMES
+from hammr.sim.parts import Body, Geom
+from hammr.sim.randomize import NOMINAL, Randomizer
 from hammr.sim.scene import WORKSPACE_CENTRE
 from hammr.sim.tasks.base import Layout, SceneObject, Task, World
-from hammr.sim.tasks.common import NO_CONTACT, check_variation, fmt, other_colors, rgba
+from hammr.sim.tasks.common import check_variation, other_colors, vec3
 from hammr.sim.tasks.placement import sample_points
 from hammr.sim.tasks.reach import sample_reachable
 
@@ -44,8 +50,6 @@ class ReachTarget(Task):
     HIGH: ClassVar[tuple[float, float, float]] = (0.225, 0.325, 0.475)
     """Sampling box of the sphere centres relative to the workspace centre, metres."""
     MIN_DISTANCE: ClassVar[float] = 0.2
-    RADIAL_TOLERANCE: ClassVar[float] = 0.05
-    VERTICAL_TOLERANCE: ClassVar[float] = 0.04
 
     def parameters(self, variation: int) -> dict[str, object]:
         v = check_variation(self.name, variation, self.num_variations)
@@ -61,35 +65,43 @@ class ReachTarget(Task):
             f"go to the {color} target",
         )
 
-    def sample(self, rng: np.random.Generator, variation: int) -> Layout:
+    def objects(self, variation: int) -> tuple[ObjectDescription, ...]:
         color = COLOR_NAMES[check_variation(self.name, variation, self.num_variations)]
-        return sample_reachable(self.name, lambda: self._draw(rng, color))
+        size = (self.DIAMETER,) * 3
+        return (
+            ObjectDescription(f"{color} sphere", "sphere", color, size),
+            ObjectDescription("sphere", "sphere", None, size, count=2),
+        )
 
-    def _draw(self, rng: np.random.Generator, color: str) -> Layout:
+    def sample(
+        self, rng: np.random.Generator, variation: int, randomizer: Randomizer | None = None
+    ) -> Layout:
+        color = COLOR_NAMES[check_variation(self.name, variation, self.num_variations)]
+        look = randomizer or NOMINAL
+        return sample_reachable(self.name, lambda: self._draw(rng, color, look))
+
+    def _draw(self, rng: np.random.Generator, color: str, look: Randomizer) -> Layout:
         """One candidate layout; its work point is the target's centre (world frame)."""
         colors = [color, *other_colors(rng, color, 2)]
         centres = sample_points(rng, self.LOW, self.HIGH, 3, min_distance=self.MIN_DISTANCE)
         origin = np.asarray(WORKSPACE_CENTRE, dtype=np.float64)
         roles = ("target", "distractor0", "distractor1")
-        bodies = ("target_sphere", "distractor_sphere0", "distractor_sphere1")
-        radius = self.DIAMETER / 2.0
-        xml = []
+        names = ("target_sphere", "distractor_sphere0", "distractor_sphere1")
+        diameter = self.DIAMETER * look.scale()
+        radius = diameter / 2.0
+        bodies = []
         objects = {}
-        for role, body, c, centre in zip(roles, bodies, colors, centres, strict=True):
-            pos = origin + centre
-            xml.append(
-                f'<body name="{body}" pos="{fmt(pos)}">'
-                f'<geom name="{body}_geom" type="sphere" size="{radius:.6f}" '
-                f'rgba="{rgba(c)}" {NO_CONTACT}/></body>'
-            )
-            objects[role] = SceneObject(body, "sphere", c, (self.DIAMETER,) * 3)
-        target = tuple(float(v) for v in origin + centres[0])
-        info = {"target_body": bodies[0], "work_points": (target,)}
-        return Layout(xml="".join(xml), objects=objects, info=info)
+        for role, body, c, centre in zip(roles, names, colors, centres, strict=True):
+            rgba = look.rgba(c)
+            geom = Geom(f"{body}_geom", "sphere", (radius, 0.0, 0.0), rgba, collide=False)
+            bodies.append(Body(body, vec3(origin + centre), geoms=(geom,)))
+            objects[role] = SceneObject(body, "sphere", c, (diameter,) * 3, rgb=rgba[:3])
+        target = vec3(origin + centres[0])
+        info = {"target_body": names[0], "target_radius": radius, "work_points": (target,)}
+        return Layout(bodies=tuple(bodies), objects=objects, info=info)
 
     def success(self, world: World, layout: Layout) -> bool:
         target = world.body_position(layout.objects["target"].body)
         tool = world.tool_position()
-        radial = math.hypot(float(tool[0] - target[0]), float(tool[1] - target[1]))
-        vertical = abs(float(tool[2] - target[2]))
-        return radial <= self.RADIAL_TOLERANCE and vertical <= self.VERTICAL_TOLERANCE
+        radius = float(layout.info["target_radius"])  # type: ignore[arg-type]
+        return math.dist(tool, target) <= radius

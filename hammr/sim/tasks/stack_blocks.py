@@ -14,6 +14,9 @@ the arm's workspace holds every target block's centre with the column ``reach.WO
 above it (grasp, approach, lift) and the column above the plane from the lowest block's centre
 up to ``reach.WORK_COLUMN`` above the N-th block's; the distractors may lie anywhere.
 
+Randomised world: one cube edge in 4-6 cm for all eight cubes, the plane's side about +-20 %,
+shades of the named colours.
+
 Success: at least N target blocks have their centres in the column above the plane (within
 its half width, in the plane's frame) AND the gripper holds nothing.
 """
@@ -24,19 +27,19 @@ from typing import ClassVar
 
 import numpy as np
 
+from hammr.backend import ObjectDescription
 from hammr.colors import COLOR_NAMES
+from hammr.sim.parts import Body, Geom
+from hammr.sim.randomize import NOMINAL, Randomizer
 from hammr.sim.tasks.base import Layout, SceneObject, Task, World
 from hammr.sim.tasks.common import (
     CUBE_SIZE,
-    NO_CONTACT,
     check_variation,
     cube_body,
-    fmt,
     layout_frame,
     other_colors,
-    yaw_quat_str,
 )
-from hammr.sim.tasks.placement import Boundary, Placement, place_objects, random_yaw
+from hammr.sim.tasks.placement import Boundary, Placement, place_objects, random_yaw, yaw_quat
 from hammr.sim.tasks.reach import WORK_COLUMN, column, sample_reachable
 
 __all__ = ["StackBlocks"]
@@ -85,49 +88,69 @@ class StackBlocks(Task):
             f"set {n} {color} cubes on top of each other",
         )
 
-    def sample(self, rng: np.random.Generator, variation: int) -> Layout:
-        color, count = self._split(variation)
-        return sample_reachable(self.name, lambda: self._draw(rng, color, count))
+    def objects(self, variation: int) -> tuple[ObjectDescription, ...]:
+        color, _ = self._split(variation)
+        cube = (CUBE_SIZE,) * 3
+        plane = (self.PLANE_SIZE, self.PLANE_SIZE, self.PLANE_THICKNESS)
+        return (
+            ObjectDescription(f"{color} cube", "cube", color, cube, count=self.NUM_TARGETS),
+            ObjectDescription("cube", "cube", None, cube, count=self.NUM_DISTRACTORS),
+            ObjectDescription("green target", "plate", None, plane),
+        )
 
-    def _draw(self, rng: np.random.Generator, color: str, count: int) -> Layout:
+    def sample(
+        self, rng: np.random.Generator, variation: int, randomizer: Randomizer | None = None
+    ) -> Layout:
+        color, count = self._split(variation)
+        look = randomizer or NOMINAL
+        return sample_reachable(self.name, lambda: self._draw(rng, color, count, look))
+
+    def _draw(self, rng: np.random.Generator, color: str, count: int, look: Randomizer) -> Layout:
         """One candidate layout; its work points are the targets' and the stack's columns."""
         (distractor_color,) = other_colors(rng, color, 1)
         frame = layout_frame(random_yaw(rng))
-        plane = Placement(0.0, 0.0, 0.0, (self.PLANE_SIZE, self.PLANE_SIZE))
+        edge = look.cube_size(CUBE_SIZE)
+        plane_size = self.PLANE_SIZE * look.scale()
+        plane = Placement(0.0, 0.0, 0.0, (plane_size, plane_size))
         total = self.NUM_TARGETS + self.NUM_DISTRACTORS
         spots = place_objects(
             rng,
-            [(CUBE_SIZE, CUBE_SIZE)] * total,
+            [(edge, edge)] * total,
             self.BOUNDARIES,
             min_distance=self.MIN_DISTANCE,
             obstacles=[plane],
         )
-        half = self.PLANE_SIZE / 2.0
+        half = plane_size / 2.0
         plane_pos = frame.to_world(0.0, 0.0, self.PLANE_THICKNESS / 2.0)
-        xml = [
-            f'<body name="stack_plane" pos="{fmt(plane_pos)}" quat="{yaw_quat_str(frame.yaw)}">'
-            f'<geom name="stack_plane_geom" type="box" '
-            f'size="{fmt((half, half, self.PLANE_THICKNESS / 2.0))}" '
-            f'rgba="{fmt((*self.PLANE_RGB, 1.0))}" {NO_CONTACT}/></body>'
-        ]
+        plane_rgba = look.rgba(self.PLANE_RGB)
+        plane_geom = Geom(
+            "stack_plane_geom",
+            "box",
+            (half, half, self.PLANE_THICKNESS / 2.0),
+            plane_rgba,
+            collide=False,
+        )
+        bodies = [Body("stack_plane", plane_pos, yaw_quat(frame.yaw), geoms=(plane_geom,))]
         objects: dict[str, SceneObject] = {
             "plane": SceneObject(
                 "stack_plane",
                 "plate",
                 None,
-                (self.PLANE_SIZE, self.PLANE_SIZE, self.PLANE_THICKNESS),
+                (plane_size, plane_size, self.PLANE_THICKNESS),
+                rgb=plane_rgba[:3],
             )
         }
-        stack_base = frame.to_world(0.0, 0.0, CUBE_SIZE / 2.0)
-        points = column(stack_base, CUBE_SIZE * (count - 1) + WORK_COLUMN)
+        stack_base = frame.to_world(0.0, 0.0, edge / 2.0)
+        points = column(stack_base, edge * (count - 1) + WORK_COLUMN)
         for i, spot in enumerate(spots):
             is_target = i < self.NUM_TARGETS
             role = f"target{i}" if is_target else f"distractor{i - self.NUM_TARGETS}"
             body = f"stack_block{i}"
             c = color if is_target else distractor_color
-            pos = frame.to_world(spot.x, spot.y, CUBE_SIZE / 2.0)
-            xml.append(cube_body(body, pos, frame.world_yaw(spot.yaw), c))
-            objects[role] = SceneObject(body, "cube", c, (CUBE_SIZE,) * 3)
+            pos = frame.to_world(spot.x, spot.y, edge / 2.0)
+            rgba = look.rgba(c)
+            bodies.append(cube_body(body, pos, frame.world_yaw(spot.yaw), rgba, edge))
+            objects[role] = SceneObject(body, "cube", c, (edge,) * 3, rgb=rgba[:3])
             if is_target:
                 points.extend(column(pos))
         info = {
@@ -139,7 +162,7 @@ class StackBlocks(Task):
             "targets": tuple(f"target{i}" for i in range(self.NUM_TARGETS)),
             "work_points": tuple(points),
         }
-        return Layout(xml="".join(xml), objects=objects, info=info)
+        return Layout(bodies=tuple(bodies), objects=objects, info=info)
 
     def stacked(self, world: World, layout: Layout) -> int:
         """How many target blocks have their centres in the column above the plane."""
