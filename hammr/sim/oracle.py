@@ -11,7 +11,8 @@ in the hand, and releases from a drop height that grows with every placed block.
 
 All positions are in the robot base frame (the table top is at z = 0), metres and radians.
 
-Run ``python -m hammr.sim.oracle --episodes N --seed S [--tasks ...] [--json PATH]``.
+Run ``python -m hammr.sim.oracle --episodes N --seed S [--tasks ...] [--randomize]
+[--json PATH]``.
 """
 
 from __future__ import annotations
@@ -76,7 +77,7 @@ class _Run:
         """One straight move of the tool to ``position`` (base frame, m)."""
         result = self.backend.move_to_position(np.asarray(position, float), yaw=yaw, speed=speed)
         self.sim_time += result.sim_time
-        self.completed = self.completed or result.task_completed
+        self.score()
         if not result.success:
             self.notes.append(f"move to {np.round(position, 3).tolist()}: {result.reason}")
 
@@ -92,13 +93,17 @@ class _Run:
     def grip(self, action: str) -> bool:
         result = self.backend.control_gripper(action)
         self.sim_time += result.sim_time
-        self.completed = self.completed or result.task_completed
+        self.score()
         return result.holding
 
     def wait(self, seconds: float) -> None:
         self.backend.wait(seconds)
         self.sim_time += seconds
-        self.completed = self.completed or self.backend.task_success()
+        self.score()
+
+    def score(self) -> None:
+        """Ask the simulator's scorer after an action: a task solved for a moment counts."""
+        self.completed = self.completed or self.backend.scorer.task_success()
 
     def tool(self) -> NDArray[np.float64]:
         return np.asarray(self.backend.get_state().tool_position, float)
@@ -369,7 +374,7 @@ def solve(backend: MujocoBackend) -> tuple[bool, float, tuple[str, ...]]:
         SOLVERS[task](run)
     except HammrError as exc:  # e.g. a target outside the workspace: the script fails
         run.notes.append(f"{type(exc).__name__}: {exc}")
-    success = run.completed or backend.task_success()
+    success = run.completed or backend.scorer.task_success()
     return success, run.sim_time, tuple(run.notes)
 
 
@@ -440,6 +445,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     parser.add_argument("--json", type=str, default=None, help="write results to this file")
     parser.add_argument("--verbose", action="store_true", help="print every failed episode")
+    parser.add_argument(
+        "--randomize", action="store_true", help="lay every episode out in the randomised world"
+    )
     args = parser.parse_args(argv)
 
     def report(outcome: EpisodeOutcome) -> None:
@@ -451,7 +459,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             )
 
     try:
-        results = run_oracle(args.tasks, args.episodes, args.seed, on_episode=report)
+        backend = MujocoBackend(render=False, randomize=args.randomize)
+        results = run_oracle(
+            args.tasks, args.episodes, args.seed, backend=backend, on_episode=report
+        )
     except InvalidInputError as exc:
         parser.error(str(exc))
     print(_table(results))

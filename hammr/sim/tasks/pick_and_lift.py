@@ -40,7 +40,7 @@ from hammr.sim.tasks.common import (
     other_colors,
 )
 from hammr.sim.tasks.placement import Boundary, place_objects, random_yaw
-from hammr.sim.tasks.reach import column, sample_reachable
+from hammr.sim.tasks.reach import column, robot_obstacle, sample_reachable
 
 __all__ = ["PickAndLift"]
 
@@ -98,7 +98,11 @@ class PickAndLift(Task):
         edge = look.cube_size(CUBE_SIZE)
         zone_diameter = self.ZONE_DIAMETER * look.scale()
         spots = place_objects(
-            rng, [(edge, edge)] * 3, [self.BOUNDARY], min_distance=self.MIN_DISTANCE
+            rng,
+            [(edge, edge)] * 3,
+            [self.BOUNDARY],
+            min_distance=self.MIN_DISTANCE,
+            obstacles=[robot_obstacle(frame)],
         )
         (zone_spot,) = place_objects(
             rng,

@@ -31,7 +31,7 @@ from hammr.sim.randomize import NOMINAL, Randomizer
 from hammr.sim.tasks.base import Layout, SceneObject, Task, World
 from hammr.sim.tasks.common import check_variation, layout_frame
 from hammr.sim.tasks.placement import Boundary, place_objects, random_yaw, yaw_quat
-from hammr.sim.tasks.reach import column, sample_reachable
+from hammr.sim.tasks.reach import column, robot_obstacle, sample_reachable
 
 __all__ = ["PushButton"]
 
@@ -95,7 +95,12 @@ class PushButton(Task):
         cap_diameter, cap_height = self.CAP_DIAMETER * k, self.CAP_HEIGHT * k
         frame = layout_frame(random_yaw(rng))
         (spot,) = place_objects(
-            rng, [base_size[:2]], [self.BOUNDARY], min_distance=0.0, rotate=True
+            rng,
+            [base_size[:2]],
+            [self.BOUNDARY],
+            min_distance=0.0,
+            rotate=True,
+            obstacles=[robot_obstacle(frame)],
         )
         bx, by, bz = base_size[0] / 2, base_size[1] / 2, base_size[2] / 2
         pos = frame.to_world(spot.x, spot.y, bz)

@@ -10,9 +10,10 @@ Variations: 60 = 20 colours x {2, 3, 4} blocks to stack: variation ``v`` uses co
 ``COLOR_NAMES[v // 3]`` and ``2 + v % 3`` blocks.
 
 Reachability (``hammr.sim.tasks.reach``): a layout is resampled from the same generator until
-the arm's workspace holds every target block's centre with the column ``reach.WORK_COLUMN``
-above it (grasp, approach, lift) and the column above the plane from the lowest block's centre
-up to ``reach.WORK_COLUMN`` above the N-th block's; the distractors may lie anywhere.
+the arm reaches the column above the plane from the lowest block's centre up to
+``reach.WORK_COLUMN`` above the N-th block's, and at least N of the four target blocks' centres
+with the column ``reach.WORK_COLUMN`` above each (grasp, approach, lift); the other target
+blocks and the distractors may lie anywhere.
 
 Randomised world: one cube edge in 4-6 cm for all eight cubes, the plane's side about +-20 %,
 shades of the named colours.
@@ -40,7 +41,7 @@ from hammr.sim.tasks.common import (
     other_colors,
 )
 from hammr.sim.tasks.placement import Boundary, Placement, place_objects, random_yaw, yaw_quat
-from hammr.sim.tasks.reach import WORK_COLUMN, column, sample_reachable
+from hammr.sim.tasks.reach import WORK_COLUMN, column, robot_obstacle, sample_reachable
 
 __all__ = ["StackBlocks"]
 
@@ -118,7 +119,7 @@ class StackBlocks(Task):
             [(edge, edge)] * total,
             self.BOUNDARIES,
             min_distance=self.MIN_DISTANCE,
-            obstacles=[plane],
+            obstacles=[plane, robot_obstacle(frame)],
         )
         half = plane_size / 2.0
         plane_pos = frame.to_world(0.0, 0.0, self.PLANE_THICKNESS / 2.0)
@@ -142,6 +143,7 @@ class StackBlocks(Task):
         }
         stack_base = frame.to_world(0.0, 0.0, edge / 2.0)
         points = column(stack_base, edge * (count - 1) + WORK_COLUMN)
+        options: list[tuple[tuple[float, float, float], ...]] = []
         for i, spot in enumerate(spots):
             is_target = i < self.NUM_TARGETS
             role = f"target{i}" if is_target else f"distractor{i - self.NUM_TARGETS}"
@@ -152,7 +154,7 @@ class StackBlocks(Task):
             bodies.append(cube_body(body, pos, frame.world_yaw(spot.yaw), rgba, edge))
             objects[role] = SceneObject(body, "cube", c, (edge,) * 3, rgb=rgba[:3])
             if is_target:
-                points.extend(column(pos))
+                options.append(tuple(column(pos)))
         info = {
             "layout_origin": frame.origin,
             "layout_yaw": frame.yaw,
@@ -161,6 +163,7 @@ class StackBlocks(Task):
             "column_height": self.COLUMN_HEIGHT,
             "targets": tuple(f"target{i}" for i in range(self.NUM_TARGETS)),
             "work_points": tuple(points),
+            "work_options": (count, tuple(options)),
         }
         return Layout(bodies=tuple(bodies), objects=objects, info=info)
 
