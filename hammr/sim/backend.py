@@ -460,7 +460,8 @@ class MujocoBackend:
         """Open or close the gripper and run physics until the fingers stop.
 
         ``action`` must be exactly ``"open"`` or ``"close"``. The returned opening and holding
-        are measured (pad distance; contacts of both fingers with one object).
+        are measured: the pad distance, and whether the fingers stopped short of closed while
+        the actuator still pushes (:meth:`SimWorld.fingers_holding`; no contacts are read).
         """
         if not isinstance(action, str) or action not in GRIPPER_ACTIONS:
             raise InvalidInputError(
@@ -473,7 +474,7 @@ class MujocoBackend:
         return GripperResult(
             action="open" if action == "open" else "close",
             opening=episode.world.pad_opening(),
-            holding=episode.world.holding_anything(),
+            holding=episode.world.fingers_holding(),
             steps=steps,
             sim_time=float(episode.data.time - start),
         )
@@ -489,7 +490,7 @@ class MujocoBackend:
             tool_yaw=tool_yaw(rotation),
             joint_positions=controller.arm_q,
             gripper_opening=episode.world.pad_opening(),
-            holding=episode.world.holding_anything(),
+            holding=episode.world.fingers_holding(),
             time=float(episode.data.time),
         )
 

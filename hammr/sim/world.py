@@ -1,8 +1,16 @@
 """A read-only view of the simulated world for success checks (the ``World`` protocol).
 
-Everything here is in the **world** frame (z up, metres, radians), as task layouts are. Grasps
-are measured from contacts: a body is held when both fingers touch it (any geom of the body or
-of its child bodies) while the gripper is commanded closed.
+Everything here is in the **world** frame (z up, metres, radians), as task layouts are.
+
+Two notions of a grasp, kept apart:
+
+* :meth:`SimWorld.fingers_holding` is what the robot *reports* (``RobotState.holding``,
+  ``GripperResult.holding``), judged as a real gripper judges it: commanded closed, the fingers
+  have stopped short of fully closed, and the actuator still pushes them closed. It reads only
+  finger positions, speeds and the actuator force, never contacts.
+* :meth:`SimWorld.is_held` / :meth:`SimWorld.held_bodies` are ground truth for **scoring**: a
+  body is held when both fingers touch it (any geom of the body or of its child bodies) while
+  the gripper is commanded closed.
 """
 
 from __future__ import annotations
@@ -16,7 +24,15 @@ from numpy.typing import NDArray
 from hammr.errors import InvalidInputError
 from hammr.sim import robot, scene
 
-__all__ = ["SimWorld"]
+__all__ = ["HOLD_MAX_FINGER_SPEED", "HOLD_MIN_FORCE", "HOLD_MIN_OPENING", "SimWorld"]
+
+HOLD_MIN_OPENING = 0.002
+"""Pads this far apart or more (m) have stopped short of fully closed (closing on nothing
+brings them within 1-2 mm)."""
+HOLD_MIN_FORCE = 1.5
+"""Least closing force of the gripper actuator (N) that counts as still pushing."""
+HOLD_MAX_FINGER_SPEED = 0.02
+"""Fingers slower than this (m/s, each slide) have stopped."""
 
 
 class SimWorld:
@@ -31,6 +47,7 @@ class SimWorld:
         self._grip_act = model.actuator(robot.GRIPPER_ACTUATOR).id
         self._left_pad = model.geom(robot.LEFT_PAD_GEOM).id
         self._right_pad = model.geom(robot.RIGHT_PAD_GEOM).id
+        self._finger_dofs = [int(model.joint(j).dofadr[0]) for j in robot.FINGER_JOINTS]
         self._ignored_roots = {0, model.body("panda_link0").id, model.body("table").id}
 
     @property
@@ -116,6 +133,23 @@ class SimWorld:
     def _closed(self) -> bool:
         return bool(self.data.ctrl[self._grip_act] < robot.GRIPPER_OPEN / 2)
 
+    def gripper_force(self) -> float:
+        """Closing force the gripper actuator applies now, N (positive closes)."""
+        return -float(self.data.actuator_force[self._grip_act])
+
+    def fingers_holding(self) -> bool:
+        """Whether the gripper reports a grasp, as a real one would: commanded closed, fingers
+        stopped short of fully closed (pad opening at least :data:`HOLD_MIN_OPENING`), and the
+        actuator still pushing (at least :data:`HOLD_MIN_FORCE`). No contacts are read."""
+        if not self._closed():
+            return False
+        speeds = np.abs(self.data.qvel[self._finger_dofs])
+        return bool(
+            self.pad_opening() >= HOLD_MIN_OPENING
+            and self.gripper_force() >= HOLD_MIN_FORCE
+            and float(np.max(speeds)) <= HOLD_MAX_FINGER_SPEED
+        )
+
     def is_held(self, body: str) -> bool:
         """Whether ``body`` (or a child of it) is touched by both fingers, gripper closed."""
         target = self._body_id(body)
@@ -138,5 +172,5 @@ class SimWorld:
         return {self.model.body(b).name for b in both}
 
     def holding_anything(self) -> bool:
-        """Whether any object is grasped."""
+        """Whether any object is grasped (contacts; ground truth for scoring)."""
         return bool(self.held_bodies())
