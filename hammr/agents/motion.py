@@ -21,12 +21,20 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from hammr.agents.grasp import GripperGeometry, choose_grasp_yaw, wrap_half_pi
+from hammr.agents.grasp import (
+    DEFAULT_MARGIN,
+    best_grasp,
+    candidate_yaws,
+    check_grasp,
+    footprint_extent,
+    nearest_yaw_in_range,
+    wrap_half_pi,
+)
 from hammr.agents.perception import SceneEstimate
 from hammr.approval import ApprovedPlan, require_approval
 from hammr.audit import AuditLog
 from hammr.backend import GripperResult, MoveResult, RobotBackend
-from hammr.errors import HammrError, InvalidInputError
+from hammr.errors import HammrError, InvalidInputError, MotionError
 from hammr.perception.ground import Object3D
 from hammr.plan import Category, Plan, Primitive, Step
 
@@ -157,8 +165,9 @@ class MotionAgent:
         self._audit = audit
         self._speed = speed
         self._slow = float(slow_speed)
-        self._tip = float(backend.gripper.tip_offset)
-        self._geometry = GripperGeometry(tip_offset=self._tip)
+        self._hand = backend.gripper
+        self._capabilities = backend.capabilities
+        self._tip = float(self._hand.tip_offset)
         self._relocate = relocate
         self._after_action = after_action
 
@@ -365,31 +374,99 @@ class MotionAgent:
     def _grasp_yaw(
         self, run: _Run, step: Step, obj: Object3D, grasp_offset: float | None
     ) -> float | None:
-        """Tool yaw (rad) for the grasp that follows this approach.
+        """Tool yaw (rad) for the grasp that follows this approach, within the wrist's range.
 
         From the points around the object: the yaw whose fingers land in free space with the
         most room (see :mod:`hammr.agents.grasp`). Where the points allow none, or the approach
-        is not for a grasp: across the narrower side of the object's footprint.
+        is not for a grasp: across the narrower side of the object's footprint. A yaw the
+        wrist cannot take is turned by pi when that fits its range, else the best yaw within
+        it is taken. A fixed wrist (``yaw_range`` ``None``) gets no yaw: the grasp is judged at
+        the wrist's own yaw.
+
+        Raises:
+            MotionError: the fingers cannot fit around the object at any yaw the wrist can
+                take (nothing has moved for this step).
         """
-        current = float(self._backend.get_state().tool_yaw)
-        if grasp_offset is not None and step.target is not None:
+        state = self._backend.get_state()
+        current = float(state.tool_yaw)
+        yaw_range = self._capabilities.yaw_range
+        grasping = grasp_offset is not None and step.target is not None
+        if yaw_range is None:
+            if grasping:
+                assert grasp_offset is not None
+                self._judge_fixed_wrist(run, step, obj, obj.top_z - grasp_offset, current)
+            return None
+        if grasping:
+            assert grasp_offset is not None and step.target is not None
             index = self._instance_index(run, step)
-            yaw = choose_grasp_yaw(
+            best = best_grasp(
                 run.scene.points_around(step.target, index).astype(np.float64),
                 obj.position,
                 obj.top_z - grasp_offset,
-                gripper=self._geometry,
+                gripper=self._hand,
                 preferred=current,
+                yaw_range=yaw_range,
             )
-            if yaw is not None:
-                return yaw
+            if best is not None:
+                if best.obstructions and not self._fits_somewhere(obj, yaw_range):
+                    raise MotionError(self._too_wide(obj))
+                return best.yaw
         if obj.yaw is None:
             return None
         sx, sy = float(obj.size[0]), float(obj.size[1])
         if abs(sx - sy) > _SQUARE:
-            return obj.yaw if sx < sy else obj.yaw + math.pi / 2
-        candidates = (obj.yaw, obj.yaw + math.pi / 2)
-        return min(candidates, key=lambda yaw: abs(wrap_half_pi(yaw - current)))
+            wanted = [obj.yaw if sx < sy else obj.yaw + math.pi / 2]
+        else:
+            wanted = [obj.yaw, obj.yaw + math.pi / 2]
+        fitted = [nearest_yaw_in_range(y, yaw_range) for y in wanted]
+        yaw = min(
+            fitted,
+            key=lambda y: (footprint_extent(obj.size, obj.yaw, y), abs(wrap_half_pi(y - current))),
+        )
+        if grasping and not self._fits(obj, yaw):
+            raise MotionError(self._too_wide(obj))
+        return yaw
+
+    def _fits(self, obj: Object3D, yaw: float) -> bool:
+        """Whether the object's footprint fits between the open fingers at ``yaw``."""
+        extent = footprint_extent(obj.size, obj.yaw, yaw)
+        return extent <= self._hand.max_opening - 2 * DEFAULT_MARGIN
+
+    def _fits_somewhere(self, obj: Object3D, yaw_range: tuple[float, float]) -> bool:
+        return any(self._fits(obj, yaw) for yaw in candidate_yaws(yaw_range))
+
+    def _too_wide(self, obj: Object3D) -> str:
+        return (
+            f"The fingers cannot fit around {_name(obj)}: it is about "
+            f"{float(min(obj.size[0], obj.size[1])) * 100:.1f} cm across at its narrowest and "
+            f"the gripper opens {self._hand.max_opening * 100:.1f} cm at most."
+        )
+
+    def _judge_fixed_wrist(
+        self, run: _Run, step: Step, obj: Object3D, grasp_z: float, yaw: float
+    ) -> None:
+        """A wrist without yaw control grasps at its own yaw: refuse (before moving) when the
+        fingers cannot fit there."""
+        assert step.target is not None
+        points = run.scene.points_around(step.target, self._instance_index(run, step))
+        pts = np.asarray(points, dtype=float).reshape(-1, 3)
+        pts = pts[np.all(np.isfinite(pts), axis=1)]
+        if len(pts) >= 10:
+            check = check_grasp(pts, obj.position, grasp_z, yaw, self._hand)
+            if check.obstructions == 0:
+                return
+            if self._fits(obj, yaw):
+                reason = "a finger or the hand would come down on something beside it"
+            else:
+                reason = "the object is wider than the open fingers along their closing axis"
+        elif self._fits(obj, yaw):
+            return
+        else:
+            reason = "the object is wider than the open fingers along their closing axis"
+        raise MotionError(
+            f"The wrist cannot turn (fixed at yaw {math.degrees(yaw):.0f} deg) and the fingers "
+            f"cannot fit around {_name(obj)} there: {reason}."
+        )
 
     def _acted(self, step: Step, result: MoveResult | GripperResult) -> None:
         if self._after_action is not None:

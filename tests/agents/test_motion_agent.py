@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
-from fake_backend import FakeBackend
+from fake_backend import FakeBackend, FakeScorer
 
 from hammr.agents import MotionAgent, SceneEstimate
 from hammr.approval import Decision, always_approve, request_approval
 from hammr.audit import AuditLog, verify
+from hammr.backend import Capabilities, GripperGeometry
 from hammr.errors import ApprovalError
 from hammr.perception.ground import Object3D
 from hammr.planner import Planner
@@ -221,3 +224,121 @@ def test_a_failed_look_keeps_the_first_estimate(tmp_path) -> None:
     )
     assert result.success
     assert '"relocate_failed"' in (tmp_path / "audit.jsonl").read_text()
+
+
+def test_after_action_sees_every_action_and_never_a_scorer() -> None:
+    seen = []
+    backend = FakeBackend()
+    result = MotionAgent(backend, after_action=seen.append).execute(
+        approved("pick up the red block and lift it up to the target"), pick_scene()
+    )
+    assert result.success
+    assert len(seen) == len(backend.motions())
+    assert [a.step for a in seen] == sorted(a.step for a in seen)
+    assert not hasattr(result, "task_completed")
+    scorer = FakeScorer()
+    MotionAgent(FakeBackend(), after_action=lambda a: scorer.task_success()).execute(
+        approved("pick up the red block and lift it up to the target"), pick_scene()
+    )
+    assert scorer.calls == len(seen)
+
+
+def _gripper(opening: float) -> GripperGeometry:
+    return GripperGeometry(opening, 0.015, 0.012, 0.008, opening / 2 + 0.03, 0.02, 0.04)
+
+
+def test_a_gripper_too_small_fails_before_moving() -> None:
+    backend = FakeBackend(gripper=_gripper(0.04))
+    result = MotionAgent(backend).execute(
+        approved("pick up the red block and lift it up to the target"), pick_scene()
+    )
+    assert not result.success and result.failed_step == 2  # the approach, before it moves
+    assert "cannot fit" in (result.error or "") and "4.0 cm" in (result.error or "")
+    assert backend.moves == 0
+
+
+def test_pressing_uses_the_declared_tip_offset() -> None:
+    button = Object3D(
+        "button",
+        np.array([0.5, 0.0, 0.01]),
+        0.048,
+        0.2,
+        np.array([0.1, 0.1, 0.048]),
+        0.9,
+        "maroon",
+        ("front",),
+        "button",
+    )
+    backend = FakeBackend(gripper=_gripper(0.12))
+    MotionAgent(backend).execute(approved("push the button"), SceneEstimate({"button": (button,)}))
+    press = [c[1][0] for c in backend.calls if c[0] == "move"][1]
+    push_depth = PLANNER.plan("push the button").parameters["push_depth"].value
+    assert press[2] == pytest.approx(0.048 + 0.008 - push_depth)
+
+
+def test_yaws_stay_within_the_wrist_range() -> None:
+    caps = Capabilities(yaw_range=(-0.5, 0.5))
+    backend = FakeBackend(capabilities=caps)  # it refuses any yaw outside the range
+    rotated = SceneEstimate(
+        {"red cube": (cube("red cube", (0.5, -0.1), yaw=1.3),), "lift target": (zone(),)}
+    )
+    result = MotionAgent(backend).execute(
+        approved("pick up the red block and lift it up to the target"), rotated
+    )
+    assert result.success, result.error
+    yaws = [c[1][1] for c in backend.calls if c[0] == "move"]
+    # A square: 1.3 (nor 1.3 - pi) does not fit the range, the other side, 1.3 - pi/2, does.
+    assert yaws == pytest.approx([1.3 - math.pi / 2] * len(yaws))
+
+
+def test_a_fixed_wrist_gets_no_yaw_and_grasps_at_its_own() -> None:
+    caps = Capabilities(yaw_range=None)
+    backend = FakeBackend(capabilities=caps, wrist_yaw=0.3)
+    result = MotionAgent(backend).execute(
+        approved("pick up the red block and lift it up to the target"), pick_scene()
+    )
+    assert result.success, result.error
+    assert all(c[1][1] is None for c in backend.calls if c[0] == "move")
+
+
+def test_a_fixed_wrist_fails_before_moving_when_the_fingers_cannot_fit() -> None:
+    caps = Capabilities(yaw_range=None)
+    long_box = Object3D(
+        "red cube",
+        np.array([0.5, -0.1, 0.025]),
+        0.05,
+        0.0,
+        np.array([0.04, 0.10, 0.05]),  # 10 cm along y
+        0.9,
+        "red",
+        ("front",),
+        "cube",
+    )
+    scene = SceneEstimate({"red cube": (long_box,), "lift target": (zone(),)})
+    ok = FakeBackend(capabilities=caps, wrist_yaw=0.0)  # fingers close along x: 4 cm, fits
+    assert MotionAgent(ok).execute(approved(PICK), scene).success
+    turned = FakeBackend(capabilities=caps, wrist_yaw=math.pi / 2)  # along y: 10 cm
+    result = MotionAgent(turned).execute(approved(PICK), scene)
+    assert not result.success and result.failed_step == 2
+    assert "cannot turn" in (result.error or "") and turned.moves == 0
+
+
+def test_a_fixed_wrist_judges_the_grasp_from_the_points() -> None:
+    from test_grasp import box_points
+
+    caps = Capabilities(yaw_range=None)
+    box = cube("red cube", (0.5, -0.1), yaw=0.0)
+    pts = box_points((0.5, -0.1), (0.05, 0.05, 0.05)).astype(np.float32)
+    neighbour = box_points((0.57, -0.1), (0.03, 0.03, 0.05)).astype(np.float32)  # beside +x
+    scene = SceneEstimate(
+        {"red cube": (box,), "lift target": (zone(),)},
+        surroundings={"red cube": (np.vstack([pts, neighbour]),)},
+    )
+    blocked = FakeBackend(capabilities=caps, wrist_yaw=0.0)  # a finger would land on it
+    result = MotionAgent(blocked).execute(approved(PICK), scene)
+    assert not result.success and "beside it" in (result.error or "") and blocked.moves == 0
+    clear = FakeBackend(capabilities=caps, wrist_yaw=math.pi / 2)  # fingers along y: free
+    assert MotionAgent(clear).execute(approved(PICK), scene).success
+
+
+PICK = "pick up the red block and lift it up to the target"
