@@ -53,6 +53,7 @@ __all__ = [
     "Parameter",
     "Plan",
     "Primitive",
+    "RecordedOp",
     "Revision",
     "RiskLevel",
     "Step",
@@ -250,6 +251,25 @@ class Step(BaseModel):
     stack_level: int = Field(default=0, ge=0)
 
 
+class RecordedOp(BaseModel):
+    """One edit operation exactly as it was applied, so that the edit can be replayed.
+
+    The fields of :class:`hammr.language.ParameterEdit` (``kind="parameter"``: ``parameter``,
+    ``op`` set / increase / decrease, ``value`` in ``unit``) or :class:`hammr.language.StepEdit`
+    (``kind="step"``: ``op`` remove / reset_parameters, ``step`` 1-based or ``None``). The
+    approval gate replays them on the template's plan and refuses a plan they do not rebuild.
+    """
+
+    model_config = _MODEL
+
+    kind: Literal["parameter", "step"]
+    op: Literal["set", "increase", "decrease", "remove", "reset_parameters"]
+    parameter: str | None = None
+    value: float | None = Field(default=None, allow_inf_nan=False)
+    unit: Literal["m", "cm", "mm"] | None = None
+    step: int | None = None
+
+
 class Revision(BaseModel):
     """One entry of a plan's edit history.
 
@@ -258,6 +278,7 @@ class Revision(BaseModel):
         request: the edit request in the user's words.
         changes: one sentence per change applied (``"grasp_offset: 0.015 m -> 0.02 m"``).
         interpreted_by: ``"rules"`` or ``"llm:<model>"``.
+        ops: the edit operations applied, in order (what the approval gate replays).
     """
 
     model_config = _MODEL
@@ -266,6 +287,7 @@ class Revision(BaseModel):
     request: str
     changes: tuple[str, ...] = Field(min_length=1)
     interpreted_by: str
+    ops: tuple[RecordedOp, ...] = ()
 
 
 class Plan(BaseModel):

@@ -26,7 +26,7 @@ from hammr.language import (
     parse_command,
     parse_edits,
 )
-from hammr.plan import TASKS, Parameter, Plan, Revision, Step, format_length
+from hammr.plan import TASKS, Parameter, Plan, RecordedOp, Revision, Step, format_length
 from hammr.templates import (
     assess_risk,
     build_steps,
@@ -164,6 +164,11 @@ class Planner:
             ops: list[ParameterEdit | StepEdit] = parse_edits(text, list(plan.parameters))
             source = "rules"
             calls: list[dict[str, Any]] = []
+        except ValidationError as exc:  # a number the edit schema refuses ("remove step 0")
+            raise EditError(
+                f"{text!r} is not a valid edit: {exc.errors()[0]['msg']}; steps are numbered "
+                f"from 1 to {len(plan.steps)}. The plan is unchanged."
+            ) from None
         except EditNotUnderstood:
             if self._interpreter is None:
                 raise
@@ -282,6 +287,7 @@ def apply_edits(
         request=request,
         changes=tuple(changes),
         interpreted_by=interpreted_by,
+        ops=tuple(RecordedOp.model_validate(op.model_dump()) for op in ops),
     )
     return _rebuild(
         plan,

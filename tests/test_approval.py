@@ -133,8 +133,10 @@ def test_gate_arguments(stack: Plan) -> None:
 def test_an_approved_plan_cannot_be_built_by_hand(stack: Plan) -> None:
     with pytest.raises(ApprovalError, match="only be created"):
         ApprovedPlan(stack, stack.digest, "mallory")
-    with pytest.raises(ApprovalError, match="only be created"):
-        ApprovedPlan._issue(object(), stack, "mallory")
+    with pytest.raises(TypeError, match="final"):
+
+        class Mine(ApprovedPlan):  # type: ignore[misc]
+            pass
     forged = object.__new__(ApprovedPlan)
     with pytest.raises(ApprovalError, match="not issued"):
         require_approval(forged, stack)
@@ -165,19 +167,25 @@ def test_an_approval_cannot_be_copied_or_changed(stack: Plan) -> None:
     assert approved.verify(stack) == stack
 
 
-def test_changing_the_plan_after_approval_fails(stack: Plan) -> None:
+def test_changing_a_copy_after_approval_changes_nothing_sealed(stack: Plan) -> None:
     approved = request_approval(stack, always_approve)
-    inside = approved._plan
-    object.__setattr__(inside, "steps", inside.steps[:-1])
-    with pytest.raises(ApprovalError, match="altered after approval"):
-        require_approval(approved)
-    # the caller's own plan object was never shared with the seal
+    handed_out = approved.plan
+    object.__setattr__(handed_out, "steps", handed_out.steps[:-1])
+    assert approved.plan == stack and require_approval(approved) == stack
+    assert approved.plan is not approved.plan  # every read is a fresh copy
     assert stack.is_intact()
 
 
 def test_forged_seal_fields_fail(stack: Plan) -> None:
+    import dataclasses
+
+    from hammr.approval import seal
+
     approved = request_approval(stack, always_approve)
-    object.__setattr__(approved, "_approver", "someone else")
+    with pytest.raises(AttributeError):
+        object.__setattr__(approved, "_approver", "someone else")
+    record = seal._REGISTRY[approved]
+    seal._REGISTRY[approved] = dataclasses.replace(record, approver="someone else")
     with pytest.raises(ApprovalError, match="forged or damaged"):
         approved.verify()
 

@@ -89,12 +89,11 @@ def test_verify_catches_swapped_records(log: AuditLog) -> None:
     assert not report.ok and report.first_bad == 2 and "reordered" in (report.problem or "")
 
 
-def test_verify_catches_a_truncated_tail_given_the_head(log: AuditLog) -> None:
-    head = log.head
+def test_verify_catches_a_truncated_tail(log: AuditLog) -> None:
     _write(log, _lines(log)[:-1])
-    assert verify(log.path).ok  # a shorter chain is still a chain...
-    report = verify(log.path, head=head)  # ...but not the one that was written
-    assert not report.ok and "deleted from the end" in (report.problem or "")
+    report = verify(log.path)  # the head kept beside the log says 5 records
+    assert not report.ok and report.records == 4 and report.first_bad == 5
+    assert "deleted from the end" in (report.problem or "")
 
 
 def test_verify_catches_garbage(log: AuditLog) -> None:
