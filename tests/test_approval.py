@@ -137,6 +137,7 @@ def test_an_approved_plan_cannot_be_built_by_hand(stack: Plan) -> None:
 
         class Mine(ApprovedPlan):  # type: ignore[misc]
             pass
+
     forged = object.__new__(ApprovedPlan)
     with pytest.raises(ApprovalError, match="not issued"):
         require_approval(forged, stack)
