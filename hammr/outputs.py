@@ -32,9 +32,7 @@ def check_output_file(
     """
     file = Path(path)
     if suffixes is not None and file.suffix.lower() not in suffixes:
-        raise InvalidInputError(
-            f"{what} {file}: the file must end in {' or '.join(suffixes)}."
-        )
+        raise InvalidInputError(f"{what} {file}: the file must end in {' or '.join(suffixes)}.")
     if file.is_dir():
         raise InvalidInputError(f"{what} {file} is a folder; give a file name.")
     folder = file.parent
@@ -62,7 +60,9 @@ def _check_folder(folder: Path, what: str, shown: Path) -> None:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         reason = exc.strerror or type(exc).__name__
-        raise InvalidInputError(f"{what} {shown}: cannot make folder {folder} ({reason}).") from None
+        raise InvalidInputError(
+            f"{what} {shown}: cannot make folder {folder} ({reason})."
+        ) from None
     try:  # a real probe: permission bits say little to root or on read-only mounts
         with tempfile.TemporaryFile(dir=folder):
             pass

@@ -8,6 +8,7 @@ continues from the ``--jsonl`` journal.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import csv
 import json
 import logging
@@ -195,10 +196,8 @@ def run_from_args(args: argparse.Namespace) -> int:
             progress=False if args.quiet else True if args.progress else None,
         )
     except EvaluationInterrupted as stop:
-        try:
+        with contextlib.suppress(HammrError, OSError):
             _write_outputs(args, stop.records)
-        except (HammrError, OSError):
-            pass
         again = " (continue with --resume)" if args.jsonl else ""
         print(
             f"interrupted: {len(stop.records)} of {stop.total} episodes finished; their summary "

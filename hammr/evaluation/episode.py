@@ -97,6 +97,7 @@ def run_episode(spec: EpisodeSpec, options: EpisodeOptions) -> EpisodeRecord:
 
     risk = cause = None
     draws = None
+    executed, solved = False, None
     try:
         result = run(
             spec.command,
@@ -106,10 +107,12 @@ def run_episode(spec: EpisodeSpec, options: EpisodeOptions) -> EpisodeRecord:
             detector=options.detector,
             seed=spec.seed,
             variation=spec.variation,
+            scorer=backend.scorer,  # the evaluation holds the scorer, never the agents
             on_task_loaded=on_loaded,
-            **_run_extras(backend, options),
+            **_run_extras(options),
         )
         success, error = result.success, result.error
+        executed, solved = result.executed, result.solved
         timings, sim_time = dict(result.timings), result.sim_time
         risk, cause = result.plan.risk.name, failure_cause(result)
         draws = _layout_draws(backend) if result.task is not None else None
@@ -135,6 +138,8 @@ def run_episode(spec: EpisodeSpec, options: EpisodeOptions) -> EpisodeRecord:
         cause=cause,
         video=None if video is None else str(video),
         layout_draws=draws,
+        executed=executed,
+        solved=solved,
     )
     log.info(
         "%s %s #%d v%d: %r%s",
@@ -148,17 +153,10 @@ def run_episode(spec: EpisodeSpec, options: EpisodeOptions) -> EpisodeRecord:
     return record
 
 
-def _run_extras(backend: MujocoBackend, options: EpisodeOptions) -> dict[str, Any]:
-    """Keyword arguments of run() that depend on what the pipeline offers."""
-    import inspect
-
-    from hammr.pipeline import run
-
+def _run_extras(options: EpisodeOptions) -> dict[str, Any]:
+    """Keyword arguments of run() that only some options need."""
     extras: dict[str, Any] = {}
-    parameters = inspect.signature(run).parameters
-    if "scorer" in parameters and getattr(backend, "scorer", None) is not None:
-        extras["scorer"] = backend.scorer  # the evaluation holds the scorer, never the agents
-    if options.randomize:
+    if options.randomize:  # offered once run() takes it (see runner.check_randomize)
         extras["randomize"] = True
     return extras
 

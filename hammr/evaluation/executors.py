@@ -12,9 +12,9 @@ import contextlib
 import multiprocessing
 import os
 import signal
+from collections.abc import Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
-from collections.abc import Iterator, Sequence
 from typing import Any
 
 from hammr.errors import BackendError, InvalidInputError
@@ -112,9 +112,7 @@ def run_on_ray(
     try:
         import ray
     except ImportError:
-        raise InvalidInputError(
-            "--ray needs the Ray extra: pip install 'hammr[ray]'."
-        ) from None
+        raise InvalidInputError("--ray needs the Ray extra: pip install 'hammr[ray]'.") from None
     started = False
     if not ray.is_initialized():
         kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False}

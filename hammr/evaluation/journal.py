@@ -20,9 +20,7 @@ from hammr.evaluation.records import EpisodeRecord
 __all__ = ["Journal", "read_journal"]
 
 
-def read_journal(
-    path: str | os.PathLike[str], config: Mapping[str, Any]
-) -> list[EpisodeRecord]:
+def read_journal(path: str | os.PathLike[str], config: Mapping[str, Any]) -> list[EpisodeRecord]:
     """The finished episodes in the journal at ``path``, which must describe ``config``.
 
     A missing or empty file has none. Raises InvalidInputError when the journal was written by

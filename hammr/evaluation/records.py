@@ -43,7 +43,8 @@ class EpisodeRecord:
 
     Attributes:
         task, episode, variation, seed, command: the episode's :class:`EpisodeSpec`.
-        success: the plan executed and the simulator's scorer judged the task solved.
+        success: ``EpisodeResult.success``: the plan executed in full and the simulator's
+            scorer judged the task solved; ``executed`` and ``solved`` say the two apart.
         error: why the episode failed before or during motion, or ``None``.
         wall_time: wall seconds of the whole episode.
         planning_time, perception_time: wall seconds of those stages.
@@ -53,6 +54,9 @@ class EpisodeRecord:
         cause: a short failure cause for tables (``None`` on success), e.g.
             ``"perception"``, ``"close_gripper failed"``, ``"not solved"``.
         video: the episode's video file, or ``None``.
+        executed: every step of the plan was carried out and succeeded.
+        solved: the scorer judged the task solved (after some action or at the end), or
+            ``None`` when nothing was scored.
         layout_draws: how many layouts the simulator drew before it kept this episode's
             (from its evaluation interface, ``Layout.info["layout_draws"]``), or ``None`` where
             the simulator does not say.
@@ -73,6 +77,8 @@ class EpisodeRecord:
     cause: str | None = None
     video: str | None = None
     layout_draws: int | None = None
+    executed: bool = False
+    solved: bool | None = None
 
     @property
     def key(self) -> tuple[str, int]:
@@ -103,6 +109,8 @@ class EpisodeRecord:
             self.seed,
             self.command,
             self.success,
+            self.executed,
+            self.solved,
             self.error,
             round(self.sim_time, 6),
             self.risk,

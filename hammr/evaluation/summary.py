@@ -19,9 +19,7 @@ __all__ = ["format_table", "layouts_kept", "main_cause", "summarize"]
 
 def main_cause(records: Sequence[EpisodeRecord]) -> str | None:
     """The most common failure cause among ``records`` (``"cause (n)"``), or ``None``."""
-    causes = Counter(
-        _normalise(r.cause or r.error or "failed") for r in records if not r.success
-    )
+    causes = Counter(_normalise(r.cause or r.error or "failed") for r in records if not r.success)
     if not causes:
         return None
     cause, count = max(causes.items(), key=lambda item: (item[1], item[0]))

@@ -4,8 +4,9 @@ Everything the protocol returns is in the robot base frame (x forward, y left, z
 radians). The base stands at ``hammr.sim.scene.ROBOT_BASE_POS`` in the world with the world's
 axes, so ``p_base = p_world - ROBOT_BASE_POS``.
 
-Ground truth lives outside the protocol: :meth:`MujocoBackend.ground_truth` and
-:attr:`MujocoBackend.world` are the evaluation interface, for oracles and scoring only.
+Ground truth lives outside the protocol: :meth:`MujocoBackend.ground_truth`,
+:meth:`MujocoBackend.task_success` (:attr:`MujocoBackend.scorer`) and :attr:`MujocoBackend.world`
+are the evaluation interface, for oracles and scoring only.
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ from hammr.backend import (
     Observation,
     Reachability,
     RobotState,
+    Scorer,
     TaskInfo,
 )
 from hammr.errors import BackendError, InvalidInputError, WorkspaceError
@@ -40,10 +42,14 @@ from hammr.sim.controller import (
     ControllerSettings,
     _ArmIK,
     nearest_yaw,
+    site_to_tool,
+    tool_rotation,
     tool_yaw,
 )
+from hammr.sim.randomize import Randomizer
 from hammr.sim.tasks.base import Layout, Task
-from hammr.sim.workspace import DEFAULT_WORKSPACE, Workspace
+from hammr.sim.tasks.reach import LAYOUT_DRAWS
+from hammr.sim.workspace import DEFAULT_WORKSPACE, MAX_TILT, TILTED_REACH, Workspace
 from hammr.sim.world import SimWorld
 
 __all__ = ["GroundTruth", "MujocoBackend", "ObjectTruth"]
@@ -66,10 +72,13 @@ class ObjectTruth:
         body: MJCF body name.
         kind: object kind (``"cube"``, ``"sphere"``, ...).
         color: RLBench colour name or ``None``.
-        size: full extents of the bounding box in the body frame, m.
+        size: actual full extents of the bounding box in the body frame, m (randomised
+            values in a randomised world).
         position: ``(3,)`` body origin, base frame, m.
         rotation: ``(3, 3)`` body orientation in the base frame.
         yaw: rotation of the body's x axis about base +z, rad.
+        rgb: actual linear RGB of its main geom (a shade of ``color`` when randomised), or
+            ``None`` when the task does not record it.
     """
 
     body: str
@@ -79,6 +88,7 @@ class ObjectTruth:
     position: NDArray[np.float64]
     rotation: NDArray[np.float64]
     yaw: float
+    rgb: tuple[float, float, float] | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -92,6 +102,11 @@ class GroundTruth:
         objects: layout role -> ground truth of that object.
         info: the layout's task internals (world frame, as the task wrote them).
         success: whether the task's success condition holds now.
+        layout_draws: how many layouts were drawn before this one was kept (1: the first
+            RLBench-style draw was workable; see ``hammr.sim.tasks.reach``).
+        randomized: whether the episode was laid out in the randomised world.
+        look: the actual lights, surface colours, camera poses and sensor noise of the
+            episode (:class:`hammr.sim.scene.SceneLook`; the nominal one when not randomised).
     """
 
     task: str
@@ -100,6 +115,9 @@ class GroundTruth:
     objects: Mapping[str, ObjectTruth]
     info: Mapping[str, object]
     success: bool
+    layout_draws: int = 1
+    randomized: bool = False
+    look: scene.SceneLook = scene.NOMINAL_LOOK
 
 
 @dataclass
@@ -113,6 +131,8 @@ class _Episode:
     controller: ArmController
     world: SimWorld
     rig: CameraRig | None
+    randomized: bool = False
+    look: scene.SceneLook = scene.NOMINAL_LOOK
 
 
 def _is_int(value: object) -> bool:
@@ -144,6 +164,17 @@ class _Recorder:
             self.next_time += self.period
 
 
+class _SimScorer:
+    """The simulator's success check as a :class:`~hammr.backend.Scorer`."""
+
+    def __init__(self, backend: MujocoBackend) -> None:
+        self._backend = backend
+
+    def task_success(self) -> bool:
+        """Whether the loaded task's success condition holds now."""
+        return self._backend.task_success()
+
+
 class MujocoBackend:
     """A simulated Franka-Panda-like arm on a table, in MuJoCo, driven by mink IK.
 
@@ -157,6 +188,13 @@ class MujocoBackend:
             standard deviation of ``depth_noise * depth`` (0.001 is 1 mm at 1 m, like a good
             RGB-D sensor); the point cloud is computed from the noisy depth. Reproducible per
             episode seed. 0 (the default) renders exact depth.
+        robot_mask: render each observation's ``robot_mask`` (a segmentation render: pixels
+            showing a geom of the robot's links, hand or fingers); ``False`` leaves it
+            ``None`` and saves that render.
+        randomize: lay every episode out in the randomised world
+            (:mod:`hammr.sim.randomize`: lights, sizes, colour shades, table and floor
+            colours, camera poses and fields of view, RGB and depth noise), reproducible from
+            the episode seed; :meth:`load_task` may override it per episode.
     """
 
     def __init__(
@@ -168,6 +206,8 @@ class MujocoBackend:
         speed: float = DEFAULT_SPEED,
         settings: ControllerSettings | None = None,
         depth_noise: float = 0.0,
+        robot_mask: bool = True,
+        randomize: bool = False,
     ) -> None:
         for label, value in (("width", width), ("height", height)):
             if not _is_int(value) or not 16 <= int(value) <= 4096:
@@ -176,6 +216,12 @@ class MujocoBackend:
                 )
         if not isinstance(render, bool):
             raise InvalidInputError(f"render must be True or False, got {render!r}.")
+        if not isinstance(robot_mask, bool):
+            raise InvalidInputError(f"robot_mask must be True or False, got {robot_mask!r}.")
+        self.robot_mask = robot_mask
+        if not isinstance(randomize, bool):
+            raise InvalidInputError(f"randomize must be True or False, got {randomize!r}.")
+        self.randomize = randomize
         self._check_speed(speed)
         noise = _real(depth_noise)
         if noise is None or not 0.0 <= noise <= 0.05:
@@ -190,6 +236,7 @@ class MujocoBackend:
         self.default_speed = float(speed)
         self.settings = settings or ControllerSettings()
         self._ik = _ArmIK(self.settings)
+        self._probe_ik = _ArmIK(self.settings)
         self._episode: _Episode | None = None
         self._recorder: _Recorder | None = None
 
@@ -214,11 +261,6 @@ class MujocoBackend:
         return DEFAULT_WORKSPACE
 
     @property
-    def tip_offset(self) -> float:
-        """How far the fingertips reach below the tool centre point, m."""
-        return robot.TIP_OFFSET
-
-    @property
     def base_position(self) -> NDArray[np.float64]:
         """World position of the robot base, m (base axes are the world's)."""
         return np.array(scene.ROBOT_BASE_POS)
@@ -236,10 +278,11 @@ class MujocoBackend:
 
     @property
     def capabilities(self) -> Capabilities:
-        """Top-down tool only; any wrist yaw (the hand is symmetric); speeds in m/s."""
+        """Approach directions tilted up to ``MAX_TILT`` from straight down; any wrist yaw
+        (the hand is symmetric); speeds in m/s."""
         return Capabilities(
-            approach="down",
-            max_tilt=0.0,
+            approach="any",
+            max_tilt=MAX_TILT,
             yaw_range=(-math.pi, math.pi),
             default_speed=self.default_speed,
             max_speed=MAX_SPEED,
@@ -260,14 +303,76 @@ class MujocoBackend:
         yaw: float | None = None,
         approach: tuple[float, float, float] | None = None,
     ) -> Reachability:
-        """Whether ``position`` lies in the top-down workspace; moves nothing."""
-        if approach is not None and tuple(float(a) for a in approach) != (0.0, 0.0, -1.0):
-            return Reachability(False, "this arm's tool points straight down only")
+        """Whether the tool can move in a straight line from where it is to ``position`` (base
+        frame, m) with the finger-opening axis at ``yaw`` (rad; ``None`` keeps the current
+        one) and the approach ``approach`` (unit vector, base frame; ``None`` straight down).
+
+        Answered by the arm's own inverse kinematics from the current posture (joint limits,
+        speed limits, the table), on a model of its own: nothing in the simulation moves.
+        Malformed input raises InvalidInputError as :meth:`move_to_position` does.
+        """
+        target, yaw_value, _ = self._validate_target(position, yaw, None, check_bounds=False)
+        direction = self._validate_approach(approach)
+        return self._probe(target, yaw_value, direction)
+
+    def _probe(
+        self, target: NDArray[np.float64], yaw: float | None, approach: NDArray[np.float64]
+    ) -> Reachability:
+        """IK probe of a straight move to ``target`` (base frame) from the current posture."""
+        tilted = float(approach[2]) > -1.0 + 1e-12
+        where = self.workspace.violations(target) if not tilted else []
+        if not tilted and where:
+            return Reachability(False, f"pointing down: {'; '.join(where)}")
+        if tilted:
+            outside = TILTED_REACH.violation(target)
+            if outside is not None:
+                return Reachability(False, f"outside the arm's reach at any tilt: {outside}")
+        episode = self._episode
+        if episode is not None:
+            start_q = episode.controller.ik.arm_q
+            finger_q = episode.controller.finger_q
+            current = tool_yaw(episode.controller.tcp_rotation())
+            joint7 = float(episode.controller.arm_command[6])
+        else:
+            start_q = robot.HOME_ARM_QPOS
+            finger_q = np.full(2, robot.GRIPPER_OPEN)
+            current, joint7 = 0.0, float(robot.HOME_ARM_QPOS[6])
+        goal_yaw = current if yaw is None else nearest_yaw(yaw, current, joint7)
         try:
-            self._validate_target(position, yaw, None)
-        except WorkspaceError as exc:
-            return Reachability(False, str(exc))
-        return Reachability(True)
+            rotation = tool_rotation(goal_yaw, approach)
+        except ValueError as exc:
+            raise InvalidInputError(f"approach and yaw do not define a tool pose: {exc}.") from exc
+        result = self._probe_ik.probe(start_q, finger_q, target + scene.ROBOT_BASE_POS, rotation)
+        return Reachability(result.reachable, result.reason())
+
+    def _validate_approach(self, approach: object) -> NDArray[np.float64]:
+        """``approach`` as a unit base-frame vector within ``MAX_TILT`` of straight down."""
+        if approach is None:
+            return np.array([0.0, 0.0, -1.0])
+        try:
+            raw = np.asarray(approach, dtype=float)
+        except (TypeError, ValueError):
+            raw = np.asarray(None)
+        if raw.shape != (3,) or not np.all(np.isfinite(raw.astype(float, copy=False))):
+            raise InvalidInputError(
+                f"approach must be None or three finite numbers (a unit vector in the base "
+                f"frame), got {approach!r}."
+            )
+        norm = float(np.linalg.norm(raw))
+        if abs(norm - 1.0) > 1e-3:
+            raise InvalidInputError(
+                f"approach must be a unit vector (length 1), got length {norm:.4f}."
+            )
+        direction = raw / norm
+        tilt = math.acos(max(-1.0, min(1.0, -float(direction[2]))))
+        if tilt > MAX_TILT + 1e-9:
+            raise InvalidInputError(
+                f"approach is tilted {math.degrees(tilt):.1f} deg from straight down; this arm "
+                f"takes at most {math.degrees(MAX_TILT):.0f} deg (capabilities.max_tilt)."
+            )
+        if tilt < 1e-9:
+            direction = np.array([0.0, 0.0, -1.0])
+        return direction
 
     def stop(self) -> None:
         """Cut the move in progress short; the arm holds where it is. Thread-safe."""
@@ -276,7 +381,12 @@ class MujocoBackend:
             episode.controller.stop_requested.set()
 
     def load_task(
-        self, name: str | Task, *, seed: int | None = None, variation: int | None = None
+        self,
+        name: str | Task,
+        *,
+        seed: int | None = None,
+        variation: int | None = None,
+        randomize: bool | None = None,
     ) -> TaskInfo:
         """Reset to a new episode of task ``name`` laid out from ``seed``.
 
@@ -287,9 +397,15 @@ class MujocoBackend:
         generator. The arm starts at the home posture with the gripper open and the objects
         are left to settle for ``SETTLE_TIME`` simulated seconds.
 
+        ``randomize`` (``None``: the constructor's choice) lays the episode out in the
+        randomised world; its actual values come from the seed as well, and only the
+        evaluation interface (:meth:`ground_truth`) reports them: ``TaskInfo.objects`` always
+        holds the task's nominal descriptions. Object positions of a seed do not depend on
+        ``randomize`` except where randomised sizes change which layouts fit.
+
         Raises:
-            InvalidInputError: unknown task, a seed that is not a non-negative integer, or a
-                variation outside ``[0, num_variations)``.
+            InvalidInputError: unknown task, a seed that is not a non-negative integer, a
+                variation outside ``[0, num_variations)``, or a non-bool ``randomize``.
             BackendError: the layout does not compile (a task bug).
         """
         from hammr.sim.tasks import get_task
@@ -303,6 +419,9 @@ class MujocoBackend:
                 f"variation must be None or an integer from 0 to {n - 1} for {task.name}, "
                 f"got {variation!r}."
             )
+        if randomize is not None and not isinstance(randomize, bool):
+            raise InvalidInputError(f"randomize must be None, True or False, got {randomize!r}.")
+        randomized = self.randomize if randomize is None else randomize
         drawn_seed = int(seed) if seed is not None else secrets.randbits(63)
         rng = np.random.default_rng(drawn_seed)
         self._noise_rng = np.random.default_rng([drawn_seed, 1])
@@ -310,9 +429,15 @@ class MujocoBackend:
         # same scene whether the variation was drawn or named.
         drawn_variation = int(rng.integers(n))
         var = int(variation) if variation is not None else drawn_variation
-        layout = task.sample(rng, var)
+        if randomized:
+            randomizer = Randomizer(np.random.default_rng([drawn_seed, 2]))
+            layout = task.sample(rng, var, randomizer)
+            look = randomizer.scene_look()
+        else:
+            layout = task.sample(rng, var)
+            look = scene.NOMINAL_LOOK
         try:
-            model = scene.build_model(layout, offscreen=(self.width, self.height))
+            model = scene.build_model(layout, offscreen=(self.width, self.height), look=look)
         except ValueError as exc:
             raise BackendError(f"The layout of {task.name} does not compile: {exc}") from exc
 
@@ -328,7 +453,17 @@ class MujocoBackend:
             self._episode.rig.close()
         rig = CameraRig(model, self.width, self.height) if self.render else None
         self._episode = _Episode(
-            task, layout, var, drawn_seed, model, data, controller, SimWorld(model, data), rig
+            task,
+            layout,
+            var,
+            drawn_seed,
+            model,
+            data,
+            controller,
+            SimWorld(model, data),
+            rig,
+            randomized,
+            look,
         )
         return TaskInfo(
             name=task.name,
@@ -337,6 +472,7 @@ class MujocoBackend:
             parameters=dict(task.parameters(var)),
             descriptions=tuple(task.descriptions(var)),
             seed=None if seed is None else int(seed),
+            objects=tuple(task.objects(var)),
         )
 
     def cameras(self) -> tuple[str, ...]:
@@ -344,7 +480,8 @@ class MujocoBackend:
         return scene.CAMERA_NAMES
 
     def get_camera_observation(self, camera: str = "front") -> Observation:
-        """RGB, depth (m), base-frame point cloud, intrinsics and pose of one camera."""
+        """RGB, depth (m), base-frame point cloud, intrinsics and pose of one camera, and the
+        robot mask (unless the backend was created with ``robot_mask=False``)."""
         if not isinstance(camera, str) or camera not in scene.CAMERA_NAMES:
             raise InvalidInputError(
                 f"Unknown camera {camera!r}; the cameras are {', '.join(scene.CAMERA_NAMES)}."
@@ -355,22 +492,32 @@ class MujocoBackend:
                 "This backend was created with render=False; create MujocoBackend(render=True) "
                 "to get camera observations."
             )
-        observation = episode.rig.observe(camera, episode.data)
-        if self.depth_noise > 0.0:
-            observation = self._with_depth_noise(observation)
+        observation = episode.rig.observe(camera, episode.data, mask=self.robot_mask)
+        # The constructor's depth noise and a randomised episode's add as independent terms.
+        depth_noise = math.hypot(self.depth_noise, episode.look.depth_noise)
+        if depth_noise > 0.0:
+            observation = self._with_depth_noise(observation, depth_noise)
+        if episode.look.rgb_noise > 0.0:
+            observation = self._with_rgb_noise(observation, episode.look.rgb_noise)
         return observation
 
-    def _with_depth_noise(self, obs: Observation) -> Observation:
+    def _with_depth_noise(self, obs: Observation, relative: float) -> Observation:
         """``obs`` with relative Gaussian depth noise and the points recomputed from it."""
         depth = obs.depth.copy()
         valid = depth > 0.0
-        noise = self._noise_rng.standard_normal(int(valid.sum())) * self.depth_noise
+        noise = self._noise_rng.standard_normal(int(valid.sum())) * relative
         depth[valid] *= (1.0 + noise).astype(np.float32)
         points = depth_to_points(depth, obs.intrinsics, obs.T_base_camera)
         return replace(obs, depth=depth, points=points)
 
+    def _with_rgb_noise(self, obs: Observation, sigma: float) -> Observation:
+        """``obs`` with Gaussian RGB noise of ``sigma`` 8-bit levels (clipped to 0-255)."""
+        noise = self._noise_rng.standard_normal(obs.rgb.shape) * sigma
+        rgb = np.clip(obs.rgb.astype(np.float64) + noise, 0.0, 255.0).round().astype(np.uint8)
+        return replace(obs, rgb=rgb)
+
     def _validate_target(
-        self, position: object, yaw: object, speed: object
+        self, position: object, yaw: object, speed: object, *, check_bounds: bool = True
     ) -> tuple[NDArray[np.float64], float | None, float]:
         try:
             raw = np.asarray(position)
@@ -390,7 +537,7 @@ class MujocoBackend:
         if yaw is not None and (yaw_value is None or not math.isfinite(yaw_value)):
             raise InvalidInputError(f"yaw must be None or a finite angle in radians, got {yaw!r}.")
         speed_value = self._check_speed(self.default_speed if speed is None else speed)
-        problems = self.workspace.violations(target)
+        problems = self.workspace.violations(target) if check_bounds else []
         if problems:
             raise WorkspaceError(
                 f"Target {np.round(target, 4).tolist()} m is outside the reachable workspace: "
@@ -406,46 +553,63 @@ class MujocoBackend:
         speed: float | None = None,
         approach: tuple[float, float, float] | None = None,
     ) -> MoveResult:
-        """Move the TCP in a straight line to ``position`` (base frame, m), tool pointing down.
+        """Move the TCP in a straight line to ``position`` (base frame, m).
 
         ``yaw`` (rad) is the finger-opening axis's rotation about base +z; the symmetric
         gripper treats ``yaw`` and ``yaw + pi`` alike and takes the one nearer the current
         yaw. ``None`` keeps the current yaw. ``speed`` is the peak tool speed in m/s.
+        ``approach`` is the tool's approach direction (unit vector, base frame; ``None``
+        straight down), tilted at most ``capabilities.max_tilt``; the finger-opening axis is
+        then the yaw's horizontal direction made perpendicular to it. A tilted move is checked
+        first by :meth:`reachable` (the arm's IK from the current posture) and refused when
+        out of reach. A move stopped by contact ends early with ``blocked=True``.
 
         Raises:
-            InvalidInputError: malformed, NaN or infinite position, yaw or speed.
-            WorkspaceError: ``position`` outside :attr:`workspace` (the message names the bound).
+            InvalidInputError: malformed, NaN or infinite position, yaw, speed or approach;
+                an approach tilted beyond ``capabilities.max_tilt``.
+            WorkspaceError: a downward ``position`` outside :attr:`workspace`, or a tilted pose
+                the arm cannot reach (the message says why). Nothing moves.
             BackendError: no task loaded.
         """
-        if approach is not None and tuple(float(a) for a in approach) != (0.0, 0.0, -1.0):
-            raise InvalidInputError(
-                f"This arm's tool points straight down only; approach must be None or "
-                f"(0, 0, -1), got {approach!r}."
-            )
-        target, yaw_value, speed_value = self._validate_target(position, yaw, speed)
+        direction = self._validate_approach(approach)
+        tilted = float(direction[2]) > -1.0 + 1e-12
+        target, yaw_value, speed_value = self._validate_target(
+            position, yaw, speed, check_bounds=not tilted
+        )
         episode = self._require_episode("move_to_position")
+        if tilted:
+            answer = self._probe(target, yaw_value, direction)
+            if not answer.reachable:
+                raise WorkspaceError(
+                    f"Target {np.round(target, 4).tolist()} m with approach "
+                    f"{np.round(direction, 3).tolist()} is out of reach: {answer.reason}."
+                )
         controller = episode.controller
         current = tool_yaw(controller.tcp_rotation())
         if yaw_value is None:
             goal_yaw = current
         else:
             goal_yaw = nearest_yaw(yaw_value, current, float(controller.arm_command[6]))
-        outcome = controller.move_linear(target + scene.ROBOT_BASE_POS, goal_yaw, speed_value)
+        outcome = controller.move_linear(
+            target + scene.ROBOT_BASE_POS, goal_yaw, speed_value, direction
+        )
         return MoveResult(
             success=outcome.reached,
             position=outcome.position - scene.ROBOT_BASE_POS,
             error=outcome.error,
             steps=outcome.steps,
             sim_time=outcome.sim_time,
-            task_completed=self._success(episode),
             reason=outcome.reason,
+            blocked=outcome.blocked,
+            stopped=outcome.reason == "stopped",
         )
 
     def control_gripper(self, action: str) -> GripperResult:
         """Open or close the gripper and run physics until the fingers stop.
 
         ``action`` must be exactly ``"open"`` or ``"close"``. The returned opening and holding
-        are measured (pad distance; contacts of both fingers with one object).
+        are measured: the pad distance, and whether the fingers stopped short of closed while
+        the actuator still pushes (:meth:`SimWorld.fingers_holding`; no contacts are read).
         """
         if not isinstance(action, str) or action not in GRIPPER_ACTIONS:
             raise InvalidInputError(
@@ -458,8 +622,7 @@ class MujocoBackend:
         return GripperResult(
             action="open" if action == "open" else "close",
             opening=episode.world.pad_opening(),
-            holding=episode.world.holding_anything(),
-            task_completed=self._success(episode),
+            holding=episode.world.fingers_holding(),
             steps=steps,
             sim_time=float(episode.data.time - start),
         )
@@ -471,28 +634,30 @@ class MujocoBackend:
         rotation = controller.tcp_rotation()
         return RobotState(
             tool_position=controller.tcp_position() - scene.ROBOT_BASE_POS,
-            tool_rotation=rotation,
+            tool_rotation=site_to_tool(rotation),
             tool_yaw=tool_yaw(rotation),
             joint_positions=controller.arm_q,
             gripper_opening=episode.world.pad_opening(),
-            holding=episode.world.holding_anything(),
-            extras={
-                "sim_time": float(episode.data.time),
-                "gripper_command": (
-                    "open" if controller.gripper_command > robot.GRIPPER_OPEN / 2 else "close"
-                ),
-            },
+            holding=episode.world.fingers_holding(),
+            time=float(episode.data.time),
         )
 
     @staticmethod
     def _success(episode: _Episode) -> bool:
         return bool(episode.task.success(episode.world, episode.layout))
 
+    # --- evaluation interface (not part of RobotBackend) --------------------------------
     def task_success(self) -> bool:
-        """Whether the loaded task's success condition holds now."""
+        """Whether the loaded task's success condition holds now (ground truth; the
+        :class:`~hammr.backend.Scorer` of this simulator, for evaluation only)."""
         return self._success(self._require_episode("task_success"))
 
-    # --- evaluation interface (not part of RobotBackend) --------------------------------
+    @property
+    def scorer(self) -> Scorer:
+        """This simulator's :class:`~hammr.backend.Scorer` (for the evaluation, never for
+        agents): it judges the episode loaded at the time it is asked."""
+        return _SimScorer(self)
+
     @property
     def world(self) -> SimWorld:
         """The simulated world (world frame, ground truth). For evaluation only."""
@@ -535,6 +700,7 @@ class MujocoBackend:
                 position=episode.world.body_position(obj.body) - scene.ROBOT_BASE_POS,
                 rotation=rotation,
                 yaw=float(math.atan2(rotation[1, 0], rotation[0, 0])),
+                rgb=obj.rgb,
             )
         return GroundTruth(
             task=episode.task.name,
@@ -543,6 +709,9 @@ class MujocoBackend:
             objects=objects,
             info=dict(episode.layout.info),
             success=self._success(episode),
+            layout_draws=int(episode.layout.info.get(LAYOUT_DRAWS, 1)),  # type: ignore[call-overload]
+            randomized=episode.randomized,
+            look=episode.look,
         )
 
     def wait(self, seconds: float) -> int:

@@ -102,7 +102,7 @@ def draw(
     if notes.goal is not None:
         uv, front = project(np.asarray([notes.goal], dtype=float), K, T_base_camera)
         if front[0]:
-            u, v = (int(round(c)) for c in uv[0])
+            u, v = (round(c) for c in uv[0])
             size = max(6, round(10 * scale * 2))
             cv2.drawMarker(frame, (u, v), _GOAL, cv2.MARKER_CROSS, size, thick)
             cv2.circle(frame, (u, v), size // 2 + 2, _GOAL, thick)
@@ -121,7 +121,7 @@ def _label(
 
 
 def _banner(frame: NDArray[np.uint8], text: str, *, top: bool, scale: float) -> None:
-    height, width = frame.shape[:2]
+    height, _width = frame.shape[:2]
     (_, text_h), base = cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, scale, 1)
     band = text_h + base + 8
     y0, y1 = (0, band) if top else (height - band, height)

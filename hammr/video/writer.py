@@ -71,7 +71,8 @@ class VideoWriter:
             self._open(width, height)
         if self._size != (width, height):
             raise InvalidInputError(
-                f"Every frame must be {self._size[0]} x {self._size[1]}, got {width} x {height}."
+                f"Every frame must be of the first frame's size {self._size}, got "
+                f"{(width, height)}."
             )
         if width % 2 or height % 2:
             frame = np.pad(frame, ((0, height % 2), (0, width % 2), (0, 0)))

@@ -1,4 +1,4 @@
-"""``hammr eval``: its own help, outputs checked before anything runs, Ctrl-C keeps what finished."""
+"""``hammr eval``: its own help, outputs checked before anything runs, Ctrl-C keeps the rest."""
 
 from __future__ import annotations
 
@@ -68,8 +68,8 @@ def test_a_plot_must_be_an_image_file(tmp_path: Path, capsys) -> None:
 
 
 def test_randomize_is_refused_until_the_simulator_offers_it(capsys) -> None:
-    from hammr.evaluation.runner import check_randomize
     from hammr.errors import InvalidInputError
+    from hammr.evaluation.runner import check_randomize
 
     try:
         check_randomize()
@@ -91,7 +91,7 @@ def test_ctrl_c_writes_what_finished_exits_130_and_resume_completes(tmp_path: Pa
         while _episodes(journal) < 1 and process.poll() is None:
             time.sleep(0.05)
         process.send_signal(signal.SIGINT)
-        out, err = process.communicate(timeout=120)
+        _out, err = process.communicate(timeout=120)
     finally:
         process.kill()
     if process.returncode == 0:

@@ -53,9 +53,7 @@ def test_interruption_keeps_what_finished_and_resume_runs_the_rest(tmp_path: Pat
         raise KeyboardInterrupt
 
     with pytest.raises(EvaluationInterrupted) as stop:
-        evaluate(
-            ["reach_target"], episodes=2, jsonl=journal, on_record=interrupt_after_first
-        )
+        evaluate(["reach_target"], episodes=2, jsonl=journal, on_record=interrupt_after_first)
     assert [r.episode for r in stop.value.records] == [0] and stop.value.total == 2
     config = {
         "tasks": ["reach_target"],

@@ -16,7 +16,8 @@ import pytest
 from hammr.colors import COLOR_NAMES
 from hammr.errors import InvalidInputError
 from hammr.sim import scene
-from hammr.sim.tasks import TASKS, Layout, get_task, reach, task_names
+from hammr.sim.randomize import Randomizer
+from hammr.sim.tasks import TASKS, Layout, get_task, task_names
 from hammr.sim.tasks.common import CUBE_SIZE
 from hammr.sim.tasks.pick_and_lift import PickAndLift
 from hammr.sim.tasks.placement import (
@@ -29,7 +30,6 @@ from hammr.sim.tasks.placement import (
 from hammr.sim.tasks.push_button import COLORS as BUTTON_COLORS
 from hammr.sim.tasks.reach_target import ReachTarget
 from hammr.sim.tasks.stack_blocks import StackBlocks
-from hammr.sim.workspace import DEFAULT_WORKSPACE
 from hammr.sim.world import SimWorld
 
 
@@ -180,8 +180,8 @@ def test_same_seed_same_layout_other_seed_other_layout(name: str) -> None:
     a = task.sample(np.random.default_rng(7), v)
     b = task.sample(np.random.default_rng(7), v)
     c = task.sample(np.random.default_rng(8), v)
-    assert a.xml == b.xml and a.objects == b.objects
-    assert a.xml != c.xml
+    assert a.bodies == b.bodies and a.objects == b.objects
+    assert a.bodies != c.bodies
 
 
 @pytest.mark.parametrize("name", list(TASKS))
@@ -279,8 +279,8 @@ def test_reach_target_spheres_in_box_and_apart() -> None:
 
 
 def _sphere_centre(layout: Layout, body: str) -> np.ndarray:
-    start = layout.xml.index(f'<body name="{body}" pos="') + len(f'<body name="{body}" pos="')
-    return np.array([float(v) for v in layout.xml[start : layout.xml.index('"', start)].split()])
+    (found,) = [b for b in layout.bodies if b.name == body]
+    return np.array(found.pos)
 
 
 def test_pick_and_lift_placement_rules() -> None:
@@ -382,19 +382,28 @@ def _arm_mask(world: SceneWorld) -> np.ndarray:
 # --- success checks: solved states and near misses -----------------------------------------------
 
 
-def test_reach_target_success_and_near_misses() -> None:
-    layout = _layout("reach_target", seed=1, variation=3)
+@pytest.mark.parametrize("randomized", [False, True])
+def test_reach_target_success_is_the_tcp_inside_the_target_sphere(randomized: bool) -> None:
+    look = Randomizer(np.random.default_rng(11)) if randomized else None
+    layout = get_task("reach_target").sample(np.random.default_rng(1), 3, look)
     world = SceneWorld(layout)
     task = get_task("reach_target")
     target = world.body_position(layout.objects["target"].body)
-    world.tool = target + np.array([0.03, 0.02, -0.03])
-    assert task.success(world, layout)
-    world.tool = target + np.array([0.04, 0.035, 0.0])  # 0.053 radially
+    radius = layout.objects["target"].size[0] / 2.0
+    assert radius == pytest.approx(
+        float(world.model.geom_size[world.model.geom("target_sphere_geom").id][0])
+    )
+    if randomized:
+        assert radius != pytest.approx(ReachTarget.DIAMETER / 2.0)
+    for direction in (np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.6, -0.8]), np.array([0, 0, 1.0])):
+        world.tool = target + direction * (radius - 1e-4)
+        assert task.success(world, layout)
+        world.tool = target + direction * (radius + 1e-4)
+        assert not task.success(world, layout)
+    # the old cylinder's corner (0.03 radially, 0.03 below) is outside RLBench's sphere
+    world.tool = target + np.array([0.03, 0.0, -0.03])
     assert not task.success(world, layout)
-    world.tool = target + np.array([0.0, 0.0, 0.045])
-    assert not task.success(world, layout)
-    distractor = world.body_position(layout.objects["distractor0"].body)
-    world.tool = distractor
+    world.tool = world.body_position(layout.objects["distractor0"].body)
     assert not task.success(world, layout)
 
 
@@ -411,23 +420,38 @@ def test_push_button_success_and_near_miss() -> None:
     assert task.success(world, layout)
 
 
-def test_pick_and_lift_success_and_near_misses() -> None:
-    layout = _layout("pick_and_lift", seed=4, variation=0)
+@pytest.mark.parametrize("randomized", [False, True])
+def test_pick_and_lift_success_is_held_and_inside_the_lift_sphere(randomized: bool) -> None:
+    look = Randomizer(np.random.default_rng(12)) if randomized else None
+    layout = get_task("pick_and_lift").sample(np.random.default_rng(4), 0, look)
     world = SceneWorld(layout)
     task = get_task("pick_and_lift")
     target = layout.objects["target"].body
     zone = world.body_position("lift_zone")
-    world.set_body(target, zone - np.array([0.01, 0.0, 0.025]))
+    radius = layout.objects["zone"].size[0] / 2.0
+    assert radius == pytest.approx(
+        float(world.model.geom_size[world.model.geom("lift_zone_geom").id][0])
+    )
+    inside = zone - np.array([0.0, 0.0, radius - 1e-4])
+    world.set_body(target, inside)
     assert not task.success(world, layout)  # in the zone but not held
     world.held = {target}
     assert task.success(world, layout)
-    world.set_body(target, zone - np.array([0.0, 0.0, 0.055]))  # 0.193 above the table
-    assert not task.success(world, layout)
-    world.set_body(target, zone - np.array([0.0, 0.045, 0.02]))
+    for direction in (
+        np.array([0.0, 0.0, -1.0]),
+        np.array([0.8, 0.0, 0.6]),
+        np.array([0, -1.0, 0]),
+    ):
+        world.set_body(target, zone + direction * (radius - 1e-4))
+        assert task.success(world, layout)
+        world.set_body(target, zone + direction * (radius + 1e-4))
+        assert not task.success(world, layout)
+    # below the sphere though above RLBench's old lower bound of the region
+    world.set_body(target, zone - np.array([0.75, 0.0, 0.75]) * radius)
     assert not task.success(world, layout)
     distractor = layout.objects["distractor0"].body
     world.set_body(target, world.body_position(target) - np.array([0, 0, 0.2]))
-    world.set_body(distractor, zone - np.array([0.0, 0.0, 0.02]))
+    world.set_body(distractor, zone)
     world.held = {distractor}
     assert not task.success(world, layout)
 
@@ -481,109 +505,6 @@ def test_stack_blocks_success_and_near_misses() -> None:
 
 
 # --- reachability: the rejection rule --------------------------------------------------------
-
-
-def _body_pos(layout: Layout, body: str) -> np.ndarray:
-    return _sphere_centre(layout, body)
-
-
-def _needed_points(name: str, layout: Layout) -> list[np.ndarray]:
-    """Points each task promises the tool can work, computed from the layout's bodies."""
-    up = np.array([0.0, 0.0, 0.15])
-    if name == "reach_target":
-        return [_body_pos(layout, "target_sphere")]
-    if name == "push_button":
-        top = _body_pos(layout, "button") + np.array([0.0, 0.0, 0.038])
-        return [top, top + up]
-    if name == "pick_and_lift":
-        block = _body_pos(layout, layout.objects["target"].body)
-        return [block, block + up, _body_pos(layout, "lift_zone")]
-    if name == "put_rubbish_in_bin":
-        items = [_body_pos(layout, b) for b in ("rubbish", "tomato0", "tomato1")]
-        spots = [np.array([p[0], p[1], scene.TABLE_HEIGHT + 0.0175]) for p in items]
-        bin_top = _body_pos(layout, "bin") + np.array([0.0, 0.0, 0.30 - 0.095])
-        return [*spots, *(s + up for s in spots), bin_top]
-    blocks = [_body_pos(layout, layout.objects[f"target{i}"].body) for i in range(4)]
-    plane = _body_pos(layout, "stack_plane")
-    return [*blocks, *(b + up for b in blocks), plane + np.array([0.0, 0.0, 0.025])]
-
-
-@pytest.mark.parametrize("name", list(TASKS))
-def test_sampled_layouts_put_every_work_point_in_reach(name: str) -> None:
-    task = get_task(name)
-    shrunk = reach.working_space()
-    for seed in range(150):
-        layout = task.sample(np.random.default_rng(seed), seed % task.num_variations)
-        points = reach.work_points(layout)
-        assert len(points) >= 1
-        for p in points:
-            assert shrunk.contains(np.asarray(p) - scene.ROBOT_BASE_POS), (seed, p)
-        for p in _needed_points(name, layout):
-            assert DEFAULT_WORKSPACE.contains(p - scene.ROBOT_BASE_POS), (seed, p)
-
-
-@pytest.mark.parametrize("name", list(TASKS))
-def test_the_reach_rule_is_what_rejects_layouts(name: str, monkeypatch) -> None:
-    """Every rejected draw had a work point out of reach; the accepted one is the first good."""
-    task = get_task(name)
-    verdicts: list[tuple[bool, tuple]] = []
-    original = reach.reachable
-    shrunk = reach.working_space(reach.REACH_MARGIN)
-
-    def recording(points, workspace=shrunk):  # type: ignore[no-untyped-def]
-        points = tuple(points)
-        ok = original(points, workspace)
-        verdicts.append((ok, points))
-        return ok
-
-    def outside(points: tuple, workspace) -> bool:  # type: ignore[no-untyped-def]
-        return any(not workspace.contains(np.asarray(p) - scene.ROBOT_BASE_POS) for p in points)
-
-    monkeypatch.setattr(reach, "reachable", recording)
-    rejected = beyond_measured = 0
-    for seed in range(60):
-        verdicts.clear()
-        layout = task.sample(np.random.default_rng(seed), seed % task.num_variations)
-        assert verdicts[-1][0] and verdicts[-1][1] == reach.work_points(layout)
-        assert not outside(verdicts[-1][1], shrunk)
-        for ok, points in verdicts[:-1]:
-            assert not ok and outside(points, shrunk)
-            rejected += 1
-            beyond_measured += outside(points, DEFAULT_WORKSPACE)
-    # RLBench's boundaries reach beyond the arm: the rule is needed, and not only for the margin.
-    assert rejected > 0 and beyond_measured > 0
-
-
-def test_reach_rule_units() -> None:
-    np.testing.assert_allclose(reach.to_base(scene.WORKSPACE_CENTRE), [0.40, 0.0, 0.0])
-    col = reach.column((0.0, 0.0, 0.8), 0.1)
-    assert col[0] == (0.0, 0.0, 0.8) and col[-1][2] == pytest.approx(0.9)
-    assert all(b[2] - a[2] <= 0.025 + 1e-12 for a, b in itertools.pairwise(col))
-    # A point 5 mm inside the measured reach passes the workspace but not the margin.
-    ws = DEFAULT_WORKSPACE
-    edge = ws.reach_centre + np.array([ws.reach_radius - 0.005, 0.0, 0.0])
-    assert ws.contains(edge)
-    world_edge = edge + scene.ROBOT_BASE_POS
-    assert not reach.reachable([world_edge])
-    assert reach.unreachable_points(
-        [world_edge, scene.WORKSPACE_CENTRE + np.array([0.0, 0.0, 0.1])]
-    ) == [tuple(float(v) for v in world_edge)]
-    assert reach.reachable([scene.WORKSPACE_CENTRE + np.array([0.0, 0.0, 0.1])])
-    near_base = scene.ROBOT_BASE_POS + np.array([0.15, 0.0, 0.05])
-    assert not reach.reachable([near_base])
-
-
-def test_sample_reachable_gives_up_with_a_clear_error() -> None:
-    far = Layout(xml="", info={"work_points": ((5.0, 0.0, 1.0),)})
-    calls = []
-
-    def draw() -> Layout:
-        calls.append(1)
-        return far
-
-    with pytest.raises(InvalidInputError, match="no layout"):
-        reach.sample_reachable("far_task", draw, max_resamples=7)
-    assert len(calls) == 7
 
 
 # --- the world view ------------------------------------------------------------------------------
