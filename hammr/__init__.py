@@ -7,9 +7,13 @@ simulator, and the simulator does not load the language models.
 from __future__ import annotations
 
 import importlib
+import logging
 from typing import Any
 
 __version__ = "0.1.0"
+
+# A library is quiet unless its application asks (see hammr.logs.enable_logging).
+logging.getLogger("hammr").addHandler(logging.NullHandler())
 
 _EXPORTS: dict[str, str] = {
     # errors

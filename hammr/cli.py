@@ -7,10 +7,15 @@ Subcommands:
   default). ``--yes`` approves with the explicit always-approve approver (named in the audit
   log); ``--auto-approve-low`` runs LOW-risk plans without asking and asks about the rest.
 * ``hammr plan "COMMAND" [--edit TEXT ...]``: only plan (and edit), print the plan.
-* ``hammr eval``: many episodes of the five tasks through the whole pipeline.
+* ``hammr eval``: many episodes of the simulated tasks through the whole pipeline (workers,
+  Ray, a JSONL journal with resume, a table in the form of the paper's Table 1, a plot).
+* ``hammr tasks``: the simulated tasks, their variations and example commands.
 * ``hammr demo [--out DIR] [--seed S]``: a scripted PickAndLift episode on the simulated
   robot (the ground-truth oracle, no language or perception), recorded from the front camera
-  into ``DIR/demo.mp4`` with a still of the end in ``DIR/front.png``.
+  into ``DIR/demo.mp4`` (H.264) with a still of the end in ``DIR/front.png``.
+
+``hammr run`` prints each stage and each plan step as it starts and ends; ``--video`` writes an
+annotated H.264 video as the robot moves, ``--rerun`` a Rerun recording.
 """
 
 from __future__ import annotations
@@ -25,10 +30,7 @@ import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
-
-import numpy as np
-from numpy.typing import NDArray
+from typing import TYPE_CHECKING, Any
 
 from hammr.errors import HammrError
 
@@ -37,7 +39,7 @@ if TYPE_CHECKING:
     from hammr.plan import Plan
     from hammr.planner import Planner
 
-__all__ = ["build_parser", "main", "run_demo"]
+__all__ = ["build_parser", "main", "run_demo", "tasks_listing"]
 
 
 def _whole_number(text: str, minimum: int) -> int:
@@ -60,12 +62,28 @@ def _seed(text: str) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``hammr`` command (subcommands are added here)."""
+    from hammr import __version__
+
     parser = argparse.ArgumentParser(
         prog="hammr",
         description="Language-guided robot manipulation with a human approval gate.",
     )
+    parser.add_argument("--version", action="version", version=f"hammr {__version__}")
+    parser.add_argument(
+        "-v",
+        "--verbose",
+        action="store_true",
+        help="log what the library does (the standard logging module) to stderr",
+    )
     commands = parser.add_subparsers(dest="command", metavar="COMMAND")
     commands.required = True
+    tasks = commands.add_parser(
+        "tasks",
+        help="list the simulated tasks, their variations and example commands",
+        description="List the simulated tasks with their variations and example commands.",
+    )
+    tasks.set_defaults(handler=_tasks_command)
+
     demo = commands.add_parser(
         "demo",
         help="run a scripted PickAndLift episode and record the front camera",
@@ -110,7 +128,31 @@ def build_parser() -> argparse.ArgumentParser:
         help="task variation (default: one matching the command)",
     )
     run.add_argument("--audit", default=None, help="append the audit log to this JSONL file")
-    run.add_argument("--video", default=None, help="record the front camera to this MP4 file")
+    run.add_argument(
+        "--video",
+        default=None,
+        metavar="FILE.mp4",
+        help="record the episode (H.264, with the step, detections and tool goal drawn)",
+    )
+    run.add_argument(
+        "--cameras",
+        nargs="+",
+        default=["front"],
+        metavar="CAMERA",
+        help="cameras shown side by side in --video (default: front; also overhead, wrist)",
+    )
+    run.add_argument(
+        "--fps", type=_positive_int, default=25, help="frames per second of --video (default 25)"
+    )
+    run.add_argument(
+        "--rerun",
+        nargs="?",
+        const="",
+        default=None,
+        metavar="FILE.rrd",
+        help="record cameras, depth, point clouds, detections, the tool path and the plan's "
+        "steps to a Rerun file, or open the viewer when no file is given (hammr[rerun])",
+    )
     _add_llm(run)
     _add_detector(run)
     run.set_defaults(handler=_run_command)
@@ -128,7 +170,12 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="TEXT",
         help="an edit in words, e.g. 'increase grasp offset to 0.02m' (repeatable)",
     )
-    plan.add_argument("--format", choices=("text", "markdown", "json"), default="text")
+    plan.add_argument(
+        "--format",
+        choices=("text", "markdown", "json"),
+        default="text",
+        help="how to print the plan (default: text)",
+    )
     _add_llm(plan)
     plan.set_defaults(handler=_plan_command)
 
@@ -206,12 +253,26 @@ def _show_and_approve(plan: Plan) -> Decision:
     return always_approve(plan)
 
 
+def _check_run_outputs(args: argparse.Namespace) -> None:
+    """Every output path of ``hammr run``, before anything is planned, asked or moved."""
+    from hammr.outputs import check_output_file
+
+    if args.video:
+        check_output_file(args.video, "--video", suffixes=(".mp4",))
+    if args.audit:
+        check_output_file(args.audit, "--audit")
+    if args.rerun:
+        check_output_file(args.rerun, "--rerun", suffixes=(".rrd",))
+
+
 def _run_command(args: argparse.Namespace) -> int:
     from hammr.approval import ConsoleApprover, auto_approve
     from hammr.pipeline import run
     from hammr.plan import RiskLevel
+    from hammr.progress import RunEvent, format_event
     from hammr.sim.backend import MujocoBackend
 
+    _check_run_outputs(args)
     console = ConsoleApprover("console user")
     approve: Approver
     if args.yes:
@@ -230,7 +291,26 @@ def _run_command(args: argparse.Namespace) -> int:
         detector.load()
     planner = _planner(args)
     backend = MujocoBackend()
-    on_loaded = (lambda task: backend.start_recording("front", fps=25.0)) if args.video else None
+    listeners: list[Any] = []
+    if args.rerun is not None:
+        from hammr.video.rerun_log import RerunRecording
+
+        listeners.append(RerunRecording(backend, args.rerun or None))
+
+    def on_loaded(task: object) -> None:
+        if args.video:
+            from hammr.video import EpisodeVideo
+
+            video = EpisodeVideo(backend, args.video, cameras=args.cameras, fps=args.fps)
+            listeners.append(video.start())
+
+    def on_progress(event: RunEvent) -> None:
+        line = format_event(event)
+        if line is not None:
+            print(line, flush=True)
+        for listener in listeners:
+            listener.on_event(event)
+
     try:
         result = run(
             args.text,
@@ -243,18 +323,17 @@ def _run_command(args: argparse.Namespace) -> int:
             seed=args.seed,
             variation=args.variation,
             on_task_loaded=on_loaded,
+            progress=on_progress,
         )
-        frames = backend.stop_recording() if args.video else []
     finally:
+        for listener in listeners:
+            listener.close()
         backend.close()
-    if result.execution is not None:
-        for outcome in result.execution.outcomes:
-            mark = "ok  " if outcome.success else "FAIL"
-            print(f"  {mark} {outcome.index:>2}. {outcome.primitive.value:<16} {outcome.detail}")
     print(result.summary())
-    if args.video and frames:
-        _write_video(Path(args.video), frames, 25)
+    if args.video and any(getattr(x, "frames", 0) for x in listeners):
         print(f"video: {args.video}")
+    if args.rerun:
+        print(f"rerun: {args.rerun}")
     return 0 if result.success else 1
 
 
@@ -285,40 +364,44 @@ def run_demo(
     video_path = folder / "demo.mp4"
     image_path = folder / "front.png"
 
+    from hammr.video import EpisodeVideo
+
     backend = MujocoBackend(width=width, height=height, render=True)
     try:
         info = backend.load_task("pick_and_lift", seed=seed, variation=variation)
-        backend.start_recording("front", fps=float(fps))
-        first = backend.get_camera_observation("front").rgb
-        success, _, _ = solve(backend)
-        frames = [first, *backend.stop_recording()]
+        with EpisodeVideo(backend, video_path, fps=fps, annotate=False) as video:
+            video.start()
+            success, _, _ = solve(backend)
+            video.writer.write(backend.get_camera_observation("front").rgb)
         last = backend.get_camera_observation("front").rgb
-        frames.append(last)
     finally:
         backend.close()
 
-    _write_video(video_path, frames, fps)
     if not cv2.imwrite(str(image_path), cv2.cvtColor(last, cv2.COLOR_RGB2BGR)):
         raise OSError(f"Could not write {image_path}.")
     return video_path, image_path, success, info.descriptions[0]
 
 
-def _write_video(path: Path, frames: Sequence[NDArray[np.uint8]], fps: float) -> None:
-    """Write RGB frames to an MP4 file (mp4v)."""
-    import cv2
+def tasks_listing() -> str:
+    """The simulated tasks: name, RLBench name, variations and example commands."""
+    from hammr.sim.tasks import TASKS
 
-    height, width = frames[0].shape[:2]
-    path.parent.mkdir(parents=True, exist_ok=True)
-    writer = cv2.VideoWriter(
-        str(path), cv2.VideoWriter.fourcc(*"mp4v"), float(fps), (width, height)
-    )
-    if not writer.isOpened():
-        raise OSError(f"Could not open {path} for writing an MP4 video.")
-    try:
-        for frame in frames:
-            writer.write(cv2.cvtColor(frame, cv2.COLOR_RGB2BGR))
-    finally:
-        writer.release()
+    lines = []
+    for task in TASKS.values():
+        aliases = ", ".join(task.aliases)
+        lines.append(f"{task.name} ({aliases}): {task.num_variations} variations")
+        first = task.parameters(0)
+        if first:
+            lines.append(f"  variation 0: {', '.join(f'{k}={v}' for k, v in first.items())}")
+        for phrase in task.descriptions(0)[:2]:
+            lines.append(f'  hammr run --yes "{phrase}"')
+    lines.append("Evaluate: hammr eval --tasks TASK --episodes N (see hammr eval --help).")
+    return "\n".join(lines)
+
+
+def _tasks_command(args: argparse.Namespace) -> int:
+    print(tasks_listing())
+    return 0
 
 
 def _eval_command(args: argparse.Namespace) -> int:
@@ -348,6 +431,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser()
     args = parser.parse_args(argv)
+    if args.verbose:
+        from hammr.logs import enable_logging
+
+        enable_logging()
     try:
         return int(args.handler(args))
     except HammrError as exc:

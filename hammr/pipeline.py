@@ -31,6 +31,7 @@ from hammr.errors import InvalidInputError, PerceptionError, VariationError
 from hammr.perception.detector import Detector
 from hammr.plan import Plan
 from hammr.planner import Planner
+from hammr.progress import ProgressCallback, Reporter
 
 __all__ = ["EpisodeResult", "run"]
 
@@ -108,11 +109,23 @@ class EpisodeResult:
             + ("not scored" if self.solved is None else "yes" if self.solved else "no")
             + ")"
             + (f" - {self.error}" if self.error else ""),
-            f"Time:     {t.get('total', 0.0):.2f} s wall (planning {t.get('planning', 0.0):.3f},"
-            f" sensing {t.get('sensing', 0.0):.2f}, perception {t.get('perception', 0.0):.2f},"
-            f" motion {t.get('motion', 0.0):.2f}); {self.sim_time:.1f} s of robot motion",
+            f"Time:     {t.get('total', 0.0):.2f} s wall: planning {t.get('planning', 0.0):.3f},"
+            f" waiting for approval {t.get('approval', 0.0):.2f}, robot work"
+            f" {self.robot_work_time:.2f} (sensing {t.get('sensing', 0.0):.2f}, perception"
+            f" {t.get('perception', 0.0):.2f}, motion {t.get('motion', 0.0):.2f});"
+            f" {self.sim_time:.1f} s of robot motion",
         ]
         return "\n".join(lines)
+
+    @property
+    def waiting_time(self) -> float:
+        """Wall seconds spent waiting for the approver (the person), apart from robot work."""
+        return float(self.timings.get("approval", 0.0))
+
+    @property
+    def robot_work_time(self) -> float:
+        """Wall seconds of robot work: sensing, perception and motion."""
+        return float(sum(self.timings.get(k, 0.0) for k in ("sensing", "perception", "motion")))
 
 
 def run(
@@ -129,6 +142,7 @@ def run(
     load_task: bool = True,
     cameras: Sequence[str] | None = None,
     on_task_loaded: Callable[[TaskInfo], object] | None = None,
+    progress: ProgressCallback | None = None,
 ) -> EpisodeResult:
     """Plan ``command``, ask ``approve``, then sense, perceive and move.
 
@@ -151,6 +165,8 @@ def run(
         cameras: cameras to capture (``None``: front, overhead and wrist where present).
         on_task_loaded: called with the TaskInfo right after the task is loaded (e.g. to start
             recording a video).
+        progress: called with a :class:`~hammr.progress.RunEvent` as each stage (planning,
+            approval, sensing, perception, motion) and each plan step starts and ends.
 
     Raises:
         ApprovalError: the plan was rejected, or approval failed.
@@ -162,11 +178,14 @@ def run(
     timings: dict[str, float] = {}
     log = audit if isinstance(audit, AuditLog) or audit is None else AuditLog(audit)
     planner = planner or Planner()
+    report = Reporter(progress, started)
 
     t = time.perf_counter()
+    report.started_stage("planning", command if isinstance(command, Plan) else None)
     plan = command if isinstance(command, Plan) else planner.plan(command)
     text = plan.command
     timings["planning"] = time.perf_counter() - t
+    report.finished_stage("planning", timings["planning"], plan=plan)
 
     if backend is None:
         robot, own_scorer = _default_backend()
@@ -181,12 +200,15 @@ def run(
         _check_variation(robot, plan, variation)
 
     t = time.perf_counter()
+    report.started_stage("approval")
     approved = request_approval(plan, approve, planner=planner, audit=log)
     plan = approved.plan
     timings["approval"] = time.perf_counter() - t
+    report.finished_stage("approval", timings["approval"], plan=plan)
 
     sensing = SensingAgent(robot, cameras)
     t = time.perf_counter()
+    report.started_stage("sensing")
     task: TaskInfo | None = None
     if load_task:
         task = sensing.load_task(plan.task, seed=seed, variation=chosen)
@@ -196,13 +218,16 @@ def run(
             on_task_loaded(task)
     observed = sensing.capture(task)
     timings["sensing"] = time.perf_counter() - t
+    report.finished_stage("sensing", timings["sensing"], sensed=observed)
 
     perception = PerceptionAgent(detector)
     t = time.perf_counter()
+    report.started_stage("perception")
     try:
         scene = perception.perceive(observed.observations, plan)
     except PerceptionError as exc:
         timings["perception"] = time.perf_counter() - t
+        report.finished_stage("perception", timings["perception"], detail=str(exc))
         timings["total"] = time.perf_counter() - started
         if log is not None:
             log.record("perception_failed", digest=plan.digest, error=str(exc))
@@ -211,6 +236,7 @@ def run(
             text, plan, approved, task, None, None, False, solved, str(exc), timings
         )
     timings["perception"] = time.perf_counter() - t
+    report.finished_stage("perception", timings["perception"], scene=scene)
     if log is not None:
         log.record("perceived", digest=plan.digest, objects=scene.summary())
 
@@ -220,9 +246,13 @@ def run(
 
     watch = _ScoreWatch(scorer)
     t = time.perf_counter()
-    agent = MotionAgent(robot, audit=log, relocate=relocate, after_action=watch)
+    report.started_stage("motion")
+    agent = MotionAgent(
+        robot, audit=log, relocate=relocate, after_action=watch, on_step=report.step
+    )
     execution = agent.execute(approved, scene)
     timings["motion"] = time.perf_counter() - t
+    report.finished_stage("motion", timings["motion"])
     solved = watch.final()
     timings["total"] = time.perf_counter() - started
     result = EpisodeResult(

@@ -8,17 +8,21 @@ not raise; what it returns is ignored.
 
 from __future__ import annotations
 
+import logging
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from enum import Enum
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from hammr.agents import SceneEstimate, StepOutcome
     from hammr.agents.sensing import SensingResult
     from hammr.plan import Plan, Step
 
-__all__ = ["EventKind", "ProgressCallback", "RunEvent", "format_event"]
+__all__ = ["EventKind", "ProgressCallback", "Reporter", "RunEvent", "format_event"]
+
+log = logging.getLogger("hammr.pipeline")
 
 
 class EventKind(str, Enum):
@@ -80,3 +84,44 @@ def format_event(event: RunEvent) -> str | None:
         extra = f": {event.detail}" if event.detail else ""
         return f"{event.stage} done in {event.seconds or 0.0:.2f} s{extra}"
     return None
+
+
+class Reporter:
+    """Sends :class:`RunEvent` s to a callback and to the ``hammr.pipeline`` logger (INFO).
+
+    Args:
+        callback: the receiver, or ``None``.
+        started: ``time.perf_counter()`` when the run started (for ``elapsed``).
+    """
+
+    def __init__(self, callback: ProgressCallback | None, started: float) -> None:
+        self.callback = callback
+        self.started = started
+        self.plan: Plan | None = None
+
+    def _send(self, event_kind: EventKind, stage: str, **values: Any) -> None:
+        if self.callback is None and not log.isEnabledFor(logging.INFO):
+            return
+        values.setdefault("plan", self.plan)
+        event = RunEvent(event_kind, stage, time.perf_counter() - self.started, **values)
+        log.info("%s", format_event(event) or f"{stage} {event_kind.value}")
+        if self.callback is not None:
+            self.callback(event)
+
+    def started_stage(self, stage: str, plan: Plan | None = None) -> None:
+        """``stage`` starts (``plan``: the plan from now on, when it changed)."""
+        self.plan = plan if plan is not None else self.plan
+        self._send(EventKind.STAGE_STARTED, stage)
+
+    def finished_stage(self, stage: str, seconds: float, **values: Any) -> None:
+        """``stage`` ended after ``seconds``; ``values``: sensed, scene, plan, detail."""
+        if values.get("plan") is not None:
+            self.plan = values["plan"]
+        self._send(EventKind.STAGE_FINISHED, stage, seconds=seconds, **values)
+
+    def step(self, step: Step, outcome: StepOutcome | None) -> None:
+        """A plan step starts (``outcome`` ``None``) or ends (with its outcome)."""
+        if outcome is None:
+            self._send(EventKind.STEP_STARTED, "motion", step=step)
+        else:
+            self._send(EventKind.STEP_FINISHED, "motion", step=step, outcome=outcome)

@@ -113,3 +113,123 @@ def test_run_with_the_tiny_dino_model_goes_through_the_real_loading_path(
     # Random weights find nothing real: the episode ends in perception, before any motion.
     assert code in (0, 1)
     assert "always_approve" in out and ("SUCCESS" in out or "FAILED" in out)
+
+
+def test_version_and_tasks(capsys) -> None:
+    import hammr
+    from hammr.sim.tasks import TASKS
+
+    with pytest.raises(SystemExit) as exc:
+        main(["--version"])
+    assert exc.value.code == 0 and capsys.readouterr().out.strip() == f"hammr {hammr.__version__}"
+    assert main(["tasks"]) == 0
+    out = capsys.readouterr().out
+    for task in TASKS.values():
+        assert f"{task.name} ({', '.join(task.aliases)}): {task.num_variations} variations" in out
+        assert f'hammr run --yes "{task.descriptions(0)[0]}"' in out
+
+
+def test_every_option_has_help() -> None:
+    import argparse
+
+    from hammr.cli import build_parser
+
+    def walk(parser: argparse.ArgumentParser) -> list[tuple[str, str | None]]:
+        found = []
+        for action in parser._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                for sub in action.choices.values():
+                    found += walk(sub)
+            elif action.option_strings or action.dest != "help":
+                found.append((f"{parser.prog} {action.dest}", action.help))
+        return found
+
+    missing = [name for name, text in walk(build_parser()) if not text]
+    assert missing == []
+
+
+def test_run_prints_each_step_as_it_starts_and_ends(capsys) -> None:
+    assert main(["run", "reach the red target", "--yes", "--seed", "1"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    started = [i for i, x in enumerate(lines) if x.startswith("  ... ")]
+    ended = [i for i, x in enumerate(lines) if x.startswith("  ok   ")]
+    assert started and len(started) == len(ended)
+    assert all(s < e for s, e in zip(started, ended, strict=True))
+    # each step ends before the next starts
+    assert all(e < s for e, s in zip(ended, started[1:], strict=False))
+    assert lines.index("motion ...") < started[0]
+    assert "mm from the goal" in lines[ended[-1]]
+    assert any("waiting for approval" in x for x in lines)
+
+
+@pytest.mark.parametrize("option", ["--video", "--rerun", "--audit"])
+def test_an_unwritable_output_is_one_line_before_approval(
+    option: str, tmp_path: Path, capsys
+) -> None:
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    bad = blocker / {"--video": "v.mp4", "--rerun": "r.rrd", "--audit": "a.jsonl"}[option]
+    log = tmp_path / "audit.jsonl"
+    argv = ["run", "reach the red target", "--yes", option, str(bad)]
+    if option != "--audit":
+        argv += ["--audit", str(log)]
+    assert main(argv) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and len(captured.err.strip().splitlines()) == 1
+    assert str(bad) in captured.err
+    assert not log.exists()  # nothing planned, asked or moved
+
+
+def test_rerun_without_a_file_needs_a_display(monkeypatch, tmp_path: Path, capsys) -> None:
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    log = tmp_path / "audit.jsonl"
+    assert main(["run", "reach the red target", "--yes", "--rerun", "--audit", str(log)]) == 2
+    assert "display" in capsys.readouterr().err
+    assert not log.exists()
+
+
+def test_run_writes_an_annotated_video_and_a_rerun_recording(tmp_path: Path, capsys) -> None:
+    import subprocess
+    import sys
+
+    import imageio_ffmpeg
+
+    video, recording = tmp_path / "run.mp4", tmp_path / "run.rrd"
+    argv = ["run", "reach the red target", "--yes", "--seed", "1", "--fps", "2"]
+    argv += ["--video", str(video), "--cameras", "front", "wrist", "--rerun", str(recording)]
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert f"video: {video}" in out and f"rerun: {recording}" in out
+    reader = imageio_ffmpeg.read_frames(str(video))
+    meta = next(reader)
+    assert meta["codec"].startswith("h264") and meta["size"] == (1280, 480)
+    assert sum(1 for _ in reader) > 3
+    printed = subprocess.run(
+        [sys.executable, "-m", "rerun", "rrd", "print", str(recording)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    ).stdout
+    for entity in (
+        "world/cameras/front/rgb",
+        "world/cameras/front/depth",
+        "world/cameras/front/detections",
+        "world/points/front",
+        "world/detections",
+        "world/tool/path",
+        "plan",
+    ):
+        assert entity in printed
+
+
+def test_verbose_logs_what_the_library_does(capsys) -> None:
+    import logging
+
+    try:
+        assert main(["-v", "run", "reach the red target", "--yes", "--seed", "1"]) == 0
+        assert "INFO hammr.pipeline:" in capsys.readouterr().err
+    finally:
+        root = logging.getLogger("hammr")
+        root.handlers = [h for h in root.handlers if not getattr(h, "_hammr", False)]
+        root.setLevel(logging.NOTSET)

@@ -147,6 +147,9 @@ class MotionAgent:
         after_action: called after every robot action (each move and gripper action) with its
             :class:`ActionRecord`, e.g. to consult a scorer; ``None`` calls nothing. A
             HammrError it raises fails the step (and halts); other exceptions propagate.
+        on_step: called as each step starts (with the step and ``None``) and as it ends (with
+            the step and its :class:`StepOutcome`), e.g. to show progress; ``None`` calls
+            nothing. What it returns is ignored.
     """
 
     def __init__(
@@ -158,6 +161,7 @@ class MotionAgent:
         slow_speed: float = 0.15,
         relocate: Callable[[Plan, SceneEstimate], SceneEstimate] | None = None,
         after_action: Callable[[ActionRecord], object] | None = None,
+        on_step: Callable[[Step, StepOutcome | None], object] | None = None,
     ) -> None:
         if not (isinstance(slow_speed, (int, float)) and 0.0 < slow_speed <= 1.0):
             raise InvalidInputError("slow_speed must be a speed in (0, 1] m/s.")
@@ -170,6 +174,7 @@ class MotionAgent:
         self._tip = float(self._hand.tip_offset)
         self._relocate = relocate
         self._after_action = after_action
+        self._on_step = on_step
 
     def execute(self, approved: ApprovedPlan, scene: SceneEstimate) -> ExecutionResult:
         """Execute ``approved`` with object positions from ``scene``.
@@ -183,6 +188,8 @@ class MotionAgent:
         self._log("execution_started", digest=plan.digest, steps=len(plan.steps))
         outcomes: list[StepOutcome] = []
         for step in plan.steps:
+            if self._on_step is not None:
+                self._on_step(step, None)
             try:
                 outcome = self._step(run, step)
             except HammrError as exc:
@@ -190,6 +197,8 @@ class MotionAgent:
             run.sim_time += outcome.sim_time
             outcomes.append(outcome)
             self._log("action", digest=plan.digest, **outcome.to_dict())
+            if self._on_step is not None:
+                self._on_step(step, outcome)
             if not outcome.success:
                 break
         failed = outcomes[-1] if outcomes and not outcomes[-1].success else None

@@ -449,9 +449,10 @@ class MujocoBackend:
         controller.hold(SETTLE_TIME)
 
         self.stop_recording()
-        if self._episode is not None and self._episode.rig is not None:
-            self._episode.rig.close()
+        previous = self._episode.rig if self._episode is not None else None
         rig = CameraRig(model, self.width, self.height) if self.render else None
+        if previous is not None and (rig is None or not rig.adopt(previous)):
+            previous.close()  # the renderer is reused across episodes where it can be
         self._episode = _Episode(
             task,
             layout,

@@ -15,6 +15,7 @@ Conventions (those of :mod:`hammr.backend`):
 
 from __future__ import annotations
 
+import hashlib
 import math
 
 import mujoco
@@ -73,6 +74,28 @@ class CameraRig:
         if self._renderer is None:
             self._renderer = mujoco.Renderer(self.model, height=self.height, width=self.width)
         return self._renderer
+
+    def adopt(self, previous: CameraRig) -> bool:
+        """Take over ``previous``'s renderer when it can draw this model (same image size and
+        the same meshes, textures and buffers: episodes of one scene family); ``True`` if it
+        did. Building a renderer (a GL context, uploading every asset) costs a tenth of a
+        second or more; a new layout of the same assets needs none of that.
+        ``previous`` is left without a renderer either way only when it was adopted.
+        """
+        renderer = previous._renderer
+        if (
+            renderer is None
+            or self._renderer is not None
+            or (previous.width, previous.height) != (self.width, self.height)
+            or _render_assets(previous.model) != _render_assets(self.model)
+            or not hasattr(renderer, "_model")  # a mujoco whose Renderer cannot be rebound
+        ):
+            return False
+        renderer._model = self.model
+        renderer._scene = mujoco.MjvScene(self.model, maxgeom=renderer._scene.maxgeom)
+        previous._renderer = None
+        self._renderer = renderer
+        return True
 
     def close(self) -> None:
         """Release the rendering context."""
@@ -154,6 +177,36 @@ class CameraRig:
             T_base_camera=T,
             robot_mask=robot_mask,
         )
+
+
+def _render_assets(model: mujoco.MjModel) -> str:
+    """Digest of what a renderer uploads for ``model`` (meshes, textures, height fields, skins,
+    buffer sizes): two models with one digest can share a renderer."""
+    digest = hashlib.sha256()
+    sizes = (
+        model.nmesh,
+        model.ntex,
+        model.nhfield,
+        model.nskin,
+        model.nflex,
+        model.vis.global_.offwidth,
+        model.vis.global_.offheight,
+        model.vis.quality.offsamples,
+        model.vis.quality.shadowsize,
+    )
+    digest.update(repr(sizes).encode())
+    for name in (
+        "mesh_vert",
+        "mesh_face",
+        "mesh_normal",
+        "mesh_texcoord",
+        "tex_data",
+        "tex_width",
+        "tex_height",
+        "hfield_data",
+    ):
+        digest.update(np.ascontiguousarray(getattr(model, name)).tobytes())
+    return digest.hexdigest()
 
 
 def depth_to_points(

@@ -116,7 +116,7 @@ def draw(
 def _label(
     frame: NDArray[np.uint8], text: str, at: tuple[int, int], scale: float, color: Sequence[int]
 ) -> None:
-    cv2.putText(frame, text, at, cv2.FONT_HERSHEY_SIMPLEX, scale, _BANNER, 3, cv2.LINE_AA)
+    cv2.putText(frame, text, at, cv2.FONT_HERSHEY_SIMPLEX, scale, _BANNER, 2, cv2.LINE_AA)
     cv2.putText(frame, text, at, cv2.FONT_HERSHEY_SIMPLEX, scale, tuple(color), 1, cv2.LINE_AA)
 
 

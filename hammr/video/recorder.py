@@ -108,7 +108,7 @@ class EpisodeVideo:
             step = event.step
             total = len(event.plan.steps) if event.plan is not None else 0
             target = f" {step.target}" if step.target else ""
-            title = f"step {step.index + 1}/{total}: {step.primitive.value}{target}"
+            title = f"step {step.index}/{total}: {step.primitive.value}{target}"
             self.notes = FrameAnnotations(title, self.notes.detections, None, self.notes.footer)
         elif event.kind is EventKind.STEP_FINISHED and event.outcome is not None:
             mark = "done" if event.outcome.success else "FAILED"

@@ -1,0 +1,41 @@
+"""Annotations projected into any camera: boxes around objects, the goal, the step."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hammr.video.overlay import Detection3D, FrameAnnotations, box_corners, draw, project
+
+K = np.array([[100.0, 0.0, 49.5], [0.0, 100.0, 39.5], [0.0, 0.0, 1.0]])
+# A camera 1 m above the base origin looking straight down (OpenCV axes: z forward = -z base).
+T = np.array(
+    [[0.0, -1.0, 0.0, 0.0], [-1.0, 0.0, 0.0, 0.0], [0.0, 0.0, -1.0, 1.0], [0.0, 0.0, 0.0, 1.0]]
+)
+
+
+def test_a_point_below_the_camera_projects_to_the_principal_point() -> None:
+    uv, front = project(np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 2.0]]), K, T)
+    assert front.tolist() == [True, False]
+    np.testing.assert_allclose(uv[0], [49.5, 39.5])
+
+
+def test_box_corners_follow_yaw() -> None:
+    corners = box_corners(Detection3D("c", (0.0, 0.0, 0.0), (0.2, 0.1, 0.1), np.pi / 2))
+    np.testing.assert_allclose(np.abs(corners[:, 0]).max(), 0.05, atol=1e-9)
+    np.testing.assert_allclose(np.abs(corners[:, 1]).max(), 0.1, atol=1e-9)
+
+
+def test_boxes_goal_and_title_are_drawn_where_they_belong() -> None:
+    frame = np.zeros((80, 100, 3), np.uint8)
+    notes = FrameAnnotations(
+        title="step 2/6: approach",
+        detections=(Detection3D("red cube", (0.1, 0.0, 0.0), (0.1, 0.1, 0.1)),),
+        goal=(0.0, 0.2, 0.0),
+    )
+    draw(frame, notes, K, T)
+    assert frame[:10].any()  # the title banner
+    # The box around (0.1, 0, 0): rows near v = 39.5 - 100 * 0.1 / 1 m, columns around 49.5.
+    assert frame[22:36, 40:60].any()
+    # The goal at (0, 0.2, 0): column 49.5 - 100 * 0.2 = 29.5, row 39.5.
+    assert frame[36:44, 26:34].any()
+    assert not frame[60:80, 80:100].any()  # nothing elsewhere
