@@ -1,4 +1,4 @@
-"""The simulated Franka-Panda-like arm, written in MJCF with primitive geometry.
+"""The simulated Franka-Panda-like arm, built as data into a ``mujoco.MjSpec``.
 
 Kinematics, joint ranges, masses and gains follow the Franka Panda (MuJoCo Menagerie's model);
 the geometry is our own capsules and boxes. Every geom is rendered: the arm's visual capsules
@@ -19,9 +19,11 @@ Names are prefixed with ``panda_`` so that task layouts cannot clash with them.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import Any
 
+import mujoco
 import numpy as np
+from numpy.typing import NDArray
 
 from hammr.backend import GripperGeometry
 
@@ -48,9 +50,7 @@ __all__ = [
     "TCP_SITE",
     "TIP_OFFSET",
     "VELOCITY_LIMITS",
-    "RobotMjcf",
-    "panda_mjcf",
-    "robot_xml",
+    "add_panda",
 ]
 
 ARM_JOINTS: tuple[str, ...] = tuple(f"panda_joint{i}" for i in range(1, 8))
@@ -120,196 +120,282 @@ _ARM_GAINS = [(4500, 450, 87), (4500, 450, 87), (3500, 350, 87), (3500, 350, 87)
 ] * 3
 
 
-@dataclass(frozen=True)
-class RobotMjcf:
-    """MJCF fragments of the robot, to be placed into the matching sections of one model.
+_BOX = mujoco.mjtGeom.mjGEOM_BOX
+_CAPSULE = mujoco.mjtGeom.mjGEOM_CAPSULE
+_CYLINDER = mujoco.mjtGeom.mjGEOM_CYLINDER
+_CONTACT: dict[str, Any] = {
+    "condim": 4,
+    "solref": [0.01, 1.0],
+    "solimp": [0.95, 0.99, 0.001, 0.5, 2.0],
+    "density": 0.0,
+}
+_VISUAL: dict[str, Any] = {"contype": 0, "conaffinity": 0, "group": 1, "density": 0.0}
+"""The arm's visual shapes (group 1): they collide with nothing and carry no mass."""
+_COLLISION: dict[str, Any] = {
+    "contype": 2,
+    "conaffinity": 1,
+    "group": 2,
+    "friction": [1.0, 0.005, 0.0001],
+    "material": "panda_dark",
+    **_CONTACT,
+}
+"""The hand's and fingers' collision boxes, rendered too (group 2)."""
+_PAD: dict[str, Any] = {
+    "contype": 2,
+    "conaffinity": 1,
+    "group": 2,
+    "friction": [1.5, 0.005, 0.0001],
+    "priority": 1,
+    "material": "panda_pad",
+    **_CONTACT,
+}
+"""The finger pads: the grasp's friction (1.5) wins over the object's (priority 1)."""
+_MATERIALS = {
+    "panda_white": (0.92, 0.92, 0.92, 1.0),
+    "panda_dark": (0.22, 0.22, 0.24, 1.0),
+    "panda_pad": (0.1, 0.1, 0.1, 1.0),
+}
 
-    Attributes:
-        default: elements inside ``<default>`` (the ``panda*`` classes).
-        asset: elements inside ``<asset>`` (materials).
-        body: the robot's root body, to go inside ``<worldbody>``.
-        tendon: elements inside ``<tendon>`` (the finger coupling).
-        equality: elements inside ``<equality>``.
-        actuator: elements inside ``<actuator>``: 7 joint servos then the gripper servo.
-    """
+Vec3 = tuple[float, float, float]
+_Shape = tuple[mujoco.mjtGeom, tuple[float, float, float, float, float, float], float, str]
+"""A visual shape: (type, fromto in the link frame, radius, material)."""
+_LINKS: tuple[tuple[Vec3, tuple[float, float, float, float], Vec3, Vec3, tuple[_Shape, ...]], ...]
+_LINKS = (
+    (
+        (0, 0, 0.333),
+        (1, 0, 0, 0),
+        (0, -0.032, -0.068),
+        (0.70337, 0.70661, 0.0091170),
+        (
+            (_CAPSULE, (0, 0, -0.19, 0, 0, -0.03), 0.06, "panda_white"),
+            (_CYLINDER, (0, -0.065, 0, 0, 0.065, 0), 0.06, "panda_white"),
+        ),
+    ),
+    (
+        (0, 0, 0),
+        (1, -1, 0, 0),
+        (0, -0.07, 0.032),
+        (0.0079620, 0.028110, 0.025995),
+        ((_CAPSULE, (0, 0, 0, 0, -0.2, 0), 0.06, "panda_white"),),
+    ),
+    (
+        (0, -0.316, 0),
+        (1, 1, 0, 0),
+        (0.044, 0.025, -0.038),
+        (0.037242, 0.036155, 0.010830),
+        (
+            (_CAPSULE, (0, 0, -0.12, 0, 0, 0), 0.057, "panda_white"),
+            (_CAPSULE, (0, 0, 0, 0.0825, 0, 0), 0.055, "panda_white"),
+        ),
+    ),
+    (
+        (0.0825, 0, 0),
+        (1, 1, 0, 0),
+        (-0.039, 0.073, 0.028),
+        (0.025853, 0.019552, 0.028323),
+        (
+            (_CYLINDER, (0, 0, -0.06, 0, 0, 0.06), 0.056, "panda_dark"),
+            (_CAPSULE, (0, 0, 0, -0.0825, 0.12, 0), 0.055, "panda_white"),
+        ),
+    ),
+    (
+        (-0.0825, 0.384, 0),
+        (1, -1, 0, 0),
+        (0, 0.038, -0.11),
+        (0.035549, 0.029474, 0.008627),
+        (
+            (_CAPSULE, (0, 0, -0.26, 0, 0, -0.06), 0.05, "panda_white"),
+            (_CYLINDER, (0, -0.05, 0, 0, 0.05, 0), 0.052, "panda_white"),
+        ),
+    ),
+    (
+        (0, 0, 0),
+        (1, 1, 0, 0),
+        (0.051, 0.009, 0.011),
+        (0.001964, 0.004354, 0.005433),
+        (
+            (_CYLINDER, (0, 0, -0.05, 0, 0, 0.05), 0.05, "panda_white"),
+            (_CAPSULE, (0, 0, 0, 0.088, 0, 0), 0.045, "panda_white"),
+        ),
+    ),
+    (
+        (0.088, 0, 0),
+        (1, 1, 0, 0),
+        (0, 0, 0.079),
+        (0.012516, 0.010027, 0.004815),
+        ((_CYLINDER, (0, 0, -0.03, 0, 0, 0.1), 0.045, "panda_dark"),),
+    ),
+)
+"""Links 1-7: (pos and quat in the parent link, inertial pos, diagonal inertia, shapes)."""
+_LINK_MASSES = (0.629769, 4.970684, 0.646926, 3.228604, 3.587895, 1.225946, 1.666555, 0.735522)
+"""Masses of links 0-7, kg."""
 
-    default: str
-    asset: str
-    body: str
-    tendon: str
-    equality: str
-    actuator: str
+
+def _unit_quat(q: tuple[float, float, float, float]) -> list[float]:
+    n = float(np.linalg.norm(q))
+    return [float(v) / n for v in q]
 
 
-def _fmt(values: np.ndarray | tuple[float, ...] | list[float]) -> str:
-    return " ".join(f"{float(v):.6g}" for v in values)
+def _inertial(body: mujoco.MjsBody, mass: float, ipos: Vec3, inertia: Vec3) -> None:
+    body.explicitinertial = True
+    body.mass = mass
+    body.ipos = list(ipos)
+    body.inertia = list(inertia)
 
 
-def _finger(side: str, sign: int) -> str:
-    """One finger body; the right one is the left one turned 180 degrees about hand z."""
-    quat = "1 0 0 0" if sign > 0 else "0 0 0 1"
-    joint = FINGER_JOINTS[0] if sign > 0 else FINGER_JOINTS[1]
-    # Finger frame: slides along +y (outwards); the pad's inner face is at y = 0, so the pad
-    # opening equals the sum of the two slide positions.
-    return f"""
-        <body name="panda_{side}_finger" pos="0 0 0.0584" quat="{quat}" gravcomp="1">
-          <inertial pos="0 0.012 0.03" mass="0.015" diaginertia="2.4e-6 2.4e-6 1.0e-6"/>
-          <joint name="{joint}" class="panda_finger" type="slide" axis="0 1 0" range="0 0.04"/>
-          <geom name="panda_{side}_finger_col" class="panda_col" type="box"
-                size="0.0105 0.008 0.018" pos="0 0.012 0.018"/>
-          <geom name="panda_{side}_tip_col" class="panda_col" type="box"
-                size="0.0095 0.005 0.009" pos="0 0.013 0.045"/>
-          <geom name="panda_{side}_pad" class="panda_pad" type="box"
-                size="0.0085 0.004 0.009" pos="0 0.004 0.045"/>
-        </body>"""
+def _add_finger(hand: mujoco.MjsBody, side: str, sign: int) -> None:
+    """One finger body; the right one is the left one turned 180 degrees about hand z.
+
+    Finger frame: it slides along +y (outwards); the pad's inner face is at y = 0, so the pad
+    opening equals the sum of the two slide positions."""
+    finger = hand.add_body(
+        name=f"panda_{side}_finger",
+        pos=[0.0, 0.0, 0.0584],
+        quat=[1.0, 0.0, 0.0, 0.0] if sign > 0 else [0.0, 0.0, 0.0, 1.0],
+        gravcomp=1.0,
+    )
+    _inertial(finger, 0.015, (0.0, 0.012, 0.03), (2.4e-6, 2.4e-6, 1.0e-6))
+    finger.add_joint(
+        name=FINGER_JOINTS[0] if sign > 0 else FINGER_JOINTS[1],
+        type=mujoco.mjtJoint.mjJNT_SLIDE,
+        axis=[0.0, 1.0, 0.0],
+        range=[0.0, 0.04],
+        armature=0.01,
+        damping=20.0,
+    )
+    boxes = (
+        (f"panda_{side}_finger_col", (0.0105, 0.008, 0.018), (0.0, 0.012, 0.018), _COLLISION),
+        (f"panda_{side}_tip_col", (0.0095, 0.005, 0.009), (0.0, 0.013, 0.045), _COLLISION),
+        (f"panda_{side}_pad", (0.0085, 0.004, 0.009), (0.0, 0.004, 0.045), _PAD),
+    )
+    for name, size, pos, kind in boxes:
+        finger.add_geom(name=name, type=_BOX, size=list(size), pos=list(pos), **kind)
 
 
-def panda_mjcf(base_pos: np.ndarray | tuple[float, float, float]) -> RobotMjcf:
-    """The robot's MJCF fragments with its base placed at ``base_pos`` (world frame, metres).
+def _add_hand(link7: mujoco.MjsBody) -> None:
+    hand = link7.add_body(
+        name=HAND_BODY, pos=[0.0, 0.0, 0.107], quat=[0.9238795, 0.0, 0.0, -0.3826834], gravcomp=1.0
+    )
+    _inertial(hand, 0.73, (0.0, 0.0, 0.03), (0.0025, 0.0023, 0.00072))
+    hand.add_geom(
+        name="panda_hand_col",
+        type=_BOX,
+        size=[0.025, 0.095, 0.028],
+        pos=[0.0, 0.0, 0.03],
+        **{**_COLLISION, "material": "panda_white"},
+    )
+    hand.add_geom(
+        type=_CYLINDER,
+        size=[0.04, 0.006, 0.0],
+        pos=[0.0, 0.0, 0.004],
+        **{**_VISUAL, "material": "panda_dark"},
+    )
+    hand.add_site(
+        name=TCP_SITE,
+        pos=[0.0, 0.0, TCP_OFFSET],
+        size=[0.004, 0.005, 0.005],
+        group=4,
+        rgba=[1.0, 0.0, 0.0, 1.0],
+    )
+    # The wrist camera looks along the fingers: image right = hand +y, image up mostly hand +x.
+    x = np.array([0.0, 1.0, 0.0])
+    y = np.array([0.985, 0.0, 0.174])
+    y /= np.linalg.norm(y)
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, np.column_stack([x, y, np.cross(x, y)]).reshape(9))
+    hand.add_camera(name="wrist", pos=[0.065, 0.0, 0.02], quat=list(quat), fovy=70.0)
+    _add_finger(hand, "left", 1)
+    _add_finger(hand, "right", -1)
 
-    The base frame's axes are the world's; only the origin is shifted.
-    """
-    default = """
-    <default class="panda">
-      <joint armature="0.1" damping="1" axis="0 0 1"/>
-      <geom type="capsule" contype="0" conaffinity="0" group="1" density="0"
-            material="panda_white"/>
-      <default class="panda_col">
-        <geom contype="2" conaffinity="1" group="2" condim="4" friction="1 0.005 0.0001"
-              solref="0.01 1" solimp="0.95 0.99 0.001" density="0" material="panda_dark"/>
-      </default>
-      <default class="panda_pad">
-        <geom contype="2" conaffinity="1" group="2" condim="4" friction="1.5 0.005 0.0001"
-              solref="0.01 1" solimp="0.95 0.99 0.001" priority="1" density="0"
-              material="panda_pad"/>
-      </default>
-      <default class="panda_finger">
-        <joint armature="0.01" damping="20"/>
-      </default>
-    </default>"""
-    asset = """
-    <material name="panda_white" rgba="0.92 0.92 0.92 1"/>
-    <material name="panda_dark" rgba="0.22 0.22 0.24 1"/>
-    <material name="panda_pad" rgba="0.1 0.1 0.1 1"/>"""
 
-    body = f"""
-    <body name="panda_link0" childclass="panda" pos="{_fmt(tuple(base_pos))}">
-      <inertial pos="-0.041 0 0.05" mass="0.629769" diaginertia="0.00315 0.00388 0.00429"/>
-      <geom type="cylinder" size="0.075 0.07" pos="0 0 0.07" material="panda_dark"/>
-      <body name="panda_link1" pos="0 0 0.333" gravcomp="1">
-        <inertial pos="0 -0.032 -0.068" mass="4.970684" diaginertia="0.70337 0.70661 0.0091170"/>
-        <joint name="panda_joint1" range="-2.8973 2.8973"/>
-        <geom fromto="0 0 -0.19 0 0 -0.03" size="0.06"/>
-        <geom type="cylinder" fromto="0 -0.065 0 0 0.065 0" size="0.06"/>
-        <body name="panda_link2" quat="1 -1 0 0" gravcomp="1">
-          <inertial pos="0 -0.07 0.032" mass="0.646926" diaginertia="0.0079620 0.028110 0.025995"/>
-          <joint name="panda_joint2" range="-1.7628 1.7628"/>
-          <geom fromto="0 0 0 0 -0.2 0" size="0.06"/>
-          <body name="panda_link3" pos="0 -0.316 0" quat="1 1 0 0" gravcomp="1">
-            <inertial pos="0.044 0.025 -0.038" mass="3.228604"
-                      diaginertia="0.037242 0.036155 0.010830"/>
-            <joint name="panda_joint3" range="-2.8973 2.8973"/>
-            <geom fromto="0 0 -0.12 0 0 0" size="0.057"/>
-            <geom fromto="0 0 0 0.0825 0 0" size="0.055"/>
-            <body name="panda_link4" pos="0.0825 0 0" quat="1 1 0 0" gravcomp="1">
-              <inertial pos="-0.039 0.073 0.028" mass="3.587895"
-                        diaginertia="0.025853 0.019552 0.028323"/>
-              <joint name="panda_joint4" range="-3.0718 -0.0698"/>
-              <geom type="cylinder" fromto="0 0 -0.06 0 0 0.06" size="0.056"
-                    material="panda_dark"/>
-              <geom fromto="0 0 0 -0.0825 0.12 0" size="0.055"/>
-              <body name="panda_link5" pos="-0.0825 0.384 0" quat="1 -1 0 0" gravcomp="1">
-                <inertial pos="0 0.038 -0.11" mass="1.225946"
-                          diaginertia="0.035549 0.029474 0.008627"/>
-                <joint name="panda_joint5" range="-2.8973 2.8973"/>
-                <geom fromto="0 0 -0.26 0 0 -0.06" size="0.05"/>
-                <geom type="cylinder" fromto="0 -0.05 0 0 0.05 0" size="0.052"/>
-                <body name="panda_link6" quat="1 1 0 0" gravcomp="1">
-                  <inertial pos="0.051 0.009 0.011" mass="1.666555"
-                            diaginertia="0.001964 0.004354 0.005433"/>
-                  <joint name="panda_joint6" range="-0.0175 3.7525"/>
-                  <geom type="cylinder" fromto="0 0 -0.05 0 0 0.05" size="0.05"/>
-                  <geom fromto="0 0 0 0.088 0 0" size="0.045"/>
-                  <body name="panda_link7" pos="0.088 0 0" quat="1 1 0 0" gravcomp="1">
-                    <inertial pos="0 0 0.079" mass="0.735522"
-                              diaginertia="0.012516 0.010027 0.004815"/>
-                    <joint name="panda_joint7" range="-2.8973 2.8973"/>
-                    <geom type="cylinder" fromto="0 0 -0.03 0 0 0.1" size="0.045"
-                          material="panda_dark"/>
-                    <body name="panda_hand" pos="0 0 0.107" quat="0.9238795 0 0 -0.3826834"
-                          gravcomp="1">
-                      <inertial pos="0 0 0.03" mass="0.73" diaginertia="0.0025 0.0023 0.00072"/>
-                      <geom name="panda_hand_col" class="panda_col" type="box"
-                            size="0.025 0.095 0.028" pos="0 0 0.03" material="panda_white"/>
-                      <geom type="cylinder" size="0.04 0.006" pos="0 0 0.004"
-                            material="panda_dark"/>
-                      <site name="{TCP_SITE}" pos="0 0 {TCP_OFFSET}" size="0.004" group="4"
-                            rgba="1 0 0 1"/>
-                      <camera name="wrist" pos="0.065 0 0.02" xyaxes="0 1 0 0.985 0 0.174"
-                              fovy="70"/>
-                      {_finger("left", 1)}
-                      {_finger("right", -1)}
-                    </body>
-                  </body>
-                </body>
-              </body>
-            </body>
-          </body>
-        </body>
-      </body>
-    </body>"""
+def add_panda(spec: mujoco.MjSpec, base_pos: NDArray[np.float64] | Vec3) -> None:
+    """Add the robot to ``spec``: its materials, the arm with its base at ``base_pos`` (world
+    frame, metres; the base axes are the world's), the finger coupling (a fixed tendon and a
+    joint equality) and the actuators: 7 joint servos then the gripper servo on the tendon.
 
-    tendon = f"""
-    <fixed name="panda_split">
-      <joint joint="{FINGER_JOINTS[0]}" coef="0.5"/>
-      <joint joint="{FINGER_JOINTS[1]}" coef="0.5"/>
-    </fixed>"""
-    equality = f"""
-    <joint joint1="{FINGER_JOINTS[0]}" joint2="{FINGER_JOINTS[1]}" solimp="0.95 0.99 0.001"
-           solref="0.005 1"/>"""
+    Angles in ``spec`` must be radians (``spec.compiler.degree = False``)."""
+    for name, rgba in _MATERIALS.items():
+        spec.add_material(name=name, rgba=list(rgba))
+    link = spec.worldbody.add_body(name=ROOT_BODY, pos=[float(v) for v in base_pos])
+    _inertial(link, _LINK_MASSES[0], (-0.041, 0.0, 0.05), (0.00315, 0.00388, 0.00429))
+    link.add_geom(
+        type=_CYLINDER,
+        size=[0.075, 0.07, 0.0],
+        pos=[0.0, 0.0, 0.07],
+        **{**_VISUAL, "material": "panda_dark"},
+    )
+    for i, (pos, quat, ipos, inertia, shapes) in enumerate(_LINKS, start=1):
+        link = link.add_body(
+            name=f"panda_link{i}", pos=list(pos), quat=_unit_quat(quat), gravcomp=1.0
+        )
+        _inertial(link, _LINK_MASSES[i], ipos, inertia)
+        link.add_joint(
+            name=ARM_JOINTS[i - 1],
+            type=mujoco.mjtJoint.mjJNT_HINGE,
+            axis=[0.0, 0.0, 1.0],
+            range=[float(JOINT_LOWER[i - 1]), float(JOINT_UPPER[i - 1])],
+            armature=0.1,
+            damping=1.0,
+        )
+        for kind, fromto, radius, material in shapes:
+            link.add_geom(
+                type=kind,
+                fromto=list(fromto),
+                size=[radius, 0.0, 0.0],
+                **{**_VISUAL, "material": material},
+            )
+    _add_hand(link)
 
-    servos = []
+    tendon = spec.add_tendon(name="panda_split")
+    for joint in FINGER_JOINTS:
+        tendon.wrap_joint(joint, 0.5)
+    spec.add_equality(
+        type=mujoco.mjtEq.mjEQ_JOINT,
+        name1=FINGER_JOINTS[0],
+        name2=FINGER_JOINTS[1],
+        solimp=[0.95, 0.99, 0.001, 0.5, 2.0],
+        solref=[0.005, 1.0],
+    )
     for joint, (kp, kv, force), lo, hi in zip(
         ARM_JOINTS, _ARM_GAINS, JOINT_LOWER, JOINT_UPPER, strict=True
     ):
-        servos.append(
-            f'<general name="{joint}_servo" joint="{joint}" gainprm="{kp}" '
-            f'biasprm="0 -{kp} -{kv}" biastype="affine" ctrlrange="{lo} {hi}" '
-            f'forcerange="-{force} {force}"/>'
-        )
-    servos.append(
-        f'<general name="{GRIPPER_ACTUATOR}" tendon="panda_split" gainprm="800" '
-        f'biasprm="0 -800 -20" biastype="affine" ctrlrange="0 0.04" forcerange="-100 100"/>'
+        _servo(spec, f"{joint}_servo", joint, mujoco.mjtTrn.mjTRN_JOINT, kp, kv, force, (lo, hi))
+    _servo(
+        spec,
+        GRIPPER_ACTUATOR,
+        "panda_split",
+        mujoco.mjtTrn.mjTRN_TENDON,
+        800.0,
+        20.0,
+        100.0,
+        (GRIPPER_CLOSED, GRIPPER_OPEN),
     )
-    actuator = "\n    ".join(servos)
-    return RobotMjcf(default, asset, body, tendon, equality, actuator)
 
 
-def robot_xml(
-    base_pos: np.ndarray | tuple[float, float, float],
-    extra_body: str = "",
-    extra_assets: str = "",
-) -> str:
-    """A whole MJCF model holding only the robot (base at ``base_pos``, world frame, m), from
-    which the scene's ``MjSpec`` starts; ``extra_body`` and ``extra_assets`` are raw MJCF
-    elements for ``<worldbody>`` and ``<asset>`` (a task of one's own written as MJCF)."""
-    panda = panda_mjcf(base_pos)
-    return f"""<mujoco model="hammr_scene">
-  <compiler angle="radian" autolimits="true"/>
-  <default>{panda.default}
-  </default>
-  <asset>{panda.asset}
-    {extra_assets}
-  </asset>
-  <worldbody>
-    {panda.body}
-    {extra_body}
-  </worldbody>
-  <tendon>{panda.tendon}
-  </tendon>
-  <equality>{panda.equality}
-  </equality>
-  <actuator>
-    {panda.actuator}
-  </actuator>
-</mujoco>"""
+def _servo(
+    spec: mujoco.MjSpec,
+    name: str,
+    target: str,
+    transmission: mujoco.mjtTrn,
+    kp: float,
+    kv: float,
+    force: float,
+    ctrl: tuple[float, float],
+) -> None:
+    """A position servo on ``target``: force ``kp (ctrl - q) - kv qdot``, within ``+-force``."""
+    gain = np.zeros(10)
+    gain[0] = kp
+    bias = np.zeros(10)
+    bias[1:3] = (-kp, -kv)
+    spec.add_actuator(
+        name=name,
+        target=target,
+        trntype=transmission,
+        gainprm=list(gain),
+        biasprm=list(bias),
+        biastype=mujoco.mjtBias.mjBIAS_AFFINE,
+        ctrlrange=[float(ctrl[0]), float(ctrl[1])],
+        ctrllimited=mujoco.mjtLimited.mjLIMITED_TRUE,
+        forcerange=[-float(force), float(force)],
+        forcelimited=mujoco.mjtLimited.mjLIMITED_TRUE,
+    )

@@ -297,7 +297,17 @@ def build_spec(
     """
     legacy_body = layout.xml if layout is not None else ""
     legacy_assets = layout.assets if layout is not None else ""
-    spec = mujoco.MjSpec.from_string(robot.robot_xml(ROBOT_BASE_POS, legacy_body, legacy_assets))
+    if legacy_body or legacy_assets:  # a task of one's own written as MJCF
+        spec = mujoco.MjSpec.from_string(
+            '<mujoco model="hammr_scene"><compiler angle="radian" autolimits="true"/>'
+            f"<asset>{legacy_assets}</asset><worldbody>{legacy_body}</worldbody></mujoco>"
+        )
+    else:
+        spec = mujoco.MjSpec()
+        spec.modelname = "hammr_scene"
+    spec.compiler.degree = False
+    spec.compiler.autolimits = True
+    robot.add_panda(spec, ROBOT_BASE_POS)
     spec.option.timestep = PHYSICS_TIMESTEP
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
