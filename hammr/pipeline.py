@@ -27,6 +27,7 @@ from hammr.agents import (
 from hammr.approval import ApprovedPlan, Approver, request_approval
 from hammr.audit import AuditLog
 from hammr.backend import RobotBackend, Scorer, TaskInfo
+from hammr.backend_compat import adapt
 from hammr.errors import InvalidInputError, PerceptionError, VariationError
 from hammr.perception.detector import Detector
 from hammr.plan import Plan
@@ -136,7 +137,9 @@ def run(
         command: the instruction in words, or a Plan made earlier.
         approve: the approver (a person's console, ``auto_approve(...)``, ...); it sees the
             plan and decides. A rejection raises ApprovalError and nothing runs.
-        backend: the robot; ``None`` builds the simulated Panda (``MujocoBackend``).
+        backend: the robot; ``None`` builds the simulated Panda (``MujocoBackend``). A
+            version-1 backend is wrapped by :func:`hammr.backend_compat.adapt` (pass
+            ``adapt(old, gripper=...)`` yourself when it cannot say its gripper).
         scorer: judges whether the task is solved, asked after every robot action and at the
             end (never shown to the agents). ``None``: the simulator's own scorer when
             ``backend`` is ``None`` (run() built it), else no scoring (``solved`` is ``None``).
@@ -155,8 +158,9 @@ def run(
     Raises:
         ApprovalError: the plan was rejected, or approval failed.
         PlanningError: the command could not be planned.
-        InvalidInputError: a variation the backend lacks, or no variation matches the plan
-            (raised before approval is asked).
+        InvalidInputError: ``backend`` is no robot backend (or a version-1 one of unknown
+            gripper), a variation the backend lacks, or no variation matches the plan (all
+            raised before approval is asked).
     """
     started = time.perf_counter()
     timings: dict[str, float] = {}
@@ -172,7 +176,7 @@ def run(
         robot, own_scorer = _default_backend()
         scorer = scorer if scorer is not None else own_scorer
     else:
-        robot = backend
+        robot = adapt(backend, audit=log)  # a version-1 backend is wrapped, a non-backend refused
     # Settled before anyone is asked: edits change parameters and steps, never the task.
     chosen = variation
     if load_task and variation is None:

@@ -34,6 +34,7 @@ from hammr.agents.perception import SceneEstimate
 from hammr.approval import ApprovedPlan, require_approval
 from hammr.audit import AuditLog
 from hammr.backend import GripperResult, MoveResult, RobotBackend
+from hammr.backend_compat import adapt
 from hammr.errors import HammrError, InvalidInputError, MotionError
 from hammr.perception.ground import Object3D
 from hammr.plan import Category, Plan, Primitive, Step
@@ -137,7 +138,8 @@ class MotionAgent:
     """Carries out approved plans through a :class:`RobotBackend`.
 
     Args:
-        backend: the robot.
+        backend: the robot (a version-1 backend is wrapped by
+            :func:`hammr.backend_compat.adapt`; InvalidInputError if it is none).
         audit: where every action is recorded, or ``None``.
         speed: tool speed of free moves (m/s); ``None`` uses the backend's default.
         slow_speed: tool speed of descents, presses and placements (m/s).
@@ -161,7 +163,7 @@ class MotionAgent:
     ) -> None:
         if not (isinstance(slow_speed, (int, float)) and 0.0 < slow_speed <= 1.0):
             raise InvalidInputError("slow_speed must be a speed in (0, 1] m/s.")
-        self._backend = backend
+        self._backend = adapt(backend, audit=audit)
         self._audit = audit
         self._speed = speed
         self._slow = float(slow_speed)
