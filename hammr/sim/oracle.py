@@ -11,7 +11,8 @@ in the hand, and releases from a drop height that grows with every placed block.
 
 All positions are in the robot base frame (the table top is at z = 0), metres and radians.
 
-Run ``python -m hammr.sim.oracle --episodes N --seed S [--tasks ...] [--json PATH]``.
+Run ``python -m hammr.sim.oracle --episodes N --seed S [--tasks ...] [--randomize]
+[--json PATH]``.
 """
 
 from __future__ import annotations
@@ -234,11 +235,9 @@ def _pick_and_lift(run: _Run) -> None:
     if not _pick(run, "target", _cube_yaws(target.yaw), 0.0):
         return
     truth = run.truth()
-    info = truth.info
-    zone = truth.objects["zone"].position
+    zone = truth.objects["zone"].position  # the lift-target sphere's centre
     offset = truth.objects["target"].position - run.tool()
-    height = 0.5 * (float(info["zone_low"]) + float(info["zone_high"]))  # type: ignore[arg-type]
-    run.travel(np.array([zone[0], zone[1], height]) - offset, speed=SLOW_SPEED)
+    run.travel(zone - offset, speed=SLOW_SPEED)
     run.wait(0.3)
 
 
@@ -446,6 +445,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     parser.add_argument("--json", type=str, default=None, help="write results to this file")
     parser.add_argument("--verbose", action="store_true", help="print every failed episode")
+    parser.add_argument(
+        "--randomize", action="store_true", help="lay every episode out in the randomised world"
+    )
     args = parser.parse_args(argv)
 
     def report(outcome: EpisodeOutcome) -> None:
@@ -457,7 +459,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             )
 
     try:
-        results = run_oracle(args.tasks, args.episodes, args.seed, on_episode=report)
+        backend = MujocoBackend(render=False, randomize=args.randomize)
+        results = run_oracle(
+            args.tasks, args.episodes, args.seed, backend=backend, on_episode=report
+        )
     except InvalidInputError as exc:
         parser.error(str(exc))
     print(_table(results))
