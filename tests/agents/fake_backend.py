@@ -31,6 +31,9 @@ PANDA_LIKE = GripperGeometry(
     hand_clearance=0.045,
 )
 """A hand about the size of a Panda's (metres); tests pass other sizes."""
+GRASP_BELOW = 0.15
+"""A close with the tool below this height (m) closes on an object (when ``holds``); higher
+up it closes on nothing."""
 
 
 class FakeBackend:
@@ -38,7 +41,7 @@ class FakeBackend:
 
     Args:
         fail_move: the 1-based move that fails (``None``: none).
-        holds: a close after a descent ends holding something.
+        holds: a close with the tool below ``GRASP_BELOW`` ends holding something.
         gripper: the gripper geometry it declares.
         capabilities: what it declares it can do (``yaw_range`` is enforced: a yaw outside
             it is refused with InvalidInputError, a yaw given to a fixed wrist too).
@@ -62,6 +65,7 @@ class FakeBackend:
         self.fail_move = fail_move
         self.holds = holds
         self.closed = False
+        self.grasped = False
         self.moves = 0
         self.time = 0.0
         self.stopped = threading.Event()
@@ -115,10 +119,13 @@ class FakeBackend:
         )
 
     def _check_pose(self, position, yaw, approach) -> np.ndarray:
-        target = np.asarray(position, dtype=float)
+        try:
+            target = np.asarray(position, dtype=float)
+        except (TypeError, ValueError):
+            target = np.full(1, np.nan)
         if target.shape != (3,) or not np.all(np.isfinite(target)):
             raise InvalidInputError(f"position must be three finite numbers, got {position!r}.")
-        if approach is not None and tuple(approach) != (0.0, 0.0, -1.0):
+        if approach is not None and tuple(float(a) for a in approach) != (0.0, 0.0, -1.0):
             raise InvalidInputError("This fake's tool points straight down only.")
         yaw_range = self._capabilities.yaw_range
         if yaw is not None:
@@ -129,14 +136,21 @@ class FakeBackend:
         return target
 
     def reachable(self, position, *, yaw=None, approach=None) -> Reachability:
+        target = np.asarray(position, dtype=float)
+        if target.shape != (3,) or not np.all(np.isfinite(target)):
+            raise InvalidInputError(f"position must be three finite numbers, got {position!r}.")
         try:
             self._check_pose(position, yaw, approach)
-        except InvalidInputError as exc:
+        except InvalidInputError as exc:  # a pose the arm cannot take
             return Reachability(False, str(exc))
         return Reachability(True)
 
     def move_to_position(self, position, *, yaw=None, speed=None, approach=None):
         target = self._check_pose(position, yaw, approach)
+        if speed is not None and not (
+            isinstance(speed, (int, float)) and 0.0 < speed <= self._capabilities.max_speed
+        ):
+            raise InvalidInputError(f"speed must be in (0, max_speed] m/s, got {speed!r}.")
         self.moves += 1
         self.calls.append(("move", (tuple(np.round(target, 4)), yaw)))
         self.time += 0.5
@@ -152,11 +166,12 @@ class FakeBackend:
             raise InvalidInputError("action must be 'open' or 'close'")
         self.calls.append(("gripper", action))
         self.closed = action == "close"
+        self.grasped = self.closed and self.holds and self.position[2] < GRASP_BELOW
         self.time += 0.2
         return GripperResult(action, self._opening(), self._holding(), 10, 0.2)  # type: ignore[arg-type]
 
     def _holding(self) -> bool:
-        return self.closed and self.holds
+        return self.grasped
 
     def _opening(self) -> float:
         if self._holding():

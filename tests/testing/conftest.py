@@ -1,0 +1,8 @@
+"""The agents' fake backend is shared with these tests."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "agents"))
