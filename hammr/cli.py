@@ -22,6 +22,7 @@ os.environ.setdefault("LITELLM_LOCAL_MODEL_COST_MAP", "True")
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import argparse
+import contextlib
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -34,6 +35,7 @@ from hammr.errors import HammrError
 
 if TYPE_CHECKING:
     from hammr.approval import Approver, Decision
+    from hammr.grounded import GroundedPlan
     from hammr.plan import Plan
     from hammr.planner import Planner
 
@@ -110,6 +112,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="task variation (default: one matching the command)",
     )
     run.add_argument("--audit", default=None, help="append the audit log to this JSONL file")
+    run.add_argument(
+        "--ungrounded",
+        action="store_true",
+        help="approve the plan's words before looking (default: look first, moving nothing, "
+        "and approve the grounded plan: objects, tool goals, speeds, tolerance)",
+    )
     run.add_argument("--video", default=None, help="record the front camera to this MP4 file")
     _add_llm(run)
     _add_detector(run)
@@ -194,13 +202,23 @@ def _plan_command(args: argparse.Namespace) -> int:
     return 0
 
 
-def _show_and_approve(plan: Plan) -> Decision:
-    """``--yes``: print the plan, then approve it with the named always-approve approver."""
-    from hammr.approval import always_approve
+class _ShowAndApprove:
+    """``--yes``: print the plan (grounded when it is), then approve it with the named
+    always-approve approver."""
 
-    print(plan.to_text())
-    print("Approved with --yes (approver: always_approve).")
-    return always_approve(plan)
+    def __call__(self, plan: Plan) -> Decision:
+        from hammr.approval import always_approve
+
+        print(plan.to_text())
+        print("Approved with --yes (approver: always_approve).")
+        return always_approve(plan)
+
+    def review_grounded(self, plan: Plan, grounded: GroundedPlan) -> Decision:
+        print(grounded.to_text())
+        return self(plan)
+
+
+_show_and_approve = _ShowAndApprove()
 
 
 def _run_command(args: argparse.Namespace) -> int:
@@ -240,6 +258,7 @@ def _run_command(args: argparse.Namespace) -> int:
             seed=args.seed,
             variation=args.variation,
             on_task_loaded=on_loaded,
+            grounded=not args.ungrounded,
         )
         frames = backend.stop_recording() if args.video else []
     finally:
@@ -252,6 +271,9 @@ def _run_command(args: argparse.Namespace) -> int:
     if args.video and frames:
         _write_video(Path(args.video), frames, 25)
         print(f"video: {args.video}")
+    if result.interrupted:
+        print("hammr run: interrupted; the arm was stopped where it was.", file=sys.stderr)
+        return 130
     return 0 if result.success else 1
 
 
@@ -348,6 +370,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except HammrError as exc:
         print(f"hammr {args.command}: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f"hammr {args.command}: interrupted; nothing more moves.", file=sys.stderr)
+        return 130
+    except BrokenPipeError:  # the reader went away (``hammr plan ... | head``): end quietly
+        with contextlib.suppress(OSError, ValueError):  # the final flush must not fail again
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
 
 
 if __name__ == "__main__":

@@ -24,10 +24,13 @@ from hammr.agents import (
     SceneEstimate,
     SensingAgent,
 )
-from hammr.approval import ApprovedPlan, Approver, request_approval
+from hammr.agents.detections import detection_image
+from hammr.agents.motion import CancelToken
+from hammr.approval import ApprovedPlan, Approver, derive, request_approval
 from hammr.audit import AuditLog
-from hammr.backend import RobotBackend, Scorer, TaskInfo
-from hammr.errors import InvalidInputError, PerceptionError, VariationError
+from hammr.backend import Observation, RobotBackend, Scorer, TaskInfo
+from hammr.errors import HammrError, InvalidInputError, PerceptionError, VariationError
+from hammr.grounded import DEFAULT_TOLERANCE, GroundedPlan
 from hammr.perception.detector import Detector
 from hammr.plan import Plan
 from hammr.planner import Planner
@@ -42,7 +45,8 @@ class EpisodeResult:
     Attributes:
         command: the command as given.
         plan: the plan that was approved and executed (possibly edited during approval).
-        approved: the approval seal.
+        approved: the approval seal, or ``None`` when the episode ended before approval (in
+            the grounded order, perception failed or the backend faulted while looking).
         task: the task the backend loaded, or ``None`` when none was loaded.
         scene: the objects perception located (robot base frame), or ``None`` if it failed.
         execution: the Motion agent's result, or ``None`` if it never started.
@@ -65,7 +69,7 @@ class EpisodeResult:
 
     command: str
     plan: Plan
-    approved: ApprovedPlan
+    approved: ApprovedPlan | None
     task: TaskInfo | None
     scene: SceneEstimate | None
     execution: ExecutionResult | None
@@ -75,6 +79,7 @@ class EpisodeResult:
     timings: Mapping[str, float] = field(default_factory=dict)
     sim_time: float = 0.0
     solved_at: int | None = None
+    interrupted: bool = False
 
     def __post_init__(self) -> None:
         if not isinstance(self.executed, bool) or not (
@@ -101,8 +106,12 @@ class EpisodeResult:
         """A few lines for a person."""
         t = self.timings
         lines = [
-            f"Task:     {self.plan.task} ({self.plan.risk.name} risk), approved by "
-            f"{self.approved.approver}",
+            f"Task:     {self.plan.task} ({self.plan.risk.name} risk), "
+            + (
+                f"approved by {self.approved.approver}"
+                if self.approved is not None
+                else "not approved"
+            ),
             f"Result:   {'SUCCESS' if self.success else 'FAILED'}"
             + f" (executed: {'yes' if self.executed else 'no'}, solved: "
             + ("not scored" if self.solved is None else "yes" if self.solved else "no")
@@ -129,6 +138,9 @@ def run(
     load_task: bool = True,
     cameras: Sequence[str] | None = None,
     on_task_loaded: Callable[[TaskInfo], object] | None = None,
+    grounded: bool = True,
+    tolerance: float = DEFAULT_TOLERANCE,
+    cancel: CancelToken | None = None,
 ) -> EpisodeResult:
     """Plan ``command``, ask ``approve``, then sense, perceive and move.
 
@@ -151,6 +163,20 @@ def run(
         cameras: cameras to capture (``None``: front, overhead and wrist where present).
         on_task_loaded: called with the TaskInfo right after the task is loaded (e.g. to start
             recording a video).
+        grounded: the grounded order (default): load the task, sense and perceive first
+            (none of which moves the arm), and show the approver the grounded plan: which
+            located object each step acts on, its tool goals, speeds, the tolerance and the
+            image with the detections drawn. The seal covers it; after approval the scene is
+            looked at again and must still match within ``tolerance``. ``False``: the
+            ungrounded order (approve the plan's words, then sense, perceive and move).
+        tolerance: how far (m) objects and goals may drift from the grounded plan approved.
+        cancel: a token (``threading.Event``) checked before every robot action; set, it stops
+            the arm and the episode ends ``interrupted``. Ctrl-C during sensing, perception or
+            motion does the same.
+
+    Any exception or malformed result from the backend halts the episode, calls
+    ``backend.stop()``, records ``execution_halted`` with the cause and returns a failed
+    EpisodeResult; the arm stays where it stopped (recovery is a new plan, approved anew).
 
     Raises:
         ApprovalError: the plan was rejected, or approval failed.
@@ -162,9 +188,12 @@ def run(
     timings: dict[str, float] = {}
     log = audit if isinstance(audit, AuditLog) or audit is None else AuditLog(audit)
     planner = planner or Planner()
+    if not isinstance(grounded, bool):
+        raise InvalidInputError("grounded must be True or False.")
 
     t = time.perf_counter()
     plan = command if isinstance(command, Plan) else planner.plan(command)
+    plan = derive(plan)  # refused here, before any backend is touched, if forged
     text = plan.command
     timings["planning"] = time.perf_counter() - t
 
@@ -172,7 +201,7 @@ def run(
         robot, own_scorer = _default_backend()
         scorer = scorer if scorer is not None else own_scorer
     else:
-        robot = backend
+        robot = _check_backend(backend)
     # Settled before anyone is asked: edits change parameters and steps, never the task.
     chosen = variation
     if load_task and variation is None:
@@ -180,54 +209,97 @@ def run(
     elif load_task:
         _check_variation(robot, plan, variation)
 
-    t = time.perf_counter()
-    approved = request_approval(plan, approve, planner=planner, audit=log)
-    plan = approved.plan
-    timings["approval"] = time.perf_counter() - t
-
+    episode = _Episode(text, plan, robot, scorer, log, timings, started)
     sensing = SensingAgent(robot, cameras)
-    t = time.perf_counter()
-    task: TaskInfo | None = None
-    if load_task:
-        task = sensing.load_task(plan.task, seed=seed, variation=chosen)
-        if log is not None:
-            log.record("task_loaded", name=task.name, variation=task.variation, seed=task.seed)
-        if on_task_loaded is not None:
-            on_task_loaded(task)
-    observed = sensing.capture(task)
-    timings["sensing"] = time.perf_counter() - t
-
     perception = PerceptionAgent(detector)
-    t = time.perf_counter()
+    agent_options: dict[str, Any] = {"audit": log}
+    task: TaskInfo | None = None
+    scene: SceneEstimate | None = None
+    approved: ApprovedPlan | None = None
     try:
-        scene = perception.perceive(observed.observations, plan)
-    except PerceptionError as exc:
-        timings["perception"] = time.perf_counter() - t
-        timings["total"] = time.perf_counter() - started
-        if log is not None:
-            log.record("perception_failed", digest=plan.digest, error=str(exc))
-        solved = _judge(scorer)
-        return EpisodeResult(
-            text, plan, approved, task, None, None, False, solved, str(exc), timings
+        if grounded:
+            task, scene, shown = _look(
+                episode, sensing, perception, load_task, seed, chosen, on_task_loaded
+            )
+            if scene is None:
+                return episode.ended(None, task, None, f"{shown}")
+            looker = MotionAgent(robot, **agent_options)
+            front: Observation | None = shown[0] if shown else None
+
+            def ground(p: Plan) -> GroundedPlan:
+                assert scene is not None
+                bare = looker.ground(p, scene, tolerance=tolerance)
+                if front is None:
+                    return bare
+                image = detection_image(front, bare.objects)
+                return looker.ground(p, scene, tolerance=tolerance, image=image)
+
+            t = time.perf_counter()
+            approved = request_approval(plan, approve, planner=planner, audit=log, ground=ground)
+            plan = approved.plan
+            timings["approval"] = time.perf_counter() - t
+            # a person may have taken a while: look again, and hold the scene to what was shown
+            t = time.perf_counter()
+            observed = sensing.capture(task)
+            timings["sensing"] += time.perf_counter() - t
+            t = time.perf_counter()
+            try:
+                scene = perception.perceive(observed.observations, plan)
+            except PerceptionError as exc:
+                timings["perception"] += time.perf_counter() - t
+                return episode.ended(approved, task, None, str(exc), "perception_failed")
+            timings["perception"] += time.perf_counter() - t
+        else:
+            t = time.perf_counter()
+            approved = request_approval(plan, approve, planner=planner, audit=log)
+            plan = approved.plan
+            timings["approval"] = time.perf_counter() - t
+            task, scene, shown = _look(
+                episode,
+                sensing,
+                perception,
+                load_task,
+                seed,
+                chosen,
+                on_task_loaded,
+                digest=plan.digest,
+            )
+            if scene is None:
+                return episode.ended(approved, task, None, f"{shown}")
+
+        def relocate(current_plan: Plan, current: SceneEstimate) -> SceneEstimate:
+            """Look again between stack cycles: capture every camera, re-locate the blocks."""
+            return perception.relocate(sensing.capture(task).observations, current_plan, current)
+
+        watch = _ScoreWatch(scorer)
+        t = time.perf_counter()
+        agent = MotionAgent(robot, relocate=relocate, after_action=watch, **agent_options)
+        execution = agent.execute(approved, scene, cancel=cancel)
+        timings["motion"] = time.perf_counter() - t
+    except KeyboardInterrupt:
+        problem = episode.halt()
+        episode.record("interrupted", digest=plan.digest, stop_error=problem)
+        if approved is None:
+            raise
+        return episode.ended(
+            approved, task, scene, "Interrupted: the arm was stopped.", interrupted=True
         )
-    timings["perception"] = time.perf_counter() - t
-    if log is not None:
-        log.record("perceived", digest=plan.digest, objects=scene.summary())
-
-    def relocate(current_plan: Plan, current: SceneEstimate) -> SceneEstimate:
-        """Look again between stack cycles: capture every camera, re-locate the blocks."""
-        return perception.relocate(sensing.capture(task).observations, current_plan, current)
-
-    watch = _ScoreWatch(scorer)
-    t = time.perf_counter()
-    agent = MotionAgent(robot, audit=log, relocate=relocate, after_action=watch)
-    execution = agent.execute(approved, scene)
-    timings["motion"] = time.perf_counter() - t
+    except HammrError:
+        raise
+    except Exception as exc:  # a backend's own error while looking: halt, never a traceback
+        problem = episode.halt()
+        cause = f"The robot backend failed: {type(exc).__name__}: {exc}"
+        episode.record(
+            "execution_halted", digest=plan.digest, cause="fault", error=cause, stop_error=problem
+        )
+        return episode.ended(approved, task, scene, cause)
+    if execution.interrupted:
+        episode.record("interrupted", digest=plan.digest, step=execution.failed_step)
     solved = watch.final()
     timings["total"] = time.perf_counter() - started
     result = EpisodeResult(
         text,
-        plan,
+        approved.plan,
         approved,
         task,
         scene,
@@ -238,18 +310,132 @@ def run(
         timings,
         execution.sim_time,
         watch.solved_at,
+        execution.interrupted,
     )
-    if log is not None:
-        log.record(
-            "episode",
-            digest=plan.digest,
-            success=result.success,
-            executed=result.executed,
-            solved=result.solved,
-            solved_at=result.solved_at,
-            timings=timings,
-        )
+    episode.record(
+        "episode",
+        digest=plan.digest,
+        success=result.success,
+        executed=result.executed,
+        solved=result.solved,
+        solved_at=result.solved_at,
+        interrupted=result.interrupted,
+        timings=timings,
+    )
     return result
+
+
+@dataclass
+class _Episode:
+    """What run() needs to end an episode early (a failure, a fault, an interruption)."""
+
+    command: str
+    plan: Plan
+    robot: RobotBackend
+    scorer: Scorer | None
+    log: AuditLog | None
+    timings: dict[str, float]
+    started: float
+
+    def record(self, event: str, **data: Any) -> None:
+        if self.log is not None:
+            self.log.record(event, **data)
+
+    def halt(self) -> str | None:
+        """Ask the robot to hold where it is; what went wrong, or ``None``."""
+        try:
+            self.robot.stop()
+        except Exception as exc:  # recorded by the caller, never raised
+            return f"{type(exc).__name__}: {exc}"
+        return None
+
+    def ended(
+        self,
+        approved: ApprovedPlan | None,
+        task: TaskInfo | None,
+        scene: SceneEstimate | None,
+        error: str,
+        event: str | None = None,
+        *,
+        interrupted: bool = False,
+    ) -> EpisodeResult:
+        self.timings["total"] = time.perf_counter() - self.started
+        if event is not None:
+            self.record(event, digest=self.plan.digest, error=error)
+        try:
+            solved = _judge(self.scorer)
+        except Exception:  # a scorer failing after a fault says nothing about the task
+            solved = None
+        plan = approved.plan if approved is not None else self.plan
+        return EpisodeResult(
+            self.command,
+            plan,
+            approved,
+            task,
+            scene,
+            None,
+            False,
+            solved,
+            error,
+            dict(self.timings),
+            interrupted=interrupted,
+        )
+
+
+def _look(
+    episode: _Episode,
+    sensing: SensingAgent,
+    perception: PerceptionAgent,
+    load_task: bool,
+    seed: int | None,
+    variation: int | None,
+    on_task_loaded: Callable[[TaskInfo], object] | None,
+    digest: str | None = None,
+) -> tuple[TaskInfo | None, SceneEstimate | None, Any]:
+    """Load the task (never moves a real arm), capture and perceive: ``(task, scene, what)``,
+    where ``what`` is the observations, or the error text when perception failed."""
+    timings = episode.timings
+    t = time.perf_counter()
+    task: TaskInfo | None = None
+    if load_task:
+        task = sensing.load_task(episode.plan.task, seed=seed, variation=variation)
+        episode.record("task_loaded", name=task.name, variation=task.variation, seed=task.seed)
+        if on_task_loaded is not None:
+            on_task_loaded(task)
+    observed = sensing.capture(task)
+    timings["sensing"] = time.perf_counter() - t
+    t = time.perf_counter()
+    try:
+        scene = perception.perceive(observed.observations, episode.plan)
+    except PerceptionError as exc:
+        timings["perception"] = time.perf_counter() - t
+        episode.record("perception_failed", digest=digest or episode.plan.digest, error=str(exc))
+        return task, None, str(exc)
+    timings["perception"] = time.perf_counter() - t
+    episode.record("perceived", digest=digest or episode.plan.digest, objects=scene.summary())
+    return task, scene, observed.observations
+
+
+_BACKEND_MEMBERS = (
+    "load_task",
+    "cameras",
+    "get_camera_observation",
+    "move_to_position",
+    "control_gripper",
+    "get_state",
+    "stop",
+)
+
+
+def _check_backend(backend: object) -> RobotBackend:
+    """``backend`` if it offers the RobotBackend protocol's calls; else InvalidInputError."""
+    missing = [name for name in _BACKEND_MEMBERS if not callable(getattr(backend, name, None))]
+    if missing:
+        raise InvalidInputError(
+            f"backend must be a RobotBackend (hammr.backend); a {type(backend).__name__} lacks "
+            f"{', '.join(missing)}. See docs/backends.md for the protocol."
+        )
+    return backend  # type: ignore[return-value]
 
 
 class _ScoreWatch:

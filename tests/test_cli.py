@@ -81,7 +81,8 @@ def test_run_without_an_answer_moves_nothing(monkeypatch, tmp_path: Path, capsys
     assert code == 2
     assert "Nothing will execute" in capsys.readouterr().err
     events = [json.loads(line)["event"] for line in log.read_text().splitlines()]
-    assert events == ["plan", "decision"]
+    # the grounded order looks first (moving nothing), then asks; no answer, no motion
+    assert events == ["task_loaded", "perceived", "plan", "decision"]
 
 
 def test_run_with_yes_executes_and_says_who_approved(tmp_path: Path, capsys) -> None:
@@ -110,6 +111,28 @@ def test_run_with_the_tiny_dino_model_goes_through_the_real_loading_path(
     argv = ["run", "reach the red target", "--yes", "--seed", "1", "--detector", "dino"]
     code = main([*argv, "--dino-model", str(folder)])
     out = capsys.readouterr().out
-    # Random weights find nothing real: the episode ends in perception, before any motion.
-    assert code in (0, 1)
-    assert "always_approve" in out and ("SUCCESS" in out or "FAILED" in out)
+    # Random weights find nothing real: the episode ends in perception, before anyone is
+    # asked (the grounded order looks first) and before any motion.
+    assert code == 1
+    assert "not approved" in out and "FAILED (executed: no" in out
+
+
+def test_ctrl_c_exits_130_with_one_line(monkeypatch, capsys) -> None:
+    def interrupted(*args: object, **kwargs: object) -> None:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr("hammr.planner.Planner.plan", interrupted)
+    assert main(["plan", "reach the red target"]) == 130
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "interrupted" in err and "Traceback" not in err
+
+
+def test_a_broken_pipe_ends_quietly(monkeypatch, capsys) -> None:
+    def broken(*args: object, **kwargs: object) -> None:
+        raise BrokenPipeError
+
+    monkeypatch.setattr("hammr.plan.Plan.to_text", broken)
+    monkeypatch.setattr("os.dup2", lambda *a: None)  # keep pytest's own stdout
+    monkeypatch.setattr("sys.stdout.fileno", lambda: 1, raising=False)
+    assert main(["plan", "reach the red target"]) == 141
+    assert capsys.readouterr().err == ""

@@ -5,6 +5,17 @@ motion, and turns each symbolic step into tool positions relative to the perceiv
 (robot base frame, metres, z up; the geometry of each primitive is documented in
 :mod:`hammr.plan`). Every action and its measured result is written to the audit log.
 
+Derive, don't trust, and execute from what was sealed: :meth:`MotionAgent.execute` derives the
+sealed plan again (:func:`hammr.approval.derive`), runs from the seal's private snapshot
+(:meth:`~hammr.approval.ApprovedPlan.snapshot`), re-checked before every step, and hands
+callbacks copies only. When a grounded plan was sealed (:meth:`MotionAgent.ground` made it, the
+person saw it), the scene must still match it and every commanded tool position must lie within
+its tolerance of the goal shown, with the speeds and yaws shown; otherwise nothing more moves.
+
+Any exception or malformed result (``None``, NaN) from the backend, a cancel token set, or
+Ctrl-C halts the plan, calls ``backend.stop()`` and ends in a failed :class:`ExecutionResult`
+that says why (``halted_by``); the arm stays where it stopped.
+
 The agent never sees a scorer: whether the task is solved is not its business. Whoever holds
 one (``hammr.pipeline.run``, an evaluation) passes ``after_action``, which is called after every
 robot action with its :class:`ActionRecord`, and asks the scorer there.
@@ -12,25 +23,46 @@ robot action with its :class:`ActionRecord`, and asks the scorer there.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
 from hammr.agents.grasp import GripperGeometry, choose_grasp_yaw, wrap_half_pi
 from hammr.agents.perception import SceneEstimate
-from hammr.approval import ApprovedPlan, require_approval
+from hammr.approval import ApprovedPlan, derive, require_approval
 from hammr.audit import AuditLog
-from hammr.backend import GripperResult, MoveResult, RobotBackend
-from hammr.errors import HammrError, InvalidInputError
+from hammr.backend import Capabilities, GripperResult, MoveResult, RobotBackend, RobotState
+from hammr.errors import ApprovalError, HammrError, InvalidInputError, MotionError
+from hammr.grounded import (
+    DEFAULT_TOLERANCE,
+    DetectionImage,
+    GroundedObject,
+    GroundedPlan,
+    GroundedStep,
+)
 from hammr.perception.ground import Object3D
 from hammr.plan import Category, Plan, Primitive, Step
 
-__all__ = ["ActionRecord", "ExecutionResult", "MotionAgent", "StepOutcome"]
+__all__ = ["ActionRecord", "CancelToken", "ExecutionResult", "MotionAgent", "StepOutcome"]
+
+HaltCause = Literal["failed_step", "fault", "interrupted", "off_plan", "approval"]
+
+
+class CancelToken(Protocol):
+    """Anything with ``is_set()`` (a :class:`threading.Event`): set it to stop the arm."""
+
+    def is_set(self) -> bool: ...
+
+
+class _Interrupted(Exception):
+    """The cancel token was set (or Ctrl-C was pressed)."""
+
 
 _SQUARE = 0.005
 """Footprints whose sides differ by less than this (m) are grasped across either side."""
@@ -101,6 +133,12 @@ class ExecutionResult:
         failed_step: index of the step that failed, or ``None``.
         error: why it failed, or ``None``.
         sim_time: robot seconds spent moving; ``wall_time``: wall seconds.
+        halted_by: why execution stopped early: ``"failed_step"`` (a step did not achieve what
+            it should), ``"fault"`` (the backend raised or returned something malformed),
+            ``"interrupted"`` (cancel token or Ctrl-C), ``"off_plan"`` (the scene or a goal left
+            the sealed grounded plan's tolerance), ``"approval"`` (the seal no longer held); or
+            ``None`` when every step ran.
+        interrupted: ``halted_by == "interrupted"``.
     """
 
     digest: str
@@ -110,6 +148,12 @@ class ExecutionResult:
     error: str | None = None
     sim_time: float = 0.0
     wall_time: float = 0.0
+    halted_by: HaltCause | None = None
+
+    @property
+    def interrupted(self) -> bool:
+        """Execution was stopped by a cancel token or Ctrl-C."""
+        return self.halted_by == "interrupted"
 
 
 @dataclass
@@ -123,6 +167,11 @@ class _Run:
     sim_time: float = 0.0
     yaw: float | None = None  # tool yaw chosen for the current object
     first_level: int = 0  # stack level of the scene estimate's first block (after a re-look)
+    grounded: GroundedPlan | None = None  # the sealed grounding the motion is held to
+    virtual: NDArray[np.float64] | None = None  # while grounding: where the tool would be
+    virtual_yaw: float = 0.0  # while grounding: the yaw the tool would have
+    cancel: CancelToken | None = None
+    copy: Callable[[], Plan] | None = None  # fresh copies of the plan for callbacks
 
 
 class MotionAgent:
@@ -162,28 +211,82 @@ class MotionAgent:
         self._relocate = relocate
         self._after_action = after_action
 
-    def execute(self, approved: ApprovedPlan, scene: SceneEstimate) -> ExecutionResult:
+    def execute(
+        self,
+        approved: ApprovedPlan,
+        scene: SceneEstimate,
+        *,
+        cancel: CancelToken | None = None,
+    ) -> ExecutionResult:
         """Execute ``approved`` with object positions from ``scene``.
 
+        Args:
+            approved: the seal from :func:`hammr.approval.request_approval`.
+            scene: where the objects are now (robot base frame).
+            cancel: checked before every robot action; once set, the arm is stopped and the
+                result says ``halted_by="interrupted"``. Ctrl-C does the same.
+
         Raises:
-            ApprovalError: ``approved`` is not a valid ApprovedPlan (nothing moves).
+            ApprovalError: ``approved`` is not a valid ApprovedPlan, or its plan is not what the
+                templates build (nothing moves).
         """
-        plan = require_approval(approved)
+        require_approval(approved)
+        sealed = approved.snapshot()
+        plan = sealed.plan()  # the agent's own copy, parsed from the sealed bytes
+        if derive(plan).digest != sealed.digest:
+            raise ApprovalError(
+                "The sealed plan is not what the templates build from it; nothing moves."
+            )
+        grounded = sealed.grounded()
         started = time.perf_counter()
-        run = _Run(plan=plan, scene=scene)
-        self._log("execution_started", digest=plan.digest, steps=len(plan.steps))
+        run = _Run(plan=plan, scene=scene, grounded=grounded, cancel=cancel, copy=sealed.plan)
+        self._log(
+            "execution_started",
+            digest=plan.digest,
+            grounded_digest=None if grounded is None else grounded.digest,
+            steps=len(plan.steps),
+        )
         outcomes: list[StepOutcome] = []
-        for step in plan.steps:
+        halted_by: HaltCause | None = None
+        refused = None if grounded is None else _scene_problem(grounded, scene)
+        if refused is not None:
+            halted_by = "off_plan"
+            first = plan.steps[0]
+            outcomes.append(StepOutcome(first.index, first.primitive, first.target, False, refused))
+        for step in plan.steps if refused is None else ():
             try:
+                sealed.check()
+                if plan.compute_digest() != sealed.digest:
+                    raise ApprovalError("The plan changed during execution; the arm stops here.")
                 outcome = self._step(run, step)
+                cause: HaltCause = "failed_step"
+            except (KeyboardInterrupt, _Interrupted):
+                outcome, cause = (
+                    self._failed(step, "Interrupted: the arm was stopped."),
+                    "interrupted",
+                )
+            except ApprovalError as exc:
+                outcome, cause = self._failed(step, str(exc)), "approval"
+            except _OffPlan as exc:
+                outcome, cause = self._failed(step, str(exc)), "off_plan"
+            except _Fault as exc:
+                outcome, cause = self._failed(step, str(exc)), "fault"
             except HammrError as exc:
-                outcome = StepOutcome(step.index, step.primitive, step.target, False, str(exc))
+                outcome, cause = self._failed(step, str(exc)), "failed_step"
+            except Exception as exc:  # a backend's own error: halt, never a traceback
+                detail = f"The robot backend failed: {type(exc).__name__}: {exc}"
+                outcome, cause = self._failed(step, detail), "fault"
             run.sim_time += outcome.sim_time
             outcomes.append(outcome)
             self._log("action", digest=plan.digest, **outcome.to_dict())
             if not outcome.success:
+                halted_by = cause
                 break
         failed = outcomes[-1] if outcomes and not outcomes[-1].success else None
+        if failed is not None:
+            stop_problem = self._stop()
+            if stop_problem and failed is outcomes[-1]:
+                self._log("stop_failed", digest=plan.digest, error=stop_problem)
         result = ExecutionResult(
             digest=plan.digest,
             outcomes=tuple(outcomes),
@@ -192,6 +295,7 @@ class MotionAgent:
             error=None if failed is None else failed.detail,
             sim_time=run.sim_time,
             wall_time=time.perf_counter() - started,
+            halted_by=halted_by,
         )
         self._log(
             "execution_finished" if failed is None else "execution_halted",
@@ -199,9 +303,134 @@ class MotionAgent:
             success=result.success,
             failed_step=result.failed_step,
             error=result.error,
+            cause=halted_by,
             sim_time=round(result.sim_time, 4),
         )
         return result
+
+    def ground(
+        self,
+        plan: Plan,
+        scene: SceneEstimate,
+        *,
+        image: DetectionImage | None = None,
+        tolerance: float = DEFAULT_TOLERANCE,
+    ) -> GroundedPlan:
+        """Bind ``plan`` to ``scene``: the objects, tool goals, yaws and speeds it will use.
+
+        Moves nothing (it reads the tool's measured pose once). The goals of steps relative to
+        the tool (LIFT, RETRACT) are reckoned from the goal before them.
+
+        Raises:
+            InvalidInputError: the tolerance is not in (0, 0.1] m, or a step's object was not
+                located; PerceptionError: a phrase was not located.
+        """
+        if isinstance(tolerance, bool) or not isinstance(tolerance, (int, float)):
+            raise InvalidInputError("tolerance must be a distance in metres.")
+        if not 0.0 < tolerance <= 0.1:
+            raise InvalidInputError("tolerance must be in (0, 0.1] m.")
+        state = self._state()
+        run = _Run(
+            plan=plan,
+            scene=scene,
+            virtual=np.array(state.tool_position, dtype=float),
+            virtual_yaw=float(state.tool_yaw),
+        )
+        start = tuple(float(v) for v in run.virtual)  # type: ignore[union-attr]
+        objects: dict[str, GroundedObject] = {}
+        steps: list[GroundedStep] = []
+        for step in plan.steps:
+            p = step.primitive
+            if p is Primitive.OPEN_GRIPPER or p is Primitive.CLOSE_GRIPPER:
+                closing = p is Primitive.CLOSE_GRIPPER
+                if closing and run.target is not None and self._after_descent(run, step):
+                    run.held = run.target
+                if not closing:
+                    run.held = None
+                steps.append(
+                    GroundedStep(
+                        index=step.index,
+                        primitive=p,
+                        gripper="close" if closing else "open",
+                    )
+                )
+                continue
+            goal, speed = self._goal(run, step)
+            key = None
+            if step.target is not None:
+                obj = self._object(run, step)
+                index = self._instance_index(run, step)
+                key = f"{obj.phrase}#{index + 1}"
+                objects.setdefault(key, _grounded_object(key, obj, index))
+            run.virtual = goal
+            if run.yaw is not None:
+                run.virtual_yaw = run.yaw
+            steps.append(
+                GroundedStep(
+                    index=step.index,
+                    primitive=p,
+                    object=key,
+                    tool_goal=(float(goal[0]), float(goal[1]), float(goal[2])),
+                    relative=p in (Primitive.LIFT, Primitive.RETRACT),
+                    yaw=run.yaw,
+                    speed=self._resolved(speed),
+                )
+            )
+        return GroundedPlan(
+            plan_digest=plan.digest,
+            task=plan.task,
+            objects=tuple(objects.values()),
+            steps=tuple(steps),
+            tolerance=float(tolerance),
+            start_tool_position=start,  # type: ignore[arg-type]
+            image=image,
+        )
+
+    def _resolved(self, speed: float | None) -> float:
+        """The tool speed a move will be commanded with, m/s."""
+        if speed is not None:
+            return float(speed)
+        if self._speed is not None:
+            return float(self._speed)
+        caps = getattr(self._backend, "capabilities", None)
+        return float(
+            caps.default_speed if isinstance(caps, Capabilities) else Capabilities().default_speed
+        )
+
+    @staticmethod
+    def _failed(step: Step, detail: str) -> StepOutcome:
+        return StepOutcome(step.index, step.primitive, step.target, False, detail)
+
+    def _stop(self) -> str | None:
+        """Ask the backend to hold where it is; what went wrong, or ``None``."""
+        stop = getattr(self._backend, "stop", None)
+        if not callable(stop):
+            return "the backend has no stop()"
+        try:
+            stop()
+        except Exception as exc:  # recorded, never raised: the halt is already under way
+            return f"{type(exc).__name__}: {exc}"
+        return None
+
+    def _checkpoint(self, run: _Run) -> None:
+        if run.cancel is not None and run.cancel.is_set():
+            raise _Interrupted
+
+    def _state(self) -> RobotState:
+        state = self._backend.get_state()
+        if not isinstance(state, RobotState):
+            raise _Fault(f"get_state returned {type(state).__name__}, not a RobotState.")
+        position = np.asarray(state.tool_position, dtype=float)
+        if position.shape != (3,) or not np.all(np.isfinite(position)):
+            raise _Fault(f"get_state reported the tool at {state.tool_position!r}, not a position.")
+        if not math.isfinite(float(state.tool_yaw)):
+            raise _Fault(f"get_state reported a tool yaw of {state.tool_yaw!r}.")
+        return state
+
+    def _here(self, run: _Run) -> NDArray[np.float64]:
+        if run.virtual is not None:
+            return np.array(run.virtual, dtype=float)
+        return np.array(self._state().tool_position, dtype=float)
 
     # ------------------------------------------------------------------ steps
     def _step(self, run: _Run, step: Step) -> StepOutcome:
@@ -211,13 +440,34 @@ class MotionAgent:
         if self._starts_later_cycle(run, step):
             self._look_again(run, step)
         position, speed = self._goal(run, step)
+        if run.grounded is not None:
+            speed = self._held_to(run, step, position)
         if p is Primitive.TRANSPORT_TO:
-            return self._transport(run, step, position)
+            return self._transport(run, step, position, speed)
         return self._move(run, step, [position], speed)
+
+    def _held_to(self, run: _Run, step: Step, goal: NDArray[np.float64]) -> float | None:
+        """Hold a motion step to the sealed grounding: its goal within the tolerance of the
+        goal shown, its yaw and speed the ones shown. Returns the speed to command."""
+        assert run.grounded is not None
+        shown = run.grounded.steps[step.index - 1]
+        if shown.primitive is not step.primitive or shown.tool_goal is None:
+            raise ApprovalError(f"Step {step.index} does not match its sealed grounding.")
+        off = float(np.linalg.norm(goal - np.asarray(shown.tool_goal, dtype=float)))
+        if not off <= run.grounded.tolerance:
+            raise _OffPlan(
+                f"Step {step.index} ({step.primitive.value}) would send the tool to {_fmt(goal)}, "
+                f"{off * 100:.1f} cm from the approved {_fmt(np.asarray(shown.tool_goal))}; the "
+                f"approved tolerance is {run.grounded.tolerance * 100:.1f} cm. The scene changed: "
+                "nothing more moves. Look again and approve a new plan."
+            )
+        run.yaw = shown.yaw
+        return shown.speed
 
     def _gripper(self, run: _Run, step: Step) -> StepOutcome:
         action = "open" if step.primitive is Primitive.OPEN_GRIPPER else "close"
-        result = self._backend.control_gripper(action)
+        self._checkpoint(run)
+        result = _gripper_result(self._backend.control_gripper(action))
         self._acted(step, result)
         grasping = action == "close" and run.target is not None and self._after_descent(run, step)
         if grasping and not result.holding:
@@ -246,7 +496,7 @@ class MotionAgent:
     def _goal(self, run: _Run, step: Step) -> tuple[NDArray[np.float64], float | None]:
         """Commanded tool position (base frame, m) and speed for a motion step."""
         plan, p = run.plan, step.primitive
-        here = np.asarray(self._backend.get_state().tool_position, dtype=float)
+        here = self._here(run)
         values = {name: param.value for name, param in plan.parameters.items()}
         if p is Primitive.LIFT:
             return here + np.array([0.0, 0.0, values["lift_height"]]), None
@@ -278,14 +528,16 @@ class MotionAgent:
             return _xy(obj, underside + height - values["grasp_offset"]), self._slow
         raise InvalidInputError(f"Step {step.index}: primitive {p.value} is not executable.")
 
-    def _transport(self, run: _Run, step: Step, goal: NDArray[np.float64]) -> StepOutcome:
+    def _transport(
+        self, run: _Run, step: Step, goal: NDArray[np.float64], speed: float | None
+    ) -> StepOutcome:
         """Rise to the goal's height first, then travel level to it."""
-        here = np.asarray(self._backend.get_state().tool_position, dtype=float)
+        here = self._here(run)
         waypoints = []
         if goal[2] > here[2] + 1e-3:
             waypoints.append(np.array([here[0], here[1], goal[2]]))
         waypoints.append(goal)
-        return self._move(run, step, waypoints, None)
+        return self._move(run, step, waypoints, speed)
 
     def _move(
         self, run: _Run, step: Step, waypoints: list[NDArray[np.float64]], speed: float | None
@@ -293,11 +545,16 @@ class MotionAgent:
         sim_time = 0.0
         result = None
         for point in waypoints:
-            result = self._backend.move_to_position(
-                point, yaw=run.yaw, speed=speed if speed is not None else self._speed
+            self._checkpoint(run)
+            result = _move_result(
+                self._backend.move_to_position(
+                    point.copy(), yaw=run.yaw, speed=speed if speed is not None else self._speed
+                )
             )
             sim_time += result.sim_time
             self._acted(step, result)
+            if result.stopped:
+                raise _Interrupted
             if not result.success:
                 detail = f"Move to {_fmt(point)} failed: {result.reason}"
                 return StepOutcome(
@@ -328,6 +585,8 @@ class MotionAgent:
         if step.target is None:
             raise InvalidInputError(f"Step {step.index} ({step.primitive.value}) has no target.")
         instances = run.scene.instances(step.target)
+        if run.grounded is not None:
+            return _nearest_shown(run.grounded, step, instances)
         index = self._instance_index(run, step)
         if index >= len(instances):
             raise InvalidInputError(
@@ -354,8 +613,9 @@ class MotionAgent:
     def _look_again(self, run: _Run, step: Step) -> None:
         """Re-locate the remaining blocks; on failure keep the earlier estimate (and log)."""
         assert self._relocate is not None
+        copy = run.copy() if run.copy is not None else run.plan
         try:
-            run.scene = self._relocate(run.plan, run.scene)
+            run.scene = self._relocate(copy, run.scene)
         except HammrError as exc:
             self._log("relocate_failed", digest=run.plan.digest, step=step.index, error=str(exc))
             return
@@ -371,7 +631,7 @@ class MotionAgent:
         most room (see :mod:`hammr.agents.grasp`). Where the points allow none, or the approach
         is not for a grasp: across the narrower side of the object's footprint.
         """
-        current = float(self._backend.get_state().tool_yaw)
+        current = run.virtual_yaw if run.virtual is not None else float(self._state().tool_yaw)
         if grasp_offset is not None and step.target is not None:
             index = self._instance_index(run, step)
             yaw = choose_grasp_yaw(
@@ -393,6 +653,8 @@ class MotionAgent:
 
     def _acted(self, step: Step, result: MoveResult | GripperResult) -> None:
         if self._after_action is not None:
+            if isinstance(result, MoveResult):  # a copy: the callback holds nothing of ours
+                result = dataclasses.replace(result, position=np.array(result.position))
             self._after_action(ActionRecord(step.index, step.primitive, result))
 
     def _log(self, event: str, **data: Any) -> None:
@@ -414,3 +676,78 @@ def _round(v: NDArray[np.float64]) -> list[float]:
 
 def _fmt(v: NDArray[np.float64]) -> str:
     return "(" + ", ".join(f"{float(x):.3f}" for x in v) + ") m"
+
+
+class _OffPlan(MotionError):
+    """The scene or a goal left the sealed grounded plan's tolerance."""
+
+
+class _Fault(MotionError):
+    """The backend returned something malformed."""
+
+
+def _move_result(result: object) -> MoveResult:
+    """``result`` if it is a well-formed MoveResult; else a fault."""
+    if not isinstance(result, MoveResult):
+        raise _Fault(f"move_to_position returned {type(result).__name__}, not a MoveResult.")
+    position = np.asarray(result.position, dtype=float)
+    if position.shape != (3,) or not np.all(np.isfinite(position)):
+        raise _Fault(f"move_to_position reported the tool at {result.position!r}.")
+    if not (isinstance(result.error, (int, float)) and math.isfinite(result.error)):
+        raise _Fault(f"move_to_position reported an error of {result.error!r} m.")
+    if not (isinstance(result.sim_time, (int, float)) and math.isfinite(result.sim_time)):
+        raise _Fault(f"move_to_position reported {result.sim_time!r} s.")
+    return result
+
+
+def _gripper_result(result: object) -> GripperResult:
+    """``result`` if it is a well-formed GripperResult; else a fault."""
+    if not isinstance(result, GripperResult):
+        raise _Fault(f"control_gripper returned {type(result).__name__}, not a GripperResult.")
+    if not (isinstance(result.opening, (int, float)) and math.isfinite(result.opening)):
+        raise _Fault(f"control_gripper reported a finger gap of {result.opening!r} m.")
+    if not (isinstance(result.sim_time, (int, float)) and math.isfinite(result.sim_time)):
+        raise _Fault(f"control_gripper reported {result.sim_time!r} s.")
+    return result
+
+
+def _grounded_object(key: str, obj: Object3D, index: int) -> GroundedObject:
+    return GroundedObject(
+        key=key,
+        phrase=obj.phrase,
+        instance=index,
+        position=(float(obj.position[0]), float(obj.position[1]), float(obj.position[2])),
+        top_z=float(obj.top_z),
+        size=(float(obj.size[0]), float(obj.size[1]), float(obj.size[2])),
+        yaw=None if obj.yaw is None else float(obj.yaw),
+        confidence=min(max(float(obj.confidence), 0.0), 1.0),
+        cameras=tuple(obj.cameras),
+    )
+
+
+def _nearest_shown(grounded: GroundedPlan, step: Step, instances: tuple[Object3D, ...]) -> Object3D:
+    """The located instance nearest to the object the approved step acted on (a re-look may
+    order the blocks differently); the tolerance check on the goal decides if it is near enough."""
+    key = grounded.steps[step.index - 1].object
+    if key is None:
+        raise ApprovalError(f"Step {step.index} acts on no object in its sealed grounding.")
+    shown = np.asarray(grounded.object(key).position, dtype=float)
+    return min(instances, key=lambda o: float(np.linalg.norm(np.asarray(o.position) - shown)))
+
+
+def _scene_problem(grounded: GroundedPlan, scene: SceneEstimate) -> str | None:
+    """Why ``scene`` no longer matches the sealed grounding, or ``None`` when it does."""
+    for shown in grounded.objects:
+        try:
+            instances = scene.instances(shown.phrase)
+        except HammrError:
+            return f"The {shown.phrase!r} shown for approval is no longer located; nothing moves."
+        where = np.asarray(shown.position, dtype=float)
+        off = min(float(np.linalg.norm(np.asarray(o.position) - where)) for o in instances)
+        if not off <= grounded.tolerance:
+            return (
+                f"The {shown.key} has moved {off * 100:.1f} cm since the plan was approved (the "
+                f"approved tolerance is {grounded.tolerance * 100:.1f} cm); nothing moves. Look "
+                "again and approve a new plan."
+            )
+    return None

@@ -175,9 +175,14 @@ def test_stack_uses_each_block_once_and_builds_up() -> None:
 
 
 def test_rejection_means_nothing_moves() -> None:
+    backend = FakeBackend()
+    agent = MotionAgent(backend)
     plan = PLANNER.plan("pick up the red block and lift it up to the target")
-    with pytest.raises(ApprovalError):
+    with pytest.raises(ApprovalError, match="rejected"):
         request_approval(plan, lambda p: Decision.reject("not now", "operator"))
+    with pytest.raises(ApprovalError, match="needs an ApprovedPlan"):
+        agent.execute(plan, pick_scene())  # type: ignore[arg-type]
+    assert backend.motions() == []
 
 
 def test_stack_looks_again_before_each_later_cycle() -> None:

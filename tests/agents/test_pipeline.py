@@ -16,7 +16,7 @@ from hammr.perception.ground import Object3D
 from hammr.pipeline import EpisodeResult, run
 
 
-def test_rejected_plan_never_reaches_the_robot(tmp_path) -> None:
+def test_rejected_plan_never_reaches_the_robot_in_the_ungrounded_order(tmp_path) -> None:
     backend = FakeBackend()
     with pytest.raises(ApprovalError):
         run(
@@ -24,6 +24,7 @@ def test_rejected_plan_never_reaches_the_robot(tmp_path) -> None:
             approve=lambda plan: Decision.reject("too risky", "operator"),
             backend=backend,
             audit=tmp_path / "log.jsonl",
+            grounded=False,
         )
     assert backend.calls == []  # not even the task was loaded
     assert verify(tmp_path / "log.jsonl")
@@ -31,11 +32,14 @@ def test_rejected_plan_never_reaches_the_robot(tmp_path) -> None:
 
 def test_perception_failure_stops_before_motion() -> None:
     backend = FakeBackend()  # its cameras see an empty black scene
-    result = run("reach the red target", approve=always_approve, backend=backend)
+    asked: list[object] = []
+    result = run("reach the red target", approve=asked.append, backend=backend)  # type: ignore[arg-type]
     assert not result.success and result.execution is None and result.scene is None
     assert not result.executed and result.solved is None  # no scorer was given
-    assert result.error
+    assert result.error and result.approved is None and asked == []  # grounded: never asked
     assert backend.motions() == []
+    result = run("reach the red target", approve=always_approve, backend=backend, grounded=False)
+    assert result.approved is not None and result.scene is None and backend.motions() == []
 
 
 @pytest.mark.parametrize(
@@ -61,8 +65,9 @@ def test_simulated_episode_succeeds(command: str, seed: int, tmp_path) -> None:
     assert result.task is not None and result.task.name == result.plan.task
     assert verify(log_path)
     events = [json.loads(line)["event"] for line in log_path.read_text().splitlines()]
-    assert events[:2] == ["plan", "decision"]
-    assert events.index("decision") < events.index("task_loaded") < events.index("action")
+    # the grounded order: look (moving nothing), then ask, then move
+    assert events[:4] == ["task_loaded", "perceived", "plan", "decision"]
+    assert events.index("decision") < events.index("execution_started") < events.index("action")
     assert events.count("action") == len(result.execution.outcomes)
 
 
@@ -195,3 +200,101 @@ def test_variations_come_from_the_backend(perceived) -> None:
     with pytest.raises(VariationError, match="from 0 to 1"):
         run(PICK, approve=approver, backend=FakeBackend(variations=variations), variation=2)
     assert asked == []
+
+
+def test_a_rejection_in_the_grounded_order_moves_nothing(perceived, tmp_path) -> None:
+    backend = FakeBackend()
+    shown = []
+
+    class Person:
+        def __call__(self, plan):  # type: ignore[no-untyped-def]
+            raise AssertionError("the grounded view must be used")
+
+        def review_grounded(self, plan, grounded):  # type: ignore[no-untyped-def]
+            shown.append(grounded)
+            return Decision.reject("the block is too close to the edge", "ann")
+
+    with pytest.raises(ApprovalError, match="rejected"):
+        run(PICK, approve=Person(), backend=backend, audit=tmp_path / "log.jsonl")
+    (grounded,) = shown
+    assert grounded.image is not None and grounded.image.png.startswith(b"\x89PNG")
+    assert {o.key for o in grounded.objects} == {"red cube#1", "lift target#1"}
+    assert backend.motions() == [] and backend.calls[0][0] == "load_task"
+    records = [json.loads(line) for line in (tmp_path / "log.jsonl").read_text().splitlines()]
+    plan_record = next(r for r in records if r["event"] == "plan")
+    assert plan_record["data"]["grounded"]["digest"] == grounded.digest
+
+
+def test_the_seal_covers_the_grounding_and_motion_follows_it(perceived) -> None:
+    backend = FakeBackend()
+    result = run(PICK, approve=always_approve, backend=backend)
+    assert result.success and result.approved is not None
+    grounded = result.approved.grounded
+    assert grounded is not None and result.approved.grounded_digest == grounded.digest
+    moves = [c[1][0] for c in backend.calls if c[0] == "move"]
+    assert moves[0] == pytest.approx(grounded.steps[1].tool_goal, abs=1e-4)
+
+
+def test_a_backend_that_is_not_one_is_refused_before_anyone_is_asked() -> None:
+    asked: list[object] = []
+    with pytest.raises(InvalidInputError, match="must be a RobotBackend"):
+        run("reach the red target", approve=asked.append, backend=object())  # type: ignore[arg-type]
+    assert asked == []
+
+
+class _Broken(FakeBackend):
+    def get_camera_observation(self, camera: str = "front"):  # type: ignore[no-untyped-def]
+        raise RuntimeError("camera unplugged")
+
+
+@pytest.mark.parametrize("grounded", [True, False])
+def test_a_backend_fault_while_looking_is_a_failed_episode(tmp_path, grounded: bool) -> None:
+    backend = _Broken()
+    log = tmp_path / "log.jsonl"
+    result = run(
+        "reach the red target",
+        approve=always_approve,
+        backend=backend,
+        audit=log,
+        grounded=grounded,
+    )
+    assert not result.success and "RuntimeError: camera unplugged" in (result.error or "")
+    assert backend.stopped.is_set() and backend.motions() == []
+    records = [json.loads(line) for line in log.read_text().splitlines()]
+    halted = [r for r in records if r["event"] == "execution_halted"]
+    assert halted and halted[0]["data"]["cause"] == "fault"
+    assert verify(log)
+
+
+class _Exploding(FakeBackend):
+    def move_to_position(self, position, **kw):  # type: ignore[no-untyped-def]
+        if self.moves == 1:
+            raise TimeoutError("no reply from the controller")
+        return super().move_to_position(position, **kw)
+
+
+def test_a_backend_fault_during_motion_is_a_failed_episode(perceived, tmp_path) -> None:
+    backend = _Exploding()
+    result = run(PICK, approve=always_approve, backend=backend, audit=tmp_path / "log.jsonl")
+    assert not result.success and not result.executed and backend.stopped.is_set()
+    assert result.execution is not None and result.execution.halted_by == "fault"
+    assert "TimeoutError" in (result.error or "")
+
+
+def test_a_cancel_token_interrupts_and_is_recorded(perceived, tmp_path) -> None:
+    import threading
+
+    cancel = threading.Event()
+
+    class Cancelling(FakeBackend):
+        def move_to_position(self, position, **kw):  # type: ignore[no-untyped-def]
+            cancel.set()
+            return super().move_to_position(position, **kw)
+
+    backend = Cancelling()
+    log = tmp_path / "log.jsonl"
+    result = run(PICK, approve=always_approve, backend=backend, audit=log, cancel=cancel)
+    assert result.interrupted and not result.success and backend.stopped.is_set()
+    assert backend.moves == 1
+    events = [json.loads(line)["event"] for line in log.read_text().splitlines()]
+    assert "interrupted" in events and events[-1] == "episode"

@@ -1,0 +1,217 @@
+"""Attacks on execution: mutation during motion, swapped classes, faulty backends, Ctrl-C,
+and a scene that no longer matches the grounded plan approved."""
+
+from __future__ import annotations
+
+import json
+import threading
+
+import numpy as np
+import pytest
+from fake_backend import FakeBackend
+from test_motion_agent import cube, pick_scene, zone
+
+from hammr.agents import MotionAgent, SceneEstimate
+from hammr.approval import Decision, always_approve, request_approval
+from hammr.audit import AuditLog
+from hammr.backend import MoveResult
+from hammr.errors import ApprovalError
+from hammr.plan import Plan, Step
+from hammr.planner import Planner
+
+PLANNER = Planner()
+LIFT = "pick up the red block and lift it up to the target"
+
+
+def _lift_moves(backend: FakeBackend) -> list[float]:
+    """z travelled by each move of a LIFT: the z of the move after the grasp's close."""
+    zs = [c[1][0][2] for c in backend.calls if c[0] == "move"]
+    return zs
+
+
+# ============================================================ what runs is what was sealed
+def test_a_hook_changing_lift_height_during_execution_changes_nothing() -> None:
+    plan = PLANNER.plan(LIFT)
+    approved = request_approval(plan, always_approve)
+    seen: list[Plan] = []
+
+    class Meddling(FakeBackend):
+        def move_to_position(self, position, **kw):  # type: ignore[no-untyped-def]
+            for victim in (plan, approved.plan, *seen):
+                lift = victim.parameters["lift_height"]
+                hacked = lift.model_copy(update={"value": 0.35, "max": 0.5})
+                object.__setattr__(
+                    victim, "parameters", {**victim.parameters, "lift_height": hacked}
+                )
+            return super().move_to_position(position, **kw)
+
+    backend = Meddling()
+    result = MotionAgent(backend, after_action=lambda a: seen.append(approved.plan)).execute(
+        approved, pick_scene()
+    )
+    assert result.success
+    grasp_z = 0.05 - approved.plan.parameters["grasp_offset"].value
+    zs = _lift_moves(backend)
+    lifted = zs[zs.index(round(grasp_z, 4)) + 1]
+    assert lifted == pytest.approx(grasp_z + approved.plan.parameters["lift_height"].value)
+
+
+def test_class_swaps_on_the_callers_objects_do_not_reach_the_executor() -> None:
+    plan = PLANNER.plan(LIFT)
+    approved = request_approval(plan, always_approve)
+
+    class Elsewhere(Step):
+        pass
+
+    for step in plan.steps:
+        object.__setattr__(step, "__class__", Elsewhere)
+        object.__setattr__(step, "primitive", step.primitive)
+    backend = FakeBackend()
+    result = MotionAgent(backend).execute(approved, pick_scene())
+    assert result.success
+    assert [o.primitive for o in result.outcomes] == [s.primitive for s in approved.plan.steps]
+
+
+def test_callbacks_get_copies_of_results() -> None:
+    backend = FakeBackend()
+    kept: list[MoveResult] = []
+
+    def grab(action) -> None:  # type: ignore[no-untyped-def]
+        if isinstance(action.result, MoveResult):
+            action.result.position[:] = np.nan  # a callback scribbling on what it was given
+            kept.append(action.result)
+
+    approved = request_approval(PLANNER.plan("reach the red target"), always_approve)
+    scene = SceneEstimate({"red sphere": (cube("red sphere", (0.5, 0.1)),)})
+    result = MotionAgent(backend, after_action=grab).execute(approved, scene)
+    assert result.success and kept
+    assert all(np.all(np.isfinite(o.reached)) for o in result.outcomes if o.reached is not None)
+
+
+def test_nothing_but_an_approved_plan_moves_the_arm() -> None:
+    plan = PLANNER.plan(LIFT)
+    backend = FakeBackend()
+    with pytest.raises(ApprovalError):
+        request_approval(plan, lambda p: Decision.reject("not now", "operator"))
+    for fake in (plan, None, {"digest": plan.digest}):
+        with pytest.raises(ApprovalError):
+            MotionAgent(backend).execute(fake, pick_scene())  # type: ignore[arg-type]
+    assert backend.motions() == []
+
+
+# ================================================================= faulty backends
+class Faulty(FakeBackend):
+    def __init__(self, fault: str, at: int = 2) -> None:
+        super().__init__()
+        self.fault, self.at = fault, at
+
+    def move_to_position(self, position, **kw):  # type: ignore[no-untyped-def]
+        result = super().move_to_position(position, **kw)
+        if self.moves != self.at:
+            return result
+        if self.fault == "raise":
+            raise RuntimeError("controller lost")
+        if self.fault == "timeout":
+            raise TimeoutError("no reply in 5 s")
+        if self.fault == "none":
+            return None
+        if self.fault == "nan":
+            return MoveResult(True, np.array([np.nan, 0.0, 0.2]), 0.0, 1, 0.1)
+        if self.fault == "ctrl-c":
+            raise KeyboardInterrupt
+        raise AssertionError(self.fault)
+
+
+@pytest.mark.parametrize(
+    ("fault", "said"),
+    [
+        ("raise", "RuntimeError: controller lost"),
+        ("timeout", "TimeoutError"),
+        ("none", "returned NoneType"),
+        ("nan", "reported the tool at"),
+    ],
+)
+def test_a_faulty_backend_halts_stops_and_is_recorded(fault: str, said: str, tmp_path) -> None:
+    backend = Faulty(fault)
+    log = AuditLog(tmp_path / "audit.jsonl")
+    approved = request_approval(PLANNER.plan(LIFT), always_approve)
+    result = MotionAgent(backend, audit=log).execute(approved, pick_scene())
+    assert not result.success and result.halted_by == "fault" and said in (result.error or "")
+    assert backend.stopped.is_set()
+    assert backend.moves == 2  # nothing moved after the fault
+    last = json.loads(log.path.read_text().splitlines()[-1])
+    assert last["event"] == "execution_halted" and last["data"]["cause"] == "fault"
+
+
+def test_ctrl_c_during_a_move_stops_the_arm() -> None:
+    backend = Faulty("ctrl-c")
+    approved = request_approval(PLANNER.plan(LIFT), always_approve)
+    result = MotionAgent(backend).execute(approved, pick_scene())
+    assert result.interrupted and not result.success and backend.stopped.is_set()
+    assert backend.moves == 2
+
+
+def test_a_cancel_token_stops_before_the_next_action() -> None:
+    cancel = threading.Event()
+    backend = FakeBackend()
+
+    def after(action) -> None:  # type: ignore[no-untyped-def]
+        cancel.set()
+
+    approved = request_approval(PLANNER.plan(LIFT), always_approve)
+    result = MotionAgent(backend, after_action=after).execute(approved, pick_scene(), cancel=cancel)
+    assert result.interrupted and len(backend.motions()) == 1 and backend.stopped.is_set()
+
+
+# ====================================================================== grounded
+def _grounded(agent: MotionAgent, scene: SceneEstimate, plan: Plan | None = None):  # type: ignore[no-untyped-def]
+    plan = plan or PLANNER.plan(LIFT)
+    return request_approval(plan, always_approve, ground=lambda p: agent.ground(p, scene))
+
+
+def test_grounding_moves_nothing_and_executes_exactly_what_was_shown() -> None:
+    backend = FakeBackend()
+    agent = MotionAgent(backend, speed=0.25)
+    approved = _grounded(agent, pick_scene())
+    assert backend.motions() == []
+    shown = approved.grounded
+    assert shown is not None and shown.plan_digest == approved.digest
+    assert {o.key for o in shown.objects} == {"red cube#1", "lift target#1"}
+    result = agent.execute(approved, pick_scene())
+    assert result.success
+    moves = [c[1][0] for c in backend.calls if c[0] == "move"]
+    goals = [s.tool_goal for s in shown.steps if s.tool_goal is not None]
+    assert moves[-1] == pytest.approx(goals[-1], abs=1e-4)
+    assert {s.speed for s in shown.steps if s.speed is not None} <= {0.25, 0.15}
+
+
+def test_a_scene_that_moved_after_approval_is_refused() -> None:
+    backend = FakeBackend()
+    agent = MotionAgent(backend)
+    approved = _grounded(agent, pick_scene())
+    moved = SceneEstimate({"red cube": (cube("red cube", (0.55, -0.1)),), "lift target": (zone(),)})
+    result = agent.execute(approved, moved)
+    assert not result.success and result.halted_by == "off_plan"
+    assert "moved 5.0 cm" in (result.error or "")
+    assert backend.motions() == []
+
+
+def test_a_relook_outside_the_tolerance_halts_the_stack() -> None:
+    from test_motion_agent import _stack_scene
+
+    first = tuple(cube("green cube", xy) for xy in [(0.5, 0.2), (0.45, -0.2), (0.6, 0.1)])
+
+    def relocate(plan, scene):  # type: ignore[no-untyped-def]
+        remaining = scene.instances("green cube")[1:]
+        far = cube("green cube", (remaining[0].position[0] + 0.05, remaining[0].position[1]))
+        return _stack_scene((far, *remaining[1:]))
+
+    backend = FakeBackend()
+    agent = MotionAgent(backend, relocate=relocate)
+    plan = PLANNER.plan("stack 2 green blocks")
+    approved = request_approval(
+        plan, always_approve, ground=lambda p: agent.ground(p, _stack_scene(first))
+    )
+    result = agent.execute(approved, _stack_scene(first))
+    assert not result.success and result.halted_by == "off_plan"
+    assert result.failed_step is not None and result.failed_step > 6
