@@ -16,6 +16,7 @@ import pytest
 from hammr.colors import COLOR_NAMES
 from hammr.errors import InvalidInputError
 from hammr.sim import scene
+from hammr.sim.randomize import Randomizer
 from hammr.sim.tasks import TASKS, Layout, get_task, task_names
 from hammr.sim.tasks.common import CUBE_SIZE
 from hammr.sim.tasks.pick_and_lift import PickAndLift
@@ -179,8 +180,8 @@ def test_same_seed_same_layout_other_seed_other_layout(name: str) -> None:
     a = task.sample(np.random.default_rng(7), v)
     b = task.sample(np.random.default_rng(7), v)
     c = task.sample(np.random.default_rng(8), v)
-    assert a.xml == b.xml and a.objects == b.objects
-    assert a.xml != c.xml
+    assert a.bodies == b.bodies and a.objects == b.objects
+    assert a.bodies != c.bodies
 
 
 @pytest.mark.parametrize("name", list(TASKS))
@@ -278,8 +279,8 @@ def test_reach_target_spheres_in_box_and_apart() -> None:
 
 
 def _sphere_centre(layout: Layout, body: str) -> np.ndarray:
-    start = layout.xml.index(f'<body name="{body}" pos="') + len(f'<body name="{body}" pos="')
-    return np.array([float(v) for v in layout.xml[start : layout.xml.index('"', start)].split()])
+    (found,) = [b for b in layout.bodies if b.name == body]
+    return np.array(found.pos)
 
 
 def test_pick_and_lift_placement_rules() -> None:
@@ -381,19 +382,28 @@ def _arm_mask(world: SceneWorld) -> np.ndarray:
 # --- success checks: solved states and near misses -----------------------------------------------
 
 
-def test_reach_target_success_and_near_misses() -> None:
-    layout = _layout("reach_target", seed=1, variation=3)
+@pytest.mark.parametrize("randomized", [False, True])
+def test_reach_target_success_is_the_tcp_inside_the_target_sphere(randomized: bool) -> None:
+    look = Randomizer(np.random.default_rng(11)) if randomized else None
+    layout = get_task("reach_target").sample(np.random.default_rng(1), 3, look)
     world = SceneWorld(layout)
     task = get_task("reach_target")
     target = world.body_position(layout.objects["target"].body)
-    world.tool = target + np.array([0.03, 0.02, -0.03])
-    assert task.success(world, layout)
-    world.tool = target + np.array([0.04, 0.035, 0.0])  # 0.053 radially
+    radius = layout.objects["target"].size[0] / 2.0
+    assert radius == pytest.approx(
+        float(world.model.geom_size[world.model.geom("target_sphere_geom").id][0])
+    )
+    if randomized:
+        assert radius != pytest.approx(ReachTarget.DIAMETER / 2.0)
+    for direction in (np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.6, -0.8]), np.array([0, 0, 1.0])):
+        world.tool = target + direction * (radius - 1e-4)
+        assert task.success(world, layout)
+        world.tool = target + direction * (radius + 1e-4)
+        assert not task.success(world, layout)
+    # the old cylinder's corner (0.03 radially, 0.03 below) is outside RLBench's sphere
+    world.tool = target + np.array([0.03, 0.0, -0.03])
     assert not task.success(world, layout)
-    world.tool = target + np.array([0.0, 0.0, 0.045])
-    assert not task.success(world, layout)
-    distractor = world.body_position(layout.objects["distractor0"].body)
-    world.tool = distractor
+    world.tool = world.body_position(layout.objects["distractor0"].body)
     assert not task.success(world, layout)
 
 
@@ -410,23 +420,38 @@ def test_push_button_success_and_near_miss() -> None:
     assert task.success(world, layout)
 
 
-def test_pick_and_lift_success_and_near_misses() -> None:
-    layout = _layout("pick_and_lift", seed=4, variation=0)
+@pytest.mark.parametrize("randomized", [False, True])
+def test_pick_and_lift_success_is_held_and_inside_the_lift_sphere(randomized: bool) -> None:
+    look = Randomizer(np.random.default_rng(12)) if randomized else None
+    layout = get_task("pick_and_lift").sample(np.random.default_rng(4), 0, look)
     world = SceneWorld(layout)
     task = get_task("pick_and_lift")
     target = layout.objects["target"].body
     zone = world.body_position("lift_zone")
-    world.set_body(target, zone - np.array([0.01, 0.0, 0.025]))
+    radius = layout.objects["zone"].size[0] / 2.0
+    assert radius == pytest.approx(
+        float(world.model.geom_size[world.model.geom("lift_zone_geom").id][0])
+    )
+    inside = zone - np.array([0.0, 0.0, radius - 1e-4])
+    world.set_body(target, inside)
     assert not task.success(world, layout)  # in the zone but not held
     world.held = {target}
     assert task.success(world, layout)
-    world.set_body(target, zone - np.array([0.0, 0.0, 0.055]))  # 0.193 above the table
-    assert not task.success(world, layout)
-    world.set_body(target, zone - np.array([0.0, 0.045, 0.02]))
+    for direction in (
+        np.array([0.0, 0.0, -1.0]),
+        np.array([0.8, 0.0, 0.6]),
+        np.array([0, -1.0, 0]),
+    ):
+        world.set_body(target, zone + direction * (radius - 1e-4))
+        assert task.success(world, layout)
+        world.set_body(target, zone + direction * (radius + 1e-4))
+        assert not task.success(world, layout)
+    # below the sphere though above RLBench's old lower bound of the region
+    world.set_body(target, zone - np.array([0.75, 0.0, 0.75]) * radius)
     assert not task.success(world, layout)
     distractor = layout.objects["distractor0"].body
     world.set_body(target, world.body_position(target) - np.array([0, 0, 0.2]))
-    world.set_body(distractor, zone - np.array([0.0, 0.0, 0.02]))
+    world.set_body(distractor, zone)
     world.held = {distractor}
     assert not task.success(world, layout)
 
