@@ -29,6 +29,7 @@ from hammr.agents.motion import CancelToken
 from hammr.approval import ApprovedPlan, Approver, derive, request_approval
 from hammr.audit import AuditLog
 from hammr.backend import Observation, RobotBackend, Scorer, TaskInfo
+from hammr.backend_compat import adapt
 from hammr.errors import HammrError, InvalidInputError, PerceptionError, VariationError
 from hammr.grounded import DEFAULT_TOLERANCE, GroundedPlan
 from hammr.perception.detector import Detector
@@ -148,7 +149,9 @@ def run(
         command: the instruction in words, or a Plan made earlier.
         approve: the approver (a person's console, ``auto_approve(...)``, ...); it sees the
             plan and decides. A rejection raises ApprovalError and nothing runs.
-        backend: the robot; ``None`` builds the simulated Panda (``MujocoBackend``).
+        backend: the robot; ``None`` builds the simulated Panda (``MujocoBackend``). A
+            version-1 backend is wrapped by :func:`hammr.backend_compat.adapt` (pass
+            ``adapt(old, gripper=...)`` yourself when it cannot say its gripper).
         scorer: judges whether the task is solved, asked after every robot action and at the
             end (never shown to the agents). ``None``: the simulator's own scorer when
             ``backend`` is ``None`` (run() built it), else no scoring (``solved`` is ``None``).
@@ -181,8 +184,9 @@ def run(
     Raises:
         ApprovalError: the plan was rejected, or approval failed.
         PlanningError: the command could not be planned.
-        InvalidInputError: a variation the backend lacks, or no variation matches the plan
-            (raised before approval is asked).
+        InvalidInputError: ``backend`` is no robot backend (or a version-1 one of unknown
+            gripper), a variation the backend lacks, or no variation matches the plan (all
+            raised before approval is asked).
     """
     started = time.perf_counter()
     timings: dict[str, float] = {}
@@ -201,7 +205,7 @@ def run(
         robot, own_scorer = _default_backend()
         scorer = scorer if scorer is not None else own_scorer
     else:
-        robot = _check_backend(backend)
+        robot = adapt(backend, audit=log)  # a version-1 backend is wrapped, a non-backend refused
     # Settled before anyone is asked: edits change parameters and steps, never the task.
     chosen = variation
     if load_task and variation is None:
@@ -414,28 +418,6 @@ def _look(
     timings["perception"] = time.perf_counter() - t
     episode.record("perceived", digest=digest or episode.plan.digest, objects=scene.summary())
     return task, scene, observed.observations
-
-
-_BACKEND_MEMBERS = (
-    "load_task",
-    "cameras",
-    "get_camera_observation",
-    "move_to_position",
-    "control_gripper",
-    "get_state",
-    "stop",
-)
-
-
-def _check_backend(backend: object) -> RobotBackend:
-    """``backend`` if it offers the RobotBackend protocol's calls; else InvalidInputError."""
-    missing = [name for name in _BACKEND_MEMBERS if not callable(getattr(backend, name, None))]
-    if missing:
-        raise InvalidInputError(
-            f"backend must be a RobotBackend (hammr.backend); a {type(backend).__name__} lacks "
-            f"{', '.join(missing)}. See docs/backends.md for the protocol."
-        )
-    return backend  # type: ignore[return-value]
 
 
 class _ScoreWatch:

@@ -237,7 +237,7 @@ def test_the_seal_covers_the_grounding_and_motion_follows_it(perceived) -> None:
 
 def test_a_backend_that_is_not_one_is_refused_before_anyone_is_asked() -> None:
     asked: list[object] = []
-    with pytest.raises(InvalidInputError, match="must be a RobotBackend"):
+    with pytest.raises(InvalidInputError, match="not a robot backend"):
         run("reach the red target", approve=asked.append, backend=object())  # type: ignore[arg-type]
     assert asked == []
 
