@@ -4,13 +4,22 @@ from __future__ import annotations
 
 import logging
 
+import pytest
+
 from hammr.approval import always_approve
 from hammr.pipeline import run
 from hammr.progress import EventKind, RunEvent, format_event
 from hammr.sim import MujocoBackend
 
 
-def test_stages_and_steps_are_reported_in_order() -> None:
+ORDERS = {
+    True: ("planning", "sensing", "perception", "approval", "sensing", "perception", "motion"),
+    False: ("planning", "approval", "sensing", "perception", "motion"),
+}
+
+
+@pytest.mark.parametrize("grounded", [True, False])
+def test_stages_and_steps_are_reported_in_order(grounded: bool) -> None:
     events: list[RunEvent] = []
     backend = MujocoBackend()
     try:
@@ -20,13 +29,14 @@ def test_stages_and_steps_are_reported_in_order() -> None:
             backend=backend,
             scorer=backend.scorer,
             seed=1,
+            grounded=grounded,
             progress=events.append,
         )
     finally:
         backend.close()
     stages = [(e.kind, e.stage) for e in events if e.step is None]
     expected = []
-    for stage in ("planning", "approval", "sensing", "perception", "motion"):
+    for stage in ORDERS[grounded]:
         expected += [(EventKind.STAGE_STARTED, stage), (EventKind.STAGE_FINISHED, stage)]
     assert stages == expected
     steps = [(e.kind, e.step.index) for e in events if e.step is not None]

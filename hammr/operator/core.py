@@ -336,6 +336,7 @@ class Operator:
                     audit=self.audit,
                     load_task=False,
                     cameras=self._cameras,
+                    grounded=False,  # the operator approved the plan before execute()
                 )
             )
         finally:
