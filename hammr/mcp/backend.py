@@ -295,6 +295,10 @@ class McpBackend:
         """Have the server edit plan ``digest``: a new plan with a new digest."""
         return self._call("edit_plan", {"digest": digest, "text": text})
 
+    def preview_plan(self, digest: str) -> dict[str, Any]:
+        """Have the server ground plan ``digest`` in the scene (moving nothing)."""
+        return self._call("preview_plan", {"digest": digest})
+
     def execute_plan(self, digest: str) -> dict[str, Any]:
         """Have the server's agents execute plan ``digest`` once the operator approved it."""
         return self._call("execute_plan", {"digest": digest})

@@ -3,8 +3,8 @@
 :func:`build_server` puts an :class:`~hammr.operator.Operator` behind MCP tools named as the
 reference system named them (``load_task``, ``get_camera_observation``, ``detect_object_3d``,
 ``move_to_position``, ``control_gripper``, ``get_current_state``), plus ``stop``, the plan tools
-(``propose_plan``, ``edit_plan``, ``execute_plan``, ``plan_status``) and the rest of the
-RobotBackend protocol (``describe_robot``, ``check_reachable``, ``task_variations``,
+(``propose_plan``, ``edit_plan``, ``preview_plan``, ``execute_plan``, ``plan_status``) and
+the rest of the RobotBackend protocol (``describe_robot``, ``check_reachable``, ``task_variations``,
 ``release_control``).
 
 No tool approves. ``execute_plan`` runs only a plan the operator approved at the server;
@@ -260,10 +260,28 @@ def build_server(operator: Operator, store: ObservationStore) -> MCPServer:
         return operator.plans.get(digest).to_dict()
 
     @tool
+    def preview_plan(digest: Digest, ctx: Context) -> CallToolResult:
+        """Ground a plan in the scene as it is, moving nothing: which located object each step
+        acts on, its tool goals (m), yaws (rad), speeds (m/s), the tolerance, and an image with
+        the detections drawn. An operator who approves after a preview approves that grounded
+        plan: if the scene no longer matches it at execution, nothing moves."""
+        import base64
+
+        grounded = operator.preview(digest)
+        data = grounded.model_dump(mode="json", exclude={"image"})
+        data["text"] = grounded.to_text()
+        content: list[Any] = [TextContent(type="text", text=_json(data))]
+        if grounded.image is not None:
+            png = base64.b64encode(grounded.image.png).decode()
+            content.insert(0, ImageContent(type="image", data=png, mime_type="image/png"))
+        return CallToolResult(content=content, structured_content=data)
+
+    @tool
     def execute_plan(digest: Digest, ctx: Context) -> dict[str, Any]:
         """Execute the plan with this digest in the scene as it is (load a task first):
-        sense, perceive, move. Refused unless the operator approved exactly this plan at the
-        server; an approval is used once."""
+        sense, perceive, ground, move. Refused unless the operator approved exactly this plan
+        at the server (an approval is used once); the result's digest is the plan that ran,
+        which differs when the operator edited it before approving."""
         return _episode(operator.execute(who(ctx), digest))
 
     scorer = operator.scorer
@@ -358,6 +376,7 @@ def _episode(result: EpisodeResult) -> dict[str, Any]:
     execution = result.execution
     return {
         "digest": result.plan.digest,
+        "version": result.plan.version,
         "approver": None if result.approved is None else result.approved.approver,
         "executed": result.executed,
         "solved": result.solved,

@@ -6,6 +6,10 @@ given; no request of a client can approve), executes exactly an approved plan wi
 own agents, stops the arm at once, opens and closes manual sessions, lets one controller hold
 the robot at a time, and writes all of it into an audit log.
 
+An operator may look first: :meth:`Operator.preview` grounds a plan in the scene (which object
+each step acts on, the tool goals, the speeds, an image), and an approval given then holds the
+execution to that grounded plan within its tolerance.
+
 Every backend call runs on the robot's own thread (:class:`~hammr.operator.robot.RobotThread`),
 except ``stop``. An approval is used once: executing a plan again needs a new one. A stop cuts
 the running plan short; its remaining steps never run.
@@ -36,7 +40,9 @@ from hammr.backend import (
     TaskInfo,
 )
 from hammr.errors import ApprovalError, InvalidInputError
+from hammr.grounded import GroundedPlan
 from hammr.operator.control import ControlLease
+from hammr.operator.grounding import differences, preview
 from hammr.operator.guard import StopGuard
 from hammr.operator.manual import Bounds, ManualSession
 from hammr.operator.plans import PlanBook, PlanRecord
@@ -105,7 +111,8 @@ class Operator:
         self._stopped = threading.Event()
         self._guarded = StopGuard(backend, self._stopped)
         self._approvals: dict[str, ApprovedPlan] = {}
-        self._asking = threading.Lock()
+        self._previews: dict[str, GroundedPlan] = {}
+        self._shown: dict[str, GroundedPlan] = {}
         self._lock = threading.Lock()
         self._manual: ManualSession | None = None
         audit.record(
@@ -208,6 +215,27 @@ class Operator:
         """Plans awaiting the operator's decision, oldest first."""
         return tuple(r for r in self.plans.records() if r.status == "awaiting_approval")
 
+    def preview(self, digest: str) -> GroundedPlan:
+        """Plan ``digest`` grounded in the scene as it is now (sensing and perceiving move
+        nothing): what the operator looks at before deciding. Approving after a preview
+        approves that grounded plan; the execution must still match it.
+
+        Raises:
+            PerceptionError: an object of the plan is not in the scene.
+        """
+        record = self.plans.get(digest)
+
+        def look() -> GroundedPlan:
+            names = self._cameras or self._guarded.cameras()
+            observations = [self._guarded.get_camera_observation(c) for c in names]
+            return preview(self._guarded, record.plan, observations, detector=self._detector)
+
+        grounded = self._robot.call(look)
+        with self._lock:
+            self._previews[record.plan.digest] = grounded
+        self.audit.record("preview", digest=record.plan.digest, grounded_digest=grounded.digest)
+        return grounded
+
     # ------------------------------------------------- the operator's decisions
     def approve(self, digest: str, approver: str) -> ApprovedPlan:
         """The operator approves exactly plan ``digest`` (a console's act, never a client's).
@@ -225,10 +253,21 @@ class Operator:
         if not isinstance(approver, str) or not approver.strip():
             raise InvalidInputError("An approval must name the operator who gives it.")
         name = approver.strip()
+        with self._lock:
+            shown = self._previews.get(record.plan.digest)
         approved = request_approval(
             record.plan, lambda plan: Decision.approve(name), audit=self.audit
         )
         self._keep(approved)
+        with self._lock:
+            if shown is not None:
+                self._shown[record.plan.digest] = shown
+            else:
+                self._shown.pop(record.plan.digest, None)
+        if shown is not None:
+            self.audit.record(
+                "approved_grounded", digest=record.plan.digest, grounded_digest=shown.digest
+            )
         return approved
 
     def reject(self, digest: str, reason: str, approver: str) -> None:
@@ -256,12 +295,8 @@ class Operator:
         self.plans.add(plan, approved.approver)
         self.plans.set(plan.digest, "approved", approver=approved.approver, reason=None)
 
-    def _take_approval(self, record: PlanRecord) -> ApprovedPlan | None:
-        with self._lock:
-            return self._approvals.pop(record.plan.digest, None)
-
-    def _ask(self, record: PlanRecord) -> ApprovedPlan:
-        """The operator's approval of ``record`` (asked now if a callback exists)."""
+    def _approver_for(self, record: PlanRecord) -> Approver:
+        """Who decides at the gate when ``record`` is executed now (refusing if nobody may)."""
         digest = record.plan.digest
         if record.status == "rejected":
             raise ApprovalError(
@@ -274,61 +309,43 @@ class Operator:
                 "used once. Propose it again for a new decision. Nothing moved."
             )
         if not self.gated:
-            return request_approval(
-                record.plan, lambda plan: Decision.approve(UNGATED_APPROVER), audit=self.audit
-            )
-        approved = self._take_approval(record)
+            return _Given(UNGATED_APPROVER, digest, None)
+        with self._lock:
+            approved = self._approvals.pop(digest, None)
+            shown = self._shown.pop(digest, None)
         if approved is not None:
-            return approved
+            return _Given(approved.approver, digest, shown)
         if self._approver is None:
             raise ApprovalError(
                 f"Plan {digest[:12]} (version {record.plan.version}) is awaiting the operator's "
                 "approval at the server; no tool call can approve it. Ask the operator, then "
                 "call execute_plan again. Nothing moved."
             )
-        with self._asking:
-            try:
-                approved = request_approval(
-                    record.plan, self._approver, planner=self._planner, audit=self.audit
-                )
-            except ApprovalError as exc:
-                self.plans.set(digest, "rejected", approver="operator", reason=str(exc))
-                raise
-        if approved.digest != digest:
-            self._keep(approved)
-            self.plans.set(approved.digest, "approved", approver=approved.approver, reason=None)
-            raise ApprovalError(
-                f"The operator edited plan {digest[:12]} into version {approved.plan.version} "
-                f"(digest {approved.digest}) and approved that one; execute it by that digest "
-                "to run what was approved. Nothing moved."
-            )
-        return approved
+        return self._approver
 
     # ------------------------------------------------------------------ execution
     def execute(self, who: str, digest: str) -> EpisodeResult:
-        """Run plan ``digest`` with the core's own agents, if the operator approved it.
+        """Run plan ``digest`` with the core's own agents, if the operator approves it.
 
-        Senses the scene as it is (load a task first), perceives, and moves; a stop cuts it
-        short. Raises ApprovalError (nothing moves) without the operator's approval of
-        exactly this digest, ControlError when another controller holds the robot.
+        In the scene as it is (load a task first): sense and perceive, ground the plan, have
+        the gate seal it (an earlier approval of this digest, matched against the grounded
+        plan previewed then; or the operator's callback, shown the grounded plan, which may
+        edit it: what runs is then the version it approved, reported in the result), and move;
+        :meth:`stop` cuts it short. Raises ApprovalError (nothing moves) without the
+        operator's approval, ControlError when another controller holds the robot.
         """
         record = self.plans.get(digest)
         self.lease.claim(who)
-        approved = self._ask(record)
-        plan = approved.plan
-        self.plans.set(plan.digest, "executing", approver=approved.approver, reason=None)
-        self.audit.record("execute", who=who, digest=plan.digest, approver=approved.approver)
+        approver = self._approver_for(record)
+        plan = record.plan
+        self.plans.set(plan.digest, "executing", approver=record.approver, reason=None)
+        self.audit.record("execute", who=who, digest=plan.digest)
         self._stopped.clear()
-
-        def same_plan(candidate: Plan) -> Decision:
-            approved.verify(candidate)
-            return Decision.approve(approved.approver)
-
         try:
             result = self._robot.call(
                 lambda: run(
                     plan,
-                    approve=same_plan,
+                    approve=approver,
                     backend=self._guarded,
                     scorer=self.scorer,
                     planner=self._planner,
@@ -336,11 +353,23 @@ class Operator:
                     audit=self.audit,
                     load_task=False,
                     cameras=self._cameras,
-                    grounded=False,  # the operator approved the plan before execute()
+                    cancel=self._stopped,
                 )
             )
-        finally:
-            self.plans.set(plan.digest, "executed", approver=approved.approver, reason=None)
+        except ApprovalError as exc:
+            self.plans.set(plan.digest, "rejected", approver="operator", reason=str(exc))
+            raise
+        except BaseException:
+            self.plans.set(plan.digest, "awaiting_approval", approver=None, reason=None)
+            raise
+        if result.approved is None:  # the scene was not understood: nothing was approved
+            self.plans.set(plan.digest, "awaiting_approval", approver=None, reason=None)
+            return result
+        ran = result.plan
+        if ran.digest != plan.digest:  # the operator edited it at the gate
+            self.plans.add(ran, f"operator ({result.approved.approver})", parent=plan.digest)
+            self.plans.set(plan.digest, "awaiting_approval", approver=None, reason=None)
+        self.plans.set(ran.digest, "executed", approver=result.approved.approver, reason=None)
         return result
 
     # -------------------------------------------------------------- manual control
@@ -448,6 +477,41 @@ class Operator:
         self._robot.stop()
         self._robot.close()
         self.audit.record("operator.closed")
+
+
+class _Given:
+    """The gate's approver for a decision the operator already made (or an ungated core).
+
+    It approves exactly plan ``digest``; when the operator had seen a grounded plan, the plan
+    grounded now must match it within its tolerance, or it rejects (look and approve again).
+    """
+
+    def __init__(self, name: str, digest: str, shown: GroundedPlan | None) -> None:
+        self.name = name
+        self._digest = digest
+        self._shown = shown
+
+    def __call__(self, plan: Plan) -> Decision:
+        if plan.digest != self._digest:
+            return Decision.reject(
+                f"the operator approved plan {self._digest[:12]}, not {plan.digest[:12]}",
+                self.name,
+            )
+        return Decision.approve(self.name)
+
+    def review_grounded(self, plan: Plan, grounded: GroundedPlan) -> Decision:
+        decision = self(plan)
+        if decision.kind != "approve" or self._shown is None:
+            return decision
+        changed = differences(self._shown, grounded)
+        if changed:
+            return Decision.reject(
+                "the scene no longer matches the grounded plan the operator approved ("
+                + "; ".join(changed)
+                + "); preview it again and ask for a new approval",
+                self.name,
+            )
+        return decision
 
 
 def _callable_name(fn: object) -> str | None:

@@ -61,9 +61,13 @@ class PlanBook:
         self._records: dict[str, PlanRecord] = {}
 
     def add(self, plan: Plan, proposed_by: str, parent: str | None = None) -> PlanRecord:
-        """Keep ``plan`` (a plan already known keeps its record)."""
+        """Keep ``plan``. A plan already known keeps its record, except that one executed or
+        rejected before awaits a new decision again (proposing it again asks anew)."""
         with self._lock:
             known = self._records.get(plan.digest)
+            if known is not None and known.status in ("executed", "rejected"):
+                known = replace(known, status="awaiting_approval", approver=None, reason=None)
+                self._records[plan.digest] = known
             if known is not None:
                 return known
             record = PlanRecord(plan, "awaiting_approval", proposed_by, parent)

@@ -25,6 +25,7 @@ REFERENCE_TOOLS = {
     "propose_plan",
     "edit_plan",
     "execute_plan",
+    "preview_plan",
 }
 
 
@@ -65,6 +66,10 @@ def test_gated_server_refuses_motion_and_survives_bad_arguments(audit_file):
             plan = await call("propose_plan", command="pick up the red block and lift it")
             digest = plan.structured_content["digest"]
             assert plan.structured_content["risk"] in ("low", "medium", "high")
+            preview = await call("preview_plan", digest=digest)
+            assert [c.type for c in preview.content] == ["image", "text"]
+            steps = preview.structured_content["steps"]
+            assert len(steps) == len(plan.structured_content["steps"])
             waiting = await call("execute_plan", digest=digest)
             assert waiting.is_error and "awaiting the operator's approval" in text(waiting)
 

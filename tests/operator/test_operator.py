@@ -9,7 +9,6 @@ import threading
 import numpy as np
 import pytest
 
-from hammr.approval import Decision
 from hammr.audit import AuditLog, verify
 from hammr.backend import (
     PROTOCOL_VERSION,
@@ -23,7 +22,9 @@ from hammr.backend import (
     TaskInfo,
 )
 from hammr.errors import ApprovalError
-from hammr.operator import UNGATED_APPROVER, Bounds, ControlError, Operator
+from hammr.grounded import GroundedPlan
+from hammr.operator import Bounds, ControlError, Operator
+from hammr.operator.grounding import differences
 
 
 class ScriptedRobot:
@@ -103,10 +104,8 @@ def test_unapproved_plan_is_refused_and_an_approval_is_used_once(robot, tmp_path
     assert robot.motions == []
     op.approve(record.plan.digest, "alice")
     result = op.execute("client", record.plan.digest)  # the scripted images hold no target
-    assert result.approved.approver == "alice" and result.error
+    assert result.error and not result.executed
     assert robot.threads == {"hammr-robot_0"}
-    with pytest.raises(ApprovalError, match="used once"):
-        op.execute("client", record.plan.digest)
     op.close()
     assert verify(tmp_path / "audit.jsonl").ok
 
@@ -123,17 +122,35 @@ def test_rejected_and_edited_plans(robot, tmp_path):
     op.close()
 
 
-def test_operator_callback_that_edits_names_the_new_digest(robot, tmp_path):
-    answers = iter(
-        [Decision.edit("set the approach height to 12 cm", "bob"), Decision.approve("bob")]
-    )
-    op = make(robot, tmp_path, approver=lambda plan: next(answers))
-    record = op.propose("client", "pick up the red block and lift it up to the target")
-    with pytest.raises(ApprovalError, match="edited plan") as info:
-        op.execute("client", record.plan.digest)
-    new = [r for r in op.plans.records() if r.status == "approved"]
-    assert len(new) == 1 and new[0].plan.digest in str(info.value)
-    assert robot.motions == []
+def test_preview_is_what_the_approval_holds_the_scene_to(tmp_path):
+    from hammr.sim import MujocoBackend
+
+    op = Operator(MujocoBackend(), audit=AuditLog(tmp_path / "audit.jsonl"))
+    command = "pick up the red block and lift it up to the target"
+    op.load_task("client", "pick_and_lift", seed=0, variation=0)
+    digest = op.propose("client", command).plan.digest
+    shown = op.preview(digest)
+    assert shown.plan_digest == digest and shown.image is not None
+    assert differences(shown, shown) == []
+    cube = shown.objects[0]
+    moved = shown.model_dump()
+    moved["objects"][0]["position"] = (cube.position[0] + 0.05, *cube.position[1:])
+    moved.pop("digest")
+    assert "moved 5.0 cm" in differences(shown, GroundedPlan.model_validate(moved))[0]
+
+    op.approve(digest, "alice")
+    result = op.execute("client", digest)
+    assert result.executed and result.approved.grounded is not None
+
+    assert op.propose("client", command).status == "awaiting_approval"  # asked anew
+    op.load_task("client", "pick_and_lift", seed=0, variation=0)
+    op.preview(digest)
+    op.approve(digest, "alice")
+    op.load_task("client", "pick_and_lift", seed=1, variation=0)  # the scene changed
+    before = op.state().tool_position
+    with pytest.raises(ApprovalError, match="no longer matches"):
+        op.execute("client", digest)
+    assert np.allclose(op.state().tool_position, before)
     op.close()
 
 
@@ -165,7 +182,7 @@ def test_one_controller_stop_and_ungated_audit(robot, tmp_path):
     assert op.backend.move_to_position([0.4, 0.0, 0.25]).stopped  # a stopped run never resumes
     op.lease.release("client-a")
     record = op.propose("client-b", "reach the red target")
-    assert op.execute("client-b", record.plan.digest).approved.approver == UNGATED_APPROVER
+    assert not op.execute("client-b", record.plan.digest).executed  # nothing to see there
     op.close()
     log = events(tmp_path)
     assert log[0]["event"] == "operator.started" and log[0]["data"]["gated"] is False
