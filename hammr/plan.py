@@ -61,7 +61,7 @@ __all__ = [
 ]
 
 TaskName = Literal[
-    "reach_target", "push_button", "pick_and_lift", "put_rubbish_in_bin", "stack_blocks"
+    "reach_target", "push_button", "pick_and_lift", "put_rubbish_in_bin", "stack_blocks", "place_on"
 ]
 """The simulated task a plan maps to (``hammr.sim.tasks``)."""
 
@@ -74,6 +74,8 @@ class Category(str, enum.Enum):
     PICK_AND_LIFT = "pick_and_lift"
     PICK_AND_PLACE = "pick_and_place"
     STACK = "stack"
+    PLACE_ON = "place_on"
+    """Put one object on another perceived object ("put the red block on the green block")."""
 
 
 TASKS: Mapping[Category, TaskName] = {
@@ -82,6 +84,7 @@ TASKS: Mapping[Category, TaskName] = {
     Category.PICK_AND_LIFT: "pick_and_lift",
     Category.PICK_AND_PLACE: "put_rubbish_in_bin",
     Category.STACK: "stack_blocks",
+    Category.PLACE_ON: "place_on",
 }
 """Category -> task name."""
 
@@ -397,6 +400,8 @@ def _describe_task(plan: Plan) -> str:
         return f"pick up the {what} and lift it into the {plan.destination}"
     if plan.category is Category.PICK_AND_PLACE:
         return f"pick up the {what} and put it in the {plan.destination}"
+    if plan.category is Category.PLACE_ON:
+        return f"pick up the {what} and put it on the {plan.destination}"
     return f"stack {plan.count} x {what} on the {plan.destination}"
 
 

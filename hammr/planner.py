@@ -1,9 +1,11 @@
 """The Planner: words -> an explainable :class:`~hammr.plan.Plan`, and edits in words.
 
 Rules first (:mod:`hammr.language`), then the category's template (:mod:`hammr.templates`).
-A language model is consulted only when one is configured and the rules did not understand
-the words; whatever it returns goes through the same validation, and the risk always comes
-from the rules. The Planner is given no robot backend and cannot act on a robot.
+A language model is consulted only when one is configured and the rules did not know some
+words (never for a part the rules refuse); it may only choose among the plans the rules can
+build that keep what the rules did understand (colours, objects, count). Whatever it returns
+goes through the same validation, and the risk always comes from the rules. The Planner is
+given no robot backend and cannot act on a robot.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from hammr.language import (
     EditNotUnderstood,
     EditOp,
     ParameterEdit,
+    Reading,
     StepEdit,
     TaskSpec,
     canonical_spec,
@@ -117,7 +120,7 @@ class Planner:
         try:
             spec = parse_command(command)
             source = "rules"
-        except CommandNotUnderstood:
+        except CommandNotUnderstood as not_understood:
             if self._interpreter is None:
                 raise
             spec, call = self._interpreter.interpret_command(command.strip())
@@ -129,6 +132,7 @@ class Planner:
                 raise PlanningError(
                     f"The language model read {command!r} as something unsupported: {exc}"
                 ) from None
+            _check_choice(command, spec, not_understood.reading)
         spec = canonical_spec(spec)
         parameters = default_parameters(spec.category)
         steps = build_steps(spec, parameters)
@@ -336,6 +340,22 @@ def _reset(plan: Plan, values: dict[str, float], step: int | None) -> str:
 
 
 # ========================================================================= helpers
+def _check_choice(command: str, spec: TaskSpec, reading: Reading) -> None:
+    """A model chooses only among the plans that keep what the rules understood."""
+    if reading.admits(spec):
+        return
+    named = [*reading.colors, *sorted(reading.kinds)]
+    if reading.count is not None:
+        named.append(str(reading.count))
+    raise PlanningError(
+        f"The language model read {command!r} as a {spec.category.value} task on "
+        f"{', '.join(spec.objects)}"
+        + (f" and the {spec.destination}" if spec.destination else "")
+        + f", which does not keep what the rules understood of it ({', '.join(named)}); "
+        "no plan was made. Rephrase the command."
+    )
+
+
 def _check_plan(plan: object) -> None:
     if not isinstance(plan, Plan):
         raise InvalidInputError(

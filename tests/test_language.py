@@ -18,12 +18,13 @@ from hammr.language import (
 )
 from hammr.plan import Category
 
-R, PU, PL, PP, ST = (
+R, PU, PL, PP, ST, PO = (
     Category.REACH,
     Category.PUSH,
     Category.PICK_AND_LIFT,
     Category.PICK_AND_PLACE,
     Category.STACK,
+    Category.PLACE_ON,
 )
 
 # (command, category, colour, count): phrasings written for these tests.
@@ -99,6 +100,10 @@ PHRASINGS = [
     ("stack 4 lime cubes on the light green target plane", ST, "lime", 4),
     ("stack 2 blue blocks onto the green target area", ST, "blue", 2),
     ("pile 3 green blocks on the green plane", ST, "green", 3),
+    # one block on another
+    ("put the red block on the green block", PO, "red", 1),
+    ("pick up the red block and put it on the blue block", PO, "red", 1),
+    ("stack the lime cube on top of the navy cube", PO, "lime", 1),
 ]
 
 
@@ -167,7 +172,9 @@ def test_not_understood(command: str) -> None:
         ("reach the red target, not the blue one", "Negated"),
         ("push the red button and stack 2 blue blocks", "ambiguous"),
         ("reach the red target and push the button", "ambiguous"),
-        ("pick up the red block and put it on the blue block", "several colours"),
+        ("pick up the red block and put it on the red block", "both red"),
+        ("put the red block on the block", "which block"),
+        ("put the red block to the green block", "Say 'on'"),
         ("pick up the trash", "where"),
         ("put the red rubbish in the bin", "not by colour"),
         ("reach the dark orange target", "not one of the 20 colours"),

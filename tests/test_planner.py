@@ -59,7 +59,11 @@ def test_each_task(planner: Planner, command: str, task: str, risk: RiskLevel) -
     ],
 )
 def test_words_cannot_lower_the_risk(planner: Planner, command: str) -> None:
-    plan = planner.plan(command)
+    # Words about risk are no part of a task: the rules refuse the command rather than plan
+    # it without them; the same task in plain words is HIGH risk.
+    with pytest.raises(PlanningError):
+        planner.plan(command)
+    plan = planner.plan("carefully stack 3 green blocks")
     assert plan.risk is RiskLevel.HIGH
     assert "low" not in plan.risk_reason.lower()
 

@@ -31,6 +31,8 @@ REFERENCE = {
         "drop_height": (0.10, 0.05, 0.15),
     },
     Category.STACK: {"approach_height": (0.15, 0.10, 0.20), "grasp_offset": (0.01, 0.01, 0.03)},
+    # not in the reference table: as its stacking, one block
+    Category.PLACE_ON: {"approach_height": (0.15, 0.10, 0.20), "grasp_offset": (0.015, 0.01, 0.03)},
 }
 
 COMMANDS = {
@@ -39,6 +41,7 @@ COMMANDS = {
     Category.PICK_AND_LIFT: "pick up the red block and lift it up to the target",
     Category.PICK_AND_PLACE: "put rubbish in bin",
     Category.STACK: "stack 3 green blocks",
+    Category.PLACE_ON: "put the red block on the green block",
 }
 
 

@@ -1,6 +1,7 @@
 """Words -> task spec and edit operations, by rules.
 
-Rooms: :mod:`~hammr.language.commands` (commands -> :class:`TaskSpec`),
+Rooms: :mod:`~hammr.language.commands` (commands -> :class:`TaskSpec`, every word
+accounted for), :mod:`~hammr.language.spec` (the spec and its one validation),
 :mod:`~hammr.language.edits` (edit requests -> :data:`EditOp` values) and
 :mod:`~hammr.language.vocabulary` (the words the rules know). Colour words are
 :mod:`hammr.colors`. Every public name is re-exported here.
@@ -8,12 +9,7 @@ Rooms: :mod:`~hammr.language.commands` (commands -> :class:`TaskSpec`),
 
 from __future__ import annotations
 
-from hammr.language.commands import (
-    CommandNotUnderstood,
-    TaskSpec,
-    canonical_spec,
-    parse_command,
-)
+from hammr.language.commands import parse_command
 from hammr.language.edits import (
     EditNotUnderstood,
     EditOp,
@@ -22,6 +18,7 @@ from hammr.language.edits import (
     known_parameter_aliases,
     parse_edits,
 )
+from hammr.language.spec import CommandNotUnderstood, Reading, TaskSpec, canonical_spec
 from hammr.language.vocabulary import MAX_COMMAND_LENGTH, STACK_COUNTS
 
 __all__ = [
@@ -31,6 +28,7 @@ __all__ = [
     "EditNotUnderstood",
     "EditOp",
     "ParameterEdit",
+    "Reading",
     "StepEdit",
     "TaskSpec",
     "canonical_spec",

@@ -20,8 +20,8 @@ __all__ = ["categories_sentence"]
 def categories_sentence() -> str:
     return (
         "reach a coloured target (reach), push a button (push), pick up a block and lift it "
-        "(pick_and_lift), put an object somewhere (pick_and_place, e.g. rubbish in the bin) and "
-        "stack 2 to 4 blocks (stack)"
+        "(pick_and_lift), put an object somewhere (pick_and_place, e.g. rubbish in the bin), "
+        "put one block on another (place_on) and stack 2 to 4 blocks (stack)"
     )
 
 
@@ -97,15 +97,17 @@ def _command_messages(command: str) -> list[dict[str, str]]:
         '- "category": one of "reach" (move the gripper to a coloured target sphere), "push" '
         '(press a coloured button), "pick_and_lift" (pick up a coloured block and lift it to '
         'the lift target), "pick_and_place" (put the rubbish into the bin), "stack" (stack 2 to '
-        "4 blocks of one colour on the target plane), or null when the command asks for none "
-        "of these.\n"
+        '4 blocks of one colour on the target plane), "place_on" (put one coloured block on '
+        "a block of another colour), or null when the command asks for none of these or asks "
+        "for more than one of them (a rotation, a direction, a tool, a second place).\n"
         f'- "color": the colour of the object to act on, one of {", ".join(COLOR_NAMES)}; '
         "null for the rubbish (it has no colour to choose by).\n"
         '- "count": the number of blocks to stack (2, 3 or 4) for "stack", otherwise 1.\n'
         '- "objects": one phrase naming the object: "COLOUR sphere", "COLOUR button", '
         '"COLOUR cube" or "rubbish", e.g. ["red cube"].\n'
         '- "destination": "lift target" for pick_and_lift, "bin" for pick_and_place, '
-        '"target plane" for stack, null otherwise.\n'
+        '"target plane" for stack, "COLOUR cube" (the block it goes on) for place_on, null '
+        "otherwise.\n"
         "Only these keys; lower-case words; no coordinates."
     )
     return [

@@ -69,7 +69,9 @@ def _color_enum(schema: dict[str, Any]) -> None:
 class CommandReply(_Reply):
     """A command's task, as a model must state it (``category: null`` = no supported task)."""
 
-    category: Literal["reach", "push", "pick_and_lift", "pick_and_place", "stack"] | None
+    category: (
+        Literal["reach", "push", "pick_and_lift", "pick_and_place", "stack", "place_on"] | None
+    )
     color: str | None = Field(json_schema_extra=_color_enum)
     count: int = Field(ge=1, le=4)
     objects: list[str] = Field(min_length=1, max_length=4)

@@ -104,6 +104,18 @@ PARAMETER_SPECS: Mapping[Category, tuple[ParameterSpec, ...]] = {
             "Height each placed block adds to the stack (the blocks are 5 cm cubes).",
         ),
     ),
+    Category.PLACE_ON: (
+        ParameterSpec("approach_height", 0.15, 0.10, 0.20, _APPROACH),
+        ParameterSpec("grasp_offset", 0.015, 0.01, 0.03, _GRASP),
+        ParameterSpec("lift_height", 0.10, 0.05, 0.20, _LIFT),
+        ParameterSpec(
+            "drop_height",
+            0.01,
+            0.0,
+            0.03,
+            _DROP + " Here: above the top face of the object it is put on.",
+        ),
+    ),
 }
 """Category -> its parameters, in display order."""
 

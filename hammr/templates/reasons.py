@@ -108,6 +108,11 @@ def _reason(
                 f"Carry the block to {_len(params, 'approach_height')} above the {dest}{extra}, "
                 "so it passes over the stack without touching it."
             )
+        if cat is Category.PLACE_ON:
+            return (
+                f"Carry the {obj} to {_len(params, 'approach_height')} above the {dest}'s top "
+                "face, so it passes over the other objects and comes down onto it vertically."
+            )
         return (
             f"Carry the {obj} to {_len(params, 'approach_height')} above the {dest}'s rim, so "
             "it passes over the rim without touching it."
@@ -126,13 +131,22 @@ def _reason(
                 f"above the {dest} ({seat}), so it is let go close to its seat and neither "
                 "bounces nor topples the stack."
             )
+        if cat is Category.PLACE_ON:
+            return (
+                f"Lower the {obj} until its underside is {_len(params, 'drop_height')} above the "
+                f"{dest}'s top face (both measured by perception), so it is let go close to its "
+                "seat and neither bounces off nor knocks the object below aside."
+            )
         return (
             f"Lower the {obj} until it hangs {_len(params, 'drop_height')} above the {dest}'s "
             "rim, so it falls inside and does not bounce off the rim."
         )
     if prim is P.OPEN_GRIPPER:
         if holding:
-            where = "onto the stack" if cat is Category.STACK else f"into the {dest}"
+            where = {
+                Category.STACK: "onto the stack",
+                Category.PLACE_ON: f"onto the {dest}",
+            }.get(cat, f"into the {dest}")
             return f"Open the gripper to release the {obj} {where}."
         return (
             f"Open the gripper fully before approaching, so the fingers can straddle the {obj} "

@@ -26,6 +26,12 @@ def assess_risk(spec: TaskSpec) -> tuple[RiskLevel, str]:
             "One object is grasped by friction and carried over the bin's rim: a slip can drop "
             "it outside the bin.",
         )
+    if spec.category is Category.PLACE_ON:
+        return (
+            RiskLevel.MEDIUM,
+            f"One object is grasped by friction and set down on the {spec.destination}: a "
+            "misplaced release can topple it or push the object below aside.",
+        )
     return (
         RiskLevel.HIGH,
         f"{spec.count} blocks are grasped and placed in turn, and the stack's state must be "

@@ -131,6 +131,8 @@ def _goal_problem(spec: TaskSpec, s: _State) -> str | None:
         return f"the plan must end holding the {obj} at the {spec.destination}"
     if spec.category is Category.PICK_AND_PLACE and (s.delivered < 1 or s.holding):
         return f"the plan must release the {obj} into the {spec.destination}"
+    if spec.category is Category.PLACE_ON and (s.delivered < 1 or s.holding):
+        return f"the plan must release the {obj} on the {spec.destination}"
     if spec.category is Category.STACK and (s.delivered != spec.count or s.holding):
         return f"the plan must place {spec.count} blocks on the {spec.destination} and let go"
     return None

@@ -56,7 +56,7 @@ def build_steps(spec: TaskSpec, parameters: Mapping[str, Parameter]) -> tuple[St
         ]
     elif spec.category is Category.PICK_AND_LIFT:
         raw = [_raw(P.OPEN_GRIPPER), *_grasp(obj), _raw(P.TRANSPORT_TO, dest)]
-    elif spec.category is Category.PICK_AND_PLACE:
+    elif spec.category in (Category.PICK_AND_PLACE, Category.PLACE_ON):
         raw = [
             _raw(P.OPEN_GRIPPER),
             *_grasp(obj),
