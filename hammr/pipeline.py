@@ -308,6 +308,8 @@ def _matching_variation(robot: RobotBackend, plan: Plan) -> int | None:
         wanted["color"] = plan.color
     if plan.task == "stack_blocks":
         wanted["num_blocks"] = plan.count
+    if plan.destination is not None:  # a task whose variations name a destination (place_on)
+        wanted["destination"] = plan.destination
     for v, params in enumerate(variations):
         if all(params.get(k) == value for k, value in wanted.items() if k in params):
             return v

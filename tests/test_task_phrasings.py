@@ -41,6 +41,9 @@ def test_every_phrasing_of_every_variation_is_planned_as_its_task(
             if name == "stack_blocks":
                 got["count"] = plan.count
                 want["count"] = parameters["num_blocks"]
+            if "destination" in parameters:
+                got["destination"] = plan.destination
+                want["destination"] = parameters["destination"]
             if got != want:
                 failures.append(f"v{variation} {text!r}: read as {got}, expected {want}")
     assert phrasings >= task.num_variations

@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hammr.errors import HammrError, InvalidInputError, WorkspaceError
-from hammr.sim.backend import GroundTruth, MujocoBackend
+from hammr.sim.backend import GroundTruth, MujocoBackend, ObjectTruth
 from hammr.sim.robot import TIP_OFFSET
 from hammr.sim.tasks import TASKS, get_task
 from hammr.sim.workspace import Workspace
@@ -256,6 +256,49 @@ def _put_rubbish_in_bin(run: _Run) -> None:
     run.wait(0.6)
 
 
+def _put_held_on(
+    run: _Run, role: str, base_xy: NDArray[np.float64], base_yaw: float, top: float, drop: float
+) -> ObjectTruth:
+    """Carry the held ``role`` over ``base_xy`` (base frame, m), turn its faces to
+    ``base_yaw``, release it ``drop`` m above ``top`` (the support's top face, base frame z)
+    and rise clear; returns where it settled."""
+    truth = run.truth()
+    block = truth.objects[role]
+    tool = run.tool()
+    tool_yaw = run.tool_yaw()
+    # The block's pose in the hand, measured after the lift.
+    offset_world = block.position - tool
+    c, s = math.cos(-tool_yaw), math.sin(-tool_yaw)
+    offset_hand = np.array(
+        [c * offset_world[0] - s * offset_world[1], s * offset_world[0] + c * offset_world[1]]
+    )
+    in_hand_yaw = block.yaw - tool_yaw
+    # Turn the tool so the block's faces line up with the stack's (cubes: modulo pi/2).
+    turn = _wrap(base_yaw - (tool_yaw + in_hand_yaw))
+    turn = (turn + math.pi / 4.0) % (math.pi / 2.0) - math.pi / 4.0
+    new_yaw = tool_yaw + turn
+    c, s = math.cos(new_yaw), math.sin(new_yaw)
+    offset_new = np.array(
+        [c * offset_hand[0] - s * offset_hand[1], s * offset_hand[0] + c * offset_hand[1]]
+    )
+    bottom_below_centre = 0.5 * block.size[2]
+    carry = top + 2.0 * bottom_below_centre + 0.08
+    goal_xy = base_xy - offset_new
+    release_z = top + drop + bottom_below_centre - offset_world[2]
+    carry_z = max(float(tool[2]), carry - float(offset_world[2]))
+    run.travel(np.array([goal_xy[0], goal_xy[1], carry_z]), yaw=new_yaw)
+    run.move(np.array([goal_xy[0], goal_xy[1], release_z]), yaw=new_yaw, speed=SLOW_SPEED)
+    run.grip("open")
+    run.wait(0.3)
+    settled = run.truth().objects[role]
+    # Rise straight up until the fingertips clear the stack's new top.
+    new_top = float(settled.position[2] + 0.5 * settled.size[2])
+    tool = run.tool()
+    rise_z = max(float(tool[2]) + 0.03, new_top + TIP_OFFSET + STACK_CLEARANCE)
+    run.move(np.array([tool[0], tool[1], rise_z]), speed=SLOW_SPEED)
+    return settled
+
+
 def _stack_blocks(run: _Run) -> None:
     truth = run.truth()
     needed = int(truth.info["num_blocks"])  # type: ignore[call-overload]
@@ -282,49 +325,28 @@ def _stack_blocks(run: _Run) -> None:
         if not picked:
             run.grip("open")
             continue
-        truth = run.truth()
-        block = truth.objects[role]
-        tool = run.tool()
-        tool_yaw = run.tool_yaw()
-        # The block's pose in the hand, measured after the lift.
-        offset_world = block.position - tool
-        c, s = math.cos(-tool_yaw), math.sin(-tool_yaw)
-        offset_hand = np.array(
-            [c * offset_world[0] - s * offset_world[1], s * offset_world[0] + c * offset_world[1]]
-        )
-        in_hand_yaw = block.yaw - tool_yaw
-        # Turn the tool so the block's faces line up with the stack's (cubes: modulo pi/2).
-        turn = _wrap(base_yaw - (tool_yaw + in_hand_yaw))
-        turn = (turn + math.pi / 4.0) % (math.pi / 2.0) - math.pi / 4.0
-        new_yaw = tool_yaw + turn
-        c, s = math.cos(new_yaw), math.sin(new_yaw)
-        offset_new = np.array(
-            [c * offset_hand[0] - s * offset_hand[1], s * offset_hand[0] + c * offset_hand[1]]
-        )
-        drop = 0.004 + 0.003 * placed
-        bottom_below_centre = 0.5 * block.size[2]
-        carry = top + 2.0 * bottom_below_centre + 0.08
-        goal_xy = base_xy - offset_new
-        release_z = top + drop + bottom_below_centre - offset_world[2]
-        carry_z = max(float(tool[2]), carry - float(offset_world[2]))
-        run.travel(np.array([goal_xy[0], goal_xy[1], carry_z]), yaw=new_yaw)
-        run.move(np.array([goal_xy[0], goal_xy[1], release_z]), yaw=new_yaw, speed=SLOW_SPEED)
-        run.grip("open")
-        run.wait(0.3)
-        settled = run.truth().objects[role]
-        # Rise straight up until the fingertips clear the stack's new top.
-        new_top = float(settled.position[2] + 0.5 * settled.size[2])
-        tool = run.tool()
-        rise_z = max(float(tool[2]) + 0.03, new_top + TIP_OFFSET + STACK_CLEARANCE)
-        run.move(np.array([tool[0], tool[1], rise_z]), speed=SLOW_SPEED)
+        settled = _put_held_on(run, role, base_xy, base_yaw, top, 0.004 + 0.003 * placed)
         half_plane = float(run.truth().info["plane_half"])  # type: ignore[arg-type]
         if float(np.linalg.norm(settled.position[:2] - plane.position[:2])) > half_plane:
             run.notes.append(f"{role} fell off the stack")
             continue
         placed += 1
-        top = new_top
+        top = float(settled.position[2] + 0.5 * settled.size[2])
         base_xy = settled.position[:2].copy()
         base_yaw = settled.yaw
+    run.wait(0.3)
+
+
+def _place_on(run: _Run) -> None:
+    truth = run.truth()
+    below = truth.objects["destination"]
+    block = truth.objects["object"]
+    top = float(below.position[2] + 0.5 * below.size[2])
+    if not _pick(
+        run, "object", _cube_yaws(block.yaw), 0.0, clear_z=top + TIP_OFFSET + STACK_CLEARANCE
+    ):
+        return
+    _put_held_on(run, "object", below.position[:2].copy(), below.yaw, top, 0.004)
     run.wait(0.3)
 
 
@@ -334,6 +356,7 @@ SOLVERS: dict[str, Callable[[_Run], None]] = {
     "pick_and_lift": _pick_and_lift,
     "put_rubbish_in_bin": _put_rubbish_in_bin,
     "stack_blocks": _stack_blocks,
+    "place_on": _place_on,
 }
 """Canonical task name -> scripted solver."""
 
@@ -440,9 +463,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     parser.add_argument("--episodes", type=int, default=10, help="episodes per task")
     parser.add_argument("--seed", type=int, default=0, help="benchmark seed")
-    parser.add_argument(
-        "--tasks", nargs="+", default=list(TASKS), help="task names (default: all five)"
-    )
+    parser.add_argument("--tasks", nargs="+", default=list(TASKS), help="task names (default: all)")
     parser.add_argument("--json", type=str, default=None, help="write results to this file")
     parser.add_argument("--verbose", action="store_true", help="print every failed episode")
     parser.add_argument(

@@ -21,6 +21,7 @@ EPISODES = [
     ("pick_and_lift", 1, episode_seed(0, 1)),
     ("put_rubbish_in_bin", 0, episode_seed(0, 2)),
     ("stack_blocks", 1, episode_seed(0, 1)),
+    ("place_on", 45, episode_seed(0, 4)),
 ]
 
 

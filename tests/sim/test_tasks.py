@@ -104,6 +104,7 @@ def test_registry_names_and_aliases() -> None:
         "pick_and_lift",
         "put_rubbish_in_bin",
         "stack_blocks",
+        "place_on",
     )
     for alias, name in [
         ("ReachTarget", "reach_target"),
@@ -111,6 +112,7 @@ def test_registry_names_and_aliases() -> None:
         ("PickAndLift", "pick_and_lift"),
         ("PutRubbishInBin", "put_rubbish_in_bin"),
         ("StackBlocks", "stack_blocks"),
+        ("PlaceOn", "place_on"),
     ]:
         assert get_task(alias) is TASKS[name]
         assert get_task(name) is TASKS[name]
@@ -132,6 +134,7 @@ def test_variation_counts_and_parameters() -> None:
         "pick_and_lift": 20,
         "put_rubbish_in_bin": 1,
         "stack_blocks": 60,
+        "place_on": 380,
     }
     assert "red" not in BUTTON_COLORS and "lime" not in BUTTON_COLORS
     assert len(set(BUTTON_COLORS)) == 18

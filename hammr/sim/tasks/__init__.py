@@ -1,4 +1,4 @@
-"""The five RLBench-style tasks and their registry.
+"""The simulated tasks (RLBench's five and placing one block on another) and their registry.
 
 ``TASKS`` maps each canonical name to its task; :func:`get_task` also accepts RLBench's class
 names (``"PickAndLift"``) as aliases.
@@ -9,6 +9,7 @@ from __future__ import annotations
 from hammr.errors import InvalidInputError
 from hammr.sim.tasks.base import Layout, SceneObject, Task, World
 from hammr.sim.tasks.pick_and_lift import PickAndLift
+from hammr.sim.tasks.place_on import PlaceOn
 from hammr.sim.tasks.push_button import PushButton
 from hammr.sim.tasks.put_rubbish_in_bin import PutRubbishInBin
 from hammr.sim.tasks.reach_target import ReachTarget
@@ -18,6 +19,7 @@ __all__ = [
     "TASKS",
     "Layout",
     "PickAndLift",
+    "PlaceOn",
     "PushButton",
     "PutRubbishInBin",
     "ReachTarget",
@@ -31,9 +33,16 @@ __all__ = [
 
 TASKS: dict[str, Task] = {
     task.name: task
-    for task in (ReachTarget(), PushButton(), PickAndLift(), PutRubbishInBin(), StackBlocks())
+    for task in (
+        ReachTarget(),
+        PushButton(),
+        PickAndLift(),
+        PutRubbishInBin(),
+        StackBlocks(),
+        PlaceOn(),
+    )
 }
-"""Canonical name -> task, in the order of the paper's table."""
+"""Canonical name -> task: the paper's table in its order, then placing one block on another."""
 
 _ALIASES: dict[str, str] = {
     alias: task.name for task in TASKS.values() for alias in (task.name, *task.aliases)
