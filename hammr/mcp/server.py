@@ -358,7 +358,7 @@ def _episode(result: EpisodeResult) -> dict[str, Any]:
     execution = result.execution
     return {
         "digest": result.plan.digest,
-        "approver": result.approved.approver,
+        "approver": None if result.approved is None else result.approved.approver,
         "executed": result.executed,
         "solved": result.solved,
         "error": result.error,
