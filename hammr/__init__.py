@@ -54,6 +54,7 @@ _EXPORTS: dict[str, str] = {
     "LLMCall": "hammr.llm",
     "Decision": "hammr.approval",
     "ApprovedPlan": "hammr.approval",
+    "GroundedPlan": "hammr.grounded",
     "request_approval": "hammr.approval",
     "require_approval": "hammr.approval",
     "ConsoleApprover": "hammr.approval",

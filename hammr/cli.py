@@ -113,6 +113,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--audit", default=None, help="append the audit log to this JSONL file")
     run.add_argument(
+        "--images",
+        default=None,
+        help="write the camera image with the detections drawn, as the approver sees it, into "
+        "this existing folder",
+    )
+    run.add_argument(
         "--ungrounded",
         action="store_true",
         help="approve the plan's words before looking (default: look first, moving nothing, "
@@ -227,7 +233,7 @@ def _run_command(args: argparse.Namespace) -> int:
     from hammr.plan import RiskLevel
     from hammr.sim.backend import MujocoBackend
 
-    console = ConsoleApprover("console user")
+    console = ConsoleApprover("console user", image_dir=args.images)
     approve: Approver
     if args.yes:
         approve = _show_and_approve

@@ -30,7 +30,15 @@ from hammr.approval import ApprovedPlan, Approver, derive, request_approval
 from hammr.audit import AuditLog
 from hammr.backend import Observation, RobotBackend, Scorer, TaskInfo
 from hammr.backend_compat import adapt
-from hammr.errors import HammrError, InvalidInputError, PerceptionError, VariationError
+from hammr.errors import (
+    ApprovalError,
+    EditError,
+    HammrError,
+    InvalidInputError,
+    PerceptionError,
+    PlanningError,
+    VariationError,
+)
 from hammr.grounded import DEFAULT_TOLERANCE, GroundedPlan
 from hammr.perception.detector import Detector
 from hammr.plan import Plan
@@ -288,11 +296,14 @@ def run(
         return episode.ended(
             approved, task, scene, "Interrupted: the arm was stopped.", interrupted=True
         )
-    except HammrError:
-        raise
-    except Exception as exc:  # a backend's own error while looking: halt, never a traceback
+    except (ApprovalError, InvalidInputError, PlanningError, EditError):
+        raise  # a decision or the caller's own input: nothing moved, the caller must know
+    except Exception as exc:  # the backend failed or answered nonsense: halt, no traceback
         problem = episode.halt()
-        cause = f"The robot backend failed: {type(exc).__name__}: {exc}"
+        if isinstance(exc, HammrError):
+            cause = str(exc)
+        else:
+            cause = f"The robot backend failed: {type(exc).__name__}: {exc}"
         episode.record(
             "execution_halted", digest=plan.digest, cause="fault", error=cause, stop_error=problem
         )

@@ -59,6 +59,7 @@ __all__ = [
     "Step",
     "TaskName",
     "format_length",
+    "place_height",
 ]
 
 TaskName = Literal[
@@ -384,10 +385,9 @@ class Plan(BaseModel):
         if not isinstance(step, Step) or step.primitive is not Primitive.PLACE:
             what = step.primitive.value if isinstance(step, Step) else type(step).__name__
             raise InvalidInputError(f"place_height needs a PLACE step, not {what}.")
-        height = self.value("drop_height")
-        if step.stack_level:
-            height += step.stack_level * self.value("stack_spacing")
-        return height
+        for name in ("drop_height", "stack_spacing")[: 2 if step.stack_level else 1]:
+            self.value(name)  # a typed error naming the missing parameter
+        return place_height(self.parameters, step)
 
     # --------------------------------------------------------------- rendering
     def __str__(self) -> str:
@@ -400,6 +400,18 @@ class Plan(BaseModel):
     def to_markdown(self) -> str:
         """A Markdown rendering (headings, numbered steps, a parameter table)."""
         return _plan_markdown(self)
+
+
+def place_height(parameters: Mapping[str, Parameter], step: Step) -> float:
+    """A PLACE step's release height: the held object's underside above the destination's top.
+
+    ``drop_height + stack_level * stack_spacing``, metres: the one place this sum is written
+    (the template's reason and the Motion agent both call it).
+    """
+    height = parameters["drop_height"].value
+    if step.stack_level:
+        height += step.stack_level * parameters["stack_spacing"].value
+    return height
 
 
 def format_length(metres: float) -> str:

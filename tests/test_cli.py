@@ -136,3 +136,17 @@ def test_a_broken_pipe_ends_quietly(monkeypatch, capsys) -> None:
     monkeypatch.setattr("sys.stdout.fileno", lambda: 1, raising=False)
     assert main(["plan", "reach the red target"]) == 141
     assert capsys.readouterr().err == ""
+
+
+def test_run_shows_the_grounded_plan_and_writes_the_detection_image(
+    monkeypatch, tmp_path: Path, capsys
+) -> None:
+    import io
+
+    monkeypatch.setattr("sys.stdin", io.StringIO("n: not now\n"))
+    code = main(["run", "reach the red target", "--seed", "1", "--images", str(tmp_path)])
+    out = capsys.readouterr().out
+    assert code == 2
+    assert "Grounded in the scene" in out and "red sphere#1" in out and "Tolerance" in out
+    (image,) = tmp_path.glob("plan-*.png")
+    assert image.read_bytes().startswith(b"\x89PNG")

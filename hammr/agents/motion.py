@@ -534,7 +534,7 @@ class MotionAgent:
             held = run.held
             if held is None:
                 raise InvalidInputError(f"Step {step.index} places an object, but none is held.")
-            underside = obj.top_z + values["drop_height"] + level
+            underside = obj.top_z + plan.place_height(step)
             height = float(held.size[2])
             return _xy(obj, underside + height - values["grasp_offset"]), self._slow
         raise InvalidInputError(f"Step {step.index}: primitive {p.value} is not executable.")

@@ -6,7 +6,7 @@ from collections.abc import Mapping, Sequence
 from typing import Literal
 
 from hammr.language import TaskSpec
-from hammr.plan import Category, Parameter, Primitive, Step, format_length
+from hammr.plan import Category, Parameter, Primitive, Step, format_length, place_height
 
 __all__ = ["justify_steps"]
 
@@ -115,10 +115,9 @@ def _reason(
     if prim is P.PLACE:
         if cat is Category.STACK:
             level = step.stack_level
-            height = params["drop_height"].value
+            height = place_height(params, step)
             extra = ""
             if level:
-                height += level * params["stack_spacing"].value
                 extra = f" + {level} x {_len(params, 'stack_spacing')} = {format_length(height)}"
             seat = f"just above the {level} block(s) already there" if level else "its base"
             return (

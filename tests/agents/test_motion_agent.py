@@ -347,3 +347,23 @@ def test_a_fixed_wrist_judges_the_grasp_from_the_points() -> None:
 
 
 PICK = "pick up the red block and lift it up to the target"
+
+
+def test_the_executor_places_at_the_plans_place_height() -> None:
+    """Plan.place_height is the one home of the release height; the executor follows it."""
+    blocks = tuple(cube("green cube", xy) for xy in [(0.5, 0.2), (0.45, -0.2), (0.6, 0.1)])
+    scene = _stack_scene(blocks)
+    backend = FakeBackend()
+    seal = approved("stack 3 green blocks")
+    plan = seal.plan
+    result = MotionAgent(backend).execute(seal, scene)
+    assert result.success
+    plane = scene.first("target plane")
+    grasp = plan.parameters["grasp_offset"].value
+    places = [o for o in result.outcomes if o.primitive.value == "PLACE"]
+    steps = [s for s in plan.steps if s.primitive.value == "PLACE"]
+    assert len(places) == 3
+    for outcome, step in zip(places, steps, strict=True):
+        expected = plane.top_z + plan.place_height(step) + 0.05 - grasp
+        assert outcome.commanded is not None
+        assert outcome.commanded[2] == pytest.approx(expected)

@@ -298,3 +298,16 @@ def test_a_cancel_token_interrupts_and_is_recorded(perceived, tmp_path) -> None:
     assert backend.moves == 1
     events = [json.loads(line)["event"] for line in log.read_text().splitlines()]
     assert "interrupted" in events and events[-1] == "episode"
+
+
+class _NoState(FakeBackend):
+    def get_state(self):  # type: ignore[no-untyped-def]
+        return None
+
+
+def test_a_malformed_state_while_grounding_is_a_failed_episode(perceived, tmp_path) -> None:
+    asked: list[object] = []
+    backend = _NoState()
+    result = run(PICK, approve=asked.append, backend=backend)  # type: ignore[arg-type]
+    assert not result.success and "get_state returned NoneType" in (result.error or "")
+    assert asked == [] and backend.stopped.is_set() and backend.motions() == []
