@@ -20,7 +20,9 @@ Step semantics (positions relative to the perceived object, base frame, z up)::
                       + stack_level * stack_spacing); for the lift target, to the zone's centre
     PLACE             lower the held object until its underside is drop_height (+ stack_level *
                       stack_spacing for a stack) above the destination's top face
-    PRESS             tool straight down onto the target's top face and push_depth beyond contact
+    PRESS             tool straight down onto the target's top face and on beyond contact until the
+                      button stops it (a blocked move), at most press_limit beyond contact; it
+                      counts when it went at least push_depth
     MOVE_TO           tool centre to the target's centre
     RETRACT           tool straight up by approach_height
 """

@@ -5,6 +5,14 @@ motion, and turns each symbolic step into tool positions relative to the perceiv
 (robot base frame, metres, z up; the geometry of each primitive is documented in
 :mod:`hammr.plan`). Every action and its measured result is written to the audit log.
 
+How the tool comes at each object is chosen by asking the robot (:mod:`hammr.agents.approach`):
+straight down where the arm reaches every point of the step sequence that way, else tilted
+(leaning towards the base near it, away from it at the far edge), else with the approach point
+brought closer; the choice and its reason go into the audit log (``approach_chosen``) and the
+step's outcome, and a grasp, press or reach with no way in fails before anything moves. A
+tilted approach is kept until the next approach, so a held object stays level. Pointing down,
+approaches are vertical; tilted, they run along the approach axis.
+
 The agent never sees a scorer: whether the task is solved is not its business. Whoever holds
 one (``hammr.pipeline.run``, an evaluation) passes ``after_action``, which is called after every
 robot action with its :class:`ActionRecord`, and asks the scorer there.
@@ -15,18 +23,19 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from hammr.agents.approach import ApproachChoice, choose_approach, hand_obstructions, tool_frame
 from hammr.agents.grasp import GripperGeometry, choose_grasp_yaw, wrap_half_pi
 from hammr.agents.perception import SceneEstimate
 from hammr.approval import ApprovedPlan, require_approval
 from hammr.audit import AuditLog
 from hammr.backend import GripperResult, MoveResult, RobotBackend
-from hammr.errors import HammrError, InvalidInputError
+from hammr.errors import HammrError, InvalidInputError, MotionError
 from hammr.perception.ground import Object3D
 from hammr.plan import Category, Plan, Primitive, Step
 
@@ -34,6 +43,8 @@ __all__ = ["ActionRecord", "ExecutionResult", "MotionAgent", "StepOutcome"]
 
 _SQUARE = 0.005
 """Footprints whose sides differ by less than this (m) are grasped across either side."""
+_YAW_SLACK = math.radians(12.0)
+"""How far off an elongated object's narrow axis a grasp may turn when the arm needs it, rad."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -49,6 +60,7 @@ class StepOutcome:
         commanded: ``(3,)`` last commanded tool position (base frame, m), or ``None``.
         reached: ``(3,)`` measured tool position afterwards (base frame, m), or ``None``.
         sim_time: robot seconds the step took.
+        approach: how the tool came at the object and why (an approach step), or ``None``.
     """
 
     index: int
@@ -59,6 +71,7 @@ class StepOutcome:
     commanded: NDArray[np.float64] | None = None
     reached: NDArray[np.float64] | None = None
     sim_time: float = 0.0
+    approach: ApproachChoice | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """Plain data for logs."""
@@ -71,6 +84,7 @@ class StepOutcome:
             "commanded": None if self.commanded is None else _round(self.commanded),
             "reached": None if self.reached is None else _round(self.reached),
             "sim_time": round(self.sim_time, 4),
+            "approach": None if self.approach is None else self.approach.to_dict(),
         }
 
 
@@ -122,6 +136,10 @@ class _Run:
     held: Object3D | None = None  # the object held since the last successful grasp
     sim_time: float = 0.0
     yaw: float | None = None  # tool yaw chosen for the current object
+    approach: tuple[float, float, float] | None = None  # tool approach kept (None: down)
+    anchor: NDArray[np.float64] | None = None  # grasp point / touch point / reach centre
+    choice: ApproachChoice | None = None  # the latest approach choice (reported once)
+    picked: list[NDArray[np.float64]] | None = None  # where grasped blocks were picked up
     first_level: int = 0  # stack level of the scene estimate's first block (after a re-look)
 
 
@@ -213,7 +231,11 @@ class MotionAgent:
         position, speed = self._goal(run, step)
         if p is Primitive.TRANSPORT_TO:
             return self._transport(run, step, position)
-        return self._move(run, step, [position], speed)
+        outcome = self._move(run, step, [position], speed)
+        if p is Primitive.APPROACH_ABOVE and run.choice is not None:
+            choice = run.choice
+            outcome = replace(outcome, approach=choice, detail=f"{outcome.detail} {choice.reason}")
+        return outcome
 
     def _gripper(self, run: _Run, step: Step) -> StepOutcome:
         action = "open" if step.primitive is Primitive.OPEN_GRIPPER else "close"
@@ -252,18 +274,27 @@ class MotionAgent:
             return here + np.array([0.0, 0.0, values["lift_height"]]), None
         if p is Primitive.RETRACT:
             return here + np.array([0.0, 0.0, values["approach_height"]]), None
-        obj = self._object(run, step)
         if p is Primitive.APPROACH_ABOVE:
-            run.target = obj
-            run.yaw = self._grasp_yaw(run, step, obj, values.get("grasp_offset"))
-            return _xy(obj, obj.position[2] + values["approach_height"]), None
+            return self._approach(run, step, values), None
+        obj = self._object(run, step)
+        same = run.target is not None and run.anchor is not None and run.target.phrase == obj.phrase
         if p is Primitive.DESCEND_TO_GRASP:
+            if same:
+                assert run.anchor is not None
+                return run.anchor.copy(), self._slow
             run.target = obj
             return _xy(obj, obj.top_z - values["grasp_offset"]), self._slow
         if p is Primitive.MOVE_TO:
+            if same:
+                assert run.anchor is not None
+                return run.anchor.copy(), self._slow
             return np.array(obj.position, dtype=float), self._slow
         if p is Primitive.PRESS:
-            return _xy(obj, obj.top_z + self._tip - values["push_depth"]), self._slow
+            depth = max(values.get("press_limit", 0.0), values["push_depth"])
+            if same:
+                assert run.anchor is not None
+                return run.anchor + depth * self._approach_vector(run), self._slow
+            return _xy(obj, obj.top_z + self._tip - depth), self._slow
         level = step.stack_level * values.get("stack_spacing", 0.0)
         if p is Primitive.TRANSPORT_TO:
             if plan.category is Category.PICK_AND_LIFT:
@@ -294,10 +325,34 @@ class MotionAgent:
         result = None
         for point in waypoints:
             result = self._backend.move_to_position(
-                point, yaw=run.yaw, speed=speed if speed is not None else self._speed
+                point,
+                yaw=run.yaw,
+                speed=speed if speed is not None else self._speed,
+                approach=run.approach,
             )
             sim_time += result.sim_time
             self._acted(step, result)
+            if (
+                not result.success
+                and result.blocked
+                and step.primitive is Primitive.PRESS
+                and self._pressed(run, result) >= run.plan.parameters["push_depth"].value - 1e-4
+            ):
+                detail = (
+                    f"Pressed {self._pressed(run, result) * 1000:.1f} mm beyond first contact "
+                    f"until the {step.target} stopped the tool at {_fmt(result.position)}: "
+                    "its travel is used."
+                )
+                return StepOutcome(
+                    step.index,
+                    step.primitive,
+                    step.target,
+                    True,
+                    detail,
+                    point,
+                    np.asarray(result.position, dtype=float),
+                    sim_time,
+                )
             if not result.success:
                 detail = f"Move to {_fmt(point)} failed: {result.reason}"
                 return StepOutcome(
@@ -362,8 +417,183 @@ class MotionAgent:
         run.first_level = step.stack_level
         self._log("relocated", digest=run.plan.digest, step=step.index, objects=run.scene.summary())
 
+    def _pressed(self, run: _Run, result: MoveResult) -> float:
+        """How far beyond first contact (along the approach, m) a press got."""
+        if run.anchor is None:
+            return 0.0
+        moved = np.asarray(result.position, dtype=float) - run.anchor
+        return float(moved @ self._approach_vector(run))
+
+    # ------------------------------------------------------------------ approaches
+    @staticmethod
+    def _approach_vector(run: _Run) -> NDArray[np.float64]:
+        return np.array(run.approach if run.approach is not None else (0.0, 0.0, -1.0))
+
+    def _approach(self, run: _Run, step: Step, values: dict[str, float]) -> NDArray[np.float64]:
+        """Choose how the tool comes at the step's object; the pre-point (base frame, m).
+
+        Raises:
+            MotionError: no way in reaches every point the following steps need (before
+                anything moves); the message carries the robot's reasons.
+        """
+        candidates = self._candidates(run, step)
+        refusals: list[str] = []
+        for index, obj in candidates:
+            found = self._approach_for(run, step, values, index, obj)
+            if isinstance(found, list):
+                refusals.extend(found)
+                continue
+            choice, anchor = found
+            run.target, run.anchor, run.choice = obj, anchor, choice
+            run.yaw, run.approach = choice.yaw, choice.approach
+            if run.plan.category is Category.STACK:
+                run.picked = [*(run.picked or []), np.array(obj.position, dtype=float)]
+            self._log(
+                "approach_chosen",
+                digest=run.plan.digest,
+                step=step.index,
+                target=obj.phrase,
+                position=_round(obj.position),
+                **choice.to_dict(),
+            )
+            return anchor - choice.offset * choice.vector
+        why = "; ".join(dict.fromkeys(refusals)) or "no candidate"
+        raise MotionError(
+            f"Step {step.index}: no way in to the {step.target!r} that the arm reaches "
+            f"(straight down or tilted): {why}. Nothing moved in this step."
+        )
+
+    def _candidates(self, run: _Run, step: Step) -> list[tuple[int, Object3D]]:
+        """The objects this approach may be about, in order: for a stack, the cycle's block
+        first, then the other located blocks not yet picked; otherwise the one target."""
+        obj = self._object(run, step)
+        index = self._instance_index(run, step)
+        if run.plan.category is not Category.STACK or step.target not in run.plan.objects:
+            return [(index, obj)]
+        assert step.target is not None
+        instances = run.scene.instances(step.target)
+        picked = run.picked or []
+        order = [index, *(i for i in range(len(instances)) if i != index)]
+        out = []
+        for i in order:
+            p = np.asarray(instances[i].position, dtype=float)
+            if i != index and any(float(np.linalg.norm(p[:2] - q[:2])) < 0.02 for q in picked):
+                continue
+            out.append((i, instances[i]))
+        return out
+
+    def _approach_for(
+        self, run: _Run, step: Step, values: dict[str, float], index: int, obj: Object3D
+    ) -> tuple[ApproachChoice, NDArray[np.float64]] | list[str]:
+        """The chosen way in to ``obj`` and its anchor point, or the robot's refusals."""
+        height = values["approach_height"]
+        category = run.plan.category
+        obstructed: Callable[[NDArray[np.float64], float | None], int] | None = None
+        if "grasp_offset" in values and category is not Category.PUSH:
+            anchor = _xy(obj, obj.top_z - values["grasp_offset"])
+            back = float(obj.position[2]) + height - float(anchor[2])
+            after = self._after_grasp(run, step, values, anchor)
+            yaw = self._grasp_yaw(run, step, obj, values["grasp_offset"], index)
+            yaws: list[float | None] = [yaw]
+            if yaw is not None and obj.yaw is not None:
+                sx, sy = float(obj.size[0]), float(obj.size[1])
+                if abs(sx - sy) <= _SQUARE:
+                    yaws.append(yaw + math.pi / 2)
+                else:  # an elongated object still fits a little off its narrow axis
+                    yaws += [yaw + _YAW_SLACK, yaw - _YAW_SLACK]
+
+            def points(a: NDArray[np.float64], off: float) -> list[NDArray[np.float64]]:
+                return [anchor - off * a, anchor, *after]
+
+            around = run.scene.points_around(obj.phrase, index).astype(np.float64)
+            gripper = self._backend.gripper
+
+            def hits(a: NDArray[np.float64], yaw: float | None) -> int:
+                if yaw is None:
+                    return 0
+                return hand_obstructions(around, anchor, tool_frame(yaw, a), gripper)
+
+            obstructed = hits
+
+            what = f"the grasp of the {obj.phrase!r}"
+            offsets = [back]
+        elif category is Category.PUSH:
+            touch = _xy(obj, obj.top_z)
+            depth = values.get("push_depth", 0.0)
+            back = max(float(obj.position[2]) + height - obj.top_z - self._tip, 0.01)
+
+            def points(a: NDArray[np.float64], off: float) -> list[NDArray[np.float64]]:
+                start = touch - self._tip * a
+                return [start - off * a, start + depth * a]
+
+            anchor_of = lambda a: touch - self._tip * a  # noqa: E731
+            yaws = [None]
+            what = f"the press on the {obj.phrase!r}"
+            offsets = [back, back / 2.0]
+        else:
+            centre = np.array(obj.position, dtype=float)
+
+            def points(a: NDArray[np.float64], off: float) -> list[NDArray[np.float64]]:
+                return [centre - off * a, centre]
+
+            yaws = [None]
+            what = f"the {obj.phrase!r}"
+            offsets = [height, height / 2.0, height / 4.0]
+        choice, refusals = choose_approach(
+            self._backend,
+            np.asarray(obj.position, dtype=float),
+            points,
+            yaws=yaws,
+            offsets=offsets,
+            what=what,
+            obstructed=obstructed,
+        )
+        if choice is None:
+            return refusals
+        if category is Category.PUSH:
+            return choice, anchor_of(choice.vector)
+        if "grasp_offset" in values:
+            return choice, anchor
+        return choice, centre
+
+    def _after_grasp(
+        self, run: _Run, step: Step, values: dict[str, float], grasp: NDArray[np.float64]
+    ) -> list[NDArray[np.float64]]:
+        """Points the tool must reach holding the object, with the grasp's approach: the lift,
+        and the carry to the destination when it was located (base frame, m)."""
+        lift = grasp + np.array([0.0, 0.0, values.get("lift_height", 0.0)])
+        out = [lift]
+        later = [
+            s
+            for s in run.plan.steps
+            if s.index > step.index
+            and s.primitive is Primitive.TRANSPORT_TO
+            and s.stack_level == step.stack_level
+        ]
+        if not later or later[0].target is None:
+            return out
+        dest_step = later[0]
+        assert dest_step.target is not None
+        located = run.scene.instances(dest_step.target)
+        if not located:
+            return out
+        dest = located[0]
+        level = dest_step.stack_level * values.get("stack_spacing", 0.0)
+        if run.plan.category is Category.PICK_AND_LIFT:
+            goal = np.array(dest.position, dtype=float)
+        else:
+            goal = _xy(dest, dest.top_z + values["approach_height"] + level)
+        out.append(np.array([lift[0], lift[1], max(goal[2], lift[2])]))
+        out.append(goal)
+        return out
+
     def _grasp_yaw(
-        self, run: _Run, step: Step, obj: Object3D, grasp_offset: float | None
+        self,
+        run: _Run,
+        step: Step,
+        obj: Object3D,
+        grasp_offset: float | None,
+        index: int | None = None,
     ) -> float | None:
         """Tool yaw (rad) for the grasp that follows this approach.
 
@@ -373,7 +603,8 @@ class MotionAgent:
         """
         current = float(self._backend.get_state().tool_yaw)
         if grasp_offset is not None and step.target is not None:
-            index = self._instance_index(run, step)
+            if index is None:
+                index = self._instance_index(run, step)
             yaw = choose_grasp_yaw(
                 run.scene.points_around(step.target, index).astype(np.float64),
                 obj.position,

@@ -92,6 +92,7 @@ _PARAMETER_ALIASES: dict[str, tuple[str, ...]] = {
     ),
     "lift_height": ("lift height", "lift distance", "lifting height", "lift"),
     "push_depth": ("push depth", "press depth", "pressing depth", "push", "press"),
+    "press_limit": ("press limit", "press cap", "press travel", "maximum press depth"),
     "drop_height": (
         "bin drop height",
         "drop height",

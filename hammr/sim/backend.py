@@ -299,14 +299,9 @@ class MujocoBackend:
         self, target: NDArray[np.float64], yaw: float | None, approach: NDArray[np.float64]
     ) -> Reachability:
         """IK probe of a straight move to ``target`` (base frame) from the current posture."""
-        tilted = float(approach[2]) > -1.0 + 1e-12
-        where = self.workspace.violations(target) if not tilted else []
-        if not tilted and where:
-            return Reachability(False, f"pointing down: {'; '.join(where)}")
-        if tilted:
-            outside = TILTED_REACH.violation(target)
-            if outside is not None:
-                return Reachability(False, f"outside the arm's reach at any tilt: {outside}")
+        outside = TILTED_REACH.violation(target)
+        if outside is not None:
+            return Reachability(False, f"outside the arm's reach at any tilt: {outside}")
         episode = self._episode
         if episode is not None:
             start_q = episode.controller.ik.arm_q
@@ -501,27 +496,38 @@ class MujocoBackend:
         straight down), tilted at most ``capabilities.max_tilt``; the finger-opening axis is
         then the yaw's horizontal direction made perpendicular to it. A tilted move is checked
         first by :meth:`reachable` (the arm's IK from the current posture) and refused when
-        out of reach. A move stopped by contact ends early with ``blocked=True``.
+        out of reach; so is a downward move outside :attr:`workspace` (where the arm reaches
+        straight down without a check). A move stopped by contact ends early with
+        ``blocked=True``.
 
         Raises:
             InvalidInputError: malformed, NaN or infinite position, yaw, speed or approach;
                 an approach tilted beyond ``capabilities.max_tilt``.
-            WorkspaceError: a downward ``position`` outside :attr:`workspace`, or a tilted pose
-                the arm cannot reach (the message says why). Nothing moves.
+            WorkspaceError: a pose the arm cannot reach: outside :attr:`workspace` and the
+                tilted reach, or refused by the IK check (the message says why). Nothing
+                moves.
             BackendError: no task loaded.
         """
         direction = self._validate_approach(approach)
-        tilted = float(direction[2]) > -1.0 + 1e-12
         target, yaw_value, speed_value = self._validate_target(
-            position, yaw, speed, check_bounds=not tilted
+            position, yaw, speed, check_bounds=False
         )
         episode = self._require_episode("move_to_position")
-        if tilted:
+        tilted = float(direction[2]) > -1.0 + 1e-12
+        problems = self.workspace.violations(target)
+        if not tilted and problems and TILTED_REACH.violation(target) is not None:
+            raise WorkspaceError(
+                f"Target {np.round(target, 4).tolist()} m is outside the reachable workspace: "
+                f"{'; '.join(problems)}. The workspace is {self.workspace.describe()}."
+            )
+        if tilted or problems:
             answer = self._probe(target, yaw_value, direction)
             if not answer.reachable:
+                bounds = f" ({'; '.join(problems)})" if problems else ""
                 raise WorkspaceError(
                     f"Target {np.round(target, 4).tolist()} m with approach "
-                    f"{np.round(direction, 3).tolist()} is out of reach: {answer.reason}."
+                    f"{np.round(direction, 3).tolist()} is out of reach{bounds}: "
+                    f"{answer.reason}. The top-down workspace is {self.workspace.describe()}."
                 )
         controller = episode.controller
         current = tool_yaw(controller.tcp_rotation())

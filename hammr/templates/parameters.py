@@ -67,6 +67,15 @@ PARAMETER_SPECS: Mapping[Category, tuple[ParameterSpec, ...]] = {
             "How far the tool pushes beyond first contact with the button's top; the task "
             "counts a press beyond 3 mm of travel, and the button stops at 7 mm.",
         ),
+        ParameterSpec(
+            "press_limit",
+            0.03,
+            0.005,
+            0.08,
+            "Farthest the press may go beyond first contact. It stops sooner where the button "
+            "bottoms out (the robot reports the move blocked), and counts when it went at "
+            "least push_depth.",
+        ),
     ),
     Category.PICK_AND_LIFT: (
         ParameterSpec("approach_height", 0.15, 0.10, 0.20, _APPROACH),

@@ -142,7 +142,8 @@ def _reason(
         return (
             f"Press straight down on the {obj}'s top, {_len(params, 'push_depth')} beyond first "
             "contact: the task counts a press once the button travels more than 3 mm, and its "
-            "travel ends at 7 mm."
+            f"travel ends at 7 mm. Where the button goes further, keep pressing until it "
+            f"bottoms out, at most {_len(params, 'press_limit')} beyond first contact."
         )
     if prim is P.MOVE_TO:
         return (

@@ -51,7 +51,7 @@ def build_steps(spec: TaskSpec, parameters: Mapping[str, Parameter]) -> tuple[St
         raw = [
             _raw(P.CLOSE_GRIPPER),
             _raw(P.APPROACH_ABOVE, obj, ("approach_height",)),
-            _raw(P.PRESS, obj, ("push_depth",)),
+            _raw(P.PRESS, obj, ("push_depth", "press_limit")),
             _raw(P.RETRACT, None, ("approach_height",)),
         ]
     elif spec.category is Category.PICK_AND_LIFT:

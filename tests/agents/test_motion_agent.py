@@ -151,8 +151,9 @@ def test_press_uses_the_fingertips() -> None:
     )
     assert result.success
     press = [c[1][0] for c in backend.calls if c[0] == "move"][1]
-    push_depth = PLANNER.plan("push the button").parameters["push_depth"].value
-    assert press[2] == pytest.approx(0.048 + backend.gripper.tip_offset - push_depth)
+    # nothing stops this fake's press: it goes the whole press_limit beyond first contact
+    limit = PLANNER.plan("push the button").parameters["press_limit"].value
+    assert press[2] == pytest.approx(0.048 + backend.gripper.tip_offset - limit)
 
 
 def test_stack_uses_each_block_once_and_builds_up() -> None:

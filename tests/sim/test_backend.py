@@ -173,7 +173,7 @@ def test_move_rejects_bad_input_and_leaves_state(backend: MujocoBackend) -> None
     with pytest.raises(WorkspaceError, match="closer to the base"):
         backend.move_to_position([0.15, 0.0, 0.2])
     with pytest.raises(WorkspaceError, match="exceeds the reach"):
-        backend.move_to_position([0.7, 0.0, 0.5])
+        backend.move_to_position([0.86, 0.0, 0.45])
     _assert_unchanged(backend, before)
     assert not backend.workspace.contains(np.array([2.0, 0.0, 0.2]))
     assert backend.workspace.contains(np.array([0.4, 0.0, 0.2]))

@@ -1,0 +1,202 @@
+"""Approach choice: down where the robot says it reaches, tilted (in or out) where it must."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from fake_backend import FakeBackend
+from test_motion_agent import approved, cube, zone
+
+from hammr.agents import MotionAgent, SceneEstimate
+from hammr.agents.approach import (
+    allowed_yaws,
+    choose_approach,
+    hand_obstructions,
+    lean_vector,
+    tool_frame,
+)
+from hammr.audit import AuditLog
+from hammr.backend import Capabilities, MoveResult, Reachability
+from hammr.errors import InvalidInputError
+
+TILTED = Capabilities(approach="any", max_tilt=math.radians(45.0))
+
+
+class ReachFake(FakeBackend):
+    """Reaches down between 0.3 and 0.75 m from the base axis; beyond, only leaning away by at
+    least 15 degrees (to 0.9 m); nearer, only leaning towards the base (from 0.12 m)."""
+
+    def __init__(self, **kwargs) -> None:  # type: ignore[no-untyped-def]
+        kwargs.setdefault("capabilities", TILTED)
+        super().__init__(**kwargs)
+        self.asked: list[tuple[tuple[float, ...], object]] = []
+
+    def _check_pose(self, position, yaw, approach) -> np.ndarray:  # type: ignore[no-untyped-def]
+        return super()._check_pose(position, yaw, None)
+
+    def reachable(self, position, *, yaw=None, approach=None) -> Reachability:  # type: ignore[no-untyped-def]
+        self.asked.append((tuple(np.round(position, 3)), approach))
+        p = np.asarray(position, dtype=float)
+        r = math.hypot(p[0], p[1])
+        a = np.array(approach if approach is not None else (0.0, 0.0, -1.0))
+        if approach is not None and self.capabilities.approach == "down":
+            return Reachability(False, "down only")
+        outward = float(a[:2] @ p[:2]) / max(r, 1e-9)  # sin(tilt) along the radial direction
+        if 0.3 <= r <= 0.75:
+            return Reachability(True)
+        if 0.75 < r <= 0.9 and outward >= math.sin(math.radians(14.0)):
+            return Reachability(True)
+        if 0.12 <= r < 0.3 and outward <= -math.sin(math.radians(14.0)):
+            return Reachability(True)
+        return Reachability(False, f"r = {r:.2f} m is out of reach with this approach")
+
+    def move_to_position(self, position, *, yaw=None, speed=None, approach=None):  # type: ignore[no-untyped-def]
+        if not self.reachable(position, yaw=yaw, approach=approach).reachable:
+            raise InvalidInputError("out of reach")
+        self.calls.append(("approach", approach))
+        return super().move_to_position(position, yaw=yaw, speed=speed, approach=None)
+
+
+def _points(a: np.ndarray, off: float, anchor: np.ndarray) -> list[np.ndarray]:
+    return [anchor - off * a, anchor]
+
+
+@pytest.mark.parametrize(
+    ("x", "lean"),
+    [(0.5, "down"), (0.82, "away from the base"), (0.2, "towards the base")],
+)
+def test_choice_follows_where_the_object_is(x: float, lean: str) -> None:
+    robot = ReachFake()
+    anchor = np.array([x, 0.05, 0.03])
+    choice, _ = choose_approach(
+        robot,
+        anchor,
+        lambda a, off: _points(a, off, anchor),
+        yaws=[0.2, 0.2 + math.pi / 2],  # a cube: either pair of faces
+        offsets=[0.12],
+        what="the grasp",
+    )
+    assert choice is not None and choice.lean == lean
+    assert (choice.approach is None) == (lean == "down")
+    assert choice.reason.startswith("Straight down" if lean == "down" else "Tilted")
+    if lean != "down":
+        assert "out of reach" in choice.reason
+        a = choice.vector
+        assert a @ a == pytest.approx(1.0)
+        # the lean is perpendicular to the finger axis: the fingers still close horizontally;
+        # so the yaw whose finger axis lies across the radial direction is taken
+        assert choice.yaw == pytest.approx(0.2 + math.pi / 2)
+        assert choice.yaw is not None
+        assert abs(a[:2] @ np.array([math.cos(choice.yaw), math.sin(choice.yaw)])) < 1e-9
+        # the pre-point lies back along the approach
+        assert all(
+            robot.reachable(p, yaw=0.2, approach=choice.approach).reachable
+            for p in _points(a, choice.offset, anchor)
+        )
+
+
+def test_down_only_backend_gets_only_top_down_and_the_reasons() -> None:
+    robot = ReachFake(capabilities=Capabilities())  # approach="down"
+    anchor = np.array([0.82, 0.0, 0.03])
+    choice, refusals = choose_approach(
+        robot,
+        anchor,
+        lambda a, off: _points(a, off, anchor),
+        yaws=[0.0],
+        offsets=[0.1],
+        what="the grasp",
+    )
+    assert choice is None
+    assert refusals and all(r.startswith("down:") for r in refusals)
+    assert all(a is None for _, a in robot.asked)
+
+
+def test_an_approach_point_out_of_reach_is_brought_closer() -> None:
+    robot = ReachFake(capabilities=Capabilities())
+    centre = np.array([0.7, 0.0, 0.3])
+
+    def points(a: np.ndarray, off: float) -> list[np.ndarray]:
+        # the point above is out of reach 10 cm up, in reach 5 cm up
+        return [centre - off * a + np.array([0.06 if off > 0.06 else 0.0, 0.0, 0.0]), centre]
+
+    choice, _ = choose_approach(
+        robot, centre, points, yaws=[None], offsets=[0.1, 0.05, 0.025], what="the sphere"
+    )
+    assert choice is not None and choice.offset == pytest.approx(0.05)
+    assert "instead of 10 cm" in choice.reason
+
+
+def test_yaws_respect_the_wrist_range() -> None:
+    caps = Capabilities(yaw_range=(-0.5, 0.5))
+    assert allowed_yaws([0.2, math.pi - 0.1, 1.2], caps) == pytest.approx([0.2, -0.1])
+    assert allowed_yaws([0.3, None], Capabilities(yaw_range=None)) == [None]
+
+
+def test_hand_obstructions_counts_what_the_hand_would_meet() -> None:
+    grasp = np.array([0.5, 0.0, 0.03])
+    down = tool_frame(0.0, np.array([0.0, 0.0, -1.0]))
+    np.testing.assert_allclose(down[:, 0], [1.0, 0.0, 0.0])
+    gripper = FakeBackend().gripper
+    # a tall neighbour under the palm, along the finger axis
+    neighbour = np.array([[0.58, 0.0, z] for z in np.linspace(0.0, 0.12, 13)])
+    assert hand_obstructions(neighbour, grasp, down, gripper) > 0
+    # the same neighbour across the fingers, 10 cm away: clear
+    across = neighbour + np.array([-0.08, 0.1, 0.0])
+    assert hand_obstructions(across, grasp, down, gripper) == 0
+    # an object between the fingers is not an obstruction
+    inside = np.array([[0.5 + dx, dy, 0.05] for dx in (-0.02, 0.02) for dy in (-0.02, 0.02)])
+    assert hand_obstructions(inside, grasp, down, gripper) == 0
+    tilted = tool_frame(0.0, np.array(lean_vector(np.array([0.0, 1.0]), math.radians(30.0))))
+    np.testing.assert_allclose(tilted[:, 0], [1.0, 0.0, 0.0], atol=1e-12)
+
+
+def test_motion_tilts_at_the_far_edge_and_logs_why(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    robot = ReachFake()
+    far = cube("red cube", (0.82, 0.1), yaw=0.0)
+    scene = SceneEstimate({"red cube": (far,), "lift target": (zone(),)})
+    log = AuditLog(tmp_path / "audit.jsonl")
+    result = MotionAgent(robot, audit=log).execute(
+        approved("pick up the red cube and lift it to the lift target"), scene
+    )
+    assert result.success, result.error
+    approach_step = next(o for o in result.outcomes if o.approach is not None)
+    assert approach_step.approach is not None
+    assert approach_step.approach.lean == "away from the base"
+    assert "Tilted" in approach_step.detail
+    used = [a for name, a in robot.calls if name == "approach"]
+    assert used[0] is not None and all(a == used[0] for a in used)  # kept while holding
+    events = [json.loads(line) for line in (tmp_path / "audit.jsonl").read_text().splitlines()]
+    chosen = [e for e in events if e.get("event") == "approach_chosen"]
+    assert chosen and "lean" in json.dumps(chosen[0])
+
+
+def test_no_way_in_fails_before_the_arm_moves() -> None:
+    robot = ReachFake()
+    beyond = cube("red cube", (1.2, 0.0))
+    scene = SceneEstimate({"red cube": (beyond,), "lift target": (zone(),)})
+    result = MotionAgent(robot).execute(
+        approved("pick up the red cube and lift it to the lift target"), scene
+    )
+    assert not result.success and "no way in" in (result.error or "")
+    assert not [c for c in robot.calls if c[0] == "move"]
+
+
+def test_a_press_stopped_by_the_button_has_used_its_travel() -> None:
+    class Bottoming(ReachFake):
+        def move_to_position(self, position, *, yaw=None, speed=None, approach=None):  # type: ignore[no-untyped-def]
+            result = super().move_to_position(position, yaw=yaw, speed=speed, approach=approach)
+            if self.moves == 2:  # the press
+                return MoveResult(False, result.position, 0.004, 10, 0.3, "blocked", blocked=True)
+            return result
+
+    robot = Bottoming()
+    button = cube("maroon button", (0.5, 0.0))
+    result = MotionAgent(robot).execute(
+        approved("push the maroon button"), SceneEstimate({"maroon button": (button,)})
+    )
+    assert result.success, result.error
+    press = next(o for o in result.outcomes if o.primitive.value == "PRESS")
+    assert "travel is used" in press.detail
