@@ -183,6 +183,7 @@ def choose_approach(
     offsets: Sequence[float],
     what: str,
     obstructed: Callable[[NDArray[np.float64], float | None], int] | None = None,
+    prefer: tuple[tuple[float, float, float] | None, float | None, str] | None = None,
 ) -> tuple[ApproachChoice | None, list[str]]:
     """The first candidate way in whose every needed point the robot says it reaches.
 
@@ -196,6 +197,8 @@ def choose_approach(
         obstructed: for a tilted candidate (approach vector, yaw), how many measured points
             the hand would meet (see :func:`hand_obstructions`); candidates that meet any are
             refused. ``None`` checks nothing.
+        prefer: ``(approach, yaw, reason)`` of a choice made earlier (the one an operator
+            approved), tried first with its reason kept.
 
     Returns:
         ``(choice, refusals)``: the choice (``None`` when no candidate works) and the
@@ -221,6 +224,22 @@ def choose_approach(
         return True, None
 
     down = np.array([0.0, 0.0, -1.0])
+    if prefer is not None:
+        shown, shown_yaw, shown_reason = prefer
+        vector = down if shown is None else np.asarray(shown, dtype=float)
+        shown_tilt = math.acos(max(-1.0, min(1.0, -float(vector[2]))))
+        shown_lean: Lean = "down"
+        if shown is not None:
+            outwards = float(vector[:2] @ radial) > 0
+            shown_lean = "away from the base" if outwards else "towards the base"
+        for offset in offsets:
+            ok, why = works(vector, shown_yaw, offset)
+            if ok:
+                choice = ApproachChoice(
+                    shown, shown_yaw, shown_tilt, shown_lean, offset, shown_reason
+                )
+                return choice, refusals
+            refusals.append(f"as approved: {why}")
     first_refusal: str | None = None
     for offset in offsets:
         for yaw in yaw_options:
@@ -267,9 +286,9 @@ def choose_approach(
                             f"Tilted {math.degrees(tilt):.0f} deg, leaning {lean}, onto {what}: "
                             f"pointing straight down is out of reach ({first_refusal})"
                         )
-                        approach = tuple(float(v) for v in vector)
+                        unit = (float(vector[0]), float(vector[1]), float(vector[2]))
                         choice = ApproachChoice(
-                            approach,  # type: ignore[arg-type]
+                            unit,
                             yaw,
                             tilt,
                             lean,

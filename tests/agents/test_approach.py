@@ -200,3 +200,21 @@ def test_a_press_stopped_by_the_button_has_used_its_travel() -> None:
     assert result.success, result.error
     press = next(o for o in result.outcomes if o.primitive.value == "PRESS")
     assert "travel is used" in press.detail
+
+
+def test_the_grounded_plan_shows_the_approach_and_executes_it() -> None:
+    from hammr.approval import always_approve, request_approval
+
+    robot = ReachFake()
+    far = cube("red cube", (0.82, 0.1), yaw=0.0)
+    scene = SceneEstimate({"red cube": (far,), "lift target": (zone(),)})
+    agent = MotionAgent(robot)
+    plan = approved("pick up the red cube and lift it to the lift target").plan
+    grounded = agent.ground(plan, scene)
+    shown = next(s for s in grounded.steps if s.primitive.value == "APPROACH_ABOVE")
+    assert shown.approach is not None and "Tilted" in (shown.approach_reason or "")
+    sealed = request_approval(plan, always_approve, ground=lambda p: agent.ground(p, scene))
+    result = agent.execute(sealed, scene)
+    assert result.success, result.error
+    used = [a for name, a in robot.calls if name == "approach"]
+    assert used and used[0] == pytest.approx(shown.approach)
