@@ -154,8 +154,9 @@ def test_press_uses_the_fingertips() -> None:
     )
     assert result.success
     press = [c[1][0] for c in backend.calls if c[0] == "move"][1]
-    push_depth = PLANNER.plan("push the button").parameters["push_depth"].value
-    assert press[2] == pytest.approx(0.048 + backend.gripper.tip_offset - push_depth)
+    # nothing stops this fake's press: it goes the whole press_limit beyond first contact
+    limit = PLANNER.plan("push the button").parameters["press_limit"].value
+    assert press[2] == pytest.approx(0.048 + backend.gripper.tip_offset - limit)
 
 
 def test_stack_uses_each_block_once_and_builds_up() -> None:
@@ -277,8 +278,8 @@ def test_pressing_uses_the_declared_tip_offset() -> None:
     backend = FakeBackend(gripper=_gripper(0.12))
     MotionAgent(backend).execute(approved("push the button"), SceneEstimate({"button": (button,)}))
     press = [c[1][0] for c in backend.calls if c[0] == "move"][1]
-    push_depth = PLANNER.plan("push the button").parameters["push_depth"].value
-    assert press[2] == pytest.approx(0.048 + 0.008 - push_depth)
+    limit = PLANNER.plan("push the button").parameters["press_limit"].value  # nothing stops it
+    assert press[2] == pytest.approx(0.048 + 0.008 - limit)
 
 
 def test_yaws_stay_within_the_wrist_range() -> None:
