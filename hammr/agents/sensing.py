@@ -37,11 +37,13 @@ class SensingAgent:
     Args:
         backend: the robot.
         cameras: cameras to capture; those the backend lacks are skipped, but at least one
-            must exist. ``None`` captures :data:`DEFAULT_CAMERAS`.
+            must exist. ``None`` captures :data:`DEFAULT_CAMERAS` where present, and every
+            camera of the backend when it has none of those names (a robot of its own).
     """
 
     def __init__(self, backend: RobotBackend, cameras: Sequence[str] | None = None) -> None:
         self._backend = backend
+        self._all_if_none = cameras is None
         wanted = tuple(cameras) if cameras is not None else DEFAULT_CAMERAS
         if not wanted or not all(isinstance(c, str) for c in wanted):
             raise InvalidInputError("cameras must be a non-empty sequence of camera names.")
@@ -57,6 +59,8 @@ class SensingAgent:
         """The cameras this agent captures (the wanted ones the backend has)."""
         available = set(self._backend.cameras())
         chosen = tuple(c for c in self._wanted if c in available)
+        if not chosen and self._all_if_none:
+            chosen = tuple(self._backend.cameras())
         if not chosen:
             raise InvalidInputError(
                 f"None of the cameras {list(self._wanted)} exists; the backend has "
