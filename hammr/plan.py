@@ -20,7 +20,9 @@ Step semantics (positions relative to the perceived object, base frame, z up)::
                       + stack_level * stack_spacing); for the lift target, to the zone's centre
     PLACE             lower the held object until its underside is drop_height (+ stack_level *
                       stack_spacing for a stack) above the destination's top face
-    PRESS             tool straight down onto the target's top face and push_depth beyond contact
+    PRESS             tool straight down onto the target's top face and on beyond contact until the
+                      button stops it (a blocked move), at most press_limit beyond contact; it
+                      counts when it went at least push_depth
     MOVE_TO           tool centre to the target's centre
     RETRACT           tool straight up by approach_height
 """
@@ -59,6 +61,7 @@ __all__ = [
     "Step",
     "TaskName",
     "format_length",
+    "place_height",
 ]
 
 TaskName = Literal[
@@ -387,10 +390,9 @@ class Plan(BaseModel):
         if not isinstance(step, Step) or step.primitive is not Primitive.PLACE:
             what = step.primitive.value if isinstance(step, Step) else type(step).__name__
             raise InvalidInputError(f"place_height needs a PLACE step, not {what}.")
-        height = self.value("drop_height")
-        if step.stack_level:
-            height += step.stack_level * self.value("stack_spacing")
-        return height
+        for name in ("drop_height", "stack_spacing")[: 2 if step.stack_level else 1]:
+            self.value(name)  # a typed error naming the missing parameter
+        return place_height(self.parameters, step)
 
     # --------------------------------------------------------------- rendering
     def __str__(self) -> str:
@@ -403,6 +405,18 @@ class Plan(BaseModel):
     def to_markdown(self) -> str:
         """A Markdown rendering (headings, numbered steps, a parameter table)."""
         return _plan_markdown(self)
+
+
+def place_height(parameters: Mapping[str, Parameter], step: Step) -> float:
+    """A PLACE step's release height: the held object's underside above the destination's top.
+
+    ``drop_height + stack_level * stack_spacing``, metres: the one place this sum is written
+    (the template's reason and the Motion agent both call it).
+    """
+    height = parameters["drop_height"].value
+    if step.stack_level:
+        height += step.stack_level * parameters["stack_spacing"].value
+    return height
 
 
 def format_length(metres: float) -> str:

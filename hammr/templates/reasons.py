@@ -6,7 +6,7 @@ from collections.abc import Mapping, Sequence
 from typing import Literal
 
 from hammr.language import TaskSpec
-from hammr.plan import Category, Parameter, Primitive, Step, format_length
+from hammr.plan import Category, Parameter, Primitive, Step, format_length, place_height
 
 __all__ = ["justify_steps"]
 
@@ -120,10 +120,9 @@ def _reason(
     if prim is P.PLACE:
         if cat is Category.STACK:
             level = step.stack_level
-            height = params["drop_height"].value
+            height = place_height(params, step)
             extra = ""
             if level:
-                height += level * params["stack_spacing"].value
                 extra = f" + {level} x {_len(params, 'stack_spacing')} = {format_length(height)}"
             seat = f"just above the {level} block(s) already there" if level else "its base"
             return (
@@ -156,7 +155,8 @@ def _reason(
         return (
             f"Press straight down on the {obj}'s top, {_len(params, 'push_depth')} beyond first "
             "contact: the task counts a press once the button travels more than 3 mm, and its "
-            "travel ends at 7 mm."
+            f"travel ends at 7 mm. Where the button goes further, keep pressing until it "
+            f"bottoms out, at most {_len(params, 'press_limit')} beyond first contact."
         )
     if prim is P.MOVE_TO:
         return (
