@@ -256,3 +256,17 @@ def test_verbose_logs_what_the_library_does(capsys) -> None:
         root = logging.getLogger("hammr")
         root.handlers = [h for h in root.handlers if not getattr(h, "_hammr", False)]
         root.setLevel(logging.NOTSET)
+
+
+def test_run_shows_the_grounded_plan_and_writes_the_detection_image(
+    monkeypatch, tmp_path: Path, capsys
+) -> None:
+    import io
+
+    monkeypatch.setattr("sys.stdin", io.StringIO("n: not now\n"))
+    code = main(["run", "reach the red target", "--seed", "1", "--images", str(tmp_path)])
+    out = capsys.readouterr().out
+    assert code == 2
+    assert "Grounded in the scene" in out and "red sphere#1" in out and "Tolerance" in out
+    (image,) = tmp_path.glob("plan-*.png")
+    assert image.read_bytes().startswith(b"\x89PNG")

@@ -11,7 +11,6 @@ from hammr.pipeline import run
 from hammr.progress import EventKind, RunEvent, format_event
 from hammr.sim import MujocoBackend
 
-
 ORDERS = {
     True: ("planning", "sensing", "perception", "approval", "sensing", "perception", "motion"),
     False: ("planning", "approval", "sensing", "perception", "motion"),
