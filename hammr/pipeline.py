@@ -10,6 +10,7 @@ plan *executed* and whether the scorer judged the task *solved* separately.
 
 from __future__ import annotations
 
+import math
 import os
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -26,7 +27,14 @@ from hammr.agents import (
 )
 from hammr.agents.detections import detection_image
 from hammr.agents.motion import CancelToken
-from hammr.approval import ApprovedPlan, Approver, derive, request_approval
+from hammr.approval import (
+    ApprovedPlan,
+    Approver,
+    RecoveryPlan,
+    derive,
+    propose_recovery,
+    request_approval,
+)
 from hammr.audit import AuditLog
 from hammr.backend import Observation, RobotBackend, Scorer, TaskInfo
 from hammr.backend_compat import adapt
@@ -66,6 +74,10 @@ class EpisodeResult:
             without one).
         error: why the episode failed before or during motion; ``None`` exactly when
             ``executed``.
+        recovery: after a halt that moved the arm, a recovery (rise, carry over where the
+            motion began, open the gripper) offered for its own approval, or ``None``; it never
+            runs unless approved (:func:`hammr.approval.approve_recovery`,
+            :meth:`hammr.agents.MotionAgent.recover`).
         timings: wall seconds per stage (planning, approval, sensing, perception, motion,
             total).
         sim_time: robot seconds spent moving.
@@ -89,6 +101,7 @@ class EpisodeResult:
     sim_time: float = 0.0
     solved_at: int | None = None
     interrupted: bool = False
+    recovery: RecoveryPlan | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.executed, bool) or not (
@@ -286,6 +299,7 @@ def run(
         watch = _ScoreWatch(scorer)
         t = time.perf_counter()
         agent = MotionAgent(robot, relocate=relocate, after_action=watch, **agent_options)
+        home = _tool_position(robot)  # where the episode's motion begins: the safe place
         execution = agent.execute(approved, scene, cancel=cancel)
         timings["motion"] = time.perf_counter() - t
     except KeyboardInterrupt:
@@ -311,6 +325,11 @@ def run(
     if execution.interrupted:
         episode.record("interrupted", digest=plan.digest, step=execution.failed_step)
     solved = watch.final()
+    recovery = None
+    if not execution.success and execution.outcomes and execution.sim_time > 0:
+        recovery = _offer_recovery(robot, home, approved.digest, execution.error or "halted")
+        if recovery is not None:
+            episode.record("recovery_proposed", digest=recovery.digest, recovery=recovery)
     timings["total"] = time.perf_counter() - started
     result = EpisodeResult(
         text,
@@ -326,6 +345,7 @@ def run(
         execution.sim_time,
         watch.solved_at,
         execution.interrupted,
+        recovery,
     )
     episode.record(
         "episode",
@@ -338,6 +358,34 @@ def run(
         timings=timings,
     )
     return result
+
+
+def _tool_position(robot: RobotBackend) -> tuple[float, float, float] | None:
+    """The tool's measured position, or ``None`` when the backend cannot say."""
+    try:
+        p = [float(v) for v in robot.get_state().tool_position]
+    except Exception:  # a faulty backend: no position, so no recovery to offer
+        return None
+    if len(p) != 3 or not all(math.isfinite(v) for v in p):
+        return None
+    return (p[0], p[1], p[2])
+
+
+def _offer_recovery(
+    robot: RobotBackend,
+    home: tuple[float, float, float] | None,
+    digest: str,
+    reason: str,
+) -> RecoveryPlan | None:
+    """After a halt that moved the arm: rise, carry over where motion began, open. It needs
+    its own approval (:func:`hammr.approval.approve_recovery`); nothing runs it here."""
+    here = _tool_position(robot)
+    if here is None or home is None:
+        return None
+    try:
+        return propose_recovery(here, home, from_digest=digest, reason=reason[:2000])
+    except InvalidInputError:
+        return None
 
 
 @dataclass

@@ -52,7 +52,13 @@ from hammr.agents.grasp import (
     wrap_half_pi,
 )
 from hammr.agents.perception import SceneEstimate
-from hammr.approval import ApprovedPlan, derive, require_approval
+from hammr.approval import (
+    ApprovedPlan,
+    ApprovedRecovery,
+    derive,
+    require_approval,
+    require_recovery,
+)
 from hammr.audit import AuditLog
 from hammr.backend import Capabilities, GripperResult, MoveResult, RobotBackend, RobotState
 from hammr.backend_compat import adapt
@@ -334,6 +340,95 @@ class MotionAgent:
             error=result.error,
             cause=halted_by,
             sim_time=round(result.sim_time, 4),
+        )
+        return result
+
+    def recover(
+        self, approved: ApprovedRecovery, *, cancel: CancelToken | None = None
+    ) -> ExecutionResult:
+        """Carry out an approved recovery: its waypoints, then open the gripper.
+
+        The recovery must still start where the tool is (within 2 cm): a recovery proposed for
+        another pose is refused (nothing moves). Faults and interruptions halt as in
+        :meth:`execute`.
+
+        Raises:
+            ApprovalError: ``approved`` is not an approved recovery, or the arm is no longer
+                where the recovery starts.
+        """
+        recovery = require_recovery(approved)
+        here = np.array(self._state().tool_position, dtype=float)
+        off = float(np.linalg.norm(here - np.asarray(recovery.start)))
+        if not off <= DEFAULT_TOLERANCE:
+            raise ApprovalError(
+                f"The tool is {off * 100:.1f} cm from where the recovery starts; propose and "
+                "approve a new one. Nothing moves."
+            )
+        started = time.perf_counter()
+        self._log("recovery_started", digest=recovery.digest, from_digest=recovery.from_digest)
+        run = _Run(plan=None, scene=SceneEstimate({}), cancel=cancel)  # type: ignore[arg-type]
+        actions: list[tuple[Primitive, NDArray[np.float64] | None]] = [
+            (Primitive.MOVE_TO, np.asarray(w, dtype=float)) for w in recovery.waypoints
+        ]
+        if recovery.open_gripper:
+            actions.append((Primitive.OPEN_GRIPPER, None))
+        outcomes: list[StepOutcome] = []
+        halted_by: HaltCause | None = None
+        for index, (primitive, goal) in enumerate(actions, start=1):
+            try:
+                self._checkpoint(run)
+                if goal is None:
+                    grip = _gripper_result(self._backend.control_gripper("open"))
+                    outcome = StepOutcome(
+                        index, primitive, None, True, "Gripper open.", None, None, grip.sim_time
+                    )
+                else:
+                    moved = _move_result(
+                        self._backend.move_to_position(goal.copy(), speed=recovery.speed)
+                    )
+                    outcome = StepOutcome(
+                        index,
+                        primitive,
+                        None,
+                        moved.success and not moved.stopped,
+                        f"Tool at {_fmt(moved.position)}"
+                        + ("" if moved.success else f": {moved.reason}"),
+                        goal,
+                        np.array(moved.position, dtype=float),
+                        moved.sim_time,
+                    )
+                    if moved.stopped:
+                        raise _Interrupted
+                cause: HaltCause = "failed_step"
+            except (KeyboardInterrupt, _Interrupted):
+                outcome = StepOutcome(index, primitive, None, False, "Interrupted: stopped.")
+                cause = "interrupted"
+            except Exception as exc:  # the backend failed: halt, never a traceback
+                outcome = StepOutcome(index, primitive, None, False, f"{type(exc).__name__}: {exc}")
+                cause = "fault"
+            outcomes.append(outcome)
+            self._log("recovery_action", digest=recovery.digest, **outcome.to_dict())
+            if not outcome.success:
+                halted_by = cause
+                self._stop()
+                break
+        failed = outcomes[-1] if not outcomes[-1].success else None
+        result = ExecutionResult(
+            digest=recovery.digest,
+            outcomes=tuple(outcomes),
+            success=failed is None,
+            failed_step=None if failed is None else failed.index,
+            error=None if failed is None else failed.detail,
+            sim_time=sum(o.sim_time for o in outcomes),
+            wall_time=time.perf_counter() - started,
+            halted_by=halted_by,
+        )
+        self._log(
+            "recovery_finished" if failed is None else "execution_halted",
+            digest=recovery.digest,
+            success=result.success,
+            error=result.error,
+            cause=halted_by,
         )
         return result
 

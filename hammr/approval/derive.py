@@ -118,7 +118,7 @@ def _spec(given: Plan) -> TaskSpec:
     if spec.model_dump() != TaskSpec(**raw).model_dump():
         raise _refuse("its task spec is not in canonical form")
     try:
-        read = parse_command(given.command)
+        read = canonical_spec(parse_command(given.command))
     except CommandNotUnderstood:
         return spec  # words only a language model read: the spec stands as the approver sees it
     except HammrError as exc:

@@ -311,3 +311,40 @@ def test_a_malformed_state_while_grounding_is_a_failed_episode(perceived, tmp_pa
     result = run(PICK, approve=asked.append, backend=backend)  # type: ignore[arg-type]
     assert not result.success and "get_state returned NoneType" in (result.error or "")
     assert asked == [] and backend.stopped.is_set() and backend.motions() == []
+
+
+def test_after_a_fault_recovery_is_offered_and_runs_only_when_approved(perceived) -> None:
+    from hammr.agents import MotionAgent
+    from hammr.approval import RecoveryPlan, approve_recovery
+
+    backend = _Exploding()  # the second move raises, the first one moved the arm
+    backend.moves = 0
+    result = run(PICK, approve=always_approve, backend=backend)
+    assert not result.success and result.recovery is not None
+    recovery = result.recovery
+    assert recovery.start == pytest.approx(tuple(backend.position))
+    moved_before = len(backend.motions())
+    # forged waypoints are refused; a rejection moves nothing
+    data = recovery.model_dump(mode="json")
+    data.update(waypoints=[[0.9, 0.9, 0.0]], digest="")
+    with pytest.raises(Exception, match="waypoints"):
+        RecoveryPlan.model_validate(data)
+    with pytest.raises(ApprovalError, match="did not approve"):
+        approve_recovery(recovery, lambda r: Decision.reject("not yet", "ann"))
+    with pytest.raises(ApprovalError):
+        MotionAgent(backend).recover(recovery)  # type: ignore[arg-type]
+    assert len(backend.motions()) == moved_before
+
+    shown: list[str] = []
+
+    def person(r):  # type: ignore[no-untyped-def]
+        shown.append(r.to_text())
+        return Decision.approve("ann")
+
+    approved = approve_recovery(recovery, person)
+    assert "RECOVERY" in shown[0] and "open the gripper" in shown[0]
+    backend.moves = 10  # past the fault
+    done = MotionAgent(backend).recover(approved)
+    assert done.success, done.error
+    assert tuple(backend.position) == pytest.approx(recovery.waypoints[-1])
+    assert backend.calls[-1] == ("gripper", "open")
