@@ -247,9 +247,9 @@ class McpBackend:
         goal = _three(position, "position")
         args: dict[str, Any] = {"x": goal[0], "y": goal[1], "z": goal[2]}
         if yaw is not None:
-            args["yaw"] = float(yaw)
+            args["yaw"] = _finite(yaw, "yaw")
         if speed is not None:
-            args["speed"] = float(speed)
+            args["speed"] = _finite(speed, "speed")
         if approach is not None:
             args["approach"] = _three(approach, "approach")
         return wire.move_from(self._call("move_to_position", args))
@@ -265,7 +265,7 @@ class McpBackend:
         goal = _three(position, "position")
         args: dict[str, Any] = {"x": goal[0], "y": goal[1], "z": goal[2]}
         if yaw is not None:
-            args["yaw"] = float(yaw)
+            args["yaw"] = _finite(yaw, "yaw")
         if approach is not None:
             args["approach"] = _three(approach, "approach")
         return wire.reachability_from(self._call("check_reachable", args))
@@ -330,6 +330,16 @@ def _leaf(exc: BaseException) -> BaseException:
         exc = inner[0]
         inner = getattr(exc, "exceptions", None)
     return exc
+
+
+def _finite(value: object, label: str) -> float:
+    """``value`` as a finite float, checked here: JSON would carry NaN as null ("none given")."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise InvalidInputError(f"{label} must be a finite number, got {value!r}.")
+    number = float(value)
+    if not np.isfinite(number):
+        raise InvalidInputError(f"{label} must be a finite number, got {value!r}.")
+    return number
 
 
 def _three(values: object, label: str) -> list[float]:

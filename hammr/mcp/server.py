@@ -23,7 +23,7 @@ from typing import Annotated, Any, Literal, TypeVar
 from mcp.server.mcpserver import Context, MCPServer
 from mcp.server.mcpserver.exceptions import ToolError
 from mcp_types import CallToolResult, ImageContent, TextContent
-from pydantic import Field
+from pydantic import Field, ValidationError
 
 from hammr.errors import HammrError, InvalidInputError
 from hammr.mcp.observations import URI_PREFIX, ObservationStore, summarize
@@ -333,7 +333,12 @@ class _AuditedServer(MCPServer):
     ) -> Any:
         record = {"tool": name, "who": who(context), "arguments": _clip(arguments)}
         try:
-            result = await super().call_tool(name, arguments, context)
+            try:
+                result = await super().call_tool(name, arguments, context)
+            except ToolError as exc:
+                if isinstance(exc.__cause__, ValidationError):
+                    raise ToolError(_invalid(name, exc.__cause__)) from exc
+                raise
         except Exception as exc:
             message = str(exc) if isinstance(exc, ToolError) else type(exc).__name__
             self._operator.audit.record("mcp.call", **record, ok=False, error=message[:2000])
@@ -341,6 +346,15 @@ class _AuditedServer(MCPServer):
         ok = not bool(getattr(result, "is_error", False))
         self._operator.audit.record("mcp.call", **record, ok=ok)
         return result
+
+
+def _invalid(tool: str, exc: ValidationError) -> str:
+    """A tool error's text for arguments that fail the tool's schema (hammr's input error)."""
+    problems = []
+    for error in exc.errors()[:6]:
+        where = ".".join(str(part) for part in error.get("loc", ())) or "arguments"
+        problems.append(f"{where}: {error.get('msg', 'invalid')}")
+    return f"[InvalidInputError] Invalid arguments for {tool}: {'; '.join(problems)}."
 
 
 def _clip(arguments: object) -> str:

@@ -427,13 +427,15 @@ class Operator:
         if goal.shape != (3,) or not np.all(np.isfinite(goal)):
             raise InvalidInputError(f"position must be three finite numbers (m), got {position!r}.")
         session = self._manual_for(who)
+        capabilities = self.call(lambda: self._guarded.capabilities)
+        if speed is not None and not 0.0 < speed <= capabilities.max_speed:
+            raise InvalidInputError(
+                f"speed must be in (0, {capabilities.max_speed}] m/s (the robot's highest), "
+                f"got {speed!r}."
+            )
         used = speed
         if session is not None:
-            requested = (
-                speed
-                if speed is not None
-                else self.call(lambda: self._guarded.capabilities.default_speed)
-            )
+            requested = speed if speed is not None else capabilities.default_speed
             used = session.check(who, goal, float(requested))
         self._stopped.clear()
         result = self._robot.call(

@@ -14,6 +14,7 @@ from hammr.backend import PROTOCOL_VERSION
 from hammr.errors import ApprovalError, InvalidInputError
 from hammr.mcp import McpBackend
 from hammr.pipeline import run
+from hammr.testing import check_backend
 
 COMMAND = "pick up the red block and lift it up to the target"
 
@@ -28,7 +29,8 @@ def served(audit_file):
 
 def test_pick_and_lift_episodes_through_mcp(served):
     assert served.protocol_version == PROTOCOL_VERSION
-    assert served.gripper.max_opening > 0 and "front" in served.cameras()
+    report = check_backend(served, task="pick_and_lift")  # the protocol holds across MCP
+    assert report.ok, str(report)
     scorer = served.scorer()
 
     # Raw: hammr's gate here, every move and grip a tool call inside the manual session.

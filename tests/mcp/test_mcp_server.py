@@ -74,9 +74,9 @@ def test_gated_server_refuses_motion_and_survives_bad_arguments(audit_file):
             assert waiting.is_error and "awaiting the operator's approval" in text(waiting)
 
             for name, args, words in (
-                ("move_to_position", {"x": "far", "y": 0.0, "z": 0.2}, "valid number"),
-                ("move_to_position", {"x": 0.5, "y": 0.0}, "required"),
-                ("control_gripper", {"action": "grab"}, "open"),
+                ("move_to_position", {"x": "far", "y": 0.0, "z": 0.2}, "x: Input should be"),
+                ("move_to_position", {"x": 0.5, "y": 0.0}, "z: Field required"),
+                ("control_gripper", {"action": "grab"}, "[InvalidInputError]"),
                 ("execute_plan", {"digest": "not-a-digest"}, "digest"),
                 ("load_task", {"task_name": "juggle"}, "InvalidInputError"),
                 ("get_camera_observation", {"camera": "rear"}, "Unknown camera"),
