@@ -149,7 +149,7 @@ def run(
     perception = PerceptionAgent(detector)
     t = time.perf_counter()
     try:
-        scene = perception.perceive(observed.observations, plan)
+        scene = perception.perceive(observed.observations, plan, task=task, state=robot.get_state())
     except PerceptionError as exc:
         timings["perception"] = time.perf_counter() - t
         timings["total"] = time.perf_counter() - started
@@ -162,7 +162,8 @@ def run(
 
     def relocate(current_plan: Plan, current: SceneEstimate) -> SceneEstimate:
         """Look again between stack cycles: capture every camera, re-locate the blocks."""
-        return perception.relocate(sensing.capture(task).observations, current_plan, current)
+        observations = sensing.capture(task).observations
+        return perception.relocate(observations, current_plan, current, state=robot.get_state())
 
     t = time.perf_counter()
     execution = MotionAgent(robot, audit=log, relocate=relocate).execute(approved, scene)

@@ -38,13 +38,11 @@ def test_rooms(path: Path) -> None:
         assert not uses(names, "mujoco") and not uses(names, "mink"), "only hammr.sim runs MuJoCo"
     if name != "hammr/llm.py":
         assert not uses(names, "litellm"), "only hammr/llm.py imports litellm"
-    if name not in ("hammr/perception/grounding_dino.py", "hammr/perception/bench.py"):
+    if name not in ("hammr/perception/grounding_dino.py", "hammr/benchmarks/perception.py"):
         assert not uses(names, "torch") and not uses(names, "transformers"), (
             "only the GroundingDINO detector imports torch or transformers"
         )
-    if name.startswith(("hammr/agents/", "hammr/perception/")) and name != (
-        "hammr/perception/bench.py"
-    ):
+    if name.startswith(("hammr/agents/", "hammr/perception/")):
         assert not uses(names, "hammr.sim"), "agents and perception speak only the protocol"
     planning = ("plan", "language", "templates", "planner", "approval", "audit", "llm")
     if name in {f"hammr/{m}.py" for m in planning}:

@@ -13,11 +13,12 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from hammr.backend import Observation
+from hammr.backend import ObjectDescription, Observation, RobotState, TaskInfo
 from hammr.errors import InvalidInputError, PerceptionError
 from hammr.perception import detect_object_3d, detect_objects_3d
 from hammr.perception.detector import Detector
 from hammr.perception.ground import Object3D
+from hammr.perception.selfmask import ToolPose, robot_pixels
 from hammr.plan import Category, Plan
 
 __all__ = ["PerceptionAgent", "SceneEstimate"]
@@ -85,33 +86,84 @@ class PerceptionAgent:
 
     Args:
         detector: the 2D detector; ``None`` uses the embedded colour-and-depth detector.
+
+    What perception knows besides the pixels is set per call: the task's nominal object
+    descriptions (``task``, from ``TaskInfo.objects``: hints, never required) and the robot's
+    measured state (``state``: the hand's pose, to remove it from views that carry no robot
+    mask).
     """
 
     def __init__(self, detector: Detector | None = None) -> None:
         self._detector = detector
+        self._objects: tuple[ObjectDescription, ...] = ()
+        self._tool: ToolPose | None = None
 
-    def locate(self, observations: Sequence[Observation], phrase: str) -> tuple[Object3D, ...]:
+    def _set_context(self, task: TaskInfo | None, state: RobotState | None) -> None:
+        if task is not None:
+            self._objects = tuple(task.objects)
+        self._tool = ToolPose.from_state(state) if state is not None else None
+
+    def locate(
+        self,
+        observations: Sequence[Observation],
+        phrase: str,
+        *,
+        task: TaskInfo | None = None,
+        state: RobotState | None = None,
+    ) -> tuple[Object3D, ...]:
         """Every instance of one phrase, best first; PerceptionError when there is none."""
-        return tuple(detect_objects_3d(observations, phrase, detector=self._detector))
+        self._set_context(task, state)
+        return self._locate(observations, phrase)
 
-    def perceive(self, observations: Sequence[Observation], plan: Plan) -> SceneEstimate:
+    def _locate(self, observations: Sequence[Observation], phrase: str) -> tuple[Object3D, ...]:
+        return tuple(
+            detect_objects_3d(
+                observations,
+                phrase,
+                detector=self._detector,
+                objects=self._objects,
+                tool=self._tool,
+            )
+        )
+
+    def perceive(
+        self,
+        observations: Sequence[Observation],
+        plan: Plan,
+        *,
+        task: TaskInfo | None = None,
+        state: RobotState | None = None,
+    ) -> SceneEstimate:
         """Locate every object and the destination the plan's steps name.
 
+        ``task`` (its ``objects``) and ``state`` are optional hints, see the class docs.
         For a stack of ``count`` blocks, every instance of the block phrase is located and
         those already standing on the destination are left out; fewer than ``count`` raises
         PerceptionError.
         """
         if not observations:
             raise InvalidInputError("perceive needs at least one observation.")
+        self._set_context(task, state)
         if plan.category is Category.STACK:
             return self._perceive_stack(observations, plan)
         phrases = [*plan.objects, *([plan.destination] if plan.destination else [])]
-        found = detect_object_3d(observations, " . ".join(phrases), detector=self._detector)
+        found = detect_object_3d(
+            observations,
+            " . ".join(phrases),
+            detector=self._detector,
+            objects=self._objects,
+            tool=self._tool,
+        )
         objects = {phrase: (obj,) for phrase, obj in zip(phrases, found.objects, strict=True)}
-        return SceneEstimate(objects, _surroundings(observations, objects))
+        return SceneEstimate(objects, _surroundings(observations, objects, self._tool))
 
     def relocate(
-        self, observations: Sequence[Observation], plan: Plan, previous: SceneEstimate
+        self,
+        observations: Sequence[Observation],
+        plan: Plan,
+        previous: SceneEstimate,
+        *,
+        state: RobotState | None = None,
     ) -> SceneEstimate:
         """Look again at a stack in progress: the blocks still to be stacked, best first.
 
@@ -120,19 +172,20 @@ class PerceptionAgent:
         """
         if plan.category is not Category.STACK or plan.destination is None:
             raise InvalidInputError("relocate looks again only at a stack in progress.")
+        self._tool = ToolPose.from_state(state) if state is not None else None
         base = previous.first(plan.destination)
         blocks = self._blocks_off(observations, plan.objects[0], base)
         if not blocks:
             raise PerceptionError(f"No {plan.objects[0]!r} is left off the {plan.destination}.")
         objects = {plan.objects[0]: blocks, plan.destination: (base,)}
-        return SceneEstimate(objects, _surroundings(observations, objects))
+        return SceneEstimate(objects, _surroundings(observations, objects, self._tool))
 
     def _blocks_off(
         self, observations: Sequence[Observation], phrase: str, base: Object3D
     ) -> tuple[Object3D, ...]:
         return tuple(
             b
-            for b in self.locate(observations, phrase)
+            for b in self._locate(observations, phrase)
             if np.hypot(*(b.position[:2] - base.position[:2])) > _ON_DESTINATION
         )
 
@@ -140,7 +193,13 @@ class PerceptionAgent:
         if plan.destination is None or len(plan.objects) != 1:
             raise InvalidInputError("A stack plan names one block phrase and a destination.")
         phrase, destination = plan.objects[0], plan.destination
-        base = detect_object_3d(observations, destination, detector=self._detector).objects[0]
+        base = detect_object_3d(
+            observations,
+            destination,
+            detector=self._detector,
+            objects=self._objects,
+            tool=self._tool,
+        ).objects[0]
         blocks = self._blocks_off(observations, phrase, base)
         if len(blocks) < plan.count:
             raise PerceptionError(
@@ -148,14 +207,19 @@ class PerceptionAgent:
                 f"off the {destination}; check the scene or lower the count."
             )
         objects = {phrase: blocks, destination: (base,)}
-        return SceneEstimate(objects, _surroundings(observations, objects))
+        return SceneEstimate(objects, _surroundings(observations, objects, self._tool))
 
 
 def _surroundings(
-    observations: Sequence[Observation], objects: Mapping[str, tuple[Object3D, ...]]
+    observations: Sequence[Observation],
+    objects: Mapping[str, tuple[Object3D, ...]],
+    tool: ToolPose | None = None,
 ) -> dict[str, tuple[NDArray[np.float32], ...]]:
-    """Per instance, the points within its footprint + a margin, above its underside."""
-    cloud = np.concatenate([o.points.reshape(-1, 3) for o in observations])
+    """Per instance, the points within its footprint + a margin, above its underside (the
+    robot's own points left out: a grasp need not fit around the hand that makes it)."""
+    cloud = np.concatenate(
+        [o.points[~robot_pixels(o, tool, grow=1)].reshape(-1, 3) for o in observations]
+    )
     every = [obj for instances in objects.values() for obj in instances]
     lowest = min(float(o.top_z - o.size[2]) for o in every) + 0.004
     highest = max(float(o.top_z) for o in every) + 0.15

@@ -1,30 +1,45 @@
-"""CIELAB colour: conversion, naming the 20 RLBench colours, matching a prompt's colour.
+"""CIELAB colour: conversion, the scene's lighting estimated from the scene, naming, matching.
 
-Rendered colours are taken as sRGB-encoded values (what an image file holds). An object's colour
-is measured on its brightest pixels (its lit top face): per-pixel naming fails under shading, so a
-region is summarised by the median CIELAB of its brightest 30 % of pixels, and that summary is
-compared with the reference colours *as the scene's lighting renders them* (:class:`Lighting`).
+Colour names are the vocabulary of :mod:`hammr.colors` (20 names and their nominal RGB). How a
+material colour *looks* in an image depends on the light and the renderer, which hammr does not
+know in advance; so no calibration is stored here. Instead :func:`estimate_lighting` fits, per
+camera frame, a small model of the light to what that frame shows:
 
-Besides the 20 colours of :mod:`hammr.colors` the vocabulary holds "looks" of objects that have
-no RLBench colour name: the tomato, the crumpled rubbish and the light-green target plane.
+    pixel = encode(gain * material + offset)
+
+with a per-channel ``gain`` (intensity and colour temperature), a neutral ``offset`` (ambient
+light) and ``encode`` either the identity or the sRGB transfer curve (renderers differ). The
+fit chooses the model under which the objects in view look most like colours of the vocabulary,
+under weak priors (a neutral light of moderate intensity is the most likely) and one hard fact:
+no surface in view (the support plane included) is brighter than white under that light. Names
+are then taken under the fitted light; among near ties the colours the scene is known to hold
+win (relative matching).
+
+An object's colour is measured on its brightest pixels (its lit top face): per-pixel naming
+fails under shading, so a region is summarised by the median CIELAB of its brightest 30 % of
+pixels.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Collection, Sequence
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from hammr import colors as vocabulary
 from hammr.colors import COLORS
 from hammr.errors import InvalidInputError
 
 __all__ = [
     "COLOR_SYNONYMS",
-    "LOOKS",
+    "DEFAULT_LIGHTING",
     "Lighting",
     "color_distances",
+    "estimate_lighting",
     "match_color",
     "name_color",
     "normalize_color_word",
@@ -33,17 +48,13 @@ __all__ = [
     "srgb_to_lab",
 ]
 
-LOOKS: dict[str, tuple[float, float, float]] = {
-    "tomato": (1.0, 0.0, 0.0),
-    "rubbish": (0.75, 0.75, 0.75),
-    "plate": (0.5, 1.0, 0.5),
-    "bin": (0.20, 0.22, 0.26),
-}
-"""Material colours (RGB in [0, 1]) of objects known by their look rather than a colour name:
-a ripe tomato, crumpled silver paper, the light-green target plane, the dark bin."""
+COLOR_SYNONYMS: dict[str, str] = dict(
+    getattr(vocabulary, "COLOR_SYNONYMS", {"grey": "gray", "pink": "rose", "aqua": "cyan"})
+)
+"""Words accepted for a vocabulary colour name (from :mod:`hammr.colors` where it has them)."""
 
-COLOR_SYNONYMS: dict[str, str] = {"grey": "gray", "pink": "rose", "aqua": "cyan"}
-"""Words accepted for an RLBench colour name."""
+_NAMES: tuple[str, ...] = tuple(COLORS)
+_MATERIALS = np.array([COLORS[n] for n in _NAMES], dtype=np.float64)
 
 _D65 = np.array([0.95047, 1.0, 1.08883])
 _RGB_TO_XYZ = np.array(
@@ -53,6 +64,18 @@ _RGB_TO_XYZ = np.array(
         [0.0193339, 0.1191920, 0.9503041],
     ]
 )
+
+
+def _lab_unchecked(c: NDArray[np.float64]) -> NDArray[np.float64]:
+    lin = np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+    xyz = lin @ _RGB_TO_XYZ.T / _D65
+    eps = 216.0 / 24389.0
+    kappa = 24389.0 / 27.0
+    f = np.where(xyz > eps, np.cbrt(xyz), (kappa * xyz + 16.0) / 116.0)
+    L = 116.0 * f[..., 1] - 16.0
+    a = 500.0 * (f[..., 0] - f[..., 1])
+    b = 200.0 * (f[..., 1] - f[..., 2])
+    return np.stack([L, a, b], axis=-1)
 
 
 def srgb_to_lab(rgb: ArrayLike) -> NDArray[np.float64]:
@@ -69,91 +92,98 @@ def srgb_to_lab(rgb: ArrayLike) -> NDArray[np.float64]:
         c = arr.astype(np.float64)
         if not np.all(np.isfinite(c)) or c.min(initial=0.0) < 0.0 or c.max(initial=0.0) > 1.0:
             raise InvalidInputError("Float colours must be finite and lie in [0, 1].")
-    lin = np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
-    xyz = lin @ _RGB_TO_XYZ.T / _D65
-    eps = 216.0 / 24389.0
-    kappa = 24389.0 / 27.0
-    f = np.where(xyz > eps, np.cbrt(xyz), (kappa * xyz + 16.0) / 116.0)
-    L = 116.0 * f[..., 1] - 16.0
-    a = 500.0 * (f[..., 0] - f[..., 1])
-    b = 200.0 * (f[..., 1] - f[..., 2])
-    return np.stack([L, a, b], axis=-1)
+    return _lab_unchecked(c)
+
+
+def _encode(x: NDArray[np.float64]) -> NDArray[np.float64]:
+    x = np.clip(x, 0.0, 1.0)
+    return np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1 / 2.4) - 0.055)
 
 
 @dataclass(frozen=True)
 class Lighting:
-    """How the scene renders a material colour on an object's lit top face.
+    """How a scene renders material colours: ``encode(gain * material + offset)``.
 
-    A material colour ``c`` (linear RGB in [0, 1]) appears as the sRGB value
-    ``clip(gain * c + offset, 0, 1)``. ``l_weight`` scales lightness differences when naming
-    (shading moves L* more than hue). The defaults were measured on the simulated scenes' top
-    faces of the 20 colours (front camera: gain 0.81, offset 0.00; overhead: 0.87, 0.02; wrist:
-    0.87, 0.01).
+    Attributes:
+        gain: ``(r, g, b)`` per-channel gain (light intensity and colour).
+        offset: neutral ambient added to every channel, in [0, 1].
+        encoding: ``"linear"`` (the pixel is the lit value) or ``"srgb"`` (the lit value is
+            taken as linear light and sRGB-encoded, as gamma-correct renderers do).
+        l_weight: how much lightness differences count when naming (shading moves L* more
+            than hue).
+
+    The default is the plain vocabulary (white light, no ambient): what a frame is named under
+    when nothing better was estimated.
     """
 
-    gain: float = 0.85
-    offset: float = 0.01
+    gain: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    offset: float = 0.0
+    encoding: Literal["linear", "srgb"] = "linear"
     l_weight: float = 0.6
-    extra_looks: Mapping[str, tuple[float, float, float]] = field(
-        default_factory=lambda: dict(LOOKS)
-    )
 
     def rendered(self, material_rgb: ArrayLike) -> NDArray[np.float64]:
-        """sRGB in [0, 1] that a material colour renders as on a lit top face."""
+        """sRGB in [0, 1] that material colours ``(..., 3)`` in [0, 1] render as."""
         c = np.asarray(material_rgb, dtype=np.float64)
-        return np.asarray(np.clip(self.gain * c + self.offset, 0.0, 1.0), dtype=np.float64)
+        lit = c * np.asarray(self.gain) + self.offset
+        if self.encoding == "srgb":
+            return _encode(lit)
+        return np.asarray(np.clip(lit, 0.0, 1.0), dtype=np.float64)
 
 
 DEFAULT_LIGHTING = Lighting()
 
 
 def normalize_color_word(word: str) -> str | None:
-    """The canonical colour or look name of ``word`` (``"grey"`` -> ``"gray"``), or ``None``."""
+    """The canonical colour name of ``word`` (``"grey"`` -> ``"gray"``), or ``None``."""
     w = word.strip().lower()
     w = COLOR_SYNONYMS.get(w, w)
-    if w in COLORS or w in LOOKS:
-        return w
-    return None
+    return w if w in COLORS else None
+
+
+def _check_name(name: str) -> str:
+    key = normalize_color_word(name)
+    if key is None:
+        raise InvalidInputError(f"Unknown colour {name!r}; use one of: {', '.join(COLORS)}.")
+    return key
 
 
 def reference_lab(name: str, lighting: Lighting = DEFAULT_LIGHTING) -> NDArray[np.float64]:
-    """``(3,)`` CIELAB of colour or look ``name`` as rendered under ``lighting``."""
-    key = normalize_color_word(name)
-    if key is None or (key not in COLORS and key not in lighting.extra_looks):
-        allowed = ", ".join([*COLORS, *lighting.extra_looks])
-        raise InvalidInputError(f"Unknown colour {name!r}; use one of: {allowed}.")
-    material = COLORS[key] if key in COLORS else lighting.extra_looks[key]
-    return srgb_to_lab(lighting.rendered(material))
+    """``(3,)`` CIELAB of colour ``name`` as rendered under ``lighting``."""
+    return _lab_unchecked(lighting.rendered(COLORS[_check_name(name)]))
 
 
-def _names(include_looks: bool, lighting: Lighting) -> list[str]:
-    return [*COLORS, *lighting.extra_looks] if include_looks else list(COLORS)
+def _reference_table(lighting: Lighting) -> NDArray[np.float64]:
+    return _lab_unchecked(lighting.rendered(_MATERIALS))
 
 
-def color_distances(
-    lab: ArrayLike,
-    *,
-    include_looks: bool = False,
-    lighting: Lighting = DEFAULT_LIGHTING,
-) -> dict[str, float]:
-    """Weighted CIELAB distance from ``lab (3,)`` to every reference colour (and look)."""
+def color_distances(lab: ArrayLike, *, lighting: Lighting = DEFAULT_LIGHTING) -> dict[str, float]:
+    """Weighted CIELAB distance from ``lab (3,)`` to every vocabulary colour under ``lighting``."""
     x = np.asarray(lab, dtype=np.float64)
     if x.shape != (3,) or not np.all(np.isfinite(x)):
         raise InvalidInputError("lab must be a finite (3,) CIELAB triple.")
     w = np.array([lighting.l_weight, 1.0, 1.0])
-    out: dict[str, float] = {}
-    for name in _names(include_looks, lighting):
-        d = (x - reference_lab(name, lighting)) * w
-        out[name] = float(np.sqrt(d @ d))
-    return out
+    d = np.sqrt((((x - _reference_table(lighting)) * w) ** 2).sum(axis=1))
+    return {n: float(v) for n, v in zip(_NAMES, d, strict=True)}
 
 
 def name_color(
-    lab: ArrayLike, *, include_looks: bool = False, lighting: Lighting = DEFAULT_LIGHTING
+    lab: ArrayLike,
+    *,
+    lighting: Lighting = DEFAULT_LIGHTING,
+    prefer: Collection[str] = (),
+    ambiguity: float = 6.0,
 ) -> tuple[str, float]:
-    """Nearest reference colour to ``lab (3,)``: ``(name, distance)``."""
-    dist = color_distances(lab, include_looks=include_looks, lighting=lighting)
+    """Nearest vocabulary colour to ``lab (3,)`` under ``lighting``: ``(name, distance)``.
+
+    ``prefer`` names the colours the scene is known to hold: one of them within ``ambiguity``
+    of the nearest wins the near tie.
+    """
+    dist = color_distances(lab, lighting=lighting)
     name = min(dist, key=dist.__getitem__)
+    if prefer and name not in prefer:
+        options = [p for p in prefer if p in dist and dist[p] - dist[name] <= ambiguity]
+        if options:
+            name = min(options, key=dist.__getitem__)
     return name, dist[name]
 
 
@@ -179,6 +209,85 @@ def region_lab(
     return np.asarray(np.median(lab[idx], axis=0), dtype=np.float64)
 
 
+# -- the lighting fit ---------------------------------------------------------------------------
+
+_TEMPERATURES = np.linspace(-0.6, 0.6, 9)  # log(R/G) = -log(B/G) of the light's colour
+_INTENSITIES = np.geomspace(0.25, 1.4, 11)
+_OFFSETS = np.array([0.0, 0.03, 0.07, 0.12, 0.19, 0.27])
+_ENCODINGS: tuple[Literal["linear", "srgb"], ...] = ("linear", "srgb")
+_COST_CAP = 22.0  # an object that fits no colour (the table, an unnamed look) costs at most this
+
+
+@lru_cache(maxsize=1)
+def _hypotheses() -> tuple[list[Lighting], NDArray[np.float64], NDArray[np.float64], NDArray]:
+    """Every candidate light, the vocabulary's LAB under each, white's and black's L*."""
+    lights: list[Lighting] = []
+    for enc in _ENCODINGS:
+        for t in _TEMPERATURES:
+            for k in _INTENSITIES:
+                for o in _OFFSETS:
+                    gain = (float(k * np.exp(t)), float(k), float(k * np.exp(-t)))
+                    lights.append(Lighting(gain=gain, offset=float(o), encoding=enc))
+    gains = np.array([h.gain for h in lights])[:, None, :]
+    offs = np.array([h.offset for h in lights])[:, None, None]
+    lit = _MATERIALS[None] * gains + offs
+    srgb = np.array([h.encoding == "srgb" for h in lights])
+    rendered = np.where(srgb[:, None, None], _encode(lit), np.clip(lit, 0.0, 1.0))
+    labs = _lab_unchecked(rendered)
+    # priors: exposure puts white bright but unclipped (L* about 85), the light is near
+    # neutral, the ambient weak; in LAB-distance units, weak beside a fit to several objects
+    l_white = labs[:, _NAMES.index("white"), 0]
+    l_black = labs[:, _NAMES.index("black"), 0]
+    temp = np.log(gains[:, 0, 0] / gains[:, 0, 1])
+    prior = (
+        1.0 * ((l_white - 85.0) / 15.0) ** 2
+        + 40.0 * temp**2
+        + 0.3 * l_black
+        + 30.0 * np.maximum(gains[:, 0, :].max(axis=1) + offs[:, 0, 0] - 1.05, 0.0)
+        + np.where(srgb, 1.0, 0.0)
+    )
+    return lights, labs, prior, np.array([_NAMES.index("white"), _NAMES.index("black")])
+
+
+def estimate_lighting(
+    object_labs: Sequence[ArrayLike],
+    *,
+    surfaces: Sequence[ArrayLike] = (),
+    prefer: Collection[str] = (),
+) -> Lighting:
+    """The light under which ``object_labs`` (CIELAB of the objects in view) look most like
+    vocabulary colours (see the module docstring).
+
+    ``surfaces`` are CIELAB colours of other surfaces in view (the support plane) that must
+    not be brighter than white under the light; ``prefer`` names colours the scene is known to
+    hold (their fit counts double). With no object, returns :data:`DEFAULT_LIGHTING`.
+    """
+    objs = np.array([np.asarray(x, dtype=np.float64) for x in object_labs]).reshape(-1, 3)
+    objs = objs[np.all(np.isfinite(objs), axis=1)]
+    if objs.shape[0] == 0:
+        return DEFAULT_LIGHTING
+    lights, labs, prior, (white, black) = _hypotheses()
+    w = np.array([0.6, 1.0, 1.0])
+    diff = (objs[None, :, None, :] - labs[:, None, :, :]) * w  # (H, N, 20, 3)
+    dist = np.sqrt((diff**2).sum(axis=-1))
+    best = dist.min(axis=2)  # (H, N)
+    if prefer:
+        idx = [_NAMES.index(p) for p in prefer if p in _NAMES]
+        if idx:
+            pref = dist[:, :, idx].min(axis=2)
+            best = np.minimum(best, pref)
+    cost = np.minimum(best, _COST_CAP).sum(axis=1)
+    seen = np.concatenate(
+        [objs, np.array([np.asarray(s, np.float64) for s in surfaces]).reshape(-1, 3)]
+    )
+    l_white = labs[:, white, 0][:, None]
+    l_black = labs[:, black, 0][:, None]
+    brighter = np.maximum(seen[None, :, 0] - l_white - 2.0, 0.0).max(axis=1)
+    darker = np.maximum(l_black - seen[None, :, 0] - 2.0, 0.0).max(axis=1)
+    total = cost + prior + 2.0 * brighter + 2.0 * darker
+    return lights[int(np.argmin(total))]
+
+
 def match_color(
     color: str,
     labs: Sequence[ArrayLike],
@@ -201,13 +310,9 @@ def match_color(
     Returns:
         ``(index, distance to color)`` pairs, nearest first; empty when no object matches.
     """
-    key = normalize_color_word(color)
-    if key is None:
-        allowed = ", ".join([*COLORS, *lighting.extra_looks])
-        raise InvalidInputError(f"Unknown colour {color!r}; use one of: {allowed}.")
-    include_looks = key in lighting.extra_looks
+    key = _check_name(color)
     arr = [np.asarray(x, dtype=np.float64) for x in labs]
-    dists = [color_distances(x, include_looks=include_looks, lighting=lighting) for x in arr]
+    dists = [color_distances(x, lighting=lighting) for x in arr]
     if not dists:
         return []
     named = [min(d, key=d.__getitem__) for d in dists]

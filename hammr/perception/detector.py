@@ -7,15 +7,18 @@ Pixels are ``(u, v)`` = (column, row); boxes are ``(x0, y0, x1, y1)`` in pixels 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import NDArray
 
-from hammr.backend import Observation
+from hammr.backend import ObjectDescription, Observation
 from hammr.errors import InvalidInputError
 
-__all__ = ["Detection2D", "Detector"]
+if TYPE_CHECKING:
+    from hammr.perception.plane import SupportPlane
+
+__all__ = ["ContextDetector", "Detection2D", "Detector", "FrameContext"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -61,4 +64,32 @@ class Detector(Protocol):
 
     def detect(self, observation: Observation, prompt: str) -> list[Detection2D]:
         """2D detections of the prompt's phrases in ``observation``."""
+        ...
+
+
+@dataclass(frozen=True, eq=False)
+class FrameContext:
+    """What perception knows about a frame besides its pixels.
+
+    Attributes:
+        plane: the support plane fitted for this frame (or agreed across cameras), ``None``
+            to let the detector fit it.
+        robot: ``(H, W)`` bool pixels showing the robot itself (removed), or ``None``.
+        objects: nominal descriptions of the task's objects (``TaskInfo.objects``), hints
+            that may be empty.
+    """
+
+    plane: SupportPlane | None = None
+    robot: NDArray[np.bool_] | None = None
+    objects: tuple[ObjectDescription, ...] = ()
+
+
+@runtime_checkable
+class ContextDetector(Protocol):
+    """A detector that also reads a :class:`FrameContext` (the embedded colour detector)."""
+
+    def detect_in(
+        self, observation: Observation, prompt: str, context: FrameContext
+    ) -> list[Detection2D]:
+        """2D detections of the prompt's phrases, using what the context tells."""
         ...

@@ -19,14 +19,15 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from hammr.backend import Observation
+from hammr.backend import ObjectDescription, Observation
 from hammr.errors import InvalidInputError, PerceptionError
-from hammr.perception.colors import match_color, name_color, region_lab
-from hammr.perception.detector import Detection2D, Detector
+from hammr.perception.colors import estimate_lighting, match_color, name_color, region_lab
+from hammr.perception.detector import ContextDetector, Detection2D, Detector, FrameContext
 from hammr.perception.localize import ROUND_KINDS, estimate_pose
 from hammr.perception.phrases import Query, parse_phrase, parse_prompt
+from hammr.perception.plane import SupportPlane, fit_support_plane
 from hammr.perception.segment import depth_edges, label_regions
-from hammr.perception.surface import estimate_table_height
+from hammr.perception.selfmask import ToolPose, robot_pixels
 
 __all__ = [
     "Detection3D",
@@ -170,13 +171,18 @@ def _as_observations(observations: Observation | Sequence[Observation]) -> list[
     return obs
 
 
-def _box_mask(obs: Observation, box: tuple[int, int, int, int], table_z: float) -> NDArray:
-    """The object inside a box: its largest depth-continuous region standing above the table."""
+def _box_mask(obs: Observation, box: tuple[int, int, int, int], ctx: FrameContext) -> NDArray:
+    """The object inside a box: its largest depth-continuous region standing above the plane
+    (the robot's own pixels left out)."""
     x0, y0, x1, y1 = box
     pts = obs.points[y0:y1, x0:x1]
+    plane = ctx.plane
+    thr = max(0.004, 3.0 * plane.noise) if plane is not None else 0.004
     with np.errstate(invalid="ignore"):
-        above = (pts[..., 2] - table_z) > 0.004
+        above = plane.height(pts) > thr if plane is not None else np.isfinite(pts[..., 2])
     fg = above & ~depth_edges(obs.depth[y0:y1, x0:x1], 0.01)
+    if ctx.robot is not None:
+        fg &= ~ctx.robot[y0:y1, x0:x1]
     labels, kept = label_regions(fg, min_pixels=10)
     mask = np.zeros(obs.rgb.shape[:2], dtype=bool)
     if kept:
@@ -196,13 +202,15 @@ class _Candidate:
 
 
 def _candidates(
-    obs: Observation, dets: Sequence[Detection2D], query: Query, table_z: float
+    obs: Observation, dets: Sequence[Detection2D], query: Query, ctx: FrameContext
 ) -> list[_Candidate]:
     """Lift one frame's detections of ``query`` to points and verify their colour."""
     cands: list[_Candidate] = []
     for det in non_max_suppression([d for d in dets if d.phrase == query.phrase]):
-        mask = det.mask if det.mask is not None else _box_mask(obs, det.box, table_z)
+        mask = det.mask if det.mask is not None else _box_mask(obs, det.box, ctx)
         valid = mask & np.isfinite(obs.points[..., 2])
+        if ctx.robot is not None:
+            valid &= ~ctx.robot
         if valid.sum() < 10:
             continue
         lab = region_lab(obs.rgb, valid)
@@ -222,9 +230,12 @@ def _candidates(
     # colour verification: the asked colour must fit, relative to the other candidates
     measured = [c for c in cands if c.color is None]
     if measured:
-        matches = dict(match_color(query.color, [c.lab for c in measured]))  # type: ignore[misc]
+        labs = [c.lab for c in measured if c.lab is not None]
+        light = estimate_lighting(labs)
+        matches = dict(match_color(query.color, labs, lighting=light))
         for i, c in enumerate(measured):
-            c.color = query.color if i in matches else name_color(c.lab)[0]  # type: ignore[arg-type]
+            assert c.lab is not None
+            c.color = query.color if i in matches else name_color(c.lab, lighting=light)[0]
     return [c for c in cands if c.color == query.color]
 
 
@@ -285,22 +296,58 @@ def _default_detector() -> Detector:
     return ColorDetector()
 
 
+def _consensus(planes: list[SupportPlane | None]) -> list[SupportPlane | None]:
+    """Cameras whose plane disagrees with the best-seen one (by more than 1.5 cm) take it."""
+    seen = [p for p in planes if p is not None]
+    if not seen:
+        return planes
+    best = max(seen, key=lambda p: p.area)
+    return [
+        best if p is None or abs(p.z - best.z) > max(0.015, 4.0 * best.noise) else p for p in planes
+    ]
+
+
+def _contexts(
+    obs: list[Observation], objects: Sequence[ObjectDescription], tool: ToolPose | None
+) -> list[FrameContext]:
+    robots = [robot_pixels(o, tool) for o in obs]
+    planes: list[SupportPlane | None] = []
+    for o, r in zip(obs, robots, strict=True):
+        try:
+            planes.append(fit_support_plane(o, exclude=r))
+        except PerceptionError:
+            planes.append(None)
+    planes = _consensus(planes)
+    return [
+        FrameContext(plane=p, robot=r if r.any() else None, objects=tuple(objects))
+        for p, r in zip(planes, robots, strict=True)
+    ]
+
+
 def _locate(
     observations: Observation | Sequence[Observation],
     queries: tuple[Query, ...],
     detector: Detector | None,
+    objects: Sequence[ObjectDescription] = (),
+    tool: ToolPose | None = None,
 ) -> dict[str, list[Object3D]]:
     obs = _as_observations(observations)
     det = detector if detector is not None else _default_detector()
     prompt = " . ".join(dict.fromkeys(q.phrase for q in queries))
     per_query: dict[str, list[_Candidate]] = {q.phrase: [] for q in queries}
-    tables = []
-    for o in obs:
-        table_z = estimate_table_height(o)
-        tables.append(table_z)
-        dets = det.detect(o, prompt)
+    contexts = _contexts(obs, objects, tool)
+    tables = [c.plane.z for c in contexts if c.plane is not None]
+    if not tables:
+        return {q.phrase: [] for q in queries}
+    for o, ctx in zip(obs, contexts, strict=True):
+        if ctx.plane is None:
+            continue
+        if isinstance(det, ContextDetector):
+            dets = det.detect_in(o, prompt, ctx)
+        else:
+            dets = det.detect(o, prompt)
         for q in {q.phrase: q for q in queries}.values():
-            per_query[q.phrase].extend(_candidates(o, dets, q, table_z))
+            per_query[q.phrase].extend(_candidates(o, dets, q, ctx))
     table_z = float(np.median(tables))
     return {phrase: _fuse(c, table_z) for phrase, c in per_query.items()}
 
@@ -319,13 +366,17 @@ def detect_objects_3d(
     phrase: str,
     *,
     detector: Detector | None = None,
+    objects: Sequence[ObjectDescription] = (),
+    tool: ToolPose | None = None,
 ) -> list[Object3D]:
     """Every instance of one ``phrase`` (e.g. all ``"green cube"``\\ s), best first.
 
-    Raises :class:`PerceptionError` when there is none.
+    ``objects`` are the task's nominal object descriptions (``TaskInfo.objects``), hints that
+    may be empty; ``tool`` the hand's pose, used to remove the robot from views that carry no
+    robot mask. Raises :class:`PerceptionError` when there is none.
     """
     query = parse_phrase(phrase)
-    found = _locate(observations, (query,), detector)[query.phrase]
+    found = _locate(observations, (query,), detector, objects, tool)[query.phrase]
     if not found:
         raise _missing(query.phrase, observations)
     return found
@@ -336,22 +387,25 @@ def detect_object_3d(
     prompt: str,
     *,
     detector: Detector | None = None,
+    objects: Sequence[ObjectDescription] = (),
+    tool: ToolPose | None = None,
 ) -> Detection3D:
     """The best object for each phrase of ``prompt``, in prompt order.
 
     ``prompt`` is period-separated phrases (``"red cube . red sphere"``); a phrase named twice
     gets two distinct objects. Several observations (front, overhead, wrist) are fused.
-    Raises :class:`PerceptionError` naming the first phrase that could not be found.
+    ``objects`` and ``tool`` as in :func:`detect_objects_3d`. Raises :class:`PerceptionError`
+    naming the first phrase that could not be found.
     """
     queries = parse_prompt(prompt)
-    found = _locate(observations, queries, detector)
+    found = _locate(observations, queries, detector, objects, tool)
     used: dict[str, int] = {}
-    objects = []
+    chosen: list[Object3D] = []
     for q in queries:
         k = used.get(q.phrase, 0)
         options = found[q.phrase]
         if k >= len(options):
             raise _missing(q.phrase, observations)
-        objects.append(options[k])
+        chosen.append(options[k])
         used[q.phrase] = k + 1
-    return Detection3D(prompt=" . ".join(q.phrase for q in queries), objects=tuple(objects))
+    return Detection3D(prompt=" . ".join(q.phrase for q in queries), objects=tuple(chosen))

@@ -2,7 +2,7 @@
 
 A prompt is one or more phrases separated by periods (GroundingDINO's convention). Each phrase
 names an object kind by a noun ("cube", "block", "sphere", "target", "button", "bin", ...) and
-optionally a colour word from :mod:`hammr.colors` (or a look such as "silver" for the rubbish).
+optionally a colour word from :mod:`hammr.colors`.
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ import re
 from dataclasses import dataclass
 
 from hammr.errors import InvalidInputError
-from hammr.perception.colors import LOOKS, normalize_color_word
+from hammr.perception.colors import normalize_color_word
 
 __all__ = ["KINDS", "KIND_NOUNS", "Query", "parse_phrase", "parse_prompt"]
 
@@ -90,7 +90,7 @@ def parse_phrase(phrase: str) -> Query:
     color: str | None = None
     for word in rest.split():
         c = normalize_color_word(word)
-        if c is not None and c not in LOOKS:
+        if c is not None:
             color = c
             break
     if kind == "rubbish" and color is None and "silver" in text:

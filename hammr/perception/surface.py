@@ -1,7 +1,7 @@
-"""The supporting surface: the table-top height and what stands above it.
+"""The supporting surface's height: the table top, from the robust plane fit.
 
-Heights are base-frame z in metres. The table is the dominant horizontal surface in view: the
-mode of the valid points' heights. Objects are the points that stand clear of it.
+Heights are base-frame z in metres. See :mod:`hammr.perception.plane` for how the plane is
+found (RANSAC over the workspace region, never the floor far below).
 """
 
 from __future__ import annotations
@@ -10,32 +10,17 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hammr.backend import Observation
-from hammr.errors import PerceptionError
+from hammr.perception.plane import fit_support_plane
 
 __all__ = ["estimate_table_height", "height_above_table"]
 
 
-def estimate_table_height(observation: Observation, *, bin_size: float = 0.002) -> float:
-    """Base-frame height (m) of the table top seen in ``observation``.
+def estimate_table_height(observation: Observation) -> float:
+    """Base-frame height (m) of the support plane under the base origin.
 
-    The histogram mode of the valid points' z (``bin_size`` metres wide), refined to the median
-    of the points in the modal bin and its neighbours. Raises :class:`PerceptionError` when the
-    frame has too few valid points to tell.
+    Raises :class:`~hammr.errors.PerceptionError` when the frame shows too little of it.
     """
-    pts = observation.points
-    step = 4  # every 4th row and column is plenty for a mode
-    z = pts[::step, ::step, 2].ravel()
-    z = z[np.isfinite(z)]
-    if z.size < 100:
-        raise PerceptionError(
-            f"Camera {observation.camera!r} sees too few valid points to find the table."
-        )
-    lo, hi = float(z.min()), float(z.max())
-    nbins = max(1, int(np.ceil((hi - lo) / bin_size)))
-    hist, edges = np.histogram(z, bins=nbins, range=(lo, lo + nbins * bin_size))
-    k = int(np.argmax(hist))
-    near = z[(z >= edges[max(k - 1, 0)]) & (z <= edges[min(k + 2, nbins)])]
-    return float(np.median(near))
+    return fit_support_plane(observation, exclude=observation.robot_mask).z
 
 
 def height_above_table(observation: Observation, table_z: float) -> NDArray[np.float64]:

@@ -7,15 +7,16 @@ import pytest
 
 from hammr.colors import COLOR_NAMES, COLORS
 from hammr.errors import InvalidInputError
-from hammr.perception.color_detector import describe_regions
+from hammr.perception.color_detector import describe_regions, frame_lighting, plane_lab
 from hammr.perception.colors import (
-    DEFAULT_LIGHTING,
+    Lighting,
     match_color,
     name_color,
     reference_lab,
     region_lab,
     srgb_to_lab,
 )
+from hammr.perception.plane import fit_support_plane
 
 
 def test_lab_of_known_colours() -> None:
@@ -49,16 +50,21 @@ def test_region_lab_uses_the_brightest_pixels() -> None:
 def test_match_is_relative_to_the_scene() -> None:
     # a white object rendered dim enough to be named silver, among coloured objects: it is
     # still the scene's best "white"; with a real silver object beside it, the brighter comes first
-    dim_white = srgb_to_lab(DEFAULT_LIGHTING.rendered((0.82, 0.82, 0.82)))
-    red = reference_lab("red")
-    assert name_color(dim_white)[0] == "silver"
-    assert [i for i, _ in match_color("white", [red, dim_white])] == [1]
-    silver = reference_lab("silver")
-    assert match_color("white", [silver, dim_white, red])[0][0] == 1
+    light = Lighting(gain=(0.85, 0.85, 0.85), offset=0.01)
+    dim_white = srgb_to_lab(light.rendered((0.82, 0.82, 0.82)))
+    red = reference_lab("red", light)
+    assert name_color(dim_white, lighting=light)[0] == "silver"
+    assert [i for i, _ in match_color("white", [red, dim_white], lighting=light)] == [1]
+    silver = reference_lab("silver", light)
+    assert match_color("white", [silver, dim_white, red], lighting=light)[0][0] == 1
     twin = dim_white + np.array([1.0, 0.0, 0.0])  # the same colour, lit a little differently
-    assert sorted(i for i, _ in match_color("white", [dim_white, red, twin])) == [0, 2]
-    assert match_color("blue", [red, silver]) == []
-    assert match_color("maroon", [red, silver]) == []  # close in hue, clearly another colour
+    assert sorted(i for i, _ in match_color("white", [dim_white, red, twin], lighting=light)) == [
+        0,
+        2,
+    ]
+    assert match_color("blue", [red, silver], lighting=light) == []
+    # close in hue, clearly another colour
+    assert match_color("maroon", [red, silver], lighting=light) == []
     with pytest.raises(InvalidInputError):
         match_color("chartreuse", [red])
 
@@ -71,11 +77,11 @@ def test_each_colour_rendered_in_the_scene_is_named(backend, observe, variation:
     assert truth.color == color and COLORS[color]
     named = []
     for o in obs:
-        regions = describe_regions(o)
-        dist = [
-            np.linalg.norm(np.median(r.points[:, :2], axis=0) - truth.position[:2]) for r in regions
-        ]
+        plane = fit_support_plane(o)
+        regions = describe_regions(o, plane=plane)
+        light = frame_lighting(regions, plane_lab(o, plane))  # from this frame, no calibration
+        dist = [np.linalg.norm(np.median(r.points, axis=0) - truth.position) for r in regions]
         if regions and min(dist) < 0.03:
-            named.append(name_color(regions[int(np.argmin(dist))].lab)[0])
+            named.append(name_color(regions[int(np.argmin(dist))].lab, lighting=light)[0])
     assert named, "the target block should be visible to the front or wrist camera"
     assert named == [color] * len(named)

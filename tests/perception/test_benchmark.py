@@ -1,0 +1,47 @@
+"""The perception benchmark runs end to end and writes the figures it promises."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from hammr.benchmarks.perception import LIGHTS, main, relight
+
+
+def test_bench_writes_its_figures(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    out = tmp_path / "bench.json"
+    assert main(["--scenes", "5", "--seed", "3", "--json", str(out), "--time-dino"]) == 0
+    res = json.loads(out.read_text())
+    for key in (
+        "detection_rate",
+        "precision",
+        "false_per_frame",
+        "false_per_object_asked",
+        "median_error_mm",
+        "p95_error_mm",
+        "median_yaw_error_deg",
+        "median_latency_ms",
+        "dino_median_latency_ms",
+    ):
+        assert isinstance(res[key], float), key
+    assert res["scenes"] == 5 and res["frames"] == 15
+    # one scene of each task; every task asks for at least one object, and one absent colour
+    assert all(res["per_task"][t]["objects"] >= 1 for t in res["per_task"])
+    assert res["objects"] == sum(t["objects"] for t in res["per_task"].values())
+    assert res["absent_colour_asks"] == 5
+    assert 0.0 <= res["detection_rate"] <= 1.0 and 0.0 <= res["precision"] <= 1.0
+    assert res["detected"] >= res["objects"] - len(res["missing"])
+    assert res["false_detections"] == len(res["false"])
+    assert "precision" in capsys.readouterr().out
+
+
+def test_relight_changes_colour_only(observe) -> None:  # type: ignore[no-untyped-def]
+    (obs,) = observe("pick_and_lift", 1, 0, ("front",))
+    for light in LIGHTS:
+        other = relight(obs, light)
+        assert other.rgb.shape == obs.rgb.shape and other.rgb.dtype == np.uint8
+        assert other.depth is obs.depth and other.points is obs.points
+    warm = relight(obs, "warm").rgb.astype(float)
+    assert warm[..., 2].mean() < 0.7 * obs.rgb[..., 2].astype(float).mean()
