@@ -428,12 +428,24 @@ def kind_score(region: Region, kind: str, hint: ObjectDescription | None = None)
         score = max(slab * _box(r), _two_level(r)) * _resting(r)
     else:
         raise InvalidInputError(f"Unknown object kind {kind!r}; known kinds: {', '.join(KINDS)}.")
-    if hint is not None and hint.size is not None and score > 0.0:
-        score *= _size_fit(r, kind, hint.size)
+    if hint is not None and hint.size is not None:
+        fit = _size_fit(r, kind, hint.size)
+        score *= fit
+        if kind in ("rubbish", "tomato"):
+            # an item of the described size standing on the plane, whatever its form
+            score = max(score, 0.6 * fit * _resting(r) * (1.0 - _container(r)))
     return float(score)
 
 
-_HINT_KINDS = {"container": "bin", "plate": "plate", "cube": "cube", "button": "button"}
+_HINT_KINDS = {
+    "container": "bin",
+    "plate": "plate",
+    "cube": "cube",
+    "button": "button",
+    "sphere": "sphere",
+    "zone": "zone",
+}
+"""ObjectDescription kinds -> the detector's kinds (an ``"item"`` is named by its name)."""
 
 
 def hint_for(query: Query, objects: tuple[ObjectDescription, ...]) -> ObjectDescription | None:
@@ -444,7 +456,7 @@ def hint_for(query: Query, objects: tuple[ObjectDescription, ...]) -> ObjectDesc
             named = parse_phrase(desc.name)
         except InvalidInputError:
             continue
-        kind = named.kind or _HINT_KINDS.get(desc.kind)
+        kind = _HINT_KINDS.get(desc.kind) or named.kind
         if kind != query.kind:
             continue
         color = normalize_color_word(desc.color) if desc.color else None

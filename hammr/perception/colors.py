@@ -30,8 +30,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from hammr import colors as vocabulary
-from hammr.colors import COLORS
+from hammr.colors import COLOR_SYNONYMS, COLORS
 from hammr.errors import InvalidInputError
 
 __all__ = [
@@ -47,11 +46,6 @@ __all__ = [
     "region_lab",
     "srgb_to_lab",
 ]
-
-COLOR_SYNONYMS: dict[str, str] = dict(
-    getattr(vocabulary, "COLOR_SYNONYMS", {"grey": "gray", "pink": "rose", "aqua": "cyan"})
-)
-"""Words accepted for a vocabulary colour name (from :mod:`hammr.colors` where it has them)."""
 
 _NAMES: tuple[str, ...] = tuple(COLORS)
 _MATERIALS = np.array([COLORS[n] for n in _NAMES], dtype=np.float64)
