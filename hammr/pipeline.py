@@ -269,7 +269,9 @@ def run(
             timings["sensing"] += time.perf_counter() - t
             t = time.perf_counter()
             try:
-                scene = perception.perceive(observed.observations, plan)
+                scene = perception.perceive(
+                    observed.observations, plan, task=task, state=robot.get_state()
+                )
             except PerceptionError as exc:
                 timings["perception"] += time.perf_counter() - t
                 return episode.ended(approved, task, None, str(exc), "perception_failed")
@@ -294,7 +296,9 @@ def run(
 
         def relocate(current_plan: Plan, current: SceneEstimate) -> SceneEstimate:
             """Look again between stack cycles: capture every camera, re-locate the blocks."""
-            return perception.relocate(sensing.capture(task).observations, current_plan, current)
+            observations = sensing.capture(task).observations
+            state = robot.get_state()
+            return perception.relocate(observations, current_plan, current, state=state)
 
         watch = _ScoreWatch(scorer)
         t = time.perf_counter()
@@ -469,7 +473,9 @@ def _look(
     timings["sensing"] = time.perf_counter() - t
     t = time.perf_counter()
     try:
-        scene = perception.perceive(observed.observations, episode.plan)
+        scene = perception.perceive(
+            observed.observations, episode.plan, task=task, state=episode.robot.get_state()
+        )
     except PerceptionError as exc:
         timings["perception"] = time.perf_counter() - t
         episode.record("perception_failed", digest=digest or episode.plan.digest, error=str(exc))
