@@ -159,6 +159,9 @@ def _serve(args: argparse.Namespace) -> int:
                 server.run("stdio")
         finally:
             operator.close()
+            close = getattr(backend, "close", None)
+            if callable(close):
+                close()
     return 0
 
 
