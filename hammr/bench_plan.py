@@ -5,7 +5,8 @@ Run::
     python -m hammr.bench_plan [--repeats 500]
 
 It times, per call, (1) ``Planner.plan(command)`` plus ``plan.to_text()`` over one command of
-each category in turn, and (2) one ``Planner.edit`` of a 3-block stack plan, and prints the
+each category in turn (and two longer phrasings), (2) one ``Planner.edit`` of a 3-block stack
+plan, and (3) reading a command the rules refuse (a rotation beyond a pick-up), and prints the
 median and 95th percentile in milliseconds.
 """
 
@@ -17,9 +18,10 @@ import statistics
 import time
 from collections.abc import Callable, Sequence
 
+from hammr.errors import PlanningError
 from hammr.planner import Planner
 
-__all__ = ["COMMANDS", "EDIT", "main", "measure"]
+__all__ = ["COMMANDS", "EDIT", "REFUSED", "main", "measure"]
 
 COMMANDS = (
     "reach the red target",
@@ -27,8 +29,12 @@ COMMANDS = (
     "pick up the red block and lift it up to the target",
     "put rubbish in bin",
     "stack 3 green blocks",
+    "put the red block on the green block",
+    "turn on the light by tapping the button",
+    "could you please pick up the red cube, then place it onto the blue cube",
 )
 EDIT = "increase grasp offset to 0.02m and lower the approach height by 2 cm"
+REFUSED = "take the red block and rotate it to the left"
 
 
 def measure(action: Callable[[int], object], repeats: int) -> list[float]:
@@ -68,9 +74,16 @@ def main(argv: Sequence[str] | None = None) -> None:
     def one_edit(i: int) -> object:
         return planner.edit(stack, EDIT)
 
+    def one_refusal(i: int) -> object:
+        try:
+            return planner.plan(REFUSED)
+        except PlanningError as exc:
+            return exc
+
     print(f"hammr planning benchmark: Python {platform.python_version()}, {platform.machine()}")
     print(_summary("plan + render", measure(plan_and_render, args.repeats)))
     print(_summary("edit (stack, 2 ops)", measure(one_edit, args.repeats)))
+    print(_summary("refusal (rotation)", measure(one_refusal, args.repeats)))
 
 
 if __name__ == "__main__":

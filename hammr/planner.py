@@ -165,7 +165,7 @@ class Planner:
         """
         _check_plan(plan)
         try:
-            ops: list[ParameterEdit | StepEdit] = parse_edits(text, list(plan.parameters))
+            ops: list[ParameterEdit | StepEdit] = parse_edits(text, plan.parameters)
             source = "rules"
             calls: list[dict[str, Any]] = []
         except ValidationError as exc:  # a number the edit schema refuses ("remove step 0")

@@ -384,3 +384,50 @@ def test_edit_models_validate() -> None:
         ParameterEdit(parameter="grasp_offset", op="double", value=1.0)  # type: ignore[arg-type]
     with pytest.raises(ValueError):
         StepEdit(op="remove", step=0)
+
+
+# ------------------------------------------------------------- bare numbers, plan's unit
+def _lift_parameters() -> dict[str, object]:
+    from hammr.templates import default_parameters
+
+    return dict(default_parameters(Category.PICK_AND_LIFT))
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        # the plan shows grasp_offset as 0.015 m (1.5 cm), range 0.01-0.03 m: only m fits
+        ("grasp offset 0.025", _p("grasp_offset", "set", 0.025, "m")),
+        ("set grasp offset to 2", _p("grasp_offset", "set", 2, "cm")),
+        ("set approach height to 12", _p("approach_height", "set", 12, "cm")),
+        ("set approach height to 0.12", _p("approach_height", "set", 0.12, "m")),
+        ("increase the lift height by 3", _p("lift_height", "increase", 3, "cm")),
+    ],
+)
+def test_a_bare_number_is_read_in_the_unit_the_plan_shows(
+    text: str, expected: ParameterEdit
+) -> None:
+    assert parse_edits(text, _lift_parameters()) == [expected]  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize(
+    ("text", "why"),
+    [
+        ("increase approach height by 0.01", "both 0.01 m and 0.01 cm fit"),
+        ("set lift height to 1", "in none of m, cm"),
+    ],
+)
+def test_a_bare_number_that_fits_no_unit_or_two_is_refused_with_the_units(
+    text: str, why: str
+) -> None:
+    with pytest.raises(EditError, match=why) as info:
+        parse_edits(text, _lift_parameters())  # type: ignore[arg-type]
+    assert "say the unit" in str(info.value)
+    assert not isinstance(info.value, EditNotUnderstood)
+
+
+def test_a_bare_number_in_millimetres_where_the_plan_shows_mm() -> None:
+    from hammr.templates import default_parameters
+
+    push = dict(default_parameters(Category.PUSH))
+    assert parse_edits("push depth 4", push) == [_p("push_depth", "set", 4, "mm")]  # type: ignore[arg-type]

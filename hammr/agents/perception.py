@@ -105,10 +105,23 @@ class PerceptionAgent:
             raise InvalidInputError("perceive needs at least one observation.")
         if plan.category is Category.STACK:
             return self._perceive_stack(observations, plan)
+        if plan.category is Category.PUSH and plan.color is None:
+            self._only_button(observations, plan.objects[0])
         phrases = [*plan.objects, *([plan.destination] if plan.destination else [])]
         found = detect_object_3d(observations, " . ".join(phrases), detector=self._detector)
         objects = {phrase: (obj,) for phrase, obj in zip(phrases, found.objects, strict=True)}
         return SceneEstimate(objects, _surroundings(observations, objects))
+
+    def _only_button(self, observations: Sequence[Observation], phrase: str) -> None:
+        """A button named by no colour of its own (a light's colour says which light, not which
+        button) must be the only one in the scene; PerceptionError otherwise."""
+        found = self.locate(observations, phrase)
+        if len(found) > 1:
+            raise PerceptionError(
+                f"The plan presses {phrase!r} without naming its colour, and the scene holds "
+                f"{len(found)} buttons: it is ambiguous which one (a light's colour does not say "
+                "which button switches it). Name the button's colour."
+            )
 
     def relocate(
         self, observations: Sequence[Observation], plan: Plan, previous: SceneEstimate

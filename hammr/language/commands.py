@@ -142,6 +142,14 @@ def _tag(toks: list[str]) -> tuple[list[str], list[_Mention]]:
             roles[i : i + span] = ["manner"] * span  # "press from the top": as planned
             i += span
             continue
+        if t == "close" and nxt == "to":
+            roles[i], roles[i + 1] = "near", "to"  # "close to": only reaching comes close
+            i += 2
+            continue
+        if t == "goal" and nxt == "is":
+            roles[i], roles[i + 1] = "courtesy", "courtesy"  # "the goal is to ..."
+            i += 2
+            continue
         if t == "let" and nxt == "go":
             roles[i], roles[i + 1] = "verb", "particle"
             i += 2
@@ -158,6 +166,9 @@ def _tag(toks: list[str]) -> tuple[list[str], list[_Mention]]:
         prev = toks[i - 1] if i else ""
         nxt = toks[i + 1] if i + 1 < len(toks) else ""
         roles[i], values[i] = _role(t, prev, nxt, i == 0 or roles[i - 1] == "conj")
+    for i in range(len(toks) - 1):
+        if toks[i] == "to" and roles[i + 1] == "verb":
+            roles[i] = "courtesy"  # "want you to put", "press the button to turn on"
     mentions = _mentions(toks, roles, values)
     _light_verbs(toks, roles, mentions)
     for m in mentions:  # "a tall tower": describes the stack, chooses no object
@@ -170,7 +181,11 @@ def _light_verbs(toks: list[str], roles: list[str], mentions: list[_Mention]) ->
     """ "turn" / "switch" act on a light only with "on" / "off" and a light or button in the
     same clause ("turn the green light on"); otherwise "turn" is a rotation."""
     for i, t in enumerate(toks):
-        if roles[i] != "verb" or t not in {"turn", "switch", "turning", "switching"}:
+        if roles[i] == "verb" and t in {"flip", "flick"}:
+            if not any(m.kind == "button" for m in mentions):
+                roles[i] = "unsupported"  # flipping an object, not a switch
+            continue
+        if roles[i] != "verb" or t not in {"turn", "switch", "turning", "switching", "turns"}:
             continue
         start, end = i, i + 1
         while start > 0 and roles[start - 1] != "conj":
@@ -199,7 +214,7 @@ def _role(t: str, prev: str, nxt: str, starts_clause: bool) -> tuple[str, str | 
         return "unsupported", t
     if t == "light" and nxt == "up":
         return "verb", t
-    if t == "switch" and not nounish:
+    if t == "switch" and (nxt in {"on", "off"} or not nounish):
         return "verb", t
     if t in {"stack", "pile", "heap", "bin", "position", "hand"} and (
         not starts_clause and nounish
@@ -641,6 +656,33 @@ def _pick_and_lift(w: _Words) -> tuple[TaskSpec, set[int]]:
     return spec, used
 
 
+_PLACING = frozenset(
+    {
+        "put",
+        "place",
+        "set",
+        "drop",
+        "deposit",
+        "lay",
+        "rest",
+        "position",
+        "move",
+        "stack",
+        "pile",
+        "heap",
+        "transfer",
+        "carry",
+        "bring",
+        "balance",
+        "putting",
+        "placing",
+        "setting",
+        "stacking",
+    }
+)
+"""Action words that put an object somewhere (not those that only pick it up)."""
+
+
 def _place_on(w: _Words) -> tuple[TaskSpec, set[int]]:
     objects = _of_kind(w, set(GRASPABLE))
     if len(objects) > 2:
@@ -684,6 +726,11 @@ def _place_on(w: _Words) -> tuple[TaskSpec, set[int]]:
         )
     if not _has_verb(w, C.PLACE_ON):
         raise _no_verb(w, noun)
+    if not {w.toks[i] for i in _verbs_of(w)} & _PLACING:
+        raise PlanningError(
+            f"Say where to put the {colour} {noun} ({w.text!r}): e.g. 'put the {colour} "
+            f"{noun} on the {second.colors[0]} {dest_noun}'. {_SUPPORTED}"
+        )
     spec = TaskSpec(
         category=C.PLACE_ON,
         color=colour,
@@ -750,6 +797,11 @@ def _rubbish(w: _Words) -> tuple[TaskSpec, set[int]]:
             f"The rubbish is chosen by what it is, not by colour ({w.text!r}); say 'put the "
             "rubbish in the bin'."
         )
+    if bins and bins[0].start < rubbish[0].start:
+        raise PlanningError(
+            f"Only the rubbish goes into the bin ({w.text!r}); say 'put the rubbish in the "
+            f"bin'. {_SUPPORTED}"
+        )
     if len(rubbish) > 1 and not (len(rubbish) == 2 and bins == []):
         raise PlanningError(f"There is one piece of rubbish ({w.text!r}). {_SUPPORTED}")
     if any(m.count is not None for m in w.mentions) or "number" in w.roles:
@@ -784,25 +836,25 @@ _BUILDERS = {
 # ---------------------------------------------------------------------- accounting
 _ALWAYS = {"determiner", "courtesy", "conj", "adjective", "pronoun"}
 _ALLOWED_ROLES: dict[Category, set[str]] = {
-    C.REACH: _ALWAYS | {"to", "of", "particle", "manner"},
+    C.REACH: _ALWAYS | {"to", "of", "particle", "manner", "near"},
     C.PUSH: _ALWAYS | {"to", "of", "on", "particle", "manner"},
-    C.PICK_AND_LIFT: _ALWAYS | {"to", "of", "particle"},
+    C.PICK_AND_LIFT: _ALWAYS | {"to", "of", "particle", "on"},
     C.PICK_AND_PLACE: _ALWAYS | {"to", "of", "particle", "on"},
     C.STACK: _ALWAYS | {"to", "of", "on", "particle"},
     C.PLACE_ON: _ALWAYS | {"of", "on", "particle"},
 }
 _ALLOWED_KINDS: dict[Category, set[str]] = {
-    C.REACH: {"self"},
-    C.PUSH: {"self"},
+    C.REACH: {"self", "table"},
+    C.PUSH: {"self", "table"},
     C.PICK_AND_LIFT: {"self", "table"},
     C.PICK_AND_PLACE: {"self", "table"},
     C.STACK: {"self", "structure", "table"},
     C.PLACE_ON: {"self", "table"},
 }
 _ALLOWED_PARTICLES: dict[Category, set[str]] = {
-    C.REACH: {"over", "up"},
+    C.REACH: {"over", "up", "out"},
     C.PUSH: {"down", "on", "off", "up", "over"},
-    C.PICK_AND_LIFT: {"up", "over", "off"},
+    C.PICK_AND_LIFT: {"up", "over", "off", "high", "upward", "upwards", "aloft"},
     C.PICK_AND_PLACE: {"up", "away", "out", "over", "down", "off", "go"},
     C.STACK: {"up", "down", "out", "over", "go", "off"},
     C.PLACE_ON: {"up", "down", "over", "go", "off"},
@@ -821,13 +873,14 @@ def _account(w: _Words, category: Category, used: set[int]) -> None:
                 category is C.PUSH and VERBS[t] == frozenset({"light"})
             ):
                 continue
-            if category is C.PICK_AND_PLACE and t == "rid":
-                continue
+            if (category is C.PICK_AND_PLACE and t == "rid") or t == "make":
+                continue  # "get rid of"; "make the robot reach ...", "make a stack"
         elif role == "noun" or role == "color" or role == "number":
             kind = _kind_at(w, i)
             if role == "noun" and kind in _ALLOWED_KINDS[category]:
                 before = [x for x in w.toks[:i] if x not in DETERMINERS]
-                if kind != "table" or (before and before[-1] in {"from", "off"}):
+                loose = category in (C.REACH, C.PUSH, C.PICK_AND_LIFT)
+                if kind != "table" or loose or (before and before[-1] in {"from", "off"}):
                     continue
             if role == "number" and category is C.STACK and _in_mentions(w, i):
                 continue

@@ -11,13 +11,14 @@ from __future__ import annotations
 import functools
 import math
 import re
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
 from hammr.errors import EditError
 from hammr.language.vocabulary import _NUMBER_WORDS, _ORDINALS, check_text
+from hammr.plan import Parameter, format_length
 
 __all__ = [
     "EditNotUnderstood",
@@ -210,12 +211,19 @@ def _step_number(clause: str) -> int | None:
     return None if match is None else int(match.group(1))
 
 
-def parse_edits(text: object, parameter_names: Iterable[str]) -> list[ParameterEdit | StepEdit]:
+def parse_edits(
+    text: object, parameter_names: Iterable[str] | Mapping[str, Parameter]
+) -> list[ParameterEdit | StepEdit]:
     """Read an edit request into edit operations, in the order given.
 
-    ``parameter_names`` are the parameters of the plan being edited; parameters may be named
-    in natural words ("approach height", "grasp", "drop"). Values need a unit (m, cm, mm).
-    Step numbers refer to the plan as it was shown, before this edit.
+    ``parameter_names`` are the parameters of the plan being edited (names, or the plan's
+    ``parameters``); parameters may be named in natural words ("approach height", "grasp",
+    "drop"). Values need a unit (m, cm, mm), except that when the plan's parameters are given
+    a bare number is read in the unit the plan displays for that parameter (m, and the cm or
+    mm shown beside it) if exactly one of those units puts the result inside its range
+    ("grasp offset 0.025" where the grasp offset is 0.015 m (1.5 cm) in 0.01-0.03 m: metres);
+    otherwise it is refused with the unit to use. Step numbers refer to the plan as it was
+    shown, before this edit.
 
     A parameter named without a value the rules can read ("make it gentler on the
     approach", "raise the approach height a bit") is not understood, so a language model
@@ -229,6 +237,7 @@ def parse_edits(text: object, parameter_names: Iterable[str]) -> list[ParameterE
             does not have, omits a unit, or is self-contradictory.
     """
     request = check_text(text, "edit request", EditError, _EDIT_EXAMPLES)
+    shown = parameter_names if isinstance(parameter_names, Mapping) else None
     names = list(parameter_names)
     ops: list[ParameterEdit | StepEdit] = []
     pending: list[str] = []
@@ -236,7 +245,7 @@ def parse_edits(text: object, parameter_names: Iterable[str]) -> list[ParameterE
     last_structural: str | None = None
     for clause in _clauses(_edit_words(request)):
         op, pending, pending_direction, last_structural = _parse_clause(
-            clause, names, pending, pending_direction, last_structural, request
+            clause, names, pending, pending_direction, last_structural, request, shown
         )
         ops.extend(op)
     if pending:
@@ -253,6 +262,7 @@ def _parse_clause(
     pending_direction: Literal["increase", "decrease"] | None,
     last_structural: str | None,
     request: str,
+    shown: Mapping[str, Parameter] | None = None,
 ) -> tuple[
     list[ParameterEdit | StepEdit], list[str], Literal["increase", "decrease"] | None, str | None
 ]:
@@ -330,8 +340,9 @@ def _parse_clause(
             f"Which parameter should {quantities[0].group(0)!r} apply to in {request!r}? This "
             f"plan has: {', '.join(names)}."
         )
-    number, unit_word = quantities[0].group(1), quantities[0].group(2)
-    if unit_word is None:
+    number, given_unit = quantities[0].group(1), quantities[0].group(2)
+    unit_word = given_unit or ""
+    if given_unit is None and shown is None:
         raise EditError(
             f"Give a unit with {number} in {clause!r}: m, cm or mm (e.g. '{number} cm'). "
             "The plan is unchanged."
@@ -372,9 +383,63 @@ def _parse_clause(
         )
     else:
         op = "set"
-    unit = _UNIT_WORDS[unit_word]
+    if given_unit is None:
+        assert shown is not None
+        unit = _shown_unit(targets, op, value, number, clause, shown)
+    else:
+        unit = _UNIT_WORDS[given_unit]
     edits = [ParameterEdit(parameter=p, op=op, value=value, unit=unit) for p in targets]
     return list(edits), [], None, None
+
+
+def _displayed_units(parameter: Parameter) -> list[Literal["m", "cm", "mm"]]:
+    """The units a plan shows for ``parameter``: its own (m) and the cm / mm beside it."""
+    units: list[Literal["m", "cm", "mm"]] = [parameter.unit]
+    for x in (parameter.value, parameter.min, parameter.max, parameter.default):
+        word = _UNIT_WORDS[format_length(x).split()[-1]]
+        if word not in units:
+            units.append(word)
+    return units
+
+
+def _shown_unit(
+    targets: Sequence[str],
+    op: Literal["set", "increase", "decrease"],
+    value: float,
+    number: str,
+    clause: str,
+    shown: Mapping[str, Parameter],
+) -> Literal["m", "cm", "mm"]:
+    """The one displayed unit in which a bare ``value`` keeps every target inside its range."""
+    fits: set[Literal["m", "cm", "mm"]] | None = None
+    offered: list[str] = []
+    for name in targets:
+        p = shown[name]
+        ok: set[Literal["m", "cm", "mm"]] = set()
+        for u in _displayed_units(p):
+            metres = value * _UNITS[u]
+            new = {"set": metres, "increase": p.value + metres, "decrease": p.value - metres}[op]
+            if p.min - 1e-12 <= round(new, 9) <= p.max + 1e-12:
+                ok.add(u)
+            if u not in offered:
+                offered.append(u)
+        fits = ok if fits is None else fits & ok
+    choices = sorted(fits or set(), key=lambda u: _UNITS[u], reverse=True)
+    if len(choices) == 1:
+        return choices[0]
+    first = targets[0].replace("_", " ")
+    p = shown[targets[0]]
+    what = (
+        f"both {number} {choices[0]} and {number} {choices[1]} fit its range"
+        if choices
+        else f"{number} fits its range ({p.describe_range()}) in none of {', '.join(offered)}"
+    )
+    raise EditError(
+        f"Give a unit with {number} in {clause!r}: the plan shows {first} in "
+        f"{' and '.join(offered)}, and {what}; say the unit: "
+        + " or ".join(f"'{number} {u}'" for u in offered)
+        + ". The plan is unchanged."
+    )
 
 
 def _no_value(request: str, params: Sequence[str]) -> EditNotUnderstood:

@@ -103,7 +103,7 @@ NOUNS: dict[str, str] = {
     **dict.fromkeys(("bin", "bins", "basket", "dustbin", "wastebasket", "trashcan"), "bin"),
     **dict.fromkeys(("plane", "platform", "pad", "square", "base"), "plane"),
     **dict.fromkeys(
-        ("zone", "goal", "marker", "area", "region", "position", "location", "spot"), "zone"
+        ("zone", "goal", "marker", "area", "region", "position", "location", "spot", "air"), "zone"
     ),
     **dict.fromkeys(
         ("gripper", "arm", "hand", "fingers", "claw", "effector", "robot", "tool"), "self"
@@ -225,6 +225,11 @@ NOUN_COMPOUNDS: dict[tuple[str, str], str] = {
     ("light", "bulb"): "light",
     ("light", "switch"): "button",
     ("push", "button"): "button",
+    ("tool", "centre"): "self",
+    ("tool", "center"): "self",
+    ("tool", "tip"): "self",
+    ("gripper", "tip"): "self",
+    ("gripper", "fingers"): "self",
     ("goal", "ball"): "sphere",
     ("goal", "sphere"): "sphere",
     ("target", "ball"): "sphere",
@@ -255,6 +260,7 @@ def _verbs(categories: tuple[str, ...], *words: str) -> None:
 
 
 _verbs((_R,), "reach", "touch", "approach", "navigate", "head", "point", "hover", "reaching")
+_verbs((_R,), "position")
 _verbs((_R,), "touching", "go", "goes")
 _verbs(
     (_PU,),
@@ -295,7 +301,9 @@ _verbs(
     "grasping",
     "taking",
 )
-_verbs((_PL,), "lift", "raise", "hoist", "elevate", "lifting", "raising")
+_verbs((_PL, _PO, _ST), "lift", "raise", "lifting", "raising")
+_verbs((_PL,), "hoist", "elevate")
+_verbs((_ST,), "make")
 _verbs((_R, _PL, _PP, _PO), "get", "move", "bring", "carry", "transfer")
 _verbs(
     (_PO, _PP, _ST),
@@ -313,6 +321,7 @@ _verbs(
     "release",
     "let",
 )
+_verbs((_PU,), "release", "flip", "flick")
 _verbs((_PO, _ST), "stack", "pile", "heap", "stacking", "build", "arrange", "balance")
 _verbs(
     (_PP,),
@@ -331,12 +340,14 @@ _verbs(
     "remove",
     "throwing",
 )
-_verbs(("light",), "turn", "switch", "illuminate", "light", "turning", "switching")
+_verbs(("light",), "turn", "switch", "illuminate", "light", "turning", "switching", "turns")
 
 LIGHT_PARTICLES = frozenset({"on", "off", "up"})
 """Words that make "turn" / "switch" / "light" an action on a light ("turn on", "light up")."""
 
-PARTICLES = frozenset({"up", "down", "over", "away", "out", "off", "go"})
+PARTICLES = frozenset(
+    {"up", "down", "over", "away", "out", "off", "go", "high", "upward", "upwards", "aloft"}
+)
 """Words that complete a verb ("pick up", "set down", "throw away", "let go")."""
 
 # ===================================================================== prepositions
@@ -412,7 +423,7 @@ UNSUPPORTED_ACTIONS: dict[str, str] = {
         ("rotate", "rotating", "spin", "spinning", "twist", "twisting", "reorient", "turn"),
         "rotating",
     ),
-    **dict.fromkeys(("flip", "flipping", "tilt", "tilting", "tip", "roll", "rolling"), "tilting"),
+    **dict.fromkeys(("flipping", "tilt", "tilting", "tip", "roll", "rolling"), "tilting"),
     **dict.fromkeys(("open", "opening", "unlock"), "opening"),
     **dict.fromkeys(("close", "closing", "shut", "lock"), "closing"),
     **dict.fromkeys(("pour", "pouring", "fill", "filling", "empty", "emptying"), "pouring"),

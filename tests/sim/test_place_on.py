@@ -67,7 +67,9 @@ def test_every_ordered_colour_pair_is_one_variation() -> None:
     assert all(p["destination"] != f"{p['color']} cube" for p in pairs)
     assert {p["color"] for p in pairs} == set(COLOR_NAMES)
     assert TASK.parameters(0) == {"color": "red", "destination": "maroon cube"}
+    assert TASK.parameters(1) == {"color": "maroon", "destination": "red cube"}
     assert TASK.parameters(379) == {"color": "white", "destination": "black cube"}
+    assert {p["color"] for p in pairs[:20]} == set(COLOR_NAMES)  # each colour in turn
 
 
 def test_nominal_objects_name_both_blocks_and_the_distractors() -> None:

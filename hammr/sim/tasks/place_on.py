@@ -6,8 +6,8 @@ the block to place it on (another colour) and two distractor blocks of two furth
 yaw, clear of the robot's pedestal.
 
 Variations: 380 = every ordered pair of distinct colours: variation ``v`` puts the block of
-colour ``COLOR_NAMES[v // 19]`` on the ``(v % 19)``-th of the other 19 colours (in
-``COLOR_NAMES`` order).
+colour ``COLOR_NAMES[v % 20]`` on the ``(v // 20)``-th of the other 19 colours (in
+``COLOR_NAMES`` order), so that consecutive variations change the block's colour.
 
 Reachability (``hammr.sim.tasks.reach``): a layout is resampled from the same generator until
 the arm reaches the column ``reach.WORK_COLUMN`` above the block to place (grasp, approach and
@@ -75,9 +75,9 @@ class PlaceOn(Task):
 
     def _colours(self, variation: int) -> tuple[str, str]:
         v = check_variation(self.name, variation, self.num_variations)
-        colour = COLOR_NAMES[v // _OTHERS]
+        colour = COLOR_NAMES[v % len(COLOR_NAMES)]
         others = [c for c in COLOR_NAMES if c != colour]
-        return colour, others[v % _OTHERS]
+        return colour, others[v // len(COLOR_NAMES)]
 
     def parameters(self, variation: int) -> dict[str, object]:
         colour, destination = self._colours(variation)
