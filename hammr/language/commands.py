@@ -124,6 +124,22 @@ def _tag(toks: list[str]) -> tuple[list[str], list[_Mention]]:
             values[i] = NOUN_COMPOUNDS[(t, nxt)]
             i += 2
             continue
+        if t in {"on", "onto", "to"} and toks[i + 1 : i + 4] == ["the", "top", "of"]:
+            roles[i : i + 4] = ["on"] * 4
+            i += 4
+            continue
+        if toks[i : i + 6] == ["one", "on", "top", "of", "the", "other"]:
+            roles[i : i + 6] = ["pronoun"] * 6
+            i += 6
+            continue
+        if t == "one" and nxt == "another":
+            roles[i] = roles[i + 1] = "pronoun"
+            i += 2
+            continue
+        if t in {"that", "which"} and nxt == "is" and i + 2 < n and canonical_color(toks[i + 2]):
+            roles[i] = roles[i + 1] = "relative"  # "the button that is red"
+            i += 2
+            continue
         if t == "on" and toks[i + 1 : i + 3] == ["top", "of"]:
             roles[i : i + 3] = ["on"] * 3
             i += 3
@@ -169,6 +185,13 @@ def _tag(toks: list[str]) -> tuple[list[str], list[_Mention]]:
     for i in range(len(toks) - 1):
         if toks[i] == "to" and roles[i + 1] == "verb":
             roles[i] = "courtesy"  # "want you to put", "press the button to turn on"
+        if (
+            roles[i] == "noun"
+            and roles[i + 1] == "noun"
+            and values[i] in GRASPABLE
+            and values[i + 1] in GRASPABLE
+        ):
+            roles[i] = "adjective"  # "the red toy block"
     mentions = _mentions(toks, roles, values)
     _light_verbs(toks, roles, mentions)
     for m in mentions:  # "a tall tower": describes the stack, chooses no object
@@ -212,6 +235,8 @@ def _role(t: str, prev: str, nxt: str, starts_clause: bool) -> tuple[str, str | 
         return "unknown_colour", t
     if t == "hand" and not nounish:
         return "unsupported", t
+    if t == "tip" and nounish:
+        return "noun", "self"
     if t == "light" and nxt == "up":
         return "verb", t
     if t == "switch" and (nxt in {"on", "off"} or not nounish):
@@ -306,11 +331,27 @@ def _mentions(toks: list[str], roles: list[str], values: list[str | None]) -> li
                 used[x] = True
     found.sort(key=lambda m: m.start)
     for k, m in enumerate(found):  # "the green one": the kind of the object named before
-        if m.kind is None and m.end < len(toks) and toks[m.end] == "one":
-            named = [p for p in found[:k] if p.kind in GRASPABLE | {"button", "sphere"}]
-            if named:
-                m.kind, m.noun, m.end = named[-1].kind, named[-1].noun, m.end + 1
-    return found
+        if m.kind is not None:
+            continue
+        named = [p for p in found[:k] if p.kind in GRASPABLE | {"button", "sphere"}]
+        if not named:
+            continue
+        if m.end < len(toks) and toks[m.end] == "one":
+            m.kind, m.noun, m.end = named[-1].kind, named[-1].noun, m.end + 1
+        elif m.start >= 2 and roles[m.start - 1] == "relative" and named[-1].end == m.start - 2:
+            named[-1].colors += m.colors  # "the button that is red"
+            named[-1].end = m.end
+            m.kind = "merged"
+        elif (m.end == len(toks) or roles[m.end] == "conj") and _after_on(roles, m.start):
+            m.kind, m.noun = named[-1].kind, named[-1].noun  # "put the red block on the green"
+    return [m for m in found if m.kind != "merged"]
+
+
+def _after_on(roles: list[str], start: int) -> bool:
+    k = start - 1
+    while k >= 0 and roles[k] == "determiner":
+        k -= 1
+    return k >= 0 and roles[k] == "on"
 
 
 # ========================================================================= refusals
@@ -324,8 +365,8 @@ def _refuse_unsupported(w: _Words) -> None:
                 f"{', '.join(COLOR_NAMES)}."
             )
         if role == "unsupported":
-            if t in _SELF_TOOLS and _next_mention_kind(w, i) == "self":
-                continue
+            if t in _SELF_TOOLS and _next_mention_kind(w, i) in {"self", "button"}:
+                continue  # "use the gripper", "use the button to turn on the light"
             what = UNSUPPORTED_ACTIONS.get(t, "that")
             raise PlanningError(
                 f"hammr cannot do '{w.clause(i)}' in {w.text!r} ({what} is not among its "
@@ -437,7 +478,10 @@ def _category(w: _Words) -> Category:
             claimed.append(C.STACK)
         elif C.PICK_AND_PLACE not in claimed:
             claimed.append(C.PICK_AND_LIFT)
-    if "sphere" in kinds or ("target" in kinds and not graspable and "rubbish" not in kinds):
+    coloured_zone = any(m.kind == "zone" and m.colors for m in w.mentions)
+    if "sphere" in kinds or (
+        ("target" in kinds or coloured_zone) and not graspable and "rubbish" not in kinds
+    ):
         claimed.append(C.REACH)
     stack_words = verbs & {"stack", "pile", "heap", "build"} or any(
         m.kind == "structure" for m in w.mentions
@@ -480,6 +524,11 @@ def _verbs_of(w: _Words) -> list[int]:
 
 def _has_verb(w: _Words, category: Category) -> bool:
     return any(category.value in VERBS.get(w.toks[i], ()) for i in _verbs_of(w))
+
+
+def _placing(w: _Words) -> bool:
+    """Whether an action word puts something somewhere (put, place, set, move, ...)."""
+    return bool({w.toks[i] for i in _verbs_of(w)} & _PLACING)
 
 
 def _grasping(w: _Words) -> bool:
@@ -553,7 +602,11 @@ def _reach(w: _Words) -> tuple[TaskSpec, set[int]]:
             f"Target spheres are only reached, not grasped ({w.text!r}); say 'reach the red "
             f"target'. {_SUPPORTED}"
         )
-    targets = _of_kind(w, {"sphere", "target"})
+    targets = _of_kind(w, {"sphere", "target"}) + [m for m in _of_kind(w, {"zone"}) if m.colors]
+    places = [m for m in _of_kind(w, {"zone"}) if not m.colors]  # "the location of"
+    if len(targets) == 2 and places:
+        raise PlanningError(f"Reach one target per command ({w.text!r}). {_SUPPORTED}")
+    targets.sort(key=lambda m: m.start)
     colours = list(dict.fromkeys(c for m in targets for c in m.colors))
     if len(targets) > 1 and len(colours) > 1:
         raise _several_colours(w, colours)
@@ -561,10 +614,17 @@ def _reach(w: _Words) -> tuple[TaskSpec, set[int]]:
         raise PlanningError(f"Reach one target per command ({w.text!r}). {_SUPPORTED}")
     colour = _colour_of(w, targets[0], "target")
     _no_count(w)
-    if not _has_verb(w, C.REACH):
+    own = bool(_of_kind(w, {"self"}))  # "put the gripper on the red target"
+    if not _has_verb(w, C.REACH) and not (own and _placing(w)):
         raise _no_verb(w, "target")
     spec = TaskSpec(category=C.REACH, color=colour, objects=(f"{colour} sphere",))
-    return spec, _span(targets[0])
+    used = _span(targets[0])
+    for m in places:
+        used |= _span(m)
+    if own:
+        used |= {i for i in _verbs_of(w) if w.toks[i] in _PLACING}
+        used |= {i for i, r in enumerate(w.roles) if r == "on"}
+    return spec, used
 
 
 def _push(w: _Words) -> tuple[TaskSpec, set[int]]:
@@ -635,8 +695,6 @@ def _pick_and_lift(w: _Words) -> tuple[TaskSpec, set[int]]:
             f"The lift target has no colour ({w.text!r}); name the colour of the block: 'pick "
             f"up the red block and lift it to the target'. {_SUPPORTED}"
         )
-    if len(zones) > 1:
-        raise PlanningError(f"Give one destination ({w.text!r}). {_SUPPORTED}")
     _no_count(w)
     _one_object(w)
     noun = "block" if obj.kind == "cube" else obj.noun or "object"
@@ -691,7 +749,8 @@ def _place_on(w: _Words) -> tuple[TaskSpec, set[int]]:
         )
     first, second = objects
     between = [w.roles[i] for i in range(first.end, second.start)]
-    if "on" not in between:
+    over = {w.toks[i] for i in range(first.end, second.start)} & {"over", "above"}
+    if "on" not in between and not (over and _placing(w)):
         if set(between) & {"to"}:
             raise PlanningError(
                 f"Say 'on' to put one block on another ({w.text!r}): e.g. 'put the "

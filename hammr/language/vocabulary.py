@@ -103,7 +103,19 @@ NOUNS: dict[str, str] = {
     **dict.fromkeys(("bin", "bins", "basket", "dustbin", "wastebasket", "trashcan"), "bin"),
     **dict.fromkeys(("plane", "platform", "pad", "square", "base"), "plane"),
     **dict.fromkeys(
-        ("zone", "goal", "marker", "area", "region", "position", "location", "spot", "air"), "zone"
+        (
+            "zone",
+            "goal",
+            "marker",
+            "area",
+            "region",
+            "position",
+            "location",
+            "spot",
+            "air",
+            "height",
+        ),
+        "zone",
     ),
     **dict.fromkeys(
         ("gripper", "arm", "hand", "fingers", "claw", "effector", "robot", "tool"), "self"
@@ -225,6 +237,8 @@ NOUN_COMPOUNDS: dict[tuple[str, str], str] = {
     ("light", "bulb"): "light",
     ("light", "switch"): "button",
     ("push", "button"): "button",
+    ("target", "height"): "zone",
+    ("lift", "height"): "zone",
     ("tool", "centre"): "self",
     ("tool", "center"): "self",
     ("tool", "tip"): "self",
@@ -665,10 +679,19 @@ def check_text(text: object, what: str, error: type[Exception], hint: str = "") 
 _TOKEN = re.compile(r"[a-z]+(?:'[a-z]+)?|\d+(?:\.\d+)?|[,;]")
 
 
+_KEEP_APOSTROPHE = frozenset({"let's", "i'd", "i'm", "you're", "don't", "can't", "robot's"})
+
+
 def tokens(text: str) -> list[str]:
-    """Lower-case words, numbers and clause marks (``,``) of ``text``; hyphens split words."""
+    """Lower-case words, numbers and clause marks (``,``) of ``text``; hyphens split words and
+    a possessive ``'s`` is dropped ("the red sphere's position")."""
     text = text.lower().replace("\u2019", "'").replace("-", " ").replace("_", " ")
-    return [";" if t == ";" else t for t in _TOKEN.findall(text)]
+    out = []
+    for t in _TOKEN.findall(text):
+        if t.endswith("'s") and t not in _KEEP_APOSTROPHE:
+            t = t[:-2]
+        out.append(t)
+    return out
 
 
 def number(word: str) -> float | None:

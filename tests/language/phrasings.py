@@ -365,6 +365,27 @@ HANDLED += [
     ("take the red cube and put it onto the green cube", PO, ("red cube",), "green cube", 1),
     ("put 3 red blocks in a stack", ST, ("red cube",), "target plane", 3),
     ("clean up the rubbish", PP, ("rubbish",), "bin", 1),
+    (
+        "pick up the red block, move it over the green block and put it down on it",
+        PO,
+        ("red cube",),
+        "green cube",
+        1,
+    ),
+    ("touch the red sphere with the tip of the gripper", R, ("red sphere",), None, 1),
+    ("put the gripper on the red target", R, ("red sphere",), None, 1),
+    ("move the end-effector to the red goal", R, ("red sphere",), None, 1),
+    ("go to the location of the red sphere", R, ("red sphere",), None, 1),
+    ("move to the red sphere's position", R, ("red sphere",), None, 1),
+    ("push the button that is red", PU, ("red button",), None, 1),
+    ("use the button to turn on the light", PU, ("button",), None, 1),
+    ("raise the red block to the target height", PL, ("red cube",), "lift target", 1),
+    ("lift the block that is red", PL, ("red cube",), "lift target", 1),
+    ("pick up the red toy block", PL, ("red cube",), "lift target", 1),
+    ("place the red block on the top of the green block", PO, ("red cube",), "green cube", 1),
+    ("put the red block over the green block", PO, ("red cube",), "green cube", 1),
+    ("put the red block on the green", PO, ("red cube",), "green cube", 1),
+    ("stack two red cubes one on top of the other", ST, ("red cube",), "target plane", 2),
     ("pick up the garbage and throw it in the bin", PP, ("rubbish",), "bin", 1),
 ]
 REFUSED += [
@@ -372,7 +393,6 @@ REFUSED += [
     "flip the red block",
     "put the red block close to the blue block",
     "stack 2 red blocks on the table",
-    "pick up the red block, move it over the green block and put it down on it",
 ]
 REFUSED += [
     "put the bin in the rubbish",
