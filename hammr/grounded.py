@@ -95,6 +95,9 @@ class GroundedStep(BaseModel):
             before it, and the executed goal must stay within the tolerance of it.
         yaw: the tool yaw commanded, rad; ``None`` keeps the current yaw.
         speed: the tool speed commanded, m/s (``None`` for gripper steps).
+        approach: the tool's approach direction commanded (unit vector, base frame), or
+            ``None`` for straight down.
+        approach_reason: why the tool comes at the object that way (approach steps).
     """
 
     model_config = _MODEL
@@ -107,6 +110,8 @@ class GroundedStep(BaseModel):
     relative: bool = False
     yaw: float | None = Field(default=None, allow_inf_nan=False)
     speed: float | None = Field(default=None, gt=0.0, allow_inf_nan=False)
+    approach: Vec3 | None = None
+    approach_reason: str | None = None
 
     @model_validator(mode="after")
     def _check(self) -> GroundedStep:
