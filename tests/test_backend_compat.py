@@ -151,7 +151,7 @@ def test_claims_it_cannot_keep_are_refused() -> None:
 
 def test_an_adapted_backend_runs_the_pipeline(monkeypatch) -> None:
     scene = _scene()
-    monkeypatch.setattr("hammr.pipeline.PerceptionAgent.perceive", lambda self, o, p: scene)
+    monkeypatch.setattr("hammr.pipeline.PerceptionAgent.perceive", lambda self, o, p, **_: scene)
     old = OldBackend()
     robot = adapt(old, gripper=HAND)
     result = run(PICK, approve=always_approve, backend=robot)

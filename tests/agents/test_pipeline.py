@@ -126,7 +126,7 @@ class _Perceived:
 def perceived(monkeypatch):
     fake = _Perceived()
     monkeypatch.setattr(
-        "hammr.pipeline.PerceptionAgent.perceive", lambda self, obs, plan: fake(obs, plan)
+        "hammr.pipeline.PerceptionAgent.perceive", lambda self, obs, plan, **_: fake(obs, plan)
     )
     return fake
 
