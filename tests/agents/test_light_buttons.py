@@ -47,7 +47,7 @@ def test_only_a_lights_colour_and_several_buttons_is_ambiguous(monkeypatch) -> N
         agent.perceive([_observation()], plan)
     calls: list[str] = []
 
-    def one(obs: object, phrase: str, detector: object = None) -> tuple[Object3D, ...]:
+    def one(obs: object, phrase: str, **hints: object) -> tuple[Object3D, ...]:
         calls.append(phrase)
         raise PerceptionError("stop after the check")  # the check passed: detection goes on
 
