@@ -3,8 +3,10 @@
 :func:`check_backend` loads ``task`` once and then checks, each as one named :class:`Check`:
 
 * the protocol's declared members (version, gripper geometry, capabilities, variations);
-* every camera's frames: array shapes and types, ``T_base_camera`` a rigid transform (a rotation
-  with determinant +1 and ``[0, 0, 0, 1]`` as last row), a pinhole ``K``, and the *points
+* every camera's frames: array shapes and types, ``T_base_camera`` a rigid transform (a
+  rotation with determinant +1 and ``[0, 0, 0, 1]`` as last row), a pinhole ``K``, the robot's
+  pixels (where ``robot_mask`` is given and the tool projects into the image) near the reported
+  tool position, and the *points
   consistent with the depth and K*: each valid pixel's point, taken back into the camera frame,
   projects onto that pixel's centre (pixel ``(u, v)`` at integer coordinates, so a centred
   principal point is ``((W - 1) / 2, (H - 1) / 2)``) at that pixel's depth, and invalid pixels
@@ -55,6 +57,9 @@ DEPTH_TOLERANCE = 1e-3
 """Largest relative difference between a point's camera-frame z and its pixel's depth."""
 RIGID_TOLERANCE = 1e-5
 """Largest deviation of ``R^T R`` from the identity (and of det R from 1)."""
+TOOL_VIEW_MARGIN = 0.1
+"""Slack (m) beyond the hand's own extent within which a camera must see some of the robot
+around the reported tool position (the arm's links are seen, not only the fingers)."""
 STATE_TOLERANCE = 1e-6
 """Largest change of a measured position or angle (m, rad) that counts as unchanged."""
 
@@ -272,6 +277,7 @@ def _frames(checks: _Checks, robot: RobotBackend, cameras: Sequence[str] | None)
             f"camera {camera}: points match depth and K (pixel centres at integers)",
             partial(_consistent, obs),
         )
+        _tool_in_view(checks, robot, obs)
 
     def unknown() -> str | None:
         return _refused(lambda: robot.get_camera_observation("no such camera"))
@@ -370,6 +376,49 @@ def _consistent(obs: Observation) -> str | None:
             )
         return f"points project up to {error:.2f} px from their own pixels{hint}"
     return None
+
+
+def _tool_in_view(checks: _Checks, robot: RobotBackend, obs: Observation) -> None:
+    """Where the camera shows the robot (``robot_mask``), it is near the reported tool: the
+    state and the point cloud speak of the same base frame. Skipped without a mask, or when
+    the tool is out of the image or the robot unseen."""
+    name = f"camera {obs.camera}: robot seen near the reported tool position"
+    try:
+        tool = np.asarray(_state(robot).tool_position, dtype=float).reshape(3)
+        g = robot.gripper
+    except Exception as exc:
+        checks.add(name, False, f"raised {type(exc).__name__}: {exc}")
+        return
+    if obs.robot_mask is None:
+        checks.add(name, None, "no robot_mask: the robot's pixels are unknown")
+        return
+    t = np.asarray(obs.T_base_camera, dtype=float)
+    k = np.asarray(obs.intrinsics, dtype=float)
+    p = (tool - t[:3, 3]) @ t[:3, :3]
+    if p[2] <= 0:
+        checks.add(name, None, "the tool is behind the camera")
+        return
+    u, v = k[0, 0] * p[0] / p[2] + k[0, 2], k[1, 1] * p[1] / p[2] + k[1, 2]
+    if not (0 <= u <= obs.width - 1 and 0 <= v <= obs.height - 1):
+        checks.add(name, None, "the tool is outside the image")
+        return
+    mask = np.asarray(obs.robot_mask, dtype=bool) & np.all(np.isfinite(obs.points), axis=2)
+    if not np.any(mask):
+        checks.add(name, None, "no robot pixel with depth in view")
+        return
+    reach = float(np.hypot(g.hand_half_length, g.hand_half_width)) + g.hand_clearance
+    reach += TOOL_VIEW_MARGIN
+    nearest = float(np.min(np.linalg.norm(np.asarray(obs.points)[mask] - tool, axis=1)))
+    if nearest > reach:
+        checks.add(
+            name,
+            False,
+            f"the nearest robot point is {nearest:.3f} m from the reported tool position "
+            f"(the hand reaches about {reach:.3f} m): are the points and the state in the same "
+            "base frame?",
+        )
+        return
+    checks.add(name, True, f"nearest robot point {nearest:.3f} m from the tool")
 
 
 # --- refusals ---------------------------------------------------------------------------

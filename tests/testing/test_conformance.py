@@ -24,6 +24,8 @@ def test_the_simulator_conforms() -> None:
     for camera in sim.cameras():
         assert f"camera {camera}: points match depth and K (pixel centres at integers)" in names
     assert "holding false after closing on nothing" in names
+    seen = [c for c in report.checks if "robot seen near" in c.name]
+    assert len(seen) == len(sim.cameras()) and all(c.passed for c in seen)  # masks given
     assert len(report.checks) > 30 and report.ok
 
 
@@ -84,3 +86,26 @@ def test_no_backend_at_all_is_one_failed_check() -> None:
     report = check_backend(object(), task="pick_and_lift")
     assert not report.ok and report.checks[0].name == "is a RobotBackend"
     assert "not a robot backend" in report.checks[0].detail
+
+
+def test_points_in_another_frame_than_the_state_are_caught() -> None:
+    """Camera pose and points both 0.4 m off along the view, the tool where it is: the camera is
+    self-consistent, only the tool check can tell."""
+    from hammr.sim import MujocoBackend
+
+    class ShiftedCamera(MujocoBackend):
+        def get_camera_observation(self, camera: str = "front") -> Observation:
+            obs = super().get_camera_observation(camera)
+            shift = 0.4 * obs.T_base_camera[:3, 2]
+            pose = obs.T_base_camera.copy()
+            pose[:3, 3] += shift
+            return replace(obs, points=(obs.points + shift).astype(np.float32), T_base_camera=pose)
+
+    sim = ShiftedCamera(width=64, height=48)
+    try:
+        report = check_backend(sim, task="pick_and_lift", cameras=["front"])
+    finally:
+        sim.close()
+    failed = {c.name: c.detail for c in report.failures}
+    assert list(failed) == ["camera front: robot seen near the reported tool position"]
+    assert "same base frame" in failed["camera front: robot seen near the reported tool position"]
