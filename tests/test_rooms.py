@@ -38,13 +38,11 @@ def test_rooms(path: Path) -> None:
         assert not uses(names, "mujoco") and not uses(names, "mink"), "only hammr.sim runs MuJoCo"
     if name != "hammr/llm/transport.py":
         assert not uses(names, "litellm"), "only hammr/llm/transport.py imports litellm"
-    if name not in ("hammr/perception/grounding_dino.py", "hammr/perception/bench.py"):
+    if name not in ("hammr/perception/grounding_dino.py", "hammr/benchmarks/perception.py"):
         assert not uses(names, "torch") and not uses(names, "transformers"), (
             "only the GroundingDINO detector imports torch or transformers"
         )
-    if name.startswith(("hammr/agents/", "hammr/perception/")) and name != (
-        "hammr/perception/bench.py"
-    ):
+    if name.startswith(("hammr/agents/", "hammr/perception/")):
         assert not uses(names, "hammr.sim"), "agents and perception speak only the protocol"
     planning = ("plan", "language", "templates", "planner", "approval", "audit", "llm")
     if name.removesuffix(".py").split("/")[1] in planning:

@@ -76,13 +76,15 @@ def test_button_centre_and_cap_top(backend, observe) -> None:  # type: ignore[no
     np.testing.assert_allclose(plain.position, det.position)
 
 
-def test_rubbish_bin_and_both_tomatoes(backend, observe) -> None:  # type: ignore[no-untyped-def]
-    obs = observe("put_rubbish_in_bin", 4, 0, ALL)
+def test_rubbish_bin_and_both_tomatoes(backend) -> None:  # type: ignore[no-untyped-def]
+    info = backend.load_task("put_rubbish_in_bin", seed=4, variation=0)
+    obs = [backend.get_camera_observation(c) for c in ALL]
     gt = backend.ground_truth().objects
     det = detect_object_3d(obs, "crumpled silver paper . bin")
     assert _near(det.objects[0].position, gt["rubbish"].position, 0.008)
     assert _near(det.objects[1].position, gt["bin"].position, 0.008)
-    tomatoes = detect_objects_3d(obs, "tomato")
+    # "tomato" names no colour; the task's description (nominal look and size) tells
+    tomatoes = detect_objects_3d(obs, "tomato", objects=info.objects)
     assert len(tomatoes) == 2
     for truth in (gt["tomato0"], gt["tomato1"]):
         assert min(np.linalg.norm(t.position - truth.position) for t in tomatoes) < 0.008
