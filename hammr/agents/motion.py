@@ -42,6 +42,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hammr.agents.approach import ApproachChoice, choose_approach, hand_obstructions, tool_frame
+from hammr.agents.clearance import CLEARANCE, box_points, clear_route
 from hammr.agents.grasp import (
     DEFAULT_MARGIN,
     best_grasp,
@@ -84,6 +85,8 @@ class _Interrupted(Exception):
 
 _SQUARE = 0.005
 """Footprints whose sides differ by less than this (m) are grasped across either side."""
+_REGIONS = frozenset({"zone"})
+"""Object kinds that mark a region of space (a lift target), not a body to keep clear of."""
 _YAW_SLACK = math.radians(12.0)
 """How far off an elongated object's narrow axis a grasp may turn when the arm needs it, rad."""
 
@@ -483,7 +486,10 @@ class MotionAgent:
             speed = self._held_to(run, step, position)
         if p is Primitive.TRANSPORT_TO:
             return self._transport(run, step, position, speed)
-        outcome = self._move(run, step, [position], speed)
+        waypoints = [position]
+        if p is Primitive.APPROACH_ABOVE:
+            waypoints = self._clear_route(run, step, self._here(run), position)
+        outcome = self._move(run, step, waypoints, speed)
         if p is Primitive.APPROACH_ABOVE and run.choice is not None:
             choice = run.choice
             outcome = replace(outcome, approach=choice, detail=f"{outcome.detail} {choice.reason}")
@@ -584,13 +590,81 @@ class MotionAgent:
     def _transport(
         self, run: _Run, step: Step, goal: NDArray[np.float64], speed: float | None
     ) -> StepOutcome:
-        """Rise to the goal's height first, then travel level to it."""
+        """Rise to the goal's height first, then travel level to it, higher where the held
+        object and the hand would come too close to something (:mod:`hammr.agents.clearance`)."""
         here = self._here(run)
         waypoints = []
         if goal[2] > here[2] + 1e-3:
             waypoints.append(np.array([here[0], here[1], goal[2]]))
-        waypoints.append(goal)
+        start = waypoints[-1] if waypoints else here
+        waypoints += self._clear_route(run, step, start, goal)
         return self._move(run, step, waypoints, speed)
+
+    def _clear_route(
+        self, run: _Run, step: Step, start: NDArray[np.float64], goal: NDArray[np.float64]
+    ) -> list[NDArray[np.float64]]:
+        """Waypoints from ``start`` to ``goal`` keeping ``CLEARANCE`` from the other objects.
+
+        Raises:
+            MotionError: the detour that clears them is out of the robot's reach (before
+                anything moves in this step).
+        """
+        points, hang, radius = self._obstacles(run, step)
+        route, level = clear_route(start, goal, points, hang=hang, radius=radius)
+        if level is None:
+            return route
+        for point in route[:-1]:
+            answer = self._backend.reachable(point, yaw=run.yaw, approach=run.approach)
+            if not answer.reachable:
+                raise MotionError(
+                    f"Step {step.index}: no clear path to {_fmt(goal)}: keeping "
+                    f"{CLEARANCE * 100:.0f} cm from the objects around needs the tool at "
+                    f"{level:.3f} m, out of reach ({answer.reason}). Nothing moved in this step."
+                )
+        if run.virtual is None:
+            self._log(
+                "path_cleared",
+                digest=run.plan.digest,
+                step=step.index,
+                height=round(level, 4),
+                clearance=CLEARANCE,
+                hang=round(hang, 4),
+                waypoints=[_round(p) for p in route],
+            )
+        return route
+
+    def _obstacles(self, run: _Run, step: Step) -> tuple[NDArray[np.float64], float, float]:
+        """What a free move must keep clear of: ``(points (N, 3), hang, radius)`` (m).
+
+        Points: the measured surroundings of the step's object and the footprints of every
+        other located object, sampled up to its top; the object acted on (the one approached,
+        the one held, the destination) is left out. ``hang``: how far the moving body reaches
+        below the tool centre point (the fingertips, or the held object's underside);
+        ``radius``: its horizontal reach (the hand, or the held object).
+        """
+        gripper = self._backend.gripper
+        hand = float(math.hypot(gripper.hand_half_length, gripper.hand_half_width))
+        hang, radius = float(gripper.tip_offset), hand
+        held = run.held if step.primitive is Primitive.TRANSPORT_TO else None
+        if held is not None and run.anchor is not None:
+            underside = float(held.position[2]) - float(held.size[2]) / 2.0
+            hang = max(hang, float(run.anchor[2]) - underside)
+            radius = max(radius, float(np.hypot(held.size[0], held.size[1])) / 2.0)
+        acted = [o for o in (run.target, held) if o is not None]
+        parts: list[NDArray[np.float64]] = []
+        if step.target is not None:
+            for i, obj in enumerate(run.scene.instances(step.target)):
+                if step.primitive is Primitive.TRANSPORT_TO or obj is run.target:
+                    acted.append(obj)
+                    if obj.kind not in _REGIONS:  # a region's own points surround its goal
+                        parts.append(run.scene.points_around(step.target, i).astype(np.float64))
+        for instances in run.scene.objects.values():
+            for obj in instances:
+                if any(obj is a for a in acted) or obj.kind in _REGIONS:
+                    continue
+                parts.append(box_points(obj.position, obj.size, obj.yaw, obj.top_z))
+        points = np.concatenate(parts) if parts else np.empty((0, 3))
+        return points, hang, radius
 
     def _move(
         self, run: _Run, step: Step, waypoints: list[NDArray[np.float64]], speed: float | None
@@ -761,10 +835,24 @@ class MotionAgent:
         out = []
         for i in order:
             p = np.asarray(instances[i].position, dtype=float)
-            if i != index and any(float(np.linalg.norm(p[:2] - q[:2])) < 0.02 for q in picked):
+            if any(float(np.linalg.norm(p[:2] - q[:2])) < 0.02 for q in picked):
                 continue
             out.append((i, instances[i]))
+        shown = self._shown_object(run, step)
+        if shown is not None:  # the block the operator approved first (found again after a look)
+            out.sort(key=lambda c: float(np.linalg.norm(np.asarray(c[1].position)[:2] - shown)))
         return out
+
+    @staticmethod
+    def _shown_object(run: _Run, step: Step) -> NDArray[np.float64] | None:
+        """``(2,)`` position of the object the sealed grounding shows for this step, if any."""
+        if run.grounded is None:
+            return None
+        key = run.grounded.steps[step.index - 1].object
+        for obj in run.grounded.objects:
+            if obj.key == key:
+                return np.asarray(obj.position, dtype=float)[:2]
+        return None
 
     def _approach_for(
         self, run: _Run, step: Step, values: dict[str, float], index: int, obj: Object3D

@@ -150,3 +150,13 @@ def test_sample_reachable_gives_up_with_a_clear_error() -> None:
     with pytest.raises(InvalidInputError, match="no layout"):
         reach.sample_reachable("far_task", draw, max_resamples=7)
     assert len(calls) == 7
+
+
+def test_layout_share_script_counts_draws(capsys) -> None:  # type: ignore[no-untyped-def]
+    from hammr.sim.layout_share import layout_share, main
+
+    row = layout_share("stack_blocks", 20, seed=3)
+    assert row["episodes"] == 20 and row["draws"] >= 20
+    assert row["layouts_kept"] == pytest.approx(20 / row["draws"])
+    assert main(["--episodes", "3"]) == 0
+    assert "reach_target" in capsys.readouterr().out
