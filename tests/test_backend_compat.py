@@ -77,7 +77,15 @@ def _scene() -> SceneEstimate:
     centre = np.array([0.5, -0.1, 0.025])
     cube = Object3D("red cube", centre, 0.05, 0.3, np.full(3, 0.05), 0.9, "red", ("front",))
     zone = Object3D(
-        "lift target", np.array([0.45, 0.1, 0.25]), 0.29, None, np.full(3, 0.08), 0.9, None, ()
+        "lift target",
+        np.array([0.45, 0.1, 0.25]),
+        0.29,
+        None,
+        np.full(3, 0.08),
+        0.9,
+        None,
+        (),
+        "zone",  # a region, not a body: free moves need not keep clear of it
     )
     return SceneEstimate({"red cube": (cube,), "lift target": (zone,)})
 
