@@ -244,3 +244,12 @@ def test_the_approver_holds_a_copy(planner: Planner) -> None:
 
     approved = request_approval(push, meddle)
     assert approved.plan.parameters["push_depth"].value == 0.005
+
+
+def test_a_snapshot_stays_valid_after_its_approval_object_is_dropped(planner: Planner) -> None:
+    import gc
+
+    snapshot = request_approval(planner.plan("reach the red target"), always_approve).snapshot()
+    gc.collect()
+    snapshot.check()
+    assert snapshot.plan().task == "reach_target"
