@@ -124,6 +124,22 @@ def _tag(toks: list[str]) -> tuple[list[str], list[_Mention]]:
             values[i] = NOUN_COMPOUNDS[(t, nxt)]
             i += 2
             continue
+        if t in {"on", "onto", "to"} and toks[i + 1 : i + 4] == ["the", "top", "of"]:
+            roles[i : i + 4] = ["on"] * 4
+            i += 4
+            continue
+        if toks[i : i + 6] == ["one", "on", "top", "of", "the", "other"]:
+            roles[i : i + 6] = ["pronoun"] * 6
+            i += 6
+            continue
+        if t == "one" and nxt == "another":
+            roles[i] = roles[i + 1] = "pronoun"
+            i += 2
+            continue
+        if t in {"that", "which"} and nxt == "is" and i + 2 < n and canonical_color(toks[i + 2]):
+            roles[i] = roles[i + 1] = "relative"  # "the button that is red"
+            i += 2
+            continue
         if t == "on" and toks[i + 1 : i + 3] == ["top", "of"]:
             roles[i : i + 3] = ["on"] * 3
             i += 3
@@ -142,6 +158,14 @@ def _tag(toks: list[str]) -> tuple[list[str], list[_Mention]]:
             roles[i : i + span] = ["manner"] * span  # "press from the top": as planned
             i += span
             continue
+        if t == "close" and nxt == "to":
+            roles[i], roles[i + 1] = "near", "to"  # "close to": only reaching comes close
+            i += 2
+            continue
+        if t == "goal" and nxt == "is":
+            roles[i], roles[i + 1] = "courtesy", "courtesy"  # "the goal is to ..."
+            i += 2
+            continue
         if t == "let" and nxt == "go":
             roles[i], roles[i + 1] = "verb", "particle"
             i += 2
@@ -158,6 +182,16 @@ def _tag(toks: list[str]) -> tuple[list[str], list[_Mention]]:
         prev = toks[i - 1] if i else ""
         nxt = toks[i + 1] if i + 1 < len(toks) else ""
         roles[i], values[i] = _role(t, prev, nxt, i == 0 or roles[i - 1] == "conj")
+    for i in range(len(toks) - 1):
+        if toks[i] == "to" and roles[i + 1] == "verb":
+            roles[i] = "courtesy"  # "want you to put", "press the button to turn on"
+        if (
+            roles[i] == "noun"
+            and roles[i + 1] == "noun"
+            and values[i] in GRASPABLE
+            and values[i + 1] in GRASPABLE
+        ):
+            roles[i] = "adjective"  # "the red toy block"
     mentions = _mentions(toks, roles, values)
     _light_verbs(toks, roles, mentions)
     for m in mentions:  # "a tall tower": describes the stack, chooses no object
@@ -170,7 +204,11 @@ def _light_verbs(toks: list[str], roles: list[str], mentions: list[_Mention]) ->
     """ "turn" / "switch" act on a light only with "on" / "off" and a light or button in the
     same clause ("turn the green light on"); otherwise "turn" is a rotation."""
     for i, t in enumerate(toks):
-        if roles[i] != "verb" or t not in {"turn", "switch", "turning", "switching"}:
+        if roles[i] == "verb" and t in {"flip", "flick"}:
+            if not any(m.kind == "button" for m in mentions):
+                roles[i] = "unsupported"  # flipping an object, not a switch
+            continue
+        if roles[i] != "verb" or t not in {"turn", "switch", "turning", "switching", "turns"}:
             continue
         start, end = i, i + 1
         while start > 0 and roles[start - 1] != "conj":
@@ -197,9 +235,11 @@ def _role(t: str, prev: str, nxt: str, starts_clause: bool) -> tuple[str, str | 
         return "unknown_colour", t
     if t == "hand" and not nounish:
         return "unsupported", t
+    if t == "tip" and nounish:
+        return "noun", "self"
     if t == "light" and nxt == "up":
         return "verb", t
-    if t == "switch" and not nounish:
+    if t == "switch" and (nxt in {"on", "off"} or not nounish):
         return "verb", t
     if t in {"stack", "pile", "heap", "bin", "position", "hand"} and (
         not starts_clause and nounish
@@ -291,11 +331,27 @@ def _mentions(toks: list[str], roles: list[str], values: list[str | None]) -> li
                 used[x] = True
     found.sort(key=lambda m: m.start)
     for k, m in enumerate(found):  # "the green one": the kind of the object named before
-        if m.kind is None and m.end < len(toks) and toks[m.end] == "one":
-            named = [p for p in found[:k] if p.kind in GRASPABLE | {"button", "sphere"}]
-            if named:
-                m.kind, m.noun, m.end = named[-1].kind, named[-1].noun, m.end + 1
-    return found
+        if m.kind is not None:
+            continue
+        named = [p for p in found[:k] if p.kind in GRASPABLE | {"button", "sphere"}]
+        if not named:
+            continue
+        if m.end < len(toks) and toks[m.end] == "one":
+            m.kind, m.noun, m.end = named[-1].kind, named[-1].noun, m.end + 1
+        elif m.start >= 2 and roles[m.start - 1] == "relative" and named[-1].end == m.start - 2:
+            named[-1].colors += m.colors  # "the button that is red"
+            named[-1].end = m.end
+            m.kind = "merged"
+        elif (m.end == len(toks) or roles[m.end] == "conj") and _after_on(roles, m.start):
+            m.kind, m.noun = named[-1].kind, named[-1].noun  # "put the red block on the green"
+    return [m for m in found if m.kind != "merged"]
+
+
+def _after_on(roles: list[str], start: int) -> bool:
+    k = start - 1
+    while k >= 0 and roles[k] == "determiner":
+        k -= 1
+    return k >= 0 and roles[k] == "on"
 
 
 # ========================================================================= refusals
@@ -309,8 +365,8 @@ def _refuse_unsupported(w: _Words) -> None:
                 f"{', '.join(COLOR_NAMES)}."
             )
         if role == "unsupported":
-            if t in _SELF_TOOLS and _next_mention_kind(w, i) == "self":
-                continue
+            if t in _SELF_TOOLS and _next_mention_kind(w, i) in {"self", "button"}:
+                continue  # "use the gripper", "use the button to turn on the light"
             what = UNSUPPORTED_ACTIONS.get(t, "that")
             raise PlanningError(
                 f"hammr cannot do '{w.clause(i)}' in {w.text!r} ({what} is not among its "
@@ -422,7 +478,10 @@ def _category(w: _Words) -> Category:
             claimed.append(C.STACK)
         elif C.PICK_AND_PLACE not in claimed:
             claimed.append(C.PICK_AND_LIFT)
-    if "sphere" in kinds or ("target" in kinds and not graspable and "rubbish" not in kinds):
+    coloured_zone = any(m.kind == "zone" and m.colors for m in w.mentions)
+    if "sphere" in kinds or (
+        ("target" in kinds or coloured_zone) and not graspable and "rubbish" not in kinds
+    ):
         claimed.append(C.REACH)
     stack_words = verbs & {"stack", "pile", "heap", "build"} or any(
         m.kind == "structure" for m in w.mentions
@@ -465,6 +524,11 @@ def _verbs_of(w: _Words) -> list[int]:
 
 def _has_verb(w: _Words, category: Category) -> bool:
     return any(category.value in VERBS.get(w.toks[i], ()) for i in _verbs_of(w))
+
+
+def _placing(w: _Words) -> bool:
+    """Whether an action word puts something somewhere (put, place, set, move, ...)."""
+    return bool({w.toks[i] for i in _verbs_of(w)} & _PLACING)
 
 
 def _grasping(w: _Words) -> bool:
@@ -538,7 +602,11 @@ def _reach(w: _Words) -> tuple[TaskSpec, set[int]]:
             f"Target spheres are only reached, not grasped ({w.text!r}); say 'reach the red "
             f"target'. {_SUPPORTED}"
         )
-    targets = _of_kind(w, {"sphere", "target"})
+    targets = _of_kind(w, {"sphere", "target"}) + [m for m in _of_kind(w, {"zone"}) if m.colors]
+    places = [m for m in _of_kind(w, {"zone"}) if not m.colors]  # "the location of"
+    if len(targets) == 2 and places:
+        raise PlanningError(f"Reach one target per command ({w.text!r}). {_SUPPORTED}")
+    targets.sort(key=lambda m: m.start)
     colours = list(dict.fromkeys(c for m in targets for c in m.colors))
     if len(targets) > 1 and len(colours) > 1:
         raise _several_colours(w, colours)
@@ -546,10 +614,17 @@ def _reach(w: _Words) -> tuple[TaskSpec, set[int]]:
         raise PlanningError(f"Reach one target per command ({w.text!r}). {_SUPPORTED}")
     colour = _colour_of(w, targets[0], "target")
     _no_count(w)
-    if not _has_verb(w, C.REACH):
+    own = bool(_of_kind(w, {"self"}))  # "put the gripper on the red target"
+    if not _has_verb(w, C.REACH) and not (own and _placing(w)):
         raise _no_verb(w, "target")
     spec = TaskSpec(category=C.REACH, color=colour, objects=(f"{colour} sphere",))
-    return spec, _span(targets[0])
+    used = _span(targets[0])
+    for m in places:
+        used |= _span(m)
+    if own:
+        used |= {i for i in _verbs_of(w) if w.toks[i] in _PLACING}
+        used |= {i for i, r in enumerate(w.roles) if r == "on"}
+    return spec, used
 
 
 def _push(w: _Words) -> tuple[TaskSpec, set[int]]:
@@ -620,8 +695,6 @@ def _pick_and_lift(w: _Words) -> tuple[TaskSpec, set[int]]:
             f"The lift target has no colour ({w.text!r}); name the colour of the block: 'pick "
             f"up the red block and lift it to the target'. {_SUPPORTED}"
         )
-    if len(zones) > 1:
-        raise PlanningError(f"Give one destination ({w.text!r}). {_SUPPORTED}")
     _no_count(w)
     _one_object(w)
     noun = "block" if obj.kind == "cube" else obj.noun or "object"
@@ -641,6 +714,33 @@ def _pick_and_lift(w: _Words) -> tuple[TaskSpec, set[int]]:
     return spec, used
 
 
+_PLACING = frozenset(
+    {
+        "put",
+        "place",
+        "set",
+        "drop",
+        "deposit",
+        "lay",
+        "rest",
+        "position",
+        "move",
+        "stack",
+        "pile",
+        "heap",
+        "transfer",
+        "carry",
+        "bring",
+        "balance",
+        "putting",
+        "placing",
+        "setting",
+        "stacking",
+    }
+)
+"""Action words that put an object somewhere (not those that only pick it up)."""
+
+
 def _place_on(w: _Words) -> tuple[TaskSpec, set[int]]:
     objects = _of_kind(w, set(GRASPABLE))
     if len(objects) > 2:
@@ -649,7 +749,8 @@ def _place_on(w: _Words) -> tuple[TaskSpec, set[int]]:
         )
     first, second = objects
     between = [w.roles[i] for i in range(first.end, second.start)]
-    if "on" not in between:
+    over = {w.toks[i] for i in range(first.end, second.start)} & {"over", "above"}
+    if "on" not in between and not (over and _placing(w)):
         if set(between) & {"to"}:
             raise PlanningError(
                 f"Say 'on' to put one block on another ({w.text!r}): e.g. 'put the "
@@ -684,6 +785,11 @@ def _place_on(w: _Words) -> tuple[TaskSpec, set[int]]:
         )
     if not _has_verb(w, C.PLACE_ON):
         raise _no_verb(w, noun)
+    if not {w.toks[i] for i in _verbs_of(w)} & _PLACING:
+        raise PlanningError(
+            f"Say where to put the {colour} {noun} ({w.text!r}): e.g. 'put the {colour} "
+            f"{noun} on the {second.colors[0]} {dest_noun}'. {_SUPPORTED}"
+        )
     spec = TaskSpec(
         category=C.PLACE_ON,
         color=colour,
@@ -750,6 +856,11 @@ def _rubbish(w: _Words) -> tuple[TaskSpec, set[int]]:
             f"The rubbish is chosen by what it is, not by colour ({w.text!r}); say 'put the "
             "rubbish in the bin'."
         )
+    if bins and bins[0].start < rubbish[0].start:
+        raise PlanningError(
+            f"Only the rubbish goes into the bin ({w.text!r}); say 'put the rubbish in the "
+            f"bin'. {_SUPPORTED}"
+        )
     if len(rubbish) > 1 and not (len(rubbish) == 2 and bins == []):
         raise PlanningError(f"There is one piece of rubbish ({w.text!r}). {_SUPPORTED}")
     if any(m.count is not None for m in w.mentions) or "number" in w.roles:
@@ -784,25 +895,25 @@ _BUILDERS = {
 # ---------------------------------------------------------------------- accounting
 _ALWAYS = {"determiner", "courtesy", "conj", "adjective", "pronoun"}
 _ALLOWED_ROLES: dict[Category, set[str]] = {
-    C.REACH: _ALWAYS | {"to", "of", "particle", "manner"},
+    C.REACH: _ALWAYS | {"to", "of", "particle", "manner", "near"},
     C.PUSH: _ALWAYS | {"to", "of", "on", "particle", "manner"},
-    C.PICK_AND_LIFT: _ALWAYS | {"to", "of", "particle"},
+    C.PICK_AND_LIFT: _ALWAYS | {"to", "of", "particle", "on"},
     C.PICK_AND_PLACE: _ALWAYS | {"to", "of", "particle", "on"},
     C.STACK: _ALWAYS | {"to", "of", "on", "particle"},
     C.PLACE_ON: _ALWAYS | {"of", "on", "particle"},
 }
 _ALLOWED_KINDS: dict[Category, set[str]] = {
-    C.REACH: {"self"},
-    C.PUSH: {"self"},
+    C.REACH: {"self", "table"},
+    C.PUSH: {"self", "table"},
     C.PICK_AND_LIFT: {"self", "table"},
     C.PICK_AND_PLACE: {"self", "table"},
     C.STACK: {"self", "structure", "table"},
     C.PLACE_ON: {"self", "table"},
 }
 _ALLOWED_PARTICLES: dict[Category, set[str]] = {
-    C.REACH: {"over", "up"},
+    C.REACH: {"over", "up", "out"},
     C.PUSH: {"down", "on", "off", "up", "over"},
-    C.PICK_AND_LIFT: {"up", "over", "off"},
+    C.PICK_AND_LIFT: {"up", "over", "off", "high", "upward", "upwards", "aloft"},
     C.PICK_AND_PLACE: {"up", "away", "out", "over", "down", "off", "go"},
     C.STACK: {"up", "down", "out", "over", "go", "off"},
     C.PLACE_ON: {"up", "down", "over", "go", "off"},
@@ -821,13 +932,14 @@ def _account(w: _Words, category: Category, used: set[int]) -> None:
                 category is C.PUSH and VERBS[t] == frozenset({"light"})
             ):
                 continue
-            if category is C.PICK_AND_PLACE and t == "rid":
-                continue
+            if (category is C.PICK_AND_PLACE and t == "rid") or t == "make":
+                continue  # "get rid of"; "make the robot reach ...", "make a stack"
         elif role == "noun" or role == "color" or role == "number":
             kind = _kind_at(w, i)
             if role == "noun" and kind in _ALLOWED_KINDS[category]:
                 before = [x for x in w.toks[:i] if x not in DETERMINERS]
-                if kind != "table" or (before and before[-1] in {"from", "off"}):
+                loose = category in (C.REACH, C.PUSH, C.PICK_AND_LIFT)
+                if kind != "table" or loose or (before and before[-1] in {"from", "off"}):
                     continue
             if role == "number" and category is C.STACK and _in_mentions(w, i):
                 continue
