@@ -1,0 +1,300 @@
+"""How the tool comes at an object: straight down where the arm can, tilted where it must.
+
+Everything is in the robot base frame (x forward, y left, z up), metres and radians. An
+**approach** is the tool's approach direction (a unit vector from the wrist towards the
+fingertips; straight down is ``(0, 0, -1)``), as :meth:`hammr.backend.RobotBackend.move_to_position`
+takes it. A tilted approach leans in the vertical plane perpendicular to the finger-opening
+axis, so that the fingers still close horizontally across the object; it leans **away from
+the base** at the far edge of reach (the wrist stays nearer the base than the fingertips) and
+**towards the base** close to it (the wrist stays further out).
+
+The choice asks the robot, never a model of it: each candidate (yaw, approach, how far back
+along the approach the tool starts) is accepted when ``backend.reachable`` says yes for every
+point the step sequence needs. Candidates come in this order: straight down (for each
+allowed yaw; with each pre-point distance in turn), then tilts of 8 to 45 degrees (at
+most ``capabilities.max_tilt``) leaning the natural way first. A backend whose
+``capabilities.approach`` is ``"down"`` gets only straight-down candidates, and yaws are kept
+inside ``capabilities.yaw_range`` (a fixed wrist, ``None``, gets no yaw at all).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from hammr.backend import Capabilities, GripperGeometry, RobotBackend
+
+__all__ = [
+    "TILTS",
+    "ApproachChoice",
+    "allowed_yaws",
+    "choose_approach",
+    "hand_obstructions",
+    "lean_vector",
+    "tool_frame",
+]
+
+TILTS: tuple[float, ...] = tuple(math.radians(d) for d in (8.0, 15.0, 22.0, 30.0, 38.0, 45.0))
+"""Tilts tried after straight down, radians (capped by ``capabilities.max_tilt``)."""
+_NEAR = 0.45
+"""Horizontal distance from the base axis (m) under which a tilt leans towards the base first."""
+
+Lean = Literal["down", "towards the base", "away from the base"]
+PointsFor = Callable[[NDArray[np.float64], float], Sequence[NDArray[np.float64]]]
+"""(approach unit vector, pre-point distance along it in m) -> points that must be reachable."""
+
+
+@dataclass(frozen=True)
+class ApproachChoice:
+    """The chosen way in, and why.
+
+    Attributes:
+        approach: unit approach vector (base frame), ``None`` for straight down.
+        yaw: finger-opening axis yaw, rad, or ``None`` (keep the current one / fixed wrist).
+        tilt: angle from straight down, rad.
+        lean: ``"down"``, ``"towards the base"`` or ``"away from the base"``.
+        offset: how far back along the approach the tool starts, m.
+        reason: a sentence for the operator and the audit log.
+    """
+
+    approach: tuple[float, float, float] | None
+    yaw: float | None
+    tilt: float
+    lean: Lean
+    offset: float
+    reason: str
+
+    @property
+    def vector(self) -> NDArray[np.float64]:
+        """The approach as an array (straight down when ``approach`` is ``None``)."""
+        return np.array(self.approach if self.approach is not None else (0.0, 0.0, -1.0))
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain data for logs and outcomes."""
+        return {
+            "approach": None if self.approach is None else [round(v, 4) for v in self.approach],
+            "yaw": None if self.yaw is None else round(self.yaw, 4),
+            "tilt_deg": round(math.degrees(self.tilt), 1),
+            "lean": self.lean,
+            "offset": round(self.offset, 4),
+            "reason": self.reason,
+        }
+
+
+def lean_vector(direction: NDArray[np.float64], tilt: float) -> tuple[float, float, float]:
+    """Unit approach tilted ``tilt`` rad from straight down, leaning along the horizontal
+    ``direction`` (``(2,)`` or ``(3,)``, base frame; normalised here)."""
+    h = np.asarray(direction, dtype=float)[:2]
+    h = h / float(np.linalg.norm(h))
+    s, c = math.sin(tilt), math.cos(tilt)
+    return (float(h[0] * s), float(h[1] * s), -c)
+
+
+def tool_frame(yaw: float, approach: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``(3, 3)`` tool orientation (columns x = finger-opening axis, y, z = approach; base
+    frame) of the protocol's convention: x is perpendicular to the approach with its horizontal
+    part along ``(cos yaw, sin yaw)``. ``approach`` must not be horizontal."""
+    a = np.asarray(approach, dtype=float)
+    d = np.array([math.cos(yaw), math.sin(yaw), 0.0])
+    x = d - float(d @ a) / float(a[2]) * np.array([0.0, 0.0, 1.0])
+    x /= float(np.linalg.norm(x))
+    return np.column_stack([x, np.cross(a, x), a])
+
+
+def hand_obstructions(
+    points: NDArray[np.float64],
+    grasp: NDArray[np.float64],
+    frame: NDArray[np.float64],
+    gripper: GripperGeometry,
+    *,
+    margin: float = 0.003,
+) -> int:
+    """How many measured points (``(N, 3)``, base frame, m) the open hand would meet coming
+    along its approach to the grasp pose (tool centre ``grasp``, orientation ``frame``).
+
+    In the tool frame (x across the fingers, z along the approach, origin at the tool centre):
+    a finger sweeps the column beside the object, ``max_opening / 2 <= |x| <= max_opening / 2
+    + finger_depth`` and ``|y| < finger_width / 2``, everywhere short of its tip; the hand
+    sweeps ``|x| < hand_half_length``, ``|y| < hand_half_width`` behind ``hand_clearance``.
+    """
+    pts = np.asarray(points, dtype=float).reshape(-1, 3)
+    pts = pts[np.all(np.isfinite(pts), axis=1)]
+    if len(pts) == 0:
+        return 0
+    local = (pts - np.asarray(grasp, dtype=float)) @ np.asarray(frame, dtype=float)
+    ax, ay, z = np.abs(local[:, 0]), np.abs(local[:, 1]), local[:, 2]
+    inner = gripper.max_opening / 2.0
+    finger = (
+        (ay < gripper.finger_width / 2.0 + margin)
+        & (ax >= inner - margin)
+        & (ax <= inner + gripper.finger_depth + margin)
+        & (z < gripper.tip_offset - margin)
+    )
+    hand = (
+        (ax < gripper.hand_half_length + margin)
+        & (ay < gripper.hand_half_width + margin)
+        & (z < -gripper.hand_clearance + margin)
+    )
+    return int(np.count_nonzero(finger) + np.count_nonzero(hand))
+
+
+def allowed_yaws(yaws: Sequence[float | None], caps: Capabilities) -> list[float | None]:
+    """``yaws`` (rad, a two-finger grasp repeats every pi) moved into ``caps.yaw_range``.
+
+    A yaw that fits neither as given nor turned by pi is dropped; a fixed wrist
+    (``yaw_range`` ``None``) allows only ``None``.
+    """
+    if caps.yaw_range is None:
+        return [None]
+    low, high = caps.yaw_range
+    out: list[float | None] = []
+    for yaw in yaws:
+        if yaw is None:
+            out.append(None)
+            continue
+        for k in (0, -1, 1, -2, 2):
+            turned = yaw + k * math.pi
+            if low - 1e-9 <= turned <= high + 1e-9:
+                out.append(turned)
+                break
+    return out
+
+
+def _tilts(caps: Capabilities) -> list[float]:
+    if caps.approach != "any":
+        return []
+    tilts = [t for t in TILTS if t <= caps.max_tilt + 1e-9]
+    if caps.max_tilt > 1e-6 and (not tilts or tilts[-1] < caps.max_tilt - 1e-6):
+        tilts.append(min(caps.max_tilt, TILTS[-1]))
+    return sorted(set(tilts))
+
+
+def choose_approach(
+    backend: RobotBackend,
+    position: NDArray[np.float64],
+    points_for: PointsFor,
+    *,
+    yaws: Sequence[float | None],
+    offsets: Sequence[float],
+    what: str,
+    obstructed: Callable[[NDArray[np.float64], float | None], int] | None = None,
+    prefer: tuple[tuple[float, float, float] | None, float | None, str] | None = None,
+) -> tuple[ApproachChoice | None, list[str]]:
+    """The first candidate way in whose every needed point the robot says it reaches.
+
+    Args:
+        backend: the robot (only ``capabilities`` and ``reachable`` are used; nothing moves).
+        position: ``(3,)`` the object's position (base frame, m); sets the lean's direction.
+        points_for: the points to check for an approach vector and a pre-point distance.
+        yaws: candidate finger yaws (rad) in order of preference, ``None`` for any.
+        offsets: candidate pre-point distances (m), longest (preferred) first.
+        what: the step's purpose for the reason, e.g. ``"the grasp of the 'red cube'"``.
+        obstructed: for a tilted candidate (approach vector, yaw), how many measured points
+            the hand would meet (see :func:`hand_obstructions`); candidates that meet any are
+            refused. ``None`` checks nothing.
+        prefer: ``(approach, yaw, reason)`` of a choice made earlier (the one an operator
+            approved), tried first with its reason kept.
+
+    Returns:
+        ``(choice, refusals)``: the choice (``None`` when no candidate works) and the
+        robot's reasons for the candidates it refused, in order.
+    """
+    caps = backend.capabilities
+    yaw_options = allowed_yaws(yaws, caps) or [None]
+    radial = np.array([float(position[0]), float(position[1])])
+    r = float(np.linalg.norm(radial))
+    if r < 1e-6:
+        radial, r = np.array([1.0, 0.0]), 0.0
+    radial = radial / float(np.linalg.norm(radial))
+    refusals: list[str] = []
+
+    def works(
+        vector: NDArray[np.float64], yaw: float | None, offset: float
+    ) -> tuple[bool, str | None]:
+        approach = None if vector[2] <= -1.0 + 1e-12 else tuple(float(v) for v in vector)
+        for point in points_for(vector, offset):
+            answer = backend.reachable(point, yaw=yaw, approach=approach)  # type: ignore[arg-type]
+            if not answer.reachable:
+                return False, answer.reason
+        return True, None
+
+    down = np.array([0.0, 0.0, -1.0])
+    if prefer is not None:
+        shown, shown_yaw, shown_reason = prefer
+        vector = down if shown is None else np.asarray(shown, dtype=float)
+        shown_tilt = math.acos(max(-1.0, min(1.0, -float(vector[2]))))
+        shown_lean: Lean = "down"
+        if shown is not None:
+            outwards = float(vector[:2] @ radial) > 0
+            shown_lean = "away from the base" if outwards else "towards the base"
+        for offset in offsets:
+            ok, why = works(vector, shown_yaw, offset)
+            if ok:
+                choice = ApproachChoice(
+                    shown, shown_yaw, shown_tilt, shown_lean, offset, shown_reason
+                )
+                return choice, refusals
+            refusals.append(f"as approved: {why}")
+    first_refusal: str | None = None
+    for offset in offsets:
+        for yaw in yaw_options:
+            ok, why = works(down, yaw, offset)
+            if ok:
+                lowered = offset < offsets[0] - 1e-9
+                reason = f"Straight down onto {what}: the arm reaches every point pointing down"
+                if lowered:
+                    reason += (
+                        f", starting {offset * 100:.0f} cm back instead of "
+                        f"{offsets[0] * 100:.0f} cm (further back is out of reach: "
+                        f"{first_refusal})"
+                    )
+                choice = ApproachChoice(None, yaw, 0.0, "down", offset, reason + ".")
+                return choice, refusals
+            refusals.append(f"down: {why}")
+            first_refusal = first_refusal or why
+    natural = -1.0 if r < _NEAR else 1.0
+    for tilt in _tilts(caps):
+        for sign in (natural, -natural):
+            lean: Lean = "away from the base" if sign > 0 else "towards the base"
+            for yaw in yaw_options:
+                if yaw is None:
+                    h = sign * radial
+                else:
+                    # lean in the plane perpendicular to the finger axis, on the side of the lean
+                    perp = np.array([-math.sin(yaw), math.cos(yaw)])
+                    h = perp if float(perp @ radial) * sign >= 0 else -perp
+                    if abs(float(h @ radial)) < 0.3:
+                        continue  # this yaw would lean the tool sideways, not in or out
+                vector = np.array(lean_vector(h, tilt))
+                if obstructed is not None:
+                    hits = obstructed(vector, yaw)
+                    if hits:
+                        refusals.append(
+                            f"tilt {math.degrees(tilt):.0f} deg {lean}: the hand would meet "
+                            f"{hits} measured points of the objects around"
+                        )
+                        continue
+                for offset in offsets:
+                    ok, why = works(vector, yaw, offset)
+                    if ok:
+                        reason = (
+                            f"Tilted {math.degrees(tilt):.0f} deg, leaning {lean}, onto {what}: "
+                            f"pointing straight down is out of reach ({first_refusal})"
+                        )
+                        unit = (float(vector[0]), float(vector[1]), float(vector[2]))
+                        choice = ApproachChoice(
+                            unit,
+                            yaw,
+                            tilt,
+                            lean,
+                            offset,
+                            reason + ".",
+                        )
+                        return choice, refusals
+                    refusals.append(f"tilt {math.degrees(tilt):.0f} deg {lean}: {why}")
+    return None, refusals

@@ -1,0 +1,104 @@
+"""The console approver: shows a plan (grounded, when it can be) and reads y / n / an edit."""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+from typing import TextIO
+
+from hammr.approval.decision import Decision
+from hammr.errors import InvalidInputError
+from hammr.grounded import GroundedPlan
+from hammr.plan import Plan
+
+__all__ = ["ConsoleApprover"]
+
+
+class ConsoleApprover:
+    """Shows the plan on a text stream and reads y / n / an edit request.
+
+    In the grounded order (the default of :func:`hammr.pipeline.run`) it also shows which
+    located object each step acts on, where, each step's tool goal and speed, and the tolerance
+    the scene is held to; with ``image_dir`` it writes the camera image with the detections
+    drawn there and prints its path.
+
+    Args:
+        name: who is approving (recorded as the approver).
+        input, output: streams; default ``sys.stdin`` / ``sys.stdout`` at call time.
+        image_dir: an existing folder for the detection images, or ``None`` to write none.
+
+    Answers: ``y`` / ``yes`` approves; ``n`` / ``no`` rejects (a reason is then asked;
+    ``n: reason`` gives it at once); anything else is an edit request. End of input rejects.
+    """
+
+    def __init__(
+        self,
+        name: str = "console user",
+        *,
+        input: TextIO | None = None,
+        output: TextIO | None = None,
+        image_dir: str | os.PathLike[str] | None = None,
+    ) -> None:
+        if not isinstance(name, str) or not name.strip():
+            raise InvalidInputError("name must say who approves at this console.")
+        if image_dir is not None and not Path(image_dir).is_dir():
+            raise InvalidInputError(f"image_dir {image_dir} is not an existing folder.")
+        self.name = name.strip()
+        self._input = input
+        self._output = output
+        self._image_dir = None if image_dir is None else Path(image_dir)
+
+    def _io(self) -> tuple[TextIO, TextIO]:
+        return (self._input or sys.stdin, self._output or sys.stdout)
+
+    def __call__(self, plan: Plan) -> Decision:
+        """Show ``plan`` (words only: the ungrounded order) and read the decision."""
+        self._io()[1].write(plan.to_text() + "\n")
+        return self._read()
+
+    def review_grounded(self, plan: Plan, grounded: GroundedPlan) -> Decision:
+        """Show ``plan`` and what the arm will do in the scene, then read the decision."""
+        writer = self._io()[1]
+        writer.write(plan.to_text() + "\n\n" + grounded.to_text() + "\n")
+        if self._image_dir is not None and grounded.image is not None:
+            path = self._image_dir / f"plan-{plan.digest[:12]}-{grounded.image.camera}.png"
+            try:
+                path.write_bytes(grounded.image.png)
+                writer.write(f"  Detections drawn: {path}\n")
+            except OSError as exc:
+                writer.write(f"  (the detection image could not be written: {exc})\n")
+        return self._read()
+
+    def _read(self) -> Decision:
+        reader, writer = self._io()
+        while True:
+            writer.write(
+                "Approve this plan? [y]es / [n]o / or type an edit "
+                "(e.g. 'lower the approach height by 2 cm'): "
+            )
+            writer.flush()
+            line = reader.readline()
+            if not line:
+                writer.write("\n")
+                return Decision.reject("input ended before a decision", approver=self.name)
+            answer = line.strip()
+            lowered = answer.lower()
+            if not answer:
+                continue
+            if lowered in {"y", "yes", "approve"}:
+                return Decision.approve(approver=self.name)
+            if lowered in {"n", "no", "reject"}:
+                writer.write("Reason for rejecting (optional): ")
+                writer.flush()
+                reason = reader.readline().strip()
+                return Decision.reject(reason or "rejected at the console", approver=self.name)
+            for prefix in ("n:", "no:", "reject:"):
+                if lowered.startswith(prefix):
+                    reason = answer[len(prefix) :].strip() or "rejected at the console"
+                    return Decision.reject(reason, approver=self.name)
+            return Decision.edit(answer, approver=self.name)
+
+    def notify(self, message: str) -> None:
+        """Show a message from the gate (e.g. why an edit was refused)."""
+        self._io()[1].write(message + "\n")

@@ -1,0 +1,484 @@
+"""An append-only, hash-chained JSONL audit log whose every byte is checked.
+
+One JSON object per line, in canonical form (sorted keys, no spaces, UTF-8)::
+
+    {"data":{...},"event":"plan","hash":"<SHA-256 of this record>","prev":"<hash of record
+     seq-1, or 64 zeros>","seq":1,"time":"2026-...Z"}
+
+``hash`` is the SHA-256 hex of the canonical JSON of the record without ``hash`` and ``mac``.
+With a key (``key=`` or the environment variable :data:`KEY_ENV`), every record also carries
+``mac``, the HMAC-SHA256 of its ``hash`` under the key: only the key's holder can extend or
+rewrite the chain so that it verifies.
+
+Beside the log, ``<log>.head`` holds the number of records and the last hash (and its HMAC when
+keyed), rewritten atomically after every append. :func:`verify` reads every line as bytes and
+reports, never raises on, the first bad record: invalid UTF-8, duplicate keys, non-canonical
+JSON, a changed, deleted, reordered or re-hashed record, and a tail cut off or forged (the
+chain no longer ends at the head kept beside it, or at the ``head`` a caller kept).
+
+Writers take an exclusive lock on the log file (``fcntl.flock``) for each append and pick up
+records another writer appended meanwhile, so two writers, in one process or two, never
+interleave: the second waits, up to ``lock_timeout`` seconds, then gets a clear error.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import datetime as _dt
+import enum
+import fcntl
+import hashlib
+import hmac
+import json
+import math
+import os
+import re
+import threading
+import time
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
+from pathlib import Path
+from typing import IO, Any
+
+from pydantic import BaseModel
+
+from hammr.errors import BackendError, InvalidInputError
+
+__all__ = [
+    "GENESIS",
+    "KEY_ENV",
+    "AuditLog",
+    "AuditReport",
+    "head_path",
+    "verify",
+    "verify_audit_log",
+]
+
+GENESIS = "0" * 64
+"""The ``prev`` of the first record."""
+
+KEY_ENV = "HAMMR_AUDIT_KEY"
+"""Environment variable holding the HMAC key (text) when none is passed."""
+
+_EVENT = re.compile(r"^[a-z][a-z0-9_.]{0,63}$")
+_KEYS = {"seq", "time", "event", "data", "prev", "hash"}
+_HEX64 = re.compile(r"^[0-9a-f]{64}$")
+
+
+def head_path(path: str | os.PathLike[str]) -> Path:
+    """Where the head of the log at ``path`` is kept: ``<path>.head``."""
+    file = Path(path)
+    return file.with_name(file.name + ".head")
+
+
+def _canonical(record: Mapping[str, Any]) -> str:
+    return json.dumps(
+        record, sort_keys=True, separators=(",", ":"), ensure_ascii=False, allow_nan=False
+    )
+
+
+def _hash(record: Mapping[str, Any]) -> str:
+    body = {k: v for k, v in record.items() if k not in ("hash", "mac")}
+    return hashlib.sha256(_canonical(body).encode("utf-8")).hexdigest()
+
+
+def _mac(key: bytes, text: str) -> str:
+    return hmac.new(key, text.encode("utf-8"), hashlib.sha256).hexdigest()
+
+
+def _key(key: bytes | str | None) -> bytes | None:
+    if key is None:
+        key = os.environ.get(KEY_ENV) or None
+    if key is None:
+        return None
+    if isinstance(key, str):
+        key = key.encode("utf-8")
+    if not isinstance(key, bytes) or len(key) < 16:
+        raise InvalidInputError(
+            f"An audit key must be at least 16 bytes of text or bytes (from key= or {KEY_ENV})."
+        )
+    return key
+
+
+def _head_mac(key: bytes, records: int, head: str) -> str:
+    return _mac(key, f"{records}:{head}")
+
+
+def _plain(value: Any, where: str) -> Any:
+    """``value`` as JSON data (models, enums, dataclasses, datetimes and tuples converted)."""
+    if value is None or isinstance(value, (bool, str, int)):
+        return value
+    if isinstance(value, float):
+        if not math.isfinite(value):
+            raise InvalidInputError(f"{where} is {value}; audit records hold finite numbers.")
+        return value
+    if isinstance(value, BaseModel):
+        return _plain(value.model_dump(mode="json"), where)
+    if isinstance(value, enum.Enum):
+        return _plain(value.value, where)
+    if isinstance(value, (_dt.datetime, _dt.date)):
+        return value.isoformat()
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return _plain(dataclasses.asdict(value), where)
+    if isinstance(value, Mapping):
+        out = {}
+        for key, item in value.items():
+            if not isinstance(key, str):
+                raise InvalidInputError(f"{where} has a non-text key {key!r}; use str keys.")
+            out[key] = _plain(item, f"{where}.{key}")
+        return out
+    if isinstance(value, (list, tuple)):
+        return [_plain(item, f"{where}[{i}]") for i, item in enumerate(value)]
+    if hasattr(value, "tolist"):  # numpy arrays and scalars
+        return _plain(value.tolist(), where)
+    raise InvalidInputError(
+        f"{where} is a {type(value).__name__}, which an audit record cannot hold; pass text, "
+        "numbers, lists, dicts, enums, datetimes or pydantic models."
+    )
+
+
+@dataclasses.dataclass(frozen=True)
+class AuditReport:
+    """What :func:`verify` found.
+
+    Attributes:
+        ok: the whole chain is intact (and ends at ``head`` when one was given).
+        records: how many records were read.
+        head: hash of the last intact record (``GENESIS`` for an empty log).
+        first_bad: 1-based line number of the first broken record, or ``None``.
+        problem: a sentence naming the first record changed, deleted or reordered.
+    """
+
+    ok: bool
+    records: int
+    head: str
+    first_bad: int | None = None
+    problem: str | None = None
+
+    def __bool__(self) -> bool:
+        return self.ok
+
+
+class _Duplicate(ValueError):
+    pass
+
+
+def _no_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in out:
+            raise _Duplicate(key)
+        out[key] = value
+    return out
+
+
+def _no_constants(name: str) -> Any:
+    raise ValueError(f"{name} is not JSON")
+
+
+def _parse_line(line: bytes) -> tuple[dict[str, Any] | None, str | None]:
+    """A record and ``None``, or ``None`` and what is wrong with the line's bytes."""
+    try:
+        text = line.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        return None, f"is not valid UTF-8 (byte {exc.start})"
+    try:
+        rec = json.loads(text, object_pairs_hook=_no_duplicates, parse_constant=_no_constants)
+    except _Duplicate as exc:
+        return None, f"has the key {exc.args[0]!r} twice"
+    except ValueError:
+        return None, "is not JSON"
+    if not isinstance(rec, dict):
+        return None, "is not a JSON object"
+    keys = set(rec)
+    if keys != _KEYS and keys != {*_KEYS, "mac"}:
+        return None, "was changed (it is not a complete audit record)"
+    if _canonical(rec).encode("utf-8") != line:
+        return None, "is not in canonical JSON form (it was rewritten)"
+    return rec, None
+
+
+def _read_head(file: Path) -> tuple[dict[str, Any] | None, str | None]:
+    where = head_path(file)
+    if not where.exists():
+        return None, f"the head file {where.name} beside the log is missing"
+    try:
+        data = json.loads(
+            where.read_bytes().decode("utf-8"),
+            object_pairs_hook=_no_duplicates,
+            parse_constant=_no_constants,
+        )
+    except (OSError, ValueError):
+        return None, f"the head file {where.name} is unreadable"
+    ok = (
+        isinstance(data, dict)
+        and set(data) == {"records", "head", "mac"}
+        and type(data["records"]) is int
+        and isinstance(data["head"], str)
+        and (data["mac"] is None or isinstance(data["mac"], str))
+    )
+    if not ok:
+        return None, f"the head file {where.name} is malformed"
+    return data, None
+
+
+def verify(
+    path: str | os.PathLike[str],
+    *,
+    head: str | None = None,
+    key: bytes | str | None = None,
+) -> AuditReport:
+    """Check an audit log, byte by byte, against its chain and the head kept beside it.
+
+    Args:
+        path: the JSONL file.
+        head: a hash the log should end with (``AuditLog.head`` kept elsewhere), checked in
+            addition to the head file beside the log.
+        key: the HMAC key the log was written with (``None``: from :data:`KEY_ENV`, if set).
+            A keyed log cannot be verified without its key, and a log that should be keyed
+            but is not fails.
+
+    Returns:
+        An :class:`AuditReport`; a bad record is reported there, never raised.
+
+    Raises:
+        InvalidInputError: there is no file at ``path``, or the key is malformed.
+    """
+    file = Path(path)
+    secret = _key(key)
+    if not file.is_file():
+        raise InvalidInputError(f"There is no audit log at {file}.")
+    try:
+        raw = file.read_bytes()
+    except OSError as exc:
+        raise InvalidInputError(f"The audit log {file} cannot be read: {exc}.") from None
+    lines = raw.split(b"\n")
+    complete = lines[-1] == b""
+    if complete:
+        lines.pop()
+    parsed = [_parse_line(line) for line in lines]
+    seqs = [rec.get("seq") if rec is not None else None for rec, _ in parsed]
+    n = len(parsed)
+    prev = GENESIS
+    keyed: bool | None = None
+    for i, (rec, problem) in enumerate(parsed):
+        line_no, expected = i + 1, i + 1
+
+        def bad(problem: str, line_no: int = line_no, head: str = prev) -> AuditReport:
+            return AuditReport(False, n, head, line_no, f"line {line_no}: {problem}")
+
+        if i == n - 1 and not complete:
+            return bad("the last record is incomplete (the log was cut inside a line)")
+        if rec is None:
+            return bad(f"record {problem}")
+        if rec["hash"] != _hash(rec):
+            return bad(f"record {rec.get('seq')!r} was changed (its hash does not match)")
+        seq = rec["seq"]
+        if seq != expected:
+            if isinstance(seq, int) and seq > expected and expected in seqs[i + 1 :]:
+                where = seqs.index(expected, i + 1) + 1
+                return bad(f"records were reordered: record {expected} is at line {where}")
+            if isinstance(seq, int) and seq > expected:
+                return bad(f"record {expected} was deleted (the next record is {seq})")
+            return bad(f"records were reordered: record {seq!r} appears where {expected} should")
+        if rec["prev"] != prev:
+            return bad(
+                f"record {expected - 1} (or this record) was changed and re-hashed: record "
+                f"{expected} no longer links to record {expected - 1}",
+                line_no=max(line_no - 1, 1),
+            )
+        has_mac = "mac" in rec
+        if keyed is None:
+            keyed = has_mac
+        if has_mac != keyed:
+            return bad("record is keyed differently from the records before it")
+        if has_mac:
+            if secret is None:
+                return bad(f"the log is keyed: pass its key (key= or {KEY_ENV}) to verify it")
+            if not (
+                isinstance(rec["mac"], str)
+                and hmac.compare_digest(rec["mac"], _mac(secret, rec["hash"]))
+            ):
+                return bad("record's HMAC does not match the key: it was forged or re-keyed")
+        elif secret is not None:
+            return bad("record has no HMAC, but a key was given: the log was rewritten unkeyed")
+        prev = rec["hash"]
+    if n == 0 and raw:
+        return AuditReport(False, 0, GENESIS, 1, "line 1: the log holds no complete record")
+    kept, problem = _read_head(file)
+    if kept is None:
+        if n:
+            return AuditReport(False, n, prev, n + 1, f"{problem}: a cut tail cannot be ruled out")
+    else:
+        tail = (
+            f"the log ends at record {n} (hash {prev[:12]}), but its head file records "
+            f"{kept['records']} records ending at {str(kept['head'])[:12]}: records were "
+            "deleted from the end or the log was rewritten"
+        )
+        if kept["records"] != n or kept["head"] != prev:
+            return AuditReport(False, n, prev, n + 1, tail)
+        if secret is not None and not (
+            isinstance(kept["mac"], str)
+            and hmac.compare_digest(kept["mac"], _head_mac(secret, n, prev))
+        ):
+            return AuditReport(False, n, prev, n + 1, "the head file's HMAC does not match")
+    if head is not None and head != prev:
+        return AuditReport(
+            False,
+            n,
+            prev,
+            n + 1,
+            f"the log ends at record {n} but not at the expected head "
+            f"{head[:12]}: records were deleted from the end or the log was rewritten",
+        )
+    return AuditReport(True, n, prev)
+
+
+verify_audit_log = verify
+"""The same as :func:`verify` (the name exported by ``hammr``)."""
+
+
+class AuditLog:
+    """Append-only hash-chained JSONL log at ``path`` (created if absent), its head beside it.
+
+    An existing file is verified first and appended to; a broken one is refused.
+
+    Args:
+        path: the JSONL file.
+        key: HMAC key (bytes or text, at least 16 bytes); ``None`` reads :data:`KEY_ENV`, and
+            without either the log is unkeyed.
+        fsync: flush every record to disk before returning.
+        lock_timeout: seconds to wait for another writer's lock before giving up.
+
+    Raises:
+        InvalidInputError: the folder does not exist, the key is malformed, or the existing
+            log fails :func:`verify`.
+    """
+
+    def __init__(
+        self,
+        path: str | os.PathLike[str],
+        *,
+        key: bytes | str | None = None,
+        fsync: bool = False,
+        lock_timeout: float = 10.0,
+    ) -> None:
+        self.path = Path(path)
+        if not self.path.parent.is_dir():
+            raise InvalidInputError(f"The folder {self.path.parent} does not exist.")
+        if not isinstance(lock_timeout, (int, float)) or not 0 <= lock_timeout < 3600:
+            raise InvalidInputError("lock_timeout must be seconds in [0, 3600).")
+        self._key = _key(key)
+        self._fsync = fsync
+        self._timeout = float(lock_timeout)
+        self._lock = threading.Lock()
+        self._seq = 0
+        self._head = GENESIS
+        if self.path.exists():
+            with self._exclusive(), self._lock:
+                self._load()
+
+    def _load(self) -> None:
+        report = verify(self.path, key=self._key)
+        if not report.ok:
+            raise InvalidInputError(
+                f"The audit log {self.path} fails verification ({report.problem}); refusing "
+                "to append to it. Move it aside and start a new log."
+            )
+        self._seq, self._head = report.records, report.head
+
+    @property
+    def head(self) -> str:
+        """Hash of the last record written (keep it to detect truncation later)."""
+        return self._head
+
+    @property
+    def keyed(self) -> bool:
+        """Whether records carry an HMAC."""
+        return self._key is not None
+
+    def __len__(self) -> int:
+        return self._seq
+
+    @contextmanager
+    def _exclusive(self) -> Iterator[IO[bytes]]:
+        """The log file, opened for appending and exclusively locked against other writers."""
+        f = self.path.open("ab")
+        try:
+            deadline = time.monotonic() + self._timeout
+            while True:
+                try:
+                    fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+                    break
+                except BlockingIOError:
+                    if time.monotonic() >= deadline:
+                        raise BackendError(
+                            f"Another writer has held the audit log {self.path} for "
+                            f"{self._timeout:g} s; nothing was written. Close the other "
+                            "writer or give this one its own log."
+                        ) from None
+                    time.sleep(0.01)
+            yield f
+        finally:
+            f.close()  # closing releases the lock
+
+    def record(self, event: str, **data: Any) -> dict[str, Any]:
+        """Append one record; returns it (with its ``seq`` and ``hash``).
+
+        Args:
+            event: lower-case name, e.g. ``"plan"``, ``"edit"``, ``"decision"``,
+                ``"motion.step"``.
+            **data: JSON-able values (pydantic models, enums, datetimes, tuples and numpy
+                values are converted).
+
+        Raises:
+            InvalidInputError: a bad event name or a value that cannot be recorded, or the log
+                was changed by someone else since; nothing is written.
+            BackendError: another writer held the log's lock for ``lock_timeout`` seconds.
+        """
+        if not isinstance(event, str) or not _EVENT.match(event):
+            raise InvalidInputError(
+                f"Event name {event!r} must be lower-case letters, digits, '_' or '.', "
+                "starting with a letter (e.g. 'plan', 'motion.step')."
+            )
+        body = _plain(dict(data), "data")
+        with self._lock, self._exclusive() as f:
+            self._catch_up()
+            rec: dict[str, Any] = {
+                "seq": self._seq + 1,
+                "time": _dt.datetime.now(_dt.timezone.utc).isoformat(),
+                "event": event,
+                "data": body,
+                "prev": self._head,
+            }
+            rec["hash"] = _hash(rec)
+            if self._key is not None:
+                rec["mac"] = _mac(self._key, rec["hash"])
+            f.write((_canonical(rec) + "\n").encode("utf-8"))
+            f.flush()
+            if self._fsync:
+                os.fsync(f.fileno())
+            self._seq += 1
+            self._head = rec["hash"]
+            self._write_head()
+        return rec
+
+    def _size(self) -> int:
+        return self.path.stat().st_size
+
+    def _catch_up(self) -> None:
+        """Take up records another writer appended since this one last wrote (under the lock)."""
+        kept, _ = _read_head(self.path)
+        if kept is not None and kept["records"] == self._seq and kept["head"] == self._head:
+            return
+        if kept is None and self._seq == 0 and self._size() == 0:
+            return
+        self._load()
+
+    def _write_head(self) -> None:
+        where = head_path(self.path)
+        mac = None if self._key is None else _head_mac(self._key, self._seq, self._head)
+        blob = _canonical({"records": self._seq, "head": self._head, "mac": mac})
+        tmp = where.with_name(where.name + f".{os.getpid()}.tmp")
+        tmp.write_text(blob + "\n", encoding="utf-8")
+        os.replace(tmp, where)

@@ -1,0 +1,222 @@
+"""``hammr eval`` (also ``python -m hammr.evaluation``): the evaluation's command line.
+
+Every output path is checked before the first episode (a bad one: one line, exit 2). Ctrl-C
+writes the summary of the episodes that finished and exits 130 with one line; ``--resume``
+continues from the ``--jsonl`` journal.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import csv
+import json
+import logging
+import sys
+from collections.abc import Sequence
+from dataclasses import fields
+from pathlib import Path
+
+from hammr.errors import HammrError
+from hammr.evaluation.plot import PLOT_FORMATS, plot_summary
+from hammr.evaluation.records import EpisodeRecord
+from hammr.evaluation.runner import EvaluationInterrupted, evaluate
+from hammr.evaluation.summary import format_table, layouts_kept, summarize
+from hammr.outputs import check_output_dir, check_output_file
+
+__all__ = ["add_arguments", "build_parser", "main", "run_from_args"]
+
+DESCRIPTION = (
+    "Run many episodes of the simulated tasks through the whole pipeline (plan, the named "
+    "benchmark approver, sense, perceive, move), score each with the simulator's success check "
+    "and print the results in the form of the reference paper's Table 1."
+)
+
+
+def _positive(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a number of at least 1, got {value}")
+    return value
+
+
+def _non_negative(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a number of at least 0, got {value}")
+    return value
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the evaluation's options to ``parser``."""
+    parser.add_argument(
+        "--episodes", type=_positive, default=15, help="episodes per task (default: 15)"
+    )
+    parser.add_argument(
+        "--seed",
+        type=_non_negative,
+        default=0,
+        help="evaluation seed; episode i is laid out from seed*100003+i (default: 0)",
+    )
+    parser.add_argument(
+        "--tasks", nargs="+", metavar="TASK", help="task names (default: all; see hammr tasks)"
+    )
+    parser.add_argument(
+        "--variation",
+        type=_non_negative,
+        default=None,
+        help="use this variation in every episode (default: rotate through them)",
+    )
+    parser.add_argument(
+        "--depth-noise",
+        type=float,
+        default=0.0,
+        help="relative depth noise of the cameras, e.g. 0.001 = 1 mm at 1 m (default: exact)",
+    )
+    parser.add_argument(
+        "--workers",
+        type=_positive,
+        default=1,
+        help="run episodes in this many processes (default: 1, in this process)",
+    )
+    parser.add_argument(
+        "--ray",
+        nargs="?",
+        const="",
+        default=None,
+        metavar="ADDRESS",
+        help="run episodes as Ray tasks (hammr[ray]); ADDRESS of a running cluster, or none "
+        "for a local instance",
+    )
+    parser.add_argument(
+        "--randomize",
+        action="store_true",
+        help="randomised worlds (where the simulator offers them)",
+    )
+    parser.add_argument("--json", metavar="FILE", help="write the summary and every episode")
+    parser.add_argument("--csv", metavar="FILE", help="write one row per episode")
+    parser.add_argument(
+        "--jsonl",
+        metavar="FILE",
+        help="write one line per episode as each finishes (the journal --resume reads)",
+    )
+    parser.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue the evaluation in --jsonl FILE, running only the episodes it lacks",
+    )
+    parser.add_argument(
+        "--plot",
+        metavar="FILE",
+        help=f"draw success and time per task beside the reference ({', '.join(PLOT_FORMATS)})",
+    )
+    parser.add_argument(
+        "--videos", metavar="DIR", help="record each episode's front camera to DIR/TASK-N.mp4"
+    )
+    parser.add_argument(
+        "--fps", type=_positive, default=25, help="frame rate of --videos (default: 25)"
+    )
+    shown = parser.add_mutually_exclusive_group()
+    shown.add_argument(
+        "--progress",
+        action="store_true",
+        help="show the progress bar even when stderr is not a terminal",
+    )
+    shown.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument(
+        "-v", "--verbose", action="store_true", help="log one line per episode to stderr"
+    )
+
+
+def build_parser(prog: str = "python -m hammr.evaluation") -> argparse.ArgumentParser:
+    """The evaluation's own parser (``hammr eval`` adds the same options as a subcommand)."""
+    parser = argparse.ArgumentParser(prog=prog, description=DESCRIPTION)
+    add_arguments(parser)
+    return parser
+
+
+def _check_outputs(args: argparse.Namespace) -> None:
+    for option, value in (("--json", args.json), ("--csv", args.csv), ("--jsonl", args.jsonl)):
+        if value:
+            check_output_file(value, option)
+    if args.plot:
+        check_output_file(args.plot, "--plot", suffixes=PLOT_FORMATS)
+    if args.videos:
+        check_output_dir(args.videos, "--videos")
+
+
+def _write_outputs(args: argparse.Namespace, records: Sequence[EpisodeRecord]) -> None:
+    summary = summarize(records)
+    if args.json:
+        payload = {
+            "summary": summary,
+            "layouts_kept": layouts_kept(records),
+            "episodes": [r.to_dict() for r in records],
+        }
+        Path(args.json).write_text(json.dumps(payload, indent=2))
+    if args.csv:
+        with open(args.csv, "w", newline="") as f:
+            writer = csv.DictWriter(f, fieldnames=[fl.name for fl in fields(EpisodeRecord)])
+            writer.writeheader()
+            writer.writerows(r.to_dict() for r in records)
+    if args.plot and records:
+        plot_summary(summary, args.plot)
+
+
+def run_from_args(args: argparse.Namespace) -> int:
+    """Run the evaluation ``args`` describe; the exit status (0, 2 bad input, 130 Ctrl-C)."""
+    from hammr.logs import enable_logging
+
+    if args.verbose:
+        enable_logging(logging.INFO)
+    try:
+        if args.resume and not args.jsonl:
+            raise HammrError("--resume needs --jsonl FILE: the journal to continue.")
+        _check_outputs(args)
+        records = evaluate(
+            args.tasks,
+            episodes=args.episodes,
+            seed=args.seed,
+            variation=args.variation,
+            depth_noise=args.depth_noise,
+            workers=args.workers,
+            ray=args.ray is not None,
+            ray_address=args.ray or None,
+            jsonl=args.jsonl,
+            resume=args.resume,
+            randomize=args.randomize,
+            video_dir=args.videos,
+            fps=args.fps,
+            progress=False if args.quiet else True if args.progress else None,
+        )
+    except EvaluationInterrupted as stop:
+        with contextlib.suppress(HammrError, OSError):
+            _write_outputs(args, stop.records)
+        again = " (continue with --resume)" if args.jsonl else ""
+        print(
+            f"interrupted: {len(stop.records)} of {stop.total} episodes finished; their summary "
+            f"was written{again}.",
+            file=sys.stderr,
+        )
+        return 130
+    except HammrError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(format_table(summarize(records)))
+    try:
+        _write_outputs(args, records)
+    except (HammrError, OSError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+def main(argv: Sequence[str] | None = None, *, prog: str = "python -m hammr.evaluation") -> int:
+    """Entry point of ``python -m hammr.evaluation``; returns the exit status."""
+    return run_from_args(build_parser(prog).parse_args(argv))

@@ -1,0 +1,214 @@
+"""The one evaluation runner: which episodes, where they run, what is kept as they finish.
+
+``evaluate()`` plans the episodes from the tasks, the number per task and the seed, skips those a
+resumed journal already holds, runs the rest in this process, in worker processes or on Ray, and
+hands each record to the journal and the progress display as it finishes. Ctrl-C raises
+:class:`EvaluationInterrupted`, which carries every record that finished.
+"""
+
+from __future__ import annotations
+
+import inspect
+import os
+from collections.abc import Callable, Iterator, Sequence
+from typing import TYPE_CHECKING, Any
+
+from hammr.errors import HammrError, InvalidInputError
+from hammr.evaluation.episode import EpisodeOptions
+from hammr.evaluation.executors import run_in_process, run_on_ray, run_on_workers
+from hammr.evaluation.journal import Journal
+from hammr.evaluation.progress import Progress
+from hammr.evaluation.records import EpisodeRecord, EpisodeSpec
+
+if TYPE_CHECKING:
+    from hammr.perception.detector import Detector
+
+__all__ = ["EvaluationInterrupted", "check_randomize", "evaluate", "plan_episodes"]
+
+SEED_STRIDE = 100_003
+"""Episode ``i`` of an evaluation with seed ``s`` is laid out from seed ``s * SEED_STRIDE + i``."""
+
+
+class EvaluationInterrupted(HammrError):
+    """The evaluation was interrupted (Ctrl-C); ``records`` holds every episode that finished.
+
+    Attributes:
+        records: the finished episodes (those of a resumed journal included).
+        total: how many episodes the evaluation has in all.
+    """
+
+    def __init__(self, records: list[EpisodeRecord], total: int) -> None:
+        super().__init__(f"Interrupted after {len(records)} of {total} episodes.")
+        self.records = records
+        self.total = total
+
+
+def plan_episodes(
+    tasks: Sequence[str] | None = None,
+    *,
+    episodes: int = 15,
+    seed: int = 0,
+    variation: int | None = None,
+) -> list[EpisodeSpec]:
+    """Every episode of an evaluation, in task order.
+
+    Episode ``i`` of a task uses variation ``i`` modulo the task's variations (or ``variation``
+    for all), the task's phrasing ``i`` modulo its phrasings, and seed
+    ``seed * SEED_STRIDE + i``.
+
+    Raises:
+        InvalidInputError: a bad number of episodes, seed, variation or task name.
+    """
+    from hammr.sim.tasks import get_task, task_names
+
+    if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
+        raise InvalidInputError("episodes must be a positive integer.")
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise InvalidInputError("seed must be a non-negative integer.")
+    names = list(dict.fromkeys(get_task(t).name for t in (tasks or task_names())))
+    specs = []
+    for name in names:
+        task = get_task(name)
+        if variation is not None and not (
+            isinstance(variation, int) and 0 <= variation < task.num_variations
+        ):
+            raise InvalidInputError(
+                f"variation must be from 0 to {task.num_variations - 1} for {name}, "
+                f"got {variation!r}."
+            )
+        for episode in range(episodes):
+            v = episode % task.num_variations if variation is None else variation
+            phrasings = task.descriptions(v)
+            command = phrasings[episode % len(phrasings)]
+            specs.append(EpisodeSpec(name, episode, v, seed * SEED_STRIDE + episode, command))
+    return specs
+
+
+def check_randomize() -> None:
+    """Raise InvalidInputError unless run() can lay episodes out in randomised worlds.
+
+    The extension point for randomised worlds: once ``run()`` (and through it the simulator's
+    ``load_task``) accepts ``randomize=True``, ``--randomize`` passes it on for every episode.
+    """
+    from hammr.pipeline import run
+
+    if "randomize" not in inspect.signature(run).parameters:
+        raise InvalidInputError(
+            "Randomised worlds are not available in this version of hammr (run() has no "
+            "randomize option); run without --randomize."
+        )
+
+
+def evaluate(
+    tasks: Sequence[str] | None = None,
+    *,
+    episodes: int = 15,
+    seed: int = 0,
+    variation: int | None = None,
+    detector: Detector | None = None,
+    depth_noise: float = 0.0,
+    workers: int = 1,
+    ray: bool = False,
+    ray_address: str | None = None,
+    jsonl: str | os.PathLike[str] | None = None,
+    resume: bool = False,
+    randomize: bool = False,
+    video_dir: str | os.PathLike[str] | None = None,
+    fps: float = 25.0,
+    progress: bool | None = False,
+    on_record: Callable[[EpisodeRecord], object] | None = None,
+) -> list[EpisodeRecord]:
+    """Run ``episodes`` episodes of each task; the records, in task and episode order.
+
+    Args:
+        tasks: task names (``None``: all five).
+        episodes, seed, variation: which episodes (see :func:`plan_episodes`).
+        detector: the 2D detector (``None``: the embedded colour detector); it must pickle
+            when ``workers > 1`` or ``ray``.
+        depth_noise: the cameras' relative depth noise (see ``MujocoBackend``).
+        workers: episodes run in this many processes (1: in this process).
+        ray: run the episodes as Ray tasks instead (``ray_address``: the cluster, ``None`` a
+            local instance or the one this process already joined).
+        jsonl: write one line per finished episode here, flushed as each finishes.
+        resume: continue the evaluation ``jsonl`` holds (same options), running only the
+            episodes it lacks.
+        randomize: randomised worlds (see :func:`check_randomize`).
+        video_dir: record each episode to ``video_dir/<task>-<episode>.mp4``.
+        fps: frame rate of those videos.
+        progress: a progress bar on stderr (``None``: only when stderr is a terminal).
+        on_record: called with each record as its episode finishes.
+
+    Every record is the same for any ``workers`` (apart from wall times): an episode depends
+    only on its seed.
+
+    Raises:
+        InvalidInputError: bad arguments, or a journal of another evaluation.
+        EvaluationInterrupted: Ctrl-C; it carries the records that finished.
+    """
+    specs = plan_episodes(tasks, episodes=episodes, seed=seed, variation=variation)
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise InvalidInputError("workers must be a positive integer.")
+    if resume and jsonl is None:
+        raise InvalidInputError("resume needs the journal to continue: give jsonl (--jsonl).")
+    if randomize:
+        check_randomize()
+    options = EpisodeOptions(
+        depth_noise=depth_noise,
+        detector=detector,
+        randomize=randomize,
+        video_dir=None if video_dir is None else os.fspath(video_dir),
+        fps=float(fps),
+    )
+    config = {
+        "tasks": sorted({s.task for s in specs}),
+        "episodes": episodes,
+        "seed": seed,
+        "variation": variation,
+        "depth_noise": depth_noise,
+        "detector": None if detector is None else type(detector).__name__,
+        "randomize": randomize,
+    }
+    journal = Journal(jsonl, config, resume=resume) if jsonl is not None else None
+    wanted = {s.key for s in specs}
+    finished = [r for r in (journal.finished if journal else []) if r.key in wanted]
+    done = {r.key for r in finished}
+    todo = [s for s in specs if s.key not in done]
+    records = list(finished)
+    bar = Progress(len(specs), enabled=progress, finished=finished)
+    try:
+        for record in _execute(todo, options, workers, ray, ray_address):
+            records.append(record)
+            if journal is not None:
+                journal.append(record)
+            bar.update(record)
+            if on_record is not None:
+                on_record(record)
+    except KeyboardInterrupt:
+        bar.close()
+        raise EvaluationInterrupted(_ordered(records, specs), len(specs)) from None
+    finally:
+        bar.close()
+        if journal is not None:
+            journal.close()
+    return _ordered(records, specs)
+
+
+def _execute(
+    specs: Sequence[EpisodeSpec],
+    options: EpisodeOptions,
+    workers: int,
+    ray: bool,
+    ray_address: str | None,
+) -> Iterator[EpisodeRecord]:
+    if not specs:
+        return iter(())
+    if ray:
+        return run_on_ray(specs, options, ray_address)
+    if workers > 1:
+        return run_on_workers(specs, options, min(workers, len(specs)))
+    return run_in_process(specs, options)
+
+
+def _ordered(records: Sequence[EpisodeRecord], specs: Sequence[EpisodeSpec]) -> list[EpisodeRecord]:
+    rank: dict[Any, int] = {s.key: i for i, s in enumerate(specs)}
+    return sorted(records, key=lambda r: rank.get(r.key, len(rank)))

@@ -1,0 +1,179 @@
+"""``python -m hammr.mcp``: serve a robot over MCP (stdio, or streamable HTTP on loopback).
+
+Everything for the operator (the audit log's path, the HTTP address and token, approval
+prompts with ``--approve tty``) goes to standard error or the terminal: standard output is the
+MCP channel on stdio.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as _dt
+import getpass
+import importlib
+import os
+import secrets
+import sys
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from hammr.errors import HammrError, InvalidInputError
+
+__all__ = ["main"]
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="python -m hammr.mcp",
+        description="Serve a robot over the Model Context Protocol; the operator approves at "
+        "the server, never a client.",
+    )
+    p.add_argument(
+        "--backend",
+        default="hammr.sim:MujocoBackend",
+        help="module:factory returning the RobotBackend to serve (default: the simulator)",
+    )
+    p.add_argument("--http", action="store_true", help="streamable HTTP instead of stdio")
+    p.add_argument("--host", default="127.0.0.1", help="loopback address for --http")
+    p.add_argument("--port", type=int, default=8765, help="port for --http")
+    p.add_argument("--token", help="bearer token for --http (default: a random one, printed)")
+    p.add_argument("--audit", help="audit log file (default: a new file under ~/.local/state)")
+    p.add_argument("--operator", default=None, help="the operator's name (default: the user)")
+    p.add_argument(
+        "--approve",
+        choices=("none", "tty"),
+        default="none",
+        help="tty: ask the operator on this terminal when a plan is executed; none: plans wait "
+        "for a console's approval (default)",
+    )
+    p.add_argument("--approver", help="module:factory returning the operator's approval callback")
+    p.add_argument(
+        "--manual",
+        metavar="X0:X1,Y0:Y1,Z0:Z1",
+        help="open a manual session at start: raw moves inside these bounds (base frame, m)",
+    )
+    p.add_argument("--speed-cap", type=float, default=0.1, help="manual session speed cap, m/s")
+    p.add_argument("--manual-duration", type=float, help="manual session length, s")
+    p.add_argument(
+        "--ungated",
+        action="store_true",
+        help="trusted set-ups only: run plans and raw moves with no operator approval "
+        "(written into the audit log)",
+    )
+    p.add_argument(
+        "--scoring",
+        action="store_true",
+        help="evaluation set-ups: offer a task_success tool (reveals the simulator's truth)",
+    )
+    return p
+
+
+def _load(spec: str, what: str) -> Any:
+    module, _, name = spec.partition(":")
+    if not module or not name:
+        raise InvalidInputError(f"{what} must read module:factory, got {spec!r}.")
+    try:
+        factory = getattr(importlib.import_module(module), name)
+    except (ImportError, AttributeError) as exc:
+        raise InvalidInputError(f"Cannot load {what} {spec!r}: {exc}") from exc
+    return factory()
+
+
+def _audit_path(given: str | None) -> Path:
+    if given:
+        return Path(given)
+    state = Path(os.environ.get("XDG_STATE_HOME") or Path.home() / ".local" / "state")
+    folder = state / "hammr" / "audit"
+    folder.mkdir(parents=True, exist_ok=True)
+    stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y%m%dT%H%M%SZ")
+    return folder / f"mcp-{stamp}-{secrets.token_hex(3)}.jsonl"
+
+
+def _tty_approver(name: str) -> Any:
+    from hammr.approval import ConsoleApprover
+
+    try:
+        tty = open("/dev/tty", "r+", encoding="utf-8")  # noqa: SIM115 (lives as long as the server)
+    except OSError as exc:
+        raise InvalidInputError(
+            f"--approve tty needs a terminal ({exc}); use a console or --approver instead."
+        ) from exc
+    return ConsoleApprover(name, input=tty, output=tty)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the server until its client goes away (stdio) or it is interrupted (HTTP)."""
+    args = _parser().parse_args(argv)
+    try:
+        return _serve(args)
+    except HammrError as exc:
+        print(f"hammr mcp: {exc}", file=sys.stderr)
+        return 2
+
+
+def _serve(args: argparse.Namespace) -> int:
+    from hammr.audit import AuditLog
+    from hammr.backend import Scorer
+    from hammr.mcp.http import check_loopback
+    from hammr.mcp.observations import ObservationStore
+    from hammr.mcp.server import build_server
+    from hammr.operator import Bounds, Operator
+
+    if args.http:
+        check_loopback(args.host)
+    operator_name = args.operator or getpass.getuser()
+    approver = None
+    if args.approver:
+        approver = _load(args.approver, "--approver")
+    elif args.approve == "tty":
+        approver = _tty_approver(operator_name)
+    bounds = Bounds.parse(args.manual) if args.manual else None
+    backend = _load(args.backend, "--backend")
+    if args.scoring and not isinstance(backend, Scorer):
+        raise InvalidInputError("--scoring needs a backend with a task_success() check.")
+    audit_file = _audit_path(args.audit)
+    operator = Operator(
+        backend,
+        audit=AuditLog(audit_file),
+        approver=approver,
+        gated=not args.ungated,
+        scorer=backend if args.scoring else None,
+    )
+    if bounds is not None:
+        operator.open_manual_session(
+            bounds, args.speed_cap, operator_name, duration=args.manual_duration
+        )
+    say = f"hammr mcp: audit log {audit_file}"
+    if args.ungated:
+        say += " | UNGATED: plans and raw moves run without approval"
+    print(say, file=sys.stderr, flush=True)
+    with tempfile.TemporaryDirectory(prefix="hammr-mcp-") as folder:
+        store = ObservationStore(Path(folder))
+        server = build_server(operator, store)
+        try:
+            if args.http:
+                _serve_http(server, args.host, args.port, args.token or secrets.token_urlsafe(32))
+            else:
+                server.run("stdio")
+        finally:
+            operator.close()
+            close = getattr(backend, "close", None)
+            if callable(close):
+                close()
+    return 0
+
+
+def _serve_http(server: Any, host: str, port: int, token: str) -> None:
+    import uvicorn
+
+    from hammr.mcp.http import BearerToken
+
+    app = BearerToken(server.streamable_http_app(host=host), token)
+    print(
+        f"hammr mcp: http://{host}:{port}/mcp  bearer token: {token}",
+        file=sys.stderr,
+        flush=True,
+    )
+    uvicorn.run(app, host=host, port=port, log_level="warning")

@@ -1,0 +1,523 @@
+"""Operator: the one core an MCP server and a browser console share to hold one robot.
+
+It keeps the plans by digest (:class:`~hammr.operator.plans.PlanBook`), takes the operator's
+decisions (only from the program that runs it: its console, or the approval callback it was
+given; no request of a client can approve), executes exactly an approved plan with the core's
+own agents, stops the arm at once, opens and closes manual sessions, lets one controller hold
+the robot at a time, and writes all of it into an audit log.
+
+An operator may look first: :meth:`Operator.preview` grounds a plan in the scene (which object
+each step acts on, the tool goals, the speeds, an image), and an approval given then holds the
+execution to that grounded plan within its tolerance.
+
+Every backend call runs on the robot's own thread (:class:`~hammr.operator.robot.RobotThread`),
+except ``stop``. An approval is used once: executing a plan again needs a new one. A stop cuts
+the running plan short; its remaining steps never run.
+
+``gated=False`` (trusted set-ups only) executes plans and raw moves without an operator's
+decision; the audit log says so at start and in every execution's approver name.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable, Sequence
+from typing import TypeVar
+
+import numpy as np
+from numpy.typing import NDArray
+
+from hammr.approval import ApprovedPlan, Approver, Decision, request_approval
+from hammr.audit import AuditLog
+from hammr.backend import (
+    GRIPPER_ACTIONS,
+    GripperResult,
+    MoveResult,
+    Observation,
+    RobotBackend,
+    RobotState,
+    Scorer,
+    TaskInfo,
+)
+from hammr.errors import ApprovalError, InvalidInputError
+from hammr.grounded import GroundedPlan
+from hammr.operator.control import ControlLease
+from hammr.operator.grounding import differences, preview
+from hammr.operator.guard import StopGuard
+from hammr.operator.manual import Bounds, ManualSession
+from hammr.operator.plans import PlanBook, PlanRecord
+from hammr.operator.robot import RobotThread
+from hammr.perception.detector import Detector
+from hammr.perception.ground import Object3D
+from hammr.pipeline import EpisodeResult, run
+from hammr.plan import Plan
+from hammr.planner import Planner
+
+__all__ = ["UNGATED_APPROVER", "Operator"]
+
+T = TypeVar("T")
+
+UNGATED_APPROVER = "ungated (trusted set-up: no operator review)"
+"""The approver name of every execution of an ungated operator core."""
+
+
+class Operator:
+    """The operator's side of one robot.
+
+    Args:
+        backend: the robot.
+        audit: where every plan, decision, call and action is recorded.
+        approver: the operator's approval callback, asked when a plan without a decision is
+            executed (it may edit; an edited plan has a new digest that must be executed by
+            name). ``None``: plans wait for :meth:`approve` (a console) and are refused until
+            then.
+        planner: makes plans and edits (``None``: the rule-based Planner).
+        detector: perception's 2D detector (``None``: the embedded colour detector).
+        gated: ``False`` executes plans and raw moves with no operator decision (trusted
+            set-ups only; recorded in the audit log).
+        cameras: cameras the agents capture (``None``: every camera the backend has).
+        scorer: an evaluation's success check, asked during executions (``None``: executions
+            are not scored; a real robot has none).
+    """
+
+    def __init__(
+        self,
+        backend: RobotBackend,
+        *,
+        audit: AuditLog,
+        approver: Approver | None = None,
+        planner: Planner | None = None,
+        detector: Detector | None = None,
+        gated: bool = True,
+        cameras: Sequence[str] | None = None,
+        scorer: Scorer | None = None,
+    ) -> None:
+        if not isinstance(audit, AuditLog):
+            raise InvalidInputError("The operator core needs an AuditLog: every call is recorded.")
+        if approver is not None and not callable(approver):
+            raise InvalidInputError("approver must be a callable taking a Plan, or None.")
+        if not isinstance(gated, bool):
+            raise InvalidInputError("gated must be True or False.")
+        self.audit = audit
+        self.gated = gated
+        self.lease = ControlLease()
+        self.plans = PlanBook()
+        self._approver = approver
+        self._planner = planner or Planner()
+        self._detector = detector
+        self._cameras = tuple(cameras) if cameras is not None else None
+        self.scorer = scorer
+        self._robot = RobotThread(backend)
+        self._stopped = threading.Event()
+        self._guarded = StopGuard(backend, self._stopped)
+        self._approvals: dict[str, ApprovedPlan] = {}
+        self._previews: dict[str, GroundedPlan] = {}
+        self._shown: dict[str, GroundedPlan] = {}
+        self._lock = threading.Lock()
+        self._manual: ManualSession | None = None
+        audit.record(
+            "operator.started",
+            gated=gated,
+            mode="gated" if gated else "UNGATED: plans and raw moves run without approval",
+            approver=_callable_name(approver),
+            protocol_version=self.call(lambda: backend.protocol_version),
+        )
+
+    # ------------------------------------------------------------------ the robot
+    def call(self, fn: Callable[[], T]) -> T:
+        """Run ``fn()`` on the robot thread and return its result (for read-only queries)."""
+        return self._robot.call(fn)
+
+    @property
+    def backend(self) -> RobotBackend:
+        """The backend as the core's agents drive it (it honours :meth:`stop`)."""
+        return self._guarded
+
+    def load_task(
+        self, who: str, name: str, *, seed: int | None = None, variation: int | None = None
+    ) -> TaskInfo:
+        """Prepare (or describe) task ``name`` for controller ``who`` (moves no real arm)."""
+        self.lease.claim(who)
+        task = self._robot.call(
+            lambda: self._guarded.load_task(name, seed=seed, variation=variation)
+        )
+        self.audit.record(
+            "task_loaded", who=who, name=task.name, variation=task.variation, seed=task.seed
+        )
+        return task
+
+    def observe(self, camera: str) -> Observation:
+        """One camera frame (moves nothing)."""
+        return self._robot.call(lambda: self._guarded.get_camera_observation(camera))
+
+    def observe_all(self) -> tuple[Observation, ...]:
+        """A frame from every camera the agents use (moves nothing)."""
+
+        def capture() -> tuple[Observation, ...]:
+            names = self._cameras or self._guarded.cameras()
+            return tuple(self._guarded.get_camera_observation(c) for c in names)
+
+        return self._robot.call(capture)
+
+    def detect(self, prompt: str) -> tuple[Object3D, ...]:
+        """Every object matching each period-separated phrase of ``prompt``, fused over all
+        cameras (base frame); PerceptionError when a phrase matches nothing."""
+        from hammr.perception import detect_objects_3d
+        from hammr.perception.phrases import parse_prompt
+
+        phrases = [q.phrase for q in parse_prompt(prompt)]
+        observations = self.observe_all()
+        found: list[Object3D] = []
+        for phrase in phrases:
+            found.extend(detect_objects_3d(observations, phrase, detector=self._detector))
+        return tuple(found)
+
+    def state(self) -> RobotState:
+        """The robot's measured state."""
+        return self._robot.call(self._guarded.get_state)
+
+    def stop(self, who: str) -> None:
+        """Halt the arm at once and cut any running plan short (never refused)."""
+        self._stopped.set()
+        self._robot.stop()
+        self.audit.record("stop", who=who)
+
+    # --------------------------------------------------------------------- plans
+    def propose(self, who: str, command: str) -> PlanRecord:
+        """Plan ``command`` (moves nothing); the plan awaits the operator's decision."""
+        if not isinstance(command, str) or not command.strip():
+            raise InvalidInputError("command must be an instruction in words.")
+        plan = self._planner.plan(command)
+        record = self.plans.add(plan, who)
+        self.audit.record("plan", who=who, digest=plan.digest, version=plan.version, plan=plan)
+        return record
+
+    def edit(self, who: str, digest: str, text: str) -> PlanRecord:
+        """A new plan from plan ``digest`` edited by ``text``; it needs its own decision."""
+        if not isinstance(text, str) or not text.strip():
+            raise InvalidInputError("text must be the edit request in words.")
+        before = self.plans.get(digest)
+        edited = self._planner.edit(before.plan, text)
+        record = self.plans.add(edited, who, parent=before.plan.digest)
+        self.audit.record(
+            "edit",
+            who=who,
+            from_digest=before.plan.digest,
+            to_digest=edited.digest,
+            version=edited.version,
+            text=text,
+            changes=list(edited.history[-1].changes) if edited.history else [],
+            plan=edited,
+        )
+        return record
+
+    def pending(self) -> tuple[PlanRecord, ...]:
+        """Plans awaiting the operator's decision, oldest first."""
+        return tuple(r for r in self.plans.records() if r.status == "awaiting_approval")
+
+    def preview(self, digest: str) -> GroundedPlan:
+        """Plan ``digest`` grounded in the scene as it is now (sensing and perceiving move
+        nothing): what the operator looks at before deciding. Approving after a preview
+        approves that grounded plan; the execution must still match it.
+
+        Raises:
+            PerceptionError: an object of the plan is not in the scene.
+        """
+        record = self.plans.get(digest)
+
+        def look() -> GroundedPlan:
+            names = self._cameras or self._guarded.cameras()
+            observations = [self._guarded.get_camera_observation(c) for c in names]
+            return preview(self._guarded, record.plan, observations, detector=self._detector)
+
+        grounded = self._robot.call(look)
+        with self._lock:
+            self._previews[record.plan.digest] = grounded
+        self.audit.record("preview", digest=record.plan.digest, grounded_digest=grounded.digest)
+        return grounded
+
+    # ------------------------------------------------- the operator's decisions
+    def approve(self, digest: str, approver: str) -> ApprovedPlan:
+        """The operator approves exactly plan ``digest`` (a console's act, never a client's).
+
+        Raises:
+            InvalidInputError: no such plan, or no approver name.
+            ApprovalError: the plan was already rejected or executed.
+        """
+        record = self.plans.get(digest)
+        if record.status in ("rejected", "executed", "executing"):
+            raise ApprovalError(
+                f"Plan {record.plan.digest[:12]} is {record.status.replace('_', ' ')}; propose "
+                "it again to approve it."
+            )
+        if not isinstance(approver, str) or not approver.strip():
+            raise InvalidInputError("An approval must name the operator who gives it.")
+        name = approver.strip()
+        with self._lock:
+            shown = self._previews.get(record.plan.digest)
+        approved = request_approval(
+            record.plan, lambda plan: Decision.approve(name), audit=self.audit
+        )
+        self._keep(approved)
+        with self._lock:
+            if shown is not None:
+                self._shown[record.plan.digest] = shown
+            else:
+                self._shown.pop(record.plan.digest, None)
+        if shown is not None:
+            self.audit.record(
+                "approved_grounded", digest=record.plan.digest, grounded_digest=shown.digest
+            )
+        return approved
+
+    def reject(self, digest: str, reason: str, approver: str) -> None:
+        """The operator rejects plan ``digest``; it never executes."""
+        record = self.plans.get(digest)
+        decision = Decision.reject(reason, approver)  # validates the reason and the name
+        with self._lock:
+            self._approvals.pop(record.plan.digest, None)
+        self.plans.set(
+            record.plan.digest, "rejected", approver=decision.approver, reason=decision.reason
+        )
+        self.audit.record(
+            "decision",
+            digest=record.plan.digest,
+            version=record.plan.version,
+            kind="reject",
+            approver=decision.approver,
+            reason=decision.reason,
+        )
+
+    def _keep(self, approved: ApprovedPlan) -> None:
+        plan = approved.plan
+        with self._lock:
+            self._approvals[plan.digest] = approved
+        self.plans.add(plan, approved.approver)
+        self.plans.set(plan.digest, "approved", approver=approved.approver, reason=None)
+
+    def _approver_for(self, record: PlanRecord) -> Approver:
+        """Who decides at the gate when ``record`` is executed now (refusing if nobody may)."""
+        digest = record.plan.digest
+        if record.status == "rejected":
+            raise ApprovalError(
+                f"The operator ({record.approver}) rejected plan {digest[:12]}: {record.reason}. "
+                "Nothing moved."
+            )
+        if record.status in ("executing", "executed"):
+            raise ApprovalError(
+                f"Plan {digest[:12]} was already executed with its approval; an approval is "
+                "used once. Propose it again for a new decision. Nothing moved."
+            )
+        if not self.gated:
+            return _Given(UNGATED_APPROVER, digest, None)
+        with self._lock:
+            approved = self._approvals.pop(digest, None)
+            shown = self._shown.pop(digest, None)
+        if approved is not None:
+            return _Given(approved.approver, digest, shown)
+        if self._approver is None:
+            raise ApprovalError(
+                f"Plan {digest[:12]} (version {record.plan.version}) is awaiting the operator's "
+                "approval at the server; no tool call can approve it. Ask the operator, then "
+                "call execute_plan again. Nothing moved."
+            )
+        return self._approver
+
+    # ------------------------------------------------------------------ execution
+    def execute(self, who: str, digest: str) -> EpisodeResult:
+        """Run plan ``digest`` with the core's own agents, if the operator approves it.
+
+        In the scene as it is (load a task first): sense and perceive, ground the plan, have
+        the gate seal it (an earlier approval of this digest, matched against the grounded
+        plan previewed then; or the operator's callback, shown the grounded plan, which may
+        edit it: what runs is then the version it approved, reported in the result), and move;
+        :meth:`stop` cuts it short. Raises ApprovalError (nothing moves) without the
+        operator's approval, ControlError when another controller holds the robot.
+        """
+        record = self.plans.get(digest)
+        self.lease.claim(who)
+        approver = self._approver_for(record)
+        plan = record.plan
+        self.plans.set(plan.digest, "executing", approver=record.approver, reason=None)
+        self.audit.record("execute", who=who, digest=plan.digest)
+        self._stopped.clear()
+        try:
+            result = self._robot.call(
+                lambda: run(
+                    plan,
+                    approve=approver,
+                    backend=self._guarded,
+                    scorer=self.scorer,
+                    planner=self._planner,
+                    detector=self._detector,
+                    audit=self.audit,
+                    load_task=False,
+                    cameras=self._cameras,
+                    cancel=self._stopped,
+                )
+            )
+        except ApprovalError as exc:
+            self.plans.set(plan.digest, "rejected", approver="operator", reason=str(exc))
+            raise
+        except BaseException:
+            self.plans.set(plan.digest, "awaiting_approval", approver=None, reason=None)
+            raise
+        if result.approved is None:  # the scene was not understood: nothing was approved
+            self.plans.set(plan.digest, "awaiting_approval", approver=None, reason=None)
+            return result
+        ran = result.plan
+        if ran.digest != plan.digest:  # the operator edited it at the gate
+            self.plans.add(ran, f"operator ({result.approved.approver})", parent=plan.digest)
+            self.plans.set(plan.digest, "awaiting_approval", approver=None, reason=None)
+        self.plans.set(ran.digest, "executed", approver=result.approved.approver, reason=None)
+        return result
+
+    # -------------------------------------------------------------- manual control
+    @property
+    def manual_session(self) -> ManualSession | None:
+        """The open manual session, ``None`` when there is none (or it expired)."""
+        session = self._manual
+        return None if session is None or session.expired else session
+
+    def open_manual_session(
+        self,
+        bounds: Bounds,
+        speed_cap: float,
+        approver: str,
+        *,
+        holder: str | None = None,
+        duration: float | None = None,
+    ) -> ManualSession:
+        """The operator allows raw moves inside ``bounds`` at up to ``speed_cap`` m/s."""
+        session = ManualSession.open(bounds, speed_cap, approver, holder=holder, duration=duration)
+        self._manual = session
+        self.audit.record("manual_session.opened", **session.to_dict())
+        return session
+
+    def close_manual_session(self, who: str) -> None:
+        """End the manual session (raw moves are refused again)."""
+        self._manual = None
+        self.audit.record("manual_session.closed", who=who)
+
+    def _manual_for(self, who: str) -> ManualSession | None:
+        if not self.gated:
+            return None
+        session = self.manual_session
+        if session is None:
+            raise ApprovalError(
+                "Raw moves and gripper actions need a manual session the operator opened at the "
+                "server (bounds and a speed cap); there is none. Propose a plan and have it "
+                "approved, or ask the operator for a manual session. Nothing moved."
+            )
+        session.check_holder(who)
+        return session
+
+    def move(
+        self,
+        who: str,
+        position: NDArray[np.float64] | Sequence[float],
+        *,
+        yaw: float | None = None,
+        speed: float | None = None,
+        approach: tuple[float, float, float] | None = None,
+    ) -> MoveResult:
+        """A raw move of controller ``who``, inside the operator's manual session."""
+        self.lease.claim(who)
+        goal = np.asarray(position, dtype=float)
+        if goal.shape != (3,) or not np.all(np.isfinite(goal)):
+            raise InvalidInputError(f"position must be three finite numbers (m), got {position!r}.")
+        session = self._manual_for(who)
+        capabilities = self.call(lambda: self._guarded.capabilities)
+        if speed is not None and not 0.0 < speed <= capabilities.max_speed:
+            raise InvalidInputError(
+                f"speed must be in (0, {capabilities.max_speed}] m/s (the robot's highest), "
+                f"got {speed!r}."
+            )
+        used = speed
+        if session is not None:
+            requested = speed if speed is not None else capabilities.default_speed
+            used = session.check(who, goal, float(requested))
+        self._stopped.clear()
+        result = self._robot.call(
+            lambda: self._guarded.move_to_position(goal, yaw=yaw, speed=used, approach=approach)
+        )
+        self.audit.record(
+            "manual.move",
+            who=who,
+            goal=goal,
+            yaw=yaw,
+            speed=used,
+            success=result.success,
+            position=result.position,
+            reason=result.reason,
+            stopped=result.stopped,
+        )
+        return result
+
+    def gripper(self, who: str, action: str) -> GripperResult:
+        """A raw gripper action of controller ``who``, inside the operator's manual session."""
+        self.lease.claim(who)
+        if not isinstance(action, str) or action not in GRIPPER_ACTIONS:
+            raise InvalidInputError(
+                f"Gripper action must be exactly 'open' or 'close', got {action!r}."
+            )
+        self._manual_for(who)
+        self._stopped.clear()
+        result = self._robot.call(lambda: self._guarded.control_gripper(action))
+        self.audit.record(
+            "manual.gripper",
+            who=who,
+            action=action,
+            opening=result.opening,
+            holding=result.holding,
+        )
+        return result
+
+    # ---------------------------------------------------------------------- end
+    def close(self) -> None:
+        """Stop the arm, finish queued calls and end the robot thread."""
+        self._robot.stop()
+        self._robot.close()
+        self.audit.record("operator.closed")
+
+
+class _Given:
+    """The gate's approver for a decision the operator already made (or an ungated core).
+
+    It approves exactly plan ``digest``; when the operator had seen a grounded plan, the plan
+    grounded now must match it within its tolerance, or it rejects (look and approve again).
+    """
+
+    def __init__(self, name: str, digest: str, shown: GroundedPlan | None) -> None:
+        self.name = name
+        self._digest = digest
+        self._shown = shown
+
+    def __call__(self, plan: Plan) -> Decision:
+        if plan.digest != self._digest:
+            return Decision.reject(
+                f"the operator approved plan {self._digest[:12]}, not {plan.digest[:12]}",
+                self.name,
+            )
+        return Decision.approve(self.name)
+
+    def review_grounded(self, plan: Plan, grounded: GroundedPlan) -> Decision:
+        decision = self(plan)
+        if decision.kind != "approve" or self._shown is None:
+            return decision
+        changed = differences(self._shown, grounded)
+        if changed:
+            return Decision.reject(
+                "the scene no longer matches the grounded plan the operator approved ("
+                + "; ".join(changed)
+                + "); preview it again and ask for a new approval",
+                self.name,
+            )
+        return decision
+
+
+def _callable_name(fn: object) -> str | None:
+    if fn is None:
+        return None
+    name = getattr(fn, "name", None) or getattr(fn, "__qualname__", None)
+    return str(name) if name else type(fn).__name__

@@ -1,0 +1,411 @@
+"""Words to 3D: ``detect_object_3d(observations, "red cube . red sphere")``.
+
+For every camera frame the detector proposes 2D detections; each is verified by its CIELAB
+colour, suppressed when it duplicates a better one (non-maximum suppression), lifted to the
+robot base frame through the frame's point cloud (depth and the camera-to-base pose), and
+located (:func:`hammr.perception.localize.estimate_pose`). Detections of the same object from
+several cameras are fused by pooling their points, which fills in faces one camera cannot see.
+
+Everything is in the robot base frame (x forward, y left, z up), metres and radians. When a
+named object is not found, :class:`hammr.errors.PerceptionError` says which; no position is
+ever guessed.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from hammr.backend import ObjectDescription, Observation
+from hammr.errors import InvalidInputError, PerceptionError
+from hammr.perception.colors import estimate_lighting, match_color, name_color, region_lab
+from hammr.perception.detector import ContextDetector, Detection2D, Detector, FrameContext
+from hammr.perception.localize import ROUND_KINDS, estimate_pose
+from hammr.perception.phrases import Query, parse_phrase, parse_prompt
+from hammr.perception.plane import SupportPlane, fit_support_plane
+from hammr.perception.segment import depth_edges, label_regions
+from hammr.perception.selfmask import ToolPose, robot_pixels
+
+__all__ = [
+    "Detection3D",
+    "Object3D",
+    "box_iou",
+    "detect_object_3d",
+    "detect_objects_3d",
+    "non_max_suppression",
+]
+
+FloatArray = NDArray[np.float64]
+
+_FUSE_DISTANCE = 0.035  # m: detections of one phrase closer than this are one object
+
+
+@dataclass(frozen=True, eq=False)
+class Object3D:
+    """One object located in the robot base frame.
+
+    Attributes:
+        phrase: the prompt phrase it answers, e.g. ``"red cube"``.
+        position: ``(3,)`` centre of the object's bounding box, metres. For a button, the
+            centre of its base (press at ``top_z``).
+        top_z: height of its top face (a button's cap, a bin's rim), metres.
+        yaw: rotation of its footprint about +z from +x, radians (a cube's in
+            ``[-pi/4, pi/4)``, others' in ``[-pi/2, pi/2)``); ``None`` for round objects.
+        size: ``(3,)`` extents along its own x, y and z, metres.
+        confidence: in [0, 1]: detector score x colour agreement x support by points.
+        color: measured colour name (or the asked one when the measurement confirms it);
+            ``None`` where the object has no colour word.
+        cameras: the cameras whose detections were fused into it.
+        kind: the object kind (``"cube"``, ``"sphere"``, ...), ``None`` if unknown.
+        num_points: surface points used.
+    """
+
+    phrase: str
+    position: FloatArray
+    top_z: float
+    yaw: float | None
+    size: FloatArray
+    confidence: float
+    color: str | None
+    cameras: tuple[str, ...]
+    kind: str | None = None
+    num_points: int = 0
+
+
+@dataclass(frozen=True, eq=False)
+class Detection3D:
+    """The objects a prompt names, in prompt order; the properties read the first one."""
+
+    prompt: str
+    objects: tuple[Object3D, ...]
+
+    def __post_init__(self) -> None:
+        if not self.objects:
+            raise InvalidInputError("A Detection3D holds at least one object.")
+
+    @property
+    def position(self) -> FloatArray:
+        """``(3,)`` base-frame centre of the first object, metres."""
+        return self.objects[0].position
+
+    @property
+    def yaw(self) -> float | None:
+        """Yaw of the first object, radians (``None`` when round)."""
+        return self.objects[0].yaw
+
+    @property
+    def size(self) -> FloatArray:
+        """``(3,)`` extents of the first object, metres."""
+        return self.objects[0].size
+
+    @property
+    def confidence(self) -> float:
+        """Confidence of the first object in [0, 1]."""
+        return self.objects[0].confidence
+
+    @property
+    def phrase(self) -> str:
+        """Phrase of the first object."""
+        return self.objects[0].phrase
+
+    @property
+    def color(self) -> str | None:
+        """Colour of the first object."""
+        return self.objects[0].color
+
+
+def box_iou(a: tuple[int, int, int, int], b: tuple[int, int, int, int]) -> float:
+    """Intersection over union of two ``(x0, y0, x1, y1)`` pixel boxes."""
+    ix = max(0, min(a[2], b[2]) - max(a[0], b[0]))
+    iy = max(0, min(a[3], b[3]) - max(a[1], b[1]))
+    inter = ix * iy
+    union = (a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) - inter
+    return inter / union if union > 0 else 0.0
+
+
+def _overlap(a: Detection2D, b: Detection2D) -> float:
+    """IoU of two detections: of their masks when both have one, else of their boxes."""
+    box_iou_ab = box_iou(a.box, b.box)
+    if a.mask is None or b.mask is None or box_iou_ab == 0.0:
+        return box_iou_ab
+    x0, y0 = min(a.box[0], b.box[0]), min(a.box[1], b.box[1])
+    x1, y1 = max(a.box[2], b.box[2]), max(a.box[3], b.box[3])
+    ma, mb = a.mask[y0:y1, x0:x1], b.mask[y0:y1, x0:x1]
+    union = int(np.count_nonzero(ma | mb))
+    return int(np.count_nonzero(ma & mb)) / union if union else 0.0
+
+
+def non_max_suppression(
+    detections: Sequence[Detection2D], iou_threshold: float = 0.5
+) -> list[Detection2D]:
+    """Keep the best of overlapping detections of the same phrase.
+
+    Two detections overlap when their intersection over union exceeds ``iou_threshold``: of
+    their masks where both have one (objects behind one another keep their own pixels), else
+    of their boxes.
+    """
+    if not 0.0 <= iou_threshold <= 1.0:
+        raise InvalidInputError("iou_threshold must lie in [0, 1].")
+    kept: list[Detection2D] = []
+    for det in sorted(detections, key=lambda d: -d.score):
+        if all(k.phrase != det.phrase or _overlap(k, det) <= iou_threshold for k in kept):
+            kept.append(det)
+    return kept
+
+
+def _as_observations(observations: Observation | Sequence[Observation]) -> list[Observation]:
+    obs = [observations] if isinstance(observations, Observation) else list(observations)
+    if not obs:
+        raise InvalidInputError("Give at least one Observation.")
+    for o in obs:
+        if not isinstance(o, Observation):
+            raise InvalidInputError("observations must be Observation objects.")
+        h, w = o.rgb.shape[:2]
+        if o.depth.shape != (h, w) or o.points.shape != (h, w, 3):
+            raise InvalidInputError(
+                f"Observation {o.camera!r}: depth must be (H, W) and points (H, W, 3) like rgb."
+            )
+    return obs
+
+
+def _box_mask(obs: Observation, box: tuple[int, int, int, int], ctx: FrameContext) -> NDArray:
+    """The object inside a box: its largest depth-continuous region standing above the plane
+    (the robot's own pixels left out)."""
+    x0, y0, x1, y1 = box
+    pts = obs.points[y0:y1, x0:x1]
+    plane = ctx.plane
+    thr = max(0.004, 3.0 * plane.noise) if plane is not None else 0.004
+    with np.errstate(invalid="ignore"):
+        above = plane.height(pts) > thr if plane is not None else np.isfinite(pts[..., 2])
+    fg = above & ~depth_edges(obs.depth[y0:y1, x0:x1], 0.01)
+    if ctx.robot is not None:
+        fg &= ~ctx.robot[y0:y1, x0:x1]
+    labels, kept = label_regions(fg, min_pixels=10)
+    mask = np.zeros(obs.rgb.shape[:2], dtype=bool)
+    if kept:
+        mask[y0:y1, x0:x1] = labels == kept[0][0]
+    return mask
+
+
+@dataclass
+class _Candidate:
+    query: Query
+    points: FloatArray
+    camera: str
+    score: float
+    color: str | None
+    kind: str | None
+    lab: FloatArray | None
+
+
+def _candidates(
+    obs: Observation, dets: Sequence[Detection2D], query: Query, ctx: FrameContext
+) -> list[_Candidate]:
+    """Lift one frame's detections of ``query`` to points and verify their colour."""
+    cands: list[_Candidate] = []
+    for det in non_max_suppression([d for d in dets if d.phrase == query.phrase]):
+        mask = det.mask if det.mask is not None else _box_mask(obs, det.box, ctx)
+        valid = mask & np.isfinite(obs.points[..., 2])
+        if ctx.robot is not None:
+            valid &= ~ctx.robot
+        if valid.sum() < 10:
+            continue
+        lab = region_lab(obs.rgb, valid)
+        cands.append(
+            _Candidate(
+                query=query,
+                points=np.asarray(obs.points[valid], dtype=np.float64),
+                camera=obs.camera,
+                score=det.score,
+                color=det.color,
+                kind=det.kind if det.kind is not None else query.kind,
+                lab=lab,
+            )
+        )
+    if query.color is None or not cands:
+        return cands
+    # colour verification: the asked colour must fit, relative to the other candidates
+    measured = [c for c in cands if c.color is None]
+    if measured:
+        labs = [c.lab for c in measured if c.lab is not None]
+        light = estimate_lighting(labs)
+        matches = dict(match_color(query.color, labs, lighting=light))
+        for i, c in enumerate(measured):
+            assert c.lab is not None
+            c.color = query.color if i in matches else name_color(c.lab, lighting=light)[0]
+    return [c for c in cands if c.color == query.color]
+
+
+def _fuse(cands: list[_Candidate], table_z: float) -> list[Object3D]:
+    """Group one phrase's candidates across cameras by position and locate each group."""
+    located = []
+    for c in cands:
+        try:
+            pose = estimate_pose(c.points, c.kind, table_z)
+        except PerceptionError:
+            continue
+        located.append((c, pose.position))
+    located.sort(key=lambda t: -t[0].score)
+    groups: list[list[tuple[_Candidate, FloatArray]]] = []
+    for c, pos in located:
+        for g in groups:
+            if all(gc.camera != c.camera for gc, _ in g) and (
+                np.linalg.norm(g[0][1][:2] - pos[:2]) < _FUSE_DISTANCE
+            ):
+                g.append((c, pos))
+                break
+        else:
+            groups.append([(c, pos)])
+    objects = []
+    for g in groups:
+        members = [c for c, _ in g]
+        pts = np.concatenate([c.points for c in members])
+        kind = members[0].kind
+        try:
+            pose = estimate_pose(pts, kind, table_z)
+        except PerceptionError:
+            continue
+        score = max(c.score for c in members)
+        support = 1.0 - np.exp(-pose.num_points / 40.0)
+        agree = min(1.0, 0.8 + 0.1 * len(members))
+        conf = float(np.clip(score * support * agree, 0.0, 1.0))
+        objects.append(
+            Object3D(
+                phrase=members[0].query.phrase,
+                position=pose.position,
+                top_z=pose.top_z,
+                yaw=None if kind in ROUND_KINDS else pose.yaw,
+                size=pose.size,
+                confidence=conf,
+                color=members[0].color,
+                cameras=tuple(sorted({c.camera for c in members})),
+                kind=kind,
+                num_points=pose.num_points,
+            )
+        )
+    objects.sort(key=lambda o: -o.confidence)
+    return objects
+
+
+def _default_detector() -> Detector:
+    from hammr.perception.color_detector import ColorDetector
+
+    return ColorDetector()
+
+
+def _consensus(planes: list[SupportPlane | None]) -> list[SupportPlane | None]:
+    """Cameras whose plane disagrees with the best-seen one (by more than 1.5 cm) take it."""
+    seen = [p for p in planes if p is not None]
+    if not seen:
+        return planes
+    best = max(seen, key=lambda p: p.area)
+    return [
+        best if p is None or abs(p.z - best.z) > max(0.015, 4.0 * best.noise) else p for p in planes
+    ]
+
+
+def _contexts(
+    obs: list[Observation], objects: Sequence[ObjectDescription], tool: ToolPose | None
+) -> list[FrameContext]:
+    robots = [robot_pixels(o, tool) for o in obs]
+    planes: list[SupportPlane | None] = []
+    for o, r in zip(obs, robots, strict=True):
+        try:
+            planes.append(fit_support_plane(o, exclude=r))
+        except PerceptionError:
+            planes.append(None)
+    planes = _consensus(planes)
+    return [
+        FrameContext(plane=p, robot=r if r.any() else None, objects=tuple(objects))
+        for p, r in zip(planes, robots, strict=True)
+    ]
+
+
+def _locate(
+    observations: Observation | Sequence[Observation],
+    queries: tuple[Query, ...],
+    detector: Detector | None,
+    objects: Sequence[ObjectDescription] = (),
+    tool: ToolPose | None = None,
+) -> dict[str, list[Object3D]]:
+    obs = _as_observations(observations)
+    det = detector if detector is not None else _default_detector()
+    prompt = " . ".join(dict.fromkeys(q.phrase for q in queries))
+    per_query: dict[str, list[_Candidate]] = {q.phrase: [] for q in queries}
+    contexts = _contexts(obs, objects, tool)
+    tables = [c.plane.z for c in contexts if c.plane is not None]
+    if not tables:
+        return {q.phrase: [] for q in queries}
+    for o, ctx in zip(obs, contexts, strict=True):
+        if ctx.plane is None:
+            continue
+        if isinstance(det, ContextDetector):
+            dets = det.detect_in(o, prompt, ctx)
+        else:
+            dets = det.detect(o, prompt)
+        for q in {q.phrase: q for q in queries}.values():
+            per_query[q.phrase].extend(_candidates(o, dets, q, ctx))
+    table_z = float(np.median(tables))
+    return {phrase: _fuse(c, table_z) for phrase, c in per_query.items()}
+
+
+def _missing(phrase: str, observations: Observation | Sequence[Observation]) -> PerceptionError:
+    obs = [observations] if isinstance(observations, Observation) else list(observations)
+    cams = ", ".join(o.camera for o in obs)
+    return PerceptionError(
+        f"Could not find the {phrase!r} in the camera view(s) {cams}; check the object is in "
+        "view and named by its colour and kind (e.g. 'red cube')."
+    )
+
+
+def detect_objects_3d(
+    observations: Observation | Sequence[Observation],
+    phrase: str,
+    *,
+    detector: Detector | None = None,
+    objects: Sequence[ObjectDescription] = (),
+    tool: ToolPose | None = None,
+) -> list[Object3D]:
+    """Every instance of one ``phrase`` (e.g. all ``"green cube"``\\ s), best first.
+
+    ``objects`` are the task's nominal object descriptions (``TaskInfo.objects``), hints that
+    may be empty; ``tool`` the hand's pose, used to remove the robot from views that carry no
+    robot mask. Raises :class:`PerceptionError` when there is none.
+    """
+    query = parse_phrase(phrase)
+    found = _locate(observations, (query,), detector, objects, tool)[query.phrase]
+    if not found:
+        raise _missing(query.phrase, observations)
+    return found
+
+
+def detect_object_3d(
+    observations: Observation | Sequence[Observation],
+    prompt: str,
+    *,
+    detector: Detector | None = None,
+    objects: Sequence[ObjectDescription] = (),
+    tool: ToolPose | None = None,
+) -> Detection3D:
+    """The best object for each phrase of ``prompt``, in prompt order.
+
+    ``prompt`` is period-separated phrases (``"red cube . red sphere"``); a phrase named twice
+    gets two distinct objects. Several observations (front, overhead, wrist) are fused.
+    ``objects`` and ``tool`` as in :func:`detect_objects_3d`. Raises :class:`PerceptionError`
+    naming the first phrase that could not be found.
+    """
+    queries = parse_prompt(prompt)
+    found = _locate(observations, queries, detector, objects, tool)
+    used: dict[str, int] = {}
+    chosen: list[Object3D] = []
+    for q in queries:
+        k = used.get(q.phrase, 0)
+        options = found[q.phrase]
+        if k >= len(options):
+            raise _missing(q.phrase, observations)
+        chosen.append(options[k])
+        used[q.phrase] = k + 1
+    return Detection3D(prompt=" . ".join(q.phrase for q in queries), objects=tuple(chosen))

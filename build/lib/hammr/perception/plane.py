@@ -1,0 +1,180 @@
+"""The support plane: the surface objects stand on, fitted robustly in the robot's workspace.
+
+Base frame (x forward, y left, z up), metres. The plane is found by RANSAC over the points a
+camera sees inside the **workspace region** (:class:`Workspace`: within the arm's reach of the
+base axis and near the base's height), never over the whole view: a wide camera also sees the
+floor far below the table, walls and the robot. Points are thinned to one per 1 cm voxel first,
+so each surface counts by its area, not by how close it is to the camera; the plane with the
+largest area among nearly horizontal candidates wins, and is refined by least squares on its
+inliers. Its residual spread measures the depth noise, which sets every later threshold.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from hammr.backend import Observation
+from hammr.errors import InvalidInputError, PerceptionError
+
+__all__ = ["SupportPlane", "Workspace", "fit_support_plane"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Workspace:
+    """Where a support surface may lie, relative to the robot base (metres, base frame).
+
+    Attributes:
+        min_radius, max_radius: horizontal distance from the base's z axis; the defaults
+            cover what an arm of about a metre reaches, leaving out its own base.
+        min_z, max_z: heights relative to the base (a robot stands on or near its table; a
+            floor 0.75 m below a table top lies outside).
+        max_tilt: largest angle (rad) between the plane's normal and base +z.
+    """
+
+    min_radius: float = 0.12
+    max_radius: float = 1.2
+    min_z: float = -0.5
+    max_z: float = 0.5
+    max_tilt: float = float(np.radians(12.0))
+
+    def __post_init__(self) -> None:
+        if not (0.0 <= self.min_radius < self.max_radius and self.min_z < self.max_z):
+            raise InvalidInputError("A Workspace needs min_radius < max_radius, min_z < max_z.")
+        if not 0.0 < self.max_tilt < np.pi / 2:
+            raise InvalidInputError("Workspace.max_tilt must lie in (0, pi/2) radians.")
+
+    def contains(self, points: FloatArray) -> NDArray[np.bool_]:
+        """``(N,)`` which of ``points (N, 3)`` lie in the region (False for NaN rows)."""
+        r = np.hypot(points[:, 0], points[:, 1])
+        z = points[:, 2]
+        with np.errstate(invalid="ignore"):
+            return np.asarray(
+                (r >= self.min_radius)
+                & (r <= self.max_radius)
+                & (z >= self.min_z)
+                & (z <= self.max_z)
+            )
+
+
+@dataclass(frozen=True)
+class SupportPlane:
+    """A plane ``normal . p + offset = 0`` in the base frame, ``normal`` pointing up.
+
+    Attributes:
+        normal: ``(3,)`` unit normal, ``normal[2] > 0``.
+        offset: metres.
+        noise: robust standard deviation (m) of the inliers' distances to the plane: the
+            depth noise as this camera sees the surface (0 for exact depth).
+        area: how much of the surface was seen, m^2 (1 cm voxels).
+    """
+
+    normal: FloatArray
+    offset: float
+    noise: float
+    area: float
+
+    def height(self, points: NDArray[np.floating]) -> FloatArray:
+        """Signed distance (m) of ``points (..., 3)`` above the plane; NaN stays NaN."""
+        p = np.asarray(points, dtype=np.float64)
+        return np.asarray(p @ self.normal + self.offset, dtype=np.float64)
+
+    def z_at(self, x: float, y: float) -> float:
+        """Base-frame height of the plane under ``(x, y)``, metres."""
+        n = self.normal
+        return float(-(self.offset + n[0] * x + n[1] * y) / n[2])
+
+    @property
+    def z(self) -> float:
+        """The plane's height under the base origin, metres (the table height)."""
+        return self.z_at(0.0, 0.0)
+
+
+_VOXEL = 0.01
+_INLIER = 0.008  # m: RANSAC inlier band (wide enough for a few mm of depth noise)
+
+
+def _voxel_thin(points: FloatArray) -> FloatArray:
+    keys = np.floor(points / _VOXEL).astype(np.int64)
+    keys -= keys.min(axis=0)
+    span = keys.max(axis=0) + 1
+    flat = (keys[:, 0] * span[1] + keys[:, 1]) * span[2] + keys[:, 2]
+    _, first = np.unique(flat, return_index=True)
+    return points[first]
+
+
+def fit_support_plane(
+    observation: Observation,
+    *,
+    workspace: Workspace | None = None,
+    exclude: NDArray[np.bool_] | None = None,
+    iterations: int = 200,
+    seed: int = 0,
+) -> SupportPlane:
+    """The support plane seen in ``observation`` (see the module docstring).
+
+    ``exclude`` is an ``(H, W)`` mask of pixels to leave out (the robot). Deterministic for a
+    given ``seed``. Raises :class:`PerceptionError` when too little of a nearly horizontal
+    surface lies in the workspace region.
+    """
+    ws = workspace or Workspace()
+    pts = observation.points
+    keep = np.isfinite(pts[..., 2])
+    if exclude is not None:
+        keep &= ~exclude
+    step = 3
+    sub = pts[::step, ::step][keep[::step, ::step]].astype(np.float64)
+    sub = sub[ws.contains(sub)]
+    if sub.shape[0] < 50:
+        raise PerceptionError(
+            f"Camera {observation.camera!r} sees too little of the workspace to find the "
+            "surface objects stand on."
+        )
+    thin = _voxel_thin(sub)
+    rng = np.random.default_rng(seed)
+    n = thin.shape[0]
+    idx = rng.integers(0, n, size=(iterations, 3))
+    a, b, c = thin[idx[:, 0]], thin[idx[:, 1]], thin[idx[:, 2]]
+    normals = np.cross(b - a, c - a)
+    norm = np.linalg.norm(normals, axis=1)
+    ok = norm > 1e-9
+    normals[ok] /= norm[ok, None]
+    normals[normals[:, 2] < 0] *= -1.0
+    ok &= normals[:, 2] >= np.cos(ws.max_tilt)
+    if not np.any(ok):
+        raise PerceptionError(
+            f"Camera {observation.camera!r} sees no nearly horizontal surface in the workspace."
+        )
+    normals, a = normals[ok], a[ok]
+    offsets = -np.sum(normals * a, axis=1)
+    probe = thin if n <= 4000 else thin[rng.choice(n, 4000, replace=False)]
+    counts = (np.abs(probe @ normals.T + offsets) < _INLIER).sum(axis=0)
+    best = int(np.argmax(counts))
+    normal, offset = normals[best], float(offsets[best])
+    for _ in range(2):  # least-squares refinement on the inliers
+        inl = thin[np.abs(thin @ normal + offset) < _INLIER]
+        if inl.shape[0] < 3:
+            break
+        centre = inl.mean(axis=0)
+        _, _, vt = np.linalg.svd(inl - centre, full_matrices=False)
+        cand = vt[2] if vt[2][2] > 0 else -vt[2]
+        if cand[2] < np.cos(ws.max_tilt):
+            break
+        normal, offset = cand, float(-cand @ centre)
+    resid = sub @ normal + offset
+    near = np.abs(resid) < 2.0 * _INLIER
+    area = float(np.count_nonzero(np.abs(thin @ normal + offset) < _INLIER)) * _VOXEL**2
+    if np.count_nonzero(near) < 30:
+        raise PerceptionError(
+            f"Camera {observation.camera!r} sees too little of the surface objects stand on."
+        )
+    r = resid[near]
+    noise = float(1.4826 * np.median(np.abs(r - np.median(r))))
+    offset -= float(np.median(r))  # centre the plane in its noisy inliers
+    return SupportPlane(
+        normal=np.asarray(normal, np.float64), offset=offset, noise=noise, area=area
+    )

@@ -1,0 +1,25 @@
+"""One template per category: its parameters (defaults, ranges), its steps and their reasons.
+
+Rooms: :mod:`~hammr.templates.parameters` (defaults and ranges), :mod:`~hammr.templates.steps`
+(the step list), :mod:`~hammr.templates.reasons` (justifications), :mod:`~hammr.templates.risk`
+(risk from structure) and :mod:`~hammr.templates.sequence` (:func:`check_sequence`, the
+dependency rule every edited plan must still satisfy). Every name is re-exported here.
+"""
+
+from __future__ import annotations
+
+from hammr.templates.parameters import PARAMETER_SPECS, ParameterSpec, default_parameters
+from hammr.templates.reasons import justify_steps
+from hammr.templates.risk import assess_risk
+from hammr.templates.sequence import check_sequence
+from hammr.templates.steps import build_steps
+
+__all__ = [
+    "PARAMETER_SPECS",
+    "ParameterSpec",
+    "assess_risk",
+    "build_steps",
+    "check_sequence",
+    "default_parameters",
+    "justify_steps",
+]

@@ -1,0 +1,139 @@
+"""What a video frame shows on top of the camera image: the step, the detections, the tool goal.
+
+Positions come in the robot base frame (metres) and are projected with the camera's intrinsics
+``K`` and pose ``T_base_camera`` (OpenCV axes: x right, y down, z forward), so the drawing follows
+any camera, the moving wrist camera included.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["Detection3D", "FrameAnnotations", "box_corners", "draw", "project"]
+
+_BOX = (60, 220, 60)
+_GOAL = (255, 64, 255)
+_TEXT = (255, 255, 255)
+_BANNER = (0, 0, 0)
+
+
+@dataclass(frozen=True)
+class Detection3D:
+    """One located object to outline (robot base frame).
+
+    Attributes:
+        label: text beside the box, e.g. ``"red cube 0.93"``.
+        center: ``(3,)`` box centre, m.
+        size: ``(3,)`` extents along the box's own x, y, z, m.
+        yaw: rotation of the box about +z, rad.
+    """
+
+    label: str
+    center: tuple[float, float, float]
+    size: tuple[float, float, float]
+    yaw: float = 0.0
+
+
+@dataclass(frozen=True)
+class FrameAnnotations:
+    """Everything drawn on one frame.
+
+    Attributes:
+        title: the top line (e.g. the current step).
+        detections: located objects to outline.
+        goal: the tool goal, ``(3,)`` base frame, m, or ``None``.
+        footer: the bottom line (e.g. robot time), or ``""``.
+    """
+
+    title: str = ""
+    detections: tuple[Detection3D, ...] = ()
+    goal: tuple[float, float, float] | None = None
+    footer: str = ""
+
+
+def box_corners(det: Detection3D) -> NDArray[np.float64]:
+    """``(8, 3)`` corners of ``det``'s box, base frame, m."""
+    half = np.asarray(det.size, dtype=float) / 2.0
+    signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float)
+    c, s = np.cos(det.yaw), np.sin(det.yaw)
+    rotation = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    return np.asarray(det.center, dtype=float) + (signs * half) @ rotation.T
+
+
+def project(
+    points: NDArray[np.float64], K: NDArray[np.float64], T_base_camera: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """Pixel coordinates ``(N, 2)`` of base-frame ``points`` ``(N, 3)`` and which lie in front."""
+    R, t = T_base_camera[:3, :3], T_base_camera[:3, 3]
+    p_camera = (np.asarray(points, dtype=float) - t) @ R
+    z = p_camera[:, 2]
+    front = z > 1e-3
+    safe = np.where(front, z, 1.0)
+    u = K[0, 0] * p_camera[:, 0] / safe + K[0, 2]
+    v = K[1, 1] * p_camera[:, 1] / safe + K[1, 2]
+    return np.stack([u, v], axis=1), front
+
+
+def draw(
+    frame: NDArray[np.uint8],
+    notes: FrameAnnotations,
+    K: NDArray[np.float64],
+    T_base_camera: NDArray[np.float64],
+) -> NDArray[np.uint8]:
+    """``frame`` with ``notes`` drawn on it (in place; also returned)."""
+    height, width = frame.shape[:2]
+    scale = max(0.35, min(width, height) / 900.0)
+    thick = max(1, round(scale * 2))
+    for det in notes.detections:
+        uv, front = project(box_corners(det), K, T_base_camera)
+        if not front.all():
+            continue
+        x0, y0 = np.floor(uv.min(axis=0)).astype(int)
+        x1, y1 = np.ceil(uv.max(axis=0)).astype(int)
+        if x1 < 0 or y1 < 0 or x0 >= width or y0 >= height:
+            continue
+        cv2.rectangle(frame, (int(x0), int(y0)), (int(x1), int(y1)), _BOX, thick)
+        _label(frame, det.label, (int(x0), max(int(y0) - 4, 12)), scale, _BOX)
+    if notes.goal is not None:
+        uv, front = project(np.asarray([notes.goal], dtype=float), K, T_base_camera)
+        if front[0]:
+            u, v = (round(c) for c in uv[0])
+            size = max(6, round(10 * scale * 2))
+            cv2.drawMarker(frame, (u, v), _GOAL, cv2.MARKER_CROSS, size, thick)
+            cv2.circle(frame, (u, v), size // 2 + 2, _GOAL, thick)
+    if notes.title:
+        _banner(frame, notes.title, top=True, scale=scale)
+    if notes.footer:
+        _banner(frame, notes.footer, top=False, scale=scale)
+    return frame
+
+
+def _label(
+    frame: NDArray[np.uint8], text: str, at: tuple[int, int], scale: float, color: Sequence[int]
+) -> None:
+    cv2.putText(frame, text, at, cv2.FONT_HERSHEY_SIMPLEX, scale, _BANNER, 2, cv2.LINE_AA)
+    cv2.putText(frame, text, at, cv2.FONT_HERSHEY_SIMPLEX, scale, tuple(color), 1, cv2.LINE_AA)
+
+
+def _banner(frame: NDArray[np.uint8], text: str, *, top: bool, scale: float) -> None:
+    height, _width = frame.shape[:2]
+    (_, text_h), base = cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, scale, 1)
+    band = text_h + base + 8
+    y0, y1 = (0, band) if top else (height - band, height)
+    region = frame[y0:y1]
+    region[:] = (region.astype(np.uint16) * 2 // 5).astype(np.uint8)  # darken, stay legible
+    cv2.putText(
+        frame,
+        text,
+        (6, y1 - base - 4),
+        cv2.FONT_HERSHEY_SIMPLEX,
+        scale,
+        _TEXT,
+        1,
+        cv2.LINE_AA,
+    )

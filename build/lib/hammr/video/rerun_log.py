@@ -1,0 +1,211 @@
+"""Rerun recordings of a run: cameras, depth, point clouds, detections, the tool's path, the plan.
+
+:class:`RerunRecording` takes ``run()``'s progress events and logs, on one timeline ``time``
+(wall seconds since the run started):
+
+- ``world/cameras/<name>``: each camera's pose (base frame) and pinhole; ``.../rgb`` its image,
+  ``.../depth`` its depth (m), ``.../detections`` the located objects as 2D boxes;
+- ``world/points/<name>``: each camera's point cloud in the robot base frame (m), coloured;
+- ``world/detections``: the located objects as 3D boxes with labels;
+- ``world/tool``: the measured tool position and ``world/tool/path`` its trajectory so far;
+- ``plan``: each step starting and ending, as text on the timeline.
+
+The base frame is the world here: x forward, y left, z up, metres. Needs ``hammr[rerun]``.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from hammr.errors import InvalidInputError
+from hammr.progress import EventKind, RunEvent
+from hammr.video.overlay import box_corners, project
+from hammr.video.recorder import detections_of
+
+if TYPE_CHECKING:
+    from hammr.backend import Observation, RobotBackend
+
+__all__ = ["RerunRecording", "has_display"]
+
+_POINT_STRIDE = 3
+"""Every how many pixels (in each direction) a point of the cloud is logged."""
+_TOOL_PERIOD = 0.05
+"""Simulated seconds between logged tool positions (simulated robot)."""
+
+
+def has_display() -> bool:
+    """Whether a viewer window can open here (an X11 or Wayland display is set)."""
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+def _rerun() -> Any:
+    try:
+        import rerun
+    except ImportError:
+        raise InvalidInputError(
+            "--rerun needs the Rerun extra: pip install 'hammr[rerun]'."
+        ) from None
+    return rerun
+
+
+class RerunRecording:
+    """Logs one run to a ``.rrd`` file or to a viewer.
+
+    Args:
+        backend: the robot (its measured tool position is logged; on the simulated robot, every
+            ``_TOOL_PERIOD`` simulated seconds, elsewhere at each step).
+        path: the ``.rrd`` file, or ``None`` to spawn a viewer (needs a display).
+
+    Call :meth:`on_event` with each of ``run()``'s events, and :meth:`close` at the end.
+    """
+
+    def __init__(self, backend: RobotBackend, path: str | os.PathLike[str] | None) -> None:
+        rr = _rerun()
+        if path is None and not has_display():
+            raise InvalidInputError(
+                "--rerun without a file opens the viewer, but there is no display here; "
+                "give a file: --rerun run.rrd."
+            )
+        self._rr = rr
+        self.backend = backend
+        self.stream = rr.RecordingStream("hammr")
+        if path is None:
+            self.stream.spawn()
+        else:
+            self.stream.save(os.fspath(path))
+        self._started = time.perf_counter()
+        self._path: list[list[float]] = []
+        self._next_tool_time = 0.0
+        self._hooked: Any = None
+        self._cameras: dict[str, Observation] = {}
+        self.stream.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+
+    # ------------------------------------------------------------------ time
+    def _now(self, elapsed: float | None = None) -> None:
+        seconds = time.perf_counter() - self._started if elapsed is None else elapsed
+        self.stream.set_time("time", duration=seconds)
+
+    # ------------------------------------------------------------------ events
+    def on_event(self, event: RunEvent) -> None:
+        """Log what ``event`` carries."""
+        self._now(event.elapsed)
+        rr = self._rr
+        if event.sensed is not None:
+            for obs in event.sensed.observations:
+                self.log_observation(obs)
+            self._hook_ticks()
+        if event.scene is not None:
+            self.log_detections(event.scene)
+        if event.kind is EventKind.STEP_STARTED and event.step is not None:
+            step = event.step
+            target = f" {step.target}" if step.target else ""
+            self.stream.log(
+                "plan", rr.TextLog(f"step {step.index}: {step.primitive.value}{target}")
+            )
+        elif event.kind is EventKind.STEP_FINISHED and event.outcome is not None:
+            o = event.outcome
+            level = "INFO" if o.success else "ERROR"
+            text = f"step {o.index} {'done' if o.success else 'FAILED'}: {o.detail}"
+            self.stream.log("plan", rr.TextLog(text, level=level))
+            if self._hooked is None:
+                self.log_tool()
+        elif event.kind in (EventKind.STAGE_STARTED, EventKind.STAGE_FINISHED):
+            what = "starts" if event.kind is EventKind.STAGE_STARTED else "done"
+            detail = f": {event.detail}" if event.detail else ""
+            self.stream.log("plan", rr.TextLog(f"{event.stage} {what}{detail}", level="DEBUG"))
+
+    def log_observation(self, obs: Observation) -> None:
+        """One camera: pose, pinhole, image, depth and its base-frame point cloud."""
+        rr = self._rr
+        self._cameras[obs.camera] = obs
+        entity = f"world/cameras/{obs.camera}"
+        T = obs.T_base_camera
+        self.stream.log(entity, rr.Transform3D(translation=T[:3, 3], mat3x3=T[:3, :3]))
+        height, width = obs.rgb.shape[:2]
+        self.stream.log(
+            entity,
+            rr.Pinhole(
+                image_from_camera=obs.intrinsics,
+                resolution=[width, height],
+                camera_xyz=rr.ViewCoordinates.RDF,
+            ),
+        )
+        self.stream.log(f"{entity}/rgb", rr.Image(obs.rgb))
+        self.stream.log(f"{entity}/depth", rr.DepthImage(obs.depth, meter=1.0))
+        points = obs.points[::_POINT_STRIDE, ::_POINT_STRIDE].reshape(-1, 3)
+        colors = obs.rgb[::_POINT_STRIDE, ::_POINT_STRIDE].reshape(-1, 3)
+        valid = np.all(np.isfinite(points), axis=1)
+        self.stream.log(
+            f"world/points/{obs.camera}",
+            rr.Points3D(points[valid], colors=colors[valid], radii=0.002),
+        )
+
+    def log_detections(self, scene: Any) -> None:
+        """The located objects: 3D boxes in the base frame, 2D boxes in each camera seen."""
+        rr = self._rr
+        found = detections_of(scene)
+        if not found:
+            return
+        self.stream.log(
+            "world/detections",
+            rr.Boxes3D(
+                centers=[d.center for d in found],
+                half_sizes=[[s / 2 for s in d.size] for d in found],
+                rotation_axis_angles=[
+                    rr.RotationAxisAngle(axis=[0.0, 0.0, 1.0], radians=d.yaw) for d in found
+                ],
+                labels=[d.label for d in found],
+            ),
+        )
+        for name, obs in self._cameras.items():
+            boxes, labels = [], []
+            for det in found:
+                uv, front = project(box_corners(det), obs.intrinsics, obs.T_base_camera)
+                if front.all():
+                    boxes.append([*uv.min(axis=0), *uv.max(axis=0)])
+                    labels.append(det.label)
+            if boxes:
+                self.stream.log(
+                    f"world/cameras/{name}/detections",
+                    rr.Boxes2D(array=boxes, array_format=rr.Box2DFormat.XYXY, labels=labels),
+                )
+
+    def log_tool(self) -> None:
+        """The measured tool position now, and the path so far."""
+        rr = self._rr
+        p = [float(v) for v in self.backend.get_state().tool_position]
+        self._path.append(p)
+        self.stream.log("world/tool", rr.Points3D([p], radii=0.008, colors=[[255, 64, 255]]))
+        if len(self._path) > 1:
+            self.stream.log("world/tool/path", rr.LineStrips3D([self._path], radii=0.002))
+
+    def _hook_ticks(self) -> None:
+        """On the simulated robot, log the tool every ``_TOOL_PERIOD`` simulated seconds."""
+        controller = getattr(self.backend, "controller", None)
+        if self._hooked is not None or controller is None:
+            return
+        data = self.backend.data  # type: ignore[attr-defined]
+        self._next_tool_time = float(data.time)
+
+        def tick() -> None:
+            if data.time + 1e-9 >= self._next_tool_time:
+                self._next_tool_time += _TOOL_PERIOD
+                self._now()
+                self.log_tool()
+
+        controller.tick_callbacks.append(tick)
+        self._hooked = (controller, tick)
+
+    def close(self) -> None:
+        """Stop logging and finish the file (idempotent)."""
+        if self._hooked is not None:
+            controller, tick = self._hooked
+            if tick in controller.tick_callbacks:
+                controller.tick_callbacks.remove(tick)
+            self._hooked = None
+        self.stream.flush()
+        self.stream.disconnect()
