@@ -18,6 +18,7 @@ from hammr.evaluation.records import EpisodeRecord, EpisodeSpec
 if TYPE_CHECKING:
     from hammr.perception.detector import Detector
     from hammr.pipeline import EpisodeResult
+    from hammr.progress import RunEvent
     from hammr.sim import MujocoBackend
 
 __all__ = ["EpisodeOptions", "failure_cause", "run_episode"]
@@ -95,6 +96,10 @@ def run_episode(spec: EpisodeSpec, options: EpisodeOptions) -> EpisodeRecord:
 
             recording.append(EpisodeVideo(backend, video, fps=options.fps).start())
 
+    def on_progress(event: RunEvent) -> None:
+        for rec in recording:
+            rec.on_event(event)  # the step and the detections drawn in the video
+
     risk = cause = None
     draws = None
     executed, solved = False, None
@@ -109,6 +114,7 @@ def run_episode(spec: EpisodeSpec, options: EpisodeOptions) -> EpisodeRecord:
             variation=spec.variation,
             scorer=backend.scorer,  # the evaluation holds the scorer, never the agents
             on_task_loaded=on_loaded,
+            progress=on_progress if video is not None else None,
             **_run_extras(options),
         )
         success, error = result.success, result.error

@@ -103,3 +103,13 @@ def test_bad_arguments_are_refused() -> None:
         evaluate(["reach_target"], episodes=1, workers=0)
     with pytest.raises(InvalidInputError, match="jsonl"):
         evaluate(["reach_target"], episodes=1, resume=True)
+
+
+def test_videos_of_each_episode(tmp_path: Path) -> None:
+    import imageio_ffmpeg
+
+    (record,) = evaluate(["reach_target"], episodes=1, video_dir=tmp_path, fps=5)
+    assert record.video == str(tmp_path / "reach_target-000.mp4")
+    reader = imageio_ffmpeg.read_frames(record.video)
+    assert next(reader)["codec"].startswith("h264")
+    assert sum(1 for _ in reader) >= record.sim_time * 5 - 2
