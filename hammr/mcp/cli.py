@@ -50,6 +50,12 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--approver", help="module:factory returning the operator's approval callback")
     p.add_argument(
+        "--operator-socket",
+        metavar="PATH",
+        help="listen for the operator's decisions on this Unix socket (python -m "
+        "hammr.operator.channel --socket PATH pending | approve DIGEST | ...)",
+    )
+    p.add_argument(
         "--manual",
         metavar="X0:X1,Y0:Y1,Z0:Z1",
         help="open a manual session at start: raw moves inside these bounds (base frame, m)",
@@ -145,7 +151,14 @@ def _serve(args: argparse.Namespace) -> int:
         operator.open_manual_session(
             bounds, args.speed_cap, operator_name, duration=args.manual_duration
         )
+    channel = None
+    if args.operator_socket:
+        from hammr.operator.channel import OperatorChannel
+
+        channel = OperatorChannel(operator, args.operator_socket)
     say = f"hammr mcp: audit log {audit_file}"
+    if channel is not None:
+        say += f" | operator socket {channel.path}"
     if args.ungated:
         say += " | UNGATED: plans and raw moves run without approval"
     print(say, file=sys.stderr, flush=True)
@@ -158,6 +171,8 @@ def _serve(args: argparse.Namespace) -> int:
             else:
                 server.run("stdio")
         finally:
+            if channel is not None:
+                channel.close()
             operator.close()
             close = getattr(backend, "close", None)
             if callable(close):

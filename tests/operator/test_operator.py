@@ -24,6 +24,7 @@ from hammr.backend import (
 from hammr.errors import ApprovalError
 from hammr.grounded import GroundedPlan
 from hammr.operator import Bounds, ControlError, Operator
+from hammr.operator.channel import OperatorChannel, ask, main
 from hammr.operator.grounding import differences
 
 
@@ -187,3 +188,25 @@ def test_one_controller_stop_and_ungated_audit(robot, tmp_path):
     log = events(tmp_path)
     assert log[0]["event"] == "operator.started" and log[0]["data"]["gated"] is False
     assert "stop" in [e["event"] for e in log]
+
+
+def test_operator_channel_decides_from_another_terminal(robot, tmp_path, capsys):
+    op = make(robot, tmp_path)
+    path = tmp_path / "op.sock"
+    channel = OperatorChannel(op, path)
+    try:
+        assert path.stat().st_mode & 0o777 == 0o600
+        digest = op.propose("client", "reach the red target").plan.digest
+        assert digest in ask(path, "pending", operator="alice")["text"]
+        assert main(["--socket", str(path), "--operator", "alice", "approve", digest]) == 0
+        assert "Approved" in capsys.readouterr().out
+        assert op.plans.get(digest).status == "approved"
+        refused = ask(path, "reject", "0" * 64, "no", operator="alice")
+        assert not refused["ok"] and "No plan" in refused["error"]
+        assert ask(path, "stop", operator="alice")["ok"] and robot.stops == 1
+        assert ask(path, "take-over", operator="alice")["ok"]
+        assert op.lease.holder == "operator alice"
+    finally:
+        channel.close()
+        op.close()
+    assert not path.exists()

@@ -1,0 +1,165 @@
+"""The operator's own channel to a running server: a Unix socket only its user can reach.
+
+A server started by a desktop MCP client over stdio has no terminal for the operator. With
+``--operator-socket PATH`` it listens on a Unix socket (mode 0600, and every connection's peer
+must run as the server's own user), and the operator decides from another terminal::
+
+    python -m hammr.operator.channel --socket PATH pending
+    python -m hammr.operator.channel --socket PATH preview DIGEST
+    python -m hammr.operator.channel --socket PATH approve DIGEST
+    python -m hammr.operator.channel --socket PATH reject DIGEST "the wrong block"
+    python -m hammr.operator.channel --socket PATH stop
+    python -m hammr.operator.channel --socket PATH take-over
+
+One JSON object per line each way: ``{"command": ..., "args": [...], "operator": name}`` and
+``{"ok": true, "text": ...}`` or ``{"ok": false, "error": ...}``. Nothing an MCP client sends
+reaches this socket; every decision taken here is in the audit log with the operator's name.
+"""
+
+from __future__ import annotations
+
+import argparse
+import getpass
+import json
+import os
+import socket
+import socketserver
+import struct
+import sys
+import threading
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from hammr.errors import HammrError, InvalidInputError
+from hammr.operator.core import Operator
+
+__all__ = ["OperatorChannel", "ask", "main"]
+
+
+class OperatorChannel:
+    """Serves the operator's commands for ``operator`` on the Unix socket ``path``."""
+
+    def __init__(self, operator: Operator, path: str | os.PathLike[str]) -> None:
+        self.path = Path(path)
+        if self.path.exists():
+            raise InvalidInputError(f"{self.path} exists; remove it or choose another path.")
+        if not self.path.parent.is_dir():
+            raise InvalidInputError(f"The folder {self.path.parent} does not exist.")
+        channel = self
+
+        class Handler(socketserver.StreamRequestHandler):
+            def handle(self) -> None:
+                if not _same_user(self.request):
+                    self.wfile.write(b'{"ok": false, "error": "not the server\'s user"}\n')
+                    return
+                for line in self.rfile:
+                    answer = channel.answer(line)
+                    self.wfile.write((json.dumps(answer) + "\n").encode())
+
+        old = os.umask(0o177)  # the socket file is created 0600
+        try:
+            self._server = socketserver.ThreadingUnixStreamServer(str(self.path), Handler)
+        finally:
+            os.umask(old)
+        self._operator = operator
+        self._thread = threading.Thread(
+            target=self._server.serve_forever, daemon=True, name="hammr-operator-channel"
+        )
+        self._thread.start()
+
+    def answer(self, line: bytes) -> dict[str, Any]:
+        """The answer to one request line."""
+        try:
+            request = json.loads(line)
+            command = request["command"]
+            args = [str(a) for a in request.get("args", [])]
+            name = str(request["operator"])
+        except (ValueError, KeyError, TypeError):
+            return {"ok": False, "error": "a request is {command, args, operator} as JSON"}
+        try:
+            return {"ok": True, "text": self._run(command, args, name)}
+        except HammrError as exc:
+            return {"ok": False, "error": str(exc)}
+
+    def _run(self, command: str, args: list[str], name: str) -> str:
+        op = self._operator
+        if command == "pending":
+            records = op.pending()
+            if not records:
+                return "No plan awaits a decision."
+            return "\n\n".join(f"{r.plan.digest}\n{r.plan.to_text()}" for r in records)
+        if command == "preview" and len(args) == 1:
+            return op.preview(args[0]).to_text()
+        if command == "approve" and len(args) == 1:
+            approved = op.approve(args[0], name)
+            return f"Approved plan {approved.digest[:12]} as {name}."
+        if command == "reject" and len(args) == 2:
+            op.reject(args[0], args[1], name)
+            return f"Rejected plan {args[0][:12]}."
+        if command == "stop" and not args:
+            op.stop(f"operator {name}")
+            return "Stopped."
+        if command == "take-over" and not args:
+            previous = op.lease.take_over(f"operator {name}")
+            op.audit.record("control.taken_over", operator=name, previous=previous)
+            return f"The robot is now controlled by operator {name} (was {previous})."
+        if command == "release" and not args:
+            op.lease.release(f"operator {name}")
+            return "Released."
+        raise InvalidInputError(
+            f"Unknown command {command!r} with {len(args)} arguments; commands: pending, "
+            "preview DIGEST, approve DIGEST, reject DIGEST REASON, stop, take-over, release."
+        )
+
+    def close(self) -> None:
+        """Stop serving and remove the socket file."""
+        self._server.shutdown()
+        self._server.server_close()
+        self.path.unlink(missing_ok=True)
+
+
+def _same_user(conn: socket.socket) -> bool:
+    """Whether the peer runs as this process's user (Linux SO_PEERCRED; elsewhere the socket
+    file's 0600 mode alone guards it)."""
+    option = getattr(socket, "SO_PEERCRED", None)
+    if option is None:
+        return True
+    raw = conn.getsockopt(socket.SOL_SOCKET, option, struct.calcsize("3i"))
+    _, uid, _ = struct.unpack("3i", raw)
+    return bool(uid == os.getuid())
+
+
+def ask(path: str | os.PathLike[str], command: str, *args: str, operator: str) -> dict[str, Any]:
+    """Send one command to the channel at ``path``; returns its answer."""
+    with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as conn:
+        conn.connect(str(path))
+        request = {"command": command, "args": list(args), "operator": operator}
+        conn.sendall((json.dumps(request) + "\n").encode())
+        reply = conn.makefile("rb").readline()
+    answer: dict[str, Any] = json.loads(reply)
+    return answer
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m hammr.operator.channel --socket PATH COMMAND [ARGS]``."""
+    p = argparse.ArgumentParser(prog="python -m hammr.operator.channel", description=__doc__)
+    p.add_argument("--socket", required=True, help="the server's --operator-socket path")
+    p.add_argument("--operator", default=None, help="your name (default: the user)")
+    p.add_argument("command")
+    p.add_argument("args", nargs="*")
+    a = p.parse_args(argv)
+    try:
+        answer = ask(a.socket, a.command, *a.args, operator=a.operator or getpass.getuser())
+    except OSError as exc:
+        print(f"Cannot reach the server at {a.socket}: {exc}", file=sys.stderr)
+        return 2
+    if not answer.get("ok"):
+        print(answer.get("error"), file=sys.stderr)
+        return 1
+    print(answer.get("text"))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
