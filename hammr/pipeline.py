@@ -223,7 +223,7 @@ def run(
 
     episode = _Episode(text, plan, robot, scorer, log, timings, started)
     sensing = SensingAgent(robot, cameras)
-    perception = PerceptionAgent(detector)
+    perception = PerceptionAgent(detector, gripper=robot.gripper)
     agent_options: dict[str, Any] = {"audit": log}
     task: TaskInfo | None = None
     scene: SceneEstimate | None = None

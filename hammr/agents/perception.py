@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from hammr.backend import ObjectDescription, Observation, RobotState, TaskInfo
+from hammr.backend import GripperGeometry, ObjectDescription, Observation, RobotState, TaskInfo
 from hammr.errors import InvalidInputError, PerceptionError
 from hammr.perception import detect_object_3d, detect_objects_3d
 from hammr.perception.detector import Detector
@@ -86,6 +86,8 @@ class PerceptionAgent:
 
     Args:
         detector: the 2D detector; ``None`` uses the embedded colour-and-depth detector.
+        gripper: the robot's gripper geometry (``RobotBackend.gripper``), which shapes the
+            hand removed from views without a robot mask; ``None``: a generous generic hand.
 
     What perception knows besides the pixels is set per call: the task's nominal object
     descriptions (``task``, from ``TaskInfo.objects``: hints, never required) and the robot's
@@ -93,15 +95,18 @@ class PerceptionAgent:
     mask).
     """
 
-    def __init__(self, detector: Detector | None = None) -> None:
+    def __init__(
+        self, detector: Detector | None = None, *, gripper: GripperGeometry | None = None
+    ) -> None:
         self._detector = detector
+        self._gripper = gripper
         self._objects: tuple[ObjectDescription, ...] = ()
         self._tool: ToolPose | None = None
 
     def _set_context(self, task: TaskInfo | None, state: RobotState | None) -> None:
         if task is not None:
             self._objects = tuple(task.objects)
-        self._tool = ToolPose.from_state(state) if state is not None else None
+        self._tool = ToolPose.from_state(state, self._gripper) if state is not None else None
 
     def locate(
         self,
@@ -172,7 +177,7 @@ class PerceptionAgent:
         """
         if plan.category is not Category.STACK or plan.destination is None:
             raise InvalidInputError("relocate looks again only at a stack in progress.")
-        self._tool = ToolPose.from_state(state) if state is not None else None
+        self._tool = ToolPose.from_state(state, self._gripper) if state is not None else None
         base = previous.first(plan.destination)
         blocks = self._blocks_off(observations, plan.objects[0], base)
         if not blocks:

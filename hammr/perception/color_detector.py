@@ -355,10 +355,11 @@ def _resting(r: Region) -> float:
 
 def _box(r: Region) -> float:
     """A box of any size: flat top, rectangular footprint, upright sides."""
-    upright = _band(float(r.top_sides[1]) / max(float(r.sides[1]), 1e-6), 0.75, 1.5, 0.15)
+    # the top face spans the footprint (a part of it may be hidden by what stands near it)
+    upright = _band(float(r.top_sides[1]) / max(float(r.sides[1]), 1e-6), 0.5, 1.5, 0.15)
     return (
         _band(r.flat_top, 0.08, 1.0, 0.08)
-        * _band(r.fill, 0.8, 1.0, 0.1)
+        * _band(r.fill, 0.75, 1.0, 0.1)
         * upright
         * (1.0 - _container(r))
     )

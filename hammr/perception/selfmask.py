@@ -2,10 +2,11 @@
 
 When the backend renders or measures it, ``Observation.robot_mask`` says which pixels show the
 robot; they are used as given, widened by a pixel or two (edge pixels mix robot and scene).
-Without a mask, the pixels whose points lie near the reported tool pose are taken as the hand:
-a capsule along the tool's approach axis, from the fingertips back towards the wrist, as wide
-as the hand (``ToolPose``). Points below the fingertips are never removed, so an object under
-or between the fingers stays in view. Base frame, metres.
+Without a mask, the pixels whose points lie on the hand are taken from the reported tool pose
+and the gripper's geometry (:class:`ToolPose`): a box for the hand behind the palm and one box
+per finger at the measured opening, each with a small margin. Between the fingers and below
+the fingertips nothing is removed, so an object under, between or touching the fingers stays
+in view. Base frame, metres.
 """
 
 from __future__ import annotations
@@ -16,11 +17,22 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from hammr.backend import Observation, RobotState
+from hammr.backend import GripperGeometry, Observation, RobotState
 
 __all__ = ["ToolPose", "robot_pixels"]
 
 FloatArray = NDArray[np.float64]
+
+_GENERIC_GRIPPER = GripperGeometry(
+    max_opening=0.1,
+    finger_width=0.03,
+    finger_depth=0.025,
+    tip_offset=0.01,
+    hand_half_length=0.12,
+    hand_half_width=0.05,
+    hand_clearance=0.05,
+)
+"""A generous two-finger hand, used when the backend declares no gripper geometry."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -29,40 +41,52 @@ class ToolPose:
 
     Attributes:
         position: ``(3,)`` tool centre point.
-        approach: ``(3,)`` unit approach direction (wrist to fingertips).
-        tip_offset: how far the fingertips reach beyond the tool centre point.
-        radius: half the hand's largest extent across the approach axis, plus a margin.
-        length: how far back from the fingertips the hand and wrist reach.
+        rotation: ``(3, 3)`` tool axes as columns (x: finger opening, z: approach).
+        opening: measured distance between the finger pads.
+        gripper: the gripper's geometry (the backend's :attr:`RobotBackend.gripper`).
+        margin: added around every part of the hand.
+        reach: how far behind the palm the wrist and arm are removed too.
     """
 
     position: FloatArray
-    approach: FloatArray
-    tip_offset: float = 0.01
-    radius: float = 0.12
-    length: float = 0.30
+    rotation: FloatArray
+    opening: float
+    gripper: GripperGeometry = _GENERIC_GRIPPER
+    margin: float = 0.008
+    reach: float = 0.25
 
     @classmethod
-    def from_state(
-        cls, state: RobotState, *, tip_offset: float = 0.01, hand_radius: float = 0.11
-    ) -> ToolPose:
-        """The tool pose of a measured robot state (the approach axis is the rotation's z)."""
-        rot = np.asarray(state.tool_rotation, dtype=np.float64)
+    def from_state(cls, state: RobotState, gripper: GripperGeometry | None = None) -> ToolPose:
+        """The tool pose of a measured robot state and (when known) the gripper geometry."""
         return cls(
             position=np.asarray(state.tool_position, dtype=np.float64),
-            approach=rot[:, 2] / max(float(np.linalg.norm(rot[:, 2])), 1e-9),
-            tip_offset=float(tip_offset),
-            radius=float(hand_radius),
+            rotation=np.asarray(state.tool_rotation, dtype=np.float64),
+            opening=float(state.gripper_opening),
+            gripper=gripper if gripper is not None else _GENERIC_GRIPPER,
         )
 
     def contains(self, points: NDArray[np.floating]) -> NDArray[np.bool_]:
-        """``(...)`` which of ``points (..., 3)`` lie in the hand's capsule (NaN: False)."""
+        """``(...)`` which of ``points (..., 3)`` lie on the hand or fingers (NaN: False)."""
         p = np.asarray(points, dtype=np.float64)
-        tip = self.position + self.approach * self.tip_offset
-        rel = p - tip
-        along = -(rel @ self.approach)  # > 0 behind the fingertips, towards the wrist
-        radial = np.linalg.norm(rel + along[..., None] * self.approach, axis=-1)
+        q = (p - self.position) @ self.rotation  # tool coordinates
+        g, m = self.gripper, self.margin
+        x, y, z = np.abs(q[..., 0]), np.abs(q[..., 1]), q[..., 2]
         with np.errstate(invalid="ignore"):
-            return np.asarray((along >= 0.0) & (along <= self.length) & (radial <= self.radius))
+            hand = (
+                (z <= -g.hand_clearance + m)
+                & (z >= -g.hand_clearance - self.reach)
+                & (x <= g.hand_half_length + m)
+                & (y <= g.hand_half_width + m)
+            )
+            half = self.opening / 2.0
+            fingers = (
+                (z >= -g.hand_clearance - m)
+                & (z <= g.tip_offset + m)
+                & (x >= half - m / 4)
+                & (x <= half + g.finger_depth + m)
+                & (y <= g.finger_width / 2 + m)
+            )
+            return np.asarray(hand | fingers)
 
 
 def robot_pixels(
