@@ -51,6 +51,7 @@ from hammr.grounded import DEFAULT_TOLERANCE, GroundedPlan
 from hammr.perception.detector import Detector
 from hammr.plan import Plan
 from hammr.planner import Planner
+from hammr.progress import ProgressCallback, Reporter
 
 __all__ = ["EpisodeResult", "run"]
 
@@ -139,11 +140,24 @@ class EpisodeResult:
             + ("not scored" if self.solved is None else "yes" if self.solved else "no")
             + ")"
             + (f" - {self.error}" if self.error else ""),
-            f"Time:     {t.get('total', 0.0):.2f} s wall (planning {t.get('planning', 0.0):.3f},"
-            f" sensing {t.get('sensing', 0.0):.2f}, perception {t.get('perception', 0.0):.2f},"
-            f" motion {t.get('motion', 0.0):.2f}); {self.sim_time:.1f} s of robot motion",
+            f"Time:     {t.get('total', 0.0):.2f} s wall: planning {t.get('planning', 0.0):.3f},"
+            f" waiting for approval {t.get('approval', 0.0):.2f}, robot work"
+            f" {self.robot_work_time:.2f} (sensing {t.get('sensing', 0.0):.2f}, perception"
+            f" {t.get('perception', 0.0):.2f}, motion {t.get('motion', 0.0):.2f});"
+            f" {self.sim_time:.1f} s of robot motion",
         ]
         return "\n".join(lines)
+
+    @property
+    def waiting_time(self) -> float:
+        """Wall seconds spent waiting for the approver (the person), apart from robot work."""
+        return float(self.timings.get("approval", 0.0))
+
+    @property
+    def robot_work_time(self) -> float:
+        """Wall seconds of robot work: sensing, perception and motion (looks before and after
+        approval included)."""
+        return float(sum(self.timings.get(k, 0.0) for k in ("sensing", "perception", "motion")))
 
 
 def run(
@@ -163,6 +177,7 @@ def run(
     grounded: bool = True,
     tolerance: float = DEFAULT_TOLERANCE,
     cancel: CancelToken | None = None,
+    progress: ProgressCallback | None = None,
 ) -> EpisodeResult:
     """Plan ``command``, ask ``approve``, then sense, perceive and move.
 
@@ -197,6 +212,8 @@ def run(
         cancel: a token (``threading.Event``) checked before every robot action; set, it stops
             the arm and the episode ends ``interrupted``. Ctrl-C during sensing, perception or
             motion does the same.
+        progress: called with a :class:`~hammr.progress.RunEvent` as each stage (planning,
+            approval, sensing, perception, motion) and each plan step starts and ends.
 
     Any exception or malformed result from the backend halts the episode, calls
     ``backend.stop()``, records ``execution_halted`` with the cause and returns a failed
@@ -215,12 +232,15 @@ def run(
     planner = planner or Planner()
     if not isinstance(grounded, bool):
         raise InvalidInputError("grounded must be True or False.")
+    report = Reporter(progress, started)
 
     t = time.perf_counter()
+    report.started_stage("planning", command if isinstance(command, Plan) else None)
     plan = command if isinstance(command, Plan) else planner.plan(command)
     plan = derive(plan)  # refused here, before any backend is touched, if forged
     text = plan.command
     timings["planning"] = time.perf_counter() - t
+    report.finished_stage("planning", timings["planning"], plan=plan)
 
     if backend is None:
         robot, own_scorer = _default_backend()
@@ -234,7 +254,7 @@ def run(
     elif load_task:
         _check_variation(robot, plan, variation)
 
-    episode = _Episode(text, plan, robot, scorer, log, timings, started)
+    episode = _Episode(text, plan, robot, scorer, log, timings, started, report)
     sensing = SensingAgent(robot, cameras)
     perception = PerceptionAgent(detector, gripper=robot.gripper)
     agent_options: dict[str, Any] = {"audit": log}
@@ -260,27 +280,36 @@ def run(
                 return looker.ground(p, scene, tolerance=tolerance, image=image)
 
             t = time.perf_counter()
+            report.started_stage("approval")
             approved = request_approval(plan, approve, planner=planner, audit=log, ground=ground)
             plan = approved.plan
             timings["approval"] = time.perf_counter() - t
+            report.finished_stage("approval", timings["approval"], plan=plan)
             # a person may have taken a while: look again, and hold the scene to what was shown
             t = time.perf_counter()
+            report.started_stage("sensing")
             observed = sensing.capture(task)
+            report.finished_stage("sensing", time.perf_counter() - t, sensed=observed)
             timings["sensing"] += time.perf_counter() - t
             t = time.perf_counter()
+            report.started_stage("perception")
             try:
                 scene = perception.perceive(
                     observed.observations, plan, task=task, state=robot.get_state()
                 )
             except PerceptionError as exc:
                 timings["perception"] += time.perf_counter() - t
+                report.finished_stage("perception", time.perf_counter() - t, detail=str(exc))
                 return episode.ended(approved, task, None, str(exc), "perception_failed")
+            report.finished_stage("perception", time.perf_counter() - t, scene=scene)
             timings["perception"] += time.perf_counter() - t
         else:
             t = time.perf_counter()
+            report.started_stage("approval")
             approved = request_approval(plan, approve, planner=planner, audit=log)
             plan = approved.plan
             timings["approval"] = time.perf_counter() - t
+            report.finished_stage("approval", timings["approval"], plan=plan)
             task, scene, shown = _look(
                 episode,
                 sensing,
@@ -302,10 +331,14 @@ def run(
 
         watch = _ScoreWatch(scorer)
         t = time.perf_counter()
-        agent = MotionAgent(robot, relocate=relocate, after_action=watch, **agent_options)
+        report.started_stage("motion")
+        agent = MotionAgent(
+            robot, relocate=relocate, after_action=watch, on_step=report.step, **agent_options
+        )
         home = _tool_position(robot)  # where the episode's motion begins: the safe place
         execution = agent.execute(approved, scene, cancel=cancel)
         timings["motion"] = time.perf_counter() - t
+        report.finished_stage("motion", timings["motion"])
     except KeyboardInterrupt:
         problem = episode.halt()
         episode.record("interrupted", digest=plan.digest, stop_error=problem)
@@ -403,6 +436,7 @@ class _Episode:
     log: AuditLog | None
     timings: dict[str, float]
     started: float
+    report: Reporter
 
     def record(self, event: str, **data: Any) -> None:
         if self.log is not None:
@@ -462,7 +496,9 @@ def _look(
     """Load the task (never moves a real arm), capture and perceive: ``(task, scene, what)``,
     where ``what`` is the observations, or the error text when perception failed."""
     timings = episode.timings
+    report = episode.report
     t = time.perf_counter()
+    report.started_stage("sensing")
     task: TaskInfo | None = None
     if load_task:
         task = sensing.load_task(episode.plan.task, seed=seed, variation=variation)
@@ -471,16 +507,20 @@ def _look(
             on_task_loaded(task)
     observed = sensing.capture(task)
     timings["sensing"] = time.perf_counter() - t
+    report.finished_stage("sensing", timings["sensing"], sensed=observed)
     t = time.perf_counter()
+    report.started_stage("perception")
     try:
         scene = perception.perceive(
             observed.observations, episode.plan, task=task, state=episode.robot.get_state()
         )
     except PerceptionError as exc:
         timings["perception"] = time.perf_counter() - t
+        report.finished_stage("perception", timings["perception"], detail=str(exc))
         episode.record("perception_failed", digest=digest or episode.plan.digest, error=str(exc))
         return task, None, str(exc)
     timings["perception"] = time.perf_counter() - t
+    report.finished_stage("perception", timings["perception"], scene=scene)
     episode.record("perceived", digest=digest or episode.plan.digest, objects=scene.summary())
     return task, scene, observed.observations
 
