@@ -57,7 +57,9 @@ class Progress:
             self._postfix()
             if not record.success:
                 self._bar.write(
-                    f"  FAIL {record.task} #{record.episode} v{record.variation}: {record.error}"
+                    f"  FAIL {record.task} #{record.episode} v{record.variation}: "
+                    f"{record.error or record.cause or 'not solved'}",
+                    file=sys.stderr,
                 )
 
     def _postfix(self) -> None:
