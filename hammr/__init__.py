@@ -35,6 +35,8 @@ _EXPORTS: dict[str, str] = {
     "Reachability": "hammr.backend",
     "Scorer": "hammr.backend",
     "PROTOCOL_VERSION": "hammr.backend",
+    "adapt": "hammr.backend_compat",
+    "check_backend": "hammr.testing",
     # plans, the planner, the approval gate and the audit log
     "Plan": "hammr.plan",
     "Step": "hammr.plan",
@@ -76,6 +78,7 @@ _EXPORTS: dict[str, str] = {
     "MotionAgent": "hammr.agents",
     "SceneEstimate": "hammr.agents",
     "ExecutionResult": "hammr.agents",
+    "ActionRecord": "hammr.agents",
     "run": "hammr.pipeline",
     "EpisodeResult": "hammr.pipeline",
     # the simulated tasks

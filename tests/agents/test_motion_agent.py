@@ -263,6 +263,12 @@ def test_a_gripper_too_small_fails_before_moving() -> None:
     assert backend.moves == 0
 
 
+def test_a_wider_gripper_grasps_the_same_cube() -> None:
+    backend = FakeBackend(gripper=_gripper(0.12))
+    result = MotionAgent(backend).execute(approved(PICK), pick_scene())
+    assert result.success, result.error
+
+
 def test_pressing_uses_the_declared_tip_offset() -> None:
     button = Object3D(
         "button",
