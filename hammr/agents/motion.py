@@ -851,6 +851,9 @@ class MotionAgent:
             return [(index, obj)]
         assert step.target is not None
         instances = run.scene.instances(step.target)
+        # The cycle's block first: in a grounded run, the one nearest the block shown for
+        # approval (a re-look may order the blocks differently), else the cycle's index.
+        index = next((i for i, o in enumerate(instances) if o is obj), index)
         picked = run.picked or []
         order = [index, *(i for i in range(len(instances)) if i != index)]
         out = []

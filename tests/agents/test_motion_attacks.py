@@ -215,3 +215,30 @@ def test_a_relook_outside_the_tolerance_halts_the_stack() -> None:
     result = agent.execute(approved, _stack_scene(first))
     assert not result.success and result.halted_by == "off_plan"
     assert result.failed_step is not None and result.failed_step > 6
+
+
+def test_a_relook_that_orders_the_blocks_differently_still_stacks() -> None:
+    from test_motion_agent import _stack_scene
+
+    first = tuple(cube("green cube", xy) for xy in [(0.5, 0.2), (0.45, -0.2), (0.6, 0.1)])
+
+    plan = PLANNER.plan("stack 3 green blocks")
+    grasp_z = 0.05 - plan.parameters["grasp_offset"].value
+    backend = FakeBackend()
+
+    def grasped() -> list[tuple[float, ...]]:
+        moves = [c[1][0] for c in backend.calls if c[0] == "move"]
+        return [m[:2] for m in moves if m[2] == pytest.approx(grasp_z)]
+
+    def relocate(plan, scene):  # type: ignore[no-untyped-def]
+        taken = grasped()
+        left = [b for b in first if not any(np.allclose(b.position[:2], t) for t in taken)]
+        return _stack_scene(tuple(reversed(left)))  # the blocks not stacked, in another order
+
+    agent = MotionAgent(backend, relocate=relocate)
+    approved = request_approval(
+        plan, always_approve, ground=lambda p: agent.ground(p, _stack_scene(first))
+    )
+    result = agent.execute(approved, _stack_scene(first))
+    assert result.success, result.error
+    assert grasped() == [pytest.approx(b.position[:2]) for b in first]  # the approved order
