@@ -33,6 +33,7 @@ __all__ = [
     "FINGER_JOINTS",
     "GRIPPER_ACTUATOR",
     "GRIPPER_CLOSED",
+    "GRIPPER_FORCE_LIMIT",
     "GRIPPER_GEOMETRY",
     "GRIPPER_OPEN",
     "HAND_BODY",
@@ -71,6 +72,10 @@ GRIPPER_OPEN = 0.04
 """Finger-slide (and tendon) target when open, m: a pad opening of 0.08 m."""
 GRIPPER_CLOSED = 0.0
 """Finger-slide target when closed, m."""
+GRIPPER_FORCE_LIMIT = 20.0
+"""Largest force of the gripper servo on the finger tendon, N (10 N per finger; with pad
+friction 1.5 that holds about 3 kg). A 5 cm cube is squeezed with about this force; squeezing a
+5.6-6 cm cube harder (kp 800 alone gives 23 N) made the fingers chatter on it."""
 
 TCP_SITE = "panda_tcp"
 TCP_OFFSET = 0.1034
@@ -367,7 +372,7 @@ def add_panda(spec: mujoco.MjSpec, base_pos: NDArray[np.float64] | Vec3) -> None
         mujoco.mjtTrn.mjTRN_TENDON,
         800.0,
         20.0,
-        100.0,
+        GRIPPER_FORCE_LIMIT,
         (GRIPPER_CLOSED, GRIPPER_OPEN),
     )
 

@@ -7,6 +7,9 @@ import numpy as np
 import pytest
 
 from hammr.sim import robot, scene
+from hammr.sim.backend import MujocoBackend
+from hammr.sim.randomize import Randomizer
+from hammr.sim.tasks.pick_and_lift import PickAndLift
 from hammr.sim.world import SimWorld
 
 
@@ -108,3 +111,28 @@ def test_hand_collides_with_world_but_arm_not_with_itself(
     assert model.geom_condim[pad] == 4
     assert model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC and model.opt.impratio == 10
     assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+
+
+@pytest.mark.parametrize("edge", [0.04, 0.058])
+def test_the_hand_holds_still_on_cubes_of_four_to_six_centimetres(edge: float) -> None:
+    """Closing on the randomised world's smallest and a large cube: the fingers stop short of
+    closed and stay still (a 5.8 cm cube made them chatter before the force limit)."""
+
+    class FixedEdge(Randomizer):
+        def cube_size(self, nominal: float) -> float:
+            return edge
+
+    class Sized(PickAndLift):
+        def sample(self, rng, variation, randomizer=None):  # type: ignore[no-untyped-def]
+            return super().sample(rng, variation, FixedEdge(None))
+
+    backend = MujocoBackend(render=False)
+    backend.load_task(Sized(), seed=2, variation=0)
+    target = backend.ground_truth().objects["target"]
+    assert target.size[0] == pytest.approx(edge)
+    backend.move_to_position(target.position + np.array([0.0, 0.0, 0.1]), yaw=target.yaw)
+    backend.move_to_position(target.position, yaw=target.yaw, speed=0.15)
+    result = backend.control_gripper("close")
+    assert result.holding
+    assert result.opening == pytest.approx(edge, abs=2e-3)
+    assert backend.world.gripper_force() <= robot.GRIPPER_FORCE_LIMIT + 1e-6
