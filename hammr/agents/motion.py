@@ -5,6 +5,25 @@ motion, and turns each symbolic step into tool positions relative to the perceiv
 (robot base frame, metres, z up; the geometry of each primitive is documented in
 :mod:`hammr.plan`). Every action and its measured result is written to the audit log.
 
+How the tool comes at each object is chosen by asking the robot (:mod:`hammr.agents.approach`):
+straight down where the arm reaches every point of the step sequence that way, else tilted
+(leaning towards the base near it, away from it at the far edge), else with the approach point
+brought closer; the choice and its reason go into the audit log (``approach_chosen``) and the
+step's outcome, and a grasp, press or reach with no way in fails before anything moves. A
+tilted approach is kept until the next approach, so a held object stays level. Pointing down,
+approaches are vertical; tilted, they run along the approach axis.
+
+Derive, don't trust, and execute from what was sealed: :meth:`MotionAgent.execute` derives the
+sealed plan again (:func:`hammr.approval.derive`), runs from the seal's private snapshot
+(:meth:`~hammr.approval.ApprovedPlan.snapshot`), re-checked before every step, and hands
+callbacks copies only. When a grounded plan was sealed (:meth:`MotionAgent.ground` made it, the
+person saw it), the scene must still match it and every commanded tool position must lie within
+its tolerance of the goal shown, with the speeds and yaws shown; otherwise nothing more moves.
+
+Any exception or malformed result (``None``, NaN) from the backend, a cancel token set, or
+Ctrl-C halts the plan, calls ``backend.stop()`` and ends in a failed :class:`ExecutionResult`
+that says why (``halted_by``); the arm stays where it stopped.
+
 The agent never sees a scorer: whether the task is solved is not its business. Whoever holds
 one (``hammr.pipeline.run``, an evaluation) passes ``after_action``, which is called after every
 robot action with its :class:`ActionRecord`, and asks the scorer there.
@@ -12,15 +31,17 @@ robot action with its :class:`ActionRecord`, and asks the scorer there.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import dataclass, replace
+from typing import Any, Literal, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
+from hammr.agents.approach import ApproachChoice, choose_approach, hand_obstructions, tool_frame
 from hammr.agents.grasp import (
     DEFAULT_MARGIN,
     best_grasp,
@@ -31,18 +52,46 @@ from hammr.agents.grasp import (
     wrap_half_pi,
 )
 from hammr.agents.perception import SceneEstimate
-from hammr.approval import ApprovedPlan, require_approval
+from hammr.approval import (
+    ApprovedPlan,
+    ApprovedRecovery,
+    derive,
+    require_approval,
+    require_recovery,
+)
 from hammr.audit import AuditLog
-from hammr.backend import GripperResult, MoveResult, RobotBackend
+from hammr.backend import Capabilities, GripperResult, MoveResult, RobotBackend, RobotState
 from hammr.backend_compat import adapt
-from hammr.errors import HammrError, InvalidInputError, MotionError
+from hammr.errors import ApprovalError, HammrError, InvalidInputError, MotionError
+from hammr.grounded import (
+    DEFAULT_TOLERANCE,
+    DetectionImage,
+    GroundedObject,
+    GroundedPlan,
+    GroundedStep,
+)
 from hammr.perception.ground import Object3D
 from hammr.plan import Category, Plan, Primitive, Step
 
-__all__ = ["ActionRecord", "ExecutionResult", "MotionAgent", "StepOutcome"]
+__all__ = ["ActionRecord", "CancelToken", "ExecutionResult", "MotionAgent", "StepOutcome"]
+
+HaltCause = Literal["failed_step", "fault", "interrupted", "off_plan", "approval"]
+
+
+class CancelToken(Protocol):
+    """Anything with ``is_set()`` (a :class:`threading.Event`): set it to stop the arm."""
+
+    def is_set(self) -> bool: ...
+
+
+class _Interrupted(Exception):
+    """The cancel token was set (or Ctrl-C was pressed)."""
+
 
 _SQUARE = 0.005
 """Footprints whose sides differ by less than this (m) are grasped across either side."""
+_YAW_SLACK = math.radians(12.0)
+"""How far off an elongated object's narrow axis a grasp may turn when the arm needs it, rad."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -58,6 +107,7 @@ class StepOutcome:
         commanded: ``(3,)`` last commanded tool position (base frame, m), or ``None``.
         reached: ``(3,)`` measured tool position afterwards (base frame, m), or ``None``.
         sim_time: robot seconds the step took.
+        approach: how the tool came at the object and why (an approach step), or ``None``.
     """
 
     index: int
@@ -68,6 +118,7 @@ class StepOutcome:
     commanded: NDArray[np.float64] | None = None
     reached: NDArray[np.float64] | None = None
     sim_time: float = 0.0
+    approach: ApproachChoice | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """Plain data for logs."""
@@ -80,6 +131,7 @@ class StepOutcome:
             "commanded": None if self.commanded is None else _round(self.commanded),
             "reached": None if self.reached is None else _round(self.reached),
             "sim_time": round(self.sim_time, 4),
+            "approach": None if self.approach is None else self.approach.to_dict(),
         }
 
 
@@ -110,6 +162,12 @@ class ExecutionResult:
         failed_step: index of the step that failed, or ``None``.
         error: why it failed, or ``None``.
         sim_time: robot seconds spent moving; ``wall_time``: wall seconds.
+        halted_by: why execution stopped early: ``"failed_step"`` (a step did not achieve what
+            it should), ``"fault"`` (the backend raised or returned something malformed),
+            ``"interrupted"`` (cancel token or Ctrl-C), ``"off_plan"`` (the scene or a goal left
+            the sealed grounded plan's tolerance), ``"approval"`` (the seal no longer held); or
+            ``None`` when every step ran.
+        interrupted: ``halted_by == "interrupted"``.
     """
 
     digest: str
@@ -119,6 +177,12 @@ class ExecutionResult:
     error: str | None = None
     sim_time: float = 0.0
     wall_time: float = 0.0
+    halted_by: HaltCause | None = None
+
+    @property
+    def interrupted(self) -> bool:
+        """Execution was stopped by a cancel token or Ctrl-C."""
+        return self.halted_by == "interrupted"
 
 
 @dataclass
@@ -131,7 +195,16 @@ class _Run:
     held: Object3D | None = None  # the object held since the last successful grasp
     sim_time: float = 0.0
     yaw: float | None = None  # tool yaw chosen for the current object
+    approach: tuple[float, float, float] | None = None  # tool approach kept (None: down)
+    anchor: NDArray[np.float64] | None = None  # grasp point / touch point / reach centre
+    choice: ApproachChoice | None = None  # the latest approach choice (reported once)
+    picked: list[NDArray[np.float64]] | None = None  # where grasped blocks were picked up
     first_level: int = 0  # stack level of the scene estimate's first block (after a re-look)
+    grounded: GroundedPlan | None = None  # the sealed grounding the motion is held to
+    virtual: NDArray[np.float64] | None = None  # while grounding: where the tool would be
+    virtual_yaw: float = 0.0  # while grounding: the yaw the tool would have
+    cancel: CancelToken | None = None
+    copy: Callable[[], Plan] | None = None  # fresh copies of the plan for callbacks
 
 
 class MotionAgent:
@@ -173,28 +246,82 @@ class MotionAgent:
         self._relocate = relocate
         self._after_action = after_action
 
-    def execute(self, approved: ApprovedPlan, scene: SceneEstimate) -> ExecutionResult:
+    def execute(
+        self,
+        approved: ApprovedPlan,
+        scene: SceneEstimate,
+        *,
+        cancel: CancelToken | None = None,
+    ) -> ExecutionResult:
         """Execute ``approved`` with object positions from ``scene``.
 
+        Args:
+            approved: the seal from :func:`hammr.approval.request_approval`.
+            scene: where the objects are now (robot base frame).
+            cancel: checked before every robot action; once set, the arm is stopped and the
+                result says ``halted_by="interrupted"``. Ctrl-C does the same.
+
         Raises:
-            ApprovalError: ``approved`` is not a valid ApprovedPlan (nothing moves).
+            ApprovalError: ``approved`` is not a valid ApprovedPlan, or its plan is not what the
+                templates build (nothing moves).
         """
-        plan = require_approval(approved)
+        require_approval(approved)
+        sealed = approved.snapshot()
+        plan = sealed.plan()  # the agent's own copy, parsed from the sealed bytes
+        if derive(plan).digest != sealed.digest:
+            raise ApprovalError(
+                "The sealed plan is not what the templates build from it; nothing moves."
+            )
+        grounded = sealed.grounded()
         started = time.perf_counter()
-        run = _Run(plan=plan, scene=scene)
-        self._log("execution_started", digest=plan.digest, steps=len(plan.steps))
+        run = _Run(plan=plan, scene=scene, grounded=grounded, cancel=cancel, copy=sealed.plan)
+        self._log(
+            "execution_started",
+            digest=plan.digest,
+            grounded_digest=None if grounded is None else grounded.digest,
+            steps=len(plan.steps),
+        )
         outcomes: list[StepOutcome] = []
-        for step in plan.steps:
+        halted_by: HaltCause | None = None
+        refused = None if grounded is None else _scene_problem(grounded, scene)
+        if refused is not None:
+            halted_by = "off_plan"
+            first = plan.steps[0]
+            outcomes.append(StepOutcome(first.index, first.primitive, first.target, False, refused))
+        for step in plan.steps if refused is None else ():
             try:
+                sealed.check()
+                if plan.compute_digest() != sealed.digest:
+                    raise ApprovalError("The plan changed during execution; the arm stops here.")
                 outcome = self._step(run, step)
+                cause: HaltCause = "failed_step"
+            except (KeyboardInterrupt, _Interrupted):
+                outcome, cause = (
+                    self._failed(step, "Interrupted: the arm was stopped."),
+                    "interrupted",
+                )
+            except ApprovalError as exc:
+                outcome, cause = self._failed(step, str(exc)), "approval"
+            except _OffPlan as exc:
+                outcome, cause = self._failed(step, str(exc)), "off_plan"
+            except _Fault as exc:
+                outcome, cause = self._failed(step, str(exc)), "fault"
             except HammrError as exc:
-                outcome = StepOutcome(step.index, step.primitive, step.target, False, str(exc))
+                outcome, cause = self._failed(step, str(exc)), "failed_step"
+            except Exception as exc:  # a backend's own error: halt, never a traceback
+                detail = f"The robot backend failed: {type(exc).__name__}: {exc}"
+                outcome, cause = self._failed(step, detail), "fault"
             run.sim_time += outcome.sim_time
             outcomes.append(outcome)
             self._log("action", digest=plan.digest, **outcome.to_dict())
             if not outcome.success:
+                halted_by = cause
                 break
         failed = outcomes[-1] if outcomes and not outcomes[-1].success else None
+        if failed is not None:
+            stop_problem = self._stop()
+            if stop_problem and failed is outcomes[-1]:
+                self._log("stop_failed", digest=plan.digest, error=stop_problem)
         result = ExecutionResult(
             digest=plan.digest,
             outcomes=tuple(outcomes),
@@ -203,6 +330,7 @@ class MotionAgent:
             error=None if failed is None else failed.detail,
             sim_time=run.sim_time,
             wall_time=time.perf_counter() - started,
+            halted_by=halted_by,
         )
         self._log(
             "execution_finished" if failed is None else "execution_halted",
@@ -210,9 +338,233 @@ class MotionAgent:
             success=result.success,
             failed_step=result.failed_step,
             error=result.error,
+            cause=halted_by,
             sim_time=round(result.sim_time, 4),
         )
         return result
+
+    def recover(
+        self, approved: ApprovedRecovery, *, cancel: CancelToken | None = None
+    ) -> ExecutionResult:
+        """Carry out an approved recovery: its waypoints, then open the gripper.
+
+        The recovery must still start where the tool is (within 2 cm): a recovery proposed for
+        another pose is refused (nothing moves). Faults and interruptions halt as in
+        :meth:`execute`.
+
+        Raises:
+            ApprovalError: ``approved`` is not an approved recovery, or the arm is no longer
+                where the recovery starts.
+        """
+        recovery = require_recovery(approved)
+        here = np.array(self._state().tool_position, dtype=float)
+        off = float(np.linalg.norm(here - np.asarray(recovery.start)))
+        if not off <= DEFAULT_TOLERANCE:
+            raise ApprovalError(
+                f"The tool is {off * 100:.1f} cm from where the recovery starts; propose and "
+                "approve a new one. Nothing moves."
+            )
+        started = time.perf_counter()
+        self._log("recovery_started", digest=recovery.digest, from_digest=recovery.from_digest)
+        run = _Run(plan=None, scene=SceneEstimate({}), cancel=cancel)  # type: ignore[arg-type]
+        actions: list[tuple[Primitive, NDArray[np.float64] | None]] = [
+            (Primitive.MOVE_TO, np.asarray(w, dtype=float)) for w in recovery.waypoints
+        ]
+        if recovery.open_gripper:
+            actions.append((Primitive.OPEN_GRIPPER, None))
+        outcomes: list[StepOutcome] = []
+        halted_by: HaltCause | None = None
+        for index, (primitive, goal) in enumerate(actions, start=1):
+            try:
+                self._checkpoint(run)
+                if goal is None:
+                    grip = _gripper_result(self._backend.control_gripper("open"))
+                    outcome = StepOutcome(
+                        index, primitive, None, True, "Gripper open.", None, None, grip.sim_time
+                    )
+                else:
+                    moved = _move_result(
+                        self._backend.move_to_position(goal.copy(), speed=recovery.speed)
+                    )
+                    outcome = StepOutcome(
+                        index,
+                        primitive,
+                        None,
+                        moved.success and not moved.stopped,
+                        f"Tool at {_fmt(moved.position)}"
+                        + ("" if moved.success else f": {moved.reason}"),
+                        goal,
+                        np.array(moved.position, dtype=float),
+                        moved.sim_time,
+                    )
+                    if moved.stopped:
+                        raise _Interrupted
+                cause: HaltCause = "failed_step"
+            except (KeyboardInterrupt, _Interrupted):
+                outcome = StepOutcome(index, primitive, None, False, "Interrupted: stopped.")
+                cause = "interrupted"
+            except Exception as exc:  # the backend failed: halt, never a traceback
+                outcome = StepOutcome(index, primitive, None, False, f"{type(exc).__name__}: {exc}")
+                cause = "fault"
+            outcomes.append(outcome)
+            self._log("recovery_action", digest=recovery.digest, **outcome.to_dict())
+            if not outcome.success:
+                halted_by = cause
+                self._stop()
+                break
+        failed = outcomes[-1] if not outcomes[-1].success else None
+        result = ExecutionResult(
+            digest=recovery.digest,
+            outcomes=tuple(outcomes),
+            success=failed is None,
+            failed_step=None if failed is None else failed.index,
+            error=None if failed is None else failed.detail,
+            sim_time=sum(o.sim_time for o in outcomes),
+            wall_time=time.perf_counter() - started,
+            halted_by=halted_by,
+        )
+        self._log(
+            "recovery_finished" if failed is None else "execution_halted",
+            digest=recovery.digest,
+            success=result.success,
+            error=result.error,
+            cause=halted_by,
+        )
+        return result
+
+    def ground(
+        self,
+        plan: Plan,
+        scene: SceneEstimate,
+        *,
+        image: DetectionImage | None = None,
+        tolerance: float = DEFAULT_TOLERANCE,
+    ) -> GroundedPlan:
+        """Bind ``plan`` to ``scene``: the objects, tool goals, yaws and speeds it will use.
+
+        Moves nothing (it reads the tool's measured pose once). The goals of steps relative to
+        the tool (LIFT, RETRACT) are reckoned from the goal before them.
+
+        Raises:
+            InvalidInputError: the tolerance is not in (0, 0.1] m, or a step's object was not
+                located; PerceptionError: a phrase was not located.
+        """
+        if isinstance(tolerance, bool) or not isinstance(tolerance, (int, float)):
+            raise InvalidInputError("tolerance must be a distance in metres.")
+        if not 0.0 < tolerance <= 0.1:
+            raise InvalidInputError("tolerance must be in (0, 0.1] m.")
+        state = self._state()
+        run = _Run(
+            plan=plan,
+            scene=scene,
+            virtual=np.array(state.tool_position, dtype=float),
+            virtual_yaw=float(state.tool_yaw),
+        )
+        start = tuple(float(v) for v in run.virtual)  # type: ignore[union-attr]
+        objects: dict[str, GroundedObject] = {}
+        steps: list[GroundedStep] = []
+        for step in plan.steps:
+            p = step.primitive
+            if p is Primitive.OPEN_GRIPPER or p is Primitive.CLOSE_GRIPPER:
+                closing = p is Primitive.CLOSE_GRIPPER
+                if closing and run.target is not None and self._after_descent(run, step):
+                    run.held = run.target
+                if not closing:
+                    run.held = None
+                steps.append(
+                    GroundedStep(
+                        index=step.index,
+                        primitive=p,
+                        gripper="close" if closing else "open",
+                    )
+                )
+                continue
+            goal, speed = self._goal(run, step)
+            key = None
+            if step.target is not None:
+                obj = self._object(run, step)
+                index = self._instance_index(run, step)
+                if run.target is not None and run.target.phrase == obj.phrase:
+                    chosen = _index_of(run.scene.instances(obj.phrase), run.target)
+                    if chosen is not None:
+                        obj, index = run.target, chosen
+                key = f"{obj.phrase}#{index + 1}"
+                objects.setdefault(key, _grounded_object(key, obj, index))
+            run.virtual = goal
+            if run.yaw is not None:
+                run.virtual_yaw = run.yaw
+            steps.append(
+                GroundedStep(
+                    index=step.index,
+                    primitive=p,
+                    object=key,
+                    tool_goal=(float(goal[0]), float(goal[1]), float(goal[2])),
+                    relative=p in (Primitive.LIFT, Primitive.RETRACT),
+                    yaw=run.yaw,
+                    speed=self._resolved(speed),
+                    approach=run.approach,
+                    approach_reason=(
+                        run.choice.reason
+                        if p is Primitive.APPROACH_ABOVE and run.choice is not None
+                        else None
+                    ),
+                )
+            )
+        return GroundedPlan(
+            plan_digest=plan.digest,
+            task=plan.task,
+            objects=tuple(objects.values()),
+            steps=tuple(steps),
+            tolerance=float(tolerance),
+            start_tool_position=start,  # type: ignore[arg-type]
+            image=image,
+        )
+
+    def _resolved(self, speed: float | None) -> float:
+        """The tool speed a move will be commanded with, m/s."""
+        if speed is not None:
+            return float(speed)
+        if self._speed is not None:
+            return float(self._speed)
+        caps = getattr(self._backend, "capabilities", None)
+        return float(
+            caps.default_speed if isinstance(caps, Capabilities) else Capabilities().default_speed
+        )
+
+    @staticmethod
+    def _failed(step: Step, detail: str) -> StepOutcome:
+        return StepOutcome(step.index, step.primitive, step.target, False, detail)
+
+    def _stop(self) -> str | None:
+        """Ask the backend to hold where it is; what went wrong, or ``None``."""
+        stop = getattr(self._backend, "stop", None)
+        if not callable(stop):
+            return "the backend has no stop()"
+        try:
+            stop()
+        except Exception as exc:  # recorded, never raised: the halt is already under way
+            return f"{type(exc).__name__}: {exc}"
+        return None
+
+    def _checkpoint(self, run: _Run) -> None:
+        if run.cancel is not None and run.cancel.is_set():
+            raise _Interrupted
+
+    def _state(self) -> RobotState:
+        state = self._backend.get_state()
+        if not isinstance(state, RobotState):
+            raise _Fault(f"get_state returned {type(state).__name__}, not a RobotState.")
+        position = np.asarray(state.tool_position, dtype=float)
+        if position.shape != (3,) or not np.all(np.isfinite(position)):
+            raise _Fault(f"get_state reported the tool at {state.tool_position!r}, not a position.")
+        if not math.isfinite(float(state.tool_yaw)):
+            raise _Fault(f"get_state reported a tool yaw of {state.tool_yaw!r}.")
+        return state
+
+    def _here(self, run: _Run) -> NDArray[np.float64]:
+        if run.virtual is not None:
+            return np.array(run.virtual, dtype=float)
+        return np.array(self._state().tool_position, dtype=float)
 
     # ------------------------------------------------------------------ steps
     def _step(self, run: _Run, step: Step) -> StepOutcome:
@@ -222,13 +574,39 @@ class MotionAgent:
         if self._starts_later_cycle(run, step):
             self._look_again(run, step)
         position, speed = self._goal(run, step)
+        if run.grounded is not None:
+            speed = self._held_to(run, step, position)
         if p is Primitive.TRANSPORT_TO:
-            return self._transport(run, step, position)
-        return self._move(run, step, [position], speed)
+            return self._transport(run, step, position, speed)
+        outcome = self._move(run, step, [position], speed)
+        if p is Primitive.APPROACH_ABOVE and run.choice is not None:
+            choice = run.choice
+            outcome = replace(outcome, approach=choice, detail=f"{outcome.detail} {choice.reason}")
+        return outcome
+
+    def _held_to(self, run: _Run, step: Step, goal: NDArray[np.float64]) -> float | None:
+        """Hold a motion step to the sealed grounding: its goal within the tolerance of the
+        goal shown, its yaw and speed the ones shown. Returns the speed to command."""
+        assert run.grounded is not None
+        shown = run.grounded.steps[step.index - 1]
+        if shown.primitive is not step.primitive or shown.tool_goal is None:
+            raise ApprovalError(f"Step {step.index} does not match its sealed grounding.")
+        off = float(np.linalg.norm(goal - np.asarray(shown.tool_goal, dtype=float)))
+        if not off <= run.grounded.tolerance:
+            raise _OffPlan(
+                f"Step {step.index} ({step.primitive.value}) would send the tool to {_fmt(goal)}, "
+                f"{off * 100:.1f} cm from the approved {_fmt(np.asarray(shown.tool_goal))}; the "
+                f"approved tolerance is {run.grounded.tolerance * 100:.1f} cm. The scene changed: "
+                "nothing more moves. Look again and approve a new plan."
+            )
+        run.yaw = shown.yaw
+        run.approach = shown.approach
+        return shown.speed
 
     def _gripper(self, run: _Run, step: Step) -> StepOutcome:
         action = "open" if step.primitive is Primitive.OPEN_GRIPPER else "close"
-        result = self._backend.control_gripper(action)
+        self._checkpoint(run)
+        result = _gripper_result(self._backend.control_gripper(action))
         self._acted(step, result)
         grasping = action == "close" and run.target is not None and self._after_descent(run, step)
         if grasping and not result.holding:
@@ -257,24 +635,33 @@ class MotionAgent:
     def _goal(self, run: _Run, step: Step) -> tuple[NDArray[np.float64], float | None]:
         """Commanded tool position (base frame, m) and speed for a motion step."""
         plan, p = run.plan, step.primitive
-        here = np.asarray(self._backend.get_state().tool_position, dtype=float)
+        here = self._here(run)
         values = {name: param.value for name, param in plan.parameters.items()}
         if p is Primitive.LIFT:
             return here + np.array([0.0, 0.0, values["lift_height"]]), None
         if p is Primitive.RETRACT:
             return here + np.array([0.0, 0.0, values["approach_height"]]), None
-        obj = self._object(run, step)
         if p is Primitive.APPROACH_ABOVE:
-            run.target = obj
-            run.yaw = self._grasp_yaw(run, step, obj, values.get("grasp_offset"))
-            return _xy(obj, obj.position[2] + values["approach_height"]), None
+            return self._approach(run, step, values), None
+        obj = self._object(run, step)
+        same = run.target is not None and run.anchor is not None and run.target.phrase == obj.phrase
         if p is Primitive.DESCEND_TO_GRASP:
+            if same:
+                assert run.anchor is not None
+                return run.anchor.copy(), self._slow
             run.target = obj
             return _xy(obj, obj.top_z - values["grasp_offset"]), self._slow
         if p is Primitive.MOVE_TO:
+            if same:
+                assert run.anchor is not None
+                return run.anchor.copy(), self._slow
             return np.array(obj.position, dtype=float), self._slow
         if p is Primitive.PRESS:
-            return _xy(obj, obj.top_z + self._tip - values["push_depth"]), self._slow
+            depth = max(values.get("press_limit", 0.0), values["push_depth"])
+            if same:
+                assert run.anchor is not None
+                return run.anchor + depth * self._approach_vector(run), self._slow
+            return _xy(obj, obj.top_z + self._tip - depth), self._slow
         level = step.stack_level * values.get("stack_spacing", 0.0)
         if p is Primitive.TRANSPORT_TO:
             if plan.category is Category.PICK_AND_LIFT:
@@ -284,19 +671,21 @@ class MotionAgent:
             held = run.held
             if held is None:
                 raise InvalidInputError(f"Step {step.index} places an object, but none is held.")
-            underside = obj.top_z + values["drop_height"] + level
+            underside = obj.top_z + plan.place_height(step)
             height = float(held.size[2])
             return _xy(obj, underside + height - values["grasp_offset"]), self._slow
         raise InvalidInputError(f"Step {step.index}: primitive {p.value} is not executable.")
 
-    def _transport(self, run: _Run, step: Step, goal: NDArray[np.float64]) -> StepOutcome:
+    def _transport(
+        self, run: _Run, step: Step, goal: NDArray[np.float64], speed: float | None
+    ) -> StepOutcome:
         """Rise to the goal's height first, then travel level to it."""
-        here = np.asarray(self._backend.get_state().tool_position, dtype=float)
+        here = self._here(run)
         waypoints = []
         if goal[2] > here[2] + 1e-3:
             waypoints.append(np.array([here[0], here[1], goal[2]]))
         waypoints.append(goal)
-        return self._move(run, step, waypoints, None)
+        return self._move(run, step, waypoints, speed)
 
     def _move(
         self, run: _Run, step: Step, waypoints: list[NDArray[np.float64]], speed: float | None
@@ -304,11 +693,40 @@ class MotionAgent:
         sim_time = 0.0
         result = None
         for point in waypoints:
-            result = self._backend.move_to_position(
-                point, yaw=run.yaw, speed=speed if speed is not None else self._speed
+            self._checkpoint(run)
+            result = _move_result(
+                self._backend.move_to_position(
+                    point.copy(),
+                    yaw=run.yaw,
+                    speed=speed if speed is not None else self._speed,
+                    approach=run.approach,
+                )
             )
             sim_time += result.sim_time
             self._acted(step, result)
+            if result.stopped:
+                raise _Interrupted
+            if (
+                not result.success
+                and result.blocked
+                and step.primitive is Primitive.PRESS
+                and self._pressed(run, result) >= run.plan.parameters["push_depth"].value - 1e-4
+            ):
+                detail = (
+                    f"Pressed {self._pressed(run, result) * 1000:.1f} mm beyond first contact "
+                    f"until the {step.target} stopped the tool at {_fmt(result.position)}: "
+                    "its travel is used."
+                )
+                return StepOutcome(
+                    step.index,
+                    step.primitive,
+                    step.target,
+                    True,
+                    detail,
+                    point,
+                    np.asarray(result.position, dtype=float),
+                    sim_time,
+                )
             if not result.success:
                 detail = f"Move to {_fmt(point)} failed: {result.reason}"
                 return StepOutcome(
@@ -339,6 +757,8 @@ class MotionAgent:
         if step.target is None:
             raise InvalidInputError(f"Step {step.index} ({step.primitive.value}) has no target.")
         instances = run.scene.instances(step.target)
+        if run.grounded is not None:
+            return _nearest_shown(run.grounded, step, instances)
         index = self._instance_index(run, step)
         if index >= len(instances):
             raise InvalidInputError(
@@ -365,16 +785,199 @@ class MotionAgent:
     def _look_again(self, run: _Run, step: Step) -> None:
         """Re-locate the remaining blocks; on failure keep the earlier estimate (and log)."""
         assert self._relocate is not None
+        copy = run.copy() if run.copy is not None else run.plan
         try:
-            run.scene = self._relocate(run.plan, run.scene)
+            run.scene = self._relocate(copy, run.scene)
         except HammrError as exc:
             self._log("relocate_failed", digest=run.plan.digest, step=step.index, error=str(exc))
             return
         run.first_level = step.stack_level
         self._log("relocated", digest=run.plan.digest, step=step.index, objects=run.scene.summary())
 
+    def _pressed(self, run: _Run, result: MoveResult) -> float:
+        """How far beyond first contact (along the approach, m) a press got."""
+        if run.anchor is None:
+            return 0.0
+        moved = np.asarray(result.position, dtype=float) - run.anchor
+        return float(moved @ self._approach_vector(run))
+
+    # ------------------------------------------------------------------ approaches
+    @staticmethod
+    def _approach_vector(run: _Run) -> NDArray[np.float64]:
+        return np.array(run.approach if run.approach is not None else (0.0, 0.0, -1.0))
+
+    def _approach(self, run: _Run, step: Step, values: dict[str, float]) -> NDArray[np.float64]:
+        """Choose how the tool comes at the step's object; the pre-point (base frame, m).
+
+        Raises:
+            MotionError: no way in reaches every point the following steps need (before
+                anything moves); the message carries the robot's reasons.
+        """
+        candidates = self._candidates(run, step)
+        refusals: list[str] = []
+        for index, obj in candidates:
+            found = self._approach_for(run, step, values, index, obj)
+            if isinstance(found, list):
+                refusals.extend(found)
+                continue
+            choice, anchor = found
+            run.target, run.anchor, run.choice = obj, anchor, choice
+            run.yaw, run.approach = choice.yaw, choice.approach
+            if run.plan.category is Category.STACK:
+                run.picked = [*(run.picked or []), np.array(obj.position, dtype=float)]
+            if run.virtual is not None:  # grounding: shown in the grounded plan, not logged
+                return anchor - choice.offset * choice.vector
+            self._log(
+                "approach_chosen",
+                digest=run.plan.digest,
+                step=step.index,
+                target=obj.phrase,
+                position=_round(obj.position),
+                **choice.to_dict(),
+            )
+            return anchor - choice.offset * choice.vector
+        why = "; ".join(dict.fromkeys(refusals)) or "no candidate"
+        raise MotionError(
+            f"Step {step.index}: no way in to the {step.target!r} that the arm reaches "
+            f"(straight down or tilted): {why}. Nothing moved in this step."
+        )
+
+    def _candidates(self, run: _Run, step: Step) -> list[tuple[int, Object3D]]:
+        """The objects this approach may be about, in order: for a stack, the cycle's block
+        first, then the other located blocks not yet picked; otherwise the one target."""
+        obj = self._object(run, step)
+        index = self._instance_index(run, step)
+        if run.plan.category is not Category.STACK or step.target not in run.plan.objects:
+            return [(index, obj)]
+        assert step.target is not None
+        instances = run.scene.instances(step.target)
+        picked = run.picked or []
+        order = [index, *(i for i in range(len(instances)) if i != index)]
+        out = []
+        for i in order:
+            p = np.asarray(instances[i].position, dtype=float)
+            if i != index and any(float(np.linalg.norm(p[:2] - q[:2])) < 0.02 for q in picked):
+                continue
+            out.append((i, instances[i]))
+        return out
+
+    def _approach_for(
+        self, run: _Run, step: Step, values: dict[str, float], index: int, obj: Object3D
+    ) -> tuple[ApproachChoice, NDArray[np.float64]] | list[str]:
+        """The chosen way in to ``obj`` and its anchor point, or the robot's refusals."""
+        height = values["approach_height"]
+        category = run.plan.category
+        obstructed: Callable[[NDArray[np.float64], float | None], int] | None = None
+        if "grasp_offset" in values and category is not Category.PUSH:
+            anchor = _xy(obj, obj.top_z - values["grasp_offset"])
+            back = float(obj.position[2]) + height - float(anchor[2])
+            after = self._after_grasp(run, step, values, anchor)
+            yaw = self._grasp_yaw(run, step, obj, values["grasp_offset"], index)
+            yaws: list[float | None] = [yaw]
+            if yaw is not None and obj.yaw is not None:
+                sx, sy = float(obj.size[0]), float(obj.size[1])
+                if abs(sx - sy) <= _SQUARE:
+                    yaws.append(yaw + math.pi / 2)
+                else:  # an elongated object still fits a little off its narrow axis
+                    yaws += [yaw + _YAW_SLACK, yaw - _YAW_SLACK]
+
+            def points(a: NDArray[np.float64], off: float) -> list[NDArray[np.float64]]:
+                return [anchor - off * a, anchor, *after]
+
+            around = run.scene.points_around(obj.phrase, index).astype(np.float64)
+            gripper = self._backend.gripper
+
+            def hits(a: NDArray[np.float64], yaw: float | None) -> int:
+                if yaw is None:
+                    return 0
+                return hand_obstructions(around, anchor, tool_frame(yaw, a), gripper)
+
+            obstructed = hits
+
+            what = f"the grasp of the {obj.phrase!r}"
+            offsets = [back]
+        elif category is Category.PUSH:
+            touch = _xy(obj, obj.top_z)
+            depth = values.get("push_depth", 0.0)
+            back = max(float(obj.position[2]) + height - obj.top_z - self._tip, 0.01)
+
+            def points(a: NDArray[np.float64], off: float) -> list[NDArray[np.float64]]:
+                start = touch - self._tip * a
+                return [start - off * a, start + depth * a]
+
+            anchor_of = lambda a: touch - self._tip * a  # noqa: E731
+            yaws = [None]
+            what = f"the press on the {obj.phrase!r}"
+            offsets = [back, back / 2.0]
+        else:
+            centre = np.array(obj.position, dtype=float)
+
+            def points(a: NDArray[np.float64], off: float) -> list[NDArray[np.float64]]:
+                return [centre - off * a, centre]
+
+            yaws = [None]
+            what = f"the {obj.phrase!r}"
+            offsets = [height, height / 2.0, height / 4.0]
+        prefer = None
+        if run.grounded is not None:
+            shown = run.grounded.steps[step.index - 1]
+            prefer = (shown.approach, shown.yaw, shown.approach_reason or "As approved.")
+        choice, refusals = choose_approach(
+            self._backend,
+            np.asarray(obj.position, dtype=float),
+            points,
+            yaws=yaws,
+            offsets=offsets,
+            what=what,
+            obstructed=obstructed,
+            prefer=prefer,
+        )
+        if choice is None:
+            return refusals
+        if category is Category.PUSH:
+            return choice, anchor_of(choice.vector)
+        if "grasp_offset" in values:
+            return choice, anchor
+        return choice, centre
+
+    def _after_grasp(
+        self, run: _Run, step: Step, values: dict[str, float], grasp: NDArray[np.float64]
+    ) -> list[NDArray[np.float64]]:
+        """Points the tool must reach holding the object, with the grasp's approach: the lift,
+        and the carry to the destination when it was located (base frame, m)."""
+        lift = grasp + np.array([0.0, 0.0, values.get("lift_height", 0.0)])
+        out = [lift]
+        later = [
+            s
+            for s in run.plan.steps
+            if s.index > step.index
+            and s.primitive is Primitive.TRANSPORT_TO
+            and s.stack_level == step.stack_level
+        ]
+        if not later or later[0].target is None:
+            return out
+        dest_step = later[0]
+        assert dest_step.target is not None
+        located = run.scene.instances(dest_step.target)
+        if not located:
+            return out
+        dest = located[0]
+        level = dest_step.stack_level * values.get("stack_spacing", 0.0)
+        if run.plan.category is Category.PICK_AND_LIFT:
+            goal = np.array(dest.position, dtype=float)
+        else:
+            goal = _xy(dest, dest.top_z + values["approach_height"] + level)
+        out.append(np.array([lift[0], lift[1], max(goal[2], lift[2])]))
+        out.append(goal)
+        return out
+
     def _grasp_yaw(
-        self, run: _Run, step: Step, obj: Object3D, grasp_offset: float | None
+        self,
+        run: _Run,
+        step: Step,
+        obj: Object3D,
+        grasp_offset: float | None,
+        index: int | None = None,
     ) -> float | None:
         """Tool yaw (rad) for the grasp that follows this approach, within the wrist's range.
 
@@ -389,8 +992,7 @@ class MotionAgent:
             MotionError: the fingers cannot fit around the object at any yaw the wrist can
                 take (nothing has moved for this step).
         """
-        state = self._backend.get_state()
-        current = float(state.tool_yaw)
+        current = run.virtual_yaw if run.virtual is not None else float(self._state().tool_yaw)
         yaw_range = self._capabilities.yaw_range
         grasping = grasp_offset is not None and step.target is not None
         if yaw_range is None:
@@ -400,7 +1002,8 @@ class MotionAgent:
             return None
         if grasping:
             assert grasp_offset is not None and step.target is not None
-            index = self._instance_index(run, step)
+            if index is None:
+                index = self._instance_index(run, step)
             best = best_grasp(
                 run.scene.points_around(step.target, index).astype(np.float64),
                 obj.position,
@@ -472,6 +1075,8 @@ class MotionAgent:
 
     def _acted(self, step: Step, result: MoveResult | GripperResult) -> None:
         if self._after_action is not None:
+            if isinstance(result, MoveResult):  # a copy: the callback holds nothing of ours
+                result = dataclasses.replace(result, position=np.array(result.position))
             self._after_action(ActionRecord(step.index, step.primitive, result))
 
     def _log(self, event: str, **data: Any) -> None:
@@ -493,3 +1098,86 @@ def _round(v: NDArray[np.float64]) -> list[float]:
 
 def _fmt(v: NDArray[np.float64]) -> str:
     return "(" + ", ".join(f"{float(x):.3f}" for x in v) + ") m"
+
+
+class _OffPlan(MotionError):
+    """The scene or a goal left the sealed grounded plan's tolerance."""
+
+
+class _Fault(MotionError):
+    """The backend returned something malformed."""
+
+
+def _index_of(instances: tuple[Object3D, ...], obj: Object3D) -> int | None:
+    """Index of ``obj`` (by identity) among ``instances``, or ``None``."""
+    for i, other in enumerate(instances):
+        if other is obj:
+            return i
+    return None
+
+
+def _move_result(result: object) -> MoveResult:
+    """``result`` if it is a well-formed MoveResult; else a fault."""
+    if not isinstance(result, MoveResult):
+        raise _Fault(f"move_to_position returned {type(result).__name__}, not a MoveResult.")
+    position = np.asarray(result.position, dtype=float)
+    if position.shape != (3,) or not np.all(np.isfinite(position)):
+        raise _Fault(f"move_to_position reported the tool at {result.position!r}.")
+    if not (isinstance(result.error, (int, float)) and math.isfinite(result.error)):
+        raise _Fault(f"move_to_position reported an error of {result.error!r} m.")
+    if not (isinstance(result.sim_time, (int, float)) and math.isfinite(result.sim_time)):
+        raise _Fault(f"move_to_position reported {result.sim_time!r} s.")
+    return result
+
+
+def _gripper_result(result: object) -> GripperResult:
+    """``result`` if it is a well-formed GripperResult; else a fault."""
+    if not isinstance(result, GripperResult):
+        raise _Fault(f"control_gripper returned {type(result).__name__}, not a GripperResult.")
+    if not (isinstance(result.opening, (int, float)) and math.isfinite(result.opening)):
+        raise _Fault(f"control_gripper reported a finger gap of {result.opening!r} m.")
+    if not (isinstance(result.sim_time, (int, float)) and math.isfinite(result.sim_time)):
+        raise _Fault(f"control_gripper reported {result.sim_time!r} s.")
+    return result
+
+
+def _grounded_object(key: str, obj: Object3D, index: int) -> GroundedObject:
+    return GroundedObject(
+        key=key,
+        phrase=obj.phrase,
+        instance=index,
+        position=(float(obj.position[0]), float(obj.position[1]), float(obj.position[2])),
+        top_z=float(obj.top_z),
+        size=(float(obj.size[0]), float(obj.size[1]), float(obj.size[2])),
+        yaw=None if obj.yaw is None else float(obj.yaw),
+        confidence=min(max(float(obj.confidence), 0.0), 1.0),
+        cameras=tuple(obj.cameras),
+    )
+
+
+def _nearest_shown(grounded: GroundedPlan, step: Step, instances: tuple[Object3D, ...]) -> Object3D:
+    """The located instance nearest to the object the approved step acted on (a re-look may
+    order the blocks differently); the tolerance check on the goal decides if it is near enough."""
+    key = grounded.steps[step.index - 1].object
+    if key is None:
+        raise ApprovalError(f"Step {step.index} acts on no object in its sealed grounding.")
+    shown = np.asarray(grounded.object(key).position, dtype=float)
+    return min(instances, key=lambda o: float(np.linalg.norm(np.asarray(o.position) - shown)))
+
+
+def _scene_problem(grounded: GroundedPlan, scene: SceneEstimate) -> str | None:
+    """Why ``scene`` no longer matches the sealed grounding, or ``None`` when it does."""
+    for shown in grounded.objects:
+        try:
+            instances = scene.instances(shown.phrase)
+        except HammrError:
+            return f"The {shown.phrase!r} shown for approval is no longer located; nothing moves."
+        where = np.asarray(shown.position, dtype=float)
+        off = min(float(np.linalg.norm(np.asarray(o.position) - where)) for o in instances)
+        if not off <= grounded.tolerance:
+            return (
+                f"The {shown.key} has moved {off * 100:.1f} cm since the plan was approved (the "
+                f"approved tolerance is {grounded.tolerance * 100:.1f} cm); nothing moves. Look "
+                "again and approve a new plan."
+            )
+    return None

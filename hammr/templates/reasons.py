@@ -6,7 +6,7 @@ from collections.abc import Mapping, Sequence
 from typing import Literal
 
 from hammr.language import TaskSpec
-from hammr.plan import Category, Parameter, Primitive, Step, format_length
+from hammr.plan import Category, Parameter, Primitive, Step, format_length, place_height
 
 __all__ = ["justify_steps"]
 
@@ -108,6 +108,11 @@ def _reason(
                 f"Carry the block to {_len(params, 'approach_height')} above the {dest}{extra}, "
                 "so it passes over the stack without touching it."
             )
+        if cat is Category.PLACE_ON:
+            return (
+                f"Carry the {obj} to {_len(params, 'approach_height')} above the {dest}'s top "
+                "face, so it passes over the other objects and comes down onto it vertically."
+            )
         return (
             f"Carry the {obj} to {_len(params, 'approach_height')} above the {dest}'s rim, so "
             "it passes over the rim without touching it."
@@ -115,10 +120,9 @@ def _reason(
     if prim is P.PLACE:
         if cat is Category.STACK:
             level = step.stack_level
-            height = params["drop_height"].value
+            height = place_height(params, step)
             extra = ""
             if level:
-                height += level * params["stack_spacing"].value
                 extra = f" + {level} x {_len(params, 'stack_spacing')} = {format_length(height)}"
             seat = f"just above the {level} block(s) already there" if level else "its base"
             return (
@@ -126,13 +130,22 @@ def _reason(
                 f"above the {dest} ({seat}), so it is let go close to its seat and neither "
                 "bounces nor topples the stack."
             )
+        if cat is Category.PLACE_ON:
+            return (
+                f"Lower the {obj} until its underside is {_len(params, 'drop_height')} above the "
+                f"{dest}'s top face (both measured by perception), so it is let go close to its "
+                "seat and neither bounces off nor knocks the object below aside."
+            )
         return (
             f"Lower the {obj} until it hangs {_len(params, 'drop_height')} above the {dest}'s "
             "rim, so it falls inside and does not bounce off the rim."
         )
     if prim is P.OPEN_GRIPPER:
         if holding:
-            where = "onto the stack" if cat is Category.STACK else f"into the {dest}"
+            where = {
+                Category.STACK: "onto the stack",
+                Category.PLACE_ON: f"onto the {dest}",
+            }.get(cat, f"into the {dest}")
             return f"Open the gripper to release the {obj} {where}."
         return (
             f"Open the gripper fully before approaching, so the fingers can straddle the {obj} "
@@ -142,7 +155,8 @@ def _reason(
         return (
             f"Press straight down on the {obj}'s top, {_len(params, 'push_depth')} beyond first "
             "contact: the task counts a press once the button travels more than 3 mm, and its "
-            "travel ends at 7 mm."
+            f"travel ends at 7 mm. Where the button goes further, keep pressing until it "
+            f"bottoms out, at most {_len(params, 'press_limit')} beyond first contact."
         )
     if prim is P.MOVE_TO:
         return (

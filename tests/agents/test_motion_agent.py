@@ -154,8 +154,9 @@ def test_press_uses_the_fingertips() -> None:
     )
     assert result.success
     press = [c[1][0] for c in backend.calls if c[0] == "move"][1]
-    push_depth = PLANNER.plan("push the button").parameters["push_depth"].value
-    assert press[2] == pytest.approx(0.048 + backend.gripper.tip_offset - push_depth)
+    # nothing stops this fake's press: it goes the whole press_limit beyond first contact
+    limit = PLANNER.plan("push the button").parameters["press_limit"].value
+    assert press[2] == pytest.approx(0.048 + backend.gripper.tip_offset - limit)
 
 
 def test_stack_uses_each_block_once_and_builds_up() -> None:
@@ -178,9 +179,14 @@ def test_stack_uses_each_block_once_and_builds_up() -> None:
 
 
 def test_rejection_means_nothing_moves() -> None:
+    backend = FakeBackend()
+    agent = MotionAgent(backend)
     plan = PLANNER.plan("pick up the red block and lift it up to the target")
-    with pytest.raises(ApprovalError):
+    with pytest.raises(ApprovalError, match="rejected"):
         request_approval(plan, lambda p: Decision.reject("not now", "operator"))
+    with pytest.raises(ApprovalError, match="needs an ApprovedPlan"):
+        agent.execute(plan, pick_scene())  # type: ignore[arg-type]
+    assert backend.motions() == []
 
 
 def test_stack_looks_again_before_each_later_cycle() -> None:
@@ -272,8 +278,8 @@ def test_pressing_uses_the_declared_tip_offset() -> None:
     backend = FakeBackend(gripper=_gripper(0.12))
     MotionAgent(backend).execute(approved("push the button"), SceneEstimate({"button": (button,)}))
     press = [c[1][0] for c in backend.calls if c[0] == "move"][1]
-    push_depth = PLANNER.plan("push the button").parameters["push_depth"].value
-    assert press[2] == pytest.approx(0.048 + 0.008 - push_depth)
+    limit = PLANNER.plan("push the button").parameters["press_limit"].value  # nothing stops it
+    assert press[2] == pytest.approx(0.048 + 0.008 - limit)
 
 
 def test_yaws_stay_within_the_wrist_range() -> None:
@@ -342,3 +348,23 @@ def test_a_fixed_wrist_judges_the_grasp_from_the_points() -> None:
 
 
 PICK = "pick up the red block and lift it up to the target"
+
+
+def test_the_executor_places_at_the_plans_place_height() -> None:
+    """Plan.place_height is the one home of the release height; the executor follows it."""
+    blocks = tuple(cube("green cube", xy) for xy in [(0.5, 0.2), (0.45, -0.2), (0.6, 0.1)])
+    scene = _stack_scene(blocks)
+    backend = FakeBackend()
+    seal = approved("stack 3 green blocks")
+    plan = seal.plan
+    result = MotionAgent(backend).execute(seal, scene)
+    assert result.success
+    plane = scene.first("target plane")
+    grasp = plan.parameters["grasp_offset"].value
+    places = [o for o in result.outcomes if o.primitive.value == "PLACE"]
+    steps = [s for s in plan.steps if s.primitive.value == "PLACE"]
+    assert len(places) == 3
+    for outcome, step in zip(places, steps, strict=True):
+        expected = plane.top_z + plan.place_height(step) + 0.05 - grasp
+        assert outcome.commanded is not None
+        assert outcome.commanded[2] == pytest.approx(expected)
