@@ -182,7 +182,6 @@ class Randomizer:
         lights = tuple(self._light(light, intensity, tint) for light in nominal.lights)
         table = self._surface(r.table_brightness)
         floor = self._surface(r.floor_brightness)
-        floor_dark = tuple(0.85 * c for c in floor)
         cameras = tuple(self._camera(c) for c in nominal.cameras)
         return replace(
             nominal,
@@ -190,7 +189,7 @@ class Randomizer:
             ambient=_triple(np.asarray(nominal.ambient) * intensity * tint),
             headlight=_triple(np.asarray(nominal.headlight) * intensity * tint),
             table_rgb=table,
-            floor_rgb=(floor, _triple(np.asarray(floor_dark))),
+            floor_rgb=floor,
             cameras=cameras,
             wrist_fovy=nominal.wrist_fovy + self._uniform(-r.fov_deg, r.fov_deg),
             rgb_noise=self._uniform(*r.rgb_noise),

@@ -67,6 +67,8 @@ TABLE_GEOM = "table_top"
 FLOOR_GEOM = "floor"
 FLOOR_HALF_EXTENT = 6.0
 """Half length of the square floor, metres (wide views see it beside and beyond the table)."""
+FLOOR_CHECKER = 0.86
+"""Brightness of the floor's darker checker squares relative to its lighter ones."""
 PHYSICS_TIMESTEP = 0.002
 """Physics step, seconds."""
 CAMERA_NAMES: tuple[str, ...] = ("front", "overhead", "wrist")
@@ -122,7 +124,9 @@ class SceneLook:
         lights: the directional lights.
         ambient, headlight: the ambient term and the headlight's diffuse, linear RGB.
         table_rgb, table_leg_rgb: colours of the table top and legs.
-        floor_rgb: the floor's two checker colours.
+        floor_rgb: the floor's colour (its lighter checker squares; the darker ones are
+            ``FLOOR_CHECKER`` times it). It tints a fixed grey checker texture, so every
+            world has the same textures and a renderer serves them all.
         cameras: the world cameras (front, overhead).
         wrist_fovy: vertical field of view of the wrist camera, degrees.
         rgb_noise: standard deviation of Gaussian RGB noise, 8-bit levels (0: none).
@@ -134,7 +138,7 @@ class SceneLook:
     headlight: RGB
     table_rgb: RGB
     table_leg_rgb: RGB
-    floor_rgb: tuple[RGB, RGB]
+    floor_rgb: RGB
     cameras: tuple[CameraPose, ...]
     wrist_fovy: float = 70.0
     rgb_noise: float = 0.0
@@ -185,7 +189,7 @@ NOMINAL_LOOK = SceneLook(
     headlight=(0.10, 0.10, 0.10),
     table_rgb=(0.60, 0.53, 0.45),
     table_leg_rgb=(0.30, 0.24, 0.18),
-    floor_rgb=((0.42, 0.44, 0.46), (0.36, 0.38, 0.40)),
+    floor_rgb=(0.42, 0.44, 0.46),
     cameras=(
         CameraPose(
             "front",
@@ -240,17 +244,16 @@ def _add_table(spec: mujoco.MjSpec, look: SceneLook) -> None:
 
 def _add_dressing(spec: mujoco.MjSpec, look: SceneLook) -> None:
     """Floor, lights and the world cameras."""
-    light_rgb1, light_rgb2 = look.floor_rgb
     spec.add_texture(
         name="floor_tex",
         type=mujoco.mjtTexture.mjTEXTURE_2D,
         builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
-        rgb1=list(light_rgb1),
-        rgb2=list(light_rgb2),
+        rgb1=[1.0, 1.0, 1.0],
+        rgb2=[FLOOR_CHECKER] * 3,
         width=256,
         height=256,
     )
-    floor = spec.add_material(name="floor", texrepeat=[16.0, 16.0])
+    floor = spec.add_material(name="floor", texrepeat=[16.0, 16.0], rgba=[*look.floor_rgb, 1.0])
     floor.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "floor_tex"
     spec.worldbody.add_geom(
         name=FLOOR_GEOM,

@@ -12,6 +12,7 @@ from hammr.colors import COLORS
 from hammr.errors import InvalidInputError
 from hammr.sim import scene
 from hammr.sim.backend import MujocoBackend
+from hammr.sim.cameras import CameraRig
 from hammr.sim.randomize import DEFAULT_RANGES, Randomizer, color_temperature_rgb
 from hammr.sim.tasks import TASKS, get_task
 
@@ -189,3 +190,23 @@ def test_floor_is_seen_below_the_table_in_the_front_view() -> None:
     floor = np.abs(z + scene.TABLE_HEIGHT) < 0.01  # base frame: the floor is TABLE_HEIGHT down
     assert floor.mean() > 0.05
     backend.close()
+
+
+def test_randomised_worlds_share_one_renderer() -> None:
+    """Looks are values of the model (colours, lights, cameras), never new textures, so the
+    renderer built for one episode draws the next: the image equals a fresh renderer's."""
+    backend = MujocoBackend(width=64, height=48, randomize=True)
+    try:
+        backend.load_task("stack_blocks", seed=1)
+        backend.get_camera_observation("front")
+        first = backend.camera_rig._renderer
+        backend.load_task("stack_blocks", seed=2)
+        assert backend.camera_rig._renderer is first
+        reused = backend.camera_rig.rgb("front", backend.data)
+        fresh = CameraRig(backend.model, 64, 48)
+        try:
+            np.testing.assert_array_equal(reused, fresh.rgb("front", backend.data))
+        finally:
+            fresh.close()
+    finally:
+        backend.close()
