@@ -183,6 +183,11 @@ def _tag(toks: list[str]) -> tuple[list[str], list[_Mention]]:
         nxt = toks[i + 1] if i + 1 < len(toks) else ""
         roles[i], values[i] = _role(t, prev, nxt, i == 0 or roles[i - 1] == "conj")
     for i in range(len(toks) - 1):
+        after = toks[i + 2] if i + 2 < len(toks) else ""
+        if toks[i] in {"go", "come"} and (
+            roles[i + 1] == "verb" or (toks[i + 1] == "and" and after in VERBS)
+        ):
+            roles[i] = "courtesy"  # "go push the button", "go and press it"
         if toks[i] == "to" and roles[i + 1] == "verb":
             roles[i] = "courtesy"  # "want you to put", "press the button to turn on"
         if (
@@ -701,9 +706,11 @@ def _pick_and_lift(w: _Words) -> tuple[TaskSpec, set[int]]:
     colour = _colour_of(w, obj, noun)
     if not _has_verb(w, C.PICK_AND_LIFT):
         raise _no_verb(w, noun)
-    moves = {"move", "bring", "carry", "transfer", "get"}
-    if not zones and all(w.toks[i] in moves for i in _verbs_of(w)):
-        raise PlanningError(f"Say where the {noun} goes ({w.text!r}). {_SUPPORTED}")
+    if not _grasping(w):  # "move the red block into the zone" may slide it along the table
+        raise PlanningError(
+            f"Say that the {noun} is picked up ({w.text!r}): e.g. 'pick up the {colour} "
+            f"{noun} and lift it to the target'. {_SUPPORTED}"
+        )
     used = _span(obj)
     for z in zones:
         used |= _span(z)
@@ -855,6 +862,14 @@ def _rubbish(w: _Words) -> tuple[TaskSpec, set[int]]:
         raise PlanningError(
             f"The rubbish is chosen by what it is, not by colour ({w.text!r}); say 'put the "
             "rubbish in the bin'."
+        )
+    before_bin = (
+        [w.toks[i] for i in range(bins[0].start) if w.roles[i] != "determiner"] if bins else []
+    )
+    if before_bin and before_bin[-1] in {"of", "from", "out", "off"}:
+        raise PlanningError(
+            f"The rubbish only goes into the bin ({w.text!r}); say 'put the rubbish in the "
+            f"bin'. {_SUPPORTED}"
         )
     if bins and bins[0].start < rubbish[0].start:
         raise PlanningError(

@@ -244,10 +244,10 @@ NOUN_COMPOUNDS: dict[tuple[str, str], str] = {
     ("tool", "tip"): "self",
     ("gripper", "tip"): "self",
     ("gripper", "fingers"): "self",
-    ("goal", "ball"): "sphere",
-    ("goal", "sphere"): "sphere",
-    ("target", "ball"): "sphere",
-    ("target", "sphere"): "sphere",
+    ("goal", "ball"): "target",
+    ("goal", "sphere"): "target",
+    ("target", "ball"): "target",
+    ("target", "sphere"): "target",
 }
 """Two-word nouns (read before single words) -> kind."""
 
@@ -317,7 +317,7 @@ _verbs(
 )
 _verbs((_PL, _PO, _ST), "lift", "raise", "lifting", "raising")
 _verbs((_PL,), "hoist", "elevate")
-_verbs((_ST,), "make")
+_verbs((_ST,), "make", "create", "form")
 _verbs((_R, _PL, _PP, _PO), "get", "move", "bring", "carry", "transfer")
 _verbs(
     (_PO, _PP, _ST),
@@ -644,6 +644,11 @@ COURTESY = frozenset(
         "i'd",
         "i'm",
         "you're",
+        "lying",
+        "located",
+        "sitting",
+        "standing",
+        "found",
     }
 )
 """Words of courtesy and sequence that carry no task content."""

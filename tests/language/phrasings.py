@@ -409,3 +409,20 @@ REFUSED += [
     "take the red block out of the drawer",
     "dispose of the red block",
 ]
+REFUSED += [
+    "move the red block into the target zone",
+    "take the rubbish out of the bin",
+    "carry the red block to the blue sphere",
+    "put the red block in the green block",
+    "press the button with the red block",
+]
+HANDLED += [
+    ("lift the red block lying on the table", PL, ("red cube",), "lift target", 1),
+    ("go push the blue button", PU, ("blue button",), None, 1),
+    ("go and press the red button", PU, ("red button",), None, 1),
+    ("press the button located on the table", PU, ("button",), None, 1),
+    ("create a stack of 2 red blocks", ST, ("red cube",), "target plane", 2),
+    ("form a tower with 3 red cubes", ST, ("red cube",), "target plane", 3),
+    ("lift the red cube up into the target sphere", PL, ("red cube",), "lift target", 1),
+    ("stack the green block on top of the red block", PO, ("green cube",), "red cube", 1),
+]
