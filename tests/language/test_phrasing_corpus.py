@@ -18,7 +18,7 @@ from hammr.planner import Planner
 
 
 def test_the_corpus_is_broad() -> None:
-    assert len(HANDLED) >= 90 and len(REFUSED) >= 150
+    assert len(HANDLED) >= 130 and len(REFUSED) >= 180
     assert {c for _, c, _, _, _ in HANDLED} == set(Category)
     assert len({c for c, *_ in HANDLED}) == len(HANDLED)
     assert len(set(REFUSED)) == len(REFUSED)
