@@ -1,7 +1,9 @@
 """Words -> task spec and edit operations, by rules.
 
-Rooms: :mod:`~hammr.language.commands` (commands -> :class:`TaskSpec`, every word
-accounted for), :mod:`~hammr.language.spec` (the spec and its one validation),
+Rooms: :mod:`~hammr.language.commands` (commands -> :class:`TaskSpec`: the one task the words
+describe), :mod:`~hammr.language.reading` (each word's role, the object phrases),
+:mod:`~hammr.language.accounting` (every word used or the part refused by name),
+:mod:`~hammr.language.spec` (the spec and its one validation),
 :mod:`~hammr.language.edits` (edit requests -> :data:`EditOp` values) and
 :mod:`~hammr.language.vocabulary` (the words the rules know). Colour words are
 :mod:`hammr.colors`. Every public name is re-exported here.

@@ -16,401 +16,42 @@ every word was used by that task. It never guesses and never drops a part:
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
 
-from hammr.colors import COLOR_COMPOUNDS, COLOR_MODIFIERS, COLOR_NAMES, canonical_color
+from hammr.colors import COLOR_NAMES
 from hammr.errors import PlanningError
+from hammr.language.accounting import account, refuse_unsupported
+from hammr.language.reading import (
+    _in_mentions,
+    _Mention,
+    _not_understood,
+    _reading,
+    _verbs_of,
+    _Words,
+    read_words,
+)
 from hammr.language.spec import (
     CommandNotUnderstood,
-    Reading,
     TaskSpec,
     canonical_spec,
     object_phrase,
 )
 from hammr.language.vocabulary import (
     _SUPPORTED,
-    CONJUNCTIONS,
-    COURTESY,
-    DETERMINERS,
-    DIRECTIONS,
-    DISCRIMINATING,
     GRASPABLE,
     NEGATIONS,
-    NEUTRAL_ADJECTIVES,
-    NOUN_COMPOUNDS,
-    NOUNS,
-    OF,
-    ON,
-    PARTICLES,
-    PRONOUNS,
     REPEATS,
-    SPATIAL,
     STACK_COUNTS,
-    TO,
-    UNKNOWN_COLOURS,
-    UNSUPPORTED_ACTIONS,
     VERBS,
     check_text,
-    number,
     tokens,
 )
 from hammr.plan import Category
 
 __all__ = ["parse_command"]
 
+
 C = Category
 _COUNTS_TEXT = "2, 3 or 4"
-_SELF_TOOLS = {"use", "using", "with"}
-"""Words of tool use that are fine when the tool is the robot's own gripper."""
-
-
-@dataclass
-class _Mention:
-    """One object phrase: tokens ``[start, end)``, its colours, noun kind and count."""
-
-    start: int
-    end: int
-    kind: str | None  # None: a colour with no noun ("the red one")
-    noun: str | None
-    colors: list[str] = field(default_factory=list)
-    count: float | None = None
-
-    @property
-    def color(self) -> str | None:
-        return self.colors[0] if self.colors else None
-
-
-@dataclass
-class _Words:
-    """A command's tokens, each with its role, and its object phrases."""
-
-    text: str
-    toks: list[str]
-    roles: list[str]
-    mentions: list[_Mention]
-
-    def clause(self, i: int) -> str:
-        """The words of the clause holding token ``i`` (clauses end at and / then / commas)."""
-        start, end = i, i + 1
-        while start > 0 and self.roles[start - 1] != "conj":
-            start -= 1
-        while end < len(self.toks) and self.roles[end] != "conj":
-            end += 1
-        return " ".join(t for t in self.toks[start:end] if t not in {",", ";"})
-
-
-# ========================================================================== reading
-def _tag(toks: list[str]) -> tuple[list[str], list[_Mention]]:
-    """Roles of every token, and the object phrases (colour + noun) among them."""
-    n = len(toks)
-    roles = [""] * n
-    values: list[str | None] = [None] * n
-    i = 0
-    while i < n:  # multi-word units first
-        t = toks[i]
-        nxt = toks[i + 1] if i + 1 < n else ""
-        if (t, nxt) in COLOR_COMPOUNDS:
-            roles[i] = roles[i + 1] = "color"
-            values[i] = COLOR_COMPOUNDS[(t, nxt)]
-            i += 2
-            continue
-        if t in COLOR_MODIFIERS and canonical_color(nxt) is not None:
-            raise PlanningError(
-                f"'{t} {nxt}' is not one of the 20 colours hammr knows; name one of: "
-                f"{', '.join(COLOR_NAMES)}."
-            )
-        if (t, nxt) in NOUN_COMPOUNDS:
-            roles[i] = roles[i + 1] = "noun"
-            values[i] = NOUN_COMPOUNDS[(t, nxt)]
-            i += 2
-            continue
-        if t in {"on", "onto", "to"} and toks[i + 1 : i + 4] == ["the", "top", "of"]:
-            roles[i : i + 4] = ["on"] * 4
-            i += 4
-            continue
-        if toks[i : i + 6] == ["one", "on", "top", "of", "the", "other"]:
-            roles[i : i + 6] = ["pronoun"] * 6
-            i += 6
-            continue
-        if t == "one" and nxt == "another":
-            roles[i] = roles[i + 1] = "pronoun"
-            i += 2
-            continue
-        if t in {"that", "which"} and nxt == "is" and i + 2 < n and canonical_color(toks[i + 2]):
-            roles[i] = roles[i + 1] = "relative"  # "the button that is red"
-            i += 2
-            continue
-        if t == "on" and toks[i + 1 : i + 3] == ["top", "of"]:
-            roles[i : i + 3] = ["on"] * 3
-            i += 3
-            continue
-        if t == "each" and nxt == "other":
-            roles[i] = roles[i + 1] = "pronoun"
-            i += 2
-            continue
-        if t == "a" and toks[i + 1 : i + 3] == ["pair", "of"]:
-            roles[i : i + 3] = ["number"] * 3
-            values[i] = "2"
-            i += 3
-            continue
-        if t == "from" and (toks[i + 1 : i + 3] == ["the", "top"] or nxt == "above"):
-            span = 3 if nxt == "the" else 2
-            roles[i : i + span] = ["manner"] * span  # "press from the top": as planned
-            i += span
-            continue
-        if t == "close" and nxt == "to":
-            roles[i], roles[i + 1] = "near", "to"  # "close to": only reaching comes close
-            i += 2
-            continue
-        if t == "goal" and nxt == "is":
-            roles[i], roles[i + 1] = "courtesy", "courtesy"  # "the goal is to ..."
-            i += 2
-            continue
-        if t == "let" and nxt == "go":
-            roles[i], roles[i + 1] = "verb", "particle"
-            i += 2
-            continue
-        if t in {"get", "getting"} and nxt == "rid":
-            roles[i] = roles[i + 1] = "verb"
-            values[i] = values[i + 1] = "rid"
-            i += 2
-            continue
-        i += 1
-    for i, t in enumerate(toks):
-        if roles[i]:
-            continue
-        prev = toks[i - 1] if i else ""
-        nxt = toks[i + 1] if i + 1 < len(toks) else ""
-        roles[i], values[i] = _role(t, prev, nxt, i == 0 or roles[i - 1] == "conj")
-    for i in range(len(toks) - 1):
-        after = toks[i + 2] if i + 2 < len(toks) else ""
-        if toks[i] in {"go", "come"} and (
-            roles[i + 1] == "verb" or (toks[i + 1] == "and" and after in VERBS)
-        ):
-            roles[i] = "courtesy"  # "go push the button", "go and press it"
-        if toks[i] == "to" and roles[i + 1] == "verb":
-            roles[i] = "courtesy"  # "want you to put", "press the button to turn on"
-        if (
-            roles[i] == "noun"
-            and roles[i + 1] == "noun"
-            and values[i] in GRASPABLE
-            and values[i + 1] in GRASPABLE
-        ):
-            roles[i] = "adjective"  # "the red toy block"
-    mentions = _mentions(toks, roles, values)
-    _light_verbs(toks, roles, mentions)
-    for m in mentions:  # "a tall tower": describes the stack, chooses no object
-        if m.kind == "structure" and m.start and roles[m.start - 1] == "discriminating":
-            roles[m.start - 1] = "adjective"
-    return roles, mentions
-
-
-def _light_verbs(toks: list[str], roles: list[str], mentions: list[_Mention]) -> None:
-    """ "turn" / "switch" act on a light only with "on" / "off" and a light or button in the
-    same clause ("turn the green light on"); otherwise "turn" is a rotation."""
-    for i, t in enumerate(toks):
-        if roles[i] == "verb" and t in {"flip", "flick"}:
-            if not any(m.kind == "button" for m in mentions):
-                roles[i] = "unsupported"  # flipping an object, not a switch
-            continue
-        if roles[i] != "verb" or t not in {"turn", "switch", "turning", "switching", "turns"}:
-            continue
-        start, end = i, i + 1
-        while start > 0 and roles[start - 1] != "conj":
-            start -= 1
-        while end < len(toks) and roles[end] != "conj":
-            end += 1
-        clause = set(toks[start:end])
-        lit = any(start <= m.start < end and m.kind in {"light", "button"} for m in mentions)
-        if not (lit and clause & {"on", "off"}):
-            roles[i] = "unsupported"
-
-
-def _role(t: str, prev: str, nxt: str, starts_clause: bool) -> tuple[str, str | None]:
-    """The role of a single word, from the word and its neighbours."""
-    nounish = prev in DETERMINERS or canonical_color(prev) is not None or prev in TO | ON | OF
-    if t in {",", ";"}:
-        return "conj", None
-    if number(t) is not None and t != "one":
-        return "number", t
-    colour = canonical_color(t)
-    if colour is not None:
-        return "color", colour
-    if t in UNKNOWN_COLOURS:
-        return "unknown_colour", t
-    if t == "hand" and not nounish:
-        return "unsupported", t
-    if t == "tip" and nounish:
-        return "noun", "self"
-    if t == "light" and nxt == "up":
-        return "verb", t
-    if t == "switch" and (nxt in {"on", "off"} or not nounish):
-        return "verb", t
-    if t in {"stack", "pile", "heap", "bin", "position", "hand"} and (
-        not starts_clause and nounish
-    ):
-        return "noun", NOUNS.get(t, "self")
-    if t in VERBS and (starts_clause or t not in NOUNS or not nounish):
-        return "verb", t
-    if t in NOUNS:
-        return "noun", NOUNS[t]
-    if t in UNSUPPORTED_ACTIONS:
-        return "unsupported", t
-    if t in NEGATIONS:
-        return "negation", t
-    if t in ON:
-        return "on", t
-    if t in PARTICLES and t not in TO:
-        return "particle", t
-    if t in TO:
-        return "to", t
-    if t in OF:
-        return "of", t
-    if t in DIRECTIONS:
-        return "direction", t
-    if t in SPATIAL:
-        return "spatial", t
-    if t in DISCRIMINATING:
-        return "discriminating", t
-    if t in NEUTRAL_ADJECTIVES:
-        return "adjective", t
-    if t in DETERMINERS:
-        return "determiner", t
-    if t in PRONOUNS:
-        return "pronoun", t
-    if t in CONJUNCTIONS:
-        return "conj", t
-    if t in COURTESY:
-        return "courtesy", t
-    if t in {"all", "both", "every", "any"}:
-        return "quantifier", t
-    return "unknown", t
-
-
-def _mentions(toks: list[str], roles: list[str], values: list[str | None]) -> list[_Mention]:
-    """Object phrases: [count [of]] [determiners] [colours] [adjectives] noun; bare colours."""
-    found: list[_Mention] = []
-    used = [False] * len(toks)
-    for j, role in enumerate(roles):
-        if role != "noun" or (j and roles[j - 1] == "noun" and values[j - 1] is not None):
-            continue
-        if values[j] is None:  # second word of a compound
-            continue
-        end = j + (
-            2 if j + 1 < len(toks) and roles[j + 1] == "noun" and values[j + 1] is None else 1
-        )
-        noun = " ".join(toks[j:end])
-        m = _Mention(j, end, values[j], noun)
-        k = j - 1
-        while k >= 0 and not used[k]:
-            r = roles[k]
-            if r == "color" and values[k] is not None:
-                m.colors.insert(0, values[k])  # type: ignore[arg-type]
-            elif (
-                r == "color"
-                or r in {"adjective", "determiner"}
-                or (r == "conj" and toks[k] == "and" and k > 0 and roles[k - 1] == "color")
-                or (r == "of" and toks[k] == "of" and k > 0 and roles[k - 1] == "number")
-            ):
-                pass
-            elif r == "number":
-                if m.count is not None:  # two numbers ("stack 2 3 red blocks"): keep one out
-                    break
-                if values[k] is not None:
-                    m.count = number(values[k])  # type: ignore[arg-type]
-            else:
-                break
-            k -= 1
-        m.start = k + 1
-        for x in range(m.start, m.end):
-            used[x] = True
-        found.append(m)
-    # a colour with no noun after it ("the red one", "the crimson thingy")
-    for i, role in enumerate(roles):
-        if role == "color" and not used[i] and values[i] is not None:
-            end = i + (
-                2 if i + 1 < len(toks) and roles[i + 1] == "color" and values[i + 1] is None else 1
-            )
-            found.append(_Mention(i, end, None, None, [values[i]]))  # type: ignore[list-item]
-            for x in range(i, end):
-                used[x] = True
-    found.sort(key=lambda m: m.start)
-    for k, m in enumerate(found):  # "the green one": the kind of the object named before
-        if m.kind is not None:
-            continue
-        named = [p for p in found[:k] if p.kind in GRASPABLE | {"button", "sphere"}]
-        if not named:
-            continue
-        if m.end < len(toks) and toks[m.end] == "one":
-            m.kind, m.noun, m.end = named[-1].kind, named[-1].noun, m.end + 1
-        elif m.start >= 2 and roles[m.start - 1] == "relative" and named[-1].end == m.start - 2:
-            named[-1].colors += m.colors  # "the button that is red"
-            named[-1].end = m.end
-            m.kind = "merged"
-        elif (m.end == len(toks) or roles[m.end] == "conj") and _after_on(roles, m.start):
-            m.kind, m.noun = named[-1].kind, named[-1].noun  # "put the red block on the green"
-    return [m for m in found if m.kind != "merged"]
-
-
-def _after_on(roles: list[str], start: int) -> bool:
-    k = start - 1
-    while k >= 0 and roles[k] == "determiner":
-        k -= 1
-    return k >= 0 and roles[k] == "on"
-
-
-# ========================================================================= refusals
-def _refuse_unsupported(w: _Words) -> None:
-    """Refuse, naming the part, anything hammr knows it cannot do."""
-    for i, role in enumerate(w.roles):
-        t = w.toks[i]
-        if role == "unknown_colour":
-            raise PlanningError(
-                f"{t} is not a colour hammr knows ({w.text!r}); name one of: "
-                f"{', '.join(COLOR_NAMES)}."
-            )
-        if role == "unsupported":
-            if t in _SELF_TOOLS and _next_mention_kind(w, i) in {"self", "button"}:
-                continue  # "use the gripper", "use the button to turn on the light"
-            what = UNSUPPORTED_ACTIONS.get(t, "that")
-            raise PlanningError(
-                f"hammr cannot do '{w.clause(i)}' in {w.text!r} ({what} is not among its "
-                f"tasks); it plans a command only when it can do every part of it. {_SUPPORTED}"
-            )
-        kind = _kind_at(w, i) if role == "noun" else None
-        if kind in {"tool", "unsupported", "tomato"}:
-            reason = {
-                "tool": "hammr uses no tools but its own gripper",
-                "unsupported": f"hammr has no task with a {t}",
-                "tomato": "the tomatoes stay where they are; only the rubbish goes in the bin",
-            }[kind]
-            raise PlanningError(
-                f"Cannot plan '{w.clause(i)}' in {w.text!r}: {reason}. {_SUPPORTED}"
-            )
-        if role in {"direction", "spatial"}:
-            raise PlanningError(
-                f"hammr cannot do '{w.clause(i)}' in {w.text!r}: its tasks take no direction "
-                f"or placement beside other objects ('{t}'). {_SUPPORTED}"
-            )
-        if role == "discriminating" and _next_mention_kind(w, i) != "structure":
-            raise PlanningError(
-                f"hammr tells objects apart by colour only, not by '{t}' ({w.text!r}); name the "
-                f"object's colour, one of: {', '.join(COLOR_NAMES)}."
-            )
-
-
-def _kind_at(w: _Words, i: int) -> str | None:
-    for m in w.mentions:
-        if m.start <= i < m.end:
-            return m.kind
-    return NOUNS.get(w.toks[i])
-
-
-def _next_mention_kind(w: _Words, i: int) -> str | None:
-    for m in w.mentions:
-        if m.start > i:
-            return m.kind
-    return None
 
 
 # ========================================================================= commands
@@ -439,28 +80,12 @@ def parse_command(text: object) -> TaskSpec:
             f"Repeating an action ({', '.join(sorted(repeated))}) is not supported: give one "
             f"task, once. {_SUPPORTED}"
         )
-    roles, mentions = _tag(toks)
-    w = _Words(command, toks, roles, mentions)
-    _refuse_unsupported(w)
+    w = read_words(command, toks)
+    refuse_unsupported(w)
     category = _category(w)
     spec, used = _BUILDERS[category](w)
-    _account(w, category, used)
+    account(w, category, used)
     return canonical_spec(spec)
-
-
-def _reading(w: _Words) -> Reading:
-    colours = [c for m in w.mentions for c in m.colors]
-    counts = [m.count for m in w.mentions if m.count is not None]
-    return Reading(
-        colors=tuple(dict.fromkeys(colours)),
-        kinds=frozenset(m.kind for m in w.mentions if m.kind and m.kind != "self"),
-        count=int(counts[0]) if len(counts) == 1 and counts[0] == int(counts[0]) else None,
-        unknown=tuple(t for t, r in zip(w.toks, w.roles, strict=True) if r == "unknown"),
-    )
-
-
-def _not_understood(w: _Words, detail: str) -> CommandNotUnderstood:
-    return CommandNotUnderstood(f"Could not read {w.text!r}: {detail}. {_SUPPORTED}", _reading(w))
 
 
 def _category(w: _Words) -> Category:
@@ -523,10 +148,6 @@ def _category(w: _Words) -> Category:
 
 
 # ---------------------------------------------------------------------- builders
-def _verbs_of(w: _Words) -> list[int]:
-    return [i for i, r in enumerate(w.roles) if r == "verb"]
-
-
 def _has_verb(w: _Words, category: Category) -> bool:
     return any(category.value in VERBS.get(w.toks[i], ()) for i in _verbs_of(w))
 
@@ -850,10 +471,6 @@ def _stack(w: _Words) -> tuple[TaskSpec, set[int]]:
     return spec, used
 
 
-def _in_mentions(w: _Words, i: int) -> bool:
-    return any(m.start <= i < m.end for m in w.mentions)
-
-
 def _rubbish(w: _Words) -> tuple[TaskSpec, set[int]]:
     rubbish = _of_kind(w, {"rubbish"})
     bins = _of_kind(w, {"bin"})
@@ -906,77 +523,3 @@ _BUILDERS = {
     C.STACK: _stack,
     C.PICK_AND_PLACE: _rubbish,
 }
-
-# ---------------------------------------------------------------------- accounting
-_ALWAYS = {"determiner", "courtesy", "conj", "adjective", "pronoun"}
-_ALLOWED_ROLES: dict[Category, set[str]] = {
-    C.REACH: _ALWAYS | {"to", "of", "particle", "manner", "near"},
-    C.PUSH: _ALWAYS | {"to", "of", "on", "particle", "manner"},
-    C.PICK_AND_LIFT: _ALWAYS | {"to", "of", "particle", "on"},
-    C.PICK_AND_PLACE: _ALWAYS | {"to", "of", "particle", "on"},
-    C.STACK: _ALWAYS | {"to", "of", "on", "particle"},
-    C.PLACE_ON: _ALWAYS | {"of", "on", "particle"},
-}
-_ALLOWED_KINDS: dict[Category, set[str]] = {
-    C.REACH: {"self", "table"},
-    C.PUSH: {"self", "table"},
-    C.PICK_AND_LIFT: {"self", "table"},
-    C.PICK_AND_PLACE: {"self", "table"},
-    C.STACK: {"self", "structure", "table"},
-    C.PLACE_ON: {"self", "table"},
-}
-_ALLOWED_PARTICLES: dict[Category, set[str]] = {
-    C.REACH: {"over", "up", "out"},
-    C.PUSH: {"down", "on", "off", "up", "over"},
-    C.PICK_AND_LIFT: {"up", "over", "off", "high", "upward", "upwards", "aloft"},
-    C.PICK_AND_PLACE: {"up", "away", "out", "over", "down", "off", "go"},
-    C.STACK: {"up", "down", "out", "over", "go", "off"},
-    C.PLACE_ON: {"up", "down", "over", "go", "off"},
-}
-
-
-def _account(w: _Words, category: Category, used: set[int]) -> None:
-    """Refuse (naming it) any part of the command the chosen task does not use."""
-    left: list[int] = []
-    for i, role in enumerate(w.roles):
-        if i in used:
-            continue
-        t = w.toks[i]
-        if role == "verb":
-            if category.value in VERBS[t] or (
-                category is C.PUSH and VERBS[t] == frozenset({"light"})
-            ):
-                continue
-            if (category is C.PICK_AND_PLACE and t == "rid") or t == "make":
-                continue  # "get rid of"; "make the robot reach ...", "make a stack"
-        elif role == "noun" or role == "color" or role == "number":
-            kind = _kind_at(w, i)
-            if role == "noun" and kind in _ALLOWED_KINDS[category]:
-                before = [x for x in w.toks[:i] if x not in DETERMINERS]
-                loose = category in (C.REACH, C.PUSH, C.PICK_AND_LIFT)
-                if kind != "table" or loose or (before and before[-1] in {"from", "off"}):
-                    continue
-            if role == "number" and category is C.STACK and _in_mentions(w, i):
-                continue
-        elif role == "particle":
-            if t in _ALLOWED_PARTICLES[category]:
-                continue
-        elif (
-            (role == "to" and category is C.PLACE_ON and t in {"up", "over"})
-            or role in _ALLOWED_ROLES[category]
-            or (role in {"unsupported", "with", "of"} and t in _SELF_TOOLS)
-        ):
-            continue
-        left.append(i)
-    if not left:
-        return
-    unknown = [i for i in left if w.roles[i] == "unknown"]
-    if len(unknown) == len(left):
-        words = ", ".join(repr(w.toks[i]) for i in unknown)
-        raise _not_understood(w, f"the rules do not know {words}")
-    first = next(i for i in left if w.roles[i] != "unknown")
-    raise PlanningError(
-        f"hammr cannot plan '{w.clause(first)}' in {w.text!r}: the rest reads as a "
-        f"{category.value} task, which does not use '{w.toks[first]}', and hammr does not make "
-        f"a plan that leaves part of a command out. {_SUPPORTED}"
-    )
