@@ -1,0 +1,125 @@
+"""``hammr serve``: the console for one robot (the simulated one by default) over HTTP.
+
+It binds to loopback unless ``--allow-remote`` is given, prints the address with a random
+access token, and serves until interrupted; the audit log is kept in ``--audit`` (default: a
+new file in the current folder).
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as _dt
+import getpass
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from hammr.console.guard import AccessGuard, check_bind
+from hammr.console.live import LiveView
+from hammr.console.session import Console, WatchedAudit
+from hammr.errors import HammrError, InvalidInputError
+
+__all__ = ["build_console", "main"]
+
+
+def build_console(
+    audit_path: str | Path,
+    *,
+    backend: object | None = None,
+    operator_name: str | None = None,
+    pace: float | None = 1.0,
+    fps: float = 12.0,
+    seed: int | None = 0,
+    width: int = 640,
+    height: int = 480,
+    task: str | None = "pick_and_lift",
+) -> Console:
+    """A console on a new operator core (and a new simulated robot unless ``backend``)."""
+    from hammr.backend import Scorer
+    from hammr.operator import Operator
+
+    if backend is None:
+        from hammr.sim import MujocoBackend
+
+        backend = MujocoBackend(width=width, height=height)
+    operator = Operator(
+        backend,  # type: ignore[arg-type]
+        audit=WatchedAudit(audit_path),
+        scorer=backend if isinstance(backend, Scorer) else None,
+    )
+    console = Console(
+        operator,
+        backend,
+        LiveView(fps=fps, pace=pace),
+        operator_name=operator_name or getpass.getuser(),
+        seed=seed,
+    )
+    if task is not None:
+        console.load(task)
+    return console
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="hammr serve",
+        description="The operator's console in the browser for one robot (the simulated one).",
+    )
+    parser.add_argument("--host", default="127.0.0.1", help="bind address (default: loopback)")
+    parser.add_argument("--port", type=int, default=8765, help="port (default: 8765)")
+    parser.add_argument(
+        "--allow-remote", action="store_true", help="allow a non-loopback --host (explicit)"
+    )
+    parser.add_argument("--operator", default=None, help="default approver name (your login)")
+    parser.add_argument("--audit", default=None, help="audit log JSONL file (appended to)")
+    parser.add_argument(
+        "--pace",
+        type=float,
+        default=1.0,
+        help="simulated seconds per wall second (1: real time; 0: unpaced)",
+    )
+    parser.add_argument("--fps", type=float, default=12.0, help="live frames per second at most")
+    parser.add_argument("--seed", type=int, default=0, help="episode seed of the scenes")
+    parser.add_argument("--token", default=None, help=argparse.SUPPRESS)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the console until interrupted; returns the exit status."""
+    args = _parser().parse_args(argv)
+    try:
+        return _serve(args)
+    except HammrError as exc:
+        print(f"hammr serve: {exc}", file=sys.stderr)
+        return 2
+
+
+def _serve(args: argparse.Namespace) -> int:
+    try:
+        import uvicorn
+    except ImportError:
+        raise InvalidInputError(
+            "hammr serve needs the console extra: pip install 'hammr[console]'."
+        ) from None
+    from hammr.console.app import build_app
+
+    check_bind(args.host, args.allow_remote)
+    if not 1 <= args.port <= 65535:
+        raise InvalidInputError(f"--port must be 1 to 65535, got {args.port}.")
+    stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y%m%dT%H%M%SZ")
+    audit = Path(args.audit) if args.audit else Path(f"hammr-console-{stamp}.audit.jsonl")
+    console = build_console(
+        audit,
+        operator_name=args.operator,
+        pace=None if args.pace == 0 else args.pace,
+        fps=args.fps,
+        seed=args.seed,
+    )
+    guard = AccessGuard(args.host, args.port, args.token)
+    print(f"hammr serve: audit log {audit}", file=sys.stderr, flush=True)
+    print(f"hammr serve: open {guard.url(args.host, args.port)}", flush=True)
+    try:
+        uvicorn.run(build_app(console, guard), host=args.host, port=args.port, log_level="warning")
+    finally:
+        console.operator.stop("hammr serve (shutting down)")
+        console.operator.close()
+    return 0
