@@ -9,6 +9,8 @@ Subcommands:
 * ``hammr plan "COMMAND" [--edit TEXT ...]``: only plan (and edit), print the plan.
 * ``hammr eval``: many episodes of the simulated tasks through the whole pipeline (workers,
   Ray, a JSONL journal with resume, a table in the form of the paper's Table 1, a plot).
+* ``hammr serve [--host 127.0.0.1] [--port 8765]``: the operator's console in the browser
+  (extra ``hammr[console]``): prints its address with a random access token.
 * ``hammr tasks``: the simulated tasks, their variations and example commands.
 * ``hammr demo [--out DIR] [--seed S]``: a scripted PickAndLift episode on the simulated
   robot (the ground-truth oracle, no language or perception), recorded from the front camera
@@ -202,6 +204,17 @@ def build_parser() -> argparse.ArgumentParser:
     )
     add_arguments(evaluate)
     evaluate.set_defaults(handler=_eval_command)
+
+    from hammr.console.server import DESCRIPTION as SERVE_DESCRIPTION
+    from hammr.console.server import add_arguments as add_serve_arguments
+
+    serve = commands.add_parser(
+        "serve",
+        help="the operator's console in the browser (extra hammr[console])",
+        description=SERVE_DESCRIPTION,
+    )
+    add_serve_arguments(serve)
+    serve.set_defaults(handler=_serve_command)
     return parser
 
 
@@ -434,6 +447,12 @@ def _tasks_command(args: argparse.Namespace) -> int:
 
 def _eval_command(args: argparse.Namespace) -> int:
     from hammr.evaluation.cli import run_from_args
+
+    return run_from_args(args)
+
+
+def _serve_command(args: argparse.Namespace) -> int:
+    from hammr.console.server import run_from_args
 
     return run_from_args(args)
 

@@ -7,6 +7,6 @@ it, guarded by :class:`~hammr.console.guard.AccessGuard` (token, Host, Origin).
 
 from hammr.console.guard import AccessGuard, check_bind
 from hammr.console.live import LiveView
-from hammr.console.session import Console, ConflictError, WatchedAudit
+from hammr.console.session import ConflictError, Console, WatchedAudit
 
 __all__ = ["AccessGuard", "ConflictError", "Console", "LiveView", "WatchedAudit", "check_bind"]

@@ -30,7 +30,7 @@ from starlette.routing import Route
 from starlette.types import ASGIApp, Receive, Scope, Send
 
 from hammr.console.guard import TOKEN_HEADER, AccessGuard
-from hammr.console.session import Console, ConflictError
+from hammr.console.session import ConflictError, Console
 from hammr.errors import HammrError, InvalidInputError
 from hammr.operator import ControlError
 
@@ -130,7 +130,9 @@ def _page() -> str:
     page = (static / "index.html").read_text(encoding="utf-8")
     style = (static / "style.css").read_text(encoding="utf-8")
     script = (static / "app.js").read_text(encoding="utf-8")
-    page = page.replace('<link rel="stylesheet" href="static/style.css">', f"<style>{style}</style>")
+    page = page.replace(
+        '<link rel="stylesheet" href="static/style.css">', f"<style>{style}</style>"
+    )
     return page.replace('<script src="static/app.js"></script>', f"<script>{script}</script>")
 
 

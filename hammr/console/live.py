@@ -32,7 +32,9 @@ _REANCHOR = 0.25
 def encode_jpeg(rgb: NDArray[np.uint8], quality: int = 80) -> bytes:
     """An ``(H, W, 3)`` RGB uint8 image as JPEG bytes."""
     ok, buf = cv2.imencode(
-        ".jpg", cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2BGR), [cv2.IMWRITE_JPEG_QUALITY, quality]
+        ".jpg",
+        cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2BGR),
+        [cv2.IMWRITE_JPEG_QUALITY, quality],
     )
     if not ok:
         raise ValueError("JPEG encoding failed")

@@ -19,7 +19,7 @@ from hammr.console.live import LiveView
 from hammr.console.session import Console, WatchedAudit
 from hammr.errors import HammrError, InvalidInputError
 
-__all__ = ["build_console", "main"]
+__all__ = ["DESCRIPTION", "add_arguments", "build_console", "main", "run_from_args"]
 
 
 def build_console(
@@ -59,11 +59,15 @@ def build_console(
     return console
 
 
-def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="hammr serve",
-        description="The operator's console in the browser for one robot (the simulated one).",
-    )
+DESCRIPTION = (
+    "Serve the operator's console in the browser for one robot (the simulated one): plan, look, "
+    "edit, approve or reject, watch live and stop. Binds to loopback and prints the address "
+    "with a random access token."
+)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``hammr serve``."""
     parser.add_argument("--host", default="127.0.0.1", help="bind address (default: loopback)")
     parser.add_argument("--port", type=int, default=8765, help="port (default: 8765)")
     parser.add_argument(
@@ -79,18 +83,22 @@ def _parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--fps", type=float, default=12.0, help="live frames per second at most")
     parser.add_argument("--seed", type=int, default=0, help="episode seed of the scenes")
-    parser.add_argument("--token", default=None, help=argparse.SUPPRESS)
-    return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the console until interrupted; returns the exit status."""
-    args = _parser().parse_args(argv)
+    parser = argparse.ArgumentParser(prog="hammr serve", description=DESCRIPTION)
+    add_arguments(parser)
     try:
-        return _serve(args)
+        return run_from_args(parser.parse_args(argv))
     except HammrError as exc:
         print(f"hammr serve: {exc}", file=sys.stderr)
         return 2
+
+
+def run_from_args(args: argparse.Namespace) -> int:
+    """``hammr serve`` with parsed options (HammrError for bad ones)."""
+    return _serve(args)
 
 
 def _serve(args: argparse.Namespace) -> int:
@@ -114,12 +122,11 @@ def _serve(args: argparse.Namespace) -> int:
         fps=args.fps,
         seed=args.seed,
     )
-    guard = AccessGuard(args.host, args.port, args.token)
+    guard = AccessGuard(args.host, args.port)
     print(f"hammr serve: audit log {audit}", file=sys.stderr, flush=True)
     print(f"hammr serve: open {guard.url(args.host, args.port)}", flush=True)
     try:
         uvicorn.run(build_app(console, guard), host=args.host, port=args.port, log_level="warning")
     finally:
-        console.operator.stop("hammr serve (shutting down)")
-        console.operator.close()
+        console.close()
     return 0

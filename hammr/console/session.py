@@ -12,6 +12,7 @@ audit log, with the approver's name.
 from __future__ import annotations
 
 import base64
+import contextlib
 import json
 import threading
 import time
@@ -25,7 +26,7 @@ from hammr.operator import Operator, PlanRecord
 from hammr.pipeline import EpisodeResult, _matching_variation
 from hammr.plan import Plan
 
-__all__ = ["Console", "ConflictError", "WatchedAudit"]
+__all__ = ["ConflictError", "Console", "WatchedAudit"]
 
 
 class ConflictError(HammrError):
@@ -178,8 +179,21 @@ class Console:
 
     def stop(self, who: str) -> dict[str, Any]:
         """Halt the arm at once (never refused)."""
-        self.operator.stop(who.strip() or self.operator_name)
+        name = who.strip() or self.operator_name
+        self.operator.stop(name)
+        with self._lock:
+            if self._episode["status"] == "running":
+                self._episode = {**self._episode, "stopped_by": name}
         return self.episode()
+
+    def close(self) -> None:
+        """Stop the arm, release the backend's resources on its own thread, end the core."""
+        self.operator.stop("console (closing)")
+        self.wait(30.0)
+        closer = getattr(self._backend, "close", None)
+        if callable(closer):
+            self.operator.call(closer)
+        self.operator.close()
 
     # ------------------------------------------------------------------ execution
     def _execute(self, digest: str) -> None:
@@ -195,11 +209,10 @@ class Console:
                 "error": f"{type(exc).__name__}: {exc}",
                 "actions": [],
             }
-        try:
+        with contextlib.suppress(Exception):  # the frame after the episode is a courtesy
             self.operator.call(self.live.capture)
-        except Exception:  # the frame after the episode is a courtesy
-            pass
         with self._lock:
+            outcome["stopped_by"] = self._episode.get("stopped_by")
             self._episode = {**self._episode, "status": "finished", "result": outcome}
 
     def wait(self, timeout: float) -> bool:
@@ -347,4 +360,3 @@ def _summary(event: str, data: dict[str, Any]) -> str:
     if event.startswith("execution_") and data.get("cause"):
         parts.append(f"cause={data['cause']}")
     return " ".join(parts)
-

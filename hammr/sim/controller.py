@@ -510,7 +510,7 @@ class ArmController:
         stuck = 0
         for k in range(1, ticks + 1):
             if self.stop_requested.is_set():
-                return self._halted(start_time)
+                return self._halted(start_time, position)
             p = min_jerk(k / ticks)
             target_pos = start_pos + p * (position - start_pos)
             target_rot = (start_rot @ mink.SO3.exp(p * rot_delta)).as_matrix()
@@ -593,16 +593,17 @@ class ArmController:
             blocked=True,
         )
 
-    def _halted(self, start_time: float) -> MoveOutcome:
+    def _halted(self, start_time: float, goal: NDArray[np.float64]) -> MoveOutcome:
         """Hold where the arm is now (after :attr:`stop_requested`): the servos take the
-        measured joint angles as their command."""
+        measured joint angles as their command. ``error`` is the distance left to ``goal``
+        (world frame, m), as for any other move."""
         self.data.ctrl[self._arm_act] = self.arm_q
         self._tick()
         steps = round((self.data.time - start_time) / self.model.opt.timestep)
         return MoveOutcome(
             reached=False,
             position=self.tcp_position(),
-            error=float("nan"),
+            error=float(np.linalg.norm(self.tcp_position() - goal)),
             ik_error=0.0,
             steps=steps,
             sim_time=float(self.data.time - start_time),

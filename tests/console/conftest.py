@@ -30,5 +30,4 @@ def make_console(folder: Path) -> Console:
 def console(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Console]:
     made = make_console(tmp_path_factory.mktemp("console"))
     yield made
-    made.operator.stop("test teardown")
-    made.operator.close()
+    made.close()

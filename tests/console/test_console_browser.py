@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import socket
 import threading
 import time
@@ -136,7 +137,9 @@ def test_plan_edit_approve_and_watch_to_success(page: Page, console: Console) ->
     page.wait_for_selector("#audit li:text('execution_finished')")
     assert "verified" in page.inner_text("#audit-status")
     decisions = [e["data"] for e in _events(console) if e["event"] == "decision"]
-    assert {"digest": second, "approver": "alice", "kind": "approve"}.items() <= decisions[-1].items()
+    assert {"digest": second, "approver": "alice", "kind": "approve"}.items() <= decisions[
+        -1
+    ].items()
 
 
 def test_plan_and_reject_moves_nothing(page: Page, console: Console) -> None:
@@ -161,7 +164,6 @@ def test_stop_halts_the_arm_mid_episode(page: Page, console: Console) -> None:
     page.wait_for_selector("#episode:text('step 2')", timeout=60_000)
     page.click("#stop")
     page.wait_for_selector("#result:not([hidden])", timeout=EPISODE_MS)
-    print("RESULT", page.inner_text("#result"), page.inner_text("#audit"))
     assert page.get_attribute("#result-text", "data-verdict") == "stopped"
     page.wait_for_selector("#audit li:text('execution_halted')")
     events = _events(console)
@@ -170,7 +172,12 @@ def test_stop_halts_the_arm_mid_episode(page: Page, console: Console) -> None:
     assert any(e["event"] == "stop" and e["data"]["who"] == "alice" for e in after)
     halted = [e["data"] for e in after if e["event"] == "execution_halted"][-1]
     assert halted["cause"] == "interrupted"
-    cut = [e["data"] for e in after if e["event"] == "action"][-1]
-    assert not cut["success"] and "stop" in cut["detail"].lower()
-    # The halted move never reached its goal: the arm stopped where it was.
-    assert math.dist(cut["reached"], cut["commanded"]) > 0.005
+    actions = [e["data"] for e in after if e["event"] == "action"]
+    cut = actions[-1]
+    assert not cut["success"] and "stopped" in cut["detail"]
+    assert cut["index"] == len(actions) <= 3  # no step after the stop ran
+    # The halted move never reached its goal, the tool goal shown for that step.
+    shown = page.inner_text(f"#grounded-steps li:nth-child({cut['index']})")
+    goal = [float(x) for x in re.findall(r"-?\d+\.\d+", shown.split("tool to")[1])[:3]]
+    tool = console.operator.state().tool_position
+    assert math.dist(tool, goal) > 0.005

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Iterator
+from typing import Any
 
 import pytest
 from starlette.testclient import TestClient
@@ -27,11 +28,11 @@ def client(console: Console, guard: AccessGuard) -> Iterator[TestClient]:
         yield made
 
 
-def post(client: TestClient, path: str, body: object, **headers: str) -> object:
+def post(client: TestClient, path: str, body: object, **headers: str) -> Any:
     return client.post(path, json=body, headers={**ORIGIN, **headers})
 
 
-def events(console: Console) -> list[dict[str, object]]:
+def events(console: Console) -> list[dict[str, Any]]:
     with console.audit.path.open() as f:
         return [json.loads(line) for line in f]
 

@@ -75,6 +75,7 @@ async function ground() {
     const g = await api("api/ground", { digest });
     if (plan && plan.digest === digest) showGrounded(g);
   } catch (err) { showError(err); }
+  refreshAudit();
 }
 
 async function submitPlan(event) {
@@ -133,9 +134,10 @@ async function stop() {
 
 function showResult(r) {
   $("result").hidden = false;
-  const verdict = r.success ? "success" : r.halted_by === "interrupted" ? "stopped" : "failed";
-  $("result-text").textContent = `${verdict}` + (r.solved === null || r.solved === undefined ? "" : `, task solved: ${r.solved}`)
-    + (r.error ? ` (${r.error})` : "") + (r.sim_time !== undefined ? `; ${r.sim_time} s of robot time` : "");
+  const verdict = r.success ? "success" : r.stopped_by ? "stopped" : "failed";
+  $("result-text").textContent = verdict + (r.stopped_by ? ` by ${r.stopped_by}` : "")
+    + (r.error ? ` (${r.error})` : "")
+    + (r.solved === null || r.solved === undefined ? "" : `; task solved: ${r.solved}`) + (r.sim_time !== undefined ? `; ${r.sim_time} s of robot time` : "");
   $("result-text").dataset.verdict = verdict;
   $("result-actions").replaceChildren(...r.actions.map((a) =>
     li(`${a.primitive}${a.target ? " " + a.target : ""}: ${a.success ? "ok" : a.detail}`)));
