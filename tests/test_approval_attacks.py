@@ -253,3 +253,19 @@ def test_a_snapshot_stays_valid_after_its_approval_object_is_dropped(planner: Pl
     gc.collect()
     snapshot.check()
     assert snapshot.plan().task == "reach_target"
+
+
+def test_a_command_naming_another_colour_than_the_spec_is_refused() -> None:
+    # Words only a model could read leave the spec standing, but never against a colour the
+    # command itself names: the approver reads the command.
+    from hammr.approval.derive import derive
+
+    data = json.loads(
+        Planner().plan("pick up the blue block and lift it up to the target").model_dump_json()
+    )
+    data["digest"] = ""
+    data["command"] = "fetch me that red doohickey, lift it skyward"
+    with pytest.raises(ApprovalError, match="names red"):
+        derive(Plan.model_validate(data))
+    data["command"] = "fetch me that blue doohickey, lift it skyward"
+    assert derive(Plan.model_validate(data)).color == "blue"

@@ -63,7 +63,7 @@ def test_words_cannot_lower_the_risk(planner: Planner, command: str) -> None:
     # it without them; the same task in plain words is HIGH risk.
     with pytest.raises(PlanningError):
         planner.plan(command)
-    plan = planner.plan("carefully stack 3 green blocks")
+    plan = planner.plan("stack 3 green blocks")
     assert plan.risk is RiskLevel.HIGH
     assert "low" not in plan.risk_reason.lower()
 
@@ -367,3 +367,18 @@ def test_llm_name_builds_the_interpreter_lazily(monkeypatch: pytest.MonkeyPatch)
 def test_planner_arguments_are_checked(kwargs: dict[str, Any]) -> None:
     with pytest.raises(InvalidInputError):
         Planner(**kwargs)
+
+
+@pytest.mark.parametrize(
+    "command",
+    [
+        "pick up the red block and lift it up to the target slowly",
+        "gently push the maroon button",
+        "quickly reach the red target",
+    ],
+)
+def test_speed_words_are_refused_not_dropped(planner: Planner, command: str) -> None:
+    # The plan's speeds are not set in words: a command that asks for one is refused rather
+    # than planned at the robot's usual speed.
+    with pytest.raises(PlanningError, match="speed"):
+        planner.plan(command)

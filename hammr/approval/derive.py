@@ -17,10 +17,12 @@ calls it again on the sealed plan before it moves.
 from __future__ import annotations
 
 import json
+import re
 from typing import Any
 
 from pydantic import TypeAdapter, ValidationError
 
+from hammr.colors import canonical_color
 from hammr.errors import ApprovalError, HammrError
 from hammr.language import (
     CommandNotUnderstood,
@@ -120,7 +122,10 @@ def _spec(given: Plan) -> TaskSpec:
     try:
         read = canonical_spec(parse_command(given.command))
     except CommandNotUnderstood:
-        return spec  # words only a language model read: the spec stands as the approver sees it
+        # Words only a language model read: the spec stands, but never against a colour the
+        # command itself names (the approver reads the command).
+        _check_colours(given.command, spec)
+        return spec
     except HammrError as exc:
         raise _refuse(f"its command is one the rules refuse ({_first_line(exc)})") from None
     if read.model_dump() != spec.model_dump():
@@ -217,6 +222,20 @@ def _metadata(given: object) -> dict[str, Any]:
     except (TypeError, ValueError):
         return {}
     return value if isinstance(value, dict) else {}
+
+
+def _check_colours(command: str, spec: TaskSpec) -> None:
+    """Refuse a spec that acts on none of the colours its command names, or on another."""
+    named = {c for w in re.findall(r"[a-z]+", command.lower()) if (c := canonical_color(w))}
+    phrases = " ".join([*spec.objects, spec.destination or ""]).lower()
+    in_spec = {c for w in re.findall(r"[a-z]+", phrases) if (c := canonical_color(w))}
+    if spec.color is not None:
+        in_spec.add(spec.color)
+    if named - in_spec or (in_spec and named and not in_spec & named):
+        raise _refuse(
+            f"its command {command!r} names {', '.join(sorted(named))}, but the plan acts on "
+            f"{_describe(spec)}"
+        )
 
 
 def _describe(spec: TaskSpec) -> str:

@@ -459,6 +459,11 @@ UNSUPPORTED_ACTIONS: dict[str, str] = {
     **dict.fromkeys(("water", "flush", "hammer", "weigh", "measure", "count"), "handling"),
     **dict.fromkeys(("give", "hand", "return", "replace"), "handing over"),
     **dict.fromkeys(("follow", "trace", "circle", "wander"), "following a path"),
+    **dict.fromkeys(
+        ("slowly", "gently", "carefully", "quickly", "fast", "rapidly", "faster", "slower"),
+        "choosing a speed in words (the speeds are set by the robot and shown in the grounded "
+        "plan)",
+    ),
 }
 """Action words of tasks hammr cannot do -> what that is, for the refusal."""
 
@@ -603,9 +608,6 @@ COURTESY = frozenset(
         "kindly",
         "now",
         "just",
-        "carefully",
-        "gently",
-        "slowly",
         "you",
         "could",
         "can",

@@ -64,8 +64,8 @@ PARAMETER_SPECS: Mapping[Category, tuple[ParameterSpec, ...]] = {
             0.005,
             0.001,
             0.007,
-            "How far the tool pushes beyond first contact with the button's top; the task "
-            "counts a press beyond 3 mm of travel, and the button stops at 7 mm.",
+            "How far the tool pushes beyond first contact with the button's top: far enough "
+            "for the button to switch.",
         ),
         ParameterSpec(
             "press_limit",
@@ -90,7 +90,7 @@ PARAMETER_SPECS: Mapping[Category, tuple[ParameterSpec, ...]] = {
             0.25,
             0.20,
             0.35,
-            _LIFT + " The bin's rim stands about 19 cm above the table.",
+            _LIFT + " Here: the held object must clear the bin's rim.",
         ),
         ParameterSpec("drop_height", 0.10, 0.05, 0.15, _DROP + " Here: above the bin's rim."),
     ),
@@ -110,7 +110,7 @@ PARAMETER_SPECS: Mapping[Category, tuple[ParameterSpec, ...]] = {
             0.05,
             0.045,
             0.06,
-            "Height each placed block adds to the stack (the blocks are 5 cm cubes).",
+            "Height each placed block adds to the stack: set it to the blocks' height.",
         ),
     ),
     Category.PLACE_ON: (

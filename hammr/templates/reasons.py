@@ -89,12 +89,12 @@ def _reason(
     if prim is P.LIFT:
         reason = "clears the table and its neighbours before any sideways move"
         if cat is Category.PICK_AND_PLACE:
-            reason = "rises above the bin's rim (about 19 cm) before moving sideways"
+            reason = "rises above the bin's rim before moving sideways"
         return f"Lift straight up by {_len(params, 'lift_height')} so the {obj} {reason}."
     if prim is P.TRANSPORT_TO:
         if cat is Category.PICK_AND_LIFT:
             return (
-                f"Carry the {obj} to the {dest}'s centre (about 25 cm above the table): the "
+                f"Carry the {obj} to the {dest}'s centre, where perception located it: the "
                 "task succeeds when the block is held inside that zone."
             )
         if cat is Category.STACK:
@@ -154,14 +154,14 @@ def _reason(
     if prim is P.PRESS:
         return (
             f"Press straight down on the {obj}'s top, {_len(params, 'push_depth')} beyond first "
-            "contact: the task counts a press once the button travels more than 3 mm, and its "
-            f"travel ends at 7 mm. Where the button goes further, keep pressing until it "
-            f"bottoms out, at most {_len(params, 'press_limit')} beyond first contact."
+            "contact, so the button travels far enough to switch. Where the button goes "
+            f"further, keep pressing until it bottoms out, at most "
+            f"{_len(params, 'press_limit')} beyond first contact."
         )
     if prim is P.MOVE_TO:
         return (
-            f"Move the tool centre onto the {obj}'s centre: the task succeeds within 5 cm "
-            "sideways and 4 cm vertically of it."
+            f"Move the tool centre onto the {obj}'s centre, where perception located it: the "
+            "task succeeds when the tool centre is inside the target."
         )
     if prim is P.RETRACT:
         what = {
