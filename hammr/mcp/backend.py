@@ -9,8 +9,8 @@ the operator: :meth:`McpBackend.propose_plan` and :meth:`McpBackend.execute_plan
 The MCP session runs on a private event-loop thread; every method blocks until its tool call
 returns. :meth:`stop` is sent at once, even while a move is in flight. Tool errors come back as
 the hammr errors the server named (InvalidInputError, ApprovalError, ...). No ground truth
-crosses: ``task_completed`` is always ``False``; an evaluation scores through
-:meth:`scorer` (only servers started with ``--scoring`` offer it).
+crosses: an evaluation scores through :meth:`scorer` (only servers started with ``--scoring``
+offer it).
 """
 
 from __future__ import annotations

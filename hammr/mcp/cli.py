@@ -122,6 +122,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _serve(args: argparse.Namespace) -> int:
     from hammr.audit import AuditLog
     from hammr.backend import Scorer
+    from hammr.backend_compat import adapt
     from hammr.mcp.http import check_loopback
     from hammr.mcp.observations import ObservationStore
     from hammr.mcp.server import build_server
@@ -136,8 +137,10 @@ def _serve(args: argparse.Namespace) -> int:
     elif args.approve == "tty":
         approver = _tty_approver(operator_name)
     bounds = Bounds.parse(args.manual) if args.manual else None
-    backend = _load(args.backend, "--backend")
-    if args.scoring and not isinstance(backend, Scorer):
+    made = _load(args.backend, "--backend")
+    scorer = made if isinstance(made, Scorer) else None
+    backend = adapt(made)  # InvalidInputError for anything that is no robot backend
+    if args.scoring and scorer is None:
         raise InvalidInputError("--scoring needs a backend with a task_success() check.")
     audit_file = _audit_path(args.audit)
     operator = Operator(
@@ -145,7 +148,7 @@ def _serve(args: argparse.Namespace) -> int:
         audit=AuditLog(audit_file),
         approver=approver,
         gated=not args.ungated,
-        scorer=backend if args.scoring else None,
+        scorer=scorer if args.scoring else None,
     )
     if bounds is not None:
         operator.open_manual_session(

@@ -217,17 +217,13 @@ def build_server(operator: Operator, store: ObservationStore) -> MCPServer:
         result = operator.move(
             who(ctx), (x, y, z), yaw=yaw, speed=speed, approach=_approach(approach)
         )
-        data = plain(result)
-        data.pop("task_completed", None)
-        return data
+        return plain(result)
 
     @tool
     def control_gripper(action: Literal["open", "close"], ctx: Context) -> dict[str, Any]:
         """Open or close the gripper: measured opening (m) and whether it holds something.
         Runs only inside the operator's manual session."""
-        data = plain(operator.gripper(who(ctx), action))
-        data.pop("task_completed", None)
-        return data
+        return plain(operator.gripper(who(ctx), action))
 
     @tool
     def stop(ctx: Context) -> dict[str, Any]:

@@ -99,7 +99,7 @@ def task_from(data: Mapping[str, Any]) -> TaskInfo:
 
 
 def move_from(data: Mapping[str, Any]) -> MoveResult:
-    """MoveResult from its JSON (``task_completed`` never crosses: no ground truth)."""
+    """MoveResult from its JSON."""
     return MoveResult(
         success=bool(data["success"]),
         position=np.asarray(data["position"], dtype=float),
