@@ -13,6 +13,7 @@ def robot():
     import numpy as np
 
     from hammr.backend import PROTOCOL_VERSION, Capabilities, GripperGeometry, RobotState
+    from hammr.errors import BackendError
 
     class StillRobot:
         protocol_version = PROTOCOL_VERSION
@@ -27,5 +28,12 @@ def robot():
 
         def stop(self):
             pass
+
+        # A still robot: it says what it is, and refuses anything that would move or look.
+        def _refuse(self, *args, **kwargs):
+            raise BackendError("This test robot stands still.")
+
+        load_task = get_camera_observation = move_to_position = control_gripper = _refuse
+        task_variations = reachable = _refuse
 
     return StillRobot()
