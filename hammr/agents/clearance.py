@@ -9,7 +9,8 @@ it (the hand, or the held object). A segment is clear when no obstacle point wit
 ``radius + clearance`` of its horizontal path stands higher than ``clearance`` below the
 body's underside there. :func:`clear_route` keeps the straight line when it is clear, and
 otherwise rises first to the height that clears every point on the way, crosses level and
-comes down. Nothing here knows an object's true shape.
+comes down. Points inside the moving body where it starts are its own (or what it holds) and
+are left out. Nothing here knows an object's true shape.
 """
 
 from __future__ import annotations
@@ -61,6 +62,18 @@ def _near(
 def _clean(points: NDArray[np.float64]) -> NDArray[np.float64]:
     pts = np.asarray(points, dtype=float).reshape(-1, 3)
     return pts[np.all(np.isfinite(pts), axis=1)]
+
+
+def _outside_body(
+    at: NDArray[np.float64], points: NDArray[np.float64], *, hang: float, radius: float
+) -> NDArray[np.float64]:
+    """The points not inside the moving body where it stands now (within ``radius`` of the tool
+    horizontally and above its underside): those are the body itself (the hand's own points a
+    robot mask missed), or something it already holds or touches."""
+    pts = _clean(points)
+    d = pts[:, :2] - np.asarray(at, dtype=float)[:2]
+    inside = (np.einsum("ij,ij->i", d, d) <= radius * radius) & (pts[:, 2] > at[2] - hang)
+    return np.asarray(pts[~inside])
 
 
 def in_the_way(
@@ -123,6 +136,7 @@ def clear_route(
     a = np.asarray(start, dtype=float)
     b = np.asarray(goal, dtype=float)
     kwargs = {"hang": hang, "radius": radius, "clearance": clearance}
+    points = _outside_body(a, points, hang=hang, radius=radius)
     if not in_the_way(a, b, points, **kwargs):
         return [b], None
     level = max(safe_height(a, b, points, **kwargs), float(b[2]))

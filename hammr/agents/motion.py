@@ -752,7 +752,10 @@ class MotionAgent:
                 if step.primitive is Primitive.TRANSPORT_TO or obj is run.target:
                     acted.append(obj)
                     if obj.kind not in _REGIONS:  # a region's own points surround its goal
-                        parts.append(run.scene.points_around(step.target, i).astype(np.float64))
+                        around = run.scene.points_around(step.target, i).astype(np.float64)
+                        if obj is run.target and step.primitive is Primitive.APPROACH_ABOVE:
+                            around = _outside_footprint(around, obj)  # its own surface
+                        parts.append(around)
         for instances in run.scene.objects.values():
             for obj in instances:
                 if any(obj is a for a in acted) or obj.kind in _REGIONS:
@@ -1194,6 +1197,18 @@ class _OffPlan(MotionError):
 
 class _Fault(MotionError):
     """The backend returned something malformed."""
+
+
+def _outside_footprint(points: NDArray[np.float64], obj: Object3D) -> NDArray[np.float64]:
+    """The ``(N, 3)`` points outside ``obj``'s measured footprint grown by 1 cm (base frame)."""
+    pts = np.asarray(points, dtype=float).reshape(-1, 3)
+    yaw = 0.0 if obj.yaw is None else float(obj.yaw)
+    c, s = math.cos(yaw), math.sin(yaw)
+    d = pts[:, :2] - np.asarray(obj.position, dtype=float)[:2]
+    u, v = d @ np.array([c, s]), d @ np.array([-s, c])
+    half = np.asarray(obj.size, dtype=float)[:2] / 2.0 + 0.01
+    inside = (np.abs(u) <= half[0]) & (np.abs(v) <= half[1])
+    return np.asarray(pts[~inside])
 
 
 def _index_of(instances: tuple[Object3D, ...], obj: Object3D) -> int | None:

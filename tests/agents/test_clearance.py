@@ -54,3 +54,10 @@ def test_a_held_object_hanging_lower_needs_more_height() -> None:
     start, goal = np.array([0.3, 0.0, 0.1]), np.array([0.7, 0.0, 0.1])
     assert in_the_way(start, goal, block, hang=0.01, radius=0.1) == 0
     assert in_the_way(start, goal, block, hang=0.045, radius=0.1) > 0
+
+
+def test_points_where_the_hand_already_is_are_not_obstacles() -> None:
+    start, goal = np.array([0.5, 0.0, 0.4]), np.array([0.3, 0.0, 0.3])
+    own = box_points((0.5, 0.0, 0.0), (0.06, 0.02, 0.0), 0.0, 0.42)  # the fingers, unmasked
+    route, level = clear_route(start, goal, own, **HAND)
+    assert level is None and len(route) == 1
