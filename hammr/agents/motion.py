@@ -204,6 +204,7 @@ class _Run:
     picked: list[NDArray[np.float64]] | None = None  # where grasped blocks were picked up
     first_level: int = 0  # stack level of the scene estimate's first block (after a re-look)
     grounded: GroundedPlan | None = None  # the sealed grounding the motion is held to
+    pressed_to: NDArray[np.float64] | None = None  # the latest press's commanded goal
     virtual: NDArray[np.float64] | None = None  # while grounding: where the tool would be
     virtual_yaw: float = 0.0  # while grounding: the yaw the tool would have
     cancel: CancelToken | None = None
@@ -634,6 +635,11 @@ class MotionAgent:
             step.index, step.primitive, None, True, detail, None, None, result.sim_time
         )
 
+    @staticmethod
+    def _previous(run: _Run, step: Step) -> Primitive | None:
+        previous = [s for s in run.plan.steps if s.index < step.index]
+        return previous[-1].primitive if previous else None
+
     def _after_descent(self, run: _Run, step: Step) -> bool:
         previous = [s for s in run.plan.steps if s.index < step.index]
         return bool(previous) and previous[-1].primitive is Primitive.DESCEND_TO_GRASP
@@ -646,6 +652,9 @@ class MotionAgent:
         if p is Primitive.LIFT:
             return here + np.array([0.0, 0.0, values["lift_height"]]), None
         if p is Primitive.RETRACT:
+            if run.pressed_to is not None and self._previous(run, step) is Primitive.PRESS:
+                # a press the button stopped short: rise from where it was sent (as approved)
+                here = run.pressed_to
             return here + np.array([0.0, 0.0, values["approach_height"]]), None
         if p is Primitive.APPROACH_ABOVE:
             return self._approach(run, step, values), None
@@ -666,8 +675,10 @@ class MotionAgent:
             depth = max(values.get("press_limit", 0.0), values["push_depth"])
             if same:
                 assert run.anchor is not None
-                return run.anchor + depth * self._approach_vector(run), self._slow
-            return _xy(obj, obj.top_z + self._tip - depth), self._slow
+                run.pressed_to = run.anchor + depth * self._approach_vector(run)
+            else:
+                run.pressed_to = _xy(obj, obj.top_z + self._tip - depth)
+            return run.pressed_to.copy(), self._slow
         level = step.stack_level * values.get("stack_spacing", 0.0)
         if p is Primitive.TRANSPORT_TO:
             if plan.category is Category.PICK_AND_LIFT:

@@ -188,8 +188,11 @@ def test_a_press_stopped_by_the_button_has_used_its_travel() -> None:
     class Bottoming(ReachFake):
         def move_to_position(self, position, *, yaw=None, speed=None, approach=None):  # type: ignore[no-untyped-def]
             result = super().move_to_position(position, yaw=yaw, speed=speed, approach=approach)
-            if self.moves == 2:  # the press
-                return MoveResult(False, result.position, 0.004, 10, 0.3, "blocked", blocked=True)
+            if self.moves == 2:  # the press: stopped 1 cm short of its goal
+                self.position = result.position + np.array([0.0, 0.0, 0.01])
+                return MoveResult(
+                    False, self.position.copy(), 0.01, 10, 0.3, "blocked", blocked=True
+                )
             return result
 
     robot = Bottoming()
@@ -200,6 +203,10 @@ def test_a_press_stopped_by_the_button_has_used_its_travel() -> None:
     assert result.success, result.error
     press = next(o for o in result.outcomes if o.primitive.value == "PRESS")
     assert "travel is used" in press.detail
+    # the retract rises from where the press was sent (as the grounded plan shows it)
+    moves = [np.array(c[1][0]) for c in robot.calls if c[0] == "move"]
+    height = approved("push the maroon button").plan.parameters["approach_height"].value
+    np.testing.assert_allclose(moves[-1], moves[1] + np.array([0.0, 0.0, height]), atol=1e-4)
 
 
 def test_the_grounded_plan_shows_the_approach_and_executes_it() -> None:
