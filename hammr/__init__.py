@@ -7,9 +7,13 @@ simulator, and the simulator does not load the language models.
 from __future__ import annotations
 
 import importlib
+import logging
 from typing import Any
 
 __version__ = "0.1.0"
+
+# A library is quiet unless its application asks (see hammr.logs.enable_logging).
+logging.getLogger("hammr").addHandler(logging.NullHandler())
 
 _EXPORTS: dict[str, str] = {
     # errors
@@ -35,6 +39,8 @@ _EXPORTS: dict[str, str] = {
     "Reachability": "hammr.backend",
     "Scorer": "hammr.backend",
     "PROTOCOL_VERSION": "hammr.backend",
+    "adapt": "hammr.backend_compat",
+    "check_backend": "hammr.testing",
     # plans, the planner, the approval gate and the audit log
     "Plan": "hammr.plan",
     "Step": "hammr.plan",
@@ -76,6 +82,7 @@ _EXPORTS: dict[str, str] = {
     "MotionAgent": "hammr.agents",
     "SceneEstimate": "hammr.agents",
     "ExecutionResult": "hammr.agents",
+    "ActionRecord": "hammr.agents",
     "run": "hammr.pipeline",
     "EpisodeResult": "hammr.pipeline",
     # the simulated tasks

@@ -226,6 +226,9 @@ class MotionAgent:
         after_action: called after every robot action (each move and gripper action) with its
             :class:`ActionRecord`, e.g. to consult a scorer; ``None`` calls nothing. A
             HammrError it raises fails the step (and halts); other exceptions propagate.
+        on_step: called as each step starts (with a copy of the step and ``None``) and as it
+            ends (with the copy and its :class:`StepOutcome`), e.g. to show progress; ``None``
+            calls nothing. What it returns is ignored.
     """
 
     def __init__(
@@ -237,6 +240,7 @@ class MotionAgent:
         slow_speed: float = 0.15,
         relocate: Callable[[Plan, SceneEstimate], SceneEstimate] | None = None,
         after_action: Callable[[ActionRecord], object] | None = None,
+        on_step: Callable[[Step, StepOutcome | None], object] | None = None,
     ) -> None:
         if not (isinstance(slow_speed, (int, float)) and 0.0 < slow_speed <= 1.0):
             raise InvalidInputError("slow_speed must be a speed in (0, 1] m/s.")
@@ -249,6 +253,7 @@ class MotionAgent:
         self._tip = float(self._hand.tip_offset)
         self._relocate = relocate
         self._after_action = after_action
+        self._on_step = on_step
 
     def execute(
         self,
@@ -293,6 +298,9 @@ class MotionAgent:
             first = plan.steps[0]
             outcomes.append(StepOutcome(first.index, first.primitive, first.target, False, refused))
         for step in plan.steps if refused is None else ():
+            shown = step.model_copy(deep=True)  # callbacks get copies, never the sealed data
+            if self._on_step is not None:
+                self._on_step(shown, None)
             try:
                 sealed.check()
                 if plan.compute_digest() != sealed.digest:
@@ -318,6 +326,8 @@ class MotionAgent:
             run.sim_time += outcome.sim_time
             outcomes.append(outcome)
             self._log("action", digest=plan.digest, **outcome.to_dict())
+            if self._on_step is not None:
+                self._on_step(shown, outcome)
             if not outcome.success:
                 halted_by = cause
                 break
@@ -939,6 +949,9 @@ class MotionAgent:
             return [(index, obj)]
         assert step.target is not None
         instances = run.scene.instances(step.target)
+        # The cycle's block first: in a grounded run, the one nearest the block shown for
+        # approval (a re-look may order the blocks differently), else the cycle's index.
+        index = next((i for i, o in enumerate(instances) if o is obj), index)
         picked = run.picked or []
         order = [index, *(i for i in range(len(instances)) if i != index)]
         out = []
