@@ -38,6 +38,7 @@ from hammr.approval import (
 from hammr.audit import AuditLog
 from hammr.backend import Observation, RobotBackend, Scorer, TaskInfo
 from hammr.backend_compat import adapt
+from hammr.backend_view import ProtocolView
 from hammr.errors import (
     ApprovalError,
     EditError,
@@ -247,6 +248,7 @@ def run(
         scorer = scorer if scorer is not None else own_scorer
     else:
         robot = adapt(backend, audit=log)  # a version-1 backend is wrapped, a non-backend refused
+    robot = ProtocolView(robot)  # the agents get the protocol only: no ground truth, no scorer
     # Settled before anyone is asked: edits change parameters and steps, never the task.
     chosen = variation
     if load_task and variation is None:

@@ -348,3 +348,28 @@ def test_after_a_fault_recovery_is_offered_and_runs_only_when_approved(perceived
     assert done.success, done.error
     assert tuple(backend.position) == pytest.approx(recovery.waypoints[-1])
     assert backend.calls[-1] == ("gripper", "open")
+
+
+def test_agents_get_the_protocol_only_never_the_simulators_evaluation_interface(
+    monkeypatch,
+) -> None:
+    # A simulator's ground truth and scorer stay with the caller: whatever backend object is
+    # passed, the agents receive a view with the protocol's members and nothing else.
+    import hammr.pipeline as pipeline
+
+    seen: list[object] = []
+    real = pipeline.SensingAgent
+
+    def spy(robot, cameras=None):
+        seen.append(robot)
+        return real(robot, cameras)
+
+    monkeypatch.setattr(pipeline, "SensingAgent", spy)
+    backend = FakeBackend()
+    backend.ground_truth = lambda: "the answer"  # type: ignore[attr-defined]
+    run("reach the red target", approve=always_approve, backend=backend, scorer=FakeScorer())
+    (robot,) = seen
+    assert robot is not backend
+    for name in ("ground_truth", "task_success", "calls"):
+        assert not hasattr(robot, name)
+    assert robot.cameras() == backend.cameras()  # the protocol is forwarded unchanged
