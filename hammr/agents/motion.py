@@ -204,6 +204,7 @@ class _Run:
     picked: list[NDArray[np.float64]] | None = None  # where grasped blocks were picked up
     first_level: int = 0  # stack level of the scene estimate's first block (after a re-look)
     grounded: GroundedPlan | None = None  # the sealed grounding the motion is held to
+    pressed_to: NDArray[np.float64] | None = None  # the latest press's commanded goal
     virtual: NDArray[np.float64] | None = None  # while grounding: where the tool would be
     virtual_yaw: float = 0.0  # while grounding: the yaw the tool would have
     cancel: CancelToken | None = None
@@ -644,6 +645,11 @@ class MotionAgent:
             step.index, step.primitive, None, True, detail, None, None, result.sim_time
         )
 
+    @staticmethod
+    def _previous(run: _Run, step: Step) -> Primitive | None:
+        previous = [s for s in run.plan.steps if s.index < step.index]
+        return previous[-1].primitive if previous else None
+
     def _after_descent(self, run: _Run, step: Step) -> bool:
         previous = [s for s in run.plan.steps if s.index < step.index]
         return bool(previous) and previous[-1].primitive is Primitive.DESCEND_TO_GRASP
@@ -656,6 +662,9 @@ class MotionAgent:
         if p is Primitive.LIFT:
             return here + np.array([0.0, 0.0, values["lift_height"]]), None
         if p is Primitive.RETRACT:
+            if run.pressed_to is not None and self._previous(run, step) is Primitive.PRESS:
+                # a press the button stopped short: rise from where it was sent (as approved)
+                here = run.pressed_to
             return here + np.array([0.0, 0.0, values["approach_height"]]), None
         if p is Primitive.APPROACH_ABOVE:
             return self._approach(run, step, values), None
@@ -676,8 +685,10 @@ class MotionAgent:
             depth = max(values.get("press_limit", 0.0), values["push_depth"])
             if same:
                 assert run.anchor is not None
-                return run.anchor + depth * self._approach_vector(run), self._slow
-            return _xy(obj, obj.top_z + self._tip - depth), self._slow
+                run.pressed_to = run.anchor + depth * self._approach_vector(run)
+            else:
+                run.pressed_to = _xy(obj, obj.top_z + self._tip - depth)
+            return run.pressed_to.copy(), self._slow
         level = step.stack_level * values.get("stack_spacing", 0.0)
         if p is Primitive.TRANSPORT_TO:
             if plan.category is Category.PICK_AND_LIFT:
@@ -762,7 +773,10 @@ class MotionAgent:
                 if step.primitive is Primitive.TRANSPORT_TO or obj is run.target:
                     acted.append(obj)
                     if obj.kind not in _REGIONS:  # a region's own points surround its goal
-                        parts.append(run.scene.points_around(step.target, i).astype(np.float64))
+                        around = run.scene.points_around(step.target, i).astype(np.float64)
+                        if obj is run.target and step.primitive is Primitive.APPROACH_ABOVE:
+                            around = _outside_footprint(around, obj)  # its own surface
+                        parts.append(around)
         for instances in run.scene.objects.values():
             for obj in instances:
                 if any(obj is a for a in acted) or obj.kind in _REGIONS:
@@ -1207,6 +1221,18 @@ class _OffPlan(MotionError):
 
 class _Fault(MotionError):
     """The backend returned something malformed."""
+
+
+def _outside_footprint(points: NDArray[np.float64], obj: Object3D) -> NDArray[np.float64]:
+    """The ``(N, 3)`` points outside ``obj``'s measured footprint grown by 1 cm (base frame)."""
+    pts = np.asarray(points, dtype=float).reshape(-1, 3)
+    yaw = 0.0 if obj.yaw is None else float(obj.yaw)
+    c, s = math.cos(yaw), math.sin(yaw)
+    d = pts[:, :2] - np.asarray(obj.position, dtype=float)[:2]
+    u, v = d @ np.array([c, s]), d @ np.array([-s, c])
+    half = np.asarray(obj.size, dtype=float)[:2] / 2.0 + 0.01
+    inside = (np.abs(u) <= half[0]) & (np.abs(v) <= half[1])
+    return np.asarray(pts[~inside])
 
 
 def _index_of(instances: tuple[Object3D, ...], obj: Object3D) -> int | None:
