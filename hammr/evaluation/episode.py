@@ -34,7 +34,7 @@ class EpisodeOptions:
         depth_noise: relative depth noise of the simulated cameras.
         detector: the 2D detector, or ``None`` for the embedded colour detector.
         randomize: lay each episode out in a randomised world (the simulator's
-            ``load_task(randomize=True)``; see :func:`hammr.evaluation.runner.check_randomize`).
+            ``MujocoBackend(randomize=True)``: lights, sizes, shades, cameras, noise).
         video_dir: record each episode's front camera to ``video_dir/<task>-<episode>.mp4``,
             or ``None``.
         fps: frame rate of those videos, frames per simulated second.
@@ -57,7 +57,7 @@ def _backend(options: EpisodeOptions) -> MujocoBackend:
     key = (options.depth_noise, options.randomize)
     backend = _BACKENDS.get(key)
     if backend is None:
-        backend = MujocoBackend(depth_noise=options.depth_noise)
+        backend = MujocoBackend(depth_noise=options.depth_noise, randomize=options.randomize)
         _BACKENDS[key] = backend
     return backend
 
@@ -162,8 +162,6 @@ def run_episode(spec: EpisodeSpec, options: EpisodeOptions) -> EpisodeRecord:
 def _run_extras(options: EpisodeOptions) -> dict[str, Any]:
     """Keyword arguments of run() that only some options need."""
     extras: dict[str, Any] = {}
-    if options.randomize:  # offered once run() takes it (see runner.check_randomize)
-        extras["randomize"] = True
     return extras
 
 

@@ -8,7 +8,6 @@ hands each record to the journal and the progress display as it finishes. Ctrl-C
 
 from __future__ import annotations
 
-import inspect
 import os
 from collections.abc import Callable, Iterator, Sequence
 from typing import TYPE_CHECKING, Any
@@ -23,7 +22,7 @@ from hammr.evaluation.records import EpisodeRecord, EpisodeSpec
 if TYPE_CHECKING:
     from hammr.perception.detector import Detector
 
-__all__ = ["EvaluationInterrupted", "check_randomize", "evaluate", "plan_episodes"]
+__all__ = ["EvaluationInterrupted", "evaluate", "plan_episodes"]
 
 SEED_STRIDE = 100_003
 """Episode ``i`` of an evaluation with seed ``s`` is laid out from seed ``s * SEED_STRIDE + i``."""
@@ -84,21 +83,6 @@ def plan_episodes(
     return specs
 
 
-def check_randomize() -> None:
-    """Raise InvalidInputError unless run() can lay episodes out in randomised worlds.
-
-    The extension point for randomised worlds: once ``run()`` (and through it the simulator's
-    ``load_task``) accepts ``randomize=True``, ``--randomize`` passes it on for every episode.
-    """
-    from hammr.pipeline import run
-
-    if "randomize" not in inspect.signature(run).parameters:
-        raise InvalidInputError(
-            "Randomised worlds are not available in this version of hammr (run() has no "
-            "randomize option); run without --randomize."
-        )
-
-
 def evaluate(
     tasks: Sequence[str] | None = None,
     *,
@@ -132,7 +116,7 @@ def evaluate(
         jsonl: write one line per finished episode here, flushed as each finishes.
         resume: continue the evaluation ``jsonl`` holds (same options), running only the
             episodes it lacks.
-        randomize: randomised worlds (see :func:`check_randomize`).
+        randomize: lay every episode out in the simulator's randomised world.
         video_dir: record each episode to ``video_dir/<task>-<episode>.mp4``.
         fps: frame rate of those videos.
         progress: a progress bar on stderr (``None``: only when stderr is a terminal).
@@ -150,8 +134,6 @@ def evaluate(
         raise InvalidInputError("workers must be a positive integer.")
     if resume and jsonl is None:
         raise InvalidInputError("resume needs the journal to continue: give jsonl (--jsonl).")
-    if randomize:
-        check_randomize()
     options = EpisodeOptions(
         depth_noise=depth_noise,
         detector=detector,

@@ -45,7 +45,8 @@ def layouts_kept(records: Sequence[EpisodeRecord]) -> dict[str, float | int] | N
 
 def summarize(records: Sequence[EpisodeRecord]) -> dict[str, dict[str, Any]]:
     """Per task and overall: episodes, successes, rate, median wall / robot seconds, median
-    planning milliseconds, complexity (the plans' risk) and the main failure cause."""
+    planning milliseconds, complexity (the plans' risk), the main failure cause and the share
+    of layouts kept (see :func:`layouts_kept`)."""
     groups: dict[str, list[EpisodeRecord]] = {}
     for r in records:
         groups.setdefault(r.task, []).append(r)
@@ -64,6 +65,7 @@ def summarize(records: Sequence[EpisodeRecord]) -> dict[str, dict[str, Any]]:
             "median_planning_ms": 1000 * statistics.median(r.planning_time for r in rs),
             "complexity": risks.most_common(1)[0][0] if name != "overall" and risks else None,
             "main_failure_cause": main_cause(rs),
+            "layouts_kept": layouts_kept(rs),
         }
     return summary
 

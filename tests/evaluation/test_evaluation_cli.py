@@ -67,17 +67,16 @@ def test_a_plot_must_be_an_image_file(tmp_path: Path, capsys) -> None:
     assert ".png" in capsys.readouterr().err
 
 
-def test_randomize_is_refused_until_the_simulator_offers_it(capsys) -> None:
-    from hammr.errors import InvalidInputError
-    from hammr.evaluation.runner import check_randomize
+def test_randomize_lays_episodes_out_in_randomised_worlds(tmp_path: Path) -> None:
+    out = tmp_path / "eval.json"
+    argv = ["eval", "--episodes", "1", "--tasks", "reach_target", "--seed", "5", "--quiet"]
+    assert main([*argv, "--randomize", "--json", str(out)]) in (0, 1)
+    (episode,) = json.loads(out.read_text())["episodes"]
+    assert episode["task"] == "reach_target"
+    from hammr.evaluation.episode import EpisodeOptions, _backend
 
-    try:
-        check_randomize()
-    except InvalidInputError:
-        assert main(["eval", "--episodes", "1", "--randomize", "--quiet"]) == 2
-        assert "andomi" in capsys.readouterr().err
-    else:
-        pytest.skip("randomised worlds are available: covered by the episode tests")
+    assert _backend(EpisodeOptions(randomize=True)).randomize
+    assert not _backend(EpisodeOptions()).randomize
 
 
 def test_ctrl_c_writes_what_finished_exits_130_and_resume_completes(tmp_path: Path) -> None:
