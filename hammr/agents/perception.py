@@ -23,6 +23,10 @@ from hammr.plan import Category, Plan
 
 __all__ = ["PerceptionAgent", "SceneEstimate"]
 
+_ON_DESTINATION = 0.05
+"""Horizontal distance (m) under which a block counts as already standing on the destination."""
+
+
 _SURROUNDING = 0.06
 """How far beyond an object's footprint (m) its surrounding points are kept."""
 _HAND_REACH = 0.11
@@ -197,13 +201,10 @@ class PerceptionAgent:
     def _blocks_off(
         self, observations: Sequence[Observation], phrase: str, base: Object3D
     ) -> tuple[Object3D, ...]:
-        # A block already stands on the destination when its centre lies over the
-        # destination's measured footprint (one beside it is off by at least its own half).
-        over = float(max(base.size[0], base.size[1])) / 2.0
         return tuple(
             b
             for b in self._locate(observations, phrase)
-            if np.hypot(*(b.position[:2] - base.position[:2])) > over
+            if np.hypot(*(b.position[:2] - base.position[:2])) > _ON_DESTINATION
         )
 
     def _perceive_stack(self, observations: Sequence[Observation], plan: Plan) -> SceneEstimate:
