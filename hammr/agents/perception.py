@@ -63,7 +63,8 @@ class SceneEstimate:
         return found
 
     def summary(self) -> dict[str, list[dict[str, object]]]:
-        """Plain data for logs: phrase -> positions (m), yaws (rad), confidences."""
+        """Plain data for logs: phrase -> positions (m), yaws (rad), confidences, and where each
+        position came from (``source``: ``"depth"``, or from colour alone, less certain)."""
         return {
             phrase: [
                 {
@@ -74,6 +75,7 @@ class SceneEstimate:
                     "confidence": round(float(o.confidence), 3),
                     "color": o.color,
                     "cameras": list(o.cameras),
+                    "source": o.source,
                 }
                 for o in found
             ]

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -39,6 +40,7 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
+PositionSource = Literal["depth", "rgb-triangulated", "rgb-size"]
 
 _FUSE_DISTANCE = 0.035  # m: detections of one phrase closer than this are one object
 
@@ -61,6 +63,11 @@ class Object3D:
         cameras: the cameras whose detections were fused into it.
         kind: the object kind (``"cube"``, ``"sphere"``, ...), ``None`` if unknown.
         num_points: surface points used.
+        source: where the position came from: ``"depth"`` (the object's own points), or, for
+            an object seen in colour whose pixels carry no depth of their own (a marker left
+            out of the depth image), ``"rgb-triangulated"`` (its outline's rays from two or
+            more cameras) or ``"rgb-size"`` (one camera and its nominal size): less certain,
+            fit for a goal to reach, not for a grasp (:mod:`hammr.perception.rgb_fallback`).
     """
 
     phrase: str
@@ -73,6 +80,7 @@ class Object3D:
     cameras: tuple[str, ...]
     kind: str | None = None
     num_points: int = 0
+    source: PositionSource = "depth"
 
 
 @dataclass(frozen=True, eq=False)
@@ -349,7 +357,44 @@ def _locate(
         for q in {q.phrase: q for q in queries}.values():
             per_query[q.phrase].extend(_candidates(o, dets, q, ctx))
     table_z = float(np.median(tables))
-    return {phrase: _fuse(c, table_z) for phrase, c in per_query.items()}
+    found = {phrase: _fuse(c, table_z) for phrase, c in per_query.items()}
+    for q in {q.phrase: q for q in queries}.values():
+        if not found[q.phrase]:  # seen in colour only? (a marker absent from depth)
+            frames = [(o, c.plane, c.robot) for o, c in zip(obs, contexts, strict=True)]
+            found[q.phrase] = _from_rgb(frames, q, objects)
+    return found
+
+
+def _from_rgb(
+    frames: list[tuple[Observation, SupportPlane | None, NDArray[np.bool_] | None]],
+    query: Query,
+    objects: Sequence[ObjectDescription],
+) -> list[Object3D]:
+    """The query's objects located from colour alone (:mod:`hammr.perception.rgb_fallback`)."""
+    from hammr.perception.rgb_fallback import ROUND_MARKER_KINDS, locate_from_rgb
+    from hammr.perception.triangulate import TriangulationError
+
+    if query.kind not in ROUND_MARKER_KINDS:
+        return []
+    try:
+        located = locate_from_rgb(frames, query.kind, query.color, objects)
+    except TriangulationError:
+        return []
+    return [
+        Object3D(
+            phrase=query.phrase,
+            position=r.position,
+            top_z=float(r.position[2] + r.diameter / 2.0),
+            yaw=None,
+            size=np.full(3, r.diameter),
+            confidence=r.confidence,
+            color=r.color,
+            cameras=r.cameras,
+            kind=query.kind,
+            source=r.source,
+        )
+        for r in located
+    ]
 
 
 def _missing(phrase: str, observations: Observation | Sequence[Observation]) -> PerceptionError:
