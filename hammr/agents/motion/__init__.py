@@ -1,0 +1,45 @@
+"""MotionAgent: execute an approved plan's steps on a robot, halting on the first failure.
+
+It accepts only an :class:`~hammr.approval.ApprovedPlan`, re-checks its digest before the first
+motion, and turns each symbolic step into tool positions relative to the perceived objects
+(robot base frame, metres, z up; the geometry of each primitive is documented in
+:mod:`hammr.plan`). Every action and its measured result is written to the audit log.
+
+How the tool comes at each object is chosen by asking the robot (:mod:`hammr.agents.approach`):
+straight down where the arm reaches every point of the step sequence that way, else tilted
+(leaning towards the base near it, away from it at the far edge), else with the approach point
+brought closer; the choice and its reason go into the audit log (``approach_chosen``) and the
+step's outcome, and a grasp, press or reach with no way in fails before anything moves. A
+tilted approach is kept until the next approach, so a held object stays level. Pointing down,
+approaches are vertical; tilted, they run along the approach axis.
+
+Derive, don't trust, and execute from what was sealed: :meth:`MotionAgent.execute` derives the
+sealed plan again (:func:`hammr.approval.derive`), runs from the seal's private snapshot
+(:meth:`~hammr.approval.ApprovedPlan.snapshot`), re-checked before every step, and hands
+callbacks copies only. When a grounded plan was sealed (:meth:`MotionAgent.ground` made it, the
+person saw it), the scene must still match it and every commanded tool position must lie within
+its tolerance of the goal shown, with the speeds and yaws shown; otherwise nothing more moves.
+
+Any exception or malformed result (``None``, NaN) from the backend, a cancel token set, or
+Ctrl-C halts the plan, calls ``backend.stop()`` and ends in a failed :class:`ExecutionResult`
+that says why (``halted_by``); the arm stays where it stopped.
+
+The agent never sees a scorer: whether the task is solved is not its business. Whoever holds
+one (``hammr.pipeline.run``, an evaluation) passes ``after_action``, which is called after every
+robot action with its :class:`ActionRecord`, and asks the scorer there.
+
+The agent is assembled from one module an idea, each layer using only those below it:
+:mod:`~hammr.agents.motion.results` (what an execution reports), ``state`` (one run's mutable
+state), ``faults`` (why a run halts, malformed backend results), ``base`` (construction, robot
+state, stop, audit), ``targets`` (which located object a step means, stack cycles, re-looks),
+``yaw`` (grasp yaw and finger fit), ``approaches`` (the way in to an object), ``goals`` (each
+motion step's tool goal and speed), ``routes`` (free moves kept clear of other objects),
+``actions`` (one step's robot actions), ``grounding`` (:meth:`MotionAgent.ground`, the scene
+check against a sealed grounding) and ``agent`` (:meth:`MotionAgent.execute` and
+:meth:`MotionAgent.recover`).
+"""
+
+from hammr.agents.motion.agent import MotionAgent
+from hammr.agents.motion.results import ActionRecord, CancelToken, ExecutionResult, StepOutcome
+
+__all__ = ["ActionRecord", "CancelToken", "ExecutionResult", "MotionAgent", "StepOutcome"]

@@ -1,0 +1,176 @@
+"""How the tool comes at an object: straight down, tilted or closer, chosen by asking the robot
+(:mod:`hammr.agents.approach`); the pre-point and the anchor (base frame, m).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+from numpy.typing import NDArray
+
+from hammr.agents.approach import ApproachChoice, choose_approach, hand_obstructions, tool_frame
+from hammr.agents.motion.results import _round
+from hammr.agents.motion.state import _Run, _xy
+from hammr.agents.motion.yaw import _SQUARE, _GraspYaw
+from hammr.errors import MotionError
+from hammr.perception.ground import Object3D
+from hammr.plan import Category, Primitive, Step
+
+_YAW_SLACK = math.radians(12.0)
+"""How far off an elongated object's narrow axis a grasp may turn when the arm needs it, rad."""
+
+
+class _Approaches(_GraspYaw):
+    """The choice of approach for each APPROACH_ABOVE step."""
+
+    @staticmethod
+    def _approach_vector(run: _Run) -> NDArray[np.float64]:
+        return np.array(run.approach if run.approach is not None else (0.0, 0.0, -1.0))
+
+    def _approach(self, run: _Run, step: Step, values: dict[str, float]) -> NDArray[np.float64]:
+        """Choose how the tool comes at the step's object; the pre-point (base frame, m).
+
+        Raises:
+            MotionError: no way in reaches every point the following steps need (before
+                anything moves); the message carries the robot's reasons.
+        """
+        candidates = self._candidates(run, step)
+        refusals: list[str] = []
+        for index, obj in candidates:
+            found = self._approach_for(run, step, values, index, obj)
+            if isinstance(found, list):
+                refusals.extend(found)
+                continue
+            choice, anchor = found
+            run.target, run.anchor, run.choice = obj, anchor, choice
+            run.yaw, run.approach = choice.yaw, choice.approach
+            if run.plan.category is Category.STACK:
+                run.picked = [*(run.picked or []), np.array(obj.position, dtype=float)]
+            if run.virtual is not None:  # grounding: shown in the grounded plan, not logged
+                return anchor - choice.offset * choice.vector
+            self._log(
+                "approach_chosen",
+                digest=run.plan.digest,
+                step=step.index,
+                target=obj.phrase,
+                position=_round(obj.position),
+                **choice.to_dict(),
+            )
+            return anchor - choice.offset * choice.vector
+        why = "; ".join(dict.fromkeys(refusals)) or "no candidate"
+        raise MotionError(
+            f"Step {step.index}: no way in to the {step.target!r} that the arm reaches "
+            f"(straight down or tilted): {why}. Nothing moved in this step."
+        )
+
+    def _approach_for(
+        self, run: _Run, step: Step, values: dict[str, float], index: int, obj: Object3D
+    ) -> tuple[ApproachChoice, NDArray[np.float64]] | list[str]:
+        """The chosen way in to ``obj`` and its anchor point, or the robot's refusals."""
+        height = values["approach_height"]
+        category = run.plan.category
+        obstructed: Callable[[NDArray[np.float64], float | None], int] | None = None
+        if "grasp_offset" in values and category is not Category.PUSH:
+            anchor = _xy(obj, obj.top_z - values["grasp_offset"])
+            back = float(obj.position[2]) + height - float(anchor[2])
+            after = self._after_grasp(run, step, values, anchor)
+            yaw = self._grasp_yaw(run, step, obj, values["grasp_offset"], index)
+            yaws: list[float | None] = [yaw]
+            if yaw is not None and obj.yaw is not None:
+                sx, sy = float(obj.size[0]), float(obj.size[1])
+                if abs(sx - sy) <= _SQUARE:
+                    yaws.append(yaw + math.pi / 2)
+                else:  # an elongated object still fits a little off its narrow axis
+                    yaws += [yaw + _YAW_SLACK, yaw - _YAW_SLACK]
+
+            def points(a: NDArray[np.float64], off: float) -> list[NDArray[np.float64]]:
+                return [anchor - off * a, anchor, *after]
+
+            around = run.scene.points_around(obj.phrase, index).astype(np.float64)
+            gripper = self._backend.gripper
+
+            def hits(a: NDArray[np.float64], yaw: float | None) -> int:
+                if yaw is None:
+                    return 0
+                return hand_obstructions(around, anchor, tool_frame(yaw, a), gripper)
+
+            obstructed = hits
+
+            what = f"the grasp of the {obj.phrase!r}"
+            offsets = [back]
+        elif category is Category.PUSH:
+            touch = _xy(obj, obj.top_z)
+            depth = values.get("push_depth", 0.0)
+            back = max(float(obj.position[2]) + height - obj.top_z - self._tip, 0.01)
+
+            def points(a: NDArray[np.float64], off: float) -> list[NDArray[np.float64]]:
+                start = touch - self._tip * a
+                return [start - off * a, start + depth * a]
+
+            anchor_of = lambda a: touch - self._tip * a  # noqa: E731
+            yaws = [None]
+            what = f"the press on the {obj.phrase!r}"
+            offsets = [back, back / 2.0]
+        else:
+            centre = np.array(obj.position, dtype=float)
+
+            def points(a: NDArray[np.float64], off: float) -> list[NDArray[np.float64]]:
+                return [centre - off * a, centre]
+
+            yaws = [None]
+            what = f"the {obj.phrase!r}"
+            offsets = [height, height / 2.0, height / 4.0]
+        prefer = None
+        if run.grounded is not None:
+            shown = run.grounded.steps[step.index - 1]
+            prefer = (shown.approach, shown.yaw, shown.approach_reason or "As approved.")
+        choice, refusals = choose_approach(
+            self._backend,
+            np.asarray(obj.position, dtype=float),
+            points,
+            yaws=yaws,
+            offsets=offsets,
+            what=what,
+            obstructed=obstructed,
+            prefer=prefer,
+        )
+        if choice is None:
+            return refusals
+        if category is Category.PUSH:
+            return choice, anchor_of(choice.vector)
+        if "grasp_offset" in values:
+            return choice, anchor
+        return choice, centre
+
+    def _after_grasp(
+        self, run: _Run, step: Step, values: dict[str, float], grasp: NDArray[np.float64]
+    ) -> list[NDArray[np.float64]]:
+        """Points the tool must reach holding the object, with the grasp's approach: the lift,
+        and the carry to the destination when it was located (base frame, m)."""
+        lift = grasp + np.array([0.0, 0.0, values.get("lift_height", 0.0)])
+        out = [lift]
+        later = [
+            s
+            for s in run.plan.steps
+            if s.index > step.index
+            and s.primitive is Primitive.TRANSPORT_TO
+            and s.stack_level == step.stack_level
+        ]
+        if not later or later[0].target is None:
+            return out
+        dest_step = later[0]
+        assert dest_step.target is not None
+        located = run.scene.instances(dest_step.target)
+        if not located:
+            return out
+        dest = located[0]
+        level = dest_step.stack_level * values.get("stack_spacing", 0.0)
+        if run.plan.category is Category.PICK_AND_LIFT:
+            goal = np.array(dest.position, dtype=float)
+        else:
+            goal = _xy(dest, dest.top_z + values["approach_height"] + level)
+        out.append(np.array([lift[0], lift[1], max(goal[2], lift[2])]))
+        out.append(goal)
+        return out

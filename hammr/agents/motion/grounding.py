@@ -1,0 +1,146 @@
+"""Grounding a plan: the objects, tool goals, yaws and speeds it will use (moves nothing), and
+the check that a scene still matches a sealed grounding.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hammr.agents.motion.goals import _Goals
+from hammr.agents.motion.state import _Run
+from hammr.agents.motion.targets import _index_of
+from hammr.agents.perception import SceneEstimate
+from hammr.errors import HammrError, InvalidInputError
+from hammr.grounded import (
+    DEFAULT_TOLERANCE,
+    DetectionImage,
+    GroundedObject,
+    GroundedPlan,
+    GroundedStep,
+)
+from hammr.perception.ground import Object3D
+from hammr.plan import Plan, Primitive
+
+
+class _Grounding(_Goals):
+    """Binds a plan to a scene (:meth:`MotionAgent.ground`)."""
+
+    def ground(
+        self,
+        plan: Plan,
+        scene: SceneEstimate,
+        *,
+        image: DetectionImage | None = None,
+        tolerance: float = DEFAULT_TOLERANCE,
+    ) -> GroundedPlan:
+        """Bind ``plan`` to ``scene``: the objects, tool goals, yaws and speeds it will use.
+
+        Moves nothing (it reads the tool's measured pose once). The goals of steps relative to
+        the tool (LIFT, RETRACT) are reckoned from the goal before them.
+
+        Raises:
+            InvalidInputError: the tolerance is not in (0, 0.1] m, or a step's object was not
+                located; PerceptionError: a phrase was not located.
+        """
+        if isinstance(tolerance, bool) or not isinstance(tolerance, (int, float)):
+            raise InvalidInputError("tolerance must be a distance in metres.")
+        if not 0.0 < tolerance <= 0.1:
+            raise InvalidInputError("tolerance must be in (0, 0.1] m.")
+        state = self._state()
+        run = _Run(
+            plan=plan,
+            scene=scene,
+            virtual=np.array(state.tool_position, dtype=float),
+            virtual_yaw=float(state.tool_yaw),
+        )
+        start = tuple(float(v) for v in run.virtual)  # type: ignore[union-attr]
+        objects: dict[str, GroundedObject] = {}
+        steps: list[GroundedStep] = []
+        for step in plan.steps:
+            p = step.primitive
+            if p is Primitive.OPEN_GRIPPER or p is Primitive.CLOSE_GRIPPER:
+                closing = p is Primitive.CLOSE_GRIPPER
+                if closing and run.target is not None and self._after_descent(run, step):
+                    run.held = run.target
+                if not closing:
+                    run.held = None
+                steps.append(
+                    GroundedStep(
+                        index=step.index,
+                        primitive=p,
+                        gripper="close" if closing else "open",
+                    )
+                )
+                continue
+            goal, speed = self._goal(run, step)
+            key = None
+            if step.target is not None:
+                obj = self._object(run, step)
+                index = self._instance_index(run, step)
+                if run.target is not None and run.target.phrase == obj.phrase:
+                    chosen = _index_of(run.scene.instances(obj.phrase), run.target)
+                    if chosen is not None:
+                        obj, index = run.target, chosen
+                key = f"{obj.phrase}#{index + 1}"
+                objects.setdefault(key, _grounded_object(key, obj, index))
+            run.virtual = goal
+            if run.yaw is not None:
+                run.virtual_yaw = run.yaw
+            steps.append(
+                GroundedStep(
+                    index=step.index,
+                    primitive=p,
+                    object=key,
+                    tool_goal=(float(goal[0]), float(goal[1]), float(goal[2])),
+                    relative=p in (Primitive.LIFT, Primitive.RETRACT),
+                    yaw=run.yaw,
+                    speed=self._resolved(speed),
+                    approach=run.approach,
+                    approach_reason=(
+                        run.choice.reason
+                        if p is Primitive.APPROACH_ABOVE and run.choice is not None
+                        else None
+                    ),
+                )
+            )
+        return GroundedPlan(
+            plan_digest=plan.digest,
+            task=plan.task,
+            objects=tuple(objects.values()),
+            steps=tuple(steps),
+            tolerance=float(tolerance),
+            start_tool_position=start,  # type: ignore[arg-type]
+            image=image,
+        )
+
+
+def _grounded_object(key: str, obj: Object3D, index: int) -> GroundedObject:
+    return GroundedObject(
+        key=key,
+        phrase=obj.phrase,
+        instance=index,
+        position=(float(obj.position[0]), float(obj.position[1]), float(obj.position[2])),
+        top_z=float(obj.top_z),
+        size=(float(obj.size[0]), float(obj.size[1]), float(obj.size[2])),
+        yaw=None if obj.yaw is None else float(obj.yaw),
+        confidence=min(max(float(obj.confidence), 0.0), 1.0),
+        cameras=tuple(obj.cameras),
+    )
+
+
+def _scene_problem(grounded: GroundedPlan, scene: SceneEstimate) -> str | None:
+    """Why ``scene`` no longer matches the sealed grounding, or ``None`` when it does."""
+    for shown in grounded.objects:
+        try:
+            instances = scene.instances(shown.phrase)
+        except HammrError:
+            return f"The {shown.phrase!r} shown for approval is no longer located; nothing moves."
+        where = np.asarray(shown.position, dtype=float)
+        off = min(float(np.linalg.norm(np.asarray(o.position) - where)) for o in instances)
+        if not off <= grounded.tolerance:
+            return (
+                f"The {shown.key} has moved {off * 100:.1f} cm since the plan was approved (the "
+                f"approved tolerance is {grounded.tolerance * 100:.1f} cm); nothing moves. Look "
+                "again and approve a new plan."
+            )
+    return None

@@ -1,0 +1,116 @@
+"""Which located object each step acts on: the stack cycle's block, the candidates for an
+approach, the instance nearest the one shown for approval, and the re-look between stack cycles.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from hammr.agents.motion.base import _AgentBase
+from hammr.agents.motion.state import _Run
+from hammr.errors import ApprovalError, HammrError, InvalidInputError
+from hammr.grounded import (
+    GroundedPlan,
+)
+from hammr.perception.ground import Object3D
+from hammr.plan import Category, Primitive, Step
+
+
+class _Targets(_AgentBase):
+    """Which located object a step acts on."""
+
+    def _object(self, run: _Run, step: Step) -> Object3D:
+        if step.target is None:
+            raise InvalidInputError(f"Step {step.index} ({step.primitive.value}) has no target.")
+        instances = run.scene.instances(step.target)
+        if run.grounded is not None:
+            return _nearest_shown(run.grounded, step, instances)
+        index = self._instance_index(run, step)
+        if index >= len(instances):
+            raise InvalidInputError(
+                f"Step {step.index} needs block {index + 1}, but only {len(instances)} "
+                f"{step.target!r} were located."
+            )
+        return instances[index]
+
+    @staticmethod
+    def _instance_index(run: _Run, step: Step) -> int:
+        """Which instance of the step's target it means: the stack cycle's block, else 0."""
+        if run.plan.category is Category.STACK and step.target in run.plan.objects:
+            return step.stack_level - run.first_level
+        return 0
+
+    def _starts_later_cycle(self, run: _Run, step: Step) -> bool:
+        return (
+            self._relocate is not None
+            and run.plan.category is Category.STACK
+            and step.primitive is Primitive.APPROACH_ABOVE
+            and step.stack_level > run.first_level
+        )
+
+    def _look_again(self, run: _Run, step: Step) -> None:
+        """Re-locate the remaining blocks; on failure keep the earlier estimate (and log)."""
+        assert self._relocate is not None
+        copy = run.copy() if run.copy is not None else run.plan
+        try:
+            run.scene = self._relocate(copy, run.scene)
+        except HammrError as exc:
+            self._log("relocate_failed", digest=run.plan.digest, step=step.index, error=str(exc))
+            return
+        run.first_level = step.stack_level
+        self._log("relocated", digest=run.plan.digest, step=step.index, objects=run.scene.summary())
+
+    def _candidates(self, run: _Run, step: Step) -> list[tuple[int, Object3D]]:
+        """The objects this approach may be about, in order: for a stack, the cycle's block
+        first, then the other located blocks not yet picked; otherwise the one target."""
+        obj = self._object(run, step)
+        index = self._instance_index(run, step)
+        if run.plan.category is not Category.STACK or step.target not in run.plan.objects:
+            return [(index, obj)]
+        assert step.target is not None
+        instances = run.scene.instances(step.target)
+        # The cycle's block first: in a grounded run, the one nearest the block shown for
+        # approval (a re-look may order the blocks differently), else the cycle's index.
+        index = next((i for i, o in enumerate(instances) if o is obj), index)
+        picked = run.picked or []
+        order = [index, *(i for i in range(len(instances)) if i != index)]
+        out = []
+        for i in order:
+            p = np.asarray(instances[i].position, dtype=float)
+            if any(float(np.linalg.norm(p[:2] - q[:2])) < 0.02 for q in picked):
+                continue
+            out.append((i, instances[i]))
+        shown = self._shown_object(run, step)
+        if shown is not None:  # the block the operator approved first (found again after a look)
+            out.sort(key=lambda c: float(np.linalg.norm(np.asarray(c[1].position)[:2] - shown)))
+        return out
+
+    @staticmethod
+    def _shown_object(run: _Run, step: Step) -> NDArray[np.float64] | None:
+        """``(2,)`` position of the object the sealed grounding shows for this step, if any."""
+        if run.grounded is None:
+            return None
+        key = run.grounded.steps[step.index - 1].object
+        for obj in run.grounded.objects:
+            if obj.key == key:
+                return np.asarray(obj.position, dtype=float)[:2]
+        return None
+
+
+def _index_of(instances: tuple[Object3D, ...], obj: Object3D) -> int | None:
+    """Index of ``obj`` (by identity) among ``instances``, or ``None``."""
+    for i, other in enumerate(instances):
+        if other is obj:
+            return i
+    return None
+
+
+def _nearest_shown(grounded: GroundedPlan, step: Step, instances: tuple[Object3D, ...]) -> Object3D:
+    """The located instance nearest to the object the approved step acted on (a re-look may
+    order the blocks differently); the tolerance check on the goal decides if it is near enough."""
+    key = grounded.steps[step.index - 1].object
+    if key is None:
+        raise ApprovalError(f"Step {step.index} acts on no object in its sealed grounding.")
+    shown = np.asarray(grounded.object(key).position, dtype=float)
+    return min(instances, key=lambda o: float(np.linalg.norm(np.asarray(o.position) - shown)))
