@@ -49,6 +49,14 @@ Vec3 = Annotated[tuple[float, float, float], AfterValidator(_finite3)]
 """Three finite numbers: a position or extents in the robot base frame, metres."""
 
 _MODEL = ConfigDict(frozen=True, extra="forbid")
+
+_FROM_COLOUR = {
+    "rgb-triangulated": ", position from colour alone (no depth; rays of several cameras): "
+    "less certain",
+    "rgb-size": ", position from colour alone (no depth; one camera and the nominal size): "
+    "less certain",
+}
+"""What the approval text adds for a position not measured in depth."""
 _HEX64 = r"^[0-9a-f]{64}$"
 
 
@@ -65,6 +73,10 @@ class GroundedObject(BaseModel):
         yaw: footprint rotation about +z from +x, rad; ``None`` for round objects.
         confidence: perception's confidence in [0, 1].
         cameras: the cameras it was seen in.
+        source: where its position came from: ``"depth"`` (its own measured points), or from
+            colour alone for a marker absent from depth, ``"rgb-triangulated"`` (its outline
+            seen by two or more cameras) or ``"rgb-size"`` (one camera and its nominal size):
+            less certain, good for a goal to reach, never grasped at.
     """
 
     model_config = _MODEL
@@ -78,6 +90,7 @@ class GroundedObject(BaseModel):
     yaw: float | None = Field(default=None, allow_inf_nan=False)
     confidence: float = Field(ge=0.0, le=1.0)
     cameras: tuple[str, ...] = ()
+    source: Literal["depth", "rgb-triangulated", "rgb-size"] = "depth"
 
 
 class GroundedStep(BaseModel):
@@ -227,6 +240,7 @@ class GroundedPlan(BaseModel):
             lines.append(
                 f"    {o.key:<18} at {_xyz(o.position)}, top {o.top_z:.3f}, size "
                 f"{_xyz(o.size)}, {yaw}, confidence {o.confidence:.2f}"
+                + ("" if o.source == "depth" else _FROM_COLOUR[o.source])
             )
         lines.append("  Steps:")
         for s in self.steps:

@@ -7,7 +7,7 @@ from numpy.typing import NDArray
 
 from hammr.agents.motion.approaches import _Approaches
 from hammr.agents.motion.state import _Run, _xy
-from hammr.errors import InvalidInputError
+from hammr.errors import InvalidInputError, MotionError
 from hammr.plan import Category, Primitive, Step
 
 
@@ -31,6 +31,12 @@ class _Goals(_Approaches):
         obj = self._object(run, step)
         same = run.target is not None and run.anchor is not None and run.target.phrase == obj.phrase
         if p is Primitive.DESCEND_TO_GRASP:
+            if obj.source != "depth":
+                raise MotionError(
+                    f"Step {step.index}: the {obj.phrase} was located from colour alone "
+                    f"({obj.source}: its pixels carry no depth of their own), too uncertain to "
+                    "grasp; nothing moved in this step. Give it a depth the cameras measure."
+                )
             if same:
                 assert run.anchor is not None
                 return run.anchor.copy(), self._slow

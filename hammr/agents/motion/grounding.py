@@ -125,6 +125,7 @@ def _grounded_object(key: str, obj: Object3D, index: int) -> GroundedObject:
         yaw=None if obj.yaw is None else float(obj.yaw),
         confidence=min(max(float(obj.confidence), 0.0), 1.0),
         cameras=tuple(obj.cameras),
+        source=obj.source,
     )
 
 
