@@ -29,13 +29,13 @@ from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
 from hammr.backend import ObjectDescription, Observation
 from hammr.errors import PerceptionError
 from hammr.sim import MujocoBackend
+from hammr.sim.hide import hidden_geom
 
 __all__ = ["MARKERS", "Blanked", "blanked", "main"]
 
@@ -82,15 +82,9 @@ def blanked(
         variation = int(np.random.default_rng(seed).integers(len(backend.task_variations(task))))
     info = backend.load_task(task, seed=seed, variation=variation, randomize=randomize)
     role, geom = MARKERS[task]
-    model = backend.model
-    gid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, geom)
     shown = [backend.get_camera_observation(c) for c in cameras]
-    rgba = model.geom_rgba[gid].copy()
-    model.geom_rgba[gid, 3] = 0.0  # MuJoCo draws no geom of alpha 0, in colour or depth
-    try:
+    with hidden_geom(backend.model, geom):
         hidden = [backend.get_camera_observation(c) for c in cameras]
-    finally:
-        model.geom_rgba[gid] = rgba
     out = []
     for s, h in zip(shown, hidden, strict=True):
         if mode == "behind":

@@ -60,6 +60,7 @@ __all__ = [
     "RgbRegion",
     "color_regions",
     "depth_is_own",
+    "edge_strength",
     "locate_from_rgb",
 ]
 
@@ -129,6 +130,15 @@ def _lab_image(rgb: NDArray[np.uint8]) -> NDArray[np.float32]:
     return np.asarray(
         cv2.cvtColor(smooth.astype(np.float32) / 255.0, cv2.COLOR_RGB2LAB), dtype=np.float32
     )
+
+
+def edge_strength(rgb: NDArray[np.uint8]) -> NDArray[np.float32]:
+    """``(H, W)`` magnitude of the colour gradient (CIELAB per pixel, L* weighted as for
+    regions) of the blurred image: where an outline is sharpest."""
+    lab = _lab_image(rgb) * np.array([_L_WEIGHT, 1.0, 1.0], dtype=np.float32)
+    gx = cv2.Sobel(lab, cv2.CV_32F, 1, 0, ksize=3)
+    gy = cv2.Sobel(lab, cv2.CV_32F, 0, 1, ksize=3)
+    return np.asarray(np.sqrt((gx * gx + gy * gy).sum(axis=2)), dtype=np.float32)
 
 
 def _parts(p: NDArray[np.float32], q: NDArray[np.float32]) -> NDArray[np.bool_]:
@@ -298,6 +308,7 @@ def _candidates(
     regions = color_regions(obs, exclude=robot)
     if not regions:
         return []
+    grad = edge_strength(obs.rgb)
     shaped = [r for r in regions if r.roundness >= _MIN_ROUNDNESS]
     if color is not None and shaped:
         light = estimate_lighting([r.lab for r in regions])
@@ -309,7 +320,9 @@ def _candidates(
         if depth_is_own(obs, r.mask, plane, exclude=robot):
             continue
         try:
-            cone = silhouette_cone(r.mask, obs.intrinsics, obs.T_base_camera, occluded=robot)
+            cone = silhouette_cone(
+                r.mask, obs.intrinsics, obs.T_base_camera, occluded=robot, edge_strength=grad
+            )
         except TriangulationError:
             continue
         if cone.rms > 0.15 * cone.half_angle:

@@ -177,19 +177,45 @@ def _outline(mask: NDArray[np.bool_], occluded: NDArray[np.bool_] | None) -> Flo
     return np.asarray(pts + 0.5 * off / np.maximum(n, 1e-9), dtype=np.float64)
 
 
+def _to_strongest_edge(
+    pts: FloatArray, mask: NDArray[np.bool_], strength: NDArray[np.float32]
+) -> FloatArray:
+    """Outline points moved along their outward direction to the strongest edge nearby."""
+    ys, xs = np.nonzero(mask)
+    c = np.array([xs.mean(), ys.mean()])
+    off = pts - c
+    n = off / np.maximum(np.linalg.norm(off, axis=1, keepdims=True), 1e-9)
+    steps = np.arange(-2.5, 2.5001, 0.25)
+    samples = pts[:, None, :] + steps[None, :, None] * n[:, None, :]
+    g = cv2.remap(
+        strength,
+        samples[..., 0].astype(np.float32),
+        samples[..., 1].astype(np.float32),
+        cv2.INTER_LINEAR,
+        borderMode=cv2.BORDER_REPLICATE,
+    )
+    best = np.argmax(g, axis=1)
+    return np.asarray(samples[np.arange(pts.shape[0]), best], dtype=np.float64)
+
+
 def silhouette_cone(
     mask: NDArray[np.bool_],
     intrinsics: NDArray[np.floating],
     T_base_camera: NDArray[np.floating],
     *,
     occluded: NDArray[np.bool_] | None = None,
+    edge_strength: NDArray[np.floating] | None = None,
     min_points: int = 12,
 ) -> SilhouetteCone:
     """Fit the cone of rays tangent to a round object whose pixels are ``mask (H, W)``.
 
     Each outline pixel's unit ray ``r`` satisfies ``axis . r = cos(alpha)``: linear in
     ``axis / cos(alpha)``, solved by least squares. ``occluded`` marks pixels of whatever may
-    hide part of the outline (the robot): outline points next to them are not used. Raises
+    hide part of the outline (the robot): outline points next to them are not used.
+    ``edge_strength`` (``(H, W)``, e.g. the colour gradient's magnitude) moves each outline
+    point along its outward direction, within 2.5 pixels, to where the edge is strongest
+    (bilinear samples every quarter pixel): the outline then lies at the middle of the
+    transition, to a fraction of a pixel, whatever the mask's threshold made of it. Raises
     :class:`TriangulationError` when too little outline is left or the fit is no cone.
     """
     if mask.ndim != 2 or mask.dtype != np.bool_:
@@ -197,6 +223,10 @@ def silhouette_cone(
     if occluded is not None and occluded.shape != mask.shape:
         raise InvalidInputError("occluded must be an (H, W) mask like the region's.")
     pts = _outline(mask, occluded)
+    if edge_strength is not None and pts.shape[0] > 0:
+        if edge_strength.shape != mask.shape:
+            raise InvalidInputError("edge_strength must be an (H, W) image like the mask.")
+        pts = _to_strongest_edge(pts, mask, np.asarray(edge_strength, dtype=np.float32))
     if pts.shape[0] < min_points:
         raise TriangulationError(
             f"The region shows {pts.shape[0]} unobstructed outline pixels; a range from its "

@@ -56,7 +56,7 @@ def test_lift_target_absent_from_depth_is_triangulated(
             detect_objects_3d(scene.observations, "lift target", objects=scene.objects)
     (zone,) = detect_objects_3d(scene.observations, "lift target", objects=scene.objects)
     assert zone.source == "rgb-triangulated" and len(zone.cameras) >= 2
-    assert _err(zone.position, scene.truth) < 0.005  # measured: 1.4 mm
+    assert _err(zone.position, scene.truth) < 0.005  # measured: 0.5 mm
     assert abs(float(zone.size[0]) - 0.08) < 0.008
     assert 0.0 < zone.confidence <= RGB_CONFIDENCE_CAP
 
@@ -66,14 +66,14 @@ def test_red_target_sphere_absent_from_depth_beside_a_cube(backend: MujocoBacken
     det = detect_object_3d(scene.observations, "red sphere", objects=scene.objects)
     assert det.objects[0].source == "rgb-triangulated"
     assert det.objects[0].color == "red"
-    assert _err(det.position, scene.truth) < 0.003  # measured: 0.4 mm
+    assert _err(det.position, scene.truth) < 0.003  # measured: under 1 mm
 
 
 def test_one_camera_uses_the_nominal_size(backend: MujocoBackend) -> None:
     scene = blanked(backend, "pick_and_lift", 0, variation=0, cameras=("wrist",))
     (zone,) = detect_objects_3d(scene.observations, "lift target", objects=scene.objects)
     assert zone.source == "rgb-size" and zone.cameras == ("wrist",)
-    assert _err(zone.position, scene.truth) < 0.01  # measured: 2.9 mm
+    assert _err(zone.position, scene.truth) < 0.01  # measured: 3.2 mm
     # without a nominal size its range cannot be told: no position, a typed error
     with pytest.raises(TriangulationError, match="nominal size"):
         locate_from_rgb(_frames(scene.observations), "zone", None, ())
