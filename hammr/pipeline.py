@@ -24,9 +24,11 @@ from hammr.agents import (
     PerceptionAgent,
     SceneEstimate,
     SensingAgent,
+    SensingResult,
 )
 from hammr.agents.detections import detection_image
 from hammr.agents.motion import CancelToken
+from hammr.agents.recheck import check_unchanged
 from hammr.approval import (
     ApprovedPlan,
     Approver,
@@ -36,7 +38,7 @@ from hammr.approval import (
     request_approval,
 )
 from hammr.audit import AuditLog
-from hammr.backend import Observation, RobotBackend, Scorer, TaskInfo
+from hammr.backend import Observation, RobotBackend, RobotState, Scorer, TaskInfo
 from hammr.backend_compat import adapt
 from hammr.backend_view import ProtocolView
 from hammr.errors import (
@@ -179,6 +181,7 @@ def run(
     tolerance: float = DEFAULT_TOLERANCE,
     cancel: CancelToken | None = None,
     progress: ProgressCallback | None = None,
+    relook: str = "check",
 ) -> EpisodeResult:
     """Plan ``command``, ask ``approve``, then sense, perceive and move.
 
@@ -215,6 +218,11 @@ def run(
             motion does the same.
         progress: called with a :class:`~hammr.progress.RunEvent` as each stage (planning,
             approval, sensing, perception, motion) and each plan step starts and ends.
+        relook: how the grounded order makes sure, after approval, that the scene shown still
+            holds. ``"check"`` (default): when the robot has not moved and one camera that sees
+            every located object shows the frame it showed (:mod:`hammr.agents.recheck`), the
+            scene approved is kept; else every camera is captured and perceived again.
+            ``"full"``: always capture and perceive again.
 
     Any exception or malformed result from the backend halts the episode, calls
     ``backend.stop()``, records ``execution_halted`` with the cause and returns a failed
@@ -233,6 +241,8 @@ def run(
     planner = planner or Planner()
     if not isinstance(grounded, bool):
         raise InvalidInputError("grounded must be True or False.")
+    if relook not in ("check", "full"):
+        raise InvalidInputError(f"relook must be 'check' or 'full', got {relook!r}.")
     report = Reporter(progress, started)
 
     t = time.perf_counter()
@@ -270,6 +280,7 @@ def run(
             )
             if scene is None:
                 return episode.ended(None, task, None, f"{shown}")
+            seen_with = episode.seen_with
             looker = MotionAgent(robot, **agent_options)
             front: Observation | None = shown[0] if shown else None
 
@@ -279,7 +290,8 @@ def run(
                 if front is None:
                     return bare
                 image = detection_image(front, bare.objects)
-                return looker.ground(p, scene, tolerance=tolerance, image=image)
+                fields = {n: getattr(bare, n) for n in GroundedPlan.model_fields if n != "digest"}
+                return GroundedPlan(**{**fields, "image": image})  # its digest computed anew
 
             t = time.perf_counter()
             report.started_stage("approval")
@@ -287,24 +299,12 @@ def run(
             plan = approved.plan
             timings["approval"] = time.perf_counter() - t
             report.finished_stage("approval", timings["approval"], plan=plan)
-            # a person may have taken a while: look again, and hold the scene to what was shown
-            t = time.perf_counter()
-            report.started_stage("sensing")
-            observed = sensing.capture(task)
-            report.finished_stage("sensing", time.perf_counter() - t, sensed=observed)
-            timings["sensing"] += time.perf_counter() - t
-            t = time.perf_counter()
-            report.started_stage("perception")
-            try:
-                scene = perception.perceive(
-                    observed.observations, plan, task=task, state=robot.get_state()
+            # a person may have taken a while: make sure the scene shown still holds
+            scene = _look_again(episode, sensing, perception, task, scene, shown, seen_with, relook)
+            if scene is None:
+                return episode.ended(
+                    approved, task, None, episode.relook_error, "perception_failed"
                 )
-            except PerceptionError as exc:
-                timings["perception"] += time.perf_counter() - t
-                report.finished_stage("perception", time.perf_counter() - t, detail=str(exc))
-                return episode.ended(approved, task, None, str(exc), "perception_failed")
-            report.finished_stage("perception", time.perf_counter() - t, scene=scene)
-            timings["perception"] += time.perf_counter() - t
         else:
             t = time.perf_counter()
             report.started_stage("approval")
@@ -439,6 +439,8 @@ class _Episode:
     timings: dict[str, float]
     started: float
     report: Reporter
+    seen_with: RobotState | None = None  # the robot's state when the scene was perceived
+    relook_error: str = ""  # why perception failed when looking again after approval
 
     def record(self, event: str, **data: Any) -> None:
         if self.log is not None:
@@ -512,10 +514,10 @@ def _look(
     report.finished_stage("sensing", timings["sensing"], sensed=observed)
     t = time.perf_counter()
     report.started_stage("perception")
+    state = episode.robot.get_state()
+    episode.seen_with = state
     try:
-        scene = perception.perceive(
-            observed.observations, episode.plan, task=task, state=episode.robot.get_state()
-        )
+        scene = perception.perceive(observed.observations, episode.plan, task=task, state=state)
     except PerceptionError as exc:
         timings["perception"] = time.perf_counter() - t
         report.finished_stage("perception", timings["perception"], detail=str(exc))
@@ -525,6 +527,74 @@ def _look(
     report.finished_stage("perception", timings["perception"], scene=scene)
     episode.record("perceived", digest=digest or episode.plan.digest, objects=scene.summary())
     return task, scene, observed.observations
+
+
+def _look_again(
+    episode: _Episode,
+    sensing: SensingAgent,
+    perception: PerceptionAgent,
+    task: TaskInfo | None,
+    scene: SceneEstimate,
+    shown: Sequence[Observation],
+    seen_with: RobotState | None,
+    relook: str,
+) -> SceneEstimate | None:
+    """After approval: the scene to move in, or ``None`` when perception failed (the error in
+    ``episode.relook_error``).
+
+    ``relook="check"``: when the robot has not moved and one camera that sees every located
+    object shows the frame it showed at approval (:func:`hammr.agents.recheck.check_unchanged`),
+    the scene approved is kept; otherwise, and with ``relook="full"``, every camera is
+    captured and perceived again, and the Motion agent holds that scene to the sealed tolerance.
+    """
+    timings, report, robot = episode.timings, episode.report, episode.robot
+    plan_digest = episode.plan.digest
+    t = time.perf_counter()
+    report.started_stage("sensing")
+    if relook == "check":
+        captured: list[Observation] = []
+
+        def capture(camera: str) -> Observation:
+            captured.append(robot.get_camera_observation(camera))
+            return captured[-1]
+
+        check = check_unchanged(shown, scene, seen_with, robot.get_state(), capture)
+        seconds = time.perf_counter() - t
+        timings["sensing"] += seconds
+        episode.record(
+            "rechecked",
+            digest=plan_digest,
+            unchanged=check.unchanged,
+            camera=check.camera,
+            changed_pixels=check.changed_pixels,
+            reason=check.reason,
+        )
+        if check.unchanged:
+            report.finished_stage(
+                "sensing",
+                seconds,
+                sensed=SensingResult(task, tuple(captured)),
+                detail=f"the scene is as approved: {check.reason}",
+            )
+            return scene
+        t = time.perf_counter()
+    observed = sensing.capture(task)
+    report.finished_stage("sensing", time.perf_counter() - t, sensed=observed)
+    timings["sensing"] += time.perf_counter() - t
+    t = time.perf_counter()
+    report.started_stage("perception")
+    try:
+        scene = perception.perceive(
+            observed.observations, episode.plan, task=task, state=robot.get_state()
+        )
+    except PerceptionError as exc:
+        timings["perception"] += time.perf_counter() - t
+        report.finished_stage("perception", time.perf_counter() - t, detail=str(exc))
+        episode.relook_error = str(exc)
+        return None
+    report.finished_stage("perception", time.perf_counter() - t, scene=scene)
+    timings["perception"] += time.perf_counter() - t
+    return scene
 
 
 class _ScoreWatch:

@@ -12,13 +12,23 @@ from hammr.progress import EventKind, RunEvent, format_event
 from hammr.sim import MujocoBackend
 
 ORDERS = {
-    True: ("planning", "sensing", "perception", "approval", "sensing", "perception", "motion"),
-    False: ("planning", "approval", "sensing", "perception", "motion"),
+    # after approval one camera is checked; the scene shown holds, so it is not perceived again
+    (True, "check"): ("planning", "sensing", "perception", "approval", "sensing", "motion"),
+    (True, "full"): (
+        "planning",
+        "sensing",
+        "perception",
+        "approval",
+        "sensing",
+        "perception",
+        "motion",
+    ),
+    (False, "check"): ("planning", "approval", "sensing", "perception", "motion"),
 }
 
 
-@pytest.mark.parametrize("grounded", [True, False])
-def test_stages_and_steps_are_reported_in_order(grounded: bool) -> None:
+@pytest.mark.parametrize(("grounded", "relook"), list(ORDERS))
+def test_stages_and_steps_are_reported_in_order(grounded: bool, relook: str) -> None:
     events: list[RunEvent] = []
     backend = MujocoBackend()
     try:
@@ -30,12 +40,13 @@ def test_stages_and_steps_are_reported_in_order(grounded: bool) -> None:
             seed=1,
             grounded=grounded,
             progress=events.append,
+            relook=relook,
         )
     finally:
         backend.close()
     stages = [(e.kind, e.stage) for e in events if e.step is None]
     expected = []
-    for stage in ORDERS[grounded]:
+    for stage in ORDERS[grounded, relook]:
         expected += [(EventKind.STAGE_STARTED, stage), (EventKind.STAGE_FINISHED, stage)]
     assert stages == expected
     steps = [(e.kind, e.step.index) for e in events if e.step is not None]

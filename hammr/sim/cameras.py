@@ -72,7 +72,9 @@ class CameraRig:
 
     def _get_renderer(self) -> mujoco.Renderer:
         if self._renderer is None:
-            self._renderer = mujoco.Renderer(self.model, height=self.height, width=self.width)
+            self._renderer = mujoco.Renderer(
+                self.model, height=self.height, width=self.width, max_geom=_max_geom(self.model)
+            )
         return self._renderer
 
     def adopt(self, previous: CameraRig) -> bool:
@@ -92,7 +94,7 @@ class CameraRig:
         ):
             return False
         renderer._model = self.model
-        renderer._scene = mujoco.MjvScene(self.model, maxgeom=renderer._scene.maxgeom)
+        renderer._scene = mujoco.MjvScene(self.model, maxgeom=_max_geom(self.model))
         previous._renderer = None
         self._renderer = renderer
         return True
@@ -128,43 +130,81 @@ class CameraRig:
         """``(H, W)`` float32 depth along the optical axis, metres; 0 where nothing is hit."""
         renderer = self._get_renderer()
         renderer.update_scene(data, camera=camera)
-        renderer.enable_depth_rendering()
-        try:
-            depth = np.array(renderer.render(), dtype=np.float32)
-        finally:
-            renderer.disable_depth_rendering()
-        depth[depth >= 0.999 * self._far] = 0.0
+        depth, _ = self._depth_and_mask(renderer, mask=False)
         return depth
 
     def robot_mask(self, camera: str, data: mujoco.MjData) -> NDArray[np.bool_]:
         """``(H, W)`` bool, ``True`` where ``camera`` sees a geom of the robot."""
         renderer = self._get_renderer()
         renderer.update_scene(data, camera=camera)
-        return self._segment(renderer)
+        _, mask = self._depth_and_mask(renderer, mask=True)
+        assert mask is not None
+        return mask
 
-    def _segment(self, renderer: mujoco.Renderer) -> NDArray[np.bool_]:
-        renderer.enable_segmentation_rendering()
+    def _depth_and_mask(
+        self, renderer: mujoco.Renderer, *, mask: bool
+    ) -> tuple[NDArray[np.float32], NDArray[np.bool_] | None]:
+        """Metric depth (m, 0 where nothing is hit) and, with ``mask``, the robot mask, from
+        ONE render of the scene already updated in ``renderer``.
+
+        That render is the one ``mujoco.Renderer`` makes for depth (and for segmentation):
+        geoms drawn flat in their segmentation colours. Its depth buffer gives the depth, the
+        same values the renderer's depth mode returns; its colour buffer, read in the same
+        call, holds each pixel's segmentation id, which is all the mask needs.
+        """
+        model = renderer.model
+        scn = renderer.scene
+        context = renderer._mjr_context
+        if context is None:
+            raise RuntimeError("The renderer was closed.")
+        h, w = self.height, self.width
+        rect = mujoco.MjrRect(0, 0, w, h)
+        flags = scn.flags.copy()
+        scn.flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = True
+        scn.flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = True
+        gl = renderer._gl_context
         try:
-            segmentation = renderer.render()
+            if gl:
+                gl.make_current()
+            zbuffer = np.empty((h, w), dtype=np.float32)
+            ids = np.empty((h, w, 3), dtype=np.uint8) if mask else None
+            mujoco.mjr_render(rect, scn, context)
+            mujoco.mjr_readPixels(ids, zbuffer, rect, context)
+            robot_mask = self._robot_segments(scn, ids) if ids is not None else None
         finally:
-            renderer.disable_segmentation_rendering()
-        ids = segmentation[..., 0]
-        is_geom = (segmentation[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM)) & (ids >= 0)
-        return np.asarray(is_geom & self._robot_geoms[np.where(is_geom, ids, 0)], dtype=bool)
+            np.copyto(scn.flags, flags)
+        depth = _metric_depth(zbuffer, model, orthographic=bool(scn.camera[0].orthographic))
+        if gl:  # rows read bottom-up from an EGL/OSMesa/GLFW buffer: flip as mujoco.Renderer does
+            depth = depth[::-1]
+            robot_mask = None if robot_mask is None else robot_mask[::-1]
+        depth[depth >= 0.999 * self._far] = 0.0
+        return np.ascontiguousarray(depth), (
+            None if robot_mask is None else np.ascontiguousarray(robot_mask)
+        )
+
+    def _robot_segments(self, scn: mujoco.MjvScene, ids: NDArray[np.uint8]) -> NDArray[np.bool_]:
+        """Which pixels of a segmentation-colour image show a geom of the robot."""
+        ngeom = scn.ngeom
+        is_robot = np.zeros(ngeom + 1, dtype=bool)  # segmentation id 0: nothing drawn
+        geom = int(mujoco.mjtObj.mjOBJ_GEOM)
+        for g in scn.geoms[:ngeom]:
+            if g.segid != -1 and g.objtype == geom and 0 <= g.objid < len(self._robot_geoms):
+                is_robot[g.segid + 1] = self._robot_geoms[g.objid]
+        segid = (
+            ids[..., 0].astype(np.int32)
+            + (ids[..., 1].astype(np.int32) << 8)
+            + (ids[..., 2].astype(np.int32) << 16)
+        )
+        return np.asarray(is_robot[np.minimum(segid, ngeom)], dtype=bool)
 
     def observe(self, camera: str, data: mujoco.MjData, *, mask: bool = True) -> Observation:
         """RGB, depth, base-frame point cloud, intrinsics and pose of ``camera``, and (with
-        ``mask``) the robot mask; the scene is updated once for all renders."""
+        ``mask``) the robot mask; the scene is updated once, and drawn twice: once in colour,
+        once flat in segmentation colours for the depth and the mask together."""
         renderer = self._get_renderer()
         renderer.update_scene(data, camera=camera)
-        rgb = np.array(renderer.render(), dtype=np.uint8)
-        renderer.enable_depth_rendering()
-        try:
-            depth = np.array(renderer.render(), dtype=np.float32)
-        finally:
-            renderer.disable_depth_rendering()
-        depth[depth >= 0.999 * self._far] = 0.0
-        robot_mask = self._segment(renderer) if mask else None
+        rgb = renderer.render()
+        depth, robot_mask = self._depth_and_mask(renderer, mask=mask)
         K = self.intrinsics(camera)
         T = self.T_base_camera(camera, data)
         points = depth_to_points(depth, K, T)
@@ -177,6 +217,31 @@ class CameraRig:
             T_base_camera=T,
             robot_mask=robot_mask,
         )
+
+
+def _metric_depth(
+    zbuffer: NDArray[np.float32], model: mujoco.MjModel, *, orthographic: bool
+) -> NDArray[np.float32]:
+    """Depth along the optical axis (m) from a reversed-Z depth buffer, as ``mujoco.Renderer``
+    converts it (float32 frustum constants, float64 arithmetic, float32 result)."""
+    extent = model.stat.extent
+    znear = np.float32(model.vis.map.znear * extent)
+    zfar = np.float32(model.vis.map.zfar * extent)
+    z = zbuffer.astype(np.float64)
+    if orthographic:
+        return np.asarray(zfar - z * (zfar - znear), dtype=np.float32)
+    c_coef = -(zfar + znear) / (zfar - znear)
+    d_coef = -(np.float32(2) * zfar * znear) / (zfar - znear)
+    c_coef = np.float32(-0.5) * c_coef - np.float32(0.5)
+    d_coef = np.float32(-0.5) * d_coef
+    return np.asarray(d_coef / (z + c_coef), dtype=np.float32)
+
+
+def _max_geom(model: mujoco.MjModel) -> int:
+    """Room for the geoms a scene of ``model`` draws (one per model geom, with ample spare):
+    a scene allocates every slot, and ``mujoco.Renderer``'s default of 10000 costs more to build
+    per episode than the few dozen geoms a task draws need."""
+    return max(1000, 4 * int(model.ngeom))
 
 
 def _render_assets(model: mujoco.MjModel) -> str:
@@ -212,13 +277,20 @@ def _render_assets(model: mujoco.MjModel) -> str:
 def depth_to_points(
     depth: NDArray[np.float32], K: NDArray[np.float64], T_base_camera: NDArray[np.float64]
 ) -> NDArray[np.float32]:
-    """``(H, W, 3)`` float32 base-frame points (m) from a depth image; NaN where depth is 0."""
+    """``(H, W, 3)`` float32 base-frame points (m) from a depth image; NaN where depth is 0.
+
+    Pixel ``(u, v)`` at depth ``z`` is ``((u - cx) / fx * z, (v - cy) / fy * z, z)`` in the
+    camera frame, mapped by ``T_base_camera``; float64 arithmetic, one base axis at a time.
+    """
     h, w = depth.shape
-    u, v = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
+    ray_x = (np.arange(w, dtype=np.float64) - K[0, 2]) / K[0, 0]
+    ray_y = (np.arange(h, dtype=np.float64) - K[1, 2]) / K[1, 1]
     z = depth.astype(np.float64)
-    x = (u - K[0, 2]) / K[0, 0] * z
-    y = (v - K[1, 2]) / K[1, 1] * z
-    p_camera = np.stack([x, y, z], axis=-1)
-    p_base = p_camera @ T_base_camera[:3, :3].T + T_base_camera[:3, 3]
-    p_base[depth <= 0.0] = np.nan
-    return p_base.astype(np.float32)
+    x = ray_x[None, :] * z
+    y = ray_y[:, None] * z
+    R, t = T_base_camera[:3, :3], T_base_camera[:3, 3]
+    points = np.empty((h, w, 3), dtype=np.float32)
+    for axis in range(3):
+        points[..., axis] = x * R[axis, 0] + y * R[axis, 1] + z * R[axis, 2] + t[axis]
+    points[depth <= 0.0] = np.nan
+    return points

@@ -1,0 +1,208 @@
+"""Is the scene still the one shown at approval? A cheap check before the arm moves.
+
+In the grounded order the approver is shown a scene located from a capture of every camera.
+Before moving, hammr must know that this scene still holds. Locating everything again costs a
+full capture and perception; when nothing has changed, a much cheaper test gives the same
+answer:
+
+1. **The robot has not moved**: its measured tool position, orientation, joint angles and
+   gripper opening are those measured when the scene was perceived (within :data:`ROBOT_SLACK`
+   metres or radians).
+2. **One camera sees every located object**: the first camera of the approval capture in whose
+   image each located object's centre projects inside the frame, with a point of that capture
+   on the object there (not hidden behind something else).
+3. **That camera's new frame equals the approval frame**: no more than
+   :data:`CHANGED_PIXEL_FRACTION` of the pixels differ in depth (by more than the larger of
+   :data:`DEPTH_STEP` and six times the noise measured between the two frames), in whether a
+   depth was measured at all, or in colour (by more than the larger of :data:`COLOR_STEP` levels
+   and six times the measured noise).
+
+When all three hold, the located objects are where they were shown: anything that moved, was
+added or was swapped in that camera's view changes its frame. When any fails, the caller looks
+again in full (every camera, perception), and the Motion agent holds that new scene to the
+tolerance sealed at approval. What this check cannot see is a change that no pixel of the
+chosen camera shows (behind the objects as that camera sees them, or outside its view); the
+objects the plan acts on are in its view by (2).
+
+Base frame, metres; images as in :class:`hammr.backend.Observation`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+
+from hammr.backend import Observation, RobotState
+
+if TYPE_CHECKING:
+    from hammr.agents.perception import SceneEstimate
+
+__all__ = [
+    "CHANGED_PIXEL_FRACTION",
+    "COLOR_STEP",
+    "DEPTH_STEP",
+    "ROBOT_SLACK",
+    "SceneCheck",
+    "check_unchanged",
+    "frame_change",
+    "robot_moved",
+    "watching_camera",
+]
+
+ROBOT_SLACK = 1e-3
+"""m (positions, opening) or rad (joints, rotation entries): how far the measured robot may
+differ between two states that count as the robot not having moved."""
+
+DEPTH_STEP = 0.004
+"""m: the smallest depth difference counted as a change where the depth is exact."""
+
+COLOR_STEP = 24
+"""8-bit levels: the smallest colour difference (any channel) counted as a change."""
+
+CHANGED_PIXEL_FRACTION = 1e-4
+"""Of the frame's pixels, how many may differ before the frame counts as changed (30 pixels at
+640 x 480: far fewer than any object of a few centimetres covers)."""
+
+_NOISE_SIGMAS = 6.0
+_MAD_TO_SIGMA = 1.4826
+
+
+@dataclass(frozen=True)
+class SceneCheck:
+    """The answer of :func:`check_unchanged`.
+
+    Attributes:
+        unchanged: the scene shown at approval still holds (the three conditions of the module
+            docs); ``False``: look again in full.
+        camera: the camera compared, or ``None`` when none was.
+        changed_pixels: pixels of that camera's frame counted as changed (0 when none compared).
+        reason: why the scene counts as changed, or a sentence on what was compared.
+    """
+
+    unchanged: bool
+    camera: str | None
+    changed_pixels: int
+    reason: str
+
+
+def robot_moved(
+    before: RobotState | None, now: RobotState | None, slack: float = ROBOT_SLACK
+) -> str | None:
+    """What moved between two measured states (a sentence), or ``None`` when nothing did; a
+    state that is no :class:`RobotState` counts as moved."""
+    if not isinstance(before, RobotState) or not isinstance(now, RobotState):
+        return "the robot's state was not measured"
+    pairs = (
+        ("tool position", before.tool_position, now.tool_position),
+        ("tool orientation", before.tool_rotation, now.tool_rotation),
+        ("joint angles", before.joint_positions, now.joint_positions),
+        ("gripper opening", before.gripper_opening, now.gripper_opening),
+    )
+    for name, a, b in pairs:
+        x, y = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+        if x.shape != y.shape or not np.all(np.isfinite(y)):
+            return f"the robot's {name} is no longer measured as before"
+        if x.size and float(np.max(np.abs(x - y))) > slack:
+            return f"the robot's {name} changed by {float(np.max(np.abs(x - y))):.4f}"
+    if before.holding != now.holding:
+        return "the gripper's holding state changed"
+    return None
+
+
+def watching_camera(observations: Sequence[Observation], scene: SceneEstimate) -> int | None:
+    """Index of the first observation that sees the centre of every located object (inside the
+    frame, with one of its points on the object there), or ``None``."""
+    objects = [o for instances in scene.objects.values() for o in instances]
+    if not objects:
+        return None
+    for i, obs in enumerate(observations):
+        if all(_sees(obs, o.position, float(np.linalg.norm(o.size)) / 2.0) for o in objects):
+            return i
+    return None
+
+
+def _sees(obs: Observation, position: NDArray[np.float64], radius: float) -> bool:
+    """A point of ``obs`` within ``radius`` + 1 cm of ``position`` near where it projects."""
+    T = np.asarray(obs.T_base_camera, dtype=np.float64)
+    K = np.asarray(obs.intrinsics, dtype=np.float64)
+    p = T[:3, :3].T @ (np.asarray(position, dtype=np.float64) - T[:3, 3])
+    if not p[2] > 0.0:
+        return False
+    h, w = obs.depth.shape
+    u = round(float(K[0, 0] * p[0] / p[2] + K[0, 2]))
+    v = round(float(K[1, 1] * p[1] / p[2] + K[1, 2]))
+    if not (0 <= u < w and 0 <= v < h):
+        return False
+    r = 3
+    window = np.asarray(obs.points[max(v - r, 0) : v + r + 1, max(u - r, 0) : u + r + 1])
+    with np.errstate(invalid="ignore"):
+        distance = np.linalg.norm(window.reshape(-1, 3) - position, axis=1)
+        return bool(np.any(distance <= radius + 0.01))
+
+
+def frame_change(before: Observation, after: Observation) -> int:
+    """How many pixels differ between two frames of one camera beyond their noise (see the
+    module docs); every pixel counts as changed when the frames differ in size or pose."""
+    if (
+        before.depth.shape != after.depth.shape
+        or before.rgb.shape != after.rgb.shape
+        or not np.allclose(before.T_base_camera, after.T_base_camera, atol=ROBOT_SLACK)
+        or not np.allclose(before.intrinsics, after.intrinsics)
+    ):
+        return int(after.depth.size)
+    z0 = np.asarray(before.depth, dtype=np.float32)
+    z1 = np.asarray(after.depth, dtype=np.float32)
+    valid0, valid1 = z0 > 0.0, z1 > 0.0
+    both = valid0 & valid1
+    changed = valid0 != valid1
+    if both.any():
+        dz = np.abs(z1 - z0)
+        relative = dz[both] / z0[both]
+        sigma = _MAD_TO_SIGMA * float(np.median(relative)) / np.sqrt(2.0)  # one frame's noise
+        step = np.maximum(DEPTH_STEP, _NOISE_SIGMAS * np.sqrt(2.0) * sigma * z0)
+        changed |= both & (dz > step)
+    c0 = before.rgb.astype(np.int16)
+    dc = np.abs(after.rgb.astype(np.int16) - c0)
+    color_sigma = _MAD_TO_SIGMA * float(np.median(dc)) / np.sqrt(2.0)
+    color_step = max(float(COLOR_STEP), _NOISE_SIGMAS * np.sqrt(2.0) * color_sigma)
+    changed |= np.any(dc > color_step, axis=-1)
+    return int(np.count_nonzero(changed))
+
+
+def check_unchanged(
+    shown: Sequence[Observation],
+    scene: SceneEstimate,
+    state_before: RobotState | None,
+    state_now: RobotState | None,
+    capture: Callable[[str], Observation],
+) -> SceneCheck:
+    """Whether the scene located from ``shown`` (captured with the robot at ``state_before``)
+    still holds now, capturing at most one camera through ``capture(camera)``."""
+    moved = robot_moved(state_before, state_now)
+    if moved is not None:
+        return SceneCheck(False, None, 0, moved)
+    index = watching_camera(shown, scene)
+    if index is None:
+        return SceneCheck(False, None, 0, "no single camera sees every located object")
+    before = shown[index]
+    after = capture(before.camera)
+    changed = frame_change(before, after)
+    allowed = int(CHANGED_PIXEL_FRACTION * before.depth.size)
+    if changed > allowed:
+        return SceneCheck(
+            False,
+            before.camera,
+            changed,
+            f"{changed} pixels of the {before.camera} camera changed since approval",
+        )
+    return SceneCheck(
+        True,
+        before.camera,
+        changed,
+        f"the {before.camera} camera's frame is as shown ({changed} pixels differ) and the "
+        "robot has not moved",
+    )
