@@ -53,6 +53,20 @@ def _non_negative(text: str) -> int:
     return value
 
 
+def _noise_fraction(text: str) -> float:
+    from hammr.sim.backend import MAX_DEPTH_NOISE
+
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a fraction such as 0.003, got {text!r}") from None
+    if not 0.0 <= value <= MAX_DEPTH_NOISE:  # NaN fails too
+        raise argparse.ArgumentTypeError(
+            f"expected a fraction of the range from 0 to {MAX_DEPTH_NOISE}, got {text}"
+        )
+    return value
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the evaluation's options to ``parser``."""
     parser.add_argument(
@@ -75,9 +89,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--depth-noise",
-        type=float,
+        type=_noise_fraction,
         default=0.0,
-        help="relative depth noise of the cameras, e.g. 0.001 = 1 mm at 1 m (default: exact)",
+        metavar="FRACTION",
+        help="Gaussian depth noise of every camera as a fraction of the range, e.g. 0.003 = "
+        "0.3 %% (3 mm at 1 m); added to a randomised world's own (default: 0, exact depth)",
     )
     parser.add_argument(
         "--workers",
@@ -196,12 +212,17 @@ def run_from_args(args: argparse.Namespace) -> int:
             progress=False if args.quiet else True if args.progress else None,
         )
     except EvaluationInterrupted as stop:
+        if stop.records:
+            print(format_table(summarize(stop.records)))
         with contextlib.suppress(HammrError, OSError):
             _write_outputs(args, stop.records)
-        again = " (continue with --resume)" if args.jsonl else ""
+        written = [f for f in (args.json, args.csv, args.plot) if f]
+        kept = f"; their summary is above and in {', '.join(written)}" if written else ""
+        if not written and stop.records:
+            kept = "; their summary is above"
+        again = f" (continue with --resume --jsonl {args.jsonl})" if args.jsonl else ""
         print(
-            f"interrupted: {len(stop.records)} of {stop.total} episodes finished; their summary "
-            f"was written{again}.",
+            f"interrupted: {len(stop.records)} of {stop.total} episodes finished{kept}{again}.",
             file=sys.stderr,
         )
         return 130

@@ -117,6 +117,8 @@ def run_episode(spec: EpisodeSpec, options: EpisodeOptions) -> EpisodeRecord:
             progress=on_progress if video is not None else None,
             **_run_extras(options),
         )
+        if result.interrupted:  # Ctrl-C stopped the arm: the evaluation stops, not the episode
+            raise KeyboardInterrupt
         success, error = result.success, result.error
         executed, solved = result.executed, result.solved
         timings, sim_time = dict(result.timings), result.sim_time

@@ -9,6 +9,7 @@ it, stops the workers and keeps what finished.
 from __future__ import annotations
 
 import contextlib
+import logging
 import multiprocessing
 import os
 import signal
@@ -86,7 +87,8 @@ def run_on_workers(
         )
     finished = False
     try:
-        futures = [executor.submit(_worker_episode, spec) for spec in specs]
+        with _sigint_ignored():  # workers start (on submit) with Ctrl-C ignored from birth
+            futures = [executor.submit(_worker_episode, spec) for spec in specs]
         try:
             for future in as_completed(futures):
                 yield future.result()
@@ -95,10 +97,41 @@ def run_on_workers(
         finished = True
     finally:
         if not finished:  # interrupted: stop the workers now, keep what finished
-            executor.shutdown(wait=False, cancel_futures=True)
-            for process in list((getattr(executor, "_processes", None) or {}).values()):
-                process.terminate()
+            _stop_workers(executor)
         executor.shutdown(wait=True)
+
+
+@contextlib.contextmanager
+def _sigint_ignored() -> Iterator[None]:
+    """Ctrl-C ignored while worker processes are started (in the main thread), so that a
+    Ctrl-C sent to the whole process group, as a terminal sends it, cannot reach a worker
+    before its initializer ignores it (a traceback from a half-started worker); a process
+    started meanwhile inherits the ignored signal. Restored afterwards."""
+    try:
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the main thread: signals are the main thread's business
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _stop_workers(executor: ProcessPoolExecutor, grace: float = 5.0) -> None:
+    """Cancel what has not started, end the workers (terminate, then kill what still runs
+    after ``grace`` seconds) and wait for them, so that none outlives the evaluation."""
+    processes = list((getattr(executor, "_processes", None) or {}).values())
+    executor.shutdown(wait=False, cancel_futures=True)
+    for process in processes:
+        with contextlib.suppress(Exception):
+            process.terminate()
+    for process in processes:
+        with contextlib.suppress(Exception):
+            process.join(grace)
+            if process.is_alive():
+                process.kill()
+                process.join(grace)
 
 
 def run_on_ray(
@@ -115,7 +148,11 @@ def run_on_ray(
         raise InvalidInputError("--ray needs the Ray extra: pip install 'hammr[ray]'.") from None
     started = False
     if not ray.is_initialized():
-        kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False}
+        kwargs: dict[str, Any] = {
+            "include_dashboard": False,
+            "log_to_driver": False,
+            "logging_level": logging.WARNING,  # no start-up chatter on the evaluation's stderr
+        }
         if address is not None:
             kwargs["address"] = address
         ray.init(**kwargs)

@@ -109,7 +109,9 @@ def evaluate(
         episodes, seed, variation: which episodes (see :func:`plan_episodes`).
         detector: the 2D detector (``None``: the embedded colour detector); it must pickle
             when ``workers > 1`` or ``ray``.
-        depth_noise: the cameras' relative depth noise (see ``MujocoBackend``).
+        depth_noise: Gaussian depth noise of every camera, its standard deviation a fraction of
+            the range (0.003: 3 mm at 1 m), added to a randomised world's own (see
+            ``MujocoBackend``).
         workers: episodes run in this many processes (1: in this process).
         ray: run the episodes as Ray tasks instead (``ray_address``: the cluster, ``None`` a
             local instance or the one this process already joined).
@@ -132,6 +134,17 @@ def evaluate(
     specs = plan_episodes(tasks, episodes=episodes, seed=seed, variation=variation)
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise InvalidInputError("workers must be a positive integer.")
+    from hammr.sim.backend import MAX_DEPTH_NOISE
+
+    if (
+        isinstance(depth_noise, bool)
+        or not isinstance(depth_noise, (int, float))
+        or not 0.0 <= depth_noise <= MAX_DEPTH_NOISE
+    ):
+        raise InvalidInputError(
+            f"depth_noise must be a fraction of the range from 0 to {MAX_DEPTH_NOISE}, got "
+            f"{depth_noise!r}."
+        )
     if resume and jsonl is None:
         raise InvalidInputError("resume needs the journal to continue: give jsonl (--jsonl).")
     options = EpisodeOptions(
@@ -157,8 +170,9 @@ def evaluate(
     todo = [s for s in specs if s.key not in done]
     records = list(finished)
     bar = Progress(len(specs), enabled=progress, finished=finished)
+    running = _execute(todo, options, workers, ray, ray_address)
     try:
-        for record in _execute(todo, options, workers, ray, ray_address):
+        for record in running:
             records.append(record)
             if journal is not None:
                 journal.append(record)
@@ -166,9 +180,11 @@ def evaluate(
             if on_record is not None:
                 on_record(record)
     except KeyboardInterrupt:
+        _close(running)  # stop the workers before anything else is said
         bar.close()
         raise EvaluationInterrupted(_ordered(records, specs), len(specs)) from None
     finally:
+        _close(running)  # wherever the loop stopped, its workers stop now, not at exit
         bar.close()
         if journal is not None:
             journal.close()
@@ -189,6 +205,19 @@ def _execute(
     if workers > 1:
         return run_on_workers(specs, options, min(workers, len(specs)))
     return run_in_process(specs, options)
+
+
+def _close(running: Iterator[EpisodeRecord]) -> None:
+    """Close an executor's generator (its workers stop), a second Ctrl-C meanwhile included."""
+    close = getattr(running, "close", None)
+    if close is None:
+        return
+    for _ in range(3):
+        try:
+            close()
+            return
+        except KeyboardInterrupt:
+            continue
 
 
 def _ordered(records: Sequence[EpisodeRecord], specs: Sequence[EpisodeSpec]) -> list[EpisodeRecord]:

@@ -164,6 +164,10 @@ class _Recorder:
             self.next_time += self.period
 
 
+MAX_DEPTH_NOISE = 0.05
+"""The largest depth noise a backend takes: a standard deviation of 5 % of the range."""
+
+
 class _SimScorer:
     """The simulator's success check as a :class:`~hammr.backend.Scorer`."""
 
@@ -224,9 +228,10 @@ class MujocoBackend:
         self.randomize = randomize
         self._check_speed(speed)
         noise = _real(depth_noise)
-        if noise is None or not 0.0 <= noise <= 0.05:
+        if noise is None or not 0.0 <= noise <= MAX_DEPTH_NOISE:
             raise InvalidInputError(
-                f"depth_noise must be a number from 0 to 0.05 (relative), got {depth_noise!r}."
+                f"depth_noise must be a number from 0 to {MAX_DEPTH_NOISE} (relative), got "
+                f"{depth_noise!r}."
             )
         self.depth_noise = noise
         self._noise_rng = np.random.default_rng(0)

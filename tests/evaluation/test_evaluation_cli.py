@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -109,3 +111,83 @@ def _episodes(journal: Path) -> int:
     if not journal.exists():
         return 0
     return sum('"type": "episode"' in line for line in journal.read_text().splitlines())
+
+
+def _descendants(pid: int) -> set[int]:
+    """Every process below ``pid`` (read from /proc)."""
+    children: dict[int, list[int]] = {}
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                stat = (entry / "stat").read_text()
+            except OSError:
+                continue
+            ppid = int(stat.rsplit(")", 1)[1].split()[1])
+            children.setdefault(ppid, []).append(int(entry.name))
+    found: set[int] = set()
+    todo = [pid]
+    while todo:
+        for child in children.get(todo.pop(), []):
+            if child not in found:
+                found.add(child)
+                todo.append(child)
+    return found
+
+
+def _alive(pid: int) -> bool:
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return False
+    return stat.rsplit(")", 1)[1].split()[0] != "Z"  # a zombie has ended
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads processes from /proc")
+@pytest.mark.parametrize("where", [["--workers", "2"], ["--ray"]], ids=["workers", "ray"])
+def test_ctrl_c_in_a_terminal_stops_every_worker_and_keeps_the_journal(
+    tmp_path: Path, where: list[str]
+) -> None:
+    if where == ["--ray"]:
+        pytest.importorskip("ray")
+    journal, summary = tmp_path / "eval.jsonl", tmp_path / "eval.json"
+    argv = [sys.executable, "-m", "hammr.evaluation", "--episodes", "4", "--tasks"]
+    argv += ["reach_target", "--jsonl", str(journal), "--json", str(summary), *where]
+    process = subprocess.Popen(
+        argv,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=os.environ.copy(),
+        start_new_session=True,  # its own process group, as a terminal's job
+    )
+    try:
+        while _episodes(journal) < 1 and process.poll() is None:
+            time.sleep(0.05)
+        workers = _descendants(process.pid)
+        os.killpg(process.pid, signal.SIGINT)  # Ctrl-C: the whole group gets it, as from a tty
+        out, err = process.communicate(timeout=120)
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(process.pid, signal.SIGKILL)
+    if process.returncode == 0:
+        pytest.skip("the evaluation finished before the interrupt arrived")
+    assert process.returncode == 130, err
+    assert len(err.strip().splitlines()) == 1 and err.startswith("interrupted: ")
+    assert "Traceback" not in err + out and "KeyboardInterrupt" not in err + out
+    finished = json.loads(summary.read_text())["episodes"]
+    assert 1 <= len(finished) < 4 and len(finished) == _episodes(journal)
+    assert re.search(rf"^overall\s+\d+/{len(finished)} ", out, re.M)  # the summary table
+    assert workers, "the evaluation ran no worker processes"
+    deadline = time.monotonic() + 15.0
+    while any(_alive(pid) for pid in workers) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not [pid for pid in workers if _alive(pid)], "worker processes outlived the evaluation"
+
+
+@pytest.mark.parametrize("bad", ["-0.001", "0.5", "nan", "much"])
+def test_a_bad_depth_noise_is_one_line_before_any_episode(bad: str, capsys) -> None:
+    with pytest.raises(SystemExit) as exc:
+        main(["eval", "--episodes", "1", "--tasks", "reach_target", "--depth-noise", bad])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "--depth-noise" in err and "fraction" in err and "Traceback" not in err

@@ -113,3 +113,54 @@ def test_videos_of_each_episode(tmp_path: Path) -> None:
     reader = imageio_ffmpeg.read_frames(record.video)
     assert next(reader)["codec"].startswith("h264")
     assert sum(1 for _ in reader) >= record.sim_time * 5 - 2
+
+
+@pytest.mark.parametrize("randomize", [False, True])
+def test_depth_noise_is_a_fraction_of_the_range_in_every_camera(randomize: bool) -> None:
+    import numpy as np
+
+    from hammr.evaluation.episode import EpisodeOptions, _backend
+
+    backend = _backend(EpisodeOptions(depth_noise=0.003, randomize=randomize))
+    assert backend.depth_noise == 0.003 and backend.randomize is randomize
+    backend.load_task("pick_and_lift", seed=5)
+    own = backend.ground_truth().look.depth_noise  # a randomised world's own noise, else 0
+    assert (own > 0.0) is randomize
+    episode = backend._episode
+    assert episode is not None and episode.rig is not None
+    for camera in ("front", "wrist"):
+        seen = backend.get_camera_observation(camera)
+        exact = episode.rig.depth(camera, episode.data)  # the renderer's depth, no noise
+        valid = (exact > 0) & (seen.depth > 0)
+        relative = seen.depth[valid] / exact[valid] - 1.0
+        assert float(np.std(relative)) == pytest.approx(float(np.hypot(0.003, own)), rel=0.1)
+        assert abs(float(np.mean(relative))) < 2e-4  # unbiased
+
+
+def test_depth_noise_reaches_the_episodes_and_the_journal(tmp_path: Path) -> None:
+    journal = tmp_path / "eval.jsonl"
+    records = evaluate(["reach_target"], episodes=1, seed=0, depth_noise=0.003, jsonl=journal)
+    assert len(records) == 1
+    import json
+
+    config = json.loads(journal.read_text().splitlines()[0])["config"]
+    assert config["depth_noise"] == 0.003
+    for bad in (-0.001, 0.5, float("nan"), "0.003", True):
+        with pytest.raises(InvalidInputError, match="depth_noise"):
+            evaluate(["reach_target"], episodes=1, depth_noise=bad)  # type: ignore[arg-type]
+
+
+def test_ctrl_c_during_motion_stops_the_evaluation_not_only_the_episode(
+    tmp_path: Path, monkeypatch
+) -> None:
+    from hammr.sim import MujocoBackend
+
+    def interrupted(self, *args, **kwargs):  # type: ignore[no-untyped-def]
+        raise KeyboardInterrupt  # Ctrl-C while the arm moves: run() stops it and says so
+
+    monkeypatch.setattr(MujocoBackend, "move_to_position", interrupted)
+    journal = tmp_path / "eval.jsonl"
+    with pytest.raises(EvaluationInterrupted) as stop:
+        evaluate(["reach_target"], episodes=2, jsonl=journal)
+    assert stop.value.records == [] and stop.value.total == 2
+    assert len(journal.read_text().splitlines()) == 1  # the config only: nothing finished
