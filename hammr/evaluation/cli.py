@@ -59,7 +59,9 @@ def _noise_fraction(text: str) -> float:
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a fraction such as 0.003, got {text!r}") from None
+        raise argparse.ArgumentTypeError(
+            f"expected a fraction such as 0.003, got {text!r}"
+        ) from None
     if not 0.0 <= value <= MAX_DEPTH_NOISE:  # NaN fails too
         raise argparse.ArgumentTypeError(
             f"expected a fraction of the range from 0 to {MAX_DEPTH_NOISE}, got {text}"
