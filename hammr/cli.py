@@ -145,6 +145,13 @@ def build_parser() -> argparse.ArgumentParser:
         "and approve the grounded plan: objects, tool goals, speeds, tolerance)",
     )
     run.add_argument(
+        "--full-relook",
+        action="store_true",
+        help="after approval, capture every camera and locate the objects again (default: "
+        "compare one camera's frame with the one shown, and look again in full only when it "
+        "or the robot changed)",
+    )
+    run.add_argument(
         "--video",
         default=None,
         metavar="FILE.mp4",
@@ -362,6 +369,7 @@ def _run_command(args: argparse.Namespace) -> int:
             on_task_loaded=on_loaded,
             grounded=not args.ungrounded,
             progress=on_progress,
+            relook="full" if args.full_relook else "check",
         )
     finally:
         for listener in listeners:

@@ -270,3 +270,14 @@ def test_run_shows_the_grounded_plan_and_writes_the_detection_image(
     assert "Grounded in the scene" in out and "red sphere#1" in out and "Tolerance" in out
     (image,) = tmp_path.glob("plan-*.png")
     assert image.read_bytes().startswith(b"\x89PNG")
+
+
+def test_after_approval_one_camera_is_checked_unless_a_full_relook_is_asked(capsys) -> None:
+    assert main(["run", "reach the red target", "--yes", "--seed", "1"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert sum(x.startswith("perception done") for x in lines) == 1
+    assert any(x.startswith("sensing done") and "the scene is as approved" in x for x in lines)
+    assert main(["run", "reach the red target", "--yes", "--seed", "1", "--full-relook"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert sum(x.startswith("perception done") for x in lines) == 2
+    assert not any("the scene is as approved" in x for x in lines)

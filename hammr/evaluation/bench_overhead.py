@@ -5,12 +5,15 @@
 For each episode of the evaluation (its seed and variation), runs the ground-truth oracle
 (``hammr.sim.oracle``: no language, sensing or perception, no rendering) and then the whole
 pipeline as ``hammr eval`` runs it (plan, approve, sense, perceive, move), one after the other in
-this process, so both see the same machine load. Prints each pair and the medians.
+this process, so both see the same machine load. Prints each pair (with the pipeline's
+perception time and both robot times: simulated seconds of motion), the medians and the
+machine's load average.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import time
 from collections.abc import Sequence
@@ -37,24 +40,33 @@ def main(argv: Sequence[str] | None = None) -> int:
     options = EpisodeOptions()
     specs = plan_episodes([args.task], episodes=args.episodes, seed=args.seed)
     run_episode(specs[0], options)  # build this process's backend and renderer first
-    oracle_s, pipeline_s = [], []
-    print(f"{'episode':>7} {'oracle s':>9} {'pipeline s':>10} {'extra s':>8}  solved (o/p)")
+    oracle_s, pipeline_s, perception_s = [], [], []
+    print(
+        f"{'episode':>7} {'oracle s':>9} {'pipeline s':>10} {'extra s':>8} "
+        f"{'perception s':>12} {'robot s (o/p)':>14}  solved (o/p)"
+    )
     for spec in specs:
         t = time.perf_counter()
         oracle_backend.load_task(spec.task, seed=spec.seed, variation=spec.variation)
-        solved, _, _ = solve(oracle_backend)
+        solved, oracle_robot, _ = solve(oracle_backend)
         oracle_s.append(time.perf_counter() - t)
         record = run_episode(spec, options)
         pipeline_s.append(record.wall_time)
+        perception_s.append(record.perception_time)
+        robot = f"{oracle_robot:.2f}/{record.sim_time:.2f}"
         print(
             f"{spec.episode:>7} {oracle_s[-1]:>9.3f} {pipeline_s[-1]:>10.3f} "
-            f"{pipeline_s[-1] - oracle_s[-1]:>8.3f}  {solved}/{record.success}"
+            f"{pipeline_s[-1] - oracle_s[-1]:>8.3f} {perception_s[-1]:>12.3f} {robot:>14}  "
+            f"{solved}/{record.success}"
         )
     extra = [p - o for p, o in zip(pipeline_s, oracle_s, strict=True)]
     print(
         f"median: oracle {statistics.median(oracle_s):.3f} s, pipeline "
-        f"{statistics.median(pipeline_s):.3f} s, extra {statistics.median(extra):.3f} s"
+        f"{statistics.median(pipeline_s):.3f} s, extra {statistics.median(extra):.3f} s "
+        f"(of which perception {statistics.median(perception_s):.3f} s)"
     )
+    if hasattr(os, "getloadavg"):
+        print("load average (1, 5, 15 min): " + ", ".join(f"{x:.2f}" for x in os.getloadavg()))
     return 0
 
 
