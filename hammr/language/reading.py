@@ -209,6 +209,30 @@ def _light_verbs(toks: list[str], roles: list[str], mentions: list[_Mention]) ->
             roles[i] = "unsupported"
 
 
+_WORD_CLASSES: tuple[tuple[str, frozenset[str]], ...] = tuple(
+    (role, frozenset(words))
+    for role, words in (
+        ("unsupported", UNSUPPORTED_ACTIONS),
+        ("negation", NEGATIONS),
+        ("on", ON),
+        ("to", TO),
+        ("particle", PARTICLES),
+        ("of", OF),
+        ("direction", DIRECTIONS),
+        ("spatial", SPATIAL),
+        ("discriminating", DISCRIMINATING),
+        ("adjective", NEUTRAL_ADJECTIVES),
+        ("determiner", DETERMINERS),
+        ("pronoun", PRONOUNS),
+        ("conj", CONJUNCTIONS),
+        ("courtesy", COURTESY),
+        ("quantifier", {"all", "both", "every", "any"}),
+    )
+)
+"""The role of a word that is no noun, verb, number or colour: the first class holding it, in
+this order ("to" before "particle": a word in both is read as "to")."""
+
+
 def _role(t: str, prev: str, nxt: str, starts_clause: bool) -> tuple[str, str | None]:
     """The role of a single word, from the word and its neighbours."""
     nounish = prev in DETERMINERS or canonical_color(prev) is not None or prev in TO | ON | OF
@@ -237,37 +261,7 @@ def _role(t: str, prev: str, nxt: str, starts_clause: bool) -> tuple[str, str | 
         return "verb", t
     if t in NOUNS:
         return "noun", NOUNS[t]
-    if t in UNSUPPORTED_ACTIONS:
-        return "unsupported", t
-    if t in NEGATIONS:
-        return "negation", t
-    if t in ON:
-        return "on", t
-    if t in PARTICLES and t not in TO:
-        return "particle", t
-    if t in TO:
-        return "to", t
-    if t in OF:
-        return "of", t
-    if t in DIRECTIONS:
-        return "direction", t
-    if t in SPATIAL:
-        return "spatial", t
-    if t in DISCRIMINATING:
-        return "discriminating", t
-    if t in NEUTRAL_ADJECTIVES:
-        return "adjective", t
-    if t in DETERMINERS:
-        return "determiner", t
-    if t in PRONOUNS:
-        return "pronoun", t
-    if t in CONJUNCTIONS:
-        return "conj", t
-    if t in COURTESY:
-        return "courtesy", t
-    if t in {"all", "both", "every", "any"}:
-        return "quantifier", t
-    return "unknown", t
+    return next((role for role, words in _WORD_CLASSES if t in words), "unknown"), t
 
 
 def _mentions(toks: list[str], roles: list[str], values: list[str | None]) -> list[_Mention]:
