@@ -64,6 +64,16 @@ def _clean(points: NDArray[np.float64]) -> NDArray[np.float64]:
     return pts[np.all(np.isfinite(pts), axis=1)]
 
 
+def _passing(
+    a: NDArray[np.float64], b: NDArray[np.float64], points: NDArray[np.float64], reach: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
+    """The finite obstacle points ``(N, 3)``, the samples of the path ``a -> b`` ``(M, 3)`` and
+    which points each sample passes within ``reach`` horizontally ``(M, N)`` (m)."""
+    pts = _clean(points)
+    path = _samples(np.asarray(a, dtype=float), np.asarray(b, dtype=float))
+    return pts, path, _near(path, pts, reach)
+
+
 def _outside_body(
     at: NDArray[np.float64], points: NDArray[np.float64], *, hang: float, radius: float
 ) -> NDArray[np.float64]:
@@ -87,11 +97,7 @@ def in_the_way(
 ) -> int:
     """How many obstacle points the straight tool path ``a -> b`` (``(3,)`` each, m) comes too
     close to (0: the path is clear)."""
-    pts = _clean(points)
-    if len(pts) == 0:
-        return 0
-    path = _samples(np.asarray(a, dtype=float), np.asarray(b, dtype=float))
-    near = _near(path, pts, radius + clearance)
+    pts, path, near = _passing(a, b, points, radius + clearance)
     low = pts[None, :, 2] > path[:, None, 2] - hang - clearance
     return int(np.count_nonzero(np.any(near & low, axis=0)))
 
@@ -107,11 +113,8 @@ def safe_height(
 ) -> float:
     """The lowest tool height (m) at which a level move over the horizontal path ``a -> b``
     keeps ``clearance`` above every obstacle point it passes (``-inf`` when it passes none)."""
-    pts = _clean(points)
-    if len(pts) == 0:
-        return -math.inf
-    path = _samples(np.asarray(a, dtype=float), np.asarray(b, dtype=float))
-    passed = np.any(_near(path, pts, radius + clearance), axis=0)
+    pts, _, near = _passing(a, b, points, radius + clearance)
+    passed = np.any(near, axis=0)
     if not np.any(passed):
         return -math.inf
     return float(pts[passed, 2].max()) + clearance + hang
