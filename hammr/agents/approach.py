@@ -27,6 +27,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from hammr.agents.grasp import fit_yaw
 from hammr.backend import Capabilities, GripperGeometry, RobotBackend
 
 __all__ = [
@@ -146,22 +147,16 @@ def hand_obstructions(
 def allowed_yaws(yaws: Sequence[float | None], caps: Capabilities) -> list[float | None]:
     """``yaws`` (rad, a two-finger grasp repeats every pi) moved into ``caps.yaw_range``.
 
-    A yaw that fits neither as given nor turned by pi is dropped; a fixed wrist
-    (``yaw_range`` ``None``) allows only ``None``.
+    Each is turned by the multiple of pi that lands it in the range (:func:`fit_yaw`); one that
+    no turn lands there is dropped. A fixed wrist (``yaw_range`` ``None``) allows only ``None``.
     """
     if caps.yaw_range is None:
         return [None]
-    low, high = caps.yaw_range
     out: list[float | None] = []
     for yaw in yaws:
-        if yaw is None:
-            out.append(None)
-            continue
-        for k in (0, -1, 1, -2, 2):
-            turned = yaw + k * math.pi
-            if low - 1e-9 <= turned <= high + 1e-9:
-                out.append(turned)
-                break
+        turned = None if yaw is None else fit_yaw(yaw, caps.yaw_range)
+        if yaw is None or turned is not None:
+            out.append(turned)
     return out
 
 
