@@ -43,15 +43,12 @@ from hammr.backend import (
     PROTOCOL_VERSION,
     Capabilities,
     GripperGeometry,
-    GripperResult,
     MoveResult,
-    Observation,
     Reachability,
     RobotBackend,
-    RobotState,
     Scorer,
-    TaskInfo,
 )
+from hammr.backend_view import ForwardingBackend
 from hammr.errors import InvalidInputError
 
 __all__ = ["REQUIRED_V1", "REQUIRED_V2", "VersionOneAdapter", "adapt"]
@@ -151,7 +148,7 @@ def adapt(
     return VersionOneAdapter(backend, gripper=gripper, audit=audit)
 
 
-class VersionOneAdapter:
+class VersionOneAdapter(ForwardingBackend):
     """A version-1 backend speaking protocol version 2 (see the module docstring).
 
     Attributes:
@@ -217,6 +214,9 @@ class VersionOneAdapter:
                 notes=list(self.notes),
             )
 
+    def _forwarded(self) -> RobotBackend:
+        return cast(RobotBackend, self.inner)
+
     # --- what the adapter fills in -----------------------------------------------------
     @property
     def protocol_version(self) -> int:
@@ -274,23 +274,7 @@ class VersionOneAdapter:
         score = getattr(self.inner, "task_success", None)
         return _Scorer(score) if callable(score) else None
 
-    # --- forwarded ---------------------------------------------------------------------
-    def load_task(
-        self, name: str, *, seed: int | None = None, variation: int | None = None
-    ) -> TaskInfo:
-        """Forwarded."""
-        result: TaskInfo = self.inner.load_task(name, seed=seed, variation=variation)
-        return result
-
-    def cameras(self) -> tuple[str, ...]:
-        """Forwarded."""
-        return tuple(self.inner.cameras())
-
-    def get_camera_observation(self, camera: str) -> Observation:
-        """Forwarded."""
-        result: Observation = self.inner.get_camera_observation(camera)
-        return result
-
+    # --- load_task, cameras, frames, control_gripper, get_state: ForwardingBackend's ------
     def move_to_position(
         self,
         position: NDArray[np.float64] | tuple[float, float, float] | list[float],
@@ -302,16 +286,6 @@ class VersionOneAdapter:
         """Forwarded without ``approach``; any approach but straight down is refused."""
         _check_approach(approach)
         result: MoveResult = self.inner.move_to_position(position, yaw=yaw, speed=speed)
-        return result
-
-    def control_gripper(self, action: str) -> GripperResult:
-        """Forwarded."""
-        result: GripperResult = self.inner.control_gripper(action)
-        return result
-
-    def get_state(self) -> RobotState:
-        """Forwarded."""
-        result: RobotState = self.inner.get_state()
         return result
 
 
