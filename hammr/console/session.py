@@ -187,12 +187,9 @@ class Console:
         return self.episode()
 
     def close(self) -> None:
-        """Stop the arm, release the backend's resources on its own thread, end the core."""
+        """Stop the arm and end the core (which closes the backend on its own thread)."""
         self.operator.stop("console (closing)")
         self.wait(30.0)
-        closer = getattr(self._backend, "close", None)
-        if callable(closer):
-            self.operator.call(closer)
         self.operator.close()
 
     # ------------------------------------------------------------------ execution

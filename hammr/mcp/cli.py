@@ -176,10 +176,7 @@ def _serve(args: argparse.Namespace) -> int:
         finally:
             if channel is not None:
                 channel.close()
-            operator.close()
-            close = getattr(backend, "close", None)
-            if callable(close):
-                close()
+            operator.close()  # closes the backend on the robot thread
     return 0
 
 

@@ -475,7 +475,8 @@ class Operator:
 
     # ---------------------------------------------------------------------- end
     def close(self) -> None:
-        """Stop the arm, finish queued calls and end the robot thread."""
+        """Stop the arm, finish queued calls, close the backend (its ``close()``, when it has
+        one, run on the robot thread) and end the robot thread."""
         self._robot.stop()
         self._robot.close()
         self.audit.record("operator.closed")

@@ -9,6 +9,7 @@ so a stop reaches the arm while a move is still running on the robot thread.
 
 from __future__ import annotations
 
+import logging
 import threading
 from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
@@ -18,6 +19,8 @@ from hammr.backend import RobotBackend
 from hammr.errors import BackendError
 
 __all__ = ["RobotThread"]
+
+logger = logging.getLogger(__name__)
 
 T = TypeVar("T")
 
@@ -49,6 +52,17 @@ class RobotThread:
         self.backend.stop()
 
     def close(self) -> None:
-        """Finish queued calls and end the thread; later submissions raise BackendError."""
+        """Finish queued calls, release the backend's resources on this thread (its own
+        ``close()``, when it has one: a rendering context bound to the robot thread can be freed
+        only there), and end the thread; later submissions raise BackendError. A failing
+        ``close()`` is logged, not raised."""
+        closing = None
+        closer = getattr(self.backend, "close", None)
+        if callable(closer) and not self._closed.is_set():
+            closing = self._pool.submit(closer)
         self._closed.set()
         self._pool.shutdown(wait=True)
+        failed = None if closing is None else closing.exception()
+        if failed is not None:
+            name = type(failed).__name__
+            logger.warning("Closing the robot backend failed: %s: %s", name, failed)

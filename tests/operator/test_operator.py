@@ -155,6 +155,28 @@ def test_preview_is_what_the_approval_holds_the_scene_to(tmp_path):
     op.close()
 
 
+def test_closing_frees_the_backends_renderer_on_the_robot_thread(tmp_path, monkeypatch):
+    # The renderer's GL context is current on the robot thread; freed from any other thread
+    # (when the backend is collected after the thread ended) it raises EGL_BAD_ACCESS.
+    import functools
+    import gc
+    import sys
+
+    from hammr.sim import MujocoBackend
+
+    unraisable: list[object] = []
+    monkeypatch.setattr(sys, "unraisablehook", unraisable.append)
+    backend = MujocoBackend()
+    op = Operator(backend, audit=AuditLog(tmp_path / "audit.jsonl"))
+    op.load_task("client", "reach_target", seed=0, variation=0)
+    observe = functools.partial(backend.get_camera_observation, backend.cameras()[0])
+    op.call(observe)
+    op.close()
+    del backend, op, observe
+    gc.collect()
+    assert unraisable == []
+
+
 def test_manual_session_bounds_and_speed_cap(robot, tmp_path):
     op = make(robot, tmp_path)
     with pytest.raises(ApprovalError, match="manual session"):
