@@ -98,6 +98,11 @@ class GroundedStep(BaseModel):
         approach: the tool's approach direction commanded (unit vector, base frame), or
             ``None`` for straight down.
         approach_reason: why the tool comes at the object that way (approach steps).
+        stack_top: a stack's TRANSPORT_TO and PLACE steps: z (m) of the top of the stack the
+            block goes onto, from measurement: the destination's top face (or the blocks seen
+            standing on it) plus the measured heights of ``stack_below``; ``None`` elsewhere.
+        stack_below: keys of the blocks this plan has put on the stack before this step,
+            first first (their measured heights are in ``objects``).
     """
 
     model_config = _MODEL
@@ -112,6 +117,8 @@ class GroundedStep(BaseModel):
     speed: float | None = Field(default=None, gt=0.0, allow_inf_nan=False)
     approach: Vec3 | None = None
     approach_reason: str | None = None
+    stack_top: float | None = Field(default=None, allow_inf_nan=False)
+    stack_below: tuple[str, ...] = ()
 
     @model_validator(mode="after")
     def _check(self) -> GroundedStep:
@@ -191,6 +198,9 @@ class GroundedPlan(BaseModel):
                 raise ValueError(f"steps must be numbered 1, 2, ...; step {i} has {step.index}")
             if step.object is not None and step.object not in keys:
                 raise ValueError(f"step {i} acts on {step.object!r}, which is not located")
+            unknown = [k for k in step.stack_below if k not in keys]
+            if unknown:
+                raise ValueError(f"step {i} stacks onto {unknown[0]!r}, which is not located")
         actual = self.compute_digest()
         if not self.digest:
             object.__setattr__(self, "digest", actual)
@@ -202,6 +212,9 @@ class GroundedPlan(BaseModel):
         """SHA-256 hex of the current content (all but ``digest``; the image by its hash)."""
         content = self.model_dump(mode="json", exclude={"digest", "image"})
         content["image"] = None if self.image is None else self.image.sha256
+        for step in content["steps"]:  # fields added later: absent, a digest stays as it was
+            if step["stack_top"] is None and not step["stack_below"]:
+                del step["stack_top"], step["stack_below"]
         blob = json.dumps(content, sort_keys=True, separators=(",", ":"), ensure_ascii=False)
         return hashlib.sha256(blob.encode("utf-8")).hexdigest()
 
@@ -241,6 +254,14 @@ class GroundedPlan(BaseModel):
                 f"    {s.index:>2}. {s.primitive.value}{on}: tool to {_xyz(s.tool_goal)}{rel} "
                 f"at {s.speed:.2f} m/s{yaw}"
             )
+            if s.stack_top is not None:
+                below = "".join(
+                    f" + {k} ({format_length(self.object(k).size[2])})" for k in s.stack_below
+                )
+                lines.append(
+                    f"        onto the stack top at z {s.stack_top:.3f}: the top of {s.object}"
+                    f"{below}, as measured"
+                )
         lines.append(
             f"  Tolerance: {format_length(self.tolerance)}: if any object has moved, or any "
             "goal would lie, farther than this from what is shown, the arm does not move."

@@ -258,7 +258,7 @@ def run(
 
     episode = _Episode(text, plan, robot, scorer, log, timings, started, report)
     sensing = SensingAgent(robot, cameras)
-    perception = PerceptionAgent(detector, gripper=robot.gripper)
+    perception = PerceptionAgent(detector, gripper=robot.gripper, capabilities=robot.capabilities)
     agent_options: dict[str, Any] = {"audit": log}
     task: TaskInfo | None = None
     scene: SceneEstimate | None = None

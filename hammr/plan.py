@@ -17,9 +17,12 @@ Step semantics (positions relative to the perceived object, base frame, z up)::
     LIFT              tool straight up by lift_height
     TRANSPORT_TO      carry the held object above the destination: approach_height above the
                       destination's top (stack: above the stack of stack_level blocks, i.e.
-                      + stack_level * stack_spacing); for the lift target, to the zone's centre
-    PLACE             lower the held object until its underside is drop_height (+ stack_level *
-                      stack_spacing for a stack) above the destination's top face
+                      + their measured heights + stack_level * stack_clearance); for the lift
+                      target, to the zone's centre
+    PLACE             lower the held object until its underside is drop_height above the
+                      destination's top face (stack: above the top of the stack, i.e. + the
+                      measured heights of the stack_level blocks under it + stack_level *
+                      stack_clearance)
     PRESS             tool straight down onto the target's top face and on beyond contact until the
                       button stops it (a blocked move), at most press_limit beyond contact; it
                       counts when it went at least push_depth
@@ -243,7 +246,8 @@ class Step(BaseModel):
         stack_level: in a stack plan, how many blocks were stacked before this step's
             grasp-place cycle began (0 for the first cycle): the cycle handles the
             ``stack_level + 1``-th block of the target colour, and its TRANSPORT_TO / PLACE
-            heights add ``stack_level * stack_spacing``. 0 in every other plan.
+            heights add the measured heights of the blocks already stacked and
+            ``stack_level * stack_clearance``. 0 in every other plan.
     """
 
     model_config = _MODEL
@@ -382,15 +386,16 @@ class Plan(BaseModel):
         return self.parameters[name].value
 
     def place_height(self, step: Step) -> float:
-        """For a PLACE step: the held object's underside above the destination's top, metres.
+        """For a PLACE step: the held object's underside above its seat, metres.
 
-        ``drop_height + stack_level * stack_spacing`` (``stack_spacing`` only where the plan
-        has it).
+        ``drop_height + stack_level * stack_clearance`` (``stack_clearance`` only where the
+        plan has it). The seat is the destination's top face, or for a stack the top of the
+        blocks already on it, which only perception measures (the Motion agent adds it).
         """
         if not isinstance(step, Step) or step.primitive is not Primitive.PLACE:
             what = step.primitive.value if isinstance(step, Step) else type(step).__name__
             raise InvalidInputError(f"place_height needs a PLACE step, not {what}.")
-        for name in ("drop_height", "stack_spacing")[: 2 if step.stack_level else 1]:
+        for name in ("drop_height", "stack_clearance")[: 2 if step.stack_level else 1]:
             self.value(name)  # a typed error naming the missing parameter
         return place_height(self.parameters, step)
 
@@ -408,14 +413,16 @@ class Plan(BaseModel):
 
 
 def place_height(parameters: Mapping[str, Parameter], step: Step) -> float:
-    """A PLACE step's release height: the held object's underside above the destination's top.
+    """A PLACE step's release height from the plan's parameters, metres.
 
-    ``drop_height + stack_level * stack_spacing``, metres: the one place this sum is written
-    (the template's reason and the Motion agent both call it).
+    ``drop_height + stack_level * stack_clearance``: the held object's underside above the
+    destination's top face plus, in a stack, the measured heights of the blocks under it
+    (which the Motion agent adds from perception). The one place this sum is written (the
+    template's reason and the Motion agent both call it).
     """
     height = parameters["drop_height"].value
     if step.stack_level:
-        height += step.stack_level * parameters["stack_spacing"].value
+        height += step.stack_level * parameters["stack_clearance"].value
     return height
 
 

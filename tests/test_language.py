@@ -246,7 +246,7 @@ def test_canonical_spec_rejects(spec: object) -> None:
 
 
 # ============================================================================ edits
-STACK_PARAMS = ["approach_height", "grasp_offset", "lift_height", "drop_height", "stack_spacing"]
+STACK_PARAMS = ["approach_height", "grasp_offset", "lift_height", "drop_height", "stack_clearance"]
 
 
 def _p(parameter: str, op: str, value: float, unit: str = "m") -> ParameterEdit:
@@ -264,7 +264,8 @@ def _p(parameter: str, op: str, value: float, unit: str = "m") -> ParameterEdit:
         ("drop height = 5 mm", [_p("drop_height", "set", 5, "mm")]),
         ("Approach_height to 0.12 m", [_p("approach_height", "set", 0.12)]),
         ("lift-height: 12 centimetres", [_p("lift_height", "set", 12, "cm")]),
-        ("set the spacing to 5.5 cm", [_p("stack_spacing", "set", 5.5, "cm")]),
+        ("set the spacing to 5.5 mm", [_p("stack_clearance", "set", 5.5, "mm")]),
+        ("stack clearance 1 cm", [_p("stack_clearance", "set", 1, "cm")]),
         ("two centimetres lower approach", [_p("approach_height", "decrease", 2, "cm")]),
         ("reduce the grip by three millimetres", [_p("grasp_offset", "decrease", 3, "mm")]),
         (

@@ -165,10 +165,14 @@ def test_markdown_rendering(stack_plan: Plan) -> None:
     assert md.count("\n1. ") == 1 and f"\n{len(stack_plan.steps)}. " in md
 
 
-def test_place_height_grows_with_the_stack(stack_plan: Plan) -> None:
+def test_place_height_adds_the_clearance_per_block_below(stack_plan: Plan) -> None:
+    # the blocks' own heights are measured (the Motion agent adds them); the plan holds only
+    # the release height and the clearance left per block
     places = [s for s in stack_plan.steps if s.primitive is Primitive.PLACE]
-    heights = [stack_plan.place_height(s) for s in places]
-    assert heights == pytest.approx([0.01, 0.06, 0.11])
+    assert [stack_plan.place_height(s) for s in places] == pytest.approx([0.01] * 3)
+    wider = Planner().edit(stack_plan, "set the stack clearance to 4 mm")
+    places = [s for s in wider.steps if s.primitive is Primitive.PLACE]
+    assert [wider.place_height(s) for s in places] == pytest.approx([0.01, 0.014, 0.018])
     with pytest.raises(InvalidInputError, match="needs a PLACE step"):
         stack_plan.place_height(stack_plan.steps[0])
     with pytest.raises(InvalidInputError, match="no parameter"):

@@ -69,7 +69,7 @@ def test_every_category_has_its_parameters() -> None:
         "grasp_offset",
         "lift_height",
         "drop_height",
-        "stack_spacing",
+        "stack_clearance",
     }
 
 
@@ -126,8 +126,10 @@ def test_stack_repeats_the_cycle_with_growing_levels() -> None:
     places = [s for s in steps if s.primitive is P.PLACE]
     assert [s.stack_level for s in places] == [0, 1, 2]
     assert places[0].parameters == ("drop_height",)
-    assert places[1].parameters == ("drop_height", "stack_spacing")
-    assert "6 cm" in places[1].justification and "11 cm" in places[2].justification
+    assert places[1].parameters == ("drop_height", "stack_clearance")
+    # the height of the blocks below is measured, not a parameter: the plan says so
+    assert all("measured" in p.justification for p in places[1:])
+    assert default_parameters(Category.STACK)["stack_clearance"].value == 0.0
     transports = [s for s in steps if s.primitive is P.TRANSPORT_TO]
     assert [s.stack_level for s in transports] == [0, 1, 2]
     assert all(s.target == "target plane" for s in places + transports)

@@ -8,12 +8,19 @@ that cannot be found raises :class:`~hammr.errors.PerceptionError`.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 from numpy.typing import NDArray
 
-from hammr.backend import GripperGeometry, ObjectDescription, Observation, RobotState, TaskInfo
+from hammr.backend import (
+    Capabilities,
+    GripperGeometry,
+    ObjectDescription,
+    Observation,
+    RobotState,
+    TaskInfo,
+)
 from hammr.errors import InvalidInputError, PerceptionError
 from hammr.perception import detect_object_3d, detect_objects_3d
 from hammr.perception.detector import Detector
@@ -21,17 +28,44 @@ from hammr.perception.ground import Object3D
 from hammr.perception.selfmask import ToolPose, robot_pixels
 from hammr.plan import Category, Plan
 
-__all__ = ["PerceptionAgent", "SceneEstimate"]
+__all__ = ["PerceptionAgent", "SceneEstimate", "finger_reach", "hand_reach", "over_footprint"]
 
-_ON_DESTINATION = 0.05
-"""Horizontal distance (m) under which a block counts as already standing on the destination."""
+_GENERIC_HAND: GripperGeometry = next(
+    f.default
+    for f in fields(ToolPose)
+    if f.name == "gripper" and isinstance(f.default, GripperGeometry)
+)
+"""The hand the self-filter assumes when a backend declares none (:class:`ToolPose`'s)."""
 
 
-_SURROUNDING = 0.06
-"""How far beyond an object's footprint (m) its surrounding points are kept."""
-_HAND_REACH = 0.11
-"""Least radius (m) around an object's centre within which points are kept: the hand of a
-gripper centred on the object covers about this much."""
+def over_footprint(obj: Object3D, base: Object3D) -> bool:
+    """Whether ``obj``'s centre lies in the column above ``base``'s measured footprint.
+
+    The footprint is ``base``'s rectangle of sides ``size[:2]`` turned by its ``yaw`` (a disc
+    of the larger side for a round ``base``), base frame. A block standing on ``base`` has its
+    centre there; one beside it is off by at least its own half width.
+    """
+    d = np.asarray(obj.position[:2], dtype=float) - np.asarray(base.position[:2], dtype=float)
+    half = np.asarray(base.size[:2], dtype=float) / 2.0
+    if base.yaw is None:
+        return bool(np.hypot(*d) <= float(half.max()))
+    c, s = np.cos(base.yaw), np.sin(base.yaw)
+    local = np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1]])
+    return bool(np.all(np.abs(local) <= half))
+
+
+def hand_reach(gripper: GripperGeometry, capabilities: Capabilities | None = None) -> float:
+    """How far (m, horizontally) from the tool centre point the hand reaches: the half
+    diagonal of the hand, leaning out by its clearance above the tool centre point at the
+    largest tilt the robot takes (straight down when ``capabilities`` are not known)."""
+    tilt = capabilities.max_tilt if capabilities is not None else 0.0
+    lean = gripper.hand_clearance * float(np.sin(min(max(tilt, 0.0), np.pi / 2)))
+    return float(np.hypot(gripper.hand_half_length, gripper.hand_half_width)) + lean
+
+
+def finger_reach(gripper: GripperGeometry) -> float:
+    """How far (m) fully open fingers come down beyond the edge of an object they close on."""
+    return gripper.max_opening / 2.0 + gripper.finger_depth
 
 
 @dataclass(frozen=True, eq=False)
@@ -40,10 +74,13 @@ class SceneEstimate:
 
     ``surroundings`` holds, per instance, the measured surface points (``(N, 3)``, base frame,
     m) on and around the object above its supporting surface: what a grasp must fit between.
+    ``stack_top`` (stack plans) is the measured top (z, m) of the blocks of the plan's phrase
+    found standing on the destination, ``None`` when none stands there.
     """
 
     objects: Mapping[str, tuple[Object3D, ...]]
     surroundings: Mapping[str, tuple[NDArray[np.float32], ...]] = field(default_factory=dict)
+    stack_top: float | None = None
 
     def points_around(self, phrase: str, index: int = 0) -> NDArray[np.float32]:
         """Surface points around instance ``index`` of ``phrase`` (empty if none were kept)."""
@@ -87,7 +124,10 @@ class PerceptionAgent:
     Args:
         detector: the 2D detector; ``None`` uses the embedded colour-and-depth detector.
         gripper: the robot's gripper geometry (``RobotBackend.gripper``), which shapes the
-            hand removed from views without a robot mask; ``None``: a generous generic hand.
+            hand removed from views without a robot mask and how far around an object its
+            surroundings are kept; ``None``: a generous generic hand.
+        capabilities: the robot's capabilities (``RobotBackend.capabilities``): a hand that
+            tilts reaches further sideways; ``None``: straight down only.
 
     What perception knows besides the pixels is set per call: the task's nominal object
     descriptions (``task``, from ``TaskInfo.objects``: hints, never required) and the robot's
@@ -96,10 +136,17 @@ class PerceptionAgent:
     """
 
     def __init__(
-        self, detector: Detector | None = None, *, gripper: GripperGeometry | None = None
+        self,
+        detector: Detector | None = None,
+        *,
+        gripper: GripperGeometry | None = None,
+        capabilities: Capabilities | None = None,
     ) -> None:
         self._detector = detector
         self._gripper = gripper
+        hand = gripper if gripper is not None else _GENERIC_HAND
+        self._hand_reach = hand_reach(hand, capabilities)
+        self._finger_reach = finger_reach(hand)
         self._objects: tuple[ObjectDescription, ...] = ()
         self._tool: ToolPose | None = None
 
@@ -162,7 +209,7 @@ class PerceptionAgent:
             tool=self._tool,
         )
         objects = {phrase: (obj,) for phrase, obj in zip(phrases, found.objects, strict=True)}
-        return SceneEstimate(objects, _surroundings(observations, objects, self._tool))
+        return SceneEstimate(objects, self._surroundings(observations, objects))
 
     def _only_button(self, observations: Sequence[Observation], phrase: str) -> None:
         """A button named by no colour of its own (a light's colour says which light, not which
@@ -192,20 +239,20 @@ class PerceptionAgent:
             raise InvalidInputError("relocate looks again only at a stack in progress.")
         self._tool = ToolPose.from_state(state, self._gripper) if state is not None else None
         base = previous.first(plan.destination)
-        blocks = self._blocks_off(observations, plan.objects[0], base)
+        blocks, top = self._blocks_off(observations, plan.objects[0], base)
         if not blocks:
             raise PerceptionError(f"No {plan.objects[0]!r} is left off the {plan.destination}.")
         objects = {plan.objects[0]: blocks, plan.destination: (base,)}
-        return SceneEstimate(objects, _surroundings(observations, objects, self._tool))
+        return SceneEstimate(objects, self._surroundings(observations, objects), top)
 
     def _blocks_off(
         self, observations: Sequence[Observation], phrase: str, base: Object3D
-    ) -> tuple[Object3D, ...]:
-        return tuple(
-            b
-            for b in self._locate(observations, phrase)
-            if np.hypot(*(b.position[:2] - base.position[:2])) > _ON_DESTINATION
-        )
+    ) -> tuple[tuple[Object3D, ...], float | None]:
+        """The blocks of ``phrase`` not on ``base``, and the measured top (z, m) of those
+        standing on it (``None`` when none does)."""
+        found = self._locate(observations, phrase)
+        on = [float(b.top_z) for b in found if over_footprint(b, base)]
+        return tuple(b for b in found if not over_footprint(b, base)), max(on, default=None)
 
     def _perceive_stack(self, observations: Sequence[Observation], plan: Plan) -> SceneEstimate:
         if plan.destination is None or len(plan.objects) != 1:
@@ -218,23 +265,36 @@ class PerceptionAgent:
             objects=self._objects,
             tool=self._tool,
         ).objects[0]
-        blocks = self._blocks_off(observations, phrase, base)
+        blocks, top = self._blocks_off(observations, phrase, base)
         if len(blocks) < plan.count:
             raise PerceptionError(
                 f"The plan stacks {plan.count} x {phrase!r}, but only {len(blocks)} were found "
                 f"off the {destination}; check the scene or lower the count."
             )
         objects = {phrase: blocks, destination: (base,)}
-        return SceneEstimate(objects, _surroundings(observations, objects, self._tool))
+        return SceneEstimate(objects, self._surroundings(observations, objects), top)
+
+    def _surroundings(
+        self, observations: Sequence[Observation], objects: Mapping[str, tuple[Object3D, ...]]
+    ) -> dict[str, tuple[NDArray[np.float32], ...]]:
+        """Per instance, the points a hand working it may meet (the robot's own left out: a
+        grasp need not fit around the hand that makes it): within the hand's reach of its
+        centre, or its footprint plus the open fingers' reach where that is wider, above its
+        underside."""
+        return _surroundings(
+            observations, objects, self._tool, self._hand_reach, self._finger_reach
+        )
 
 
 def _surroundings(
     observations: Sequence[Observation],
     objects: Mapping[str, tuple[Object3D, ...]],
-    tool: ToolPose | None = None,
+    tool: ToolPose | None,
+    reach: float,
+    beyond: float,
 ) -> dict[str, tuple[NDArray[np.float32], ...]]:
-    """Per instance, the points within its footprint + a margin, above its underside (the
-    robot's own points left out: a grasp need not fit around the hand that makes it)."""
+    """Per instance, the points within ``max(footprint half diagonal + beyond, reach)`` (m,
+    horizontally) of its centre, above its underside."""
     cloud = np.concatenate(
         [o.points[~robot_pixels(o, tool, grow=1)].reshape(-1, 3) for o in observations]
     )
@@ -248,7 +308,7 @@ def _surroundings(
         around = []
         for obj in instances:
             footprint = float(np.hypot(obj.size[0], obj.size[1])) / 2.0
-            radius = max(footprint + _SURROUNDING, _HAND_REACH)
+            radius = max(footprint + beyond, reach)
             bottom = float(obj.top_z - obj.size[2])
             near = (
                 (np.hypot(*(cloud[:, :2] - obj.position[:2]).T) < radius)

@@ -103,11 +103,13 @@ _PARAMETER_ALIASES: dict[str, tuple[str, ...]] = {
         "drop distance",
         "drop",
     ),
-    "stack_spacing": (
+    "stack_clearance": (
+        "stack clearance",
+        "block clearance",
+        "layer clearance",
         "stack spacing",
         "block spacing",
         "layer spacing",
-        "layer height",
         "spacing",
     ),
 }

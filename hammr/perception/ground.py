@@ -23,11 +23,18 @@ from hammr.backend import ObjectDescription, Observation
 from hammr.errors import InvalidInputError, PerceptionError
 from hammr.perception.colors import estimate_lighting, match_color, name_color, region_lab
 from hammr.perception.detector import ContextDetector, Detection2D, Detector, FrameContext
-from hammr.perception.localize import ROUND_KINDS, estimate_pose
+from hammr.perception.localize import (
+    ROUND_KINDS,
+    Pose,
+    estimate_pose,
+    footprint,
+    reject_outliers,
+)
 from hammr.perception.phrases import Query, parse_phrase, parse_prompt
 from hammr.perception.plane import SupportPlane, fit_support_plane
 from hammr.perception.segment import depth_edges, label_regions
 from hammr.perception.selfmask import ToolPose, robot_pixels
+from hammr.perception.stacks import split_layers
 
 __all__ = [
     "Detection3D",
@@ -40,7 +47,10 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 
-_FUSE_DISTANCE = 0.035  # m: detections of one phrase closer than this are one object
+_FUSE_SHARE = 0.7
+"""Two cameras' detections of one phrase are one object when their centres lie closer than this
+share of the two objects' mean width: distinct solid objects side by side stand at least a
+mean width apart (centre to centre), one object seen from two sides moves by much less."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -239,6 +249,39 @@ def _candidates(
     return [c for c in cands if c.color == query.color]
 
 
+def _same_object(a: Pose, b: Pose) -> bool:
+    """Whether two cameras' poses of one phrase are one object (see ``_FUSE_SHARE``)."""
+    width = (float(np.max(a.size[:2])) + float(np.max(b.size[:2]))) / 2.0
+    return float(np.linalg.norm(a.position[:2] - b.position[:2])) < _FUSE_SHARE * width
+
+
+def _layers(pts: FloatArray, kind: str | None, pose: Pose, table_z: float) -> list[Pose]:
+    """A cluster of cubes of one colour standing on one another, one pose per block (top
+    first); every other cluster as its one pose (:mod:`hammr.perception.stacks`)."""
+    if kind != "cube":
+        return [pose]
+    layers = split_layers(reject_outliers(pts), pose.top_z, table_z)
+    if len(layers) == 1:
+        return [pose]
+    below = [table_z] + [level for _, level in layers[:-1]]
+    try:  # the top block stands on the level below it
+        top = estimate_pose(layers[-1][0], kind, below[-1])
+    except PerceptionError:
+        top = pose
+    poses = [top]
+    for (chosen, level), low in zip(layers[:-1], below[:-1], strict=True):
+        xy, sides, yaw = pose.position[:2], pose.size[:2], pose.yaw
+        if chosen.shape[0] >= 10:
+            xy_l, sides_l, yaw_l = footprint(chosen[:, :2])
+            # side faces seen from one side outline less than the block: keep the top's then
+            if float(sides_l.min()) >= 0.8 * float(pose.size[:2].min()):
+                xy, sides, yaw = xy_l, sides_l, (yaw_l + np.pi / 4) % (np.pi / 2) - np.pi / 4
+        centre = np.array([xy[0], xy[1], (low + level) / 2.0])
+        size = np.array([sides[0], sides[1], level - low])
+        poses.append(Pose(centre, level, yaw, size, int(chosen.shape[0])))
+    return poses
+
+
 def _fuse(cands: list[_Candidate], table_z: float) -> list[Object3D]:
     """Group one phrase's candidates across cameras by position and locate each group."""
     located = []
@@ -247,45 +290,44 @@ def _fuse(cands: list[_Candidate], table_z: float) -> list[Object3D]:
             pose = estimate_pose(c.points, c.kind, table_z)
         except PerceptionError:
             continue
-        located.append((c, pose.position))
+        located.append((c, pose))
     located.sort(key=lambda t: -t[0].score)
-    groups: list[list[tuple[_Candidate, FloatArray]]] = []
-    for c, pos in located:
+    groups: list[list[tuple[_Candidate, Pose]]] = []
+    for c, pose in located:
         for g in groups:
-            if all(gc.camera != c.camera for gc, _ in g) and (
-                np.linalg.norm(g[0][1][:2] - pos[:2]) < _FUSE_DISTANCE
-            ):
-                g.append((c, pos))
+            if all(gc.camera != c.camera for gc, _ in g) and _same_object(g[0][1], pose):
+                g.append((c, pose))
                 break
         else:
-            groups.append([(c, pos)])
+            groups.append([(c, pose)])
     objects = []
     for g in groups:
         members = [c for c, _ in g]
         pts = np.concatenate([c.points for c in members])
         kind = members[0].kind
         try:
-            pose = estimate_pose(pts, kind, table_z)
+            whole = estimate_pose(pts, kind, table_z)
         except PerceptionError:
             continue
         score = max(c.score for c in members)
-        support = 1.0 - np.exp(-pose.num_points / 40.0)
         agree = min(1.0, 0.8 + 0.1 * len(members))
-        conf = float(np.clip(score * support * agree, 0.0, 1.0))
-        objects.append(
-            Object3D(
-                phrase=members[0].query.phrase,
-                position=pose.position,
-                top_z=pose.top_z,
-                yaw=None if kind in ROUND_KINDS else pose.yaw,
-                size=pose.size,
-                confidence=conf,
-                color=members[0].color,
-                cameras=tuple(sorted({c.camera for c in members})),
-                kind=kind,
-                num_points=pose.num_points,
+        for pose in _layers(pts, kind, whole, table_z):
+            support = 1.0 - np.exp(-pose.num_points / 40.0)
+            conf = float(np.clip(score * support * agree, 0.0, 1.0))
+            objects.append(
+                Object3D(
+                    phrase=members[0].query.phrase,
+                    position=pose.position,
+                    top_z=pose.top_z,
+                    yaw=None if kind in ROUND_KINDS else pose.yaw,
+                    size=pose.size,
+                    confidence=conf,
+                    color=members[0].color,
+                    cameras=tuple(sorted({c.camera for c in members})),
+                    kind=kind,
+                    num_points=pose.num_points,
+                )
             )
-        )
     objects.sort(key=lambda o: -o.confidence)
     return objects
 

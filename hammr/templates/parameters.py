@@ -1,7 +1,7 @@
 """Each category's adjustable parameters: defaults and inclusive ranges, metres.
 
 Defaults and ranges start from the HAMMR reference system's parameter table and add the numbers
-it left fixed (lift height, drop height, stack spacing).
+it left fixed (lift height, drop height, stack clearance).
 """
 
 from __future__ import annotations
@@ -103,14 +103,16 @@ PARAMETER_SPECS: Mapping[Category, tuple[ParameterSpec, ...]] = {
             0.01,
             0.0,
             0.03,
-            _DROP + " Here: above the target plane, plus one block per block already placed.",
+            _DROP + " Here: above the top of the stack, as measured.",
         ),
         ParameterSpec(
-            "stack_spacing",
-            0.05,
-            0.045,
-            0.06,
-            "Height each placed block adds to the stack: set it to the blocks' height.",
+            "stack_clearance",
+            0.0,
+            0.0,
+            0.02,
+            "Extra height left above each block already on the stack, beyond the blocks' "
+            "measured heights (perception measures each block; this is not the block size): "
+            "raise it when the blocks settle higher than they measured.",
         ),
     ),
     Category.PLACE_ON: (

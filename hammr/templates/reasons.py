@@ -99,8 +99,8 @@ def _reason(
             )
         if cat is Category.STACK:
             extra = (
-                f" plus {step.stack_level} x {_len(params, 'stack_spacing')} for the blocks "
-                "already stacked"
+                f" plus the measured heights of the {step.stack_level} block(s) already "
+                f"stacked and {step.stack_level} x {_len(params, 'stack_clearance')} clearance"
                 if step.stack_level
                 else ""
             )
@@ -121,14 +121,18 @@ def _reason(
         if cat is Category.STACK:
             level = step.stack_level
             height = place_height(params, step)
-            extra = ""
             if level:
-                extra = f" + {level} x {_len(params, 'stack_spacing')} = {format_length(height)}"
-            seat = f"just above the {level} block(s) already there" if level else "its base"
+                extra = f" + {level} x {_len(params, 'stack_clearance')} = {format_length(height)}"
+                return (
+                    f"Lower the block until its underside is {_len(params, 'drop_height')}{extra}"
+                    f" above the top of the {level} block(s) already on the {dest} (their "
+                    "heights as perception measured them), so it is let go close to its seat "
+                    "and neither bounces nor topples the stack."
+                )
             return (
-                f"Lower the block until its underside is {_len(params, 'drop_height')}{extra} "
-                f"above the {dest} ({seat}), so it is let go close to its seat and neither "
-                "bounces nor topples the stack."
+                f"Lower the block until its underside is {_len(params, 'drop_height')} above the "
+                f"{dest} (its base), so it is let go close to its seat and neither bounces nor "
+                "topples the stack."
             )
         if cat is Category.PLACE_ON:
             return (

@@ -68,7 +68,7 @@ def build_steps(spec: TaskSpec, parameters: Mapping[str, Parameter]) -> tuple[St
     else:
         raw = [_raw(P.OPEN_GRIPPER)]
         for level in range(spec.count):
-            spacing = ("stack_spacing",) if level else ()
+            spacing = ("stack_clearance",) if level else ()
             raw += [
                 *_grasp(obj, level),
                 _raw(P.TRANSPORT_TO, dest, ("approach_height", *spacing), level),

@@ -160,10 +160,16 @@ def test_plan_and_reject_moves_nothing(page: Page, console: Console) -> None:
 def test_stop_halts_the_arm_mid_episode(page: Page, console: Console) -> None:
     _reset_scene(page)
     _plan(page, "pick up the red cube")
-    page.click("#approve-btn")
-    page.wait_for_selector("#episode:text('step 2')", timeout=60_000)
-    page.click("#stop")
-    page.wait_for_selector("#result:not([hidden])", timeout=EPISODE_MS)
+    # The robot at real time for this episode: unpaced, a step can be over before the page's
+    # live state shows it, and the wait below would miss step 2 altogether.
+    console.live.pace = 1.0
+    try:
+        page.click("#approve-btn")
+        page.wait_for_selector("#episode:text('step 2')", timeout=60_000)
+        page.click("#stop")
+        page.wait_for_selector("#result:not([hidden])", timeout=EPISODE_MS)
+    finally:
+        console.live.pace = None
     assert page.get_attribute("#result-text", "data-verdict") == "stopped"
     page.wait_for_selector("#audit li:text('execution_halted')")
     events = _events(console)

@@ -1,0 +1,95 @@
+"""PerceptionAgent's sizes come from measurement and the protocol, not from hammr's own blocks.
+
+Scenes from the ray caster of tests/perception/synthetic.py: destinations and blocks of sizes
+hammr's simulator never uses.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "perception"))
+from synthetic import ABOVE, FLOOR, FRONT, TABLE, Box, Rect, Scene, render
+
+from hammr import Planner
+from hammr.agents.perception import (
+    PerceptionAgent,
+    finger_reach,
+    hand_reach,
+    over_footprint,
+)
+from hammr.backend import Capabilities, GripperGeometry
+from hammr.colors import COLORS
+from hammr.perception import Object3D
+
+
+def _stack_scene(target: float, edge: float, beside: float) -> Scene:
+    """A green target of side ``target`` at (0.45, 0); a red block of ``edge`` standing
+    ``beside`` m from its centre (along y); two more red blocks well away."""
+    half = target / 2
+    return Scene(
+        [
+            TABLE,
+            FLOOR,
+            Rect(0.002, (0.45 - half, 0.45 + half, -half, half), COLORS["green"]),
+            Box((0.45, beside, 0.002 + edge / 2), (edge, edge, edge), COLORS["red"]),
+            Box((0.45, -0.22, edge / 2), (edge, edge, edge), COLORS["red"]),
+            Box((0.62, 0.2, edge / 2), (edge, edge, edge), COLORS["red"]),
+        ]
+    )
+
+
+@pytest.mark.parametrize(
+    ("target", "edge", "beside", "stacked"),
+    [
+        (0.20, 0.05, 0.065, True),  # a broad target: a block 6.5 cm off its centre is on it
+        (0.04, 0.04, 0.045, False),  # a small one: a 4 cm block 4.5 cm off stands beside it
+    ],
+)
+def test_blocks_on_the_destination_are_told_by_its_measured_footprint(
+    target: float, edge: float, beside: float, stacked: bool
+) -> None:
+    scene = _stack_scene(target, edge, beside)
+    obs = [render(scene, FRONT), render(scene, ABOVE)]
+    plan = Planner().plan("stack 2 red blocks on the green target")
+    found = PerceptionAgent().perceive(obs, plan).instances("red cube")
+    near = [o for o in found if abs(float(o.position[1]) - beside) < 0.01]
+    assert len(found) == (2 if stacked else 3)
+    assert bool(near) is not stacked
+
+
+def _obj(x: float, y: float, size: tuple[float, float], yaw: float | None) -> Object3D:
+    return Object3D(
+        phrase="x",
+        position=np.array([x, y, 0.0]),
+        top_z=0.0,
+        yaw=yaw,
+        size=np.array([size[0], size[1], 0.0]),
+        confidence=1.0,
+        color=None,
+        cameras=(),
+    )
+
+
+def test_over_footprint_follows_the_destinations_yaw() -> None:
+    base = _obj(0.0, 0.0, (0.30, 0.06), np.pi / 2)  # long along y once turned
+    assert over_footprint(_obj(0.0, 0.12, (0.05, 0.05), 0.0), base)
+    assert not over_footprint(_obj(0.12, 0.0, (0.05, 0.05), 0.0), base)
+    disc = _obj(0.0, 0.0, (0.10, 0.10), None)
+    assert over_footprint(_obj(0.03, 0.03, (0.05, 0.05), 0.0), disc)
+    assert not over_footprint(_obj(0.05, 0.04, (0.05, 0.05), 0.0), disc)
+
+
+def test_hand_and_finger_reach_come_from_the_gripper() -> None:
+    small = GripperGeometry(0.06, 0.015, 0.01, 0.01, 0.05, 0.02, 0.03)
+    big = GripperGeometry(0.14, 0.03, 0.03, 0.01, 0.15, 0.05, 0.06)
+    assert hand_reach(small) < hand_reach(big)
+    assert hand_reach(small) == pytest.approx(float(np.hypot(0.05, 0.02)))
+    tilted = Capabilities(approach="any", max_tilt=np.pi / 4)
+    assert hand_reach(small, tilted) == pytest.approx(np.hypot(0.05, 0.02) + 0.03 * np.sqrt(0.5))
+    assert finger_reach(small) == pytest.approx(0.04)
+    assert finger_reach(big) == pytest.approx(0.10)
