@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -174,8 +175,77 @@ def test_stack_uses_each_block_once_and_builds_up() -> None:
     places = [o.commanded for o in result.outcomes if o.primitive.value == "PLACE"]
     assert all(p is not None and p[:2] == pytest.approx((0.45, 0.0)) for p in places)
     heights = [float(p[2]) for p in places if p is not None]
-    spacing = plan.parameters["stack_spacing"].value
-    assert np.diff(heights) == pytest.approx([spacing, spacing])
+    # each block goes onto the one below it: up by the measured block height
+    assert np.diff(heights) == pytest.approx([0.05, 0.05])
+
+
+def _sized(phrase: str, xy: tuple[float, float], edge: float) -> Object3D:
+    return Object3D(
+        phrase,
+        np.array([*xy, edge / 2]),
+        edge,
+        0.0,
+        np.full(3, edge),
+        0.9,
+        "green",
+        ("front",),
+        "cube",
+    )
+
+
+@pytest.mark.parametrize("edges", [(0.06, 0.06, 0.06), (0.04, 0.04, 0.04), (0.06, 0.04, 0.05)])
+def test_stack_heights_follow_the_measured_blocks(edges: tuple[float, float, float]) -> None:
+    # blocks of other sizes than 5 cm: each is let go drop_height above the measured top of
+    # the blocks under it, never pressed into them nor dropped from a 5 cm guess
+    xys = [(0.5, 0.2), (0.45, -0.2), (0.6, 0.1)]
+    blocks = tuple(_sized("green cube", xy, e) for xy, e in zip(xys, edges, strict=True))
+    plan = PLANNER.plan("stack 3 green blocks")
+    agent = MotionAgent(FakeBackend())
+    scene = _stack_scene(blocks)
+    result = agent.execute(request_approval(plan, always_approve), scene)
+    assert result.success
+    values = {k: v.value for k, v in plan.parameters.items()}
+    places = [o.commanded for o in result.outcomes if o.primitive.value == "PLACE"]
+    plane_top = 0.001
+    seats = [plane_top, plane_top + edges[0], plane_top + edges[0] + edges[1]]
+    expected = [
+        seat + values["drop_height"] + e - values["grasp_offset"]
+        for seat, e in zip(seats, edges, strict=True)
+    ]
+    assert [float(p[2]) for p in places if p is not None] == pytest.approx(expected)
+    grounded = agent.ground(plan, scene)
+    shown = [s for s in grounded.steps if s.primitive.value == "PLACE"]
+    assert [s.stack_top for s in shown] == pytest.approx(seats)
+    assert [len(s.stack_below) for s in shown] == [0, 1, 2]
+    assert "onto the stack top" in grounded.to_text()
+
+
+def test_stack_clearance_is_added_per_block_below() -> None:
+    blocks = tuple(_sized("green cube", xy, 0.06) for xy in [(0.5, 0.2), (0.45, -0.2)])
+    plan = PLANNER.edit(PLANNER.plan("stack 2 green blocks"), "set the stack clearance to 5 mm")
+    result = MotionAgent(FakeBackend()).execute(
+        request_approval(plan, always_approve), _stack_scene(blocks)
+    )
+    assert result.success
+    places = [float(o.commanded[2]) for o in result.outcomes if o.primitive.value == "PLACE"]
+    assert np.diff(places) == pytest.approx([0.06 + 0.005])
+
+
+def test_a_stack_seen_again_is_built_on_its_measured_top() -> None:
+    first = tuple(_sized("green cube", xy, 0.06) for xy in [(0.5, 0.2), (0.45, -0.2)])
+
+    def relocate(plan, scene):  # type: ignore[no-untyped-def]
+        # the first block settled 4 mm higher than it measured (a tilted seat)
+        return replace(_stack_scene(scene.instances("green cube")[1:]), stack_top=0.065)
+
+    plan = PLANNER.plan("stack 2 green blocks")
+    result = MotionAgent(FakeBackend(), relocate=relocate).execute(
+        request_approval(plan, always_approve), _stack_scene(first)
+    )
+    assert result.success
+    places = [float(o.commanded[2]) for o in result.outcomes if o.primitive.value == "PLACE"]
+    values = {k: v.value for k, v in plan.parameters.items()}
+    assert places[1] == pytest.approx(0.065 + values["drop_height"] + 0.06 - values["grasp_offset"])
 
 
 def test_rejection_means_nothing_moves() -> None:
@@ -357,7 +427,8 @@ PICK = "pick up the red block and lift it up to the target"
 
 
 def test_the_executor_places_at_the_plans_place_height() -> None:
-    """Plan.place_height is the one home of the release height; the executor follows it."""
+    """Plan.place_height is the one home of the release height above the stack's measured
+    top; the executor follows it."""
     blocks = tuple(cube("green cube", xy) for xy in [(0.5, 0.2), (0.45, -0.2), (0.6, 0.1)])
     scene = _stack_scene(blocks)
     backend = FakeBackend()
@@ -371,6 +442,7 @@ def test_the_executor_places_at_the_plans_place_height() -> None:
     steps = [s for s in plan.steps if s.primitive.value == "PLACE"]
     assert len(places) == 3
     for outcome, step in zip(places, steps, strict=True):
-        expected = plane.top_z + plan.place_height(step) + 0.05 - grasp
+        below = 0.05 * step.stack_level  # the measured heights of the blocks under it
+        expected = plane.top_z + below + plan.place_height(step) + 0.05 - grasp
         assert outcome.commanded is not None
         assert outcome.commanded[2] == pytest.approx(expected)

@@ -77,6 +77,8 @@ class _Actions(_Routes):
         if grasping:
             run.held = run.target
         if action == "open":
+            if run.held is not None and self._stacks_down(run, step):
+                run.stacked.append(run.held)
             run.held = None
         detail = f"Gripper {action}: finger gap {result.opening * 100:.1f} cm" + (
             ", object held." if result.holding else "."

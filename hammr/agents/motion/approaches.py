@@ -14,6 +14,7 @@ from hammr.agents.approach import ApproachChoice, choose_approach, hand_obstruct
 from hammr.agents.motion.results import _round
 from hammr.agents.motion.state import _Run, _xy
 from hammr.agents.motion.yaw import _SQUARE, _GraspYaw
+from hammr.agents.stacking import seat_height
 from hammr.errors import MotionError
 from hammr.perception.ground import Object3D
 from hammr.plan import Category, Primitive, Step
@@ -166,11 +167,14 @@ class _Approaches(_GraspYaw):
         if not located:
             return out
         dest = located[0]
-        level = dest_step.stack_level * values.get("stack_spacing", 0.0)
         if run.plan.category is Category.PICK_AND_LIFT:
             goal = np.array(dest.position, dtype=float)
         else:
-            goal = _xy(dest, dest.top_z + values["approach_height"] + level)
+            clearance = dest_step.stack_level * values.get("stack_clearance", 0.0)
+            seat = float(dest.top_z)
+            if run.plan.category is Category.STACK:
+                seat = seat_height(dest, run.stacked, run.scene.stack_top)
+            goal = _xy(dest, seat + values["approach_height"] + clearance)
         out.append(np.array([lift[0], lift[1], max(goal[2], lift[2])]))
         out.append(goal)
         return out

@@ -20,7 +20,7 @@ from hammr.audit import AuditLog
 from hammr.backend import Capabilities, GripperResult, MoveResult, RobotBackend, RobotState
 from hammr.backend_compat import adapt
 from hammr.errors import InvalidInputError
-from hammr.plan import Plan, Primitive, Step
+from hammr.plan import Category, Plan, Primitive, Step
 
 
 class _AgentBase:
@@ -104,6 +104,10 @@ class _AgentBase:
     def _after_descent(self, run: _Run, step: Step) -> bool:
         previous = [s for s in run.plan.steps if s.index < step.index]
         return bool(previous) and previous[-1].primitive is Primitive.DESCEND_TO_GRASP
+
+    def _stacks_down(self, run: _Run, step: Step) -> bool:
+        """Whether opening the gripper at ``step`` lets a block go onto a stack."""
+        return run.plan.category is Category.STACK and self._previous(run, step) is Primitive.PLACE
 
     def _acted(self, step: Step, result: MoveResult | GripperResult) -> None:
         if self._after_action is not None:

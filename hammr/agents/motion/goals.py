@@ -7,7 +7,9 @@ from numpy.typing import NDArray
 
 from hammr.agents.motion.approaches import _Approaches
 from hammr.agents.motion.state import _Run, _xy
+from hammr.agents.stacking import seat_height
 from hammr.errors import InvalidInputError
+from hammr.perception.ground import Object3D
 from hammr.plan import Category, Primitive, Step
 
 
@@ -49,16 +51,24 @@ class _Goals(_Approaches):
             else:
                 run.pressed_to = _xy(obj, obj.top_z + self._tip - depth)
             return run.pressed_to.copy(), self._slow
-        level = step.stack_level * values.get("stack_spacing", 0.0)
         if p is Primitive.TRANSPORT_TO:
             if plan.category is Category.PICK_AND_LIFT:
                 return np.array(obj.position, dtype=float), None
-            return _xy(obj, obj.top_z + values["approach_height"] + level), None
+            clearance = step.stack_level * values.get("stack_clearance", 0.0)
+            return _xy(obj, self._seat(run, obj) + values["approach_height"] + clearance), None
         if p is Primitive.PLACE:
             held = run.held
             if held is None:
                 raise InvalidInputError(f"Step {step.index} places an object, but none is held.")
-            underside = obj.top_z + plan.place_height(step)
+            underside = self._seat(run, obj) + plan.place_height(step)
             height = float(held.size[2])
             return _xy(obj, underside + height - values["grasp_offset"]), self._slow
         raise InvalidInputError(f"Step {step.index}: primitive {p.value} is not executable.")
+
+    @staticmethod
+    def _seat(run: _Run, destination: Object3D) -> float:
+        """z (m) of what a block put on ``destination`` comes to rest on: its top face, or in a
+        stack the measured top of the blocks on it (:mod:`hammr.agents.stacking`)."""
+        if run.plan.category is not Category.STACK:
+            return float(destination.top_z)
+        return seat_height(destination, run.stacked, run.scene.stack_top)

@@ -19,7 +19,7 @@ from hammr.grounded import (
     GroundedStep,
 )
 from hammr.perception.ground import Object3D
-from hammr.plan import Plan, Primitive
+from hammr.plan import Category, Plan, Primitive
 
 
 class _Grounding(_Goals):
@@ -56,6 +56,8 @@ class _Grounding(_Goals):
         start = tuple(float(v) for v in run.virtual)  # type: ignore[union-attr]
         objects: dict[str, GroundedObject] = {}
         steps: list[GroundedStep] = []
+        held_key: str | None = None  # the grounded object the hand would hold
+        below: list[str] = []  # the grounded blocks the plan would have put on the stack
         for step in plan.steps:
             p = step.primitive
             if p is Primitive.OPEN_GRIPPER or p is Primitive.CLOSE_GRIPPER:
@@ -63,6 +65,10 @@ class _Grounding(_Goals):
                 if closing and run.target is not None and self._after_descent(run, step):
                     run.held = run.target
                 if not closing:
+                    if run.held is not None and self._stacks_down(run, step):
+                        run.stacked.append(run.held)
+                        if held_key is not None:
+                            below.append(held_key)
                     run.held = None
                 steps.append(
                     GroundedStep(
@@ -83,6 +89,12 @@ class _Grounding(_Goals):
                         obj, index = run.target, chosen
                 key = f"{obj.phrase}#{index + 1}"
                 objects.setdefault(key, _grounded_object(key, obj, index))
+                if p is Primitive.DESCEND_TO_GRASP:
+                    held_key = key
+            seat = None
+            if plan.category is Category.STACK and p in (Primitive.TRANSPORT_TO, Primitive.PLACE):
+                assert step.target is not None
+                seat = self._seat(run, self._object(run, step))
             run.virtual = goal
             if run.yaw is not None:
                 run.virtual_yaw = run.yaw
@@ -101,6 +113,8 @@ class _Grounding(_Goals):
                         if p is Primitive.APPROACH_ABOVE and run.choice is not None
                         else None
                     ),
+                    stack_top=seat,
+                    stack_below=tuple(below) if seat is not None else (),
                 )
             )
         return GroundedPlan(

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
@@ -39,6 +39,7 @@ class _Run:
     virtual_yaw: float = 0.0  # while grounding: the yaw the tool would have
     cancel: CancelToken | None = None
     copy: Callable[[], Plan] | None = None  # fresh copies of the plan for callbacks
+    stacked: list[Object3D] = field(default_factory=list)  # put on the stack since last seen
 
 
 def _name(obj: Object3D | None) -> str:

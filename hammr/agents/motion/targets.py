@@ -4,6 +4,8 @@ approach, the instance nearest the one shown for approval, and the re-look betwe
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -54,10 +56,15 @@ class _Targets(_AgentBase):
         assert self._relocate is not None
         copy = run.copy() if run.copy is not None else run.plan
         try:
-            run.scene = self._relocate(copy, run.scene)
+            seen = self._relocate(copy, run.scene)
         except HammrError as exc:
             self._log("relocate_failed", digest=run.plan.digest, step=step.index, error=str(exc))
             return
+        if seen.stack_top is None:  # the stack went unseen: keep counting its blocks
+            seen = replace(seen, stack_top=run.scene.stack_top)
+        else:  # the measured top holds the blocks put there so far
+            run.stacked = []
+        run.scene = seen
         run.first_level = step.stack_level
         self._log("relocated", digest=run.plan.digest, step=step.index, objects=run.scene.summary())
 
