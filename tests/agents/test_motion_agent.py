@@ -446,3 +446,24 @@ def test_the_executor_places_at_the_plans_place_height() -> None:
         expected = plane.top_z + below + plan.place_height(step) + 0.05 - grasp
         assert outcome.commanded is not None
         assert outcome.commanded[2] == pytest.approx(expected)
+
+
+def test_a_grasp_beside_the_growing_stack_keeps_the_hand_off_it() -> None:
+    # the third block stands 11 cm from the destination, square to it: by its turn two blocks (10 cm) stand
+    # there, which no image taken before the stack was built shows; the hand (19 cm long
+    # across the fingers) must not reach over them
+    xys = [(0.5, 0.2), (0.62, -0.15), (0.545, 0.055)]  # the third 30 deg off +x from it
+    blocks = tuple(cube("green cube", xy, yaw=math.radians(30.0)) for xy in xys)
+    plan = PLANNER.plan("stack 3 green blocks")
+    grounded = MotionAgent(FakeBackend()).ground(plan, _stack_scene(blocks))
+    approaches = [s for s in grounded.steps if s.primitive.value == "APPROACH_ABOVE"]
+    yaw = approaches[2].yaw
+    assert yaw is not None
+    # the hand: a box of the gripper's half length along the closing axis (yaw) and half
+    # width across it, centred over the block; the stack: a 2.5 cm x 2.5 cm column at (0.45, 0)
+    hand = FakeBackend().gripper
+    axis = np.array([math.cos(yaw), math.sin(yaw)])
+    rel = np.array([0.45, 0.0]) - np.array(xys[2])
+    along, across = abs(float(rel @ axis)), abs(float(rel @ np.array([-axis[1], axis[0]])))
+    stack = 0.025 * math.sqrt(2.0)
+    assert along > hand.hand_half_length + stack or across > hand.hand_half_width + stack

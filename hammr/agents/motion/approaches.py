@@ -89,7 +89,7 @@ class _Approaches(_GraspYaw):
             def points(a: NDArray[np.float64], off: float) -> list[NDArray[np.float64]]:
                 return [anchor - off * a, anchor, *after]
 
-            around = run.scene.points_around(obj.phrase, index).astype(np.float64)
+            around = self._around(run, obj.phrase, index)
             gripper = self._backend.gripper
 
             def hits(a: NDArray[np.float64], yaw: float | None) -> int:

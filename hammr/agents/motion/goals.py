@@ -7,9 +7,7 @@ from numpy.typing import NDArray
 
 from hammr.agents.motion.approaches import _Approaches
 from hammr.agents.motion.state import _Run, _xy
-from hammr.agents.stacking import seat_height
 from hammr.errors import InvalidInputError
-from hammr.perception.ground import Object3D
 from hammr.plan import Category, Primitive, Step
 
 
@@ -64,11 +62,3 @@ class _Goals(_Approaches):
             height = float(held.size[2])
             return _xy(obj, underside + height - values["grasp_offset"]), self._slow
         raise InvalidInputError(f"Step {step.index}: primitive {p.value} is not executable.")
-
-    @staticmethod
-    def _seat(run: _Run, destination: Object3D) -> float:
-        """z (m) of what a block put on ``destination`` comes to rest on: its top face, or in a
-        stack the measured top of the blocks on it (:mod:`hammr.agents.stacking`)."""
-        if run.plan.category is not Category.STACK:
-            return float(destination.top_z)
-        return seat_height(destination, run.stacked, run.scene.stack_top)

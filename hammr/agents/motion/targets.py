@@ -11,6 +11,7 @@ from numpy.typing import NDArray
 
 from hammr.agents.motion.base import _AgentBase
 from hammr.agents.motion.state import _Run
+from hammr.agents.stacking import seat_height, stack_points
 from hammr.errors import ApprovalError, HammrError, InvalidInputError
 from hammr.grounded import (
     GroundedPlan,
@@ -21,6 +22,28 @@ from hammr.plan import Category, Primitive, Step
 
 class _Targets(_AgentBase):
     """Which located object a step acts on."""
+
+    @staticmethod
+    def _seat(run: _Run, destination: Object3D) -> float:
+        """z (m) of what a block put on ``destination`` comes to rest on: its top face, or in a
+        stack the measured top of the blocks on it (:mod:`hammr.agents.stacking`)."""
+        if run.plan.category is not Category.STACK:
+            return float(destination.top_z)
+        return seat_height(destination, run.stacked, run.scene.stack_top)
+
+    def _around(self, run: _Run, phrase: str, index: int) -> NDArray[np.float64]:
+        """The measured points around instance ``index`` of ``phrase`` (base frame, m); in a
+        stack, with the points of the stack as it stands by then, which no image taken
+        before it was built can show (:func:`hammr.agents.stacking.stack_points`)."""
+        around = run.scene.points_around(phrase, index).astype(np.float64)
+        if run.plan.category is not Category.STACK or run.plan.destination is None:
+            return around
+        if phrase not in run.plan.objects:
+            return around
+        dest = run.scene.instances(run.plan.destination)[0]
+        blocks = [*run.stacked, *run.scene.instances(phrase)[index : index + 1]]
+        stack = stack_points(dest, blocks, self._seat(run, dest))
+        return np.concatenate([around.reshape(-1, 3), stack]) if len(stack) else around
 
     def _object(self, run: _Run, step: Step) -> Object3D:
         if step.target is None:

@@ -64,7 +64,7 @@ class _GraspYaw(_Targets):
             if index is None:
                 index = self._instance_index(run, step)
             best = best_grasp(
-                run.scene.points_around(step.target, index).astype(np.float64),
+                self._around(run, step.target, index),
                 obj.position,
                 obj.top_z - grasp_offset,
                 gripper=self._hand,
@@ -112,7 +112,7 @@ class _GraspYaw(_Targets):
         """A wrist without yaw control grasps at its own yaw: refuse (before moving) when the
         fingers cannot fit there."""
         assert step.target is not None
-        points = run.scene.points_around(step.target, self._instance_index(run, step))
+        points = self._around(run, step.target, self._instance_index(run, step))
         pts = np.asarray(points, dtype=float).reshape(-1, 3)
         pts = pts[np.all(np.isfinite(pts), axis=1)]
         if len(pts) >= 10:
