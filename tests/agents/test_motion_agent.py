@@ -449,9 +449,9 @@ def test_the_executor_places_at_the_plans_place_height() -> None:
 
 
 def test_a_grasp_beside_the_growing_stack_keeps_the_hand_off_it() -> None:
-    # the third block stands 11 cm from the destination, square to it: by its turn two blocks (10 cm) stand
-    # there, which no image taken before the stack was built shows; the hand (19 cm long
-    # across the fingers) must not reach over them
+    # the third block stands 11 cm from the destination, square to it: by its turn two
+    # blocks (10 cm) stand there, which no image taken before the stack was built shows; the
+    # hand (19 cm long across the fingers) must not reach over them
     xys = [(0.5, 0.2), (0.62, -0.15), (0.545, 0.055)]  # the third 30 deg off +x from it
     blocks = tuple(cube("green cube", xy, yaw=math.radians(30.0)) for xy in xys)
     plan = PLANNER.plan("stack 3 green blocks")
