@@ -127,16 +127,19 @@ def watching_camera(observations: Sequence[Observation], scene: SceneEstimate) -
 
 def _sees(obs: Observation, position: NDArray[np.float64], radius: float) -> bool:
     """A point of ``obs`` within ``radius`` + 1 cm of ``position`` near where it projects."""
+    position = np.asarray(position, dtype=np.float64)
+    if position.shape != (3,) or not np.all(np.isfinite(position)):
+        return False
     T = np.asarray(obs.T_base_camera, dtype=np.float64)
     K = np.asarray(obs.intrinsics, dtype=np.float64)
-    p = T[:3, :3].T @ (np.asarray(position, dtype=np.float64) - T[:3, 3])
+    p = T[:3, :3].T @ (position - T[:3, 3])
     if not p[2] > 0.0:
         return False
     h, w = obs.depth.shape
-    u = round(float(K[0, 0] * p[0] / p[2] + K[0, 2]))
-    v = round(float(K[1, 1] * p[1] / p[2] + K[1, 2]))
-    if not (0 <= u < w and 0 <= v < h):
+    pixel = (K[0, 0] * p[0] / p[2] + K[0, 2], K[1, 1] * p[1] / p[2] + K[1, 2])
+    if not (np.all(np.isfinite(pixel)) and 0 <= pixel[0] < w - 0.5 and 0 <= pixel[1] < h - 0.5):
         return False
+    u, v = round(float(pixel[0])), round(float(pixel[1]))
     r = 3
     window = np.asarray(obs.points[max(v - r, 0) : v + r + 1, max(u - r, 0) : u + r + 1])
     with np.errstate(invalid="ignore"):

@@ -103,6 +103,8 @@ def test_the_camera_compared_must_see_every_object(sim) -> None:
     assert watching_camera(observations, SceneEstimate({"red cube": (_obj(cube.position),)})) == 0
     nowhere = SceneEstimate({"red cube": (_obj([5.0, 5.0, 0.0]),)})
     assert watching_camera(observations, nowhere) is None
+    for bad in ([np.nan, 0.0, 0.0], [np.inf, 0.0, 0.0]):
+        assert watching_camera(observations, SceneEstimate({"red cube": (_obj(bad),)})) is None
     check = check_unchanged(observations, nowhere, sim.get_state(), sim.get_state(), lambda c: 1)  # type: ignore[arg-type,return-value]
     assert not check.unchanged and check.camera is None
 
