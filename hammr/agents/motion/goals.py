@@ -49,16 +49,16 @@ class _Goals(_Approaches):
             else:
                 run.pressed_to = _xy(obj, obj.top_z + self._tip - depth)
             return run.pressed_to.copy(), self._slow
-        level = step.stack_level * values.get("stack_spacing", 0.0)
         if p is Primitive.TRANSPORT_TO:
             if plan.category is Category.PICK_AND_LIFT:
                 return np.array(obj.position, dtype=float), None
-            return _xy(obj, obj.top_z + values["approach_height"] + level), None
+            clearance = step.stack_level * values.get("stack_clearance", 0.0)
+            return _xy(obj, self._seat(run, obj) + values["approach_height"] + clearance), None
         if p is Primitive.PLACE:
             held = run.held
             if held is None:
                 raise InvalidInputError(f"Step {step.index} places an object, but none is held.")
-            underside = obj.top_z + plan.place_height(step)
+            underside = self._seat(run, obj) + plan.place_height(step)
             height = float(held.size[2])
             return _xy(obj, underside + height - values["grasp_offset"]), self._slow
         raise InvalidInputError(f"Step {step.index}: primitive {p.value} is not executable.")
