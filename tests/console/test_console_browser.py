@@ -187,3 +187,12 @@ def test_stop_halts_the_arm_mid_episode(page: Page, console: Console) -> None:
     goal = [float(x) for x in re.findall(r"-?\d+\.\d+", shown.split("tool to")[1])[:3]]
     tool = console.operator.state().tool_position
     assert math.dist(tool, goal) > 0.005
+
+
+def test_a_stack_plan_shows_the_measured_stack_top(page: Page, console: Console) -> None:
+    _plan(page, "stack 2 red blocks")
+    steps = page.inner_text("#grounded-steps")
+    assert steps.count("onto the stack top") == 4  # two carries and two placings
+    # the second block goes onto the first, named and measured
+    assert "(target plane#1, as measured)" in steps
+    assert re.search(r"\(target plane#1 \+ red cube#\d, as measured\)", steps)

@@ -64,7 +64,9 @@ function showGrounded(g) {
     row([o.key, fmt(o.position), o.confidence.toFixed(2)])));
   $("grounded-steps").replaceChildren(...g.steps.map((s) => li(s.gripper
     ? `${s.primitive}: gripper ${s.gripper}`
-    : `${s.primitive}${s.object ? " on " + s.object : ""}: tool to (${fmt(s.tool_goal)}) at ${s.speed.toFixed(2)} m/s`)));
+    : `${s.primitive}${s.object ? " on " + s.object : ""}: tool to (${fmt(s.tool_goal)}) at ${s.speed.toFixed(2)} m/s`
+      + (s.stack_top === null || s.stack_top === undefined ? ""
+        : `; onto the stack top at z ${s.stack_top.toFixed(3)} (${[s.object, ...s.stack_below].join(" + ")}, as measured)`))));
 }
 
 async function ground() {
