@@ -86,6 +86,10 @@ CAMERAS: tuple[str, ...] = (
 
 CONTROL_FREQ = 20
 """Controller rate, Hz (robosuite's default)."""
+MAX_TURN_RATE = 0.6
+"""Peak wrist turning rate of a move, rad/s (the rotation is spread over the move)."""
+SETTLE_TIME = 4.0
+"""Longest hold at the goal after the line has been run, s, before the move is judged."""
 ZONE_DIAMETER = 0.06
 """The lift-target marker's diameter, m (this backend's choice; robosuite's Lift has none)."""
 ROBOT_PREFIXES = ("robot0_", "gripper0_", "fixed_mount0_", "mount0_")
@@ -302,7 +306,7 @@ class RobosuiteBackend:
         goal_rot = _down_rotation(self._nearest_yaw(yaw))
         distance = float(np.linalg.norm(goal - start_pos))
         angle = _angle_between(start_rot, goal_rot)
-        duration = max(1.875 * distance / speed, angle / 1.0, 2.0 / CONTROL_FREQ)
+        duration = max(1.875 * distance / speed, angle / MAX_TURN_RATE, 2.0 / CONTROL_FREQ)
         steps_planned = math.ceil(duration * CONTROL_FREQ)
         steps, still, previous = 0, 0, start_pos
         t0 = self._time
@@ -323,12 +327,13 @@ class RobosuiteBackend:
         # hold the goal, correcting the controller's steady-state offset, until within tolerance
         correction = np.zeros(3)
         tolerance = self.capabilities.position_tolerance
-        for _ in range(int(2.0 * CONTROL_FREQ)):
+        for _ in range(int(SETTLE_TIME * CONTROL_FREQ)):
             if self._stop.is_set():
                 return self._moved(goal, steps, t0, "stopped by stop()", stopped=True)
-            now, _ = self._tool()
+            now, rot = self._tool()
             error = goal - now
-            if np.linalg.norm(error) <= tolerance * 0.5 and self._tool_speed(env) < 0.01:
+            settled = _angle_between(rot, goal_rot) < 0.02 and self._tool_speed(env) < 0.01
+            if np.linalg.norm(error) <= tolerance * 0.5 and settled:
                 break
             correction = np.clip(correction + 0.3 * error, -0.02, 0.02)
             self._step(goal + correction, goal_rot)

@@ -71,7 +71,7 @@ def _failure(result: Any) -> tuple[str | None, str | None]:
     return "not_solved", "every step ran but robosuite's _check_success never held"
 
 
-def episode(robot: RobosuiteBackend, task: str, seed: int) -> dict[str, Any]:
+def episode(robot: RobosuiteBackend, task: str, seed: int, detector: Any = None) -> dict[str, Any]:
     started = time.perf_counter()
     record: dict[str, Any] = {"task": task, "seed": seed, "command": COMMANDS[task]}
     truth_before: dict[str, Any] = {}
@@ -87,6 +87,7 @@ def episode(robot: RobosuiteBackend, task: str, seed: int) -> dict[str, Any]:
             scorer=robot.scorer,
             seed=seed,
             on_task_loaded=loaded,
+            detector=detector,
         )
     except Exception as exc:  # a crash is a failure to record, not to hide
         record.update(
@@ -126,6 +127,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-mask", action="store_true", help="no robot_mask in observations")
     parser.add_argument("--zone-alpha", type=float, default=1.0, help="lift target opacity")
     parser.add_argument("--kit", action="store_true", help="run hammr's conformance kit first")
+    parser.add_argument(
+        "--diagnostic-hue",
+        action="store_true",
+        help="NOT a figure: judge colours by hue (hue_detector.py) to find later failures",
+    )
     parser.add_argument("--out", type=Path, default=None, help="JSON lines, one per episode")
     args = parser.parse_args(argv)
 
@@ -135,6 +141,11 @@ def main(argv: list[str] | None = None) -> int:
         robot_mask=not args.no_mask,
         zone_alpha=args.zone_alpha,
     )
+    detector = None
+    if args.diagnostic_hue:
+        from hue_detector import HueDetector
+
+        detector = HueDetector()
     tasks = list(TASKS) if args.task == "all" else [args.task]
     if args.kit:
         for task in tasks:
@@ -147,7 +158,8 @@ def main(argv: list[str] | None = None) -> int:
     for task in tasks:
         counts: Counter[str] = Counter()
         for seed in range(args.seed, args.seed + args.episodes):
-            record = episode(robot, task, seed)
+            record = episode(robot, task, seed, detector)
+            record["detector"] = "hue (diagnostic)" if args.diagnostic_hue else "hammr default"
             counts["ok" if record["success"] else str(record["stage"])] += 1
             print(
                 f"{task} seed {seed}: {'ok' if record['success'] else 'FAIL'}"
