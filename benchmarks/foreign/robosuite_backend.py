@@ -55,6 +55,7 @@ from robosuite.controllers import load_composite_controller_config
 from robosuite.environments.manipulation.lift import Lift
 from robosuite.environments.manipulation.stack import Stack
 from robosuite.models.objects import BallObject
+from robosuite.utils.binding_utils import MjRenderContextOffscreen
 
 from hammr.backend import (
     Capabilities,
@@ -235,8 +236,7 @@ class RobosuiteBackend:
             sampler.rng = env.rng
             for sub in getattr(sampler, "samplers", {}).values():
                 sub.rng = env.rng
-        _free_render_context(env)  # a hard reset replaces the sim and its render context
-        env.reset()
+        _reset(env)
         self._env, self._task = env, name
         self._grip, self._goal_pos, self._goal_rot, self._time = -1.0, None, None, 0.0
         self._stop.clear()
@@ -260,7 +260,10 @@ class RobosuiteBackend:
             raise InvalidInputError(f"unknown camera {camera!r}; this robot has {self._cameras}")
         width, height = self._size
         rgb, raw = _render(env, camera, width, height, depth=True)
-        if not (np.all(np.isfinite(raw)) and raw.min() >= 0.0 and raw.max() <= 1.0):
+        if not _depth_ok(raw):  # a context freed behind our back: build a new one, once
+            _new_render_context(env)
+            rgb, raw = _render(env, camera, width, height, depth=True)
+        if not _depth_ok(raw):
             raise BackendError(f"robosuite's depth buffer for {camera!r} is not in [0, 1].")
         rgb = np.ascontiguousarray(rgb[::-1])
         model = env.sim.model._model
@@ -435,7 +438,7 @@ class RobosuiteBackend:
                 camera_heights=self._size[1],
                 camera_widths=self._size[0],
             )
-            self._envs[kind].reset()
+            _reset(self._envs[kind])
         return self._envs[kind]
 
     def _loaded(self) -> Any:
@@ -744,6 +747,24 @@ def _free_render_context(env: Any) -> None:
     ctx.gl_ctx.make_current()
     ctx.con.free()
     ctx.gl_ctx.free()
+
+
+def _reset(env: Any) -> None:
+    """robosuite's reset; a hard reset replaces the sim and its render context, so the old
+    context is freed first, properly."""
+    _free_render_context(env)
+    env.reset()
+
+
+def _new_render_context(env: Any) -> None:
+    """Replace the sim's render context with a fresh one (the old one freed properly)."""
+    _free_render_context(env)
+    env.sim._render_context_offscreen = None
+    MjRenderContextOffscreen(env.sim, device_id=env.render_gpu_device_id)
+
+
+def _depth_ok(raw: np.ndarray) -> bool:
+    return bool(np.all(np.isfinite(raw)) and raw.min() >= 0.0 and raw.max() <= 1.0)
 
 
 def _render(env: Any, camera: str, width: int, height: int, **what: bool) -> Any:
