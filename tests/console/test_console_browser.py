@@ -160,10 +160,16 @@ def test_plan_and_reject_moves_nothing(page: Page, console: Console) -> None:
 def test_stop_halts_the_arm_mid_episode(page: Page, console: Console) -> None:
     _reset_scene(page)
     _plan(page, "pick up the red cube")
-    page.click("#approve-btn")
-    page.wait_for_selector("#episode:text('step 2')", timeout=60_000)
-    page.click("#stop")
-    page.wait_for_selector("#result:not([hidden])", timeout=EPISODE_MS)
+    # The robot at real time for this episode: unpaced, a step can be over before the page's
+    # live state shows it, and the wait below would miss step 2 altogether.
+    console.live.pace = 1.0
+    try:
+        page.click("#approve-btn")
+        page.wait_for_selector("#episode:text('step 2')", timeout=60_000)
+        page.click("#stop")
+        page.wait_for_selector("#result:not([hidden])", timeout=EPISODE_MS)
+    finally:
+        console.live.pace = None
     assert page.get_attribute("#result-text", "data-verdict") == "stopped"
     page.wait_for_selector("#audit li:text('execution_halted')")
     events = _events(console)
@@ -181,3 +187,12 @@ def test_stop_halts_the_arm_mid_episode(page: Page, console: Console) -> None:
     goal = [float(x) for x in re.findall(r"-?\d+\.\d+", shown.split("tool to")[1])[:3]]
     tool = console.operator.state().tool_position
     assert math.dist(tool, goal) > 0.005
+
+
+def test_a_stack_plan_shows_the_measured_stack_top(page: Page, console: Console) -> None:
+    _plan(page, "stack 2 red blocks")
+    steps = page.inner_text("#grounded-steps")
+    assert steps.count("onto the stack top") == 4  # two carries and two placings
+    # the second block goes onto the first, named and measured
+    assert "(target plane#1, as measured)" in steps
+    assert re.search(r"\(target plane#1 \+ red cube#\d, as measured\)", steps)
