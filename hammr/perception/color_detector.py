@@ -25,7 +25,7 @@ camera frame (base frame, metres):
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 
 import cv2
 import numpy as np
@@ -94,6 +94,8 @@ class Region:
             what stands above that level.
         plane_z: the plane's base-frame height under the region.
         noise: the frame's depth noise (m).
+        elevation: how steeply the camera looks down at it, radians (pi/2: straight down).
+        sphere_centre: ``(3,)`` base-frame centre of the fitted sphere (``nan`` when unfit).
     """
 
     mask: NDArray[np.bool_]
@@ -116,6 +118,8 @@ class Region:
     upper_sides: FloatArray
     plane_z: float
     noise: float
+    elevation: float = 0.0
+    sphere_centre: FloatArray = field(default_factory=lambda: np.full(3, np.nan))
 
 
 def _plane_lab8(obs: Observation, h: FloatArray, band: float) -> NDArray[np.uint8] | None:
@@ -272,6 +276,7 @@ def _describe(
         sc, radius, rms = fit_sphere(pts)
         centre_h = float(plane.height(sc))
     except Exception:
+        sc = np.full(3, np.nan)
         radius, rms, centre_h = float("nan"), float("nan"), float("nan")
     flat_top = float(np.mean(hz > top - band))
     inner = _in_rect(pts[:, :2], centre, sides, yaw, 0.6)
@@ -324,7 +329,15 @@ def _describe(
         upper_sides=upper_sides,
         plane_z=plane.z_at(float(centre[0]), float(centre[1])),
         noise=plane.noise,
+        elevation=_elevation(obs, np.median(pts, axis=0)),
+        sphere_centre=np.asarray(sc, dtype=np.float64),
     )
+
+
+def _elevation(obs: Observation, point: FloatArray) -> float:
+    """Angle below the horizontal of the camera's ray to ``point`` (base frame), radians."""
+    ray = np.asarray(point, dtype=np.float64) - np.asarray(obs.T_base_camera, np.float64)[:3, 3]
+    return float(np.arctan2(-ray[2], max(float(np.hypot(ray[0], ray[1])), 1e-9)))
 
 
 def _band(x: float, lo: float, hi: float, soft: float) -> float:
@@ -345,12 +358,34 @@ def _sphere(r: Region, rel_rms: float) -> float:
     rel_lim = rel_rms + 2.0 * r.noise / r.radius
     depth_ok = _band(r.height - r.bottom, 0.6 * r.radius, np.inf, 0.3 * r.radius)
     width_ok = _band(float(r.sides[0]) / (2.0 * r.radius), 0.75, 1.2, 0.25)
-    return _band(rel, 0.0, rel_lim, rel_lim) * depth_ok * width_ok * (1.0 - _container(r))
+    # a sphere's top is a small cap: points within the noise band of the top are few, where
+    # a box's flat top holds many of them
+    band = max(0.004, 2.5 * r.noise)
+    round_top = _band(r.flat_top, 0.0, max(0.35, 2.0 * band / r.radius), 0.15)
+    return (
+        _band(rel, 0.0, rel_lim, rel_lim) * depth_ok * width_ok * round_top * (1.0 - _container(r))
+    )
 
 
-def _resting(r: Region) -> float:
-    """Standing on the plane: its lowest seen points near it (views from above hide less)."""
-    return _band(r.bottom, -np.inf, max(0.01, 4.0 * r.noise, 0.3 * r.height), 0.01)
+def _bottom_hidden(r: Region) -> bool:
+    """Seen steeply from above with little of its sides in view: where its bottom is, this
+    view cannot tell (its lowest seen points are near its top)."""
+    return r.elevation > np.radians(45.0) and r.height - r.bottom < 0.35 * r.height
+
+
+def _resting(r: Region, *, hidden_ok: bool = True) -> float:
+    """Standing on the plane: its lowest seen points near it.
+
+    The steeper the view, the more of an object's lower part its own bulge hides (a third of
+    its height seen from the side, most of it from straight above); a view from above that
+    hides its sides neither confirms nor rules it out (0.75) unless ``hidden_ok`` is false
+    (a container seen from above shows its floor, so a part of one that hides it is no
+    whole container).
+    """
+    steep = float(np.clip((np.sin(r.elevation) - 0.5) / 0.5, 0.0, 1.0))
+    hidden = (0.3 + 0.5 * steep) * r.height
+    on = _band(r.bottom, -np.inf, max(0.01, 4.0 * r.noise, hidden), 0.01)
+    return max(on, 0.75) if hidden_ok and _bottom_hidden(r) else on
 
 
 def _box(r: Region) -> float:
@@ -404,7 +439,11 @@ def kind_score(region: Region, kind: str, hint: ObjectDescription | None = None)
         mean_side = float(np.mean(r.top_sides))
         stack_ok = r.height > 1.4 * mean_side and r.bottom > 0.5 * mean_side
         aspect = (r.height - r.bottom if stack_ok else r.height) / max(mean_side, 1e-6)
-        score = _box(r) * _band(aspect, 0.55, 1.7, 0.35) * (1.0 - _two_level(r))
+        layers = round(aspect)
+        if layers >= 2 and abs(aspect - layers) < 0.25:
+            aspect /= layers  # a stack of n blocks of one colour (split by height later)
+        square = _band(float(r.top_sides[1]) / max(float(r.top_sides[0]), 1e-6), 0.5, 1.0, 0.25)
+        score = _box(r) * square * _band(aspect, 0.55, 1.7, 0.35) * (1.0 - _two_level(r))
     elif kind == "sphere":
         score = _sphere(r, 0.06)
     elif kind == "zone":
@@ -420,7 +459,7 @@ def kind_score(region: Region, kind: str, hint: ObjectDescription | None = None)
         round_ = _sphere(r, 0.04)
         score = _resting(r) * tall * (1.0 - _container(r)) * (1.0 - round_) * (1.0 - 0.5 * _box(r))
     elif kind == "bin":
-        score = _container(r) * _resting(r)
+        score = _container(r) * _resting(r, hidden_ok=False)
     elif kind == "plate":
         flat = _band(r.height, -np.inf, max(0.006, 3.0 * r.noise), 0.004)
         score = flat * _band(r.fill, 0.8, 1.0, 0.1)
@@ -523,7 +562,9 @@ class ColorDetector:
         )
         prefer = tuple(
             c
-            for c in (normalize_color_word(d.color) for d in context.objects if d.color)
+            for d in context.objects
+            if d.color
+            for c in [normalize_color_word(d.color)] * max(1, d.count)
             if c is not None
         )
         lighting = frame_lighting(regions, plane_lab(observation, plane), prefer)
@@ -546,6 +587,8 @@ class ColorDetector:
         if kind == "button":
             scored = [(r, s * _has_cap(r, regions)) for r, s in scored]
         cands = [(r, s) for r, s in scored if s >= self.min_score]
+        if kind in ("sphere", "zone"):
+            cands = _one_per_sphere(cands)
         if not cands:
             return []
         labs = [self._lab_for(r, kind) for r, _ in cands]
@@ -553,7 +596,7 @@ class ColorDetector:
         if wanted is None and hint is not None and hint.color and kind != "zone":
             wanted = normalize_color_word(hint.color)
         if wanted is not None and kind != "zone":
-            matches = match_color(wanted, labs, lighting=lighting)
+            matches = match_color(wanted, labs, lighting=lighting, prefer=prefer)
             picked = [(cands[i][0], cands[i][1], labs[i], d) for i, d in matches]
         else:
             picked = [(r, s, labs[i], 0.0) for i, (r, s) in enumerate(cands)]
@@ -562,6 +605,8 @@ class ColorDetector:
             mask, box = r.mask, r.box
             if kind == "button":
                 mask, box = _join_caps(r, regions)
+            elif kind == "bin":
+                mask, box = _join_walls(r, regions)
             color: str | None = q.color or name_color(lab, lighting=lighting, prefer=prefer)[0]
             if kind == "zone":
                 color = None  # translucent: its pixels show what lies behind it
@@ -581,14 +626,60 @@ class ColorDetector:
         return region.lab
 
 
+def _one_per_sphere(cands: list[tuple[Region, float]]) -> list[tuple[Region, float]]:
+    """Regions that fit one sphere are parts of one object (a translucent sphere parted by
+    what shows through it, a highlight): the best-scored keeps them all, as one mask."""
+    kept: list[tuple[Region, float]] = []
+    for r, s in sorted(cands, key=lambda t: -t[1]):
+        for i, (k, ks) in enumerate(kept):
+            gap = float(np.linalg.norm(r.sphere_centre - k.sphere_centre))
+            if gap < 0.5 * min(r.radius, k.radius):
+                x0, y0, x1, y1 = k.box
+                box = (min(x0, r.box[0]), min(y0, r.box[1]), max(x1, r.box[2]), max(y1, r.box[3]))
+                kept[i] = (replace(k, mask=k.mask | r.mask, box=box), ks)
+                break
+        else:
+            kept.append((r, s))
+    return kept
+
+
+def _join_walls(
+    base: Region, regions: list[Region]
+) -> tuple[NDArray[np.bool_], tuple[int, int, int, int]]:
+    """A container's mask joined with the other parts of it that depth steps cut off (a
+    wall in front of its inside): regions of its look whose footprint lies within its own,
+    grown by a tenth of its size, and no taller than it."""
+    lo = base.points[:, :2].min(axis=0)
+    hi = base.points[:, :2].max(axis=0)
+    grow = 0.1 * float(base.sides[0])
+    w = np.array([0.6, 1.0, 1.0])
+    mask = base.mask.copy()
+    x0, y0, x1, y1 = base.box
+    for r in regions:
+        if r is base or r.height > base.height + max(0.01, 4.0 * base.noise):
+            continue
+        if float(np.linalg.norm((r.lab - base.lab) * w)) > 8.0:
+            continue
+        c = np.median(r.points[:, :2], axis=0)
+        if np.all(c >= lo - grow) and np.all(c <= hi + grow):
+            mask |= r.mask
+            x0, y0 = min(x0, r.box[0]), min(y0, r.box[1])
+            x1, y1 = max(x1, r.box[2]), max(y1, r.box[3])
+    return mask, (x0, y0, x1, y1)
+
+
 def _caps(base: Region, regions: list[Region]) -> list[Region]:
     """Regions standing centred on ``base`` with a smaller footprint (a button's cap)."""
     centre, sides, _ = footprint(base.points[:, :2])
     tol = max(0.006, 4.0 * base.noise)
     out = []
     for r in regions:
-        if r is base or r.bottom < base.height - tol or r.bottom > base.height + 3 * tol:
+        if r is base or r.bottom < base.height - tol:
             continue
+        if r.bottom > base.height + 3 * tol and not (
+            _bottom_hidden(r) and r.height - base.height <= float(np.mean(r.sides))
+        ):
+            continue  # standing clear of the base (seen from above: no taller than wide)
         c = np.median(r.points[:, :2], axis=0)
         small = float(np.prod(r.sides)) <= 0.6 * float(np.prod(sides))
         if small and np.linalg.norm(c - centre) < 0.3 * float(sides.min()):

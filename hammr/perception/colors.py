@@ -22,6 +22,7 @@ pixels.
 
 from __future__ import annotations
 
+from collections import Counter
 from collections.abc import Collection, Sequence
 from dataclasses import dataclass
 from functools import lru_cache
@@ -60,6 +61,32 @@ _RGB_TO_XYZ = np.array(
 )
 
 
+def _families() -> dict[str, frozenset[str]]:
+    """Each vocabulary colour's lightness family: the colours whose nominal RGB is a multiple
+    of its own (maroon is a darker red), and for a grey the greys next to it in lightness
+    (white - silver - gray - black)."""
+
+    def direction(rgb: NDArray[np.float64]) -> tuple[float, ...]:
+        top = float(rgb.max())
+        if top <= 0.0 or float(rgb.max() - rgb.min()) < 1e-9:
+            return (-1.0,)  # the greys, black among them
+        return tuple(np.round(rgb / top, 6).tolist())
+
+    dirs = {n: direction(m) for n, m in zip(_NAMES, _MATERIALS, strict=True)}
+    greys = sorted((n for n in _NAMES if dirs[n] == (-1.0,)), key=lambda n: float(COLORS[n][0]))
+    out = {}
+    for n in _NAMES:
+        if n in greys:
+            k = greys.index(n)
+            out[n] = frozenset(greys[max(0, k - 1) : k] + greys[k + 1 : k + 2])
+        else:
+            out[n] = frozenset(k for k in _NAMES if dirs[k] == dirs[n] and k != n)
+    return out
+
+
+_FAMILY = _families()
+
+
 def _lab_unchecked(c: NDArray[np.float64]) -> NDArray[np.float64]:
     lin = np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
     xyz = lin @ _RGB_TO_XYZ.T / _D65
@@ -70,6 +97,20 @@ def _lab_unchecked(c: NDArray[np.float64]) -> NDArray[np.float64]:
     a = 500.0 * (f[..., 0] - f[..., 1])
     b = 200.0 * (f[..., 1] - f[..., 2])
     return np.stack([L, a, b], axis=-1)
+
+
+def _lab_to_srgb(lab: NDArray[np.float64]) -> NDArray[np.float64]:
+    """sRGB in [0, 1] (clipped) of CIELAB colours ``(..., 3)``; the inverse of the above."""
+    fy = (lab[..., 0] + 16.0) / 116.0
+    f = np.stack([fy + lab[..., 1] / 500.0, fy, fy - lab[..., 2] / 200.0], axis=-1)
+    eps = 6.0 / 29.0
+    xyz = np.where(f > eps, f**3, (f - 4.0 / 29.0) * 3.0 * eps**2) * _D65
+    lin = np.clip(xyz @ np.linalg.inv(_RGB_TO_XYZ).T, 0.0, 1.0)
+    return np.asarray(_encode(lin), dtype=np.float64)
+
+
+def _decode(c: NDArray[np.float64]) -> NDArray[np.float64]:
+    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
 
 
 def srgb_to_lab(rgb: ArrayLike) -> NDArray[np.float64]:
@@ -172,13 +213,7 @@ def name_color(
     ``prefer`` names the colours the scene is known to hold: one of them within ``ambiguity``
     of the nearest wins the near tie.
     """
-    dist = color_distances(lab, lighting=lighting)
-    name = min(dist, key=dist.__getitem__)
-    if prefer and name not in prefer:
-        options = [p for p in prefer if p in dist and dist[p] - dist[name] <= ambiguity]
-        if options:
-            name = min(options, key=dist.__getitem__)
-    return name, dist[name]
+    return _named(color_distances(lab, lighting=lighting), prefer, ambiguity)
 
 
 def region_lab(
@@ -210,6 +245,8 @@ _INTENSITIES = np.geomspace(0.25, 1.4, 11)
 _OFFSETS = np.array([0.0, 0.03, 0.07, 0.12, 0.19, 0.27])
 _ENCODINGS: tuple[Literal["linear", "srgb"], ...] = ("linear", "srgb")
 _COST_CAP = 22.0  # an object that fits no colour (the table, an unnamed look) costs at most this
+_TINT_FREE, _TINT_WEIGHT, _TINT_CAP = 12.0, 0.3, 8.0  # a surface's chroma: free, per unit, most
+_PRESENT_CAP = 12.0  # a colour known to be present that no object in view shows costs this
 
 
 @lru_cache(maxsize=1)
@@ -243,6 +280,30 @@ def _hypotheses() -> tuple[list[Lighting], NDArray[np.float64], NDArray[np.float
     return lights, labs, prior, np.array([_NAMES.index("white"), _NAMES.index("black")])
 
 
+def _surface_tint(surfaces: Sequence[ArrayLike]) -> NDArray[np.float64] | float:
+    """Per light hypothesis, how strongly coloured the surfaces' material would have to be.
+
+    Tables, floors and walls are mostly greys and muted tints: a light under which the support
+    plane's material comes out saturated is less likely. ``(H,)``, or 0 without surfaces.
+    """
+    surf = np.array([np.asarray(x, np.float64) for x in surfaces]).reshape(-1, 3)
+    surf = surf[np.all(np.isfinite(surf), axis=1)]
+    if surf.shape[0] == 0:
+        return 0.0
+    lights, _, _, _ = _hypotheses()
+    gains = np.array([h.gain for h in lights])[:, None, :]
+    offs = np.array([h.offset for h in lights])[:, None, None]
+    srgb = np.array([h.encoding == "srgb" for h in lights])[:, None, None]
+    pix = _lab_to_srgb(surf)[None]
+    lit = np.where(srgb, _decode(pix), pix)
+    material = np.clip((lit - offs) / gains, 0.0, 1.0)
+    lab = _lab_unchecked(material)
+    chroma = np.hypot(lab[..., 1], lab[..., 2])
+    return np.asarray(
+        np.minimum(_TINT_WEIGHT * np.maximum(chroma - _TINT_FREE, 0.0), _TINT_CAP).sum(axis=1)
+    )
+
+
 def estimate_lighting(
     object_labs: Sequence[ArrayLike],
     *,
@@ -253,8 +314,11 @@ def estimate_lighting(
     vocabulary colours (see the module docstring).
 
     ``surfaces`` are CIELAB colours of other surfaces in view (the support plane) that must
-    not be brighter than white under the light; ``prefer`` names colours the scene is known to
-    hold (their fit counts double). With no object, returns :data:`DEFAULT_LIGHTING`.
+    not be brighter than white under the light; ``prefer`` names the colours the scene is
+    known to hold, a name once for each object of that colour (``["violet"] * 4``): a light
+    pays for each such object that no object in view looks like (at most
+    :data:`_PRESENT_CAP` each, so colours out of this frame's view cannot bend the light far).
+    With no object, returns :data:`DEFAULT_LIGHTING`.
     """
     objs = np.array([np.asarray(x, dtype=np.float64) for x in object_labs]).reshape(-1, 3)
     objs = objs[np.all(np.isfinite(objs), axis=1)]
@@ -265,21 +329,34 @@ def estimate_lighting(
     diff = (objs[None, :, None, :] - labs[:, None, :, :]) * w  # (H, N, 20, 3)
     dist = np.sqrt((diff**2).sum(axis=-1))
     best = dist.min(axis=2)  # (H, N)
-    if prefer:
-        idx = [_NAMES.index(p) for p in prefer if p in _NAMES]
-        if idx:
-            pref = dist[:, :, idx].min(axis=2)
-            best = np.minimum(best, pref)
     cost = np.minimum(best, _COST_CAP).sum(axis=1)
+    counts = Counter(normalize_color_word(p) for p in prefer)
+    for name, count in counts.items():
+        if name is None:
+            continue
+        # the objects known to be of this colour should be seen as it (the nearest ones)
+        k = min(count, objs.shape[0])
+        near = np.sort(dist[:, :, _NAMES.index(name)], axis=1)[:, :k]  # (H, k)
+        cost = cost + np.minimum(near, _PRESENT_CAP).sum(axis=1)
     seen = np.concatenate(
         [objs, np.array([np.asarray(s, np.float64) for s in surfaces]).reshape(-1, 3)]
     )
+    tint = _surface_tint(surfaces)
     l_white = labs[:, white, 0][:, None]
     l_black = labs[:, black, 0][:, None]
     brighter = np.maximum(seen[None, :, 0] - l_white - 2.0, 0.0).max(axis=1)
     darker = np.maximum(l_black - seen[None, :, 0] - 2.0, 0.0).max(axis=1)
-    total = cost + prior + 2.0 * brighter + 2.0 * darker
+    total = cost + prior + tint + 2.0 * brighter + 2.0 * darker
     return lights[int(np.argmin(total))]
+
+
+def _named(dist: dict[str, float], prefer: Collection[str], ambiguity: float) -> tuple[str, float]:
+    name = min(dist, key=dist.__getitem__)
+    if prefer and name not in prefer:
+        options = [p for p in prefer if p in dist and dist[p] - dist[name] <= ambiguity]
+        if options:
+            name = min(options, key=dist.__getitem__)
+    return name, dist[name]
 
 
 def match_color(
@@ -290,37 +367,159 @@ def match_color(
     ambiguity: float = 6.0,
     max_distance: float = 45.0,
     lighting: Lighting = DEFAULT_LIGHTING,
+    prefer: Collection[str] = (),
 ) -> list[tuple[int, float]]:
     """Which of the scene's objects (their ``labs``) carry the prompt's ``color``.
 
-    Matching is relative to the scene, not naming in isolation: the objects whose nearest
-    reference is ``color`` match. When none is, the object nearest to ``color`` matches if it
-    is ambiguous between its own name and ``color`` (no more than ``ambiguity`` farther from
-    ``color`` than from its own nearest reference, and within ``max_distance``), together with
-    the objects that look like it (within ``tolerance`` of its CIELAB): lighting may shift a
-    colour towards a neighbour (a dim white towards silver), and shifts all objects of that
-    colour alike. A clearly different colour (a red block asked for as maroon) never matches.
+    Objects that look alike (within ``tolerance`` of one another, weighted CIELAB) are one
+    group and share one name, that of their mean look under ``lighting``. ``prefer`` names
+    the colours the scene is known to hold (the task's own), a name once per object of it.
+    A known colour with fewer objects named after it than that claims the nearest other
+    groups (see :func:`_claim_known`): a near tie (within ``ambiguity``), then, since
+    lightness is the least reliable cue across lights, renderers and textures, a group of
+    its lightness family (a red seen as maroon, a white as silver; :data:`_FAMILY`), then
+    one of its hue (a textured green seen as teal; within :data:`_HUE_WINDOW`, and nearer
+    its hue than any other colour's). The objects named ``color`` match. When none is, the
+    answer depends on what is known:
+
+    * ``color`` is known to be present (in ``prefer``) or nothing is known (``prefer``
+      empty): the object nearest to ``color`` matches if it is ambiguous between its nearest
+      colour and ``color`` (no more than ``ambiguity`` farther from ``color``, within
+      ``max_distance``, and not named after another colour known to be present), with its
+      whole group: a light may shift a colour towards a neighbour (a dim white
+      towards silver), and shifts all objects of that colour alike;
+    * other colours are known to be present and ``color`` is not one of them: only objects
+      named ``color`` match, so a near colour (a maroon block asked for as red) is not taken
+      for an absent one.
+
+    A clearly different colour (a red block asked for as maroon) never matches.
 
     Returns:
-        ``(index, distance to color)`` pairs, nearest first; empty when no object matches.
+        ``(index, distance)`` pairs, nearest first; empty when no object matches. The
+        distance is to ``color``, or for a group a known colour claimed, to the colour it
+        was seen as (how well it fits its look).
     """
     key = _check_name(color)
-    arr = [np.asarray(x, dtype=np.float64) for x in labs]
-    dists = [color_distances(x, lighting=lighting) for x in arr]
-    if not dists:
-        return []
-    named = [min(d, key=d.__getitem__) for d in dists]
-    exact = [(i, d[key]) for i, d in enumerate(dists) if named[i] == key]
-    if exact:
-        return sorted(exact, key=lambda t: t[1])
-    best = min(range(len(dists)), key=lambda i: dists[i][key])
-    own = dists[best][named[best]]
-    if dists[best][key] > max_distance or dists[best][key] - own > ambiguity:
+    counts = Counter(k for k in (normalize_color_word(p) for p in prefer) if k is not None)
+    known = set(counts)
+    arr = np.array([np.asarray(x, dtype=np.float64) for x in labs]).reshape(-1, 3)
+    if arr.shape[0] == 0:
         return []
     w = np.array([lighting.l_weight, 1.0, 1.0])
-    alike = [
-        (i, dists[i][key])
-        for i in range(len(dists))
-        if named[i] == named[best] and float(np.linalg.norm((arr[i] - arr[best]) * w)) <= tolerance
-    ]
+    groups = _alike_groups(arr * w, tolerance)
+    dists = [color_distances(x, lighting=lighting) for x in arr]
+    # objects that look alike share one name: that of their mean look
+    named = [""] * len(dists)
+    gdist: dict[int, dict[str, float]] = {}
+    for g in set(groups):
+        members = [i for i, gi in enumerate(groups) if gi == g]
+        gdist[g] = color_distances(arr[members].mean(axis=0), lighting=lighting)
+        name = min(gdist[g], key=gdist[g].__getitem__)
+        for i in members:
+            named[i] = name
+    fit = _claim_known(arr, named, groups, gdist, counts, lighting, ambiguity)
+    exact = [(i, fit.get(i, d[key])) for i, d in enumerate(dists) if named[i] == key]
+    if exact:
+        return sorted(exact, key=lambda t: t[1])
+    if known and key not in known:
+        return []
+    free = [i for i in range(len(dists)) if named[i] not in known]
+    if not free:
+        return []
+    best = min(free, key=lambda i: dists[i][key])
+    own = min(dists[best].values())
+    if dists[best][key] > max_distance or dists[best][key] - own > ambiguity:
+        return []
+    alike = [(i, dists[i][key]) for i, g in enumerate(groups) if g == groups[best]]
     return sorted(alike, key=lambda t: t[1])
+
+
+def _claim_known(
+    arr: NDArray[np.float64],
+    named: list[str],
+    groups: list[int],
+    gdist: dict[int, dict[str, float]],
+    counts: Counter[str],
+    lighting: Lighting,
+    ambiguity: float,
+) -> dict[int, float]:
+    """Rename, in place, groups that stand for colours known to be present but seen as another.
+
+    For each known colour ``k`` with fewer objects named after it than ``counts[k]``, the
+    nearest free group (named after no known colour) is renamed ``k`` while objects are
+    missing, first among near ties (within ``ambiguity`` of its own name), then among groups
+    of ``k``'s lightness family, then among groups of ``k``'s hue. Returns, for the renamed
+    objects, their distance to the look they were named after (how well they fit it).
+    """
+    fit: dict[int, float] = {}
+    dists = [color_distances(x, lighting=lighting) for x in arr]
+    rules = (
+        lambda k, i: gdist[groups[i]][k] - gdist[groups[i]][named[i]] <= ambiguity,
+        lambda k, i: named[i] in _FAMILY[k],
+        lambda k, i: i in _same_hue(arr, k, [i], lighting),
+    )
+    for k in sorted(counts):
+        for rule in rules:
+            need = counts[k] - named.count(k)
+            while need > 0:
+                free = [i for i in range(len(named)) if named[i] not in counts and rule(k, i)]
+                if not free:
+                    break
+                best = min(free, key=lambda i: gdist[groups[i]][k])
+                seen_as = named[best]
+                for i, g in enumerate(groups):
+                    if g == groups[best]:
+                        named[i] = k
+                        fit[i] = dists[i][seen_as]
+                        need -= 1
+    return fit
+
+
+_HUE_WINDOW = 15.0  # degrees: how far an object's hue may stray from its colour's nominal one
+_MIN_CHROMA = 12.0  # below this chroma a look has no reliable hue
+
+
+def _hue(lab: NDArray[np.float64]) -> NDArray[np.float64]:
+    return np.asarray(np.degrees(np.arctan2(lab[..., 2], lab[..., 1])) % 360.0)
+
+
+def _same_hue(
+    arr: NDArray[np.float64], key: str, candidates: list[int], lighting: Lighting
+) -> list[int]:
+    """Those of ``candidates`` (rows of ``arr``, CIELAB) whose hue is that of colour ``key``
+    under ``lighting``: nearer to ``key``'s hue (or its lightness family's) than to any other
+    chromatic vocabulary colour's, and within :data:`_HUE_WINDOW`. Empty for a grey ``key``."""
+    table = _reference_table(lighting)
+    chroma = np.hypot(table[:, 1], table[:, 2])
+    chromatic = [i for i, c in enumerate(chroma) if c >= _MIN_CHROMA]
+    own = {key, *_FAMILY[key]}
+    if _NAMES.index(key) not in chromatic:
+        return []
+    hues = _hue(table)
+    out = []
+    for i in candidates:
+        if float(np.hypot(arr[i, 1], arr[i, 2])) < _MIN_CHROMA:
+            continue
+        gap = np.abs((hues[chromatic] - float(_hue(arr[i])) + 180.0) % 360.0 - 180.0)
+        nearest = _NAMES[chromatic[int(np.argmin(gap))]]
+        if nearest in own and float(gap.min()) <= _HUE_WINDOW:
+            out.append(i)
+    return out
+
+
+def _alike_groups(x: NDArray[np.float64], tolerance: float) -> list[int]:
+    """Group label per row of ``x`` (weighted CIELAB): rows within ``tolerance`` of one
+    another, directly or through others of the group, share a group."""
+    n = x.shape[0]
+    parent = list(range(n))
+
+    def root(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    d = np.sqrt(((x[:, None, :] - x[None, :, :]) ** 2).sum(axis=-1))
+    for i, j in zip(*np.nonzero(np.triu(d <= tolerance, k=1)), strict=True):
+        parent[root(int(i))] = root(int(j))
+    return [root(i) for i in range(n)]

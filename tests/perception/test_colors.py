@@ -10,6 +10,7 @@ from hammr.errors import InvalidInputError
 from hammr.perception.color_detector import describe_regions, frame_lighting, plane_lab
 from hammr.perception.colors import (
     Lighting,
+    estimate_lighting,
     match_color,
     name_color,
     reference_lab,
@@ -85,3 +86,65 @@ def test_each_colour_rendered_in_the_scene_is_named(backend, observe, variation:
             named.append(name_color(regions[int(np.argmin(dist))].lab, lighting=light)[0])
     assert named, "the target block should be visible to the front or wrist camera"
     assert named == [color] * len(named)
+
+
+# CIELAB of the lit top faces measured in one randomised scene of hammr's simulator (front
+# camera, a warm light): four violet blocks, four magenta ones, a warm grey table.
+_VIOLETS = [(19.5, 49.8, -50.4), (22.0, 50.6, -48.1), (17.7, 48.1, -51.7), (20.6, 48.9, -50.3)]
+_MAGENTAS = [(33.3, 61.1, -29.6), (30.1, 58.4, -31.3), (33.4, 61.7, -27.0), (33.0, 61.0, -24.8)]
+_WARM_TABLE = (37.6, 7.0, 13.0)
+
+
+def test_colours_the_task_names_steer_the_fitted_light() -> None:
+    # violet + magenta under a warm light look like purple + rose under a cool one: the fit
+    # alone cannot tell; four blocks the task calls violet (and a muted table) can
+    scene = _VIOLETS + _MAGENTAS
+    light = estimate_lighting(scene, surfaces=[_WARM_TABLE], prefer=["violet"] * 4)
+    assert {name_color(v, lighting=light)[0] for v in _VIOLETS} == {"violet"}
+    assert {name_color(m, lighting=light)[0] for m in _MAGENTAS} == {"magenta"}
+    found = match_color("violet", scene, lighting=light, prefer=["violet"])
+    assert sorted(i for i, _ in found) == [0, 1, 2, 3]
+    assert match_color("purple", scene, lighting=light, prefer=["violet"]) == []
+    assert match_color("rose", scene, lighting=light, prefer=["violet"]) == []
+
+
+def test_alike_objects_share_one_name() -> None:
+    # one magenta block, shaded a little differently, is nearer violet than its twins are;
+    # it still takes the name of the group it looks like
+    light = Lighting(gain=(0.69, 0.59, 0.51))
+    scene = _VIOLETS + _MAGENTAS
+    magenta = match_color("magenta", scene, lighting=light, prefer=["violet"])
+    assert sorted(i for i, _ in magenta) == [4, 5, 6, 7]
+    violet = match_color("violet", scene, lighting=light, prefer=["violet"])
+    assert sorted(i for i, _ in violet) == [0, 1, 2, 3]
+
+
+def test_an_absent_colour_is_not_answered_by_a_near_one() -> None:
+    # white blocks under a warm light, silver a near second: asked for silver (absent) while
+    # the task names only black blocks, the white ones are not taken for it
+    light = Lighting(gain=(1.127, 0.835, 0.619))
+    whites = [(80.0, 9.0, 30.0), (80.8, 12.1, 31.2), (77.9, 7.4, 32.3)]
+    blacks = [(2.6, 0.2, 3.9), (0.8, -1.6, 1.1)]
+    assert match_color("silver", whites + blacks, lighting=light, prefer=["black"]) == []
+    # with nothing known about the scene, the near tie still answers (recall first)
+    assert match_color("silver", whites + blacks, lighting=light) != []
+    # and a colour the task names is found under the same light
+    assert sorted(i for i, _ in match_color("white", whites + blacks, lighting=light)) == [0, 1, 2]
+
+
+def test_a_known_colour_seen_darker_is_found_by_its_lightness_family() -> None:
+    # another renderer's textured red block (CIELAB measured there) under a white light, on a
+    # bright white table: its look is a dark red, nearer maroon than red
+    red_seen, green_seen = (45.1, 50.4, 21.3), (57.6, -28.3, 20.7)
+    light = Lighting()  # white, as that world's bright white table says
+    assert name_color(red_seen, lighting=light)[0] == "maroon"
+    scene, task = [red_seen, green_seen], ["red", "green"]
+    assert [i for i, _ in match_color("red", scene, lighting=light, prefer=task)] == [0]
+    assert [i for i, _ in match_color("green", scene, lighting=light, prefer=task)] == [1]
+    # maroon and teal themselves are absent: the task names red and green
+    assert match_color("maroon", scene, lighting=light, prefer=task) == []
+    assert match_color("teal", scene, lighting=light, prefer=task) == []
+    # where the scene also shows a real maroon beside the red, the family gives nothing away
+    maroon = tuple(reference_lab("maroon", light))
+    both = [maroon, (60.0, 70.0, 55.0)]
+    assert [i for i, _ in match_color("red", both, lighting=light, prefer=["red"])] == [1]
