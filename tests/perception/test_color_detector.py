@@ -1,0 +1,94 @@
+"""The colour detector's forms: what makes a region a cube, a button, a sphere, seen from anywhere.
+
+Scenes from the small ray caster (tests/perception/synthetic.py), sizes of no simulated task.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from synthetic import ABOVE, FLOOR, FRONT, TABLE, Box, Camera, Scene, Sphere, render
+
+from hammr.backend import ObjectDescription
+from hammr.colors import COLORS
+from hammr.errors import PerceptionError
+from hammr.perception import detect_objects_3d
+from hammr.perception.color_detector import describe_regions, kind_score
+from hammr.perception.plane import fit_support_plane
+
+STEEP = Camera("steep", (0.47, 0.02, 0.9), (0.45, 0.0, 0.0), fovy_deg=40.0)
+
+
+def _regions(scene: Scene, cam: Camera):  # type: ignore[no-untyped-def]
+    obs = render(scene, cam)
+    return describe_regions(obs, plane=fit_support_plane(obs))
+
+
+def _at(regions, xy: tuple[float, float]):  # type: ignore[no-untyped-def]
+    return min(regions, key=lambda r: float(np.linalg.norm(np.median(r.points[:, :2], 0) - xy)))
+
+
+def test_a_thin_wall_is_no_cube_and_a_block_is() -> None:
+    # a 7 cm long, 8 mm thick wall as tall as a block: flat-topped and upright, but not square
+    scene = Scene(
+        [
+            TABLE,
+            FLOOR,
+            Box((0.42, 0.12, 0.02), (0.07, 0.008, 0.04), COLORS["gray"]),
+            Box((0.48, -0.1, 0.02), (0.04, 0.04, 0.04), COLORS["gray"], yaw=0.4),
+        ]
+    )
+    for cam in (FRONT, ABOVE):
+        regions = _regions(scene, cam)
+        assert kind_score(_at(regions, (0.42, 0.12)), "cube") < 0.3
+        assert kind_score(_at(regions, (0.48, -0.1)), "cube") > 0.8
+
+
+def test_two_blocks_of_one_colour_stacked_are_a_cube_candidate() -> None:
+    scene = Scene(
+        [
+            TABLE,
+            FLOOR,
+            Box((0.45, 0.0, 0.02), (0.04, 0.04, 0.04), COLORS["orange"]),
+            Box((0.45, 0.0, 0.06), (0.04, 0.04, 0.04), COLORS["orange"]),
+        ]
+    )
+    region = _at(_regions(scene, FRONT), (0.45, 0.0))
+    assert region.height == pytest.approx(0.08, abs=0.004)
+    assert kind_score(region, "cube") > 0.8
+    tall = Scene([TABLE, FLOOR, Box((0.45, 0.0, 0.05), (0.04, 0.04, 0.1), COLORS["orange"])])
+    assert kind_score(_at(_regions(tall, FRONT), (0.45, 0.0)), "cube") < 0.3  # 2.5 : 1
+
+
+def _button() -> Scene:
+    base = Box((0.45, 0.0, 0.01), (0.07, 0.07, 0.02), COLORS["white"])
+    cap = Box((0.45, 0.0, 0.03), (0.035, 0.035, 0.02), COLORS["red"])
+    return Scene([TABLE, FLOOR, base, cap])
+
+
+def test_a_button_seen_only_from_straight_above_is_found() -> None:
+    # from above neither the base's nor the cap's sides show: where either stands cannot be
+    # seen, which must not count against a button
+    obs = render(_button(), STEEP)
+    hint = ObjectDescription("white button", "button", "white", (0.07, 0.07, 0.04))
+    found = detect_objects_3d([obs], "white button", objects=(hint,))
+    np.testing.assert_allclose(found[0].position[:2], (0.45, 0.0), atol=0.004)
+    # with nothing known about the task, too
+    assert detect_objects_3d([obs], "white button")
+    with pytest.raises(PerceptionError):
+        detect_objects_3d([obs], "silver button", objects=(hint,))  # absent: the task says white
+
+
+def test_a_cube_seen_from_above_is_no_sphere() -> None:
+    # a block's top seen from above fits a large sphere cap well; its flat top tells it apart
+    scene = Scene(
+        [
+            TABLE,
+            FLOOR,
+            Box((0.42, 0.1, 0.025), (0.05, 0.05, 0.05), COLORS["blue"]),
+            Sphere((0.48, -0.1, 0.03), 0.03, COLORS["blue"]),
+        ]
+    )
+    regions = _regions(scene, STEEP)
+    assert kind_score(_at(regions, (0.42, 0.1)), "sphere") < 0.3
+    assert kind_score(_at(regions, (0.48, -0.1)), "sphere") > 0.5
