@@ -23,6 +23,9 @@ the answers compared with the simulator's evaluation interface (``MujocoBackend.
   per camera frame and per object asked; **precision** = true / all returned instances.
 * **first choice**: for phrases naming one object, whether the best-ranked instance (the one a
   pipeline uses) is the true one.
+* **causes** (colour detector): every miss put down to segmentation, shape, colour or fusion,
+  and every false detection to the true object mistaken for the phrase (or a phantom), with
+  each camera's region score and colour name; printed and written to ``--json``.
 
 Objects the layout put inside the robot's base cylinder (within 75 mm of the base axis) are out of
 every camera's sight; they are counted apart and reported, not scored.
@@ -223,14 +226,17 @@ def _score(
     label: str,
     *,
     single: bool,
-) -> None:
+) -> tuple[list[Any], list[Any]]:
     """Match detections to true objects one to one (nearest first) and record errors.
+
+    Returns the true objects missed and the detections matched to none (false).
 
     Objects laid out with their centre inside the robot's base cylinder cannot be seen by any
     camera; they are counted apart (``inside_robot_base``), not as misses, and a detection
     near one is not counted false.
     """
     free = list(found)
+    missed: list[Any] = []
     tally.returned += len(found)
     if single and found:
         tally.first_asked += 1
@@ -245,11 +251,13 @@ def _score(
         tally.asked += 1
         if not free:
             tally.missing.append(label)
+            missed.append(gt)
             continue
         dists = [float(np.linalg.norm(o.position - gt.position)) for o in free]
         k = int(np.argmin(dists))
         if dists[k] > match_m:
             tally.missing.append(f"{label} (nearest {dists[k] * 1000:.0f} mm)")
+            missed.append(gt)
             continue
         obj = free.pop(k)
         tally.found += 1
@@ -260,6 +268,7 @@ def _score(
     tally.false += len(free)
     for o in free:
         tally.phantoms.append(f"{label} at {np.round(o.position, 3).tolist()}")
+    return missed, free
 
 
 def _noisy(obs: Observation, sigma: float, rng: np.random.Generator) -> Observation:
@@ -347,6 +356,7 @@ def run_bench(
         per_task: dict[str, _Tally] = {t: _Tally() for t in TASK_ORDER}
         frames = 0
         scene_times: list[float] = []
+        causes: list[dict[str, str]] = []
         for i in range(scenes):
             task = TASK_ORDER[i % len(TASK_ORDER)]
             variation = int(rng.integers(TASKS[task].num_variations))
@@ -370,7 +380,11 @@ def run_bench(
                 single = not (task == "stack_blocks" and prefix == "target")
                 label = f"scene {i} {task} v{variation}: {phrase!r}"
                 for t in (overall, per_task[task]):
-                    _score(t, found, truths, match_mm / 1000.0, label, single=single)
+                    missed, false = _score(
+                        t, found, truths, match_mm / 1000.0, label, single=single
+                    )
+                if detector == "color":
+                    causes.extend(_causes(label, phrase, missed, false, obs, objects, gt))
             absent = [c for c in COLOR_NAMES if c not in present]
             phrase = f"{absent[int(rng.integers(len(absent)))]} {_ABSENT_KIND[task]}"
             found = _detect(detect_objects_3d, obs, phrase, timed, objects)
@@ -378,7 +392,9 @@ def run_bench(
             for t in (overall, per_task[task]):
                 t.absent_asks += 1
                 t.absent_false += len(found)
-                _score(t, found, [], match_mm / 1000.0, label, single=False)
+                _, false = _score(t, found, [], match_mm / 1000.0, label, single=False)
+            if detector == "color":
+                causes.extend(_causes(label, phrase, [], false, obs, objects, gt))
             if task == "stack_blocks":
                 colours = sorted({str(o.color) for o in gt.objects.values() if o.kind == "cube"})
                 for colour in colours:
@@ -386,7 +402,11 @@ def run_bench(
                     found = _detect(detect_objects_3d, obs, phrase, timed, objects)
                     truths = [o for o in gt.objects.values() if o.color == colour]
                     label = f"scene {i} {phrase!r}"
-                    _score(cluttered, found, truths, match_mm / 1000.0, label, single=False)
+                    missed, false = _score(
+                        cluttered, found, truths, match_mm / 1000.0, label, single=False
+                    )
+                    if detector == "color":
+                        causes.extend(_causes(label, phrase, missed, false, obs, objects, gt))
             if dino is not None:
                 prompt = " . ".join(p for p, _ in _asks(task, dict(info.parameters)))
                 for o in obs:
@@ -421,12 +441,119 @@ def run_bench(
             ),
             "missing": overall.missing + cluttered.missing,
             "false": overall.phantoms + cluttered.phantoms,
+            "causes": causes,
         }
     )
     if dino is not None:
         result["dino_median_latency_ms"] = float(np.median(dino.times) * 1000.0)
         result["dino_model"] = dino_model or "tiny random-weight GroundingDINO (timing only)"
     return result
+
+
+def _causes(
+    label: str,
+    phrase: str,
+    missed: list[Any],
+    false: list[Any],
+    obs: list[Observation],
+    objects: tuple[ObjectDescription, ...],
+    gt: Any,
+) -> list[dict[str, str]]:
+    """Why each miss and false detection of the colour detector happened (read after
+    detecting, from the same frames, with the ground truth only to say where to look).
+
+    A miss is put down to ``segmentation`` (no region within 25 mm of the object in any
+    camera), ``shape`` (a region there, its form scored below the detector's threshold in every
+    camera) or ``colour`` (its form fits in some camera, its colour was not matched); where
+    every camera found it, to ``fusion``. A false detection is ``mistaken`` (a true object of
+    another colour or kind taken for the phrase; the detail names it) or a ``phantom`` (no
+    true object within 25 mm).
+    """
+    if not missed and not false:
+        return []
+    from hammr.perception.color_detector import (
+        ColorDetector,
+        describe_regions,
+        frame_lighting,
+        hint_for,
+        kind_score,
+        plane_lab,
+    )
+    from hammr.perception.colors import match_color, name_color
+    from hammr.perception.ground import _contexts
+    from hammr.perception.phrases import parse_phrase
+
+    query = parse_phrase(phrase)
+    min_score = ColorDetector().min_score
+    prefer = tuple(str(d.color) for d in objects if d.color for _ in range(max(1, d.count)))
+    out: list[dict[str, str]] = []
+    frames: list[tuple[str, list[Any] | None, Any]] = []  # camera, regions, light
+    for o, ctx in zip(obs, _contexts(obs, objects, None), strict=True):
+        if ctx.plane is None:
+            frames.append((o.camera, None, None))
+            continue
+        regions = describe_regions(o, plane=ctx.plane, robot=ctx.robot)
+        light = frame_lighting(regions, plane_lab(o, ctx.plane), prefer)
+        frames.append((o.camera, regions, light))
+    hint = hint_for(query, objects)
+    kind = str(query.kind)
+    want = query.color or (hint.color if hint is not None else None)
+    for truth in missed:
+        notes: list[str] = []
+        shape_ok = colour_ok = False
+        for camera, found, light in frames:
+            if found is None:
+                notes.append(f"{camera}: no plane")
+                continue
+            near = [
+                r
+                for r in found
+                if float(np.linalg.norm(np.median(r.points, axis=0)[:2] - truth.position[:2]))
+                < 0.025
+            ]
+            if not near:
+                notes.append(f"{camera}: no region")
+                continue
+            best = max(near, key=lambda x: kind_score(x, kind, hint))
+            score = kind_score(best, kind, hint)
+            named = name_color(best.lab, lighting=light, prefer=prefer)[0]
+            shape_ok |= score >= min_score
+            cands = [r for r in found if kind_score(r, kind, hint) >= min_score]
+            matched = want is None or any(
+                cands[i] is best
+                for i, _ in match_color(
+                    str(want), [r.lab for r in cands], lighting=light, prefer=prefer
+                )
+            )
+            colour_ok |= score >= min_score and matched
+            notes.append(f"{camera}: {kind} score {score:.2f}, named {named}")
+        cause = (
+            "fusion"
+            if colour_ok
+            else "colour"
+            if shape_ok
+            else "shape"
+            if any("score" in n for n in notes)
+            else "segmentation"
+        )
+        out.append(
+            {"what": f"missed {label} {truth.body}", "cause": cause, "detail": "; ".join(notes)}
+        )
+    for det in false:
+        role, obj = min(
+            gt.objects.items(),
+            key=lambda kv: float(np.linalg.norm(kv[1].position - det.position)),
+        )
+        d = float(np.linalg.norm(obj.position - det.position))
+        what = f"{role} ({obj.color} {obj.kind})"
+        out.append(
+            {
+                "what": f"false {label} at {np.round(det.position, 3).tolist()}",
+                "cause": "mistaken" if d < 0.025 else "phantom",
+                "detail": f"nearest true object {what} {d * 1000:.0f} mm away",
+            }
+        )
+    return out
 
 
 def _detect(
@@ -506,6 +633,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("missed:", m)
     for m in res["false"][:20]:
         print("false:", m)
+    for c in res["causes"]:
+        print(f"cause {c['cause']}: {c['what']} ({c['detail']})")
     if args.json:
         Path(args.json).write_text(json.dumps(res, indent=2) + "\n", encoding="utf-8")
     return 0

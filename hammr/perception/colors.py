@@ -395,9 +395,9 @@ def match_color(
     A clearly different colour (a red block asked for as maroon) never matches.
 
     Returns:
-        ``(index, distance)`` pairs, nearest first; empty when no object matches. The
-        distance is to ``color``, or for a group a known colour claimed, to the colour it
-        was seen as (how well it fits its look).
+        ``(index, distance to color)`` pairs, nearest first; empty when no object matches
+        (a group claimed through its lightness family or hue is far from ``color``, so it
+        ranks below a match by name).
     """
     key = _check_name(color)
     counts = Counter(k for k in (normalize_color_word(p) for p in prefer) if k is not None)
@@ -417,8 +417,8 @@ def match_color(
         name = min(gdist[g], key=gdist[g].__getitem__)
         for i in members:
             named[i] = name
-    fit = _claim_known(arr, named, groups, gdist, counts, lighting, ambiguity)
-    exact = [(i, fit.get(i, d[key])) for i, d in enumerate(dists) if named[i] == key]
+    _claim_known(named, groups, gdist, counts, arr, lighting, ambiguity)
+    exact = [(i, d[key]) for i, d in enumerate(dists) if named[i] == key]
     if exact:
         return sorted(exact, key=lambda t: t[1])
     if known and key not in known:
@@ -435,24 +435,21 @@ def match_color(
 
 
 def _claim_known(
-    arr: NDArray[np.float64],
     named: list[str],
     groups: list[int],
     gdist: dict[int, dict[str, float]],
     counts: Counter[str],
+    arr: NDArray[np.float64],
     lighting: Lighting,
     ambiguity: float,
-) -> dict[int, float]:
+) -> None:
     """Rename, in place, groups that stand for colours known to be present but seen as another.
 
     For each known colour ``k`` with fewer objects named after it than ``counts[k]``, the
     nearest free group (named after no known colour) is renamed ``k`` while objects are
     missing, first among near ties (within ``ambiguity`` of its own name), then among groups
-    of ``k``'s lightness family, then among groups of ``k``'s hue. Returns, for the renamed
-    objects, their distance to the look they were named after (how well they fit it).
+    of ``k``'s lightness family, then among groups of ``k``'s hue.
     """
-    fit: dict[int, float] = {}
-    dists = [color_distances(x, lighting=lighting) for x in arr]
     rules = (
         lambda k, i: gdist[groups[i]][k] - gdist[groups[i]][named[i]] <= ambiguity,
         lambda k, i: named[i] in _FAMILY[k],
@@ -466,13 +463,10 @@ def _claim_known(
                 if not free:
                     break
                 best = min(free, key=lambda i: gdist[groups[i]][k])
-                seen_as = named[best]
                 for i, g in enumerate(groups):
                     if g == groups[best]:
                         named[i] = k
-                        fit[i] = dists[i][seen_as]
                         need -= 1
-    return fit
 
 
 _HUE_WINDOW = 15.0  # degrees: how far an object's hue may stray from its colour's nominal one

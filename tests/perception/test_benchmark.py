@@ -45,3 +45,29 @@ def test_relight_changes_colour_only(observe) -> None:  # type: ignore[no-untype
         assert other.depth is obs.depth and other.points is obs.points
     warm = relight(obs, "warm").rgb.astype(float)
     assert warm[..., 2].mean() < 0.7 * obs.rgb[..., 2].astype(float).mean()
+
+
+def test_each_miss_and_false_detection_gets_a_cause() -> None:
+    from types import SimpleNamespace
+
+    from synthetic import FLOOR, FRONT, TABLE, Box, Scene, render
+
+    from hammr.benchmarks.perception import _causes
+    from hammr.colors import COLORS
+
+    scene = Scene([TABLE, FLOOR, Box((0.45, 0.0, 0.025), (0.05, 0.05, 0.05), COLORS["blue"])])
+    obs = [render(scene, FRONT)]
+    cube = SimpleNamespace(
+        body="cube", kind="cube", color="blue", position=np.array([0.45, 0.0, 0.025])
+    )
+    nowhere = SimpleNamespace(
+        body="gone", kind="cube", color="red", position=np.array([0.3, 0.3, 0.025])
+    )
+    gt = SimpleNamespace(objects={"cube": cube})
+    missed = _causes("red?", "red cube", [cube, nowhere], [], obs, (), gt)
+    assert [c["cause"] for c in missed] == ["colour", "segmentation"]  # a blue block, nothing
+    assert _causes("sphere?", "blue sphere", [cube], [], obs, (), gt)[0]["cause"] == "shape"
+    dets = [SimpleNamespace(position=np.array([0.45, 0.0, 0.025])), nowhere]
+    false = _causes("x", "blue cube", [], dets, obs, (), gt)
+    assert [c["cause"] for c in false] == ["mistaken", "phantom"]
+    assert "cube (blue cube)" in false[0]["detail"]
