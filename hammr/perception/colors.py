@@ -448,12 +448,17 @@ def _claim_known(
     For each known colour ``k`` with fewer objects named after it than ``counts[k]``, the
     nearest free group (named after no known colour) is renamed ``k`` while objects are
     missing, first among near ties (within ``ambiguity`` of its own name), then among groups
-    of ``k``'s lightness family, then among groups of ``k``'s hue.
+    of ``k``'s lightness family, then among groups of ``k``'s hue; these two only where the
+    group fits its own name loosely (farther than :data:`_WELL_NAMED`: a clear lime block is
+    lime, also where the green one is out of view).
     """
+    def loose(i: int) -> bool:  # its look fits its own name only loosely
+        return gdist[groups[i]][named[i]] > _WELL_NAMED
+
     rules = (
         lambda k, i: gdist[groups[i]][k] - gdist[groups[i]][named[i]] <= ambiguity,
-        lambda k, i: named[i] in _FAMILY[k],
-        lambda k, i: i in _same_hue(arr, k, [i], lighting),
+        lambda k, i: named[i] in _FAMILY[k] and loose(i),
+        lambda k, i: loose(i) and i in _same_hue(arr, k, [i], lighting),
     )
     for k in sorted(counts):
         for rule in rules:
@@ -469,6 +474,7 @@ def _claim_known(
                         need -= 1
 
 
+_WELL_NAMED = 8.0  # a look this near its colour is that colour, whatever else is known
 _HUE_WINDOW = 15.0  # degrees: how far an object's hue may stray from its colour's nominal one
 _MIN_CHROMA = 12.0  # below this chroma a look has no reliable hue
 

@@ -148,3 +148,11 @@ def test_a_known_colour_seen_darker_is_found_by_its_lightness_family() -> None:
     maroon = tuple(reference_lab("maroon", light))
     both = [maroon, (60.0, 70.0, 55.0)]
     assert [i for i, _ in match_color("red", both, lighting=light, prefer=["red"])] == [1]
+
+
+def test_a_clear_colour_is_not_claimed_by_a_known_one_out_of_view() -> None:
+    # the task's green block is hidden in this frame; the lime one beside it is clearly lime
+    light = Lighting(gain=(0.83, 0.83, 0.83))
+    lime, violet = reference_lab("lime", light), reference_lab("violet", light)
+    assert match_color("green", [violet, lime], lighting=light, prefer=["green"]) == []
+    # (a loosely fitting look of green's family or hue is claimed: see the test above)
