@@ -446,28 +446,36 @@ def _claim_known(
     """Rename, in place, groups that stand for colours known to be present but seen as another.
 
     For each known colour ``k`` with fewer objects named after it than ``counts[k]``, the
-    nearest free group (named after no known colour) is renamed ``k`` while objects are
-    missing, first among near ties (within ``ambiguity`` of its own name), then among groups
+    free group (named after no known colour) nearest to it is renamed ``k`` while objects are
+    missing, first among near ties (within ``ambiguity`` of its own name; the closest tie
+    first: a grey between silver and gray before a white a little farther), then among groups
     of ``k``'s lightness family, then among groups of ``k``'s hue; these two only where the
     group fits its own name loosely (farther than :data:`_WELL_NAMED`: a clear lime block is
     lime, also where the green one is out of view).
     """
+
     def loose(i: int) -> bool:  # its look fits its own name only loosely
         return gdist[groups[i]][named[i]] > _WELL_NAMED
 
-    rules = (
-        lambda k, i: gdist[groups[i]][k] - gdist[groups[i]][named[i]] <= ambiguity,
-        lambda k, i: named[i] in _FAMILY[k] and loose(i),
-        lambda k, i: loose(i) and i in _same_hue(arr, k, [i], lighting),
+    def gap(k: str, i: int) -> float:  # how much farther k is than its own name
+        return gdist[groups[i]][k] - gdist[groups[i]][named[i]]
+
+    def far(k: str, i: int) -> float:
+        return gdist[groups[i]][k]
+
+    rules = (  # (which groups may stand for k, which of them does: the least)
+        (lambda k, i: gap(k, i) <= ambiguity, gap),
+        (lambda k, i: named[i] in _FAMILY[k] and loose(i), far),
+        (lambda k, i: loose(i) and i in _same_hue(arr, k, [i], lighting), far),
     )
     for k in sorted(counts):
-        for rule in rules:
+        for rule, order in rules:
             need = counts[k] - named.count(k)
             while need > 0:
                 free = [i for i in range(len(named)) if named[i] not in counts and rule(k, i)]
                 if not free:
                     break
-                best = min(free, key=lambda i: gdist[groups[i]][k])
+                best = min(free, key=lambda i: order(k, i))
                 for i, g in enumerate(groups):
                     if g == groups[best]:
                         named[i] = k

@@ -156,3 +156,12 @@ def test_a_clear_colour_is_not_claimed_by_a_known_one_out_of_view() -> None:
     lime, violet = reference_lab("lime", light), reference_lab("violet", light)
     assert match_color("green", [violet, lime], lighting=light, prefer=["green"]) == []
     # (a loosely fitting look of green's family or hue is claimed: see the test above)
+
+
+def test_the_closest_tie_stands_for_a_known_colour() -> None:
+    # measured in hammr's randomised world: the task's silver block between gray and silver,
+    # a white block a little farther from silver; the silver one is the task's
+    light = Lighting(gain=(0.579, 0.498, 0.429), encoding="srgb")
+    rose, silver, white = (41.6, 66.9, 12.8), (62.8, -1.7, 3.3), (76.3, -1.0, 9.0)
+    found = match_color("silver", [rose, silver, white], lighting=light, prefer=["silver"])
+    assert [i for i, _ in found] == [1]
