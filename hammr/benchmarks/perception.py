@@ -35,11 +35,17 @@ near CIELAB (45, 50, 21)). ``--randomize`` asks the backend for its randomised w
 (``load_task(..., randomize=True)``) and fails clearly when the backend has none.
 
 Latency is the detector's time per camera frame (``detect`` only; rendering excluded) and the
-whole grounding's time per scene; run with one core (``taskset -c 0`` and
-``OMP_NUM_THREADS=1``) to reproduce the one-core figure. ``--time-dino`` also times the
-GroundingDINO path on the same frames, with a tiny random-weight model built offline unless
-``--dino-model`` names a real one (its accuracy is then meaningless and not reported). The
-"cluttered" section repeats the measures on StackBlocks scenes, asking for all eight blocks.
+whole grounding's time per scene, each as wall time and as the process's CPU time
+(``time.process_time``: on a machine shared with other jobs wall time counts their turns on
+the core too). Detector times are given over all calls and over the first call on each frame
+(a detector may keep per frame what every phrase shares). Run on one core to reproduce the
+one-core figure: ``OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 MKL_NUM_THREADS=1 taskset -c 0``;
+the output says which CPUs, thread settings and load average the run had.
+
+``--time-dino`` also times the GroundingDINO path on the same frames, with a tiny
+random-weight model built offline unless ``--dino-model`` names a real one (its accuracy is
+then meaningless and not reported). The "cluttered" section repeats the measures on
+StackBlocks scenes, asking for all eight blocks.
 """
 
 from __future__ import annotations
@@ -48,9 +54,11 @@ import argparse
 import inspect
 import json
 import math
+import os
 import sys
 import tempfile
 import time
+import weakref
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -112,17 +120,35 @@ def relight(observation: Observation, light: str) -> Observation:
 
 
 class _TimedDetector:
-    """Wraps a detector and records the seconds of every ``detect`` call."""
+    """Wraps a detector and records the seconds of every ``detect`` call.
+
+    ``times`` holds wall seconds (``time.perf_counter``), ``cpu`` the process's CPU seconds
+    (``time.process_time``) of the same calls, which a loaded machine inflates far less; and
+    ``first`` whether the call was the first on its frame (nothing of the frame computed yet:
+    a detector may keep what every phrase shares per frame, so later calls can be cheaper).
+    """
 
     def __init__(self, inner: Detector) -> None:
         self.inner = inner
         self.times: list[float] = []
+        self.cpu: list[float] = []
+        self.first: list[bool] = []
+        self._seen: weakref.WeakSet[Observation] = weakref.WeakSet()
+
+    def _timed(
+        self, call: Callable[..., Any], observation: Observation, *rest: Any, **kw: Any
+    ) -> Any:
+        first = observation not in self._seen
+        self._seen.add(observation)
+        w0, c0 = time.perf_counter(), time.process_time()
+        out = call(observation, *rest, **kw)
+        self.times.append(time.perf_counter() - w0)
+        self.cpu.append(time.process_time() - c0)
+        self.first.append(first)
+        return out
 
     def detect(self, observation: Observation, prompt: str) -> list[Detection2D]:
-        t0 = time.perf_counter()
-        out = self.inner.detect(observation, prompt)
-        self.times.append(time.perf_counter() - t0)
-        return out
+        return list(self._timed(self.inner.detect, observation, prompt))
 
     def __getattr__(self, name: str) -> Any:
         # context-taking detectors: time the call with context, too
@@ -130,13 +156,44 @@ class _TimedDetector:
         if name != "detect_in" or not callable(attr):
             return attr
 
-        def timed(*args: Any, **kwargs: Any) -> Any:
-            t0 = time.perf_counter()
-            out = attr(*args, **kwargs)
-            self.times.append(time.perf_counter() - t0)
-            return out
+        def timed(observation: Observation, *args: Any, **kwargs: Any) -> Any:
+            return self._timed(attr, observation, *args, **kwargs)
 
         return timed
+
+    def summary(self) -> dict[str, float]:
+        """Median and p95 milliseconds, wall and CPU, of all calls and of first calls."""
+        out: dict[str, float] = {}
+        wall, cpu = np.asarray(self.times) * 1000.0, np.asarray(self.cpu) * 1000.0
+        first = np.asarray(self.first, dtype=bool)
+        for tag, sel in (("", slice(None)), ("_first", first)):
+            for kind, arr in (("", wall), ("_cpu", cpu)):
+                a = arr[sel]
+                out[f"median{tag}_latency{kind}_ms"] = float(np.median(a)) if a.size else math.nan
+                out[f"p95{tag}_latency{kind}_ms"] = (
+                    float(np.percentile(a, 95)) if a.size else math.nan
+                )
+        return out
+
+
+_THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def _timing_conditions() -> dict[str, Any]:
+    """How the times were taken: thread settings, the CPUs the process may use, the load."""
+    try:
+        cpus = sorted(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        cpus = list(range(os.cpu_count() or 1))
+    env = {v: os.environ.get(v) for v in _THREAD_VARS}
+    return {
+        "cpus_allowed": cpus,
+        "machine_cpus": os.cpu_count(),
+        "thread_env": env,
+        "one_core": len(cpus) == 1 and all(env[v] == "1" for v in _THREAD_VARS),
+        "opencv_threads": 1,
+        "load_average_1min": os.getloadavg()[0],
+    }
 
 
 @dataclass
@@ -347,6 +404,8 @@ def run_bench(
         per_task: dict[str, _Tally] = {t: _Tally() for t in TASK_ORDER}
         frames = 0
         scene_times: list[float] = []
+        scene_cpu: list[float] = []
+        conditions = _timing_conditions()
         for i in range(scenes):
             task = TASK_ORDER[i % len(TASK_ORDER)]
             variation = int(rng.integers(TASKS[task].num_variations))
@@ -358,11 +417,12 @@ def run_bench(
             frames += len(obs)
             objects: tuple[ObjectDescription, ...] = tuple(info.objects) if hints else ()
             answers: list[tuple[str, list[Any]]] = []
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             asks = _asks(task, dict(info.parameters))
             for phrase, _ in asks:
                 answers.append((phrase, _detect(detect_objects_3d, obs, phrase, timed, objects)))
             scene_times.append(time.perf_counter() - t0)
+            scene_cpu.append(time.process_time() - c0)
             gt = backend.ground_truth()  # read only to score what was detected above
             present = {str(o.color) for o in gt.objects.values() if o.color is not None}
             for (phrase, prefix), (_, found) in zip(asks, answers, strict=True):
@@ -397,9 +457,11 @@ def run_bench(
     clutter_scenes = len([i for i in range(scenes) if TASK_ORDER[i % 5] == "stack_blocks"])
     result = overall.summary(scenes, frames)
     # detect_objects_3d calls the detector once per frame and phrase: per-frame latency
-    result["median_latency_ms"] = float(np.median(timed.times) * 1000.0)
-    result["p95_latency_ms"] = float(np.percentile(timed.times, 95) * 1000.0)
+    result.update(timed.summary())
     result["median_scene_ms"] = float(np.median(scene_times) * 1000.0)
+    result["median_scene_cpu_ms"] = float(np.median(scene_cpu) * 1000.0)
+    conditions["load_average_1min_end"] = os.getloadavg()[0]
+    result["timing"] = conditions
     result.update(
         {
             "detector": detector,
@@ -425,6 +487,7 @@ def run_bench(
     )
     if dino is not None:
         result["dino_median_latency_ms"] = float(np.median(dino.times) * 1000.0)
+        result["dino_median_latency_cpu_ms"] = float(np.median(dino.cpu) * 1000.0)
         result["dino_model"] = dino_model or "tiny random-weight GroundingDINO (timing only)"
     return result
 
@@ -498,8 +561,24 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"{res['false_per_frame']:.3f}; absent-colour asks {res['absent_colour_asks']}, "
         f"answered {res['absent_colour_false']}; first choice right {res['first_choice_rate']:.3f}"
     )
-    print(f"median latency per frame: {res['median_latency_ms']:.1f} ms ({res['detector']})")
-    print(f"median grounding time per scene: {res['median_scene_ms']:.1f} ms")
+    print(
+        f"detector time per frame ({res['detector']}), median (p95): all calls "
+        f"{res['median_latency_ms']:.1f} ms wall ({res['p95_latency_ms']:.1f}), "
+        f"{res['median_latency_cpu_ms']:.1f} ms CPU ({res['p95_latency_cpu_ms']:.1f}); "
+        f"first call on a frame {res['median_first_latency_ms']:.1f} ms wall, "
+        f"{res['median_first_latency_cpu_ms']:.1f} ms CPU"
+    )
+    print(
+        f"grounding time per scene, median: {res['median_scene_ms']:.1f} ms wall, "
+        f"{res['median_scene_cpu_ms']:.1f} ms CPU"
+    )
+    t = res["timing"]
+    print(
+        f"measured on CPUs {t['cpus_allowed']} of {t['machine_cpus']}, thread settings "
+        + ", ".join(f"{k}={v}" for k, v in t["thread_env"].items())
+        + f", load average {t['load_average_1min']:.1f} -> {t['load_average_1min_end']:.1f}"
+        + ("" if t["one_core"] else " (NOT a one-core measurement: use taskset -c 0 and =1)")
+    )
     if "dino_median_latency_ms" in res:
         print(f"GroundingDINO latency per frame: {res['dino_median_latency_ms']:.1f} ms")
     for m in res["missing"][:20]:

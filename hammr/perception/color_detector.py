@@ -42,6 +42,7 @@ from hammr.perception.colors import (
     region_lab,
 )
 from hammr.perception.detector import Detection2D, FrameContext
+from hammr.perception.framecache import array_key, memo
 from hammr.perception.localize import fit_sphere, footprint
 from hammr.perception.localize import mode_height as _mode_z
 from hammr.perception.phrases import KINDS, Query, parse_phrase, parse_prompt
@@ -64,6 +65,10 @@ _TABLE_DELTA_E = 20.0  # colour difference from the plane that marks a flat obje
 _MAX_POINTS = 1500  # descriptors use at most this many points per region
 _MANIPULABLE = 0.8  # m: regions wider or taller than this are no tabletop object
 _BASE_CLEARANCE = 0.09  # m: regions centred this close to the base axis are the robot's base
+
+
+def _plane_key(plane: SupportPlane) -> tuple[object, ...]:
+    return (plane.normal.tobytes(), plane.offset, plane.noise, plane.area)
 
 
 def _above_threshold(plane: SupportPlane) -> float:
@@ -518,15 +523,22 @@ class ColorDetector:
             except PerceptionError:
                 return []
         flat = any(q.kind == "plate" for q in queries)
-        regions = describe_regions(
-            observation, plane=plane, robot=context.robot, min_pixels=self.min_pixels, flat=flat
-        )
         prefer = tuple(
             c
             for c in (normalize_color_word(d.color) for d in context.objects if d.color)
             if c is not None
         )
-        lighting = frame_lighting(regions, plane_lab(observation, plane), prefer)
+        pl = plane
+
+        def frame() -> tuple[list[Region], Lighting]:
+            regions = describe_regions(
+                observation, plane=pl, robot=context.robot, min_pixels=self.min_pixels, flat=flat
+            )
+            return regions, frame_lighting(regions, plane_lab(observation, pl), prefer)
+
+        # what every phrase shares, once per frame (hammr.perception.framecache)
+        key = ("color_regions", _plane_key(plane), array_key(context.robot), self.min_pixels)
+        regions, lighting = memo(observation, (*key, flat, prefer), frame)
         out: list[Detection2D] = []
         for q in queries:
             out.extend(self._match(q, regions, lighting, hint_for(q, context.objects), prefer))

@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 
 from hammr.backend import Observation
 from hammr.errors import InvalidInputError, PerceptionError
+from hammr.perception.framecache import array_key, memo
 
 __all__ = ["SupportPlane", "Workspace", "fit_support_plane"]
 
@@ -118,10 +119,24 @@ def fit_support_plane(
     """The support plane seen in ``observation`` (see the module docstring).
 
     ``exclude`` is an ``(H, W)`` mask of pixels to leave out (the robot). Deterministic for a
-    given ``seed``. Raises :class:`PerceptionError` when too little of a nearly horizontal
-    surface lies in the workspace region.
+    given ``seed``; fitted once per observation and arguments (:mod:`hammr.perception.framecache`).
+    Raises :class:`PerceptionError` when too little of a nearly horizontal surface lies in the
+    workspace region.
     """
     ws = workspace or Workspace()
+    if exclude is not None and exclude.shape != observation.points.shape[:2]:
+        raise InvalidInputError("exclude must be an (H, W) mask like the image.")
+    key = ("support_plane", ws, array_key(exclude), int(iterations), int(seed))
+    return memo(observation, key, lambda: _fit(observation, ws, exclude, iterations, seed))
+
+
+def _fit(
+    observation: Observation,
+    ws: Workspace,
+    exclude: NDArray[np.bool_] | None,
+    iterations: int,
+    seed: int,
+) -> SupportPlane:
     pts = observation.points
     keep = np.isfinite(pts[..., 2])
     if exclude is not None:
@@ -175,6 +190,6 @@ def fit_support_plane(
     r = resid[near]
     noise = float(1.4826 * np.median(np.abs(r - np.median(r))))
     offset -= float(np.median(r))  # centre the plane in its noisy inliers
-    return SupportPlane(
-        normal=np.asarray(normal, np.float64), offset=offset, noise=noise, area=area
-    )
+    normal = np.array(normal, np.float64)
+    normal.setflags(write=False)  # shared by every caller of the memo
+    return SupportPlane(normal=normal, offset=offset, noise=noise, area=area)

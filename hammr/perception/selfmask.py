@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hammr.backend import GripperGeometry, Observation, RobotState
+from hammr.perception.framecache import memo
 
 __all__ = ["ToolPose", "robot_pixels"]
 
@@ -95,15 +96,38 @@ def robot_pixels(
     """``(H, W)`` pixels that show the robot: the observation's mask, else the tool region.
 
     ``grow`` widens the mask by that many pixels. With neither a mask nor a tool pose,
-    nothing is removed (all False).
+    nothing is removed (all False). Computed once per observation and arguments
+    (:mod:`hammr.perception.framecache`); the caller gets its own copy.
     """
+    h, w = observation.rgb.shape[:2]
+    has_mask = observation.robot_mask is not None and observation.robot_mask.shape == (h, w)
+    if not has_mask and tool is None:
+        return np.zeros((h, w), dtype=bool)
+    key = ("robot_pixels", None if has_mask else _tool_key(tool), int(grow))
+    return memo(observation, key, lambda: _robot_pixels(observation, tool, grow)).copy()
+
+
+def _tool_key(tool: ToolPose | None) -> tuple[object, ...]:
+    if tool is None:
+        return ()
+    return (
+        np.asarray(tool.position, np.float64).tobytes(),
+        np.asarray(tool.rotation, np.float64).tobytes(),
+        float(tool.opening),
+        tool.gripper,
+        float(tool.margin),
+        float(tool.reach),
+    )
+
+
+def _robot_pixels(observation: Observation, tool: ToolPose | None, grow: int) -> NDArray[np.bool_]:
     h, w = observation.rgb.shape[:2]
     if observation.robot_mask is not None and observation.robot_mask.shape == (h, w):
         mask = np.asarray(observation.robot_mask, dtype=bool)
     elif tool is not None:
         mask = tool.contains(observation.points)
-    else:
-        return np.zeros((h, w), dtype=bool)
+    else:  # pragma: no cover - robot_pixels returns before
+        mask = np.zeros((h, w), dtype=bool)
     if grow > 0 and mask.any():
         kernel = np.ones((2 * grow + 1, 2 * grow + 1), np.uint8)
         mask = cv2.dilate(mask.astype(np.uint8), kernel).astype(bool)

@@ -1,0 +1,34 @@
+"""The support plane: fitted once per frame, the robot's pixels left out, bad masks refused."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from synthetic import ABOVE, TABLE, Box, Scene, render
+
+from hammr.colors import COLORS
+from hammr.errors import InvalidInputError
+from hammr.perception.plane import fit_support_plane
+
+
+def test_the_plane_is_fitted_once_per_observation_and_mask() -> None:
+    scene = Scene([TABLE, Box((0.45, 0.0, 0.025), (0.05, 0.05, 0.05), COLORS["red"])])
+    obs = render(scene, ABOVE)
+    first = fit_support_plane(obs)
+    assert fit_support_plane(obs) is first
+    assert first.z == pytest.approx(0.0, abs=1e-6)
+    # leaving pixels out is another fit, and the same mask again is that fit again
+    mask = np.zeros(obs.rgb.shape[:2], dtype=bool)
+    mask[:, : mask.shape[1] // 2] = True
+    half = fit_support_plane(obs, exclude=mask)
+    assert half is not first
+    assert fit_support_plane(obs, exclude=mask.copy()) is half
+    assert half.area < first.area
+    with pytest.raises(ValueError):
+        first.normal[0] = 1.0  # shared by every caller: read-only
+
+
+def test_a_mask_of_another_shape_is_refused() -> None:
+    obs = render(Scene([TABLE]), ABOVE)
+    with pytest.raises(InvalidInputError):
+        fit_support_plane(obs, exclude=np.zeros((3, 3), dtype=bool))
