@@ -243,6 +243,21 @@ def _hypotheses() -> tuple[list[Lighting], NDArray[np.float64], NDArray[np.float
     return lights, labs, prior, np.array([_NAMES.index("white"), _NAMES.index("black")])
 
 
+def _weighted_distances(
+    objs: NDArray[np.float64], labs: NDArray[np.float64], w: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """``(H, N, C)`` distances ``|(objs[n] - labs[h, c]) * w|`` of ``objs (N, 3)`` to
+    ``labs (H, C, 3)``, summed channel by channel (no ``(H, N, C, 3)`` temporary; the same
+    values as summing the squares over the last axis)."""
+    sq = np.zeros((labs.shape[0], objs.shape[0], labs.shape[1]))
+    for ch in range(3):
+        d = objs[None, :, ch, None] - labs[:, None, :, ch]
+        d *= w[ch]
+        d *= d
+        sq += d
+    return np.sqrt(sq, out=sq)
+
+
 def estimate_lighting(
     object_labs: Sequence[ArrayLike],
     *,
@@ -262,8 +277,7 @@ def estimate_lighting(
         return DEFAULT_LIGHTING
     lights, labs, prior, (white, black) = _hypotheses()
     w = np.array([0.6, 1.0, 1.0])
-    diff = (objs[None, :, None, :] - labs[:, None, :, :]) * w  # (H, N, 20, 3)
-    dist = np.sqrt((diff**2).sum(axis=-1))
+    dist = _weighted_distances(objs, labs, w)  # (H, N, 20)
     best = dist.min(axis=2)  # (H, N)
     if prefer:
         idx = [_NAMES.index(p) for p in prefer if p in _NAMES]

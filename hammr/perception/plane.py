@@ -24,6 +24,8 @@ __all__ = ["SupportPlane", "Workspace", "fit_support_plane"]
 
 FloatArray = NDArray[np.float64]
 
+_BLOCK = 16384  # rows per block when measuring heights of many points
+
 
 @dataclass(frozen=True)
 class Workspace:
@@ -81,8 +83,18 @@ class SupportPlane:
 
     def height(self, points: NDArray[np.floating]) -> FloatArray:
         """Signed distance (m) of ``points (..., 3)`` above the plane; NaN stays NaN."""
-        p = np.asarray(points, dtype=np.float64)
-        return np.asarray(p @ self.normal + self.offset, dtype=np.float64)
+        pts = np.asarray(points)
+        if pts.ndim < 2:
+            h = np.asarray(np.asarray(pts, dtype=np.float64) @ self.normal, dtype=np.float64)
+        else:  # in blocks of rows that stay in cache, each row as in one product
+            flat = pts.reshape(-1, 3)
+            h = np.empty(flat.shape[0], dtype=np.float64)
+            for i in range(0, flat.shape[0], _BLOCK):
+                block = np.asarray(flat[i : i + _BLOCK], dtype=np.float64)
+                np.matmul(block, self.normal, out=h[i : i + _BLOCK])
+            h = h.reshape(pts.shape[:-1])
+        h += self.offset
+        return h
 
     def z_at(self, x: float, y: float) -> float:
         """Base-frame height of the plane under ``(x, y)``, metres."""
@@ -137,12 +149,12 @@ def _fit(
     iterations: int,
     seed: int,
 ) -> SupportPlane:
-    pts = observation.points
+    step = 3  # every third row and column
+    pts = observation.points[::step, ::step]
     keep = np.isfinite(pts[..., 2])
     if exclude is not None:
-        keep &= ~exclude
-    step = 3
-    sub = pts[::step, ::step][keep[::step, ::step]].astype(np.float64)
+        keep &= ~exclude[::step, ::step]
+    sub = pts[keep].astype(np.float64)
     sub = sub[ws.contains(sub)]
     if sub.shape[0] < 50:
         raise PerceptionError(
@@ -167,7 +179,10 @@ def _fit(
     normals, a = normals[ok], a[ok]
     offsets = -np.sum(normals * a, axis=1)
     probe = thin if n <= 4000 else thin[rng.choice(n, 4000, replace=False)]
-    counts = (np.abs(probe @ normals.T + offsets) < _INLIER).sum(axis=0)
+    dist = probe @ normals.T  # (points, hypotheses)
+    dist += offsets
+    np.abs(dist, out=dist)
+    counts = np.count_nonzero(dist < _INLIER, axis=0)
     best = int(np.argmax(counts))
     normal, offset = normals[best], float(offsets[best])
     for _ in range(2):  # least-squares refinement on the inliers

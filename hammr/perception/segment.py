@@ -27,7 +27,9 @@ def depth_edges(depth: NDArray[np.floating], max_jump: float = 0.01) -> NDArray[
         raise InvalidInputError("depth must be an (H, W) array in metres.")
     if not max_jump > 0.0:
         raise InvalidInputError("max_jump must be a positive distance in metres.")
-    d = np.nan_to_num(depth.astype(np.float32, copy=False), nan=0.0)
+    d = depth.astype(np.float32, copy=False)
+    if not np.isfinite(d).all():  # NaN as no hit (0); infinities as the largest float32
+        d = np.nan_to_num(d, nan=0.0)
     edges = np.zeros(d.shape, dtype=bool)
     lim = np.float32(max_jump)
     dx = d[:, 1:] - d[:, :-1]  # > 0: right pixel farther
@@ -50,13 +52,21 @@ def label_regions(
     """
     if mask.ndim != 2:
         raise InvalidInputError("mask must be a 2-D (H, W) array.")
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(
-        mask.astype(np.uint8), connectivity=4, ltype=cv2.CV_32S
+    m = mask.view(np.uint8) if mask.dtype == np.bool_ else (mask != 0).view(np.uint8)
+    labels = np.zeros(m.shape, dtype=np.int32)
+    rows, cols = np.flatnonzero(m.any(axis=1)), np.flatnonzero(m.any(axis=0))
+    if rows.size == 0:
+        return labels, []
+    # label only the box around the mask's pixels: labels in the same raster order
+    r0, r1, c0, c1 = int(rows[0]), int(rows[-1]) + 1, int(cols[0]), int(cols[-1]) + 1
+    n, crop, stats, _ = cv2.connectedComponentsWithStats(
+        np.ascontiguousarray(m[r0:r1, c0:c1]), connectivity=4, ltype=cv2.CV_32S
     )
+    labels[r0:r1, c0:c1] = crop
     areas = stats[:, cv2.CC_STAT_AREA]
     order = sorted((i for i in range(1, n) if areas[i] >= min_pixels), key=lambda i: -areas[i])
     kept = []
     for i in order:
         x, y, w, h = (int(v) for v in stats[i, :4])
-        kept.append((i, (x, y, x + w, y + h)))
-    return np.asarray(labels, dtype=np.int32), kept
+        kept.append((i, (x + c0, y + r0, x + c0 + w, y + r0 + h)))
+    return labels, kept
