@@ -153,7 +153,10 @@ def _flat_mask(obs: Observation, h: FloatArray, band: float) -> NDArray[np.bool_
     if ref is None:
         return np.zeros(h.shape, dtype=bool)
     lab = cv2.cvtColor(obs.rgb, cv2.COLOR_RGB2LAB)
-    diff = cv2.absdiff(lab, np.full_like(lab, 0) + ref).astype(np.uint16).sum(axis=2)
+    d = cv2.absdiff(lab, np.full(lab.shape, ref, dtype=np.uint8))
+    diff = d[..., 0].astype(np.uint16)  # the channels' sum, as adds (a reduce is slow here)
+    diff += d[..., 1]
+    diff += d[..., 2]
     with np.errstate(invalid="ignore"):
         near = np.abs(h) < band
     return np.asarray(near & (diff > _TABLE_DELTA_E * 1.5))
@@ -211,7 +214,8 @@ def describe_regions(
     thr = _above_threshold(pl)
     hs = h
     if pl.noise > 0.0015:  # noisy depth: decide "above" on a median-filtered height
-        filled = np.nan_to_num(h, nan=-1.0).astype(np.float32)
+        filled = h.astype(np.float32)
+        filled[np.isnan(filled)] = -1.0
         hs = cv2.medianBlur(filled, 5).astype(np.float64)
         hs[~np.isfinite(h)] = np.nan
     with np.errstate(invalid="ignore"):

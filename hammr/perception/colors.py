@@ -61,7 +61,17 @@ _RGB_TO_XYZ = np.array(
 
 
 def _lab_unchecked(c: NDArray[np.float64]) -> NDArray[np.float64]:
-    lin = np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+    return _lab_of_linear(np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4))
+
+
+@lru_cache(maxsize=1)
+def _linear_of_uint8() -> NDArray[np.float64]:
+    """``(256,)`` linear light of every 8-bit sRGB value (the decoding above, tabulated)."""
+    c = np.arange(256, dtype=np.float64) / 255.0
+    return np.asarray(np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4))
+
+
+def _lab_of_linear(lin: NDArray[np.float64]) -> NDArray[np.float64]:
     xyz = lin @ _RGB_TO_XYZ.T / _D65
     eps = 216.0 / 24389.0
     kappa = 24389.0 / 27.0
@@ -81,11 +91,10 @@ def srgb_to_lab(rgb: ArrayLike) -> NDArray[np.float64]:
     if arr.ndim == 0 or arr.shape[-1] != 3:
         raise InvalidInputError("Colours must be an array of shape (..., 3).")
     if arr.dtype == np.uint8:
-        c = arr.astype(np.float64) / 255.0
-    else:
-        c = arr.astype(np.float64)
-        if not np.all(np.isfinite(c)) or c.min(initial=0.0) < 0.0 or c.max(initial=0.0) > 1.0:
-            raise InvalidInputError("Float colours must be finite and lie in [0, 1].")
+        return _lab_of_linear(_linear_of_uint8()[arr])
+    c = arr.astype(np.float64)
+    if not np.all(np.isfinite(c)) or c.min(initial=0.0) < 0.0 or c.max(initial=0.0) > 1.0:
+        raise InvalidInputError("Float colours must be finite and lie in [0, 1].")
     return _lab_unchecked(c)
 
 
