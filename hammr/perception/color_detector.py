@@ -153,7 +153,7 @@ def _flat_mask(obs: Observation, h: FloatArray, band: float) -> NDArray[np.bool_
     if ref is None:
         return np.zeros(h.shape, dtype=bool)
     lab = cv2.cvtColor(obs.rgb, cv2.COLOR_RGB2LAB)
-    d = cv2.absdiff(lab, np.full(lab.shape, ref, dtype=np.uint8))
+    d = np.asarray(cv2.absdiff(lab, np.full(lab.shape, ref, dtype=np.uint8)), dtype=np.uint8)
     diff = d[..., 0].astype(np.uint16)  # the channels' sum, as adds (a reduce is slow here)
     diff += d[..., 1]
     diff += d[..., 2]
