@@ -34,7 +34,15 @@ def test_bench_writes_its_figures(tmp_path: Path, capsys) -> None:  # type: igno
     assert 0.0 <= res["detection_rate"] <= 1.0 and 0.0 <= res["precision"] <= 1.0
     assert res["detected"] >= res["objects"] - len(res["missing"])
     assert res["false_detections"] == len(res["false"])
-    assert "precision" in capsys.readouterr().out
+    # times in CPU seconds beside wall seconds, first calls on a frame apart, and how measured
+    for key in ("median_latency_cpu_ms", "median_first_latency_ms", "median_first_latency_cpu_ms"):
+        assert isinstance(res[key], float) and res[key] >= 0.0, key
+    assert res["median_scene_cpu_ms"] > 0.0
+    timing = res["timing"]
+    assert timing["cpus_allowed"] and set(timing["thread_env"]) >= {"OMP_NUM_THREADS"}
+    assert isinstance(timing["one_core"], bool) and timing["load_average_1min"] >= 0.0
+    out = capsys.readouterr().out
+    assert "precision" in out and "ms CPU" in out and "load average" in out
 
 
 def test_relight_changes_colour_only(observe) -> None:  # type: ignore[no-untyped-def]
