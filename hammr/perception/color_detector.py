@@ -42,6 +42,7 @@ from hammr.perception.colors import (
     region_lab,
 )
 from hammr.perception.detector import Detection2D, FrameContext
+from hammr.perception.framecache import array_key, memo
 from hammr.perception.localize import fit_sphere, footprint
 from hammr.perception.localize import mode_height as _mode_z
 from hammr.perception.phrases import KINDS, Query, parse_phrase, parse_prompt
@@ -64,6 +65,10 @@ _TABLE_DELTA_E = 20.0  # colour difference from the plane that marks a flat obje
 _MAX_POINTS = 1500  # descriptors use at most this many points per region
 _MANIPULABLE = 0.8  # m: regions wider or taller than this are no tabletop object
 _BASE_CLEARANCE = 0.09  # m: regions centred this close to the base axis are the robot's base
+
+
+def _plane_key(plane: SupportPlane) -> tuple[object, ...]:
+    return (plane.normal.tobytes(), plane.offset, plane.noise, plane.area)
 
 
 def _above_threshold(plane: SupportPlane) -> float:
@@ -152,7 +157,10 @@ def _flat_mask(obs: Observation, h: FloatArray, band: float) -> NDArray[np.bool_
     if ref is None:
         return np.zeros(h.shape, dtype=bool)
     lab = cv2.cvtColor(obs.rgb, cv2.COLOR_RGB2LAB)
-    diff = cv2.absdiff(lab, np.full_like(lab, 0) + ref).astype(np.uint16).sum(axis=2)
+    d = np.asarray(cv2.absdiff(lab, np.full(lab.shape, ref, dtype=np.uint8)), dtype=np.uint8)
+    diff = d[..., 0].astype(np.uint16)  # the channels' sum, as adds (a reduce is slow here)
+    diff += d[..., 1]
+    diff += d[..., 2]
     with np.errstate(invalid="ignore"):
         near = np.abs(h) < band
     return np.asarray(near & (diff > _TABLE_DELTA_E * 1.5))
@@ -210,7 +218,8 @@ def describe_regions(
     thr = _above_threshold(pl)
     hs = h
     if pl.noise > 0.0015:  # noisy depth: decide "above" on a median-filtered height
-        filled = np.nan_to_num(h, nan=-1.0).astype(np.float32)
+        filled = h.astype(np.float32)
+        filled[np.isnan(filled)] = -1.0
         hs = cv2.medianBlur(filled, 5).astype(np.float64)
         hs[~np.isfinite(h)] = np.nan
     with np.errstate(invalid="ignore"):
@@ -557,9 +566,6 @@ class ColorDetector:
             except PerceptionError:
                 return []
         flat = any(q.kind == "plate" for q in queries)
-        regions = describe_regions(
-            observation, plane=plane, robot=context.robot, min_pixels=self.min_pixels, flat=flat
-        )
         prefer = tuple(
             c
             for d in context.objects
@@ -567,7 +573,17 @@ class ColorDetector:
             for c in [normalize_color_word(d.color)] * max(1, d.count)
             if c is not None
         )
-        lighting = frame_lighting(regions, plane_lab(observation, plane), prefer)
+        pl = plane
+
+        def frame() -> tuple[list[Region], Lighting]:
+            regions = describe_regions(
+                observation, plane=pl, robot=context.robot, min_pixels=self.min_pixels, flat=flat
+            )
+            return regions, frame_lighting(regions, plane_lab(observation, pl), prefer)
+
+        # what every phrase shares, once per frame (hammr.perception.framecache)
+        key = ("color_regions", _plane_key(plane), array_key(context.robot), self.min_pixels)
+        regions, lighting = memo(observation, (*key, flat, prefer), frame)
         out: list[Detection2D] = []
         for q in queries:
             out.extend(self._match(q, regions, lighting, hint_for(q, context.objects), prefer))

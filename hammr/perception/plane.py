@@ -18,10 +18,13 @@ from numpy.typing import NDArray
 
 from hammr.backend import Observation
 from hammr.errors import InvalidInputError, PerceptionError
+from hammr.perception.framecache import array_key, memo
 
 __all__ = ["SupportPlane", "Workspace", "fit_support_plane"]
 
 FloatArray = NDArray[np.float64]
+
+_BLOCK = 16384  # rows per block when measuring heights of many points
 
 
 @dataclass(frozen=True)
@@ -80,8 +83,18 @@ class SupportPlane:
 
     def height(self, points: NDArray[np.floating]) -> FloatArray:
         """Signed distance (m) of ``points (..., 3)`` above the plane; NaN stays NaN."""
-        p = np.asarray(points, dtype=np.float64)
-        return np.asarray(p @ self.normal + self.offset, dtype=np.float64)
+        pts = np.asarray(points)
+        if pts.ndim < 2:
+            h = np.asarray(np.asarray(pts, dtype=np.float64) @ self.normal, dtype=np.float64)
+        else:  # in blocks of rows that stay in cache, each row as in one product
+            flat = pts.reshape(-1, 3)
+            h = np.empty(flat.shape[0], dtype=np.float64)
+            for i in range(0, flat.shape[0], _BLOCK):
+                block = np.asarray(flat[i : i + _BLOCK], dtype=np.float64)
+                np.matmul(block, self.normal, out=h[i : i + _BLOCK])
+            h = h.reshape(pts.shape[:-1])
+        h += self.offset
+        return h
 
     def z_at(self, x: float, y: float) -> float:
         """Base-frame height of the plane under ``(x, y)``, metres."""
@@ -118,16 +131,30 @@ def fit_support_plane(
     """The support plane seen in ``observation`` (see the module docstring).
 
     ``exclude`` is an ``(H, W)`` mask of pixels to leave out (the robot). Deterministic for a
-    given ``seed``. Raises :class:`PerceptionError` when too little of a nearly horizontal
-    surface lies in the workspace region.
+    given ``seed``; fitted once per observation and arguments (:mod:`hammr.perception.framecache`).
+    Raises :class:`PerceptionError` when too little of a nearly horizontal surface lies in the
+    workspace region.
     """
     ws = workspace or Workspace()
-    pts = observation.points
+    if exclude is not None and exclude.shape != observation.points.shape[:2]:
+        raise InvalidInputError("exclude must be an (H, W) mask like the image.")
+    key = ("support_plane", ws, array_key(exclude), int(iterations), int(seed))
+    return memo(observation, key, lambda: _fit(observation, ws, exclude, iterations, seed))
+
+
+def _fit(
+    observation: Observation,
+    ws: Workspace,
+    exclude: NDArray[np.bool_] | None,
+    iterations: int,
+    seed: int,
+) -> SupportPlane:
+    step = 3  # every third row and column
+    pts = observation.points[::step, ::step]
     keep = np.isfinite(pts[..., 2])
     if exclude is not None:
-        keep &= ~exclude
-    step = 3
-    sub = pts[::step, ::step][keep[::step, ::step]].astype(np.float64)
+        keep &= ~exclude[::step, ::step]
+    sub = pts[keep].astype(np.float64)
     sub = sub[ws.contains(sub)]
     if sub.shape[0] < 50:
         raise PerceptionError(
@@ -152,7 +179,10 @@ def fit_support_plane(
     normals, a = normals[ok], a[ok]
     offsets = -np.sum(normals * a, axis=1)
     probe = thin if n <= 4000 else thin[rng.choice(n, 4000, replace=False)]
-    counts = (np.abs(probe @ normals.T + offsets) < _INLIER).sum(axis=0)
+    dist = probe @ normals.T  # (points, hypotheses)
+    dist += offsets
+    np.abs(dist, out=dist)
+    counts = np.count_nonzero(dist < _INLIER, axis=0)
     best = int(np.argmax(counts))
     normal, offset = normals[best], float(offsets[best])
     for _ in range(2):  # least-squares refinement on the inliers
@@ -175,6 +205,6 @@ def fit_support_plane(
     r = resid[near]
     noise = float(1.4826 * np.median(np.abs(r - np.median(r))))
     offset -= float(np.median(r))  # centre the plane in its noisy inliers
-    return SupportPlane(
-        normal=np.asarray(normal, np.float64), offset=offset, noise=noise, area=area
-    )
+    normal = np.array(normal, np.float64)
+    normal.setflags(write=False)  # shared by every caller of the memo
+    return SupportPlane(normal=normal, offset=offset, noise=noise, area=area)
