@@ -25,7 +25,7 @@ camera frame (base frame, metres):
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 
 import cv2
 import numpy as np
@@ -42,6 +42,7 @@ from hammr.perception.colors import (
     region_lab,
 )
 from hammr.perception.detector import Detection2D, FrameContext
+from hammr.perception.framecache import array_key, memo
 from hammr.perception.localize import fit_sphere, footprint
 from hammr.perception.localize import mode_height as _mode_z
 from hammr.perception.phrases import KINDS, Query, parse_phrase, parse_prompt
@@ -64,6 +65,10 @@ _TABLE_DELTA_E = 20.0  # colour difference from the plane that marks a flat obje
 _MAX_POINTS = 1500  # descriptors use at most this many points per region
 _MANIPULABLE = 0.8  # m: regions wider or taller than this are no tabletop object
 _BASE_CLEARANCE = 0.09  # m: regions centred this close to the base axis are the robot's base
+
+
+def _plane_key(plane: SupportPlane) -> tuple[object, ...]:
+    return (plane.normal.tobytes(), plane.offset, plane.noise, plane.area)
 
 
 def _above_threshold(plane: SupportPlane) -> float:
@@ -94,6 +99,8 @@ class Region:
             what stands above that level.
         plane_z: the plane's base-frame height under the region.
         noise: the frame's depth noise (m).
+        elevation: how steeply the camera looks down at it, radians (pi/2: straight down).
+        sphere_centre: ``(3,)`` base-frame centre of the fitted sphere (``nan`` when unfit).
     """
 
     mask: NDArray[np.bool_]
@@ -116,6 +123,8 @@ class Region:
     upper_sides: FloatArray
     plane_z: float
     noise: float
+    elevation: float = 0.0
+    sphere_centre: FloatArray = field(default_factory=lambda: np.full(3, np.nan))
 
 
 def _plane_lab8(obs: Observation, h: FloatArray, band: float) -> NDArray[np.uint8] | None:
@@ -148,7 +157,10 @@ def _flat_mask(obs: Observation, h: FloatArray, band: float) -> NDArray[np.bool_
     if ref is None:
         return np.zeros(h.shape, dtype=bool)
     lab = cv2.cvtColor(obs.rgb, cv2.COLOR_RGB2LAB)
-    diff = cv2.absdiff(lab, np.full_like(lab, 0) + ref).astype(np.uint16).sum(axis=2)
+    d = np.asarray(cv2.absdiff(lab, np.full(lab.shape, ref, dtype=np.uint8)), dtype=np.uint8)
+    diff = d[..., 0].astype(np.uint16)  # the channels' sum, as adds (a reduce is slow here)
+    diff += d[..., 1]
+    diff += d[..., 2]
     with np.errstate(invalid="ignore"):
         near = np.abs(h) < band
     return np.asarray(near & (diff > _TABLE_DELTA_E * 1.5))
@@ -206,7 +218,8 @@ def describe_regions(
     thr = _above_threshold(pl)
     hs = h
     if pl.noise > 0.0015:  # noisy depth: decide "above" on a median-filtered height
-        filled = np.nan_to_num(h, nan=-1.0).astype(np.float32)
+        filled = h.astype(np.float32)
+        filled[np.isnan(filled)] = -1.0
         hs = cv2.medianBlur(filled, 5).astype(np.float64)
         hs[~np.isfinite(h)] = np.nan
     with np.errstate(invalid="ignore"):
@@ -272,6 +285,7 @@ def _describe(
         sc, radius, rms = fit_sphere(pts)
         centre_h = float(plane.height(sc))
     except Exception:
+        sc = np.full(3, np.nan)
         radius, rms, centre_h = float("nan"), float("nan"), float("nan")
     flat_top = float(np.mean(hz > top - band))
     inner = _in_rect(pts[:, :2], centre, sides, yaw, 0.6)
@@ -324,7 +338,15 @@ def _describe(
         upper_sides=upper_sides,
         plane_z=plane.z_at(float(centre[0]), float(centre[1])),
         noise=plane.noise,
+        elevation=_elevation(obs, np.median(pts, axis=0)),
+        sphere_centre=np.asarray(sc, dtype=np.float64),
     )
+
+
+def _elevation(obs: Observation, point: FloatArray) -> float:
+    """Angle below the horizontal of the camera's ray to ``point`` (base frame), radians."""
+    ray = np.asarray(point, dtype=np.float64) - np.asarray(obs.T_base_camera, np.float64)[:3, 3]
+    return float(np.arctan2(-ray[2], max(float(np.hypot(ray[0], ray[1])), 1e-9)))
 
 
 def _band(x: float, lo: float, hi: float, soft: float) -> float:
@@ -345,12 +367,34 @@ def _sphere(r: Region, rel_rms: float) -> float:
     rel_lim = rel_rms + 2.0 * r.noise / r.radius
     depth_ok = _band(r.height - r.bottom, 0.6 * r.radius, np.inf, 0.3 * r.radius)
     width_ok = _band(float(r.sides[0]) / (2.0 * r.radius), 0.75, 1.2, 0.25)
-    return _band(rel, 0.0, rel_lim, rel_lim) * depth_ok * width_ok * (1.0 - _container(r))
+    # a sphere's top is a small cap: points within the noise band of the top are few, where
+    # a box's flat top holds many of them
+    band = max(0.004, 2.5 * r.noise)
+    round_top = _band(r.flat_top, 0.0, max(0.35, 2.0 * band / r.radius), 0.15)
+    return (
+        _band(rel, 0.0, rel_lim, rel_lim) * depth_ok * width_ok * round_top * (1.0 - _container(r))
+    )
 
 
-def _resting(r: Region) -> float:
-    """Standing on the plane: its lowest seen points near it (views from above hide less)."""
-    return _band(r.bottom, -np.inf, max(0.01, 4.0 * r.noise, 0.3 * r.height), 0.01)
+def _bottom_hidden(r: Region) -> bool:
+    """Seen steeply from above with little of its sides in view: where its bottom is, this
+    view cannot tell (its lowest seen points are near its top)."""
+    return r.elevation > np.radians(45.0) and r.height - r.bottom < 0.35 * r.height
+
+
+def _resting(r: Region, *, hidden_ok: bool = True) -> float:
+    """Standing on the plane: its lowest seen points near it.
+
+    The steeper the view, the more of an object's lower part its own bulge hides (a third of
+    its height seen from the side, most of it from straight above); a view from above that
+    hides its sides neither confirms nor rules it out (0.75) unless ``hidden_ok`` is false
+    (a container seen from above shows its floor, so a part of one that hides it is no
+    whole container).
+    """
+    steep = float(np.clip((np.sin(r.elevation) - 0.5) / 0.5, 0.0, 1.0))
+    hidden = (0.3 + 0.5 * steep) * r.height
+    on = _band(r.bottom, -np.inf, max(0.01, 4.0 * r.noise, hidden), 0.01)
+    return max(on, 0.75) if hidden_ok and _bottom_hidden(r) else on
 
 
 def _box(r: Region) -> float:
@@ -404,7 +448,11 @@ def kind_score(region: Region, kind: str, hint: ObjectDescription | None = None)
         mean_side = float(np.mean(r.top_sides))
         stack_ok = r.height > 1.4 * mean_side and r.bottom > 0.5 * mean_side
         aspect = (r.height - r.bottom if stack_ok else r.height) / max(mean_side, 1e-6)
-        score = _box(r) * _band(aspect, 0.55, 1.7, 0.35) * (1.0 - _two_level(r))
+        layers = round(aspect)
+        if layers >= 2 and abs(aspect - layers) < 0.25:
+            aspect /= layers  # a stack of n blocks of one colour (split by height later)
+        square = _band(float(r.top_sides[1]) / max(float(r.top_sides[0]), 1e-6), 0.5, 1.0, 0.25)
+        score = _box(r) * square * _band(aspect, 0.55, 1.7, 0.35) * (1.0 - _two_level(r))
     elif kind == "sphere":
         score = _sphere(r, 0.06)
     elif kind == "zone":
@@ -420,7 +468,7 @@ def kind_score(region: Region, kind: str, hint: ObjectDescription | None = None)
         round_ = _sphere(r, 0.04)
         score = _resting(r) * tall * (1.0 - _container(r)) * (1.0 - round_) * (1.0 - 0.5 * _box(r))
     elif kind == "bin":
-        score = _container(r) * _resting(r)
+        score = _container(r) * _resting(r, hidden_ok=False)
     elif kind == "plate":
         flat = _band(r.height, -np.inf, max(0.006, 3.0 * r.noise), 0.004)
         score = flat * _band(r.fill, 0.8, 1.0, 0.1)
@@ -518,15 +566,24 @@ class ColorDetector:
             except PerceptionError:
                 return []
         flat = any(q.kind == "plate" for q in queries)
-        regions = describe_regions(
-            observation, plane=plane, robot=context.robot, min_pixels=self.min_pixels, flat=flat
-        )
         prefer = tuple(
             c
-            for c in (normalize_color_word(d.color) for d in context.objects if d.color)
+            for d in context.objects
+            if d.color
+            for c in [normalize_color_word(d.color)] * max(1, d.count)
             if c is not None
         )
-        lighting = frame_lighting(regions, plane_lab(observation, plane), prefer)
+        pl = plane
+
+        def frame() -> tuple[list[Region], Lighting]:
+            regions = describe_regions(
+                observation, plane=pl, robot=context.robot, min_pixels=self.min_pixels, flat=flat
+            )
+            return regions, frame_lighting(regions, plane_lab(observation, pl), prefer)
+
+        # what every phrase shares, once per frame (hammr.perception.framecache)
+        key = ("color_regions", _plane_key(plane), array_key(context.robot), self.min_pixels)
+        regions, lighting = memo(observation, (*key, flat, prefer), frame)
         out: list[Detection2D] = []
         for q in queries:
             out.extend(self._match(q, regions, lighting, hint_for(q, context.objects), prefer))
@@ -546,6 +603,8 @@ class ColorDetector:
         if kind == "button":
             scored = [(r, s * _has_cap(r, regions)) for r, s in scored]
         cands = [(r, s) for r, s in scored if s >= self.min_score]
+        if kind in ("sphere", "zone"):
+            cands = _one_per_sphere(cands)
         if not cands:
             return []
         labs = [self._lab_for(r, kind) for r, _ in cands]
@@ -553,7 +612,7 @@ class ColorDetector:
         if wanted is None and hint is not None and hint.color and kind != "zone":
             wanted = normalize_color_word(hint.color)
         if wanted is not None and kind != "zone":
-            matches = match_color(wanted, labs, lighting=lighting)
+            matches = match_color(wanted, labs, lighting=lighting, prefer=prefer)
             picked = [(cands[i][0], cands[i][1], labs[i], d) for i, d in matches]
         else:
             picked = [(r, s, labs[i], 0.0) for i, (r, s) in enumerate(cands)]
@@ -562,6 +621,8 @@ class ColorDetector:
             mask, box = r.mask, r.box
             if kind == "button":
                 mask, box = _join_caps(r, regions)
+            elif kind == "bin":
+                mask, box = _join_walls(r, regions)
             color: str | None = q.color or name_color(lab, lighting=lighting, prefer=prefer)[0]
             if kind == "zone":
                 color = None  # translucent: its pixels show what lies behind it
@@ -581,14 +642,60 @@ class ColorDetector:
         return region.lab
 
 
+def _one_per_sphere(cands: list[tuple[Region, float]]) -> list[tuple[Region, float]]:
+    """Regions that fit one sphere are parts of one object (a translucent sphere parted by
+    what shows through it, a highlight): the best-scored keeps them all, as one mask."""
+    kept: list[tuple[Region, float]] = []
+    for r, s in sorted(cands, key=lambda t: -t[1]):
+        for i, (k, ks) in enumerate(kept):
+            gap = float(np.linalg.norm(r.sphere_centre - k.sphere_centre))
+            if gap < 0.5 * min(r.radius, k.radius):
+                x0, y0, x1, y1 = k.box
+                box = (min(x0, r.box[0]), min(y0, r.box[1]), max(x1, r.box[2]), max(y1, r.box[3]))
+                kept[i] = (replace(k, mask=k.mask | r.mask, box=box), ks)
+                break
+        else:
+            kept.append((r, s))
+    return kept
+
+
+def _join_walls(
+    base: Region, regions: list[Region]
+) -> tuple[NDArray[np.bool_], tuple[int, int, int, int]]:
+    """A container's mask joined with the other parts of it that depth steps cut off (a
+    wall in front of its inside): regions of its look whose footprint lies within its own,
+    grown by a tenth of its size, and no taller than it."""
+    lo = base.points[:, :2].min(axis=0)
+    hi = base.points[:, :2].max(axis=0)
+    grow = 0.1 * float(base.sides[0])
+    w = np.array([0.6, 1.0, 1.0])
+    mask = base.mask.copy()
+    x0, y0, x1, y1 = base.box
+    for r in regions:
+        if r is base or r.height > base.height + max(0.01, 4.0 * base.noise):
+            continue
+        if float(np.linalg.norm((r.lab - base.lab) * w)) > 8.0:
+            continue
+        c = np.median(r.points[:, :2], axis=0)
+        if np.all(c >= lo - grow) and np.all(c <= hi + grow):
+            mask |= r.mask
+            x0, y0 = min(x0, r.box[0]), min(y0, r.box[1])
+            x1, y1 = max(x1, r.box[2]), max(y1, r.box[3])
+    return mask, (x0, y0, x1, y1)
+
+
 def _caps(base: Region, regions: list[Region]) -> list[Region]:
     """Regions standing centred on ``base`` with a smaller footprint (a button's cap)."""
     centre, sides, _ = footprint(base.points[:, :2])
     tol = max(0.006, 4.0 * base.noise)
     out = []
     for r in regions:
-        if r is base or r.bottom < base.height - tol or r.bottom > base.height + 3 * tol:
+        if r is base or r.bottom < base.height - tol:
             continue
+        if r.bottom > base.height + 3 * tol and not (
+            _bottom_hidden(r) and r.height - base.height <= float(np.mean(r.sides))
+        ):
+            continue  # standing clear of the base (seen from above: no taller than wide)
         c = np.median(r.points[:, :2], axis=0)
         small = float(np.prod(r.sides)) <= 0.6 * float(np.prod(sides))
         if small and np.linalg.norm(c - centre) < 0.3 * float(sides.min()):
