@@ -56,7 +56,7 @@ from hammr.plan import Plan
 from hammr.planner import Planner
 from hammr.progress import ProgressCallback, Reporter
 
-__all__ = ["EpisodeResult", "run"]
+__all__ = ["EpisodeResult", "matching_variation", "run"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -262,7 +262,7 @@ def run(
     # Settled before anyone is asked: edits change parameters and steps, never the task.
     chosen = variation
     if load_task and variation is None:
-        chosen = _matching_variation(robot, plan)
+        chosen = matching_variation(robot, plan)
     elif load_task:
         _check_variation(robot, plan, variation)
 
@@ -642,7 +642,7 @@ def _check_variation(robot: RobotBackend, plan: Plan, variation: int | None) -> 
         )
 
 
-def _matching_variation(robot: RobotBackend, plan: Plan) -> int | None:
+def matching_variation(robot: RobotBackend, plan: Plan) -> int | None:
     """The first variation of the backend's task whose parameters match the plan, or ``None``
     when the backend does not enumerate its variations."""
     variations = _variations(robot, plan)

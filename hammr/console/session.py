@@ -23,7 +23,7 @@ from hammr.audit import AuditLog, verify
 from hammr.console.live import LiveView
 from hammr.errors import HammrError, InvalidInputError
 from hammr.operator import Operator, PlanRecord
-from hammr.pipeline import EpisodeResult, _matching_variation
+from hammr.pipeline import EpisodeResult, matching_variation
 from hammr.plan import Plan
 
 __all__ = ["ConflictError", "Console", "WatchedAudit"]
@@ -274,7 +274,7 @@ class Console:
     def _lay_out(self, plan: Plan) -> None:
         """Load the scene the plan is about, unless it is the one laid out (the simulator's
         first variation matching the plan's colour, count and destination)."""
-        variation = self.operator.call(lambda: _matching_variation(self.operator.backend, plan))
+        variation = self.operator.call(lambda: matching_variation(self.operator.backend, plan))
         if self._scene != (plan.task, variation):
             self.load(plan.task, variation=variation)
 
