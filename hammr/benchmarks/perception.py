@@ -62,6 +62,7 @@ from numpy.typing import NDArray
 from hammr.backend import ObjectDescription, Observation
 from hammr.colors import COLOR_NAMES
 from hammr.errors import PerceptionError
+from hammr.perception.colors import srgb_encode
 from hammr.perception.detector import Detection2D, Detector
 
 __all__ = ["LIGHTS", "main", "relight", "run_bench"]
@@ -69,11 +70,6 @@ __all__ = ["LIGHTS", "main", "relight", "run_bench"]
 TASK_ORDER = ("reach_target", "push_button", "pick_and_lift", "put_rubbish_in_bin", "stack_blocks")
 
 _BASE_RADIUS = 0.075  # m: the robot base cylinder; a block centred inside it is never in view
-
-
-def _srgb_encode(lin: NDArray[np.float64]) -> NDArray[np.float64]:
-    lin = np.clip(lin, 0.0, 1.0)
-    return np.where(lin <= 0.0031308, 12.92 * lin, 1.055 * lin ** (1 / 2.4) - 0.055)
 
 
 def _affine(gain: tuple[float, float, float], offset: float) -> Callable[[NDArray], NDArray]:
@@ -89,7 +85,7 @@ def _renderer(c: NDArray[np.float64]) -> NDArray[np.float64]:
     """Values taken as linear light, lit dimmer with a bluish ambient, then sRGB-encoded."""
     g = np.array([0.55, 0.55, 0.60])
     o = np.array([0.040, 0.040, 0.055])
-    return _srgb_encode(c * g + o)
+    return srgb_encode(c * g + o)
 
 
 LIGHTS: dict[str, Callable[[NDArray[np.float64]], NDArray[np.float64]]] = {

@@ -44,6 +44,7 @@ __all__ = [
     "normalize_color_word",
     "reference_lab",
     "region_lab",
+    "srgb_encode",
     "srgb_to_lab",
 ]
 
@@ -89,7 +90,9 @@ def srgb_to_lab(rgb: ArrayLike) -> NDArray[np.float64]:
     return _lab_unchecked(c)
 
 
-def _encode(x: NDArray[np.float64]) -> NDArray[np.float64]:
+def srgb_encode(x: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The sRGB transfer curve: linear light ``(..., 3)`` (clipped to [0, 1]) to sRGB values in
+    [0, 1], as gamma-correct renderers write pixels."""
     x = np.clip(x, 0.0, 1.0)
     return np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1 / 2.4) - 0.055)
 
@@ -120,7 +123,7 @@ class Lighting:
         c = np.asarray(material_rgb, dtype=np.float64)
         lit = c * np.asarray(self.gain) + self.offset
         if self.encoding == "srgb":
-            return _encode(lit)
+            return srgb_encode(lit)
         return np.asarray(np.clip(lit, 0.0, 1.0), dtype=np.float64)
 
 
@@ -226,7 +229,7 @@ def _hypotheses() -> tuple[list[Lighting], NDArray[np.float64], NDArray[np.float
     offs = np.array([h.offset for h in lights])[:, None, None]
     lit = _MATERIALS[None] * gains + offs
     srgb = np.array([h.encoding == "srgb" for h in lights])
-    rendered = np.where(srgb[:, None, None], _encode(lit), np.clip(lit, 0.0, 1.0))
+    rendered = np.where(srgb[:, None, None], srgb_encode(lit), np.clip(lit, 0.0, 1.0))
     labs = _lab_unchecked(rendered)
     # priors: exposure puts white bright but unclipped (L* about 85), the light is near
     # neutral, the ambient weak; in LAB-distance units, weak beside a fit to several objects
