@@ -181,6 +181,7 @@ class Console:
         """Halt the arm at once (never refused)."""
         name = who.strip() or self.operator_name
         self.operator.stop(name)
+        self._scene = None  # the simulator holds a stop until the scene is laid out again
         with self._lock:
             if self._episode["status"] == "running":
                 self._episode = {**self._episode, "stopped_by": name}
@@ -197,6 +198,8 @@ class Console:
         try:
             result = self.operator.execute(self.holder, digest)
             outcome: dict[str, Any] = _result_view(result)
+            if result.execution is not None and result.execution.halted_by is not None:
+                self._scene = None  # halted (and stopped): the next plan lays the scene out anew
         except HammrError as exc:
             outcome = {"success": False, "executed": False, "error": str(exc), "actions": []}
         except Exception as exc:  # a backend fault: reported, never a traceback
@@ -272,8 +275,9 @@ class Console:
         }
 
     def _lay_out(self, plan: Plan) -> None:
-        """Load the scene the plan is about, unless it is the one laid out (the simulator's
-        first variation matching the plan's colour, count and destination)."""
+        """Load the scene the plan is about, unless it is the one laid out and no stop or halt
+        came since (the simulator's first variation matching the plan's colour, count and
+        destination)."""
         variation = self.operator.call(lambda: matching_variation(self.operator.backend, plan))
         if self._scene != (plan.task, variation):
             self.load(plan.task, variation=variation)

@@ -375,7 +375,10 @@ class MujocoBackend:
         return direction
 
     def stop(self) -> None:
-        """Cut the move in progress short; the arm holds where it is. Thread-safe."""
+        """Cut the move in progress short; the arm holds where it is. Thread-safe.
+
+        The stop holds until the next :meth:`load_task`: every later move of this episode
+        returns ``stopped`` where the arm stands (also when the stop came between two moves)."""
         episode = self._episode
         if episode is not None:
             episode.controller.stop_requested.set()

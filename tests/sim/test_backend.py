@@ -236,6 +236,19 @@ def test_state_reports_measured_pose_and_yaw(backend: MujocoBackend) -> None:
     assert backend.get_state().tool_yaw == pytest.approx(1.0, abs=0.01)
 
 
+def test_a_stop_between_moves_holds_until_the_next_episode(backend: MujocoBackend) -> None:
+    backend.load_task(OneCube(), seed=0)
+    assert backend.move_to_position([0.45, 0.1, 0.25]).success
+    backend.stop()  # nothing is moving: the stop must still hold for the next moves
+    here = backend.get_state().tool_position
+    for goal in ([0.45, 0.1, 0.15], [0.5, 0.0, 0.25]):
+        result = backend.move_to_position(goal)
+        assert result.stopped and not result.success
+        np.testing.assert_allclose(backend.get_state().tool_position, here, atol=0.002)
+    backend.load_task(OneCube(), seed=0)  # a new episode moves again
+    assert backend.move_to_position([0.45, 0.1, 0.25]).success
+
+
 def test_move_into_table_fails_with_reason(backend: MujocoBackend) -> None:
     backend.load_task(OneCube(), seed=0)
     result = backend.move_to_position([0.55, 0.25, 0.0])
