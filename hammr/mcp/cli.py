@@ -17,9 +17,12 @@ import sys
 import tempfile
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from hammr.errors import HammrError, InvalidInputError
+
+if TYPE_CHECKING:
+    from hammr.operator import Operator
 
 __all__ = ["main"]
 
@@ -170,7 +173,8 @@ def _serve(args: argparse.Namespace) -> int:
         server = build_server(operator, store)
         try:
             if args.http:
-                _serve_http(server, args.host, args.port, args.token or secrets.token_urlsafe(32))
+                token = args.token or secrets.token_urlsafe(32)
+                _serve_http(server, operator, args.host, args.port, token)
             else:
                 server.run("stdio")
         finally:
@@ -180,12 +184,18 @@ def _serve(args: argparse.Namespace) -> int:
     return 0
 
 
-def _serve_http(server: Any, host: str, port: int, token: str) -> None:
+def _serve_http(server: Any, operator: Operator, host: str, port: int, token: str) -> None:
     import uvicorn
 
-    from hammr.mcp.http import BearerToken
+    from hammr.mcp.http import BearerToken, SessionEnd
+    from hammr.mcp.server import controller_name
 
-    app = BearerToken(server.streamable_http_app(host=host), token)
+    def ended(session: str) -> None:  # the client ended its session: it controls nothing now
+        name = controller_name(session)
+        if operator.lease.release(name):
+            operator.audit.record("control.released", who=name, reason="MCP session ended")
+
+    app = BearerToken(SessionEnd(server.streamable_http_app(host=host), ended), token)
     print(
         f"hammr mcp: http://{host}:{port}/mcp  bearer token: {token}",
         file=sys.stderr,

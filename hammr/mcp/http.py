@@ -1,7 +1,9 @@
 """Streamable HTTP on a loopback address, every request needing the bearer token.
 
 The token is drawn at start (or given) and printed for the operator to hand to the client; a
-request without ``Authorization: Bearer <token>`` gets 401 and reaches nothing.
+request without ``Authorization: Bearer <token>`` gets 401 and reaches nothing. A client that
+ends its session (``DELETE`` with its ``mcp-session-id``) gives up the robot it controlled
+(:class:`SessionEnd`).
 """
 
 from __future__ import annotations
@@ -9,11 +11,12 @@ from __future__ import annotations
 import hmac
 import ipaddress
 import json
+from collections.abc import Callable
 from typing import Any
 
 from hammr.errors import InvalidInputError
 
-__all__ = ["BearerToken", "check_loopback"]
+__all__ = ["BearerToken", "SessionEnd", "check_loopback"]
 
 
 def check_loopback(host: str) -> str:
@@ -62,3 +65,28 @@ class BearerToken:
             }
         )
         await send({"type": "http.response.body", "body": body})
+
+
+class SessionEnd:
+    """ASGI middleware: when a ``DELETE`` ending an MCP session succeeds, ``ended(session_id)``
+    is called (the server then releases the robot that session controlled)."""
+
+    def __init__(self, app: Any, ended: Callable[[str], object]) -> None:
+        self.app = app
+        self._ended = ended
+
+    async def __call__(self, scope: dict[str, Any], receive: Any, send: Any) -> None:
+        session = dict(scope.get("headers") or []).get(b"mcp-session-id")
+        if scope["type"] != "http" or scope.get("method") != "DELETE" or not session:
+            await self.app(scope, receive, send)
+            return
+        status: list[int] = []
+
+        async def watch(message: dict[str, Any]) -> None:
+            if message["type"] == "http.response.start":
+                status.append(int(message["status"]))
+            await send(message)
+
+        await self.app(scope, receive, watch)
+        if status and status[0] < 400:
+            self._ended(session.decode("latin-1"))

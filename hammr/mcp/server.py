@@ -314,6 +314,12 @@ def who(ctx: Context | None) -> str:
         session = headers.get("mcp-session-id") if headers is not None else None
     except (AttributeError, ValueError):  # no request in progress
         session = None
+    return controller_name(session)
+
+
+def controller_name(session: str | None) -> str:
+    """The controller name of MCP session ``session`` (its ``mcp-session-id``; ``None``: the
+    stdio session)."""
     return f"mcp client {str(session)[:8]}" if session else "mcp client (stdio)"
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import socket
 import subprocess
@@ -9,16 +10,22 @@ import sys
 import time
 import urllib.error
 import urllib.request
+from collections.abc import Iterator
 
+import pytest
 from conftest import server_env
 
+from hammr.errors import HammrError
 from hammr.mcp import McpBackend
 from hammr.mcp.cli import main
 
 TOKEN = "test-token-0123456789abcdef"
+HELLO = json.dumps({"jsonrpc": "2.0", "id": 1, "method": "tools/list"}).encode()
 
 
-def test_http_needs_the_token(audit_file):
+@contextlib.contextmanager
+def _serving(audit_file) -> Iterator[str]:
+    """A ``--http`` server on a free loopback port; yields its URL."""
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
@@ -39,14 +46,31 @@ def test_http_needs_the_token(audit_file):
             banner += line
         assert f"http://127.0.0.1:{port}/mcp" in banner and TOKEN in banner
         url = f"http://127.0.0.1:{port}/mcp"
-        hello = json.dumps({"jsonrpc": "2.0", "id": 1, "method": "tools/list"}).encode()
-        for headers in ({}, {"Authorization": "Bearer wrong-token-0123456789"}):
-            assert _status(url, hello, headers) == 401
-        with McpBackend.http(url, TOKEN) as backend:
-            assert "front" in backend.cameras()
+        assert _status(url, HELLO, {}) == 401  # answering (once uvicorn has bound the port)
+        yield url
     finally:
         proc.terminate()
         proc.wait(timeout=20)
+
+
+def test_http_needs_the_token(audit_file):
+    with _serving(audit_file) as url:
+        for headers in ({}, {"Authorization": "Bearer wrong-token-0123456789"}):
+            assert _status(url, HELLO, headers) == 401
+        with McpBackend.http(url, TOKEN) as backend:
+            assert "front" in backend.cameras()
+
+
+def test_ending_a_session_gives_up_the_robot(audit_file):
+    with _serving(audit_file) as url:
+        # load_task takes the robot for the session (the stub robot then refuses to load)
+        with McpBackend.http(url, TOKEN) as first, pytest.raises(HammrError, match="stands"):
+            first.load_task("reach_target")
+        with McpBackend.http(url, TOKEN) as second, pytest.raises(HammrError) as refused:
+            second.load_task("reach_target")
+        assert "stands still" in str(refused.value), refused.value  # not "controlled by"
+    released = [json.loads(line) for line in audit_file.read_text().splitlines()]
+    assert any(r.get("event") == "control.released" for r in released)
 
 
 def test_http_listens_on_loopback_only(capsys):
