@@ -29,14 +29,8 @@ from hammr.language import (
     parse_command,
     parse_edits,
 )
-from hammr.plan import TASKS, Parameter, Plan, RecordedOp, Revision, Step, format_length
-from hammr.templates import (
-    assess_risk,
-    build_steps,
-    check_sequence,
-    default_parameters,
-    justify_steps,
-)
+from hammr.plan import Parameter, Plan, RecordedOp, Revision, Step, format_length
+from hammr.templates import build_plan, check_sequence, justify_steps
 
 __all__ = ["Interpreter", "Planner", "apply_edits"]
 
@@ -134,25 +128,8 @@ class Planner:
                 ) from None
             _check_choice(command, spec, not_understood.reading)
         spec = canonical_spec(spec)
-        parameters = default_parameters(spec.category)
-        steps = build_steps(spec, parameters)
-        check_sequence(spec, steps)
-        risk, reason = assess_risk(spec)
         metadata: dict[str, Any] = {"interpreted_by": source, "llm_calls": calls}
-        plan = Plan(
-            command=command.strip(),
-            category=spec.category,
-            color=spec.color,
-            count=spec.count,
-            objects=spec.objects,
-            destination=spec.destination,
-            task=TASKS[spec.category],
-            steps=steps,
-            risk=risk,
-            risk_reason=reason,
-            parameters=parameters,
-            metadata=metadata,
-        )
+        plan = build_plan(command.strip(), spec, metadata=metadata)
         return self._reword(plan)
 
     # -------------------------------------------------------------------- edit

@@ -33,8 +33,8 @@ from hammr.language import (
     canonical_spec,
     parse_command,
 )
-from hammr.plan import TASKS, Plan, Step
-from hammr.templates import assess_risk, build_steps, check_sequence, default_parameters
+from hammr.plan import Plan, Step
+from hammr.templates import build_plan
 
 __all__ = ["derive", "names_its_parameters"]
 
@@ -66,23 +66,7 @@ def derive(plan: object) -> Plan:
     given = _copy(plan)
     spec = _spec(given)
     try:
-        parameters = default_parameters(spec.category)
-        steps = build_steps(spec, parameters)
-        check_sequence(spec, steps)
-        risk, reason = assess_risk(spec)
-        built = Plan(
-            command=given.command,
-            category=spec.category,
-            color=spec.color,
-            count=spec.count,
-            objects=spec.objects,
-            destination=spec.destination,
-            task=TASKS[spec.category],
-            steps=steps,
-            risk=risk,
-            risk_reason=reason,
-            parameters=parameters,
-        )
+        built = build_plan(given.command, spec)
     except (HammrError, ValidationError) as exc:
         raise _refuse(f"its task spec builds no valid plan ({_first_line(exc)})") from None
     for revision in given.history:
