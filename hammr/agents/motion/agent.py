@@ -130,12 +130,9 @@ class MotionAgent(_Grounding, _Actions):
             stop_problem = self._stop()
             if stop_problem and failed is outcomes[-1]:
                 self._log("stop_failed", digest=plan.digest, error=stop_problem)
-        result = ExecutionResult(
-            digest=plan.digest,
-            outcomes=tuple(outcomes),
-            success=failed is None,
-            failed_step=None if failed is None else failed.index,
-            error=None if failed is None else failed.detail,
+        result = ExecutionResult.of(
+            plan.digest,
+            outcomes,
             sim_time=run.sim_time,
             wall_time=time.perf_counter() - started,
             halted_by=halted_by,
@@ -220,19 +217,15 @@ class MotionAgent(_Grounding, _Actions):
                 halted_by = cause
                 self._stop()
                 break
-        failed = outcomes[-1] if not outcomes[-1].success else None
-        result = ExecutionResult(
-            digest=recovery.digest,
-            outcomes=tuple(outcomes),
-            success=failed is None,
-            failed_step=None if failed is None else failed.index,
-            error=None if failed is None else failed.detail,
+        result = ExecutionResult.of(
+            recovery.digest,
+            outcomes,
             sim_time=sum(o.sim_time for o in outcomes),
             wall_time=time.perf_counter() - started,
             halted_by=halted_by,
         )
         self._log(
-            "recovery_finished" if failed is None else "execution_halted",
+            "recovery_finished" if result.success else "execution_halted",
             digest=recovery.digest,
             success=result.success,
             error=result.error,

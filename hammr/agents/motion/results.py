@@ -115,6 +115,29 @@ class ExecutionResult:
         """Execution was stopped by a cancel token or Ctrl-C."""
         return self.halted_by == "interrupted"
 
+    @classmethod
+    def of(
+        cls,
+        digest: str,
+        outcomes: list[StepOutcome],
+        *,
+        sim_time: float,
+        wall_time: float,
+        halted_by: HaltCause | None,
+    ) -> ExecutionResult:
+        """The result of the steps carried out (``outcomes``, a failed one last)."""
+        failed = outcomes[-1] if outcomes and not outcomes[-1].success else None
+        return cls(
+            digest=digest,
+            outcomes=tuple(outcomes),
+            success=failed is None,
+            failed_step=None if failed is None else failed.index,
+            error=None if failed is None else failed.detail,
+            sim_time=sim_time,
+            wall_time=wall_time,
+            halted_by=halted_by,
+        )
+
 
 def _round(v: NDArray[np.float64]) -> list[float]:
     return [round(float(x), 4) for x in v]
