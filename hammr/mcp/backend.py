@@ -244,14 +244,9 @@ class McpBackend:
         approach: tuple[float, float, float] | None = None,
     ) -> MoveResult:
         """Move the tool centre point to ``position`` (base frame, m) through the server."""
-        goal = _three(position, "position")
-        args: dict[str, Any] = {"x": goal[0], "y": goal[1], "z": goal[2]}
-        if yaw is not None:
-            args["yaw"] = _finite(yaw, "yaw")
+        args = _pose(position, yaw, approach)
         if speed is not None:
             args["speed"] = _finite(speed, "speed")
-        if approach is not None:
-            args["approach"] = _three(approach, "approach")
         return wire.move_from(self._call("move_to_position", args))
 
     def reachable(
@@ -262,13 +257,7 @@ class McpBackend:
         approach: tuple[float, float, float] | None = None,
     ) -> Reachability:
         """Whether the tool can take this pose (asked of the server, moving nothing)."""
-        goal = _three(position, "position")
-        args: dict[str, Any] = {"x": goal[0], "y": goal[1], "z": goal[2]}
-        if yaw is not None:
-            args["yaw"] = _finite(yaw, "yaw")
-        if approach is not None:
-            args["approach"] = _three(approach, "approach")
-        return wire.reachability_from(self._call("check_reachable", args))
+        return wire.reachability_from(self._call("check_reachable", _pose(position, yaw, approach)))
 
     def control_gripper(self, action: str) -> GripperResult:
         """Open or close the gripper through the server."""
@@ -340,6 +329,18 @@ def _finite(value: object, label: str) -> float:
     if not np.isfinite(number):
         raise InvalidInputError(f"{label} must be a finite number, got {value!r}.")
     return number
+
+
+def _pose(position: object, yaw: float | None, approach: object) -> dict[str, Any]:
+    """The tool arguments of a pose: ``x, y, z`` (base frame, m), ``yaw`` (rad) and ``approach``
+    (a unit vector) when given; InvalidInputError for anything not finite."""
+    goal = _three(position, "position")
+    args: dict[str, Any] = {"x": goal[0], "y": goal[1], "z": goal[2]}
+    if yaw is not None:
+        args["yaw"] = _finite(yaw, "yaw")
+    if approach is not None:
+        args["approach"] = _three(approach, "approach")
+    return args
 
 
 def _three(values: object, label: str) -> list[float]:

@@ -4,6 +4,7 @@ the server approves; the server's agents execute)."""
 
 from __future__ import annotations
 
+import math
 import sys
 
 import pytest
@@ -43,6 +44,11 @@ def test_pick_and_lift_episodes_through_mcp(served):
         served.move_to_position([0.9, 0.0, 0.3])
     with pytest.raises(InvalidInputError):
         served.control_gripper("grab")
+    for bad in ({"yaw": math.nan}, {"approach": (0.0, 0.0)}, {"speed": math.inf}):
+        with pytest.raises(InvalidInputError):  # refused here, before anything is sent
+            served.move_to_position([0.4, 0.0, 0.3], **bad)
+    with pytest.raises(InvalidInputError):
+        served.reachable([0.4, 0.0, math.inf])
 
     # Gated: the server plans, its operator approves, its agents execute.
     served.load_task("pick_and_lift", seed=1, variation=0)
