@@ -46,6 +46,21 @@ def zone() -> Object3D:
     )
 
 
+def push_button() -> Object3D:
+    """A button 10 cm square, its top 4.8 cm up (base frame, m)."""
+    return Object3D(
+        "button",
+        np.array([0.5, 0.0, 0.01]),
+        0.048,
+        0.2,
+        np.array([0.1, 0.1, 0.048]),
+        0.9,
+        "maroon",
+        ("front",),
+        "button",
+    )
+
+
 def pick_scene() -> SceneEstimate:
     return SceneEstimate({"red cube": (cube("red cube", (0.5, -0.1)),), "lift target": (zone(),)})
 
@@ -138,17 +153,7 @@ def test_a_missed_grasp_is_a_failure() -> None:
 
 
 def test_press_uses_the_fingertips() -> None:
-    button = Object3D(
-        "button",
-        np.array([0.5, 0.0, 0.01]),
-        0.048,
-        0.2,
-        np.array([0.1, 0.1, 0.048]),
-        0.9,
-        "maroon",
-        ("front",),
-        "button",
-    )
+    button = push_button()
     backend = FakeBackend()
     result = MotionAgent(backend).execute(
         approved("push the button"), SceneEstimate({"button": (button,)})
@@ -340,17 +345,7 @@ def test_a_wider_gripper_grasps_the_same_cube() -> None:
 
 
 def test_pressing_uses_the_declared_tip_offset() -> None:
-    button = Object3D(
-        "button",
-        np.array([0.5, 0.0, 0.01]),
-        0.048,
-        0.2,
-        np.array([0.1, 0.1, 0.048]),
-        0.9,
-        "maroon",
-        ("front",),
-        "button",
-    )
+    button = push_button()
     backend = FakeBackend(gripper=_gripper(0.12))
     MotionAgent(backend).execute(approved("push the button"), SceneEstimate({"button": (button,)}))
     press = [c[1][0] for c in backend.calls if c[0] == "move"][1]
