@@ -23,6 +23,9 @@ the answers compared with the simulator's evaluation interface (``MujocoBackend.
   per camera frame and per object asked; **precision** = true / all returned instances.
 * **first choice**: for phrases naming one object, whether the best-ranked instance (the one a
   pipeline uses) is the true one.
+* **causes** (colour detector): every miss put down to segmentation, shape, colour or fusion,
+  and every false detection to the true object mistaken for the phrase (or a phantom), with
+  each camera's region score and colour name; printed and written to ``--json``.
 
 Objects the layout put inside the robot's base cylinder (within 75 mm of the base axis) are out of
 every camera's sight; they are counted apart and reported, not scored.
@@ -35,11 +38,17 @@ near CIELAB (45, 50, 21)). ``--randomize`` asks the backend for its randomised w
 (``load_task(..., randomize=True)``) and fails clearly when the backend has none.
 
 Latency is the detector's time per camera frame (``detect`` only; rendering excluded) and the
-whole grounding's time per scene; run with one core (``taskset -c 0`` and
-``OMP_NUM_THREADS=1``) to reproduce the one-core figure. ``--time-dino`` also times the
-GroundingDINO path on the same frames, with a tiny random-weight model built offline unless
-``--dino-model`` names a real one (its accuracy is then meaningless and not reported). The
-"cluttered" section repeats the measures on StackBlocks scenes, asking for all eight blocks.
+whole grounding's time per scene, each as wall time and as the process's CPU time
+(``time.process_time``: on a machine shared with other jobs wall time counts their turns on
+the core too). Detector times are given over all calls and over the first call on each frame
+(a detector may keep per frame what every phrase shares). Run on one core to reproduce the
+one-core figure: ``OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 MKL_NUM_THREADS=1 taskset -c 0``;
+the output says which CPUs, thread settings and load average the run had.
+
+``--time-dino`` also times the GroundingDINO path on the same frames, with a tiny
+random-weight model built offline unless ``--dino-model`` names a real one (its accuracy is
+then meaningless and not reported). The "cluttered" section repeats the measures on
+StackBlocks scenes, asking for all eight blocks.
 """
 
 from __future__ import annotations
@@ -48,9 +57,11 @@ import argparse
 import inspect
 import json
 import math
+import os
 import sys
 import tempfile
 import time
+import weakref
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -108,17 +119,35 @@ def relight(observation: Observation, light: str) -> Observation:
 
 
 class _TimedDetector:
-    """Wraps a detector and records the seconds of every ``detect`` call."""
+    """Wraps a detector and records the seconds of every ``detect`` call.
+
+    ``times`` holds wall seconds (``time.perf_counter``), ``cpu`` the process's CPU seconds
+    (``time.process_time``) of the same calls, which a loaded machine inflates far less; and
+    ``first`` whether the call was the first on its frame (nothing of the frame computed yet:
+    a detector may keep what every phrase shares per frame, so later calls can be cheaper).
+    """
 
     def __init__(self, inner: Detector) -> None:
         self.inner = inner
         self.times: list[float] = []
+        self.cpu: list[float] = []
+        self.first: list[bool] = []
+        self._seen: weakref.WeakSet[Observation] = weakref.WeakSet()
+
+    def _timed(
+        self, call: Callable[..., Any], observation: Observation, *rest: Any, **kw: Any
+    ) -> Any:
+        first = observation not in self._seen
+        self._seen.add(observation)
+        w0, c0 = time.perf_counter(), time.process_time()
+        out = call(observation, *rest, **kw)
+        self.times.append(time.perf_counter() - w0)
+        self.cpu.append(time.process_time() - c0)
+        self.first.append(first)
+        return out
 
     def detect(self, observation: Observation, prompt: str) -> list[Detection2D]:
-        t0 = time.perf_counter()
-        out = self.inner.detect(observation, prompt)
-        self.times.append(time.perf_counter() - t0)
-        return out
+        return list(self._timed(self.inner.detect, observation, prompt))
 
     def __getattr__(self, name: str) -> Any:
         # context-taking detectors: time the call with context, too
@@ -126,13 +155,44 @@ class _TimedDetector:
         if name != "detect_in" or not callable(attr):
             return attr
 
-        def timed(*args: Any, **kwargs: Any) -> Any:
-            t0 = time.perf_counter()
-            out = attr(*args, **kwargs)
-            self.times.append(time.perf_counter() - t0)
-            return out
+        def timed(observation: Observation, *args: Any, **kwargs: Any) -> Any:
+            return self._timed(attr, observation, *args, **kwargs)
 
         return timed
+
+    def summary(self) -> dict[str, float]:
+        """Median and p95 milliseconds, wall and CPU, of all calls and of first calls."""
+        out: dict[str, float] = {}
+        wall, cpu = np.asarray(self.times) * 1000.0, np.asarray(self.cpu) * 1000.0
+        first = np.asarray(self.first, dtype=bool)
+        for tag, sel in (("", slice(None)), ("_first", first)):
+            for kind, arr in (("", wall), ("_cpu", cpu)):
+                a = arr[sel]
+                out[f"median{tag}_latency{kind}_ms"] = float(np.median(a)) if a.size else math.nan
+                out[f"p95{tag}_latency{kind}_ms"] = (
+                    float(np.percentile(a, 95)) if a.size else math.nan
+                )
+        return out
+
+
+_THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def _timing_conditions() -> dict[str, Any]:
+    """How the times were taken: thread settings, the CPUs the process may use, the load."""
+    try:
+        cpus = sorted(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        cpus = list(range(os.cpu_count() or 1))
+    env = {v: os.environ.get(v) for v in _THREAD_VARS}
+    return {
+        "cpus_allowed": cpus,
+        "machine_cpus": os.cpu_count(),
+        "thread_env": env,
+        "one_core": len(cpus) == 1 and all(env[v] == "1" for v in _THREAD_VARS),
+        "opencv_threads": 1,
+        "load_average_1min": os.getloadavg()[0],
+    }
 
 
 @dataclass
@@ -219,14 +279,17 @@ def _score(
     label: str,
     *,
     single: bool,
-) -> None:
+) -> tuple[list[Any], list[Any]]:
     """Match detections to true objects one to one (nearest first) and record errors.
+
+    Returns the true objects missed and the detections matched to none (false).
 
     Objects laid out with their centre inside the robot's base cylinder cannot be seen by any
     camera; they are counted apart (``inside_robot_base``), not as misses, and a detection
     near one is not counted false.
     """
     free = list(found)
+    missed: list[Any] = []
     tally.returned += len(found)
     if single and found:
         tally.first_asked += 1
@@ -241,11 +304,13 @@ def _score(
         tally.asked += 1
         if not free:
             tally.missing.append(label)
+            missed.append(gt)
             continue
         dists = [float(np.linalg.norm(o.position - gt.position)) for o in free]
         k = int(np.argmin(dists))
         if dists[k] > match_m:
             tally.missing.append(f"{label} (nearest {dists[k] * 1000:.0f} mm)")
+            missed.append(gt)
             continue
         obj = free.pop(k)
         tally.found += 1
@@ -256,6 +321,7 @@ def _score(
     tally.false += len(free)
     for o in free:
         tally.phantoms.append(f"{label} at {np.round(o.position, 3).tolist()}")
+    return missed, free
 
 
 def _noisy(obs: Observation, sigma: float, rng: np.random.Generator) -> Observation:
@@ -343,6 +409,9 @@ def run_bench(
         per_task: dict[str, _Tally] = {t: _Tally() for t in TASK_ORDER}
         frames = 0
         scene_times: list[float] = []
+        causes: list[dict[str, str]] = []
+        scene_cpu: list[float] = []
+        conditions = _timing_conditions()
         for i in range(scenes):
             task = TASK_ORDER[i % len(TASK_ORDER)]
             variation = int(rng.integers(TASKS[task].num_variations))
@@ -354,11 +423,12 @@ def run_bench(
             frames += len(obs)
             objects: tuple[ObjectDescription, ...] = tuple(info.objects) if hints else ()
             answers: list[tuple[str, list[Any]]] = []
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             asks = _asks(task, dict(info.parameters))
             for phrase, _ in asks:
                 answers.append((phrase, _detect(detect_objects_3d, obs, phrase, timed, objects)))
             scene_times.append(time.perf_counter() - t0)
+            scene_cpu.append(time.process_time() - c0)
             gt = backend.ground_truth()  # read only to score what was detected above
             present = {str(o.color) for o in gt.objects.values() if o.color is not None}
             for (phrase, prefix), (_, found) in zip(asks, answers, strict=True):
@@ -366,7 +436,11 @@ def run_bench(
                 single = not (task == "stack_blocks" and prefix == "target")
                 label = f"scene {i} {task} v{variation}: {phrase!r}"
                 for t in (overall, per_task[task]):
-                    _score(t, found, truths, match_mm / 1000.0, label, single=single)
+                    missed, false = _score(
+                        t, found, truths, match_mm / 1000.0, label, single=single
+                    )
+                if detector == "color":
+                    causes.extend(_causes(label, phrase, missed, false, obs, objects, gt))
             absent = [c for c in COLOR_NAMES if c not in present]
             phrase = f"{absent[int(rng.integers(len(absent)))]} {_ABSENT_KIND[task]}"
             found = _detect(detect_objects_3d, obs, phrase, timed, objects)
@@ -374,7 +448,9 @@ def run_bench(
             for t in (overall, per_task[task]):
                 t.absent_asks += 1
                 t.absent_false += len(found)
-                _score(t, found, [], match_mm / 1000.0, label, single=False)
+                _, false = _score(t, found, [], match_mm / 1000.0, label, single=False)
+            if detector == "color":
+                causes.extend(_causes(label, phrase, [], false, obs, objects, gt))
             if task == "stack_blocks":
                 colours = sorted({str(o.color) for o in gt.objects.values() if o.kind == "cube"})
                 for colour in colours:
@@ -382,7 +458,11 @@ def run_bench(
                     found = _detect(detect_objects_3d, obs, phrase, timed, objects)
                     truths = [o for o in gt.objects.values() if o.color == colour]
                     label = f"scene {i} {phrase!r}"
-                    _score(cluttered, found, truths, match_mm / 1000.0, label, single=False)
+                    missed, false = _score(
+                        cluttered, found, truths, match_mm / 1000.0, label, single=False
+                    )
+                    if detector == "color":
+                        causes.extend(_causes(label, phrase, missed, false, obs, objects, gt))
             if dino is not None:
                 prompt = " . ".join(p for p, _ in _asks(task, dict(info.parameters)))
                 for o in obs:
@@ -393,9 +473,11 @@ def run_bench(
     clutter_scenes = len([i for i in range(scenes) if TASK_ORDER[i % 5] == "stack_blocks"])
     result = overall.summary(scenes, frames)
     # detect_objects_3d calls the detector once per frame and phrase: per-frame latency
-    result["median_latency_ms"] = float(np.median(timed.times) * 1000.0)
-    result["p95_latency_ms"] = float(np.percentile(timed.times, 95) * 1000.0)
+    result.update(timed.summary())
     result["median_scene_ms"] = float(np.median(scene_times) * 1000.0)
+    result["median_scene_cpu_ms"] = float(np.median(scene_cpu) * 1000.0)
+    conditions["load_average_1min_end"] = os.getloadavg()[0]
+    result["timing"] = conditions
     result.update(
         {
             "detector": detector,
@@ -417,12 +499,120 @@ def run_bench(
             ),
             "missing": overall.missing + cluttered.missing,
             "false": overall.phantoms + cluttered.phantoms,
+            "causes": causes,
         }
     )
     if dino is not None:
         result["dino_median_latency_ms"] = float(np.median(dino.times) * 1000.0)
+        result["dino_median_latency_cpu_ms"] = float(np.median(dino.cpu) * 1000.0)
         result["dino_model"] = dino_model or "tiny random-weight GroundingDINO (timing only)"
     return result
+
+
+def _causes(
+    label: str,
+    phrase: str,
+    missed: list[Any],
+    false: list[Any],
+    obs: list[Observation],
+    objects: tuple[ObjectDescription, ...],
+    gt: Any,
+) -> list[dict[str, str]]:
+    """Why each miss and false detection of the colour detector happened (read after
+    detecting, from the same frames, with the ground truth only to say where to look).
+
+    A miss is put down to ``segmentation`` (no region within 25 mm of the object in any
+    camera), ``shape`` (a region there, its form scored below the detector's threshold in every
+    camera) or ``colour`` (its form fits in some camera, its colour was not matched); where
+    every camera found it, to ``fusion``. A false detection is ``mistaken`` (a true object of
+    another colour or kind taken for the phrase; the detail names it) or a ``phantom`` (no
+    true object within 25 mm).
+    """
+    if not missed and not false:
+        return []
+    from hammr.perception.color_detector import (
+        ColorDetector,
+        describe_regions,
+        frame_lighting,
+        hint_for,
+        kind_score,
+        plane_lab,
+    )
+    from hammr.perception.colors import match_color, name_color
+    from hammr.perception.ground import _contexts
+    from hammr.perception.phrases import parse_phrase
+
+    query = parse_phrase(phrase)
+    min_score = ColorDetector().min_score
+    prefer = tuple(str(d.color) for d in objects if d.color for _ in range(max(1, d.count)))
+    out: list[dict[str, str]] = []
+    frames: list[tuple[str, list[Any] | None, Any]] = []  # camera, regions, light
+    for o, ctx in zip(obs, _contexts(obs, objects, None), strict=True):
+        if ctx.plane is None:
+            frames.append((o.camera, None, None))
+            continue
+        regions = describe_regions(o, plane=ctx.plane, robot=ctx.robot)
+        light = frame_lighting(regions, plane_lab(o, ctx.plane), prefer)
+        frames.append((o.camera, regions, light))
+    hint = hint_for(query, objects)
+    kind = str(query.kind)
+    want = query.color or (hint.color if hint is not None else None)
+    for truth in missed:
+        notes: list[str] = []
+        shape_ok = colour_ok = False
+        for camera, found, light in frames:
+            if found is None:
+                notes.append(f"{camera}: no plane")
+                continue
+            near = [
+                r
+                for r in found
+                if float(np.linalg.norm(np.median(r.points, axis=0)[:2] - truth.position[:2]))
+                < 0.025
+            ]
+            if not near:
+                notes.append(f"{camera}: no region")
+                continue
+            best = max(near, key=lambda x: kind_score(x, kind, hint))
+            score = kind_score(best, kind, hint)
+            named = name_color(best.lab, lighting=light, prefer=prefer)[0]
+            shape_ok |= score >= min_score
+            cands = [r for r in found if kind_score(r, kind, hint) >= min_score]
+            matched = want is None or any(
+                cands[i] is best
+                for i, _ in match_color(
+                    str(want), [r.lab for r in cands], lighting=light, prefer=prefer
+                )
+            )
+            colour_ok |= score >= min_score and matched
+            notes.append(f"{camera}: {kind} score {score:.2f}, named {named}")
+        cause = (
+            "fusion"
+            if colour_ok
+            else "colour"
+            if shape_ok
+            else "shape"
+            if any("score" in n for n in notes)
+            else "segmentation"
+        )
+        out.append(
+            {"what": f"missed {label} {truth.body}", "cause": cause, "detail": "; ".join(notes)}
+        )
+    for det in false:
+        role, obj = min(
+            gt.objects.items(),
+            key=lambda kv: float(np.linalg.norm(kv[1].position - det.position)),
+        )
+        d = float(np.linalg.norm(obj.position - det.position))
+        what = f"{role} ({obj.color} {obj.kind})"
+        out.append(
+            {
+                "what": f"false {label} at {np.round(det.position, 3).tolist()}",
+                "cause": "mistaken" if d < 0.025 else "phantom",
+                "detail": f"nearest true object {what} {d * 1000:.0f} mm away",
+            }
+        )
+    return out
 
 
 def _detect(
@@ -494,14 +684,32 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"{res['false_per_frame']:.3f}; absent-colour asks {res['absent_colour_asks']}, "
         f"answered {res['absent_colour_false']}; first choice right {res['first_choice_rate']:.3f}"
     )
-    print(f"median latency per frame: {res['median_latency_ms']:.1f} ms ({res['detector']})")
-    print(f"median grounding time per scene: {res['median_scene_ms']:.1f} ms")
+    print(
+        f"detector time per frame ({res['detector']}), median (p95): all calls "
+        f"{res['median_latency_ms']:.1f} ms wall ({res['p95_latency_ms']:.1f}), "
+        f"{res['median_latency_cpu_ms']:.1f} ms CPU ({res['p95_latency_cpu_ms']:.1f}); "
+        f"first call on a frame {res['median_first_latency_ms']:.1f} ms wall, "
+        f"{res['median_first_latency_cpu_ms']:.1f} ms CPU"
+    )
+    print(
+        f"grounding time per scene, median: {res['median_scene_ms']:.1f} ms wall, "
+        f"{res['median_scene_cpu_ms']:.1f} ms CPU"
+    )
+    t = res["timing"]
+    print(
+        f"measured on CPUs {t['cpus_allowed']} of {t['machine_cpus']}, thread settings "
+        + ", ".join(f"{k}={v}" for k, v in t["thread_env"].items())
+        + f", load average {t['load_average_1min']:.1f} -> {t['load_average_1min_end']:.1f}"
+        + ("" if t["one_core"] else " (NOT a one-core measurement: use taskset -c 0 and =1)")
+    )
     if "dino_median_latency_ms" in res:
         print(f"GroundingDINO latency per frame: {res['dino_median_latency_ms']:.1f} ms")
     for m in res["missing"][:20]:
         print("missed:", m)
     for m in res["false"][:20]:
         print("false:", m)
+    for c in res["causes"]:
+        print(f"cause {c['cause']}: {c['what']} ({c['detail']})")
     if args.json:
         Path(args.json).write_text(json.dumps(res, indent=2) + "\n", encoding="utf-8")
     return 0
