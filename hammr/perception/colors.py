@@ -117,7 +117,7 @@ def _lab_to_srgb(lab: NDArray[np.float64]) -> NDArray[np.float64]:
     eps = 6.0 / 29.0
     xyz = np.where(f > eps, f**3, (f - 4.0 / 29.0) * 3.0 * eps**2) * _D65
     lin = np.clip(xyz @ np.linalg.inv(_RGB_TO_XYZ).T, 0.0, 1.0)
-    return np.asarray(_encode(lin), dtype=np.float64)
+    return np.asarray(srgb_encode(lin), dtype=np.float64)
 
 
 def _decode(c: NDArray[np.float64]) -> NDArray[np.float64]:
