@@ -375,10 +375,7 @@ class MujocoBackend:
         return direction
 
     def stop(self) -> None:
-        """Cut the move in progress short; the arm holds where it is. Thread-safe.
-
-        The stop holds until the next :meth:`load_task`: every later move of this episode
-        returns ``stopped`` where the arm stands (also when the stop came between two moves)."""
+        """Cut the move in progress short; the arm holds where it is. Thread-safe."""
         episode = self._episode
         if episode is not None:
             episode.controller.stop_requested.set()

@@ -419,10 +419,7 @@ class ArmController:
         self.tick_callbacks: list[TickCallback] = []
         """Called after every control tick (e.g. to record video frames or check limits)."""
         self.stop_requested = threading.Event()
-        """Set (from any thread) to halt the arm: the move in progress is cut short and every
-        later move holds where the arm is. It holds for this controller's life (one episode:
-        ``MujocoBackend.load_task`` makes a new controller), so a stop asked between two moves
-        is not lost."""
+        """Set (from any thread) to cut the move in progress short; cleared by each new move."""
         self.move_goal: NDArray[np.float64] | None = None
         """Goal of the latest :meth:`move_linear` (world frame, m), for recordings."""
         self.ik.reset(self.arm_q, self.finger_q)
@@ -509,6 +506,7 @@ class ArmController:
         ticks = math.ceil(duration / s.control_dt)
         ik_error = 0.0
         start_time = self.data.time
+        self.stop_requested.clear()
         stuck = 0
         for k in range(1, ticks + 1):
             if self.stop_requested.is_set():

@@ -236,16 +236,26 @@ def test_state_reports_measured_pose_and_yaw(backend: MujocoBackend) -> None:
     assert backend.get_state().tool_yaw == pytest.approx(1.0, abs=0.01)
 
 
-def test_a_stop_between_moves_holds_until_the_next_episode(backend: MujocoBackend) -> None:
+def test_a_stop_cuts_the_move_short_and_a_later_move_runs(backend: MujocoBackend) -> None:
+    """stop() halts the move in progress; an idle stop changes nothing, and the next move (a
+    recovery after a halt) runs: what must not resume is the halted plan, which the operator
+    core and the pipeline refuse at their level."""
     backend.load_task(OneCube(), seed=0)
     assert backend.move_to_position([0.45, 0.1, 0.25]).success
-    backend.stop()  # nothing is moving: the stop must still hold for the next moves
-    here = backend.get_state().tool_position
-    for goal in ([0.45, 0.1, 0.15], [0.5, 0.0, 0.25]):
-        result = backend.move_to_position(goal)
-        assert result.stopped and not result.success
-        np.testing.assert_allclose(backend.get_state().tool_position, here, atol=0.002)
-    backend.load_task(OneCube(), seed=0)  # a new episode moves again
+    ticks = {"n": 0}
+
+    def stop_after_ten_ticks(*_: object) -> None:
+        ticks["n"] += 1
+        if ticks["n"] == 10:
+            backend.stop()
+
+    backend.controller.tick_callbacks.append(stop_after_ten_ticks)
+    try:
+        cut = backend.move_to_position([0.55, -0.1, 0.2])
+    finally:
+        backend.controller.tick_callbacks.remove(stop_after_ten_ticks)
+    assert cut.stopped and not cut.success
+    backend.stop()  # nothing moves: changes nothing
     assert backend.move_to_position([0.45, 0.1, 0.25]).success
 
 
