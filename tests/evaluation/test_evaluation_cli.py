@@ -142,6 +142,10 @@ def _alive(pid: int) -> bool:
     return stat.rsplit(")", 1)[1].split()[0] != "Z"  # a zombie has ended
 
 
+_RAY_LOG = re.compile(r"\.cc:\d+|^\s*\*\*\*|^\s*@\s|^\[\d{4}-\d\d-\d\d ")
+"""A line of Ray's C++ logging (file.cc:line, its stack-trace banner and frames, its timestamp)."""
+
+
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads processes from /proc")
 @pytest.mark.parametrize("where", [["--workers", "2"], ["--ray"]], ids=["workers", "ray"])
 def test_ctrl_c_in_a_terminal_stops_every_worker_and_keeps_the_journal(
@@ -172,8 +176,14 @@ def test_ctrl_c_in_a_terminal_stops_every_worker_and_keeps_the_journal(
     if process.returncode == 0:
         pytest.skip("the evaluation finished before the interrupt arrived")
     assert process.returncode == 130, err
-    assert len(err.strip().splitlines()) == 1 and err.startswith("interrupted: ")
-    assert "Traceback" not in err + out and "KeyboardInterrupt" not in err + out
+    ours = err.strip().splitlines()
+    if where == ["--ray"]:
+        # Ray's own processes share the terminal and, interrupted with the group, may log a
+        # C++ check from their task manager; hammr's output is the rest, and it is one line.
+        ours = [line for line in ours if not _RAY_LOG.search(line)]
+    assert len(ours) == 1 and ours[0].startswith("interrupted: "), err
+    assert "Traceback (most recent call last)" not in err + out
+    assert "KeyboardInterrupt" not in err + out
     finished = json.loads(summary.read_text())["episodes"]
     assert 1 <= len(finished) < 4 and len(finished) == _episodes(journal)
     assert re.search(rf"^overall\s+\d+/{len(finished)} ", out, re.M)  # the summary table
