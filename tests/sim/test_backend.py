@@ -236,6 +236,29 @@ def test_state_reports_measured_pose_and_yaw(backend: MujocoBackend) -> None:
     assert backend.get_state().tool_yaw == pytest.approx(1.0, abs=0.01)
 
 
+def test_a_stop_cuts_the_move_short_and_a_later_move_runs(backend: MujocoBackend) -> None:
+    """stop() halts the move in progress; an idle stop changes nothing, and the next move (a
+    recovery after a halt) runs: what must not resume is the halted plan, which the operator
+    core and the pipeline refuse at their level."""
+    backend.load_task(OneCube(), seed=0)
+    assert backend.move_to_position([0.45, 0.1, 0.25]).success
+    ticks = {"n": 0}
+
+    def stop_after_ten_ticks(*_: object) -> None:
+        ticks["n"] += 1
+        if ticks["n"] == 10:
+            backend.stop()
+
+    backend.controller.tick_callbacks.append(stop_after_ten_ticks)
+    try:
+        cut = backend.move_to_position([0.55, -0.1, 0.2])
+    finally:
+        backend.controller.tick_callbacks.remove(stop_after_ten_ticks)
+    assert cut.stopped and not cut.success
+    backend.stop()  # nothing moves: changes nothing
+    assert backend.move_to_position([0.45, 0.1, 0.25]).success
+
+
 def test_move_into_table_fails_with_reason(backend: MujocoBackend) -> None:
     backend.load_task(OneCube(), seed=0)
     result = backend.move_to_position([0.55, 0.25, 0.0])
