@@ -1,6 +1,6 @@
 """What hammr's colour detector sees in each robosuite camera: plane, regions, colours, kinds.
 
-    MUJOCO_GL=egl /work/foreign-venv/bin/python benchmarks/foreign/diagnose.py pick_and_lift 0
+    MUJOCO_GL=egl .venv-robosuite/bin/python benchmarks/foreign/diagnose.py pick_and_lift 0
 
 Prints robosuite's ground truth (base frame), then per camera the fitted support plane and, for
 each region hammr's detector finds, its centre (base frame, m), footprint sides, height above

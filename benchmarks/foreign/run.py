@@ -1,6 +1,6 @@
 """Run hammr, unchanged, through the protocol on robosuite: the conformance kit, then episodes.
 
-    MUJOCO_GL=egl /work/foreign-venv/bin/python benchmarks/foreign/run.py --episodes 5 --seed 0
+    MUJOCO_GL=egl .venv-robosuite/bin/python benchmarks/foreign/run.py --episodes 5 --seed 0
 
 Each episode loads a seeded robosuite scene through :class:`RobosuiteBackend`, gives hammr's
 pipeline (``hammr.pipeline.run``, auto-approved) the task's command, and judges it with
