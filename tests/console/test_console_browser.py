@@ -126,13 +126,19 @@ def test_plan_edit_approve_and_watch_to_success(page: Page, console: Console) ->
         "!document.getElementById('grounded').hidden"
     )
     page.screenshot(path=os.environ.get("HAMMR_CONSOLE_SHOT", "/tmp/hammr-console-plan.png"))
-    page.click("#approve-btn")
-    page.wait_for_selector("#episode:text('running')", timeout=30_000)
-    seq = int(page.get_attribute("#live", "data-seq") or 0)
-    page.wait_for_function(
-        f"Number(document.getElementById('live').dataset.seq) > {seq + 2}", timeout=60_000
-    )
-    page.wait_for_selector("#result:not([hidden])", timeout=EPISODE_MS)
+    # The robot at real time for this episode: unpaced, the episode can end before the live
+    # view has shown the frames waited for below.
+    console.live.pace = 1.0
+    try:
+        page.click("#approve-btn")
+        page.wait_for_selector("#episode:text('running')", timeout=30_000)
+        seq = int(page.get_attribute("#live", "data-seq") or 0)
+        page.wait_for_function(
+            f"Number(document.getElementById('live').dataset.seq) > {seq + 2}", timeout=60_000
+        )
+        page.wait_for_selector("#result:not([hidden])", timeout=EPISODE_MS)
+    finally:
+        console.live.pace = None
     assert page.get_attribute("#result-text", "data-verdict") == "success"
     page.wait_for_selector("#audit li:text('execution_finished')")
     assert "verified" in page.inner_text("#audit-status")
