@@ -35,6 +35,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from hammr.argtypes import whole_number
 from hammr.errors import HammrError
 
 if TYPE_CHECKING:
@@ -46,22 +47,12 @@ if TYPE_CHECKING:
 __all__ = ["build_parser", "main", "run_demo", "tasks_listing"]
 
 
-def _whole_number(text: str, minimum: int) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < minimum:
-        raise argparse.ArgumentTypeError(f"expected a number of at least {minimum}, got {value}")
-    return value
-
-
 def _positive_int(text: str) -> int:
-    return _whole_number(text, 1)
+    return whole_number(text, 1)
 
 
 def _seed(text: str) -> int:
-    return _whole_number(text, 0)
+    return whole_number(text, 0)
 
 
 def build_parser() -> argparse.ArgumentParser:

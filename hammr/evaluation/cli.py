@@ -17,6 +17,7 @@ from collections.abc import Sequence
 from dataclasses import fields
 from pathlib import Path
 
+from hammr.argtypes import whole_number
 from hammr.errors import HammrError
 from hammr.evaluation.plot import PLOT_FORMATS, plot_summary
 from hammr.evaluation.records import EpisodeRecord
@@ -34,23 +35,11 @@ DESCRIPTION = (
 
 
 def _positive(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a number of at least 1, got {value}")
-    return value
+    return whole_number(text, 1)
 
 
 def _non_negative(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected a number of at least 0, got {value}")
-    return value
+    return whole_number(text, 0)
 
 
 def _noise_fraction(text: str) -> float:
