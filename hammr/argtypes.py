@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-__all__ = ["whole_number"]
+__all__ = ["non_negative", "positive", "whole_number"]
 
 
 def whole_number(text: str, minimum: int) -> int:
@@ -16,3 +16,13 @@ def whole_number(text: str, minimum: int) -> int:
     if value < minimum:
         raise argparse.ArgumentTypeError(f"expected a number of at least {minimum}, got {value}")
     return value
+
+
+def positive(text: str) -> int:
+    """A whole number of at least 1 (counts, image sizes, frame rates)."""
+    return whole_number(text, 1)
+
+
+def non_negative(text: str) -> int:
+    """A whole number of at least 0 (seeds, indices)."""
+    return whole_number(text, 0)

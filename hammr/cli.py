@@ -35,7 +35,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from hammr.argtypes import whole_number
+from hammr.argtypes import non_negative, positive
 from hammr.errors import HammrError
 
 if TYPE_CHECKING:
@@ -45,14 +45,6 @@ if TYPE_CHECKING:
     from hammr.planner import Planner
 
 __all__ = ["build_parser", "main", "run_demo", "tasks_listing"]
-
-
-def _positive_int(text: str) -> int:
-    return whole_number(text, 1)
-
-
-def _seed(text: str) -> int:
-    return whole_number(text, 0)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -88,11 +80,11 @@ def build_parser() -> argparse.ArgumentParser:
         ),
     )
     demo.add_argument("--out", default="hammr-demo", help="output folder (default: hammr-demo)")
-    demo.add_argument("--seed", type=_seed, default=0, help="episode seed (default: 0)")
+    demo.add_argument("--seed", type=non_negative, default=0, help="episode seed (default: 0)")
     demo.add_argument("--variation", type=int, default=0, help="task variation (default: 0)")
-    demo.add_argument("--width", type=_positive_int, default=640, help="image width, pixels")
-    demo.add_argument("--height", type=_positive_int, default=480, help="image height, pixels")
-    demo.add_argument("--fps", type=_positive_int, default=25, help="video frames per second")
+    demo.add_argument("--width", type=positive, default=640, help="image width, pixels")
+    demo.add_argument("--height", type=positive, default=480, help="image height, pixels")
+    demo.add_argument("--fps", type=positive, default=25, help="video frames per second")
     demo.set_defaults(handler=_demo_command)
 
     run = commands.add_parser(
@@ -115,7 +107,7 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="run LOW-risk plans without asking; ask about MEDIUM and HIGH",
     )
-    run.add_argument("--seed", type=_seed, default=None, help="episode seed")
+    run.add_argument("--seed", type=non_negative, default=None, help="episode seed")
     run.add_argument(
         "--variation",
         type=int,
@@ -156,7 +148,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="cameras shown side by side in --video (default: front; also overhead, wrist)",
     )
     run.add_argument(
-        "--fps", type=_positive_int, default=25, help="frames per second of --video (default 25)"
+        "--fps", type=positive, default=25, help="frames per second of --video (default 25)"
     )
     run.add_argument(
         "--rerun",

@@ -17,7 +17,7 @@ from collections.abc import Sequence
 from dataclasses import fields
 from pathlib import Path
 
-from hammr.argtypes import whole_number
+from hammr.argtypes import non_negative, positive
 from hammr.errors import HammrError
 from hammr.evaluation.plot import PLOT_FORMATS, plot_summary
 from hammr.evaluation.records import EpisodeRecord
@@ -32,14 +32,6 @@ DESCRIPTION = (
     "benchmark approver, sense, perceive, move), score each with the simulator's success check "
     "and print the results in the form of the reference paper's Table 1."
 )
-
-
-def _positive(text: str) -> int:
-    return whole_number(text, 1)
-
-
-def _non_negative(text: str) -> int:
-    return whole_number(text, 0)
 
 
 def _noise_fraction(text: str) -> float:
@@ -61,11 +53,11 @@ def _noise_fraction(text: str) -> float:
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the evaluation's options to ``parser``."""
     parser.add_argument(
-        "--episodes", type=_positive, default=15, help="episodes per task (default: 15)"
+        "--episodes", type=positive, default=15, help="episodes per task (default: 15)"
     )
     parser.add_argument(
         "--seed",
-        type=_non_negative,
+        type=non_negative,
         default=0,
         help="evaluation seed; episode i is laid out from seed*100003+i (default: 0)",
     )
@@ -74,7 +66,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--variation",
-        type=_non_negative,
+        type=non_negative,
         default=None,
         help="use this variation in every episode (default: rotate through them)",
     )
@@ -88,7 +80,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--workers",
-        type=_positive,
+        type=positive,
         default=1,
         help="run episodes in this many processes (default: 1, in this process)",
     )
@@ -127,7 +119,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--videos", metavar="DIR", help="record each episode's front camera to DIR/TASK-N.mp4"
     )
     parser.add_argument(
-        "--fps", type=_positive, default=25, help="frame rate of --videos (default: 25)"
+        "--fps", type=positive, default=25, help="frame rate of --videos (default: 25)"
     )
     shown = parser.add_mutually_exclusive_group()
     shown.add_argument(
