@@ -40,6 +40,7 @@ from hammr.sim.cameras import CameraRig, depth_to_points
 from hammr.sim.controller import (
     ArmController,
     ControllerSettings,
+    ProbeResult,
     _ArmIK,
     nearest_yaw,
     site_to_tool,
@@ -318,15 +319,26 @@ class MujocoBackend:
         """
         target, yaw_value, _ = self._validate_target(position, yaw, None, check_bounds=False)
         direction = self._validate_approach(approach)
-        return self._probe(target, yaw_value, direction)
+        return self._probe(target, yaw_value, direction)[0]
 
     def _probe(
         self, target: NDArray[np.float64], yaw: float | None, approach: NDArray[np.float64]
-    ) -> Reachability:
-        """IK probe of a straight move to ``target`` (base frame) from the current posture."""
+    ) -> tuple[Reachability, NDArray[np.float64] | None]:
+        """IK probe of a straight move to ``target`` (base frame) from the current posture:
+        the answer, and the self-motion (``(k, 7)`` arm postures, rad) the move goes through
+        first, ``None`` when the line starts from the current posture."""
         outside = TILTED_REACH.violation(target)
         if outside is not None:
-            return Reachability(False, f"outside the arm's reach at any tilt: {outside}")
+            return Reachability(False, f"outside the arm's reach at any tilt: {outside}"), None
+        result = self._plan(target, yaw, approach)
+        return Reachability(result.reachable, result.reason()), result.self_motion
+
+    def _plan(
+        self, target: NDArray[np.float64], yaw: float | None, approach: NDArray[np.float64]
+    ) -> ProbeResult:
+        """:meth:`_ArmIK.plan` of a straight move to ``target`` (base frame, inside
+        ``TILTED_REACH``) from the current posture: the line, and the self-motion first
+        where the line from the current posture falls just short."""
         episode = self._episode
         if episode is not None:
             start_q = episode.controller.ik.arm_q
@@ -342,8 +354,8 @@ class MujocoBackend:
             rotation = tool_rotation(goal_yaw, approach)
         except ValueError as exc:
             raise InvalidInputError(f"approach and yaw do not define a tool pose: {exc}.") from exc
-        result = self._probe_ik.probe(start_q, finger_q, target + scene.ROBOT_BASE_POS, rotation)
-        return Reachability(result.reachable, result.reason())
+        result = self._probe_ik.plan(start_q, finger_q, target + scene.ROBOT_BASE_POS, rotation)
+        return result
 
     def _validate_approach(self, approach: object) -> NDArray[np.float64]:
         """``approach`` as a unit base-frame vector within ``MAX_TILT`` of straight down."""
@@ -587,8 +599,9 @@ class MujocoBackend:
                 f"Target {np.round(target, 4).tolist()} m is outside the reachable workspace: "
                 f"{'; '.join(problems)}. The workspace is {self.workspace.describe()}."
             )
+        self_motion = None
         if tilted or problems:
-            answer = self._probe(target, yaw_value, direction)
+            answer, self_motion = self._probe(target, yaw_value, direction)
             if not answer.reachable:
                 bounds = f" ({'; '.join(problems)})" if problems else ""
                 raise WorkspaceError(
@@ -603,7 +616,7 @@ class MujocoBackend:
         else:
             goal_yaw = nearest_yaw(yaw_value, current, float(controller.arm_command[6]))
         outcome = controller.move_linear(
-            target + scene.ROBOT_BASE_POS, goal_yaw, speed_value, direction
+            target + scene.ROBOT_BASE_POS, goal_yaw, speed_value, direction, self_motion
         )
         return MoveResult(
             success=outcome.reached,

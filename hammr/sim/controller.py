@@ -24,7 +24,7 @@ from __future__ import annotations
 import math
 import threading
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import mink
 import mujoco
@@ -221,6 +221,8 @@ class _ArmIK:
             ),
         ]
         self._site = self.model.site(robot.TCP_SITE).id
+        self._arm_dof = np.array([self.model.joint(j).dofadr[0] for j in robot.ARM_JOINTS])
+        self._motion_data = mujoco.MjData(self.model)
         self._settings = settings
         self.reset(robot.HOME_ARM_QPOS, np.full(len(self._finger_q), robot.GRIPPER_OPEN))
 
@@ -334,6 +336,107 @@ class _ArmIK:
         reached = error <= PROBE_POSITION_TOLERANCE and rot_error <= PROBE_ROTATION_TOLERANCE
         return ProbeResult(reached, error, rot_error, at_limit, near_table, q)
 
+    def plan(
+        self,
+        start_q: NDArray[np.float64],
+        finger_q: NDArray[np.float64],
+        position: NDArray[np.float64],
+        rotation: NDArray[np.float64],
+    ) -> ProbeResult:
+        """:meth:`probe` of the straight line from ``start_q`` to the pose (world frame); when
+        that line falls short by less than ``SELF_MOTION_TRIGGER``, the line from postures on
+        the arm's self-motion (the joint motions that keep the tool pose fixed: the elbow's
+        swivel) too.
+
+        The self-motion is followed from ``start_q`` both ways (joint 1 turning positive
+        first) for the arcs ``SELF_MOTION_ARCS`` (rad of joint-space path), and stops where a
+        joint would come within ``joint_margin`` + 0.01 rad of its range. The first posture,
+        in that order, from which :meth:`probe` reaches the pose is kept: the result then has
+        the joint path to it in ``self_motion``. Deterministic: the same inputs give the same
+        answer and path.
+        """
+        direct = self.probe(start_q, finger_q, position, rotation)
+        if direct.reachable or direct.position_error > SELF_MOTION_TRIGGER:
+            return direct
+        tried: list[NDArray[np.float64]] = []
+        for arc in SELF_MOTION_ARCS:
+            for sign in (1.0, -1.0):
+                path = self.self_motion_path(start_q, finger_q, sign, arc)
+                if len(path) < 2 or any(np.allclose(path[-1], t, atol=1e-6) for t in tried):
+                    continue
+                tried.append(path[-1])
+                result = self.probe(path[-1], finger_q, position, rotation)
+                if result.reachable:
+                    return replace(result, self_motion=path)
+        return direct
+
+    def self_motion_path(
+        self,
+        start_q: NDArray[np.float64],
+        finger_q: NDArray[np.float64],
+        sign: float,
+        arc: float,
+    ) -> NDArray[np.float64]:
+        """``(k, 7)`` arm postures (rad), from ``start_q``, ``SELF_MOTION_STEP`` rad apart in
+        joint space, along which the TCP pose stays that of ``start_q`` (to about 1e-9 m).
+
+        Each step goes along the null space of the TCP's 6 x 7 Jacobian (its direction kept
+        continuous; the first step turns joint 1 the way of ``sign``, or joint 3 where joint
+        1 barely moves), then two Gauss-Newton corrections restore the pose. The path ends
+        after ``arc`` rad, or before a step that would bring a joint within
+        ``joint_margin`` + 0.01 rad of its range.
+        """
+        data = self._motion_data
+        data.qpos[:] = self.configuration.q
+        data.qpos[self._finger_q] = finger_q
+        lower = robot.JOINT_LOWER + self._settings.joint_margin + 0.01
+        upper = robot.JOINT_UPPER - self._settings.joint_margin - 0.01
+        q = np.array(start_q, dtype=float)
+        goal_pos, goal_rot = self._site_pose(q)
+        path = [q.copy()]
+        previous: NDArray[np.float64] | None = None
+        for _ in range(round(arc / SELF_MOTION_STEP)):
+            self._site_pose(q)
+            n = np.linalg.svd(self._site_jacobian())[2][-1]
+            if previous is None:
+                lead = n[0] if abs(n[0]) > 1e-3 else n[2]
+                n = n if lead * sign >= 0 else -n
+            elif float(n @ previous) < 0:
+                n = -n
+            previous = n
+            step = q + SELF_MOTION_STEP * n
+            for _ in range(2):
+                pos, rot = self._site_pose(step)
+                error = np.concatenate(
+                    [goal_pos - pos, mink.SO3.from_matrix(goal_rot @ rot.T).log()]
+                )
+                step = step + np.linalg.lstsq(self._site_jacobian(), error, rcond=None)[0]
+            if np.any(step < lower) or np.any(step > upper):
+                break
+            q = step
+            path.append(q.copy())
+        return np.array(path)
+
+    def _site_pose(
+        self, arm_q: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """TCP position and rotation (world) of the arm posture ``arm_q`` on the self-motion
+        data (fingers as last set)."""
+        data = self._motion_data
+        data.qpos[self._arm_q] = arm_q
+        mujoco.mj_kinematics(self.model, data)
+        mujoco.mj_comPos(self.model, data)
+        rotation = np.array(data.site_xmat[self._site]).reshape(3, 3)
+        return np.array(data.site_xpos[self._site]), rotation
+
+    def _site_jacobian(self) -> NDArray[np.float64]:
+        """``(6, 7)`` world-frame TCP Jacobian (linear; angular) over the arm joints at the
+        self-motion data's posture."""
+        jacp = np.zeros((3, self.model.nv))
+        jacr = np.zeros((3, self.model.nv))
+        mujoco.mj_jacSite(self.model, self._motion_data, jacp, jacr, self._site)
+        return np.vstack([jacp, jacr])[:, self._arm_dof]
+
     def _table_distance(self) -> float:
         """Smallest distance between the hand's collision geoms and the table top, m."""
         data = self.configuration.data
@@ -351,6 +454,14 @@ PROBE_POSITION_TOLERANCE = 0.0015
 PROBE_ROTATION_TOLERANCE = 0.02
 """IK orientation error within which :meth:`_ArmIK.probe` counts a pose as reachable, rad."""
 _PROBE_DT = 0.04
+SELF_MOTION_TRIGGER = 0.02
+"""A probed line falling short by less than this (m) has the self-motion searched too."""
+SELF_MOTION_ARCS = (0.5,)
+"""Joint-space lengths (rad) of the self-motions :meth:`_ArmIK.plan` tries, in order."""
+SELF_MOTION_STEP = 0.05
+"""Joint-space step (rad) between the postures of a self-motion path."""
+SELF_MOTION_SPEED = 0.8
+"""Peak joint speed of :meth:`ArmController.reconfigure`, rad/s."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -364,6 +475,9 @@ class ProbeResult:
         joints_at_limit: 1-based arm joints that ended at their range (less the margin).
         near_table: the hand ended within 6 mm of the table top.
         arm_q: the IK's arm angles at the end, rad.
+        self_motion: ``(k, 7)`` arm postures (rad) the arm goes through first with the tool
+            pose held (see :meth:`_ArmIK.plan`), from the start posture to the one the line
+            starts from; ``None`` when the line starts from the start posture.
     """
 
     reachable: bool
@@ -372,6 +486,7 @@ class ProbeResult:
     joints_at_limit: tuple[int, ...]
     near_table: bool
     arm_q: NDArray[np.float64]
+    self_motion: NDArray[np.float64] | None = None
 
     def reason(self) -> str | None:
         """Why the pose is out of reach (a sentence), ``None`` when reachable."""
@@ -480,6 +595,7 @@ class ArmController:
         yaw: float,
         speed: float,
         approach: NDArray[np.float64] | None = None,
+        self_motion: NDArray[np.float64] | None = None,
     ) -> MoveOutcome:
         """Move the TCP along a straight line to ``position`` (world, m), the tool's approach
         along ``approach`` (unit vector, default straight down) at ``yaw`` (see
@@ -489,9 +605,18 @@ class ArmController:
         speed is ``speed`` (m/s) and whose peak rotation rate is at most
         ``settings.max_angular_speed``, then settles until the measured TCP is within the
         position tolerance and still, or ``settings.settle_timeout`` passes.
+
+        ``self_motion`` (``(k, 7)`` arm postures, rad, from :meth:`_ArmIK.plan`) is gone
+        through first with the tool held still (:meth:`reconfigure`); the outcome's steps and
+        time include it.
         """
         s = self.settings
         self.move_goal = np.array(position, dtype=float)
+        start_time = self.data.time
+        self.stop_requested.clear()
+        moved = self_motion is None or len(self_motion) < 2 or self.reconfigure(self_motion)
+        if not moved:
+            return self._halted(start_time, position)
         start_pos = self.ik.tcp_position()
         start_rot = mink.SO3.from_matrix(self.ik.tcp_rotation())
         final_rot = tool_rotation(yaw, approach)
@@ -505,8 +630,6 @@ class ArmController:
         )
         ticks = math.ceil(duration / s.control_dt)
         ik_error = 0.0
-        start_time = self.data.time
-        self.stop_requested.clear()
         stuck = 0
         for k in range(1, ticks + 1):
             if self.stop_requested.is_set():
@@ -561,6 +684,42 @@ class ArmController:
             reason=reason,
             blocked=not reached and ik_error <= s.position_tolerance,
         )
+
+    def reconfigure(self, path: NDArray[np.float64]) -> bool:
+        """Take the arm through the postures ``path`` (``(k, 7)`` rad, ``path[0]`` the IK's
+        current one; consecutive postures close, e.g. a self-motion of
+        :meth:`_ArmIK.self_motion_path`, along which the tool pose stays fixed).
+
+        The joints follow the path's joint-space polyline with a min-jerk profile whose peak
+        joint speed is ``SELF_MOTION_SPEED`` rad/s; then the arm settles (measured joints
+        within 2 mrad of the last posture, at most 0.5 s). The IK ends at ``path[-1]``.
+        Returns ``False`` when :attr:`stop_requested` cut it short (the arm then holds where
+        it is and the IK restarts from the measured joints).
+        """
+        s = self.settings
+        postures = np.asarray(path, dtype=float)
+        lengths = np.max(np.abs(np.diff(postures, axis=0)), axis=1)
+        along = np.concatenate([[0.0], np.cumsum(lengths)])
+        total = float(along[-1])
+        ticks = max(1, math.ceil(1.875 * total / SELF_MOTION_SPEED / s.control_dt))
+        finger_q = self.finger_q
+        for k in range(1, ticks + 1):
+            if self.stop_requested.is_set():
+                self.ik.sync(self.arm_q, self.finger_q)
+                return False
+            at = min_jerk(k / ticks) * total
+            i = min(int(np.searchsorted(along, at, side="right")) - 1, len(lengths) - 1)
+            frac = 0.0 if lengths[i] <= 0.0 else (at - along[i]) / lengths[i]
+            command = postures[i] + min(max(frac, 0.0), 1.0) * (postures[i + 1] - postures[i])
+            self.data.ctrl[self._arm_act] = command
+            self._tick()
+        self.data.ctrl[self._arm_act] = postures[-1]
+        self.ik.sync(postures[-1], finger_q)
+        for _ in range(math.ceil(0.5 / s.control_dt)):
+            if float(np.max(np.abs(self.arm_q - postures[-1]))) <= 2e-3:
+                break
+            self._tick()
+        return True
 
     def _lagging_still(self, previous: NDArray[np.float64]) -> bool:
         """The TCP stood (almost) still over the last tick while the IK's TCP is ahead of it."""
