@@ -315,6 +315,10 @@ class MujocoBackend:
 
         Answered by the arm's own inverse kinematics from the current posture (joint limits,
         speed limits, the table), on a model of its own: nothing in the simulation moves.
+        Where the line from the current posture falls just short, the lines from postures
+        along the arm's self-motion count too (:meth:`_ArmIK.plan`): a tilted move, or one
+        outside :attr:`workspace`, then swivels the elbow first with the tool held still. The
+        answer is a function of the current posture and the arguments only.
         Malformed input raises InvalidInputError as :meth:`move_to_position` does.
         """
         target, yaw_value, _ = self._validate_target(position, yaw, None, check_bounds=False)
@@ -576,8 +580,10 @@ class MujocoBackend:
         then the yaw's horizontal direction made perpendicular to it. A tilted move is checked
         first by :meth:`reachable` (the arm's IK from the current posture) and refused when
         out of reach; so is a downward move outside :attr:`workspace` (where the arm reaches
-        straight down without a check). A move stopped by contact ends early with
-        ``blocked=True``.
+        straight down without a check). Where that check found the line only from a posture
+        along the arm's self-motion, the arm first swivels there with the tool held still
+        (:meth:`ArmController.reconfigure`; ``steps`` and ``sim_time`` include it), then moves
+        along the line. A move stopped by contact ends early with ``blocked=True``.
 
         Raises:
             InvalidInputError: malformed, NaN or infinite position, yaw, speed or approach;
