@@ -384,7 +384,7 @@ class _ArmIK:
         continuous; the first step turns joint 1 the way of ``sign``, or joint 3 where joint
         1 barely moves), then two Gauss-Newton corrections restore the pose. The path ends
         after ``arc`` rad, or before a step that would bring a joint within
-        ``joint_margin`` + 0.01 rad of its range.
+        ``joint_margin`` + 0.01 rad of its range (or, for a joint already there, any nearer).
         """
         data = self._motion_data
         data.qpos[:] = self.configuration.q
@@ -411,7 +411,8 @@ class _ArmIK:
                     [goal_pos - pos, mink.SO3.from_matrix(goal_rot @ rot.T).log()]
                 )
                 step = step + np.linalg.lstsq(self._site_jacobian(), error, rcond=None)[0]
-            if np.any(step < lower) or np.any(step > upper):
+            # A joint already within the bound may go no further towards its limit.
+            if np.any((step < np.minimum(lower, q)) | (step > np.maximum(upper, q))):
                 break
             q = step
             path.append(q.copy())
