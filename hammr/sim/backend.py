@@ -314,11 +314,11 @@ class MujocoBackend:
         one) and the approach ``approach`` (unit vector, base frame; ``None`` straight down).
 
         Answered by the arm's own inverse kinematics from the current posture (joint limits,
-        speed limits, the table), on a model of its own: nothing in the simulation moves.
-        Where the line from the current posture falls just short, the lines from postures
-        along the arm's self-motion count too (:meth:`_ArmIK.plan`): a tilted move, or one
-        outside :attr:`workspace`, then swivels the elbow first with the tool held still. The
-        answer is a function of the current posture and the arguments only.
+        speed limits, the table), on a model of its own: nothing in the simulation moves. The
+        answer is a function of the current posture and the arguments only, and a yes is a
+        move that gets there along that line. (Where that line falls just short, a move may
+        still get there by swivelling the elbow first, see :meth:`move_to_position`; this
+        answer does not count on it, so a way in chosen by it needs no swivel from here.)
         Malformed input raises InvalidInputError as :meth:`move_to_position` does.
         """
         target, yaw_value, _ = self._validate_target(position, yaw, None, check_bounds=False)
@@ -326,23 +326,32 @@ class MujocoBackend:
         return self._probe(target, yaw_value, direction)[0]
 
     def _probe(
-        self, target: NDArray[np.float64], yaw: float | None, approach: NDArray[np.float64]
+        self,
+        target: NDArray[np.float64],
+        yaw: float | None,
+        approach: NDArray[np.float64],
+        *,
+        swivel: bool = False,
     ) -> tuple[Reachability, NDArray[np.float64] | None]:
-        """IK probe of a straight move to ``target`` (base frame) from the current posture:
-        the answer, and the self-motion (``(k, 7)`` arm postures, rad) the move goes through
-        first, ``None`` when the line starts from the current posture."""
+        """IK probe of a straight move to ``target`` (base frame) from the current posture,
+        and with ``swivel`` from the postures along the arm's self-motion too where that line
+        falls just short: the answer, and the self-motion (``(k, 7)`` arm postures, rad) the
+        move goes through first, ``None`` when the line starts from the current posture."""
         outside = TILTED_REACH.violation(target)
         if outside is not None:
             return Reachability(False, f"outside the arm's reach at any tilt: {outside}"), None
-        result = self._plan(target, yaw, approach)
+        result = self._plan(target, yaw, approach, swivel)
         return Reachability(result.reachable, result.reason()), result.self_motion
 
     def _plan(
-        self, target: NDArray[np.float64], yaw: float | None, approach: NDArray[np.float64]
+        self,
+        target: NDArray[np.float64],
+        yaw: float | None,
+        approach: NDArray[np.float64],
+        swivel: bool,
     ) -> ProbeResult:
-        """:meth:`_ArmIK.plan` of a straight move to ``target`` (base frame, inside
-        ``TILTED_REACH``) from the current posture: the line, and the self-motion first
-        where the line from the current posture falls just short."""
+        """:meth:`_ArmIK.probe` (``swivel`` false) or :meth:`_ArmIK.plan` (true) of a straight
+        move to ``target`` (base frame, inside ``TILTED_REACH``) from the current posture."""
         episode = self._episode
         if episode is not None:
             start_q = episode.controller.ik.arm_q
@@ -358,8 +367,8 @@ class MujocoBackend:
             rotation = tool_rotation(goal_yaw, approach)
         except ValueError as exc:
             raise InvalidInputError(f"approach and yaw do not define a tool pose: {exc}.") from exc
-        result = self._probe_ik.plan(start_q, finger_q, target + scene.ROBOT_BASE_POS, rotation)
-        return result
+        search = self._probe_ik.plan if swivel else self._probe_ik.probe
+        return search(start_q, finger_q, target + scene.ROBOT_BASE_POS, rotation)
 
     def _validate_approach(self, approach: object) -> NDArray[np.float64]:
         """``approach`` as a unit base-frame vector within ``MAX_TILT`` of straight down."""
@@ -578,12 +587,15 @@ class MujocoBackend:
         ``approach`` is the tool's approach direction (unit vector, base frame; ``None``
         straight down), tilted at most ``capabilities.max_tilt``; the finger-opening axis is
         then the yaw's horizontal direction made perpendicular to it. A tilted move is checked
-        first by :meth:`reachable` (the arm's IK from the current posture) and refused when
-        out of reach; so is a downward move outside :attr:`workspace` (where the arm reaches
-        straight down without a check). Where that check found the line only from a posture
-        along the arm's self-motion, the arm first swivels there with the tool held still
+        first by the arm's IK from the current posture, as :meth:`reachable` answers, and
+        refused when out of reach; so is a downward move outside :attr:`workspace` (where the
+        arm reaches straight down without a check). Where that line falls short by less than
+        ``SELF_MOTION_TRIGGER`` (near the base, a joint at its limit), the lines from postures
+        along the arm's self-motion are checked too (:meth:`_ArmIK.plan`); when one reaches,
+        the arm first swivels its elbow there with the tool held still
         (:meth:`ArmController.reconfigure`; ``steps`` and ``sim_time`` include it), then moves
-        along the line. A move stopped by contact ends early with ``blocked=True``.
+        along the line. So every move :meth:`reachable` says yes to goes, and some it says no
+        to go after a swivel. A move stopped by contact ends early with ``blocked=True``.
 
         Raises:
             InvalidInputError: malformed, NaN or infinite position, yaw, speed or approach;
@@ -607,7 +619,7 @@ class MujocoBackend:
             )
         self_motion = None
         if tilted or problems:
-            answer, self_motion = self._probe(target, yaw_value, direction)
+            answer, self_motion = self._probe(target, yaw_value, direction, swivel=True)
             if not answer.reachable:
                 bounds = f" ({'; '.join(problems)})" if problems else ""
                 raise WorkspaceError(
