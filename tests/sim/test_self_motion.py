@@ -74,15 +74,12 @@ def test_plan_is_deterministic_and_swivels_only_when_the_line_falls_short() -> N
     assert easy.reachable and easy.self_motion is None
 
 
-def test_near_base_retract_reachable_and_the_move_gets_there(backend: MujocoBackend) -> None:
-    approach = _unit(APPROACH)
-    answers = [backend.reachable(RETRACT, approach=approach) for _ in range(2)]
-    assert answers[0].reachable, answers[0].reason
-    assert answers[1] == answers[0]  # nothing moved, the same answer
-
+def _track_line(backend: MujocoBackend, goal_base: np.ndarray) -> tuple[list[float], list[float]]:
+    """Per control tick: the tool's progress along the straight line from where it is now to
+    ``goal_base`` and its distance off that line (m), recorded from now on."""
     controller = backend.controller
     start = controller.tcp_position()
-    goal = RETRACT + scene.ROBOT_BASE_POS
+    goal = goal_base + scene.ROBOT_BASE_POS
     axis = (goal - start) / np.linalg.norm(goal - start)
     along: list[float] = []
     off_line: list[float] = []
@@ -93,8 +90,20 @@ def test_near_base_retract_reachable_and_the_move_gets_there(backend: MujocoBack
         off_line.append(float(np.linalg.norm(d - (d @ axis) * axis)))
 
     controller.tick_callbacks.append(track)
+    return along, off_line
+
+
+def test_near_base_retract_swivels_the_elbow_then_follows_the_line(
+    backend: MujocoBackend,
+) -> None:
+    approach = _unit(APPROACH)
+    answers = [backend.reachable(RETRACT, approach=approach) for _ in range(2)]
+    # From this posture the line alone falls short: reachable() says so, the same each time.
+    assert not answers[0].reachable and answers[1] == answers[0]
+    assert answers[0].reason is not None and "joint(s) 4" in answers[0].reason
+
+    along, off_line = _track_line(backend, RETRACT)
     result = backend.move_to_position(RETRACT, approach=approach)
-    controller.tick_callbacks.remove(track)
     assert result.success, result.reason
     assert np.linalg.norm(result.position - RETRACT) <= backend.capabilities.position_tolerance
     # The elbow swivels first with the tool held still (0.5 s and more of ticks before the
@@ -106,3 +115,16 @@ def test_near_base_retract_reachable_and_the_move_gets_there(backend: MujocoBack
     assert max(off_line) < 0.015
     state = backend.get_state()
     assert np.degrees(np.arccos(-state.tool_rotation[2, 2])) == pytest.approx(30.0, abs=1.0)
+
+
+def test_a_near_base_move_reachable_says_yes_to_goes_without_a_swivel(
+    backend: MujocoBackend,
+) -> None:
+    approach = _unit(APPROACH)
+    goal = RETRACT + np.array([0.05, 0.0, -0.05])
+    assert backend.reachable(goal, approach=approach).reachable
+    along, _ = _track_line(backend, goal)
+    result = backend.move_to_position(goal, approach=approach)
+    assert result.success, result.reason
+    # The tool set off at once (no swivel first): few ticks before it left its start.
+    assert sum(abs(a) < 5e-4 for a in along) < 20
