@@ -15,28 +15,37 @@ allowed yaw; with each pre-point distance in turn), then tilts of 8 to 45 degree
 most ``capabilities.max_tilt``) leaning the natural way first. A backend whose
 ``capabilities.approach`` is ``"down"`` gets only straight-down candidates, and yaws are kept
 inside ``capabilities.yaw_range`` (a fixed wrist, ``None``, gets no yaw at all).
+
+The robot is asked each question once per measured state (:func:`reach_memo`): grounding a
+plan before approval and executing it after ask the same points from the same posture, and
+the second time is answered by the first.
 """
 
 from __future__ import annotations
 
 import math
+import threading
+import weakref
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any, Literal, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
 from hammr.agents.grasp import fit_yaw
-from hammr.backend import Capabilities, GripperGeometry, RobotBackend
+from hammr.backend import Capabilities, GripperGeometry, Reachability, RobotBackend, RobotState
 
 __all__ = [
+    "POSTURE_SLACK",
     "TILTS",
     "ApproachChoice",
+    "ReachQuery",
     "allowed_yaws",
     "choose_approach",
     "hand_obstructions",
     "lean_vector",
+    "reach_memo",
     "tool_frame",
 ]
 
@@ -48,6 +57,164 @@ _NEAR = 0.45
 Lean = Literal["down", "towards the base", "away from the base"]
 PointsFor = Callable[[NDArray[np.float64], float], Sequence[NDArray[np.float64]]]
 """(approach unit vector, pre-point distance along it in m) -> points that must be reachable."""
+
+
+class ReachQuery(Protocol):
+    """What the approach choice asks of a robot: its capabilities and reachability."""
+
+    @property
+    def capabilities(self) -> Capabilities:
+        """The robot's capabilities."""
+        ...
+
+    def reachable(
+        self,
+        position: NDArray[np.float64] | tuple[float, float, float] | list[float],
+        *,
+        yaw: float | None = None,
+        approach: tuple[float, float, float] | None = None,
+    ) -> Reachability:
+        """Whether the tool can move from where it is to ``position`` (base frame, m)."""
+        ...
+
+
+POSTURE_SLACK = 1e-9
+"""m (tool position, gripper opening) or rad (joint angles, tool rotation entries, yaw): how
+far two measured postures may differ and still count as one for :func:`reach_memo`. A
+nanometre is far below anything a reachability answer turns on, and above the rounding by
+which a simulated arm holding still drifts (1e-14 while its gripper opens)."""
+
+
+class _Memo:
+    """``backend.reachable`` answers for one measured posture (see :func:`reach_memo`)."""
+
+    def __init__(self, backend: RobotBackend) -> None:
+        self.backend = backend  # held: ``id(backend)`` keys this memo while its scope lives
+        self.posture: tuple[NDArray[np.float64], bool] | None = None
+        self.answers: dict[tuple[object, ...], Reachability] = {}
+
+
+_MEMOS: weakref.WeakKeyDictionary[object, dict[int, _Memo]] = weakref.WeakKeyDictionary()
+_MEMO_LOCK = threading.Lock()
+
+
+def _posture(state: object) -> tuple[NDArray[np.float64], bool] | None:
+    """The measured posture of a :class:`RobotState` as one vector (tool position, rotation,
+    yaw, joint angles, gripper opening) and whether it holds something; ``None`` when there
+    is no such state or a value is not finite."""
+    if not isinstance(state, RobotState):
+        return None
+    try:
+        parts = [
+            np.asarray(a, dtype=np.float64).reshape(-1)
+            for a in (
+                state.tool_position,
+                state.tool_rotation,
+                [state.tool_yaw],
+                state.joint_positions,
+                [state.gripper_opening],
+            )
+        ]
+    except (TypeError, ValueError):
+        return None
+    vector = np.concatenate(parts)
+    if not np.all(np.isfinite(vector)):
+        return None
+    return vector, bool(state.holding)
+
+
+def _same_posture(
+    a: tuple[NDArray[np.float64], bool] | None, b: tuple[NDArray[np.float64], bool]
+) -> bool:
+    return (
+        a is not None
+        and a[1] == b[1]
+        and a[0].shape == b[0].shape
+        and bool(np.all(np.abs(a[0] - b[0]) <= POSTURE_SLACK))
+    )
+
+
+def _query_key(position: object, yaw: object, approach: object) -> tuple[object, ...] | None:
+    """The exact question (point, yaw, approach), or ``None`` when it is malformed (the
+    backend is then asked directly, and refuses it itself)."""
+    try:
+        point = np.asarray(position, dtype=np.float64)
+        turn = None if yaw is None else float(yaw)  # type: ignore[arg-type]
+        way = None if approach is None else tuple(float(v) for v in approach)  # type: ignore[attr-defined]
+    except (TypeError, ValueError):
+        return None
+    values = [*point.reshape(-1).tolist(), *([] if turn is None else [turn]), *(way or ())]
+    if point.shape != (3,) or not all(math.isfinite(v) for v in values):
+        return None
+    return (point.tobytes(), turn, way)
+
+
+class _Remembering:
+    """A robot's capabilities and its reachability answers, each question asked once."""
+
+    def __init__(self, backend: RobotBackend, memo: _Memo | None) -> None:
+        self._backend = backend
+        self._memo = memo
+
+    @property
+    def capabilities(self) -> Capabilities:
+        """The robot's capabilities."""
+        return self._backend.capabilities
+
+    def reachable(
+        self,
+        position: NDArray[np.float64] | tuple[float, float, float] | list[float],
+        *,
+        yaw: float | None = None,
+        approach: tuple[float, float, float] | None = None,
+    ) -> Reachability:
+        """The robot's answer, asked once for this question in this state."""
+        key = None if self._memo is None else _query_key(position, yaw, approach)
+        if key is None or self._memo is None:
+            return self._backend.reachable(position, yaw=yaw, approach=approach)
+        with _MEMO_LOCK:
+            answer = self._memo.answers.get(key)
+        if answer is None:
+            answer = self._backend.reachable(position, yaw=yaw, approach=approach)
+            with _MEMO_LOCK:
+                self._memo.answers[key] = answer
+        return answer
+
+
+def reach_memo(scope: object, backend: RobotBackend) -> ReachQuery:
+    """``backend``'s capabilities and ``reachable``, each question asked once per posture.
+
+    A reachability answer (:meth:`~hammr.backend.RobotBackend.reachable`: can the tool take
+    this pose from where it is) depends on the question (point, yaw, approach) and on the
+    robot's posture. Grounding a plan before approval and executing it after ask the same
+    questions from the same posture when the arm has not moved in between (opening a gripper
+    that is already open moves nothing); the memo answers the second time from the first.
+
+    Answers are kept while ``scope`` lives (the scene estimate both work in: a new look, or a
+    new episode, starts afresh), for ``backend``, and for one measured posture: the tool's
+    position and rotation, the joint angles and the gripper opening of ``backend.get_state()``
+    must be within :data:`POSTURE_SLACK` of what they were when the answers were given, and
+    ``holding`` the same; a robot that moved is asked anew. Only the latest posture's answers
+    are kept. A backend whose state cannot be measured, or a scope that cannot be referenced
+    weakly, is asked every time.
+    """
+    try:
+        posture = _posture(backend.get_state())
+    except Exception:  # the caller meets the fault itself when it asks for the state
+        posture = None
+    if posture is None:
+        return _Remembering(backend, None)
+    with _MEMO_LOCK:
+        try:
+            per_backend = _MEMOS.setdefault(scope, {})
+        except TypeError:  # no weak reference to this scope: remember nothing
+            return _Remembering(backend, None)
+        memo = per_backend.get(id(backend))
+        if memo is None or memo.backend is not backend:
+            memo = per_backend[id(backend)] = _Memo(backend)
+        if not _same_posture(memo.posture, posture):  # elsewhere now: only the latest kept
+            memo.posture, memo.answers = posture, {}
+    return _Remembering(backend, memo)
 
 
 @dataclass(frozen=True)
@@ -170,7 +337,7 @@ def _tilts(caps: Capabilities) -> list[float]:
 
 
 def choose_approach(
-    backend: RobotBackend,
+    backend: ReachQuery,
     position: NDArray[np.float64],
     points_for: PointsFor,
     *,

@@ -16,6 +16,7 @@ from hammr.agents.approach import (
     choose_approach,
     hand_obstructions,
     lean_vector,
+    reach_memo,
     tool_frame,
 )
 from hammr.audit import AuditLog
@@ -225,3 +226,73 @@ def test_the_grounded_plan_shows_the_approach_and_executes_it() -> None:
     assert result.success, result.error
     used = [a for name, a in robot.calls if name == "approach"]
     assert used and used[0] == pytest.approx(shown.approach)
+
+
+# ================================================================= questions asked once
+class QuietReachFake(ReachFake):
+    """Moves without asking itself whether it reaches (every question is the agent's)."""
+
+    def move_to_position(self, position, *, yaw=None, speed=None, approach=None):  # type: ignore[no-untyped-def]
+        return FakeBackend.move_to_position(self, position, yaw=yaw, speed=speed, approach=None)
+
+
+def test_a_question_is_asked_once_while_the_robot_stays_where_it_is() -> None:
+    robot = ReachFake()
+    scope = SceneEstimate({"red cube": (cube("red cube", (0.5, 0.0)),)})
+    point = np.array([0.5, 0.0, 0.1])
+    first = reach_memo(scope, robot).reachable(point, yaw=0.2, approach=None)
+    again = reach_memo(scope, robot).reachable(point.copy(), yaw=0.2, approach=None)
+    assert again == first and len(robot.asked) == 1
+    robot.time += 1.0  # the clock ran on, the robot did not move: the same posture
+    reach_memo(scope, robot).reachable(point, yaw=0.2)
+    assert len(robot.asked) == 1
+    reach_memo(scope, robot).reachable(point, yaw=0.3)  # another question
+    reach_memo(scope, robot).reachable(point, yaw=0.2, approach=(0.0, 0.259, -0.966))
+    assert len(robot.asked) == 3
+
+
+def test_a_robot_that_moved_or_another_scene_is_asked_anew() -> None:
+    robot = ReachFake()
+    scope = SceneEstimate({"red cube": (cube("red cube", (0.5, 0.0)),)})
+    point = (0.5, 0.0, 0.1)
+    reach_memo(scope, robot).reachable(point)
+    robot.position = robot.position + np.array([0.0, 0.0, 1e-6])  # a micrometre
+    reach_memo(scope, robot).reachable(point)
+    assert len(robot.asked) == 2
+    other = SceneEstimate({"red cube": (cube("red cube", (0.5, 0.0)),)})  # a new look
+    reach_memo(other, robot).reachable(point)
+    assert len(robot.asked) == 3
+    reach_memo(scope, ReachFake()).reachable(point)  # another robot
+    assert len(robot.asked) == 3
+
+
+def test_a_malformed_question_goes_to_the_robot_every_time() -> None:
+    class Refusing(ReachFake):
+        def reachable(self, position, *, yaw=None, approach=None) -> Reachability:  # type: ignore[no-untyped-def]
+            self.asked.append((tuple(np.ravel(position)), approach))
+            raise InvalidInputError("position must be three finite numbers")
+
+    robot = Refusing()
+    scope = SceneEstimate({})
+    for _ in range(2):
+        with pytest.raises(InvalidInputError):
+            reach_memo(scope, robot).reachable((0.5, float("nan"), 0.1))
+    assert len(robot.asked) == 2
+
+
+def test_execution_asks_nothing_grounding_asked_from_the_same_posture() -> None:
+    from hammr.approval import always_approve, request_approval
+
+    robot = QuietReachFake()
+    far = cube("red cube", (0.82, 0.1), yaw=0.0)
+    scene = SceneEstimate({"red cube": (far,), "lift target": (zone(),)})
+    agent = MotionAgent(robot)
+    plan = approved("pick up the red cube and lift it to the lift target").plan
+    sealed = request_approval(plan, always_approve, ground=lambda p: agent.ground(p, scene))
+    asked = list(robot.asked)
+    assert asked  # grounding asked the robot how to come at the cube
+    result = agent.execute(sealed, scene)  # opening the open gripper first moves nothing
+    assert result.success, result.error
+    assert robot.asked == asked
+    used = [c for c in robot.calls if c[0] == "move"]
+    assert used  # and it moved as grounded

@@ -10,7 +10,13 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import NDArray
 
-from hammr.agents.approach import ApproachChoice, choose_approach, hand_obstructions, tool_frame
+from hammr.agents.approach import (
+    ApproachChoice,
+    choose_approach,
+    hand_obstructions,
+    reach_memo,
+    tool_frame,
+)
 from hammr.agents.motion.results import _round
 from hammr.agents.motion.state import _Run, _xy
 from hammr.agents.motion.yaw import _SQUARE, _GraspYaw
@@ -128,7 +134,7 @@ class _Approaches(_GraspYaw):
             shown = run.grounded.steps[step.index - 1]
             prefer = (shown.approach, shown.yaw, shown.approach_reason or "As approved.")
         choice, refusals = choose_approach(
-            self._backend,
+            reach_memo(run.scene, self._backend),  # grounding's answers serve the execution
             np.asarray(obj.position, dtype=float),
             points,
             yaws=yaws,

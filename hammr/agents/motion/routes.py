@@ -7,6 +7,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
+from hammr.agents.approach import reach_memo
 from hammr.agents.clearance import CLEARANCE, box_points, clear_route
 from hammr.agents.motion.goals import _Goals
 from hammr.agents.motion.results import _fmt, _round
@@ -35,8 +36,9 @@ class _Routes(_Goals):
         route, level = clear_route(start, goal, points, hang=hang, radius=radius)
         if level is None:
             return route
+        robot = reach_memo(run.scene, self._backend)
         for point in route[:-1]:
-            answer = self._backend.reachable(point, yaw=run.yaw, approach=run.approach)
+            answer = robot.reachable(point, yaw=run.yaw, approach=run.approach)
             if not answer.reachable:
                 raise MotionError(
                     f"Step {step.index}: no clear path to {_fmt(goal)}: keeping "
