@@ -107,8 +107,10 @@ def bench_render(frames: int, seed: int, width: int = 640, height: int = 480) ->
         t0 = time.perf_counter()
         rig.rgb("front", data)
         rig.depth("front", data)
+        rig.forget()  # time drawing each frame, not handing out the unchanged scene's last
         t1 = time.perf_counter()
         backend.get_camera_observation("front")
+        rig.forget()
         t2 = time.perf_counter()
         rig.observe("front", data, mask=False)
         t3 = time.perf_counter()

@@ -11,6 +11,13 @@ Conventions (those of :mod:`hammr.backend`):
   the point cloud is ``NaN`` there;
 * the robot mask is ``True`` where the pixel shows a geom of the robot (any body under the
   robot's root body ``panda_link0``: links, hand, fingers), from a segmentation render.
+
+A camera's frame is drawn only when what it would draw has changed: rendering is a function of
+the abstract scene MuJoCo builds for the camera (``mjv_updateScene``: every geom's pose, size,
+colour and material, the lights, the camera), so when that scene is exactly the one of the
+camera's last frame, the last frame is handed out again (as new arrays). Anything that moved,
+changed colour or was lit differently, by the physics or by a hand writing ``qpos`` or the
+model, draws anew.
 """
 
 from __future__ import annotations
@@ -69,6 +76,8 @@ class CameraRig:
         # The far clipping distance in metres; the depth buffer returns it where nothing is hit.
         self._far = float(model.vis.map.zfar * model.stat.extent)
         self._robot_geoms = robot_geoms(model)
+        # camera -> (digest of the scene drawn, mask drawn, its observation): the last frame
+        self._frames: dict[str, tuple[bytes, bool, Observation]] = {}
 
     def _get_renderer(self) -> mujoco.Renderer:
         if self._renderer is None:
@@ -99,8 +108,13 @@ class CameraRig:
         self._renderer = renderer
         return True
 
+    def forget(self) -> None:
+        """Forget the last frame of every camera: the next observation draws anew."""
+        self._frames.clear()
+
     def close(self) -> None:
         """Release the rendering context."""
+        self._frames.clear()
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
@@ -200,15 +214,29 @@ class CameraRig:
     def observe(self, camera: str, data: mujoco.MjData, *, mask: bool = True) -> Observation:
         """RGB, depth, base-frame point cloud, intrinsics and pose of ``camera``, and (with
         ``mask``) the robot mask; the scene is updated once, and drawn twice: once in colour,
-        once flat in segmentation colours for the depth and the mask together."""
+        once flat in segmentation colours for the depth and the mask together. When that scene
+        is exactly the one of ``camera``'s last observation, nothing is drawn: that
+        observation's images are returned again, copied (the module docs)."""
         renderer = self._get_renderer()
         renderer.update_scene(data, camera=camera)
-        rgb = renderer.render()
-        depth, robot_mask = self._depth_and_mask(renderer, mask=mask)
         K = self.intrinsics(camera)
         T = self.T_base_camera(camera, data)
+        digest = _scene_digest(renderer.scene)
+        last = self._frames.get(camera)
+        if (
+            digest is not None
+            and last is not None
+            and last[0] == digest
+            and last[1] == mask
+            and np.array_equal(last[2].intrinsics, K)
+            and np.array_equal(last[2].T_base_camera, T)
+        ):
+            return _copied(last[2])
+        self._frames.pop(camera, None)
+        rgb = renderer.render()
+        depth, robot_mask = self._depth_and_mask(renderer, mask=mask)
         points = depth_to_points(depth, K, T)
-        return Observation(
+        observation = Observation(
             camera=camera,
             rgb=rgb,
             depth=depth,
@@ -217,6 +245,76 @@ class CameraRig:
             T_base_camera=T,
             robot_mask=robot_mask,
         )
+        if digest is not None:
+            self._frames[camera] = (digest, mask, _copied(observation))
+        return observation
+
+
+def _copied(observation: Observation) -> Observation:
+    """``observation`` with every array copied (what one caller writes, no other sees)."""
+    mask = observation.robot_mask
+    return Observation(
+        camera=observation.camera,
+        rgb=observation.rgb.copy(),
+        depth=observation.depth.copy(),
+        points=observation.points.copy(),
+        intrinsics=observation.intrinsics.copy(),
+        T_base_camera=observation.T_base_camera.copy(),
+        robot_mask=None if mask is None else mask.copy(),
+    )
+
+
+def _fields(struct: object) -> tuple[str, ...]:
+    """The data fields of a MuJoCo struct binding, in a fixed order."""
+    return tuple(
+        sorted(
+            name
+            for name in dir(struct)
+            if not name.startswith("_") and not callable(getattr(struct, name))
+        )
+    )
+
+
+_SCENE_FIELDS = (
+    "enabletransform",
+    "translate",
+    "rotate",
+    "scale",
+    "stereo",
+    "framewidth",
+    "framergb",
+    "flags",
+)
+
+
+def _scene_digest(scn: mujoco.MjvScene) -> bytes | None:
+    """Digest of everything ``mjr_render`` draws from ``scn``: every field of each geom, light
+    and camera it holds and the scene's own flags and transform; ``None`` (never the same)
+    for a scene with skins or flexes, whose vertices are not digested."""
+    if scn.nskin or scn.nflex:
+        return None
+    digest = hashlib.blake2b(digest_size=20)
+    for items, count in ((scn.geoms, scn.ngeom), (scn.lights, scn.nlight), (scn.camera, 2)):
+        digest.update(count.to_bytes(4, "little"))
+        names: tuple[str, ...] | None = None
+        for i in range(count):
+            item = items[i]
+            names = names or _fields(item)
+            for name in names:
+                _digest_value(digest, getattr(item, name))
+    for name in _SCENE_FIELDS:
+        _digest_value(digest, getattr(scn, name))
+    return digest.digest()
+
+
+def _digest_value(digest: hashlib.blake2b, value: object) -> None:
+    if isinstance(value, np.ndarray):
+        digest.update(value.dtype.str.encode())
+        digest.update(repr(value.shape).encode())
+        digest.update(np.ascontiguousarray(value).tobytes())
+    else:
+        digest.update(repr(value).encode())
+        digest.update(b"\x00")
 
 
 def _metric_depth(

@@ -1,0 +1,97 @@
+"""A camera draws again only when what it shows changed; an unchanged scene gives its last frame."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from hammr.sim import MujocoBackend
+from hammr.sim.cameras import CameraRig
+
+
+@pytest.fixture
+def sim():  # type: ignore[no-untyped-def]
+    backend = MujocoBackend(width=96, height=72)
+    backend.load_task("pick_and_lift", seed=0)
+    yield backend
+    backend.close()
+
+
+def _count_draws(rig: CameraRig, monkeypatch: pytest.MonkeyPatch) -> list[str]:
+    draws: list[str] = []
+    depth_and_mask = rig._depth_and_mask
+
+    def counted(renderer, *, mask):  # type: ignore[no-untyped-def]
+        draws.append("drawn")
+        return depth_and_mask(renderer, mask=mask)
+
+    monkeypatch.setattr(rig, "_depth_and_mask", counted)
+    return draws
+
+
+def _fresh(sim: MujocoBackend, camera: str):  # type: ignore[no-untyped-def]
+    rig = CameraRig(sim.model, sim.width, sim.height)
+    try:
+        return rig.observe(camera, sim.data)
+    finally:
+        rig.close()
+
+
+def _same(a, b) -> bool:  # type: ignore[no-untyped-def]
+    return all(
+        np.array_equal(getattr(a, n), getattr(b, n), equal_nan=n == "points")
+        for n in ("rgb", "depth", "points", "robot_mask", "intrinsics", "T_base_camera")
+    )
+
+
+def test_an_unchanged_scene_is_not_drawn_again_and_gives_the_same_frame(sim, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    draws = _count_draws(sim.camera_rig, monkeypatch)
+    first = sim.get_camera_observation("front")
+    second = sim.get_camera_observation("front")
+    assert len(draws) == 1
+    assert _same(first, second)
+    assert _same(second, _fresh(sim, "front"))  # what drawing it anew gives
+    second.rgb[:] = 0  # a caller's arrays are its own
+    second.depth[:] = 0.0
+    assert _same(sim.get_camera_observation("front"), first)
+    sim.get_camera_observation("overhead")  # each camera keeps its own last frame
+    sim.get_camera_observation("front")
+    assert len(draws) == 2
+
+
+def test_a_block_moved_by_hand_is_drawn_anew(sim, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    before = sim.get_camera_observation("front")
+    draws = _count_draws(sim.camera_rig, monkeypatch)
+    body = sim.ground_truth().objects["target"].body
+    address = sim.model.jnt_qposadr[sim.model.body(body).jntadr[0]]
+    sim.data.qpos[address] += 0.01
+    mujoco.mj_forward(sim.model, sim.data)
+    after = sim.get_camera_observation("front")
+    assert len(draws) == 1
+    assert not np.array_equal(before.depth, after.depth)
+    assert _same(after, _fresh(sim, "front"))
+
+
+def test_a_recoloured_block_or_a_robot_that_moved_is_drawn_anew(sim, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    before = sim.get_camera_observation("front")
+    draws = _count_draws(sim.camera_rig, monkeypatch)
+    body = sim.ground_truth().objects["target"].body
+    geom = int(sim.model.body(body).geomadr[0])
+    sim.model.geom_rgba[geom, :3] = 1.0 - sim.model.geom_rgba[geom, :3]
+    recoloured = sim.get_camera_observation("front")
+    assert len(draws) == 1
+    assert not np.array_equal(before.rgb, recoloured.rgb)
+    assert np.array_equal(before.depth, recoloured.depth)
+    sim.move_to_position(sim.get_state().tool_position + np.array([0.0, 0.0, 0.05]))
+    moved = sim.get_camera_observation("front")
+    assert len(draws) == 2
+    assert _same(moved, _fresh(sim, "front"))
+
+
+def test_forget_draws_the_next_frame_anew(sim, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    sim.get_camera_observation("wrist")
+    draws = _count_draws(sim.camera_rig, monkeypatch)
+    sim.camera_rig.forget()
+    sim.get_camera_observation("wrist")
+    assert len(draws) == 1
