@@ -22,6 +22,7 @@ model, draws anew.
 
 from __future__ import annotations
 
+import copy
 import hashlib
 import math
 
@@ -70,6 +71,7 @@ class CameraRig:
         self.height = height
         self._base = np.asarray(base_position, dtype=float)
         self._renderer: mujoco.Renderer | None = None
+        self._flat: mujoco.Renderer | None = None  # the depth and segmentation passes' own
         self.names: tuple[str, ...] = tuple(
             model.camera(i).name for i in range(model.ncam) if model.camera(i).name
         )
@@ -85,6 +87,22 @@ class CameraRig:
                 self.model, height=self.height, width=self.width, max_geom=_max_geom(self.model)
             )
         return self._renderer
+
+    def _get_flat(self) -> mujoco.Renderer:
+        """The renderer of the flat pass (depth and segmentation): one without multisampling.
+
+        Multisampling smooths the edges of a colour image; the flat pass's depth and
+        segmentation ids come out the same without it (MuJoCo draws that pass without
+        blending samples), and a software rasteriser draws it in half the time without it.
+        Its context draws the colour renderer's scene, so both passes show one update.
+        """
+        if self._flat is None:
+            flat_model = copy.copy(self.model)
+            flat_model.vis.quality.offsamples = 0
+            self._flat = mujoco.Renderer(
+                flat_model, height=self.height, width=self.width, max_geom=1
+            )
+        return self._flat
 
     def adopt(self, previous: CameraRig) -> bool:
         """Take over ``previous``'s renderer when it can draw this model (same image size and
@@ -106,6 +124,7 @@ class CameraRig:
         renderer._scene = mujoco.MjvScene(self.model, maxgeom=_max_geom(self.model))
         previous._renderer = None
         self._renderer = renderer
+        self._flat, previous._flat = previous._flat, None  # same assets: its context serves
         return True
 
     def forget(self) -> None:
@@ -115,9 +134,10 @@ class CameraRig:
     def close(self) -> None:
         """Release the rendering context."""
         self._frames.clear()
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+        for renderer in (self._renderer, self._flat):
+            if renderer is not None:
+                renderer.close()
+        self._renderer = self._flat = None
 
     def intrinsics(self, camera: str) -> NDArray[np.float64]:
         """``(3, 3)`` intrinsics of ``camera`` at this rig's image size."""
@@ -164,11 +184,15 @@ class CameraRig:
         That render is the one ``mujoco.Renderer`` makes for depth (and for segmentation):
         geoms drawn flat in their segmentation colours. Its depth buffer gives the depth, the
         same values the renderer's depth mode returns; its colour buffer, read in the same
-        call, holds each pixel's segmentation id, which is all the mask needs.
+        call, holds each pixel's segmentation id, which is all the mask needs. It is drawn by
+        the flat renderer (:meth:`_get_flat`: the same pixels, no multisampling).
         """
         model = renderer.model
         scn = renderer.scene
-        context = renderer._mjr_context
+        if renderer._mjr_context is None:
+            raise RuntimeError("The renderer was closed.")
+        flat = self._get_flat()
+        context = flat._mjr_context
         if context is None:
             raise RuntimeError("The renderer was closed.")
         h, w = self.height, self.width
@@ -176,7 +200,7 @@ class CameraRig:
         flags = scn.flags.copy()
         scn.flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = True
         scn.flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = True
-        gl = renderer._gl_context
+        gl = flat._gl_context
         try:
             if gl:
                 gl.make_current()
@@ -378,17 +402,34 @@ def depth_to_points(
     """``(H, W, 3)`` float32 base-frame points (m) from a depth image; NaN where depth is 0.
 
     Pixel ``(u, v)`` at depth ``z`` is ``((u - cx) / fx * z, (v - cy) / fy * z, z)`` in the
-    camera frame, mapped by ``T_base_camera``; float64 arithmetic, one base axis at a time.
+    camera frame, mapped by ``T_base_camera``; float64 arithmetic, one base axis at a time
+    (``x R[i, 0] + y R[i, 1] + z R[i, 2] + t[i]``, in that order), a band of rows at a time.
     """
     h, w = depth.shape
     ray_x = (np.arange(w, dtype=np.float64) - K[0, 2]) / K[0, 0]
     ray_y = (np.arange(h, dtype=np.float64) - K[1, 2]) / K[1, 1]
-    z = depth.astype(np.float64)
-    x = ray_x[None, :] * z
-    y = ray_y[:, None] * z
     R, t = T_base_camera[:3, :3], T_base_camera[:3, 3]
     points = np.empty((h, w, 3), dtype=np.float32)
-    for axis in range(3):
-        points[..., axis] = x * R[axis, 0] + y * R[axis, 1] + z * R[axis, 2] + t[axis]
+    rows = max(1, min(h, _BAND // max(w, 1)))
+    z, x, y, acc, term = (np.empty((rows, w), dtype=np.float64) for _ in range(5))
+    for top in range(0, h, rows):
+        n = min(rows, h - top)
+        zb, xb, yb, ab, tb = z[:n], x[:n], y[:n], acc[:n], term[:n]
+        zb[...] = depth[top : top + n]
+        np.multiply(ray_x[None, :], zb, out=xb)
+        np.multiply(ray_y[top : top + n, None], zb, out=yb)
+        band = points[top : top + n]
+        for axis in range(3):
+            np.multiply(xb, R[axis, 0], out=ab)
+            np.multiply(yb, R[axis, 1], out=tb)
+            ab += tb
+            np.multiply(zb, R[axis, 2], out=tb)
+            ab += tb
+            ab += t[axis]
+            band[..., axis] = ab
     points[depth <= 0.0] = np.nan
     return points
+
+
+_BAND = 1 << 14
+"""Pixels per band of rows in :func:`depth_to_points` (its float64 rows stay in cache)."""

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from hammr.sim import MujocoBackend
-from hammr.sim.cameras import CameraRig
+from hammr.sim.cameras import CameraRig, depth_to_points, robot_geoms
 
 
 @pytest.fixture
@@ -95,3 +95,48 @@ def test_forget_draws_the_next_frame_anew(sim, monkeypatch) -> None:  # type: ig
     sim.camera_rig.forget()
     sim.get_camera_observation("wrist")
     assert len(draws) == 1
+
+
+def test_the_flat_pass_draws_without_multisampling_the_depth_and_ids_of_one_that_does(sim) -> None:  # type: ignore[no-untyped-def]
+    rig = sim.camera_rig
+    assert sim.model.vis.quality.offsamples > 0  # the colour image is multisampled
+    reference = mujoco.Renderer(sim.model, height=sim.height, width=sim.width)
+    try:
+        for camera in sim.cameras():
+            observed = sim.get_camera_observation(camera)
+            reference.update_scene(sim.data, camera=camera)
+            assert np.array_equal(observed.rgb, reference.render())
+            reference.enable_depth_rendering()
+            depth = reference.render()
+            reference.disable_depth_rendering()
+            depth[depth >= 0.999 * rig._far] = 0.0
+            assert np.array_equal(observed.depth, depth)
+            reference.enable_segmentation_rendering()
+            ids = reference.render()
+            reference.disable_segmentation_rendering()
+            geoms = robot_geoms(sim.model)
+            robot = (ids[..., 1] == mujoco.mjtObj.mjOBJ_GEOM) & geoms[np.maximum(ids[..., 0], 0)]
+            assert np.array_equal(observed.robot_mask, robot)
+    finally:
+        reference.close()
+    assert rig._get_flat().model.vis.quality.offsamples == 0
+
+
+def test_points_are_the_per_pixel_formula_bit_for_bit() -> None:
+    rng = np.random.default_rng(3)
+    h, w = 37, 1000  # bands of rows that do not divide the image
+    depth = rng.uniform(0.2, 3.0, (h, w)).astype(np.float32)
+    depth[rng.random((h, w)) < 0.2] = 0.0
+    K = np.array([[500.0, 0.0, (w - 1) / 2], [0.0, 510.0, (h - 1) / 2], [0.0, 0.0, 1.0]])
+    c, s = np.cos(0.7), np.sin(0.7)
+    T = np.eye(4)
+    T[:3, :3] = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]]) @ np.diag([1.0, -1.0, -1.0])
+    T[:3, 3] = (0.4, -0.3, 1.2)
+    z = depth.astype(np.float64)
+    x = ((np.arange(w) - K[0, 2]) / K[0, 0])[None, :] * z
+    y = ((np.arange(h) - K[1, 2]) / K[1, 1])[:, None] * z
+    expected = np.stack(
+        [x * T[i, 0] + y * T[i, 1] + z * T[i, 2] + T[i, 3] for i in range(3)], axis=-1
+    ).astype(np.float32)
+    expected[depth <= 0.0] = np.nan
+    assert np.array_equal(depth_to_points(depth, K, T), expected, equal_nan=True)
