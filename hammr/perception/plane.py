@@ -25,6 +25,7 @@ __all__ = ["SupportPlane", "Workspace", "fit_support_plane"]
 FloatArray = NDArray[np.float64]
 
 _BLOCK = 16384  # rows per block when measuring heights of many points
+_COUNT_BLOCK = 1 << 17  # point-plane distances per band when counting RANSAC inliers
 
 
 @dataclass(frozen=True)
@@ -120,6 +121,28 @@ def _voxel_thin(points: FloatArray) -> FloatArray:
     return points[first]
 
 
+def _inlier_counts(
+    points: FloatArray, normals: FloatArray, offsets: FloatArray
+) -> NDArray[np.int64]:
+    """``(K,)`` how many of ``points (N, 3)`` lie within ``_INLIER`` of each plane
+    ``normals[k] . p + offsets[k] = 0``; a band of points at a time, so that the distances
+    (each the one dot product of the whole ``points @ normals.T``) stay in cache."""
+    counts = np.zeros(normals.shape[0], dtype=np.int64)
+    rows = max(1, _COUNT_BLOCK // max(normals.shape[0], 1))
+    dist = np.empty((min(rows, points.shape[0]), normals.shape[0]))
+    near = np.empty(dist.shape, dtype=bool)
+    across = normals.T
+    for i in range(0, points.shape[0], rows):
+        band = points[i : i + rows]
+        d, m = dist[: band.shape[0]], near[: band.shape[0]]
+        np.matmul(band, across, out=d)
+        d += offsets
+        np.abs(d, out=d)
+        np.less(d, _INLIER, out=m)
+        counts += np.count_nonzero(m, axis=0)
+    return counts
+
+
 def fit_support_plane(
     observation: Observation,
     *,
@@ -179,10 +202,7 @@ def _fit(
     normals, a = normals[ok], a[ok]
     offsets = -np.sum(normals * a, axis=1)
     probe = thin if n <= 4000 else thin[rng.choice(n, 4000, replace=False)]
-    dist = probe @ normals.T  # (points, hypotheses)
-    dist += offsets
-    np.abs(dist, out=dist)
-    counts = np.count_nonzero(dist < _INLIER, axis=0)
+    counts = _inlier_counts(probe, normals, offsets)
     best = int(np.argmax(counts))
     normal, offset = normals[best], float(offsets[best])
     for _ in range(2):  # least-squares refinement on the inliers

@@ -32,3 +32,17 @@ def test_a_mask_of_another_shape_is_refused() -> None:
     obs = render(Scene([TABLE]), ABOVE)
     with pytest.raises(InvalidInputError):
         fit_support_plane(obs, exclude=np.zeros((3, 3), dtype=bool))
+
+
+def test_inliers_are_counted_as_over_every_distance_at_once() -> None:
+    from hammr.perception.plane import _INLIER, _inlier_counts
+
+    rng = np.random.default_rng(5)
+    points = rng.uniform(-0.5, 0.5, (4001, 3)) * np.array([1.0, 1.0, 0.02])
+    normals = rng.normal(size=(203, 3)) * np.array([0.05, 0.05, 1.0])
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    offsets = rng.uniform(-0.01, 0.01, 203)
+    distances = np.abs(points @ normals.T + offsets)
+    expected = np.count_nonzero(distances < _INLIER, axis=0)
+    assert np.array_equal(_inlier_counts(points, normals, offsets), expected)
+    assert expected.min() < expected.max()  # some planes fit better than others
