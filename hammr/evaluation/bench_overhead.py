@@ -7,7 +7,9 @@ For each episode of the evaluation (its seed and variation), runs the ground-tru
 pipeline as ``hammr eval`` runs it (plan, approve, sense, perceive, move), one after the other in
 this process, so both see the same machine load. Prints each pair (with the pipeline's
 perception time and both robot times: simulated seconds of motion), the medians and the
-machine's load average.
+machine's load average. The medians of the process's CPU seconds for each (every thread,
+the software renderer's included) follow: on a machine others share, wall times stretch with
+their load, CPU seconds much less.
 """
 
 from __future__ import annotations
@@ -41,16 +43,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     specs = plan_episodes([args.task], episodes=args.episodes, seed=args.seed)
     run_episode(specs[0], options)  # build this process's backend and renderer first
     oracle_s, pipeline_s, perception_s = [], [], []
+    oracle_cpu, pipeline_cpu = [], []
     print(
         f"{'episode':>7} {'oracle s':>9} {'pipeline s':>10} {'extra s':>8} "
         f"{'perception s':>12} {'robot s (o/p)':>14}  solved (o/p)"
     )
     for spec in specs:
-        t = time.perf_counter()
+        t, cpu = time.perf_counter(), time.process_time()
         oracle_backend.load_task(spec.task, seed=spec.seed, variation=spec.variation)
         solved, oracle_robot, _ = solve(oracle_backend)
         oracle_s.append(time.perf_counter() - t)
+        oracle_cpu.append(time.process_time() - cpu)
+        cpu = time.process_time()
         record = run_episode(spec, options)
+        pipeline_cpu.append(time.process_time() - cpu)
         pipeline_s.append(record.wall_time)
         perception_s.append(record.perception_time)
         robot = f"{oracle_robot:.2f}/{record.sim_time:.2f}"
@@ -64,6 +70,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"median: oracle {statistics.median(oracle_s):.3f} s, pipeline "
         f"{statistics.median(pipeline_s):.3f} s, extra {statistics.median(extra):.3f} s "
         f"(of which perception {statistics.median(perception_s):.3f} s)"
+    )
+    cpu_extra = [p - o for p, o in zip(pipeline_cpu, oracle_cpu, strict=True)]
+    print(
+        f"median CPU: oracle {statistics.median(oracle_cpu):.3f} s, pipeline "
+        f"{statistics.median(pipeline_cpu):.3f} s, extra {statistics.median(cpu_extra):.3f} s"
     )
     if hasattr(os, "getloadavg"):
         print("load average (1, 5, 15 min): " + ", ".join(f"{x:.2f}" for x in os.getloadavg()))

@@ -12,3 +12,4 @@ def test_the_benchmark_prints_each_pair_and_the_medians(capsys) -> None:
     out = capsys.readouterr().out
     assert re.search(r"^\s+0\s+[\d.]+\s+[\d.]+\s+-?[\d.]+\s+[\d.]+\s+[\d.]+/[\d.]+\s+", out, re.M)
     assert re.search(r"^median: oracle [\d.]+ s, pipeline [\d.]+ s, extra -?[\d.]+ s", out, re.M)
+    assert re.search(r"^median CPU: oracle [\d.]+ s, pipeline [\d.]+ s, extra -?[\d.]+ s", out, re.M)
