@@ -14,7 +14,8 @@ Step semantics (positions relative to the perceived object, base frame, z up)::
     APPROACH_ABOVE    tool centre to the target's centre + approach_height, gripper yawed to the
                       target's yaw
     DESCEND_TO_GRASP  tool straight down to grasp_offset below the target's top face
-    LIFT              tool straight up by lift_height
+    LIFT              tool up by lift_height, back along the approach it came in on (straight
+                      up after a vertical descent)
     TRANSPORT_TO      carry the held object above the destination: approach_height above the
                       destination's top (stack: above the stack of stack_level blocks, i.e.
                       + their measured heights + stack_level * stack_clearance); for the lift
@@ -27,7 +28,8 @@ Step semantics (positions relative to the perceived object, base frame, z up)::
                       button stops it (a blocked move), at most press_limit beyond contact; it
                       counts when it went at least push_depth
     MOVE_TO           tool centre to the target's centre
-    RETRACT           tool straight up by approach_height
+    RETRACT           tool up by approach_height, back along the approach after a press
+                      (straight up after a vertical press, a place or a release)
 """
 
 from __future__ import annotations

@@ -38,7 +38,10 @@ class ParameterSpec:
 
 _APPROACH = "Height of the tool centre above the object's centre before the vertical descent."
 _GRASP = "How far below the object's top face the fingers close."
-_LIFT = "How far the tool rises straight up after the grasp, before moving sideways."
+_LIFT = (
+    "How far the tool rises after the grasp (back along its way in: straight up after a "
+    "vertical descent), before moving sideways."
+)
 _DROP = "Gap between the held object's underside and the destination's top when released."
 
 PARAMETER_SPECS: Mapping[Category, tuple[ParameterSpec, ...]] = {

@@ -90,7 +90,10 @@ def _reason(
         reason = "clears the table and its neighbours before any sideways move"
         if cat is Category.PICK_AND_PLACE:
             reason = "rises above the bin's rim before moving sideways"
-        return f"Lift straight up by {_len(params, 'lift_height')} so the {obj} {reason}."
+        return (
+            f"Lift by {_len(params, 'lift_height')}, back along the way in (straight up "
+            f"after a vertical descent), so the {obj} {reason}."
+        )
     if prim is P.TRANSPORT_TO:
         if cat is Category.PICK_AND_LIFT:
             return (
@@ -172,5 +175,8 @@ def _reason(
             Category.PUSH: "the fingers leave the button and let it spring back",
             Category.STACK: "the fingers leave the stack without dragging its top block",
         }.get(cat, f"the fingers leave the {obj} without dragging it")
-        return f"Move straight up by {_len(params, 'approach_height')} so {what}."
+        return (
+            f"Rise by {_len(params, 'approach_height')}, back along the way in (straight up "
+            f"after a vertical descent or a place), so {what}."
+        )
     raise AssertionError(f"no reason for {prim}")  # pragma: no cover

@@ -225,3 +225,38 @@ def test_the_grounded_plan_shows_the_approach_and_executes_it() -> None:
     assert result.success, result.error
     used = [a for name, a in robot.calls if name == "approach"]
     assert used and used[0] == pytest.approx(shown.approach)
+
+
+def test_a_tilted_press_retracts_back_along_its_approach() -> None:
+    robot = ReachFake()
+    button = cube("maroon button", (0.2, 0.05))  # near the base: only a tilt reaches it
+    plan = approved("push the maroon button")
+    result = MotionAgent(robot).execute(plan, SceneEstimate({"maroon button": (button,)}))
+    assert result.success, result.error
+    used = [a for name, a in robot.calls if name == "approach"]
+    a = np.array(used[-1])
+    assert a[2] > -0.999  # tilted
+    moves = [np.array(c[1][0]) for c in robot.calls if c[0] == "move"]
+    height = plan.plan.parameters["approach_height"].value
+    rise = moves[-1] - moves[-2]
+    assert rise[2] == pytest.approx(height, abs=1e-6)  # the approved height ...
+    np.testing.assert_allclose(np.cross(rise, a), 0.0, atol=1e-4)  # ... back along the press
+
+
+def test_a_tilted_grasp_lifts_back_along_its_approach() -> None:
+    robot = ReachFake()
+    near = cube("red cube", (0.2, -0.05), yaw=0.0)
+    scene = SceneEstimate({"red cube": (near,), "lift target": (zone(),)})
+    plan = approved("pick up the red cube and lift it to the lift target")
+    result = MotionAgent(robot).execute(plan, scene)
+    assert result.success, result.error
+    outcomes = {o.primitive.value: o for o in result.outcomes}
+    assert outcomes["APPROACH_ABOVE"].approach is not None
+    a = np.array(outcomes["APPROACH_ABOVE"].approach.vector)
+    assert a[2] > -0.999
+    moves = [np.array(c[1][0]) for c in robot.calls if c[0] == "move"]
+    grasp, lift = moves[1], moves[2]
+    rise = lift - grasp
+    assert rise[2] == pytest.approx(plan.plan.parameters["lift_height"].value, abs=1e-6)
+    np.testing.assert_allclose(np.cross(rise, a), 0.0, atol=1e-4)
+    assert math.hypot(*lift[:2]) > math.hypot(*grasp[:2])  # away from the base

@@ -23,6 +23,17 @@ _YAW_SLACK = math.radians(12.0)
 """How far off an elongated object's narrow axis a grasp may turn when the arm needs it, rad."""
 
 
+def back_along(approach: NDArray[np.float64] | None, height: float) -> NDArray[np.float64]:
+    """The displacement (base frame, m) that raises the tool by ``height`` m back along
+    ``approach`` (a unit vector from the wrist towards the fingertips): ``-approach`` scaled so
+    that its vertical part is ``height``. Straight up when ``approach`` is ``None`` or
+    vertical."""
+    if approach is None:
+        return np.array([0.0, 0.0, height])
+    a = np.asarray(approach, dtype=float)
+    return -a * (height / abs(float(a[2])))
+
+
 class _Approaches(_GraspYaw):
     """The choice of approach for each APPROACH_ABOVE step."""
 
@@ -76,7 +87,6 @@ class _Approaches(_GraspYaw):
         if "grasp_offset" in values and category is not Category.PUSH:
             anchor = _xy(obj, obj.top_z - values["grasp_offset"])
             back = float(obj.position[2]) + height - float(anchor[2])
-            after = self._after_grasp(run, step, values, anchor)
             yaw = self._grasp_yaw(run, step, obj, values["grasp_offset"], index)
             yaws: list[float | None] = [yaw]
             if yaw is not None and obj.yaw is not None:
@@ -87,7 +97,7 @@ class _Approaches(_GraspYaw):
                     yaws += [yaw + _YAW_SLACK, yaw - _YAW_SLACK]
 
             def points(a: NDArray[np.float64], off: float) -> list[NDArray[np.float64]]:
-                return [anchor - off * a, anchor, *after]
+                return [anchor - off * a, anchor, *self._after_grasp(run, step, values, anchor, a)]
 
             around = self._around(run, obj.phrase, index)
             gripper = self._backend.gripper
@@ -108,7 +118,8 @@ class _Approaches(_GraspYaw):
 
             def points(a: NDArray[np.float64], off: float) -> list[NDArray[np.float64]]:
                 start = touch - self._tip * a
-                return [start - off * a, start + depth * a]
+                pressed = start + depth * a
+                return [start - off * a, pressed, pressed + back_along(a, height)]
 
             anchor_of = lambda a: touch - self._tip * a  # noqa: E731
             yaws = [None]
@@ -146,11 +157,17 @@ class _Approaches(_GraspYaw):
         return choice, centre
 
     def _after_grasp(
-        self, run: _Run, step: Step, values: dict[str, float], grasp: NDArray[np.float64]
+        self,
+        run: _Run,
+        step: Step,
+        values: dict[str, float],
+        grasp: NDArray[np.float64],
+        approach: NDArray[np.float64],
     ) -> list[NDArray[np.float64]]:
-        """Points the tool must reach holding the object, with the grasp's approach: the lift,
-        and the carry to the destination when it was located (base frame, m)."""
-        lift = grasp + np.array([0.0, 0.0, values.get("lift_height", 0.0)])
+        """Points the tool must reach holding the object, with the grasp's ``approach``: the
+        lift (back along the approach), and the carry to the destination when it was located
+        (base frame, m)."""
+        lift = grasp + back_along(approach, values.get("lift_height", 0.0))
         out = [lift]
         later = [
             s

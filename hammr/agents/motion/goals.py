@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from hammr.agents.motion.approaches import _Approaches
+from hammr.agents.motion.approaches import _Approaches, back_along
 from hammr.agents.motion.state import _Run, _xy
 from hammr.errors import InvalidInputError, MotionError
 from hammr.plan import Category, Primitive, Step
@@ -14,18 +14,37 @@ from hammr.plan import Category, Primitive, Step
 class _Goals(_Approaches):
     """Goal computation for motion steps (the geometry is in :mod:`hammr.plan`)."""
 
+    def _rise(self, run: _Run, step: Step, height: float) -> NDArray[np.float64]:
+        """How a LIFT or RETRACT moves the tool to rise ``height`` m (base frame, m): back
+        along the approach after a grasp descent or a press that came in along it (the
+        reverse of the line the arm has just followed), straight up otherwise (after a
+        place or a release, whose descent was vertical)."""
+        along = self._last_motion(run, step) in (Primitive.DESCEND_TO_GRASP, Primitive.PRESS)
+        return back_along(self._approach_vector(run) if along else None, height)
+
+    @staticmethod
+    def _last_motion(run: _Run, step: Step) -> Primitive | None:
+        """The primitive of the last step before ``step`` that moved the tool."""
+        moving = [
+            s.primitive
+            for s in run.plan.steps
+            if s.index < step.index
+            and s.primitive not in (Primitive.OPEN_GRIPPER, Primitive.CLOSE_GRIPPER)
+        ]
+        return moving[-1] if moving else None
+
     def _goal(self, run: _Run, step: Step) -> tuple[NDArray[np.float64], float | None]:
         """Commanded tool position (base frame, m) and speed for a motion step."""
         plan, p = run.plan, step.primitive
         here = self._here(run)
         values = {name: param.value for name, param in plan.parameters.items()}
         if p is Primitive.LIFT:
-            return here + np.array([0.0, 0.0, values["lift_height"]]), None
+            return here + self._rise(run, step, values["lift_height"]), None
         if p is Primitive.RETRACT:
             if run.pressed_to is not None and self._previous(run, step) is Primitive.PRESS:
                 # a press the button stopped short: rise from where it was sent (as approved)
                 here = run.pressed_to
-            return here + np.array([0.0, 0.0, values["approach_height"]]), None
+            return here + self._rise(run, step, values["approach_height"]), None
         if p is Primitive.APPROACH_ABOVE:
             return self._approach(run, step, values), None
         obj = self._object(run, step)
