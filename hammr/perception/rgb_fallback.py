@@ -271,9 +271,10 @@ def depth_is_own(
     if ys.size == 0 or not outer.any():
         return True  # nothing to compare it with: do not claim it is absent
     # each inner outline pixel against the nearest outside pixel with a depth
-    dist, idx = cv2.distanceTransformWithLabels(
+    dist, labels = cv2.distanceTransformWithLabels(
         (~outer).astype(np.uint8), cv2.DIST_L2, 3, labelType=cv2.DIST_LABEL_PIXEL
     )
+    idx = np.asarray(labels, dtype=np.int64)
     oy, ox = np.nonzero(outer)
     lut = np.zeros(int(idx.max()) + 1, dtype=np.int64)
     lut[idx[oy, ox]] = np.arange(oy.size)

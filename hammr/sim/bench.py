@@ -49,7 +49,7 @@ def _solver() -> Callable[[MujocoBackend], tuple[bool, float, tuple[str, ...]]] 
     return solve
 
 
-def bench_episodes(episodes: int, seed: int) -> dict[str, float]:
+def bench_episodes(episodes: int, seed: int) -> dict[str, float | str]:
     """Run ``episodes`` oracle PickAndLift episodes without rendering; timing figures."""
     solve = _solver()
     backend = MujocoBackend(render=False)
@@ -126,7 +126,7 @@ def bench_render(frames: int, seed: int, width: int = 640, height: int = 480) ->
     }
 
 
-def _table(episodes: dict[str, float], render: dict[str, float]) -> str:
+def _table(episodes: dict[str, float | str], render: dict[str, float]) -> str:
     rows = [
         ("oracle PickAndLift episodes", f"{episodes['episodes']} ({episodes['successes']} solved)"),
         ("solver", str(episodes["solver"])),
