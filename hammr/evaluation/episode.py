@@ -72,6 +72,10 @@ def failure_cause(result: EpisodeResult) -> str | None:
     if execution is not None and execution.failed_step is not None:
         failed = execution.outcomes[-1]
         return f"{failed.primitive.value} failed"
+    if result.error is not None and (execution is None or not execution.outcomes):
+        # grounding (no way in, a goal out of reach), the approval or the scene check
+        # refused the plan: nothing moved
+        return "refused before motion"
     return "not solved"
 
 

@@ -62,3 +62,36 @@ def test_the_plot_is_a_png(tmp_path: Path) -> None:
     out = tmp_path / "eval.png"
     plot_summary(summarize(RECORDS), out)
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_a_plan_refused_before_the_arm_moved_is_named_so() -> None:
+    from hammr.agents import SceneEstimate
+    from hammr.evaluation.episode import failure_cause
+    from hammr.pipeline import EpisodeResult
+    from hammr.planner import Planner
+
+    plan = Planner().plan("push the maroon button")
+    refused = EpisodeResult(
+        command="push the maroon button",
+        plan=plan,
+        approved=None,
+        task=None,
+        scene=SceneEstimate({}),
+        execution=None,
+        executed=False,
+        solved=None,
+        error="Step 2: no way in to the 'maroon button' that the arm reaches.",
+    )
+    assert failure_cause(refused) == "refused before motion"
+    unseen = EpisodeResult(
+        command="push the maroon button",
+        plan=plan,
+        approved=None,
+        task=None,
+        scene=None,
+        execution=None,
+        executed=False,
+        solved=None,
+        error="Could not find the 'maroon button'.",
+    )
+    assert failure_cause(unseen) == "perception"
