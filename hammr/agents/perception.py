@@ -297,14 +297,17 @@ def _surroundings(
 ) -> dict[str, tuple[NDArray[np.float32], ...]]:
     """Per instance, the points within ``max(footprint half diagonal + beyond, reach)`` (m,
     horizontally) of its centre, above its underside."""
-    cloud = np.concatenate(
-        [o.points[~robot_pixels(o, tool, grow=1)].reshape(-1, 3) for o in observations]
-    )
     every = [obj for instances in objects.values() for obj in instances]
     lowest = min(float(o.top_z - o.size[2]) for o in every) + 0.004
     highest = max(float(o.top_z) for o in every) + 0.15
-    with np.errstate(invalid="ignore"):  # NaN where a camera saw nothing
-        cloud = cloud[(cloud[:, 2] > lowest) & (cloud[:, 2] < highest)]  # drops the table once
+    parts = []
+    for o in observations:  # one selection per camera: the height band, then not the robot
+        z = o.points[..., 2]
+        with np.errstate(invalid="ignore"):  # NaN where a camera saw nothing
+            keep = (z > lowest) & (z < highest)  # drops the table once
+        keep &= ~robot_pixels(o, tool, grow=1)
+        parts.append(o.points[keep].reshape(-1, 3))
+    cloud = np.concatenate(parts)
     kept: dict[str, tuple[NDArray[np.float32], ...]] = {}
     for phrase, instances in objects.items():
         around = []

@@ -29,6 +29,7 @@ Base frame, metres; images as in :class:`hammr.backend.Observation`.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -168,12 +169,35 @@ def frame_change(before: Observation, after: Observation) -> int:
         sigma = _MAD_TO_SIGMA * float(np.median(relative)) / np.sqrt(2.0)  # one frame's noise
         step = np.maximum(DEPTH_STEP, _NOISE_SIGMAS * np.sqrt(2.0) * sigma * z0)
         changed |= both & (dz > step)
-    c0 = before.rgb.astype(np.int16)
-    dc = np.abs(after.rgb.astype(np.int16) - c0)
-    color_sigma = _MAD_TO_SIGMA * float(np.median(dc)) / np.sqrt(2.0)
+    c0, c1 = np.asarray(before.rgb), np.asarray(after.rgb)
+    if c0.dtype == np.uint8 and c1.dtype == np.uint8 and c0.ndim == 3:
+        dc = np.maximum(c0, c1)
+        dc -= np.minimum(c0, c1)  # |after - before| per channel, exactly, in 8 bits
+        median = _median_of_bytes(dc)
+    else:
+        dc = np.abs(c1.astype(np.int16) - c0.astype(np.int16))
+        median = float(np.median(dc))
+    color_sigma = _MAD_TO_SIGMA * median / np.sqrt(2.0)
     color_step = max(float(COLOR_STEP), _NOISE_SIGMAS * np.sqrt(2.0) * color_sigma)
-    changed |= np.any(dc > color_step, axis=-1)
+    if dc.dtype == np.uint8:  # a whole-level step: a level above floor(step) is above step
+        most = dc[..., 0].copy()
+        for channel in range(1, dc.shape[-1]):
+            np.maximum(most, dc[..., channel], out=most)
+        changed |= most > min(math.floor(color_step), 255)
+    else:
+        changed |= np.any(dc > color_step, axis=-1)
     return int(np.count_nonzero(changed))
+
+
+def _median_of_bytes(values: NDArray[np.uint8]) -> float:
+    """``np.median`` of 8-bit values, from their histogram (the same number, for less)."""
+    cumulative = np.cumsum(np.bincount(values.reshape(-1), minlength=256))
+    n = int(cumulative[-1])
+    if n == 0:
+        return math.nan
+    low = int(np.searchsorted(cumulative, (n - 1) // 2, side="right"))
+    high = int(np.searchsorted(cumulative, n // 2, side="right"))
+    return (low + high) / 2.0
 
 
 def check_unchanged(

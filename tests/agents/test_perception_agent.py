@@ -93,3 +93,39 @@ def test_hand_and_finger_reach_come_from_the_gripper() -> None:
     assert hand_reach(small, tilted) == pytest.approx(np.hypot(0.05, 0.02) + 0.03 * np.sqrt(0.5))
     assert finger_reach(small) == pytest.approx(0.04)
     assert finger_reach(big) == pytest.approx(0.10)
+
+
+def test_the_surroundings_are_every_point_around_each_object_not_the_robot() -> None:
+    from hammr.agents.perception import _surroundings
+    from hammr.perception.selfmask import ToolPose, robot_pixels
+    from hammr.sim import MujocoBackend
+
+    backend = MujocoBackend(width=160, height=120)
+    try:
+        task = backend.load_task("stack_blocks", seed=2)
+        observations = [backend.get_camera_observation(c) for c in backend.cameras()]
+        plan = Planner().plan(task.descriptions[0])
+        state = backend.get_state()
+        agent = PerceptionAgent(gripper=backend.gripper, capabilities=backend.capabilities)
+        scene = agent.perceive(observations, plan, task=task, state=state)
+    finally:
+        backend.close()
+    tool = ToolPose.from_state(state, backend.gripper)
+    cloud = np.concatenate(
+        [o.points[~robot_pixels(o, tool, grow=1)].reshape(-1, 3) for o in observations]
+    )
+    reach = hand_reach(backend.gripper, backend.capabilities)
+    beyond = finger_reach(backend.gripper)
+    found = _surroundings(observations, scene.objects, tool, reach, beyond)
+    assert found.keys() == scene.objects.keys()
+    for phrase, instances in scene.objects.items():
+        for obj, points in zip(instances, found[phrase], strict=True):
+            radius = max(float(np.hypot(obj.size[0], obj.size[1])) / 2.0 + beyond, reach)
+            with np.errstate(invalid="ignore"):
+                near = (
+                    (np.hypot(*(cloud[:, :2] - obj.position[:2]).T) < radius)
+                    & (cloud[:, 2] > float(obj.top_z - obj.size[2]) + 0.004)
+                    & (cloud[:, 2] < obj.top_z + 0.15)
+                )
+            assert np.array_equal(points, cloud[near])
+    assert sum(len(p) for kept in found.values() for p in kept) > 0

@@ -13,6 +13,8 @@ import pytest
 from hammr.agents.perception import SceneEstimate
 from hammr.agents.recheck import (
     CHANGED_PIXEL_FRACTION,
+    COLOR_STEP,
+    DEPTH_STEP,
     check_unchanged,
     frame_change,
     robot_moved,
@@ -75,6 +77,35 @@ def test_a_block_moved_by_a_centimetre_changes_the_frame(sim) -> None:
     _shift_block(sim, 0.01)
     moved = sim.get_camera_observation("front")
     assert frame_change(shown, moved) > CHANGED_PIXEL_FRACTION * shown.depth.size
+
+
+def _changed_by_the_rule(before, after) -> int:  # type: ignore[no-untyped-def]
+    """The module's rule written out pixel by pixel, in 16-bit colour differences."""
+    z0, z1 = before.depth, after.depth
+    valid0, valid1 = z0 > 0.0, z1 > 0.0
+    both = valid0 & valid1
+    changed = valid0 != valid1
+    dz = np.abs(z1 - z0)
+    sigma = 1.4826 * float(np.median(dz[both] / z0[both])) / np.sqrt(2.0)
+    changed |= both & (dz > np.maximum(DEPTH_STEP, 6.0 * np.sqrt(2.0) * sigma * z0))
+    dc = np.abs(after.rgb.astype(np.int16) - before.rgb.astype(np.int16))
+    step = max(float(COLOR_STEP), 6.0 * np.sqrt(2.0) * 1.4826 * float(np.median(dc)) / np.sqrt(2.0))
+    changed |= np.any(dc > step, axis=-1)
+    return int(np.count_nonzero(changed))
+
+
+@pytest.mark.parametrize("sigma", [0.0, 2.0, 9.0])
+def test_the_count_of_changed_pixels_is_the_rule_exactly(sim, sigma: float) -> None:  # type: ignore[no-untyped-def]
+    sim.load_task("pick_and_lift", seed=0)
+    shown = sim.get_camera_observation("front")
+    rng = np.random.default_rng(1)
+    rgb = np.clip(shown.rgb + rng.normal(0.0, sigma, shown.rgb.shape), 0, 255).astype(np.uint8)
+    rgb[10:20, 30:45] = 255 - rgb[10:20, 30:45]  # a patch that changed
+    depth = shown.depth * (1.0 + rng.normal(0.0, 0.002, shown.depth.shape)).astype(np.float32)
+    depth[shown.depth == 0.0] = 0.0
+    after = replace(shown, rgb=rgb, depth=depth)
+    assert frame_change(shown, after) == _changed_by_the_rule(shown, after) > 0
+    assert frame_change(after, shown) == _changed_by_the_rule(after, shown)
 
 
 def test_another_camera_pose_or_size_counts_as_every_pixel_changed(sim) -> None:
