@@ -12,4 +12,5 @@ def test_the_benchmark_prints_each_pair_and_the_medians(capsys) -> None:
     out = capsys.readouterr().out
     assert re.search(r"^\s+0\s+[\d.]+\s+[\d.]+\s+-?[\d.]+\s+[\d.]+\s+[\d.]+/[\d.]+\s+", out, re.M)
     assert re.search(r"^median: oracle [\d.]+ s, pipeline [\d.]+ s, extra -?[\d.]+ s", out, re.M)
-    assert re.search(r"^median CPU: oracle [\d.]+ s, pipeline [\d.]+ s, extra -?[\d.]+ s", out, re.M)
+    cpu = r"^median CPU: oracle [\d.]+ s, pipeline [\d.]+ s, extra -?[\d.]+ s"
+    assert re.search(cpu, out, re.M)
