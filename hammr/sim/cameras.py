@@ -11,10 +11,18 @@ Conventions (those of :mod:`hammr.backend`):
   the point cloud is ``NaN`` there;
 * the robot mask is ``True`` where the pixel shows a geom of the robot (any body under the
   robot's root body ``panda_link0``: links, hand, fingers), from a segmentation render.
+
+A camera's frame is drawn only when what it would draw has changed: rendering is a function of
+the abstract scene MuJoCo builds for the camera (``mjv_updateScene``: every geom's pose, size,
+colour and material, the lights, the camera), so when that scene is exactly the one of the
+camera's last frame, the last frame is handed out again (as new arrays). Anything that moved,
+changed colour or was lit differently, by the physics or by a hand writing ``qpos`` or the
+model, draws anew.
 """
 
 from __future__ import annotations
 
+import copy
 import hashlib
 import math
 
@@ -63,12 +71,15 @@ class CameraRig:
         self.height = height
         self._base = np.asarray(base_position, dtype=float)
         self._renderer: mujoco.Renderer | None = None
+        self._flat: mujoco.Renderer | None = None  # the depth and segmentation passes' own
         self.names: tuple[str, ...] = tuple(
             model.camera(i).name for i in range(model.ncam) if model.camera(i).name
         )
         # The far clipping distance in metres; the depth buffer returns it where nothing is hit.
         self._far = float(model.vis.map.zfar * model.stat.extent)
         self._robot_geoms = robot_geoms(model)
+        # camera -> (digest of the scene drawn, mask drawn, its observation): the last frame
+        self._frames: dict[str, tuple[bytes, bool, Observation]] = {}
 
     def _get_renderer(self) -> mujoco.Renderer:
         if self._renderer is None:
@@ -76,6 +87,22 @@ class CameraRig:
                 self.model, height=self.height, width=self.width, max_geom=_max_geom(self.model)
             )
         return self._renderer
+
+    def _get_flat(self) -> mujoco.Renderer:
+        """The renderer of the flat pass (depth and segmentation): one without multisampling.
+
+        Multisampling smooths the edges of a colour image; the flat pass's depth and
+        segmentation ids come out the same without it (MuJoCo draws that pass without
+        blending samples), and a software rasteriser draws it in half the time without it.
+        Its context draws the colour renderer's scene, so both passes show one update.
+        """
+        if self._flat is None:
+            flat_model = copy.copy(self.model)
+            flat_model.vis.quality.offsamples = 0
+            self._flat = mujoco.Renderer(
+                flat_model, height=self.height, width=self.width, max_geom=1
+            )
+        return self._flat
 
     def adopt(self, previous: CameraRig) -> bool:
         """Take over ``previous``'s renderer when it can draw this model (same image size and
@@ -97,13 +124,20 @@ class CameraRig:
         renderer._scene = mujoco.MjvScene(self.model, maxgeom=_max_geom(self.model))
         previous._renderer = None
         self._renderer = renderer
+        self._flat, previous._flat = previous._flat, None  # same assets: its context serves
         return True
+
+    def forget(self) -> None:
+        """Forget the last frame of every camera: the next observation draws anew."""
+        self._frames.clear()
 
     def close(self) -> None:
         """Release the rendering context."""
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+        self._frames.clear()
+        for renderer in (self._renderer, self._flat):
+            if renderer is not None:
+                renderer.close()
+        self._renderer = self._flat = None
 
     def intrinsics(self, camera: str) -> NDArray[np.float64]:
         """``(3, 3)`` intrinsics of ``camera`` at this rig's image size."""
@@ -150,11 +184,15 @@ class CameraRig:
         That render is the one ``mujoco.Renderer`` makes for depth (and for segmentation):
         geoms drawn flat in their segmentation colours. Its depth buffer gives the depth, the
         same values the renderer's depth mode returns; its colour buffer, read in the same
-        call, holds each pixel's segmentation id, which is all the mask needs.
+        call, holds each pixel's segmentation id, which is all the mask needs. It is drawn by
+        the flat renderer (:meth:`_get_flat`: the same pixels, no multisampling).
         """
         model = renderer.model
         scn = renderer.scene
-        context = renderer._mjr_context
+        if renderer._mjr_context is None:
+            raise RuntimeError("The renderer was closed.")
+        flat = self._get_flat()
+        context = flat._mjr_context
         if context is None:
             raise RuntimeError("The renderer was closed.")
         h, w = self.height, self.width
@@ -162,7 +200,7 @@ class CameraRig:
         flags = scn.flags.copy()
         scn.flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = True
         scn.flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = True
-        gl = renderer._gl_context
+        gl = flat._gl_context
         try:
             if gl:
                 gl.make_current()
@@ -200,15 +238,29 @@ class CameraRig:
     def observe(self, camera: str, data: mujoco.MjData, *, mask: bool = True) -> Observation:
         """RGB, depth, base-frame point cloud, intrinsics and pose of ``camera``, and (with
         ``mask``) the robot mask; the scene is updated once, and drawn twice: once in colour,
-        once flat in segmentation colours for the depth and the mask together."""
+        once flat in segmentation colours for the depth and the mask together. When that scene
+        is exactly the one of ``camera``'s last observation, nothing is drawn: that
+        observation's images are returned again, copied (the module docs)."""
         renderer = self._get_renderer()
         renderer.update_scene(data, camera=camera)
-        rgb = renderer.render()
-        depth, robot_mask = self._depth_and_mask(renderer, mask=mask)
         K = self.intrinsics(camera)
         T = self.T_base_camera(camera, data)
+        digest = _scene_digest(renderer.scene)
+        last = self._frames.get(camera)
+        if (
+            digest is not None
+            and last is not None
+            and last[0] == digest
+            and last[1] == mask
+            and np.array_equal(last[2].intrinsics, K)
+            and np.array_equal(last[2].T_base_camera, T)
+        ):
+            return _copied(last[2])
+        self._frames.pop(camera, None)
+        rgb = renderer.render()
+        depth, robot_mask = self._depth_and_mask(renderer, mask=mask)
         points = depth_to_points(depth, K, T)
-        return Observation(
+        observation = Observation(
             camera=camera,
             rgb=rgb,
             depth=depth,
@@ -217,6 +269,76 @@ class CameraRig:
             T_base_camera=T,
             robot_mask=robot_mask,
         )
+        if digest is not None:
+            self._frames[camera] = (digest, mask, _copied(observation))
+        return observation
+
+
+def _copied(observation: Observation) -> Observation:
+    """``observation`` with every array copied (what one caller writes, no other sees)."""
+    mask = observation.robot_mask
+    return Observation(
+        camera=observation.camera,
+        rgb=observation.rgb.copy(),
+        depth=observation.depth.copy(),
+        points=observation.points.copy(),
+        intrinsics=observation.intrinsics.copy(),
+        T_base_camera=observation.T_base_camera.copy(),
+        robot_mask=None if mask is None else mask.copy(),
+    )
+
+
+def _fields(struct: object) -> tuple[str, ...]:
+    """The data fields of a MuJoCo struct binding, in a fixed order."""
+    return tuple(
+        sorted(
+            name
+            for name in dir(struct)
+            if not name.startswith("_") and not callable(getattr(struct, name))
+        )
+    )
+
+
+_SCENE_FIELDS = (
+    "enabletransform",
+    "translate",
+    "rotate",
+    "scale",
+    "stereo",
+    "framewidth",
+    "framergb",
+    "flags",
+)
+
+
+def _scene_digest(scn: mujoco.MjvScene) -> bytes | None:
+    """Digest of everything ``mjr_render`` draws from ``scn``: every field of each geom, light
+    and camera it holds and the scene's own flags and transform; ``None`` (never the same)
+    for a scene with skins or flexes, whose vertices are not digested."""
+    if scn.nskin or scn.nflex:
+        return None
+    digest = hashlib.blake2b(digest_size=20)
+    for items, count in ((scn.geoms, scn.ngeom), (scn.lights, scn.nlight), (scn.camera, 2)):
+        digest.update(count.to_bytes(4, "little"))
+        names: tuple[str, ...] | None = None
+        for i in range(count):
+            item = items[i]
+            names = names or _fields(item)
+            for name in names:
+                _digest_value(digest, getattr(item, name))
+    for name in _SCENE_FIELDS:
+        _digest_value(digest, getattr(scn, name))
+    return digest.digest()
+
+
+def _digest_value(digest: hashlib.blake2b, value: object) -> None:
+    if isinstance(value, np.ndarray):
+        digest.update(value.dtype.str.encode())
+        digest.update(repr(value.shape).encode())
+        digest.update(np.ascontiguousarray(value).tobytes())
+    else:
+        digest.update(repr(value).encode())
+        digest.update(b"\x00")
 
 
 def _metric_depth(
@@ -280,17 +402,34 @@ def depth_to_points(
     """``(H, W, 3)`` float32 base-frame points (m) from a depth image; NaN where depth is 0.
 
     Pixel ``(u, v)`` at depth ``z`` is ``((u - cx) / fx * z, (v - cy) / fy * z, z)`` in the
-    camera frame, mapped by ``T_base_camera``; float64 arithmetic, one base axis at a time.
+    camera frame, mapped by ``T_base_camera``; float64 arithmetic, one base axis at a time
+    (``x R[i, 0] + y R[i, 1] + z R[i, 2] + t[i]``, in that order), a band of rows at a time.
     """
     h, w = depth.shape
     ray_x = (np.arange(w, dtype=np.float64) - K[0, 2]) / K[0, 0]
     ray_y = (np.arange(h, dtype=np.float64) - K[1, 2]) / K[1, 1]
-    z = depth.astype(np.float64)
-    x = ray_x[None, :] * z
-    y = ray_y[:, None] * z
     R, t = T_base_camera[:3, :3], T_base_camera[:3, 3]
     points = np.empty((h, w, 3), dtype=np.float32)
-    for axis in range(3):
-        points[..., axis] = x * R[axis, 0] + y * R[axis, 1] + z * R[axis, 2] + t[axis]
+    rows = max(1, min(h, _BAND // max(w, 1)))
+    z, x, y, acc, term = (np.empty((rows, w), dtype=np.float64) for _ in range(5))
+    for top in range(0, h, rows):
+        n = min(rows, h - top)
+        zb, xb, yb, ab, tb = z[:n], x[:n], y[:n], acc[:n], term[:n]
+        zb[...] = depth[top : top + n]
+        np.multiply(ray_x[None, :], zb, out=xb)
+        np.multiply(ray_y[top : top + n, None], zb, out=yb)
+        band = points[top : top + n]
+        for axis in range(3):
+            np.multiply(xb, R[axis, 0], out=ab)
+            np.multiply(yb, R[axis, 1], out=tb)
+            ab += tb
+            np.multiply(zb, R[axis, 2], out=tb)
+            ab += tb
+            ab += t[axis]
+            band[..., axis] = ab
     points[depth <= 0.0] = np.nan
     return points
+
+
+_BAND = 1 << 14
+"""Pixels per band of rows in :func:`depth_to_points` (its float64 rows stay in cache)."""
