@@ -331,3 +331,22 @@ def test_execution_asks_nothing_grounding_asked_from_the_same_posture() -> None:
     assert robot.asked == asked
     used = [c for c in robot.calls if c[0] == "move"]
     assert used  # and it moved as grounded
+
+
+def test_refusals_of_one_kind_are_said_once_with_a_count() -> None:
+    from hammr.agents.motion.approaches import summarize_refusals
+
+    refusals = [
+        "down: the arm's inverse kinematics stopped 4.7 mm short (joint(s) 2, 4 at their limits)",
+        *(
+            f"tilt {t} deg towards the base: the hand would meet {n} measured points"
+            for t, n in ((8, 7), (8, 33), (15, 8), (45, 812))
+        ),
+        "tilt 45 deg away from the base: outside the arm's reach",
+    ]
+    text = summarize_refusals(refusals)
+    assert text == (
+        "down: the arm's inverse kinematics stopped 4.7 mm short (joint(s) 2, 4 at their "
+        "limits); tilt 8 deg towards the base: the hand would meet 7 measured points (and 3 "
+        "more like it); tilt 45 deg away from the base: outside the arm's reach"
+    )

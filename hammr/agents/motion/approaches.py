@@ -5,6 +5,7 @@
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Callable
 
 import numpy as np
@@ -27,6 +28,20 @@ from hammr.plan import Category, Primitive, Step
 
 _YAW_SLACK = math.radians(12.0)
 """How far off an elongated object's narrow axis a grasp may turn when the arm needs it, rad."""
+
+
+def summarize_refusals(refusals: list[str]) -> str:
+    """The robot's refusals of the candidate ways in, one of each kind: refusals that differ
+    only in their numbers (``"tilt 8 deg towards the base: the hand would meet 7 measured
+    points ..."``) are given once, the first, with how many more there were."""
+    groups: dict[str, list[str]] = {}
+    for refusal in dict.fromkeys(refusals):
+        _, _, why = refusal.partition(": ")
+        groups.setdefault(re.sub(r"\d+(\.\d+)?", "#", why), []).append(refusal)
+    return "; ".join(
+        items[0] + (f" (and {len(items) - 1} more like it)" if len(items) > 1 else "")
+        for items in groups.values()
+    )
 
 
 def back_along(approach: NDArray[np.float64] | None, height: float) -> NDArray[np.float64]:
@@ -77,7 +92,7 @@ class _Approaches(_GraspYaw):
                 **choice.to_dict(),
             )
             return anchor - choice.offset * choice.vector
-        why = "; ".join(dict.fromkeys(refusals)) or "no candidate"
+        why = summarize_refusals(refusals) or "no candidate"
         raise MotionError(
             f"Step {step.index}: no way in to the {step.target!r} that the arm reaches "
             f"(straight down or tilted): {why}. Nothing moved in this step."
