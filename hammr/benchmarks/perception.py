@@ -533,7 +533,7 @@ def _causes(
     from hammr.perception.color_detector import (
         ColorDetector,
         describe_regions,
-        frame_lighting,
+        frame_lightings,
         hint_for,
         kind_score,
         plane_lab,
@@ -546,21 +546,21 @@ def _causes(
     min_score = ColorDetector().min_score
     prefer = tuple(str(d.color) for d in objects if d.color for _ in range(max(1, d.count)))
     out: list[dict[str, str]] = []
-    frames: list[tuple[str, list[Any] | None, Any]] = []  # camera, regions, light
+    frames: list[tuple[str, list[Any] | None, Any]] = []  # camera, regions, plausible lights
     for o, ctx in zip(obs, _contexts(obs, objects, None), strict=True):
         if ctx.plane is None:
             frames.append((o.camera, None, None))
             continue
         regions = describe_regions(o, plane=ctx.plane, robot=ctx.robot)
-        light = frame_lighting(regions, plane_lab(o, ctx.plane), prefer)
-        frames.append((o.camera, regions, light))
+        lights = frame_lightings(regions, plane_lab(o, ctx.plane), prefer)
+        frames.append((o.camera, regions, lights))
     hint = hint_for(query, objects)
     kind = str(query.kind)
     want = query.color or (hint.color if hint is not None else None)
     for truth in missed:
         notes: list[str] = []
         shape_ok = colour_ok = False
-        for camera, found, light in frames:
+        for camera, found, lights in frames:
             if found is None:
                 notes.append(f"{camera}: no plane")
                 continue
@@ -575,13 +575,19 @@ def _causes(
                 continue
             best = max(near, key=lambda x: kind_score(x, kind, hint))
             score = kind_score(best, kind, hint)
-            named = name_color(best.lab, lighting=light, prefer=prefer)[0]
+            # the name under the fitted light, then any other the frame's plausible lights give
+            names = [name_color(best.lab, lighting=lt, prefer=prefer)[0] for lt in lights]
+            named = "/".join(dict.fromkeys(names))
             shape_ok |= score >= min_score
             cands = [r for r in found if kind_score(r, kind, hint) >= min_score]
             matched = want is None or any(
                 cands[i] is best
                 for i, _ in match_color(
-                    str(want), [r.lab for r in cands], lighting=light, prefer=prefer
+                    str(want),
+                    [r.lab for r in cands],
+                    lighting=lights[0],
+                    prefer=prefer,
+                    alternatives=lights[1:],
                 )
             )
             colour_ok |= score >= min_score and matched

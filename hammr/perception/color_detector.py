@@ -20,7 +20,9 @@ camera frame (base frame, metres):
    description must agree too;
 5. the frame's light is estimated from the regions' colours and the plane
    (:func:`~hammr.perception.colors.estimate_lighting`), and a phrase's colour word is matched
-   against the candidates under that light, relative to the scene.
+   against the candidates under that light, relative to the scene; a colour the task does not
+   name must also hold under the other lights the frame fits about as well
+   (:func:`~hammr.perception.colors.plausible_lightings`).
 """
 
 from __future__ import annotations
@@ -35,10 +37,10 @@ from hammr.backend import ObjectDescription, Observation
 from hammr.errors import InvalidInputError, PerceptionError
 from hammr.perception.colors import (
     Lighting,
-    estimate_lighting,
     match_color,
     name_color,
     normalize_color_word,
+    plausible_lightings,
     region_lab,
 )
 from hammr.perception.detector import Detection2D, FrameContext
@@ -54,6 +56,7 @@ __all__ = [
     "Region",
     "describe_regions",
     "frame_lighting",
+    "frame_lightings",
     "hint_for",
     "kind_score",
 ]
@@ -101,6 +104,9 @@ class Region:
         noise: the frame's depth noise (m).
         elevation: how steeply the camera looks down at it, radians (pi/2: straight down).
         sphere_centre: ``(3,)`` base-frame centre of the fitted sphere (``nan`` when unfit).
+        occluded: the share, in [0, 1], of the pixels just outside its outline that are the
+            robot's or lie beyond the image: how much of its outline is where something
+            else hides it (its seen width may then fall short of its real one).
     """
 
     mask: NDArray[np.bool_]
@@ -125,6 +131,7 @@ class Region:
     noise: float
     elevation: float = 0.0
     sphere_centre: FloatArray = field(default_factory=lambda: np.full(3, np.nan))
+    occluded: float = 0.0
 
 
 def _plane_lab8(obs: Observation, h: FloatArray, band: float) -> NDArray[np.uint8] | None:
@@ -238,7 +245,7 @@ def describe_regions(
     for lab_id, box in kept:
         x0, y0, x1, y1 = box
         crop = labels[y0:y1, x0:x1] == lab_id
-        region = _describe(obs, crop, box, pl)
+        region = _describe(obs, crop, box, pl, robot)
         if region is not None:
             regions.append(region)
     return regions
@@ -259,6 +266,7 @@ def _describe(
     crop: NDArray[np.bool_],
     box: tuple[int, int, int, int],
     plane: SupportPlane,
+    robot: NDArray[np.bool_] | None = None,
 ) -> Region | None:
     x0, y0, x1, y1 = box
     pts_all = np.asarray(obs.points[y0:y1, x0:x1][crop], dtype=np.float64)
@@ -340,7 +348,30 @@ def _describe(
         noise=plane.noise,
         elevation=_elevation(obs, np.median(pts, axis=0)),
         sphere_centre=np.asarray(sc, dtype=np.float64),
+        occluded=_occlusion(crop, box, robot, obs.rgb.shape[:2]),
     )
+
+
+def _occlusion(
+    crop: NDArray[np.bool_],
+    box: tuple[int, int, int, int],
+    robot: NDArray[np.bool_] | None,
+    shape: tuple[int, ...],
+) -> float:
+    """Share of the pixels just outside a region's outline (``crop`` within ``box``) that are
+    the robot's (``robot``) or lie beyond an image of ``shape``."""
+    x0, y0 = box[0], box[1]
+    pad = np.pad(crop, 1).astype(np.uint8)
+    ring = cv2.dilate(pad, np.ones((3, 3), np.uint8)).astype(bool) & ~pad.astype(bool)
+    ys, xs = np.nonzero(ring)
+    ys, xs = ys + (y0 - 1), xs + (x0 - 1)
+    if ys.size == 0:
+        return 0.0
+    hidden = (ys < 0) | (ys >= shape[0]) | (xs < 0) | (xs >= shape[1])
+    if robot is not None:
+        inside = ~hidden
+        hidden[inside] = robot[ys[inside], xs[inside]]
+    return float(np.mean(hidden))
 
 
 def _elevation(obs: Observation, point: FloatArray) -> float:
@@ -366,7 +397,10 @@ def _sphere(r: Region, rel_rms: float) -> float:
     rel = r.sphere_rms / r.radius
     rel_lim = rel_rms + 2.0 * r.noise / r.radius
     depth_ok = _band(r.height - r.bottom, 0.6 * r.radius, np.inf, 0.3 * r.radius)
-    width_ok = _band(float(r.sides[0]) / (2.0 * r.radius), 0.75, 1.2, 0.25)
+    # its width seen across; where the robot or the image's edge hides part of its outline,
+    # less of the width shows
+    narrowest = 0.75 - 0.4 * r.occluded
+    width_ok = _band(float(r.sides[0]) / (2.0 * r.radius), narrowest, 1.2, 0.25)
     # a sphere's top is a small cap: points within the noise band of the top are few, where
     # a box's flat top holds many of them
     band = max(0.004, 2.5 * r.noise)
@@ -521,8 +555,16 @@ def frame_lighting(
     regions: list[Region], plane_colour: FloatArray | None, prefer: tuple[str, ...] = ()
 ) -> Lighting:
     """The light of a frame, fitted to its regions' colours and its plane's."""
+    return frame_lightings(regions, plane_colour, prefer)[0]
+
+
+def frame_lightings(
+    regions: list[Region], plane_colour: FloatArray | None, prefer: tuple[str, ...] = ()
+) -> tuple[Lighting, ...]:
+    """The lights a frame fits about as well, best first
+    (:func:`~hammr.perception.colors.plausible_lightings` of its regions and its plane)."""
     surfaces = [plane_colour] if plane_colour is not None else []
-    return estimate_lighting([r.lab for r in regions], surfaces=surfaces, prefer=prefer)
+    return plausible_lightings([r.lab for r in regions], surfaces=surfaces, prefer=prefer)
 
 
 class ColorDetector:
@@ -575,29 +617,30 @@ class ColorDetector:
         )
         pl = plane
 
-        def frame() -> tuple[list[Region], Lighting]:
+        def frame() -> tuple[list[Region], tuple[Lighting, ...]]:
             regions = describe_regions(
                 observation, plane=pl, robot=context.robot, min_pixels=self.min_pixels, flat=flat
             )
-            return regions, frame_lighting(regions, plane_lab(observation, pl), prefer)
+            return regions, frame_lightings(regions, plane_lab(observation, pl), prefer)
 
         # what every phrase shares, once per frame (hammr.perception.framecache)
         key = ("color_regions", _plane_key(plane), array_key(context.robot), self.min_pixels)
-        regions, lighting = memo(observation, (*key, flat, prefer), frame)
+        regions, lights = memo(observation, (*key, flat, prefer), frame)
         out: list[Detection2D] = []
         for q in queries:
-            out.extend(self._match(q, regions, lighting, hint_for(q, context.objects), prefer))
+            out.extend(self._match(q, regions, lights, hint_for(q, context.objects), prefer))
         return out
 
     def _match(
         self,
         q: Query,
         regions: list[Region],
-        lighting: Lighting,
+        lights: tuple[Lighting, ...],
         hint: ObjectDescription | None,
         prefer: tuple[str, ...],
     ) -> list[Detection2D]:
         assert q.kind is not None
+        lighting, alternatives = lights[0], lights[1:]
         kind = q.kind
         scored = [(r, kind_score(r, kind, hint)) for r in regions]
         if kind == "button":
@@ -612,7 +655,9 @@ class ColorDetector:
         if wanted is None and hint is not None and hint.color and kind != "zone":
             wanted = normalize_color_word(hint.color)
         if wanted is not None and kind != "zone":
-            matches = match_color(wanted, labs, lighting=lighting, prefer=prefer)
+            matches = match_color(
+                wanted, labs, lighting=lighting, prefer=prefer, alternatives=alternatives
+            )
             picked = [(cands[i][0], cands[i][1], labs[i], d) for i, d in matches]
         else:
             picked = [(r, s, labs[i], 0.0) for i, (r, s) in enumerate(cands)]

@@ -43,6 +43,7 @@ __all__ = [
     "match_color",
     "name_color",
     "normalize_color_word",
+    "plausible_lightings",
     "reference_lab",
     "region_lab",
     "srgb_encode",
@@ -86,6 +87,9 @@ def _families() -> dict[str, frozenset[str]]:
 
 
 _FAMILY = _families()
+_GREYS = tuple(  # the vocabulary's neutral colours, darkest first
+    sorted((n for n in _NAMES if float(np.ptp(COLORS[n])) < 1e-9), key=lambda n: COLORS[n][0])
+)
 
 
 def _lab_unchecked(c: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -347,10 +351,42 @@ def estimate_lighting(
     :data:`_PRESENT_CAP` each, so colours out of this frame's view cannot bend the light far).
     With no object, returns :data:`DEFAULT_LIGHTING`.
     """
+    return plausible_lightings(object_labs, surfaces=surfaces, prefer=prefer, margin=0.0)[0]
+
+
+def plausible_lightings(
+    object_labs: Sequence[ArrayLike],
+    *,
+    surfaces: Sequence[ArrayLike] = (),
+    prefer: Collection[str] = (),
+    margin: float = 3.0,
+    limit: int = 12,
+) -> tuple[Lighting, ...]:
+    """The lights the view cannot tell apart: the best fit (:func:`estimate_lighting`, same
+    arguments) first, then, nearest first, up to ``limit - 1`` others whose cost (in the
+    fit's weighted CIELAB units) is within ``margin`` of the best.
+
+    Lightness is what a frame tells least well: a navy block under a neutral light and a blue
+    one under a dim warm light can look the same, and with nothing of known lightness in view
+    both lights fit about as well. A name that holds under every plausible light is certain;
+    one that changes between them is a guess (see ``alternatives`` in :func:`match_color`).
+    """
+    if margin < 0.0 or limit < 1:
+        raise InvalidInputError("margin must be >= 0 and limit >= 1.")
     objs = np.array([np.asarray(x, dtype=np.float64) for x in object_labs]).reshape(-1, 3)
     objs = objs[np.all(np.isfinite(objs), axis=1)]
     if objs.shape[0] == 0:
-        return DEFAULT_LIGHTING
+        return (DEFAULT_LIGHTING,)
+    lights, total = _fit_costs(objs, surfaces, prefer)
+    order = np.argsort(total, kind="stable")[:limit]
+    best = float(total[order[0]])
+    return tuple(lights[int(h)] for h in order if float(total[h]) <= best + margin)
+
+
+def _fit_costs(
+    objs: NDArray[np.float64], surfaces: Sequence[ArrayLike], prefer: Collection[str]
+) -> tuple[list[Lighting], NDArray[np.float64]]:
+    """Every candidate light and its total cost ``(H,)`` for the objects ``objs (N, 3)``."""
     lights, labs, prior, (white, black) = _hypotheses()
     w = np.array([0.6, 1.0, 1.0])
     dist = _weighted_distances(objs, labs, w)  # (H, N, 20)
@@ -372,8 +408,7 @@ def estimate_lighting(
     l_black = labs[:, black, 0][:, None]
     brighter = np.maximum(seen[None, :, 0] - l_white - 2.0, 0.0).max(axis=1)
     darker = np.maximum(l_black - seen[None, :, 0] - 2.0, 0.0).max(axis=1)
-    total = cost + prior + tint + 2.0 * brighter + 2.0 * darker
-    return lights[int(np.argmin(total))]
+    return lights, np.asarray(cost + prior + tint + 2.0 * brighter + 2.0 * darker)
 
 
 def _named(dist: dict[str, float], prefer: Collection[str], ambiguity: float) -> tuple[str, float]:
@@ -394,6 +429,7 @@ def match_color(
     max_distance: float = 45.0,
     lighting: Lighting = DEFAULT_LIGHTING,
     prefer: Collection[str] = (),
+    alternatives: Sequence[Lighting] = (),
 ) -> list[tuple[int, float]]:
     """Which of the scene's objects (their ``labs``) carry the prompt's ``color``.
 
@@ -418,6 +454,12 @@ def match_color(
       named ``color`` match, so a near colour (a maroon block asked for as red) is not taken
       for an absent one.
 
+    ``alternatives`` are other lights the view fits about as well as ``lighting``
+    (:func:`plausible_lightings`). A colour the scene is not known to hold (other colours
+    being known) is answered only by objects named ``color`` under each of them too: where
+    the light cannot tell a navy block from a blue one, the block answers neither colour
+    (another camera, which sees the scene's light better, may).
+
     A clearly different colour (a red block asked for as maroon) never matches.
 
     Returns:
@@ -434,21 +476,16 @@ def match_color(
     w = np.array([lighting.l_weight, 1.0, 1.0])
     groups = _alike_groups(arr * w, tolerance)
     dists = [color_distances(x, lighting=lighting) for x in arr]
-    # objects that look alike share one name: that of their mean look
-    named = [""] * len(dists)
-    gdist: dict[int, dict[str, float]] = {}
-    for g in set(groups):
-        members = [i for i, gi in enumerate(groups) if gi == g]
-        gdist[g] = color_distances(arr[members].mean(axis=0), lighting=lighting)
-        name = min(gdist[g], key=gdist[g].__getitem__)
-        for i in members:
-            named[i] = name
-    _claim_known(named, groups, gdist, counts, arr, lighting, ambiguity)
+    named = _scene_names(arr, groups, counts, lighting, ambiguity)
     exact = [(i, d[key]) for i, d in enumerate(dists) if named[i] == key]
+    if known and key not in known:
+        for alt in alternatives:  # an unknown colour must hold under every plausible light
+            if exact:
+                alt_named = _scene_names(arr, groups, counts, alt, ambiguity)
+                exact = [(i, d) for i, d in exact if alt_named[i] == key]
+        return sorted(exact, key=lambda t: t[1])
     if exact:
         return sorted(exact, key=lambda t: t[1])
-    if known and key not in known:
-        return []
     free = [i for i in range(len(dists)) if named[i] not in known]
     if not free:
         return []
@@ -458,6 +495,28 @@ def match_color(
         return []
     alike = [(i, dists[i][key]) for i, g in enumerate(groups) if g == groups[best]]
     return sorted(alike, key=lambda t: t[1])
+
+
+def _scene_names(
+    arr: NDArray[np.float64],
+    groups: list[int],
+    counts: Counter[str],
+    lighting: Lighting,
+    ambiguity: float,
+) -> list[str]:
+    """The name of each object (rows of ``arr``, CIELAB) under ``lighting``: objects that look
+    alike (one of ``groups``) share that of their mean look, and known colours
+    (``counts``) claim the groups that stand for them (:func:`_claim_known`)."""
+    named = [""] * arr.shape[0]
+    gdist: dict[int, dict[str, float]] = {}
+    for g in set(groups):
+        members = [i for i, gi in enumerate(groups) if gi == g]
+        gdist[g] = color_distances(arr[members].mean(axis=0), lighting=lighting)
+        name = min(gdist[g], key=gdist[g].__getitem__)
+        for i in members:
+            named[i] = name
+    _claim_known(named, groups, gdist, counts, arr, lighting, ambiguity)
+    return named
 
 
 def _claim_known(
@@ -521,8 +580,10 @@ def _same_hue(
     arr: NDArray[np.float64], key: str, candidates: list[int], lighting: Lighting
 ) -> list[int]:
     """Those of ``candidates`` (rows of ``arr``, CIELAB) whose hue is that of colour ``key``
-    under ``lighting``: nearer to ``key``'s hue (or its lightness family's) than to any other
-    chromatic vocabulary colour's, and within :data:`_HUE_WINDOW`. Empty for a grey ``key``."""
+    under ``lighting``: coloured (at least :data:`_MIN_CHROMA` off the light's own greys, so a
+    grey block under a warm light has no hue), nearer to ``key``'s hue (or its lightness
+    family's) than to any other chromatic vocabulary colour's, and within
+    :data:`_HUE_WINDOW`. Empty for a grey ``key``."""
     table = _reference_table(lighting)
     chroma = np.hypot(table[:, 1], table[:, 2])
     chromatic = [i for i, c in enumerate(chroma) if c >= _MIN_CHROMA]
@@ -530,9 +591,13 @@ def _same_hue(
     if _NAMES.index(key) not in chromatic:
         return []
     hues = _hue(table)
+    neutral = table[[_NAMES.index(n) for n in _GREYS]]  # the light's grey axis, darkest first
     out = []
     for i in candidates:
-        if float(np.hypot(arr[i, 1], arr[i, 2])) < _MIN_CHROMA:
+        # chroma off the light's own greys: under a warm light a grey block looks orange-ish
+        na = np.interp(arr[i, 0], neutral[:, 0], neutral[:, 1])
+        nb = np.interp(arr[i, 0], neutral[:, 0], neutral[:, 2])
+        if float(np.hypot(arr[i, 1] - na, arr[i, 2] - nb)) < _MIN_CHROMA:
             continue
         gap = np.abs((hues[chromatic] - float(_hue(arr[i])) + 180.0) % 360.0 - 180.0)
         nearest = _NAMES[chromatic[int(np.argmin(gap))]]

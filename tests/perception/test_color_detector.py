@@ -92,3 +92,17 @@ def test_a_cube_seen_from_above_is_no_sphere() -> None:
     regions = _regions(scene, STEEP)
     assert kind_score(_at(regions, (0.42, 0.1)), "sphere") < 0.3
     assert kind_score(_at(regions, (0.48, -0.1)), "sphere") > 0.5
+
+
+def test_a_sphere_in_front_of_the_arm_is_still_a_sphere() -> None:
+    # the robot's mask, grown to cover its own outline, eats the rim of a small sphere seen
+    # against the arm: less of its width shows, and that alone does not make it no sphere
+    arm = Box((0.25, 0.0, 0.3), (0.05, 0.3, 0.3), (0.9, 0.9, 0.9), robot=True)
+    ball = Sphere((0.45, 0.0, 0.3), 0.02, COLORS["olive"])
+    obs = render(Scene([TABLE, FLOOR, arm, ball]), FRONT)
+    found = detect_objects_3d([obs], "olive sphere")
+    assert len(found) == 1
+    np.testing.assert_allclose(found[0].position, ball.centre, atol=0.004)
+    # the same sphere with nothing behind it is found as before
+    alone = render(Scene([TABLE, FLOOR, ball]), FRONT)
+    assert len(detect_objects_3d([alone], "olive sphere")) == 1

@@ -13,6 +13,7 @@ from hammr.perception.colors import (
     estimate_lighting,
     match_color,
     name_color,
+    plausible_lightings,
     reference_lab,
     region_lab,
     srgb_to_lab,
@@ -165,3 +166,71 @@ def test_the_closest_tie_stands_for_a_known_colour() -> None:
     rose, silver, white = (41.6, 66.9, 12.8), (62.8, -1.7, 3.3), (76.3, -1.0, 9.0)
     found = match_color("silver", [rose, silver, white], lighting=light, prefer=["silver"])
     assert [i for i, _ in found] == [1]
+
+
+# measured in hammr's randomised world (StackBlocks, overhead camera): the task's black blocks
+# and four navy distractors on a muted table; black says nothing about the light's intensity
+_BLACKS = [(1.6, 0.5, 0.8), (1.5, -0.1, 0.5)]
+_NAVIES = [(18.7, 51.1, -72.0), (14.6, 40.8, -59.8), (15.7, 48.2, -67.1), (14.5, 47.4, -65.5)]
+_TABLE = (43.4, -2.7, 7.1)
+
+
+def test_plausible_lights_start_with_the_fitted_one() -> None:
+    scene = _BLACKS + _NAVIES
+    lights = plausible_lightings(scene, surfaces=[_TABLE], prefer=["black"] * 4)
+    assert lights[0] == estimate_lighting(scene, surfaces=[_TABLE], prefer=["black"] * 4)
+    assert plausible_lightings(scene, surfaces=[_TABLE], margin=0.0) == (
+        estimate_lighting(scene, surfaces=[_TABLE]),
+    )
+    assert len(plausible_lightings(scene, limit=3, margin=1e3)) == 3
+    with pytest.raises(InvalidInputError):
+        plausible_lightings(scene, margin=-1.0)
+
+
+def test_an_unknown_colour_must_hold_under_every_plausible_light() -> None:
+    # a dim warm light shows the navy blocks as blue, a neutral one as navy, and the frame
+    # fits both about as well: neither colour, which the task does not name, is answered
+    scene, task = _BLACKS + _NAVIES, ["black"] * 4
+    lights = plausible_lightings(scene, surfaces=[_TABLE], prefer=task)
+    names = {name_color(_NAVIES[2], lighting=light)[0] for light in lights}
+    assert {"navy", "blue"} <= names
+
+    def match(color: str) -> list[int]:
+        found = match_color(color, scene, lighting=lights[0], prefer=task, alternatives=lights[1:])
+        return sorted(i for i, _ in found)
+
+    assert match("blue") == []
+    assert match("navy") == []
+    # the task's own colour is still found, and without alternatives the best light decides
+    assert match("black") == [0, 1]
+    assert len(match_color("blue", scene, lighting=lights[0], prefer=task)) == 4
+
+
+def test_an_unknown_colour_the_light_leaves_certain_is_answered() -> None:
+    # the same scene seen by the front camera under the nominal light: black blocks at black,
+    # the navy ones clearly darker than any blue the fit allows
+    blacks, navies = [(0.0, 0.0, 0.0)] * 4, [(8.8, 40.7, -55.4)] * 4
+    table, task = (47.3, 2.6, 11.5), ["black"] * 4
+    lights = plausible_lightings(blacks + navies, surfaces=[table], prefer=task)
+
+    def match(color: str) -> list[int]:
+        found = match_color(
+            color, blacks + navies, lighting=lights[0], prefer=task, alternatives=lights[1:]
+        )
+        return sorted(i for i, _ in found)
+
+    assert match("navy") == [4, 5, 6, 7]
+    assert match("blue") == []
+
+
+def test_a_grey_under_a_warm_light_is_not_claimed_by_a_hue() -> None:
+    # measured in hammr's randomised world (PickAndLift, overhead camera, the task's red block
+    # out of view): a silver block under a warm dim light looks orange-tinted grey; its hue is
+    # the light's, not red's, so the red the task names does not claim it
+    light = Lighting(gain=(0.487, 0.419, 0.361), encoding="srgb")
+    silver, magenta = (45.1, 8.9, 11.1), (41.1, 68.6, -9.9)
+    assert match_color("red", [silver, magenta], lighting=light, prefer=["red"]) == []
+    # a red block seen darker under the same light is still the task's red
+    dark_red = tuple(reference_lab("maroon", light) + np.array([10.0, 6.0, 4.0]))
+    found = match_color("red", [silver, magenta, dark_red], lighting=light, prefer=["red"])
+    assert [i for i, _ in found] == [2]
