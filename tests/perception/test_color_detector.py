@@ -92,3 +92,37 @@ def test_a_cube_seen_from_above_is_no_sphere() -> None:
     regions = _regions(scene, STEEP)
     assert kind_score(_at(regions, (0.42, 0.1)), "sphere") < 0.3
     assert kind_score(_at(regions, (0.48, -0.1)), "sphere") > 0.5
+
+
+def test_a_sphere_in_front_of_the_arm_is_still_a_sphere() -> None:
+    # the robot's mask, grown to cover its own outline, eats the rim of a small sphere seen
+    # against the arm: less of its width shows, and that alone does not make it no sphere
+    arm = Box((0.25, 0.0, 0.3), (0.05, 0.3, 0.3), (0.9, 0.9, 0.9), robot=True)
+    ball = Sphere((0.45, 0.0, 0.3), 0.02, COLORS["olive"])
+    obs = render(Scene([TABLE, FLOOR, arm, ball]), FRONT)
+    found = detect_objects_3d([obs], "olive sphere")
+    assert len(found) == 1
+    np.testing.assert_allclose(found[0].position, ball.centre, atol=0.004)
+    # the same sphere with nothing behind it is found as before
+    alone = render(Scene([TABLE, FLOOR, ball]), FRONT)
+    assert len(detect_objects_3d([alone], "olive sphere")) == 1
+
+
+def test_no_more_objects_of_a_colour_than_the_task_describes() -> None:
+    # the task describes one yellow block (and one other): of two yellow-looking blocks only
+    # the best-supported answers, the least certain being the other object
+    small = Box((0.42, -0.12, 0.02), (0.04, 0.04, 0.04), COLORS["yellow"], yaw=0.3)
+    large = Box((0.48, 0.1, 0.025), (0.05, 0.05, 0.05), COLORS["yellow"])
+    obs = [render(Scene([TABLE, FLOOR, small, large]), cam) for cam in (ABOVE, FRONT)]
+    every = detect_objects_3d(obs, "yellow cube")
+    assert len(every) == 2
+    task = (
+        ObjectDescription("yellow cube", "cube", "yellow"),
+        ObjectDescription("cube", "cube", None),
+    )
+    described = detect_objects_3d(obs, "yellow cube", objects=task)
+    assert len(described) == 1
+    assert described[0].position == pytest.approx(every[0].position)
+    # a colour the task does not describe keeps every answer
+    other = (ObjectDescription("red cube", "cube", "red"),)
+    assert len(detect_objects_3d(obs, "yellow cube", objects=other)) == 2
