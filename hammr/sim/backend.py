@@ -332,16 +332,15 @@ class MujocoBackend:
         approach: NDArray[np.float64],
         *,
         swivel: bool = False,
-    ) -> tuple[Reachability, NDArray[np.float64] | None]:
+    ) -> tuple[Reachability, ProbeResult | None]:
         """IK probe of a straight move to ``target`` (base frame) from the current posture,
-        and with ``swivel`` from the postures along the arm's self-motion too where that line
-        falls just short: the answer, and the self-motion (``(k, 7)`` arm postures, rad) the
-        move goes through first, ``None`` when the line starts from the current posture."""
+        and with ``swivel`` the searches of :meth:`_ArmIK.plan` too where that line falls just
+        short: the answer, and the probe's result (``None`` outside the tilted reach)."""
         outside = TILTED_REACH.violation(target)
         if outside is not None:
             return Reachability(False, f"outside the arm's reach at any tilt: {outside}"), None
         result = self._plan(target, yaw, approach, swivel)
-        return Reachability(result.reachable, result.reason()), result.self_motion
+        return Reachability(result.reachable, result.reason()), result
 
     def _plan(
         self,
@@ -594,8 +593,11 @@ class MujocoBackend:
         along the arm's self-motion are checked too (:meth:`_ArmIK.plan`); when one reaches,
         the arm first swivels its elbow there with the tool held still
         (:meth:`ArmController.reconfigure`; ``steps`` and ``sim_time`` include it), then moves
-        along the line. So every move :meth:`reachable` says yes to goes, and some it says no
-        to go after a swivel. A move stopped by contact ends early with ``blocked=True``.
+        along the line. Where no swivel does, the line from the current posture with the
+        joints allowed ``settings.close_margin`` (0.005 rad) of their ranges, rather than
+        ``joint_margin`` (0.02 rad), is the last resort. So every move :meth:`reachable` says
+        yes to goes, and some it says no to go after a swivel or closer to the joint ranges.
+        A move stopped by contact ends early with ``blocked=True``.
 
         Raises:
             InvalidInputError: malformed, NaN or infinite position, yaw, speed or approach;
@@ -617,9 +619,9 @@ class MujocoBackend:
                 f"Target {np.round(target, 4).tolist()} m is outside the reachable workspace: "
                 f"{'; '.join(problems)}. The workspace is {self.workspace.describe()}."
             )
-        self_motion = None
+        plan: ProbeResult | None = None
         if tilted or problems:
-            answer, self_motion = self._probe(target, yaw_value, direction, swivel=True)
+            answer, plan = self._probe(target, yaw_value, direction, swivel=True)
             if not answer.reachable:
                 bounds = f" ({'; '.join(problems)})" if problems else ""
                 raise WorkspaceError(
@@ -634,7 +636,12 @@ class MujocoBackend:
         else:
             goal_yaw = nearest_yaw(yaw_value, current, float(controller.arm_command[6]))
         outcome = controller.move_linear(
-            target + scene.ROBOT_BASE_POS, goal_yaw, speed_value, direction, self_motion
+            target + scene.ROBOT_BASE_POS,
+            goal_yaw,
+            speed_value,
+            direction,
+            self_motion=None if plan is None else plan.self_motion,
+            close_limits=plan is not None and plan.close_limits,
         )
         return MoveResult(
             success=outcome.reached,

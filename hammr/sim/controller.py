@@ -70,6 +70,8 @@ class ControllerSettings:
         blocked_ticks: consecutive still, lagging ticks after which a move stops as blocked.
         max_angular_speed: peak tool rotation speed along a path, rad/s.
         joint_margin: IK keeps every arm joint this far inside its range, rad.
+        close_margin: the margin of a move whose line reaches only with its joints that close
+            to their ranges (:meth:`_ArmIK.plan`, the last resort near the base), rad.
     """
 
     control_dt: float = 0.01
@@ -82,6 +84,7 @@ class ControllerSettings:
     blocked_ticks: int = 8
     max_angular_speed: float = 1.5
     joint_margin: float = 0.02
+    close_margin: float = 0.005
 
 
 @dataclass(frozen=True)
@@ -208,18 +211,27 @@ class _ArmIK:
         posture_cost = np.zeros(self.model.nv)
         posture_cost[[self.model.joint(j).dofadr[0] for j in robot.ARM_JOINTS]] = 1e-3
         self.posture_task = mink.PostureTask(self.model, cost=posture_cost)
-        self.limits = [
+        velocity_limit = mink.VelocityLimit(
+            self.model, dict(zip(robot.ARM_JOINTS, robot.VELOCITY_LIMITS, strict=True))
+        )
+        table_limit = mink.CollisionAvoidanceLimit(
+            self.model,
+            geom_pairs=[(list(robot.HAND_COLLISION_GEOMS), [scene.TABLE_GEOM])],
+            minimum_distance_from_collisions=0.003,
+            collision_detection_distance=0.02,
+        )
+        self._normal_limits: list[mink.Limit] = [
             mink.ConfigurationLimit(self.model, min_distance_from_limits=settings.joint_margin),
-            mink.VelocityLimit(
-                self.model, dict(zip(robot.ARM_JOINTS, robot.VELOCITY_LIMITS, strict=True))
-            ),
-            mink.CollisionAvoidanceLimit(
-                self.model,
-                geom_pairs=[(list(robot.HAND_COLLISION_GEOMS), [scene.TABLE_GEOM])],
-                minimum_distance_from_collisions=0.003,
-                collision_detection_distance=0.02,
-            ),
+            velocity_limit,
+            table_limit,
         ]
+        self._close_limits: list[mink.Limit] = [
+            mink.ConfigurationLimit(self.model, min_distance_from_limits=settings.close_margin),
+            velocity_limit,
+            table_limit,
+        ]
+        self.limits = self._normal_limits
+        """The limits the IK keeps now (see :meth:`use_close_limits`)."""
         self._site = self.model.site(robot.TCP_SITE).id
         self._arm_dof = np.array([self.model.joint(j).dofadr[0] for j in robot.ARM_JOINTS])
         self._motion_data = mujoco.MjData(self.model)
@@ -232,6 +244,11 @@ class _ArmIK:
         q[self._finger_q] = finger_q
         self.configuration.update(q)
         self.posture_task.set_target(q)
+
+    def use_close_limits(self, close: bool) -> None:
+        """Keep the arm joints ``settings.close_margin`` (``close``) or ``joint_margin`` inside
+        their ranges from now on."""
+        self.limits = self._close_limits if close else self._normal_limits
 
     def sync(self, arm_q: NDArray[np.float64], finger_q: NDArray[np.float64]) -> None:
         """Set the IK's joint angles, keeping its posture target."""
@@ -352,7 +369,9 @@ class _ArmIK:
         first) for the arcs ``SELF_MOTION_ARCS`` (rad of joint-space path), and stops where a
         joint would come within ``joint_margin`` + 0.01 rad of its range. The first posture,
         in that order, from which :meth:`probe` reaches the pose is kept: the result then has
-        the joint path to it in ``self_motion``. Deterministic: the same inputs give the same
+        the joint path to it in ``self_motion``. Where none does, the line from ``start_q``
+        with the joints allowed ``settings.close_margin`` from their ranges is the last
+        resort (``close_limits`` in the result). Deterministic: the same inputs give the same
         answer and path.
         """
         direct = self.probe(start_q, finger_q, position, rotation)
@@ -368,7 +387,12 @@ class _ArmIK:
                 result = self.probe(path[-1], finger_q, position, rotation)
                 if result.reachable:
                     return replace(result, self_motion=path)
-        return direct
+        self.use_close_limits(True)
+        try:
+            close = self.probe(start_q, finger_q, position, rotation)
+        finally:
+            self.use_close_limits(False)
+        return replace(close, close_limits=True) if close.reachable else direct
 
     def self_motion_path(
         self,
@@ -479,6 +503,8 @@ class ProbeResult:
         self_motion: ``(k, 7)`` arm postures (rad) the arm goes through first with the tool
             pose held (see :meth:`_ArmIK.plan`), from the start posture to the one the line
             starts from; ``None`` when the line starts from the start posture.
+        close_limits: the line reaches only with the joints allowed ``close_margin`` from
+            their ranges (the move then keeps that margin).
     """
 
     reachable: bool
@@ -488,6 +514,7 @@ class ProbeResult:
     near_table: bool
     arm_q: NDArray[np.float64]
     self_motion: NDArray[np.float64] | None = None
+    close_limits: bool = False
 
     def reason(self) -> str | None:
         """Why the pose is out of reach (a sentence), ``None`` when reachable."""
@@ -597,6 +624,7 @@ class ArmController:
         speed: float,
         approach: NDArray[np.float64] | None = None,
         self_motion: NDArray[np.float64] | None = None,
+        close_limits: bool = False,
     ) -> MoveOutcome:
         """Move the TCP along a straight line to ``position`` (world, m), the tool's approach
         along ``approach`` (unit vector, default straight down) at ``yaw`` (see
@@ -609,8 +637,24 @@ class ArmController:
 
         ``self_motion`` (``(k, 7)`` arm postures, rad, from :meth:`_ArmIK.plan`) is gone
         through first with the tool held still (:meth:`reconfigure`); the outcome's steps and
-        time include it.
+        time include it. ``close_limits`` lets the IK take the joints within
+        ``settings.close_margin`` of their ranges for this move (``joint_margin`` otherwise).
         """
+        self.ik.use_close_limits(close_limits)
+        try:
+            return self._move_linear(position, yaw, speed, approach, self_motion)
+        finally:
+            self.ik.use_close_limits(False)
+
+    def _move_linear(
+        self,
+        position: NDArray[np.float64],
+        yaw: float,
+        speed: float,
+        approach: NDArray[np.float64] | None,
+        self_motion: NDArray[np.float64] | None,
+    ) -> MoveOutcome:
+        """:meth:`move_linear` with the IK's limits as they are."""
         s = self.settings
         self.move_goal = np.array(position, dtype=float)
         start_time = self.data.time

@@ -128,3 +128,36 @@ def test_a_near_base_move_reachable_says_yes_to_goes_without_a_swivel(
     assert result.success, result.reason
     # The tool set off at once (no swivel first): few ticks before it left its start.
     assert sum(abs(a) < 5e-4 for a in along) < 20
+
+
+# A grasp 0.18 m from the base axis, the tool tilted 22 deg, and the arm's posture there, rad:
+# the lift 10 cm straight up stopped 3.7 mm short with joints 2 and 4 at their margins, and no
+# posture along the self-motion reaches; with the joints allowed closer to their ranges it does.
+GRASP_Q = np.array([-0.91863, -0.80534, 1.93868, -3.03374, 1.29883, 2.32455, -0.47969])
+LIFT = np.array([0.17597, 0.02925, 0.13530])  # base frame, m
+LIFT_APPROACH = (-0.24079, -0.28697, -0.92718)
+LIFT_YAW = 2.44346
+
+
+def test_near_base_lift_goes_with_the_joints_closer_to_their_ranges() -> None:
+    b = MujocoBackend(render=False)
+    b.load_task("reach_target", seed=0)
+    b.controller.set_posture(GRASP_Q, robot.GRIPPER_OPEN)
+    approach = _unit(LIFT_APPROACH)
+    answer = b.reachable(LIFT, yaw=LIFT_YAW, approach=approach)
+    assert not answer.reachable and answer.reason is not None and "joint(s) 2, 4" in answer.reason
+
+    settings = b.controller.settings
+    nearest: list[float] = []
+
+    def track() -> None:
+        q = b.controller.arm_command
+        nearest.append(float(np.min(np.minimum(q - robot.JOINT_LOWER, robot.JOINT_UPPER - q))))
+
+    b.controller.tick_callbacks.append(track)
+    result = b.move_to_position(LIFT, yaw=LIFT_YAW, approach=approach)
+    assert result.success, result.reason
+    # The IK went inside the usual margin but kept the close one.
+    assert settings.close_margin - 1e-3 <= min(nearest) < settings.joint_margin - 1e-3
+    # The next move keeps the usual margin again.
+    assert b.controller.ik.limits is b.controller.ik._normal_limits
