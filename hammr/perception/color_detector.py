@@ -306,7 +306,10 @@ def _describe(
     low = hz < top - max(0.006, 2 * band)
     if low.sum() >= 10 and (~low).sum() >= 3:
         low_level = _mode_z(hz[low])
-        low_flat = float(np.mean(np.abs(hz - low_level) < max(0.003, band)))
+        # the lower level's own points only: within the noise band of it and below the top
+        # face (the tail of the top face's noise is no second level)
+        on_low = low & (np.abs(hz - low_level) < max(0.003, band))
+        low_flat = float(np.mean(on_low))
         up = hz > low_level + max(0.004, 2 * band)
         if up.sum() >= 3:
             upper_sides = np.sort(footprint(pts[up, :2])[1])[::-1]

@@ -5,6 +5,8 @@ Scenes from the small ray caster (tests/perception/synthetic.py), sizes of no si
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from synthetic import ABOVE, FLOOR, FRONT, TABLE, Box, Camera, Scene, Sphere, render
@@ -92,3 +94,34 @@ def test_a_cube_seen_from_above_is_no_sphere() -> None:
     regions = _regions(scene, STEEP)
     assert kind_score(_at(regions, (0.42, 0.1)), "sphere") < 0.3
     assert kind_score(_at(regions, (0.48, -0.1)), "sphere") > 0.5
+
+
+def _with_depth_noise(obs, fraction: float, rng: np.random.Generator):  # type: ignore[no-untyped-def]
+    """``obs`` with Gaussian depth noise of ``fraction`` of the range, its points moved along
+    their rays to match (as a noisy depth camera measures them)."""
+    scale = 1.0 + fraction * rng.standard_normal(obs.depth.shape)
+    cam = np.asarray(obs.T_base_camera, dtype=np.float64)[:3, 3]
+    points = cam + (np.asarray(obs.points, dtype=np.float64) - cam) * scale[..., None]
+    return replace(
+        obs,
+        depth=(obs.depth * scale).astype(np.float32),
+        points=points.astype(np.float32),
+    )
+
+
+def test_a_cube_seen_from_far_under_depth_noise_is_no_two_level_object() -> None:
+    # from 1.5 m up with 0.3 % depth noise (4.5 mm) the lower tail of a block's top face is no
+    # second, lower level: every block, its sides in view or not, stays a cube
+    high = Camera(
+        "high", (0.3, 0.0, 1.5), (0.30001, 0.0, 0.0), fovy_deg=45.0, width=640, height=480
+    )
+    spots = [(0.15, -0.15), (0.45, 0.15), (0.15, 0.15), (0.45, -0.15), (0.3, 0.0)]
+    blocks = [Box((x, y, 0.025), (0.05, 0.05, 0.05), COLORS["maroon"]) for x, y in spots]
+    clean = render(Scene([TABLE, FLOOR, *blocks]), high)
+    for seed in range(6):
+        obs = _with_depth_noise(clean, 0.003, np.random.default_rng(seed))
+        regions = describe_regions(obs, plane=fit_support_plane(obs))
+        for xy in spots:
+            region = _at(regions, xy)
+            assert np.linalg.norm(np.median(region.points[:, :2], 0) - xy) < 0.01
+            assert kind_score(region, "cube") > 0.8, (seed, xy)
