@@ -54,6 +54,14 @@ _FUSE_SHARE = 0.7
 share of the two objects' mean width: distinct solid objects side by side stand at least a
 mean width apart (centre to centre), one object seen from two sides moves by much less."""
 
+_SPREAD_SHARE = 2.0
+_SPREAD_FLOOR = 0.001
+"""m: of the cameras fused on one object, those whose depth noise spreads its points sideways
+by more than ``_SPREAD_SHARE`` times the least spread one's (and more than ``_SPREAD_FLOOR``)
+leave its footprint to the others: a camera looking at the table from low down smears its
+points along its rays, mostly sideways, which widens the footprint towards that camera and
+shifts the centre with it. With exact depth every camera spreads nothing and all are pooled."""
+
 
 @dataclass(frozen=True, eq=False)
 class Object3D:
@@ -217,6 +225,20 @@ class _Candidate:
     color: str | None
     kind: str | None
     lab: FloatArray | None
+    spread: float = 0.0
+    """m: how far this frame's depth noise moves the object's points sideways (one sigma)."""
+
+
+def _sideways_noise(obs: Observation, plane: SupportPlane | None, points: FloatArray) -> float:
+    """One sigma (m) of the horizontal scatter that ``obs``'s depth noise gives ``points``.
+
+    The plane's residual is the noise across the table (``plane.noise``, m); along a ray
+    seen at elevation ``e`` it is ``noise / sin(e)``, of which ``cos(e)`` lies sideways."""
+    if plane is None or not plane.noise > 0.0 or points.shape[0] == 0:
+        return 0.0
+    ray = np.median(points, axis=0) - np.asarray(obs.T_base_camera, dtype=np.float64)[:3, 3]
+    elevation = float(np.arctan2(-ray[2], max(float(np.hypot(ray[0], ray[1])), 1e-9)))
+    return float(plane.noise / max(np.tan(max(elevation, 1e-3)), 1e-3))
 
 
 def _candidates(
@@ -241,6 +263,7 @@ def _candidates(
                 color=det.color,
                 kind=det.kind if det.kind is not None else query.kind,
                 lab=lab,
+                spread=_sideways_noise(obs, ctx.plane, np.asarray(obs.points[valid], np.float64)),
             )
         )
     if query.color is None or not cands:
@@ -314,7 +337,7 @@ def _fuse(cands: list[_Candidate], table_z: float) -> list[Object3D]:
         pts = np.concatenate([c.points for c in members])
         kind = members[0].kind
         try:
-            whole = estimate_pose(pts, kind, table_z)
+            whole = _pooled_pose(members, pts, kind, table_z)
         except PerceptionError:
             continue
         score = max(c.score for c in members)
@@ -338,6 +361,30 @@ def _fuse(cands: list[_Candidate], table_z: float) -> list[Object3D]:
             )
     objects.sort(key=lambda o: -o.confidence)
     return objects
+
+
+def _pooled_pose(
+    members: list[_Candidate], pts: FloatArray, kind: str | None, table_z: float
+) -> Pose:
+    """The pose of one object from its cameras' points ``pts``: every camera's, or, where
+    some cameras' depth noise spreads the points far more sideways than the best one's, the
+    footprint (centre, sides, yaw) of the less spread ones (see ``_SPREAD_SHARE``), unless
+    they outline much less of it (a part hidden from them)."""
+    whole = estimate_pose(pts, kind, table_z)
+    best = min(c.spread for c in members)
+    limit = max(_SPREAD_SHARE * best, _SPREAD_FLOOR)
+    kept = [c for c in members if c.spread <= limit]
+    if len(kept) == len(members) or kind in ROUND_KINDS:
+        return whole
+    try:
+        tight = estimate_pose(np.concatenate([c.points for c in kept]), kind, table_z)
+    except PerceptionError:
+        return whole
+    if float(tight.size[:2].min()) < 0.8 * float(whole.size[:2].min()):
+        return whole
+    position = np.array([tight.position[0], tight.position[1], whole.position[2]])
+    size = np.array([tight.size[0], tight.size[1], whole.size[2]])
+    return Pose(position, whole.top_z, tight.yaw, size, whole.num_points, whole.residual)
 
 
 def _default_detector() -> Detector:

@@ -7,13 +7,14 @@ hammr's simulator never uses.
 from __future__ import annotations
 
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "perception"))
-from synthetic import ABOVE, FLOOR, FRONT, TABLE, Box, Rect, Scene, render
+from synthetic import ABOVE, FLOOR, FRONT, TABLE, Box, Camera, Rect, Scene, render
 
 from hammr import Planner
 from hammr.agents.perception import (
@@ -93,3 +94,59 @@ def test_hand_and_finger_reach_come_from_the_gripper() -> None:
     assert hand_reach(small, tilted) == pytest.approx(np.hypot(0.05, 0.02) + 0.03 * np.sqrt(0.5))
     assert finger_reach(small) == pytest.approx(0.04)
     assert finger_reach(big) == pytest.approx(0.10)
+
+
+# Cameras far from the table, as a fixed rig's are: one high above it, one looking from low
+# down; blocks of 5 cm (no size of hammr's own tasks is assumed anywhere below).
+_HIGH = Camera("high", (0.35, 0.0, 1.5), (0.35001, 0.0, 0.0), fovy_deg=45.0, width=640, height=480)
+_LOW = Camera("low", (2.2, 0.0, 1.2), (0.4, 0.0, 0.0), fovy_deg=40.0, width=640, height=480)
+_BLOCKS = ((0.2, -0.18), (0.55, 0.2), (0.25, 0.2), (0.6, -0.2))
+
+
+def _far_scene() -> Scene:
+    target = Rect(0.001, (0.41, 0.49, -0.04, 0.04), COLORS["green"])
+    blocks = [Box((x, y, 0.025), (0.05, 0.05, 0.05), COLORS["red"]) for x, y in _BLOCKS]
+    return Scene([TABLE, FLOOR, target, *blocks])
+
+
+def _depth_noise(obs, fraction: float, rng: np.random.Generator):  # type: ignore[no-untyped-def]
+    """``obs`` with Gaussian depth noise of ``fraction`` of the range, its points moved along
+    their rays to match (as a noisy depth camera measures them)."""
+    scale = 1.0 + fraction * rng.standard_normal(obs.depth.shape)
+    cam = np.asarray(obs.T_base_camera, dtype=np.float64)[:3, 3]
+    points = cam + (np.asarray(obs.points, dtype=np.float64) - cam) * scale[..., None]
+    return replace(
+        obs, depth=(obs.depth * scale).astype(np.float32), points=points.astype(np.float32)
+    )
+
+
+def _off(found: tuple[Object3D, ...], xy: tuple[float, float]) -> float:
+    """m: horizontal distance from ``xy`` to the nearest of ``found``."""
+    return min(float(np.hypot(o.position[0] - xy[0], o.position[1] - xy[1])) for o in found)
+
+
+def test_a_look_between_stack_cycles_finds_every_block_a_far_noisy_camera_sees() -> None:
+    # between stack cycles the hand stands over the stack and the far cameras see the blocks
+    # left; under 0.3 % depth noise (4.5 mm at 1.5 m) each must still be found where it stands
+    scene = _far_scene()
+    high, low = render(scene, _HIGH), render(scene, _LOW)
+    plan = Planner().plan("stack 2 red blocks on the green target")
+    agent = PerceptionAgent()
+    first = agent.perceive([low, high], plan)
+    for seed in range(5):
+        seen = agent.relocate([_depth_noise(high, 0.003, np.random.default_rng(seed))], plan, first)
+        assert all(_off(seen.instances("red cube"), xy) < 0.01 for xy in _BLOCKS), seed
+
+
+def test_a_camera_low_down_under_depth_noise_does_not_shift_the_blocks() -> None:
+    # seen from low down, depth noise scatters a block's points along the rays, mostly
+    # sideways: pooled with a view from above it must not widen the block towards that camera
+    scene = _far_scene()
+    high, low = render(scene, _HIGH), render(scene, _LOW)
+    plan = Planner().plan("stack 2 red blocks on the green target")
+    for seed in range(5):
+        rng = np.random.default_rng(seed)
+        obs = [_depth_noise(low, 0.003, rng), _depth_noise(high, 0.003, rng)]
+        found = PerceptionAgent().perceive(obs, plan).instances("red cube")
+        assert max(_off(found, xy) for xy in _BLOCKS) < 0.0025, seed
+        assert all(float(o.size[:2].max()) < 0.055 for o in found), seed
