@@ -4,7 +4,9 @@ For every camera frame the detector proposes 2D detections; each is verified by 
 colour, suppressed when it duplicates a better one (non-maximum suppression), lifted to the
 robot base frame through the frame's point cloud (depth and the camera-to-base pose), and
 located (:func:`hammr.perception.localize.estimate_pose`). Detections of the same object from
-several cameras are fused by pooling their points, which fills in faces one camera cannot see.
+several cameras are fused by pooling their points, which fills in faces one camera cannot see;
+where depth noise scatters one camera's points far more sideways than another's (a camera
+looking from low down), the footprint comes from the less scattered ones.
 
 Everything is in the robot base frame (x forward, y left, z up), metres and radians. When a
 named object is not found, :class:`hammr.errors.PerceptionError` says which; no position is
