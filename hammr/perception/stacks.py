@@ -68,7 +68,12 @@ def layer_levels(points: NDArray[np.floating], top_z: float, table_z: float) -> 
         lo = float(inside.min())
         idx = np.floor((inside - lo) / _BIN).astype(np.int64)
         counts = np.bincount(idx)
-        typical = max(float(np.median(counts[counts > 0])), 1.0)
+        # a level rises above the side faces' mean density over the whole height too: for
+        # one cube (as tall as wide) the bins well inside it are a band of two or three at
+        # mid-height, where one row of a camera's pixels on a side face outnumbers the rest
+        span = top_z - table_z - 3 * _BIN
+        sides = np.count_nonzero((z > table_z + _BIN) & (z < top_z - 2 * _BIN))
+        typical = max(float(np.median(counts[counts > 0])), sides * _BIN / max(span, _BIN), 1.0)
         for k in np.argsort(-counts):
             if counts[k] < max(_PEAK * typical, 20.0):
                 break

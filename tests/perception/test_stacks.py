@@ -108,3 +108,19 @@ def test_levels_of_points_without_a_top_face_are_one_level() -> None:
     side = np.column_stack([rng.uniform(0, 0.05, 200), np.zeros(200), rng.uniform(0, 0.1, 200)])
     assert layer_levels(side, 0.1, 0.0) == [0.1]
     assert len(split_layers(side, 0.1, 0.0)) == 1
+
+
+def test_one_row_of_pixels_at_a_blocks_mid_height_is_no_level() -> None:
+    # one block, 4.98 cm wide and 5 cm tall: the band well inside its height is only a few
+    # height bins, where one row of a far camera's pixels on a side face outnumbers the
+    # points of another face seen at a grazing angle; that row is no second block's top
+    edge, half = 0.05, 0.0249
+    grid = np.linspace(-half, half, 36)
+    top = np.array([(x, y, edge) for x in grid for y in grid])
+    rows = np.array(
+        [(x, -edge / 2, z) for z in np.arange(0.002, edge - 0.001, 0.004) for x in grid[3:-3]]
+    )
+    grazing = np.array([(edge / 2, 0.0, z) for z in np.arange(0.0, edge, 0.001)])
+    points = np.concatenate([top, rows, grazing])
+    assert layer_levels(points, edge, 0.0) == [edge]
+    assert len(split_layers(points, edge, 0.0)) == 1
