@@ -5,6 +5,7 @@
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Callable
 
 import numpy as np
@@ -27,6 +28,31 @@ from hammr.plan import Category, Primitive, Step
 
 _YAW_SLACK = math.radians(12.0)
 """How far off an elongated object's narrow axis a grasp may turn when the arm needs it, rad."""
+
+
+def summarize_refusals(refusals: list[str]) -> str:
+    """The robot's refusals of the candidate ways in, one of each kind: refusals that differ
+    only in their numbers (``"tilt 8 deg towards the base: the hand would meet 7 measured
+    points ..."``) are given once, the first, with how many more there were."""
+    groups: dict[str, list[str]] = {}
+    for refusal in dict.fromkeys(refusals):
+        _, _, why = refusal.partition(": ")
+        groups.setdefault(re.sub(r"\d+(\.\d+)?", "#", why), []).append(refusal)
+    return "; ".join(
+        items[0] + (f" (and {len(items) - 1} more like it)" if len(items) > 1 else "")
+        for items in groups.values()
+    )
+
+
+def back_along(approach: NDArray[np.float64] | None, height: float) -> NDArray[np.float64]:
+    """The displacement (base frame, m) that raises the tool by ``height`` m back along
+    ``approach`` (a unit vector from the wrist towards the fingertips): ``-approach`` scaled so
+    that its vertical part is ``height``. Straight up when ``approach`` is ``None`` or
+    vertical."""
+    if approach is None:
+        return np.array([0.0, 0.0, height])
+    a = np.asarray(approach, dtype=float)
+    return -a * (height / abs(float(a[2])))
 
 
 class _Approaches(_GraspYaw):
@@ -66,7 +92,7 @@ class _Approaches(_GraspYaw):
                 **choice.to_dict(),
             )
             return anchor - choice.offset * choice.vector
-        why = "; ".join(dict.fromkeys(refusals)) or "no candidate"
+        why = summarize_refusals(refusals) or "no candidate"
         raise MotionError(
             f"Step {step.index}: no way in to the {step.target!r} that the arm reaches "
             f"(straight down or tilted): {why}. Nothing moved in this step."
@@ -82,7 +108,6 @@ class _Approaches(_GraspYaw):
         if "grasp_offset" in values and category is not Category.PUSH:
             anchor = _xy(obj, obj.top_z - values["grasp_offset"])
             back = float(obj.position[2]) + height - float(anchor[2])
-            after = self._after_grasp(run, step, values, anchor)
             yaw = self._grasp_yaw(run, step, obj, values["grasp_offset"], index)
             yaws: list[float | None] = [yaw]
             if yaw is not None and obj.yaw is not None:
@@ -93,7 +118,7 @@ class _Approaches(_GraspYaw):
                     yaws += [yaw + _YAW_SLACK, yaw - _YAW_SLACK]
 
             def points(a: NDArray[np.float64], off: float) -> list[NDArray[np.float64]]:
-                return [anchor - off * a, anchor, *after]
+                return [anchor - off * a, anchor, *self._after_grasp(run, step, values, anchor, a)]
 
             around = self._around(run, obj.phrase, index)
             gripper = self._backend.gripper
@@ -114,7 +139,8 @@ class _Approaches(_GraspYaw):
 
             def points(a: NDArray[np.float64], off: float) -> list[NDArray[np.float64]]:
                 start = touch - self._tip * a
-                return [start - off * a, start + depth * a]
+                pressed = start + depth * a
+                return [start - off * a, pressed, pressed + back_along(a, height)]
 
             anchor_of = lambda a: touch - self._tip * a  # noqa: E731
             yaws = [None]
@@ -152,11 +178,17 @@ class _Approaches(_GraspYaw):
         return choice, centre
 
     def _after_grasp(
-        self, run: _Run, step: Step, values: dict[str, float], grasp: NDArray[np.float64]
+        self,
+        run: _Run,
+        step: Step,
+        values: dict[str, float],
+        grasp: NDArray[np.float64],
+        approach: NDArray[np.float64],
     ) -> list[NDArray[np.float64]]:
-        """Points the tool must reach holding the object, with the grasp's approach: the lift,
-        and the carry to the destination when it was located (base frame, m)."""
-        lift = grasp + np.array([0.0, 0.0, values.get("lift_height", 0.0)])
+        """Points the tool must reach holding the object, with the grasp's ``approach``: the
+        lift (back along the approach), and the carry to the destination when it was located
+        (base frame, m)."""
+        lift = grasp + back_along(approach, values.get("lift_height", 0.0))
         out = [lift]
         later = [
             s
