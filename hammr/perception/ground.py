@@ -22,13 +22,7 @@ from numpy.typing import NDArray
 
 from hammr.backend import ObjectDescription, Observation
 from hammr.errors import InvalidInputError, PerceptionError
-from hammr.perception.colors import (
-    estimate_lighting,
-    match_color,
-    name_color,
-    normalize_color_word,
-    region_lab,
-)
+from hammr.perception.colors import estimate_lighting, match_color, name_color, region_lab
 from hammr.perception.detector import ContextDetector, Detection2D, Detector, FrameContext
 from hammr.perception.localize import (
     ROUND_KINDS,
@@ -37,7 +31,7 @@ from hammr.perception.localize import (
     footprint,
     reject_outliers,
 )
-from hammr.perception.phrases import KINDS, Query, parse_phrase, parse_prompt
+from hammr.perception.phrases import Query, parse_phrase, parse_prompt
 from hammr.perception.plane import SupportPlane, fit_support_plane
 from hammr.perception.segment import depth_edges, label_regions
 from hammr.perception.selfmask import ToolPose, robot_pixels
@@ -407,41 +401,10 @@ def _locate(
     table_z = float(np.median(tables))
     found = {phrase: _fuse(c, table_z) for phrase, c in per_query.items()}
     for q in {q.phrase: q for q in queries}.values():
-        most = _described_count(q, objects)
-        if most is not None:  # more than the task holds: the least certain are other objects
-            found[q.phrase] = found[q.phrase][:most]
-    for q in {q.phrase: q for q in queries}.values():
         if not found[q.phrase]:  # seen in colour only? (a marker absent from depth)
             frames = [(o, c.plane, c.robot) for o, c in zip(obs, contexts, strict=True)]
             found[q.phrase] = _from_rgb(frames, q, objects)
     return found
-
-
-def _described_count(query: Query, objects: Sequence[ObjectDescription]) -> int | None:
-    """How many objects of ``query``'s colour and kind the task's descriptions say the scene
-    holds (their counts summed), or ``None`` where none describes that colour and kind."""
-    if query.color is None or query.kind is None:
-        return None
-    total = 0
-    for desc in objects:
-        color = normalize_color_word(desc.color) if desc.color else None
-        if color != query.color:
-            continue
-        try:
-            kind = (
-                desc.kind
-                if desc.kind in KINDS
-                else _DESCRIBED_KINDS.get(desc.kind) or parse_phrase(desc.name).kind
-            )
-        except InvalidInputError:
-            continue
-        if kind == query.kind:
-            total += max(1, int(desc.count))
-    return total or None
-
-
-_DESCRIBED_KINDS = {"container": "bin"}
-"""ObjectDescription kinds that are not the phrase parser's kind nouns."""
 
 
 def _from_rgb(
@@ -496,10 +459,8 @@ def detect_objects_3d(
     """Every instance of one ``phrase`` (e.g. all ``"green cube"``\\ s), best first.
 
     ``objects`` are the task's nominal object descriptions (``TaskInfo.objects``), hints that
-    may be empty; where they describe the phrase's colour and kind, no more instances are
-    returned than their count (the most confident). ``tool`` is the hand's pose, used to remove
-    the robot from views that carry no robot mask. Raises :class:`PerceptionError` when there
-    is none.
+    may be empty; ``tool`` the hand's pose, used to remove the robot from views that carry no
+    robot mask. Raises :class:`PerceptionError` when there is none.
     """
     query = parse_phrase(phrase)
     found = _locate(observations, (query,), detector, objects, tool)[query.phrase]

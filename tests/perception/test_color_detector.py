@@ -106,23 +106,3 @@ def test_a_sphere_in_front_of_the_arm_is_still_a_sphere() -> None:
     # the same sphere with nothing behind it is found as before
     alone = render(Scene([TABLE, FLOOR, ball]), FRONT)
     assert len(detect_objects_3d([alone], "olive sphere")) == 1
-
-
-def test_no_more_objects_of_a_colour_than_the_task_describes() -> None:
-    # the task describes one yellow block (and one other): of two yellow-looking blocks only
-    # the best-supported answers, the least certain being the other object
-    small = Box((0.42, -0.12, 0.02), (0.04, 0.04, 0.04), COLORS["yellow"], yaw=0.3)
-    large = Box((0.48, 0.1, 0.025), (0.05, 0.05, 0.05), COLORS["yellow"])
-    obs = [render(Scene([TABLE, FLOOR, small, large]), cam) for cam in (ABOVE, FRONT)]
-    every = detect_objects_3d(obs, "yellow cube")
-    assert len(every) == 2
-    task = (
-        ObjectDescription("yellow cube", "cube", "yellow"),
-        ObjectDescription("cube", "cube", None),
-    )
-    described = detect_objects_3d(obs, "yellow cube", objects=task)
-    assert len(described) == 1
-    assert described[0].position == pytest.approx(every[0].position)
-    # a colour the task does not describe keeps every answer
-    other = (ObjectDescription("red cube", "cube", "red"),)
-    assert len(detect_objects_3d(obs, "yellow cube", objects=other)) == 2
