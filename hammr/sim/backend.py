@@ -50,6 +50,7 @@ from hammr.sim.controller import (
 from hammr.sim.randomize import Randomizer
 from hammr.sim.tasks.base import Layout, Task
 from hammr.sim.tasks.reach import LAYOUT_DRAWS
+from hammr.sim.visibility import seen
 from hammr.sim.workspace import DEFAULT_WORKSPACE, MAX_TILT, TILTED_REACH, Workspace
 from hammr.sim.world import SimWorld
 
@@ -63,6 +64,10 @@ MAX_WAIT = 60.0
 """Longest single :meth:`MujocoBackend.wait`, simulated seconds."""
 SETTLE_TIME = 0.3
 """Simulated seconds objects are left to settle after a task is loaded."""
+
+
+_VIEW_REDRAWS = 50
+"""Layouts drawn at most until the task's ``in_view`` objects are seen (the last is kept)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -453,24 +458,26 @@ class MujocoBackend:
         # same scene whether the variation was drawn or named.
         drawn_variation = int(rng.integers(n))
         var = int(variation) if variation is not None else drawn_variation
-        if randomized:
-            randomizer = Randomizer(np.random.default_rng([drawn_seed, 2]))
-            layout = task.sample(rng, var, randomizer)
-            look = randomizer.scene_look()
-        else:
-            layout = task.sample(rng, var)
-            look = scene.NOMINAL_LOOK
-        try:
-            model = scene.build_model(layout, offscreen=(self.width, self.height), look=look)
-        except ValueError as exc:
-            raise BackendError(f"The layout of {task.name} does not compile: {exc}") from exc
-
-        data = mujoco.MjData(model)
-        controller = ArmController(model, data, self.settings, ik=self._ik)
-        for joint, value in layout.initial_joints.items():
-            data.qpos[model.joint(joint).qposadr[0]] = value
-        controller.set_posture(robot.HOME_ARM_QPOS, robot.GRIPPER_OPEN)
-        controller.hold(SETTLE_TIME)
+        randomizer = Randomizer(np.random.default_rng([drawn_seed, 2])) if randomized else None
+        draws = 0
+        for _ in range(_VIEW_REDRAWS):
+            layout = task.sample(rng, var, randomizer) if randomizer else task.sample(rng, var)
+            draws += int(layout.info.get(LAYOUT_DRAWS, 1))  # type: ignore[call-overload]
+            look = randomizer.scene_look() if randomizer else scene.NOMINAL_LOOK
+            try:
+                model = scene.build_model(layout, offscreen=(self.width, self.height), look=look)
+            except ValueError as exc:
+                raise BackendError(f"The layout of {task.name} does not compile: {exc}") from exc
+            data = mujoco.MjData(model)
+            controller = ArmController(model, data, self.settings, ik=self._ik)
+            for joint, value in layout.initial_joints.items():
+                data.qpos[model.joint(joint).qposadr[0]] = value
+            controller.set_posture(robot.HOME_ARM_QPOS, robot.GRIPPER_OPEN)
+            controller.hold(SETTLE_TIME)
+            if self._in_view(task, layout, model, data):
+                break
+        if draws > 1:
+            layout = replace(layout, info={**layout.info, LAYOUT_DRAWS: draws})
 
         self.stop_recording()
         previous = self._episode.rig if self._episode is not None else None
@@ -498,6 +505,23 @@ class MujocoBackend:
             descriptions=tuple(task.descriptions(var)),
             seed=None if seed is None else int(seed),
             objects=tuple(task.objects(var)),
+        )
+
+    def _in_view(
+        self, task: Task, layout: Layout, model: mujoco.MjModel, data: mujoco.MjData
+    ) -> bool:
+        """Whether some camera sees each of the task's ``in_view`` objects (on a copy of
+        ``data``: the episode's own state is left as it is)."""
+        if not task.in_view:
+            return True
+        probe = mujoco.MjData(model)
+        probe.qpos[:] = data.qpos
+        mujoco.mj_kinematics(model, probe)
+        mujoco.mj_camlight(model, probe)
+        aspect = self.width / self.height
+        return all(
+            seen(model, probe, layout.objects[role].body, scene.CAMERA_NAMES, aspect)
+            for role in task.in_view
         )
 
     def cameras(self) -> tuple[str, ...]:

@@ -115,6 +115,9 @@ class Task(abc.ABC):
     aliases: ClassVar[tuple[str, ...]] = ()
     """Other accepted names, e.g. RLBench's class name ``"PickAndLift"``."""
     num_variations: ClassVar[int]
+    in_view: ClassVar[tuple[str, ...]] = ()
+    """Roles (keys of ``Layout.objects``) that some camera must see at the start: a layout
+    where none does is drawn again (``hammr.sim.visibility``)."""
 
     @abc.abstractmethod
     def parameters(self, variation: int) -> dict[str, object]:

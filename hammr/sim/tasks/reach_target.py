@@ -8,7 +8,9 @@ Variations: 20, the target's colour (``hammr.colors.COLOR_NAMES[variation]``); t
 distractors get two other distinct colours.
 
 Reachability (``hammr.sim.tasks.reach``): a layout is resampled from the same generator until
-the target's centre lies inside the arm's workspace; the distractors may lie anywhere.
+the target's centre lies inside the arm's workspace; the distractors may lie anywhere. A layout
+whose target no camera sees at the start (hidden behind the arm at its home posture) is drawn
+again too (``Task.in_view``).
 
 Randomised world: the spheres' diameter varies by about +-20 % (one draw for all three) and
 their colours are shades of the named ones.
@@ -43,6 +45,7 @@ class ReachTarget(Task):
     name: ClassVar[str] = "reach_target"
     aliases: ClassVar[tuple[str, ...]] = ("ReachTarget",)
     num_variations: ClassVar[int] = len(COLOR_NAMES)
+    in_view: ClassVar[tuple[str, ...]] = ("target",)
 
     DIAMETER: ClassVar[float] = 0.05
     """Sphere diameter, metres."""
