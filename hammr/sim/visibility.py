@@ -48,7 +48,7 @@ def seen(
     off it across the line of sight, inside the field of view, meets that geom first among the
     drawn geoms. ``data`` must be forwarded (positions current)."""
     body_id = model.body(body).id
-    geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] == body_id]
+    geoms = np.flatnonzero(model.geom_bodyid == body_id)
     hit = np.array([-1], dtype=np.int32)
     for name in cameras:
         cam = model.camera(name).id

@@ -117,8 +117,10 @@ class _Approaches(_GraspYaw):
                 else:  # an elongated object still fits a little off its narrow axis
                     yaws += [yaw + _YAW_SLACK, yaw - _YAW_SLACK]
 
+            carry = self._carry_goal(run, step, values)
+
             def points(a: NDArray[np.float64], off: float) -> list[NDArray[np.float64]]:
-                return [anchor - off * a, anchor, *self._after_grasp(run, step, values, anchor, a)]
+                return [anchor - off * a, anchor, *_after_grasp(anchor, a, values, carry)]
 
             around = self._around(run, obj.phrase, index)
             gripper = self._backend.gripper
@@ -177,19 +179,12 @@ class _Approaches(_GraspYaw):
             return choice, anchor
         return choice, centre
 
-    def _after_grasp(
-        self,
-        run: _Run,
-        step: Step,
-        values: dict[str, float],
-        grasp: NDArray[np.float64],
-        approach: NDArray[np.float64],
-    ) -> list[NDArray[np.float64]]:
-        """Points the tool must reach holding the object, with the grasp's ``approach``: the
-        lift (back along the approach), and the carry to the destination when it was located
-        (base frame, m)."""
-        lift = grasp + back_along(approach, values.get("lift_height", 0.0))
-        out = [lift]
+    def _carry_goal(
+        self, run: _Run, step: Step, values: dict[str, float]
+    ) -> NDArray[np.float64] | None:
+        """Where the held object is carried to (base frame, m): above the destination of the
+        step's TRANSPORT_TO (the lift target's centre for pick-and-lift), or ``None`` when it
+        was not located."""
         later = [
             s
             for s in run.plan.steps
@@ -198,21 +193,32 @@ class _Approaches(_GraspYaw):
             and s.stack_level == step.stack_level
         ]
         if not later or later[0].target is None:
-            return out
+            return None
         dest_step = later[0]
         assert dest_step.target is not None
         located = run.scene.instances(dest_step.target)
         if not located:
-            return out
+            return None
         dest = located[0]
         if run.plan.category is Category.PICK_AND_LIFT:
-            goal = np.array(dest.position, dtype=float)
-        else:
-            clearance = dest_step.stack_level * values.get("stack_clearance", 0.0)
-            seat = float(dest.top_z)
-            if run.plan.category is Category.STACK:
-                seat = seat_height(dest, run.stacked, run.scene.stack_top)
-            goal = _xy(dest, seat + values["approach_height"] + clearance)
-        out.append(np.array([lift[0], lift[1], max(goal[2], lift[2])]))
-        out.append(goal)
-        return out
+            return np.array(dest.position, dtype=float)
+        clearance = dest_step.stack_level * values.get("stack_clearance", 0.0)
+        seat = float(dest.top_z)
+        if run.plan.category is Category.STACK:
+            seat = seat_height(dest, run.stacked, run.scene.stack_top)
+        return _xy(dest, seat + values["approach_height"] + clearance)
+
+
+def _after_grasp(
+    grasp: NDArray[np.float64],
+    approach: NDArray[np.float64],
+    values: dict[str, float],
+    carry: NDArray[np.float64] | None,
+) -> list[NDArray[np.float64]]:
+    """Points the tool must reach holding the object, with the grasp's ``approach``: the lift
+    (back along the approach), then, when the destination was located, up to the carry height
+    above the lift and the carry goal ``carry`` (base frame, m)."""
+    lift = grasp + back_along(approach, values.get("lift_height", 0.0))
+    if carry is None:
+        return [lift]
+    return [lift, np.array([lift[0], lift[1], max(carry[2], lift[2])]), carry]
