@@ -278,10 +278,15 @@ class Reachability:
     Attributes:
         reachable: the pose is within the arm's reach and joint limits.
         reason: why not (a sentence), ``None`` when reachable.
+        assist: for a yes, what the move needs beyond following the straight line from the
+            current posture (a phrase, e.g. ``"after swivelling the elbow with the tool held
+            still"``); ``None`` when the plain line gets there, and for a no. A yes with an
+            assist is still a move that goes; hammr prefers ways in that need none.
     """
 
     reachable: bool
     reason: str | None = None
+    assist: str | None = None
 
 
 @runtime_checkable

@@ -158,4 +158,4 @@ def capabilities_from(data: Mapping[str, Any]) -> Capabilities:
 
 def reachability_from(data: Mapping[str, Any]) -> Reachability:
     """Reachability from its JSON."""
-    return Reachability(bool(data["reachable"]), data.get("reason"))
+    return Reachability(bool(data["reachable"]), data.get("reason"), data.get("assist"))

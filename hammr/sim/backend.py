@@ -314,21 +314,24 @@ class MujocoBackend:
         yaw: float | None = None,
         approach: tuple[float, float, float] | None = None,
     ) -> Reachability:
-        """Whether the tool can move in a straight line from where it is to ``position`` (base
-        frame, m) with the finger-opening axis at ``yaw`` (rad; ``None`` keeps the current
-        one) and the approach ``approach`` (unit vector, base frame; ``None`` straight down).
+        """Whether :meth:`move_to_position` can take the tool from where it is to ``position``
+        (base frame, m) with the finger-opening axis at ``yaw`` (rad; ``None`` keeps the
+        current one) and the approach ``approach`` (unit vector, base frame; ``None`` straight
+        down).
 
         Answered by the arm's own inverse kinematics from the current posture (joint limits,
-        speed limits, the table), on a model of its own: nothing in the simulation moves. The
-        answer is a function of the current posture and the arguments only, and a yes is a
-        move that gets there along that line. (Where that line falls just short, a move may
-        still get there by swivelling the elbow first, see :meth:`move_to_position`; this
-        answer does not count on it, so a way in chosen by it needs no swivel from here.)
-        Malformed input raises InvalidInputError as :meth:`move_to_position` does.
+        speed limits, the table), on a model of its own: nothing in the simulation moves. It
+        is the search the move runs (:meth:`_ArmIK.plan`): the straight line from the current
+        posture, and where that falls just short, the line after an elbow swivel, then the
+        line with the joints allowed ``close_margin`` of their ranges. A yes is a move that
+        gets there; its ``assist`` names the swivel or the closer margin when the plain line
+        does not (``None`` when it does). The answer is a function of the current posture and
+        the arguments only. Malformed input raises InvalidInputError as
+        :meth:`move_to_position` does.
         """
         target, yaw_value, _ = self._validate_target(position, yaw, None, check_bounds=False)
         direction = self._validate_approach(approach)
-        return self._probe(target, yaw_value, direction)[0]
+        return self._probe(target, yaw_value, direction, swivel=True)[0]
 
     def _probe(
         self,
@@ -345,7 +348,7 @@ class MujocoBackend:
         if outside is not None:
             return Reachability(False, f"outside the arm's reach at any tilt: {outside}"), None
         result = self._plan(target, yaw, approach, swivel)
-        return Reachability(result.reachable, result.reason()), result
+        return Reachability(result.reachable, result.reason(), result.assist()), result
 
     def _plan(
         self,
@@ -619,9 +622,11 @@ class MujocoBackend:
         (:meth:`ArmController.reconfigure`; ``steps`` and ``sim_time`` include it), then moves
         along the line. Where no swivel does, the line from the current posture with the
         joints allowed ``settings.close_margin`` (0.005 rad) of their ranges, rather than
-        ``joint_margin`` (0.02 rad), is the last resort. So every move :meth:`reachable` says
-        yes to goes, and some it says no to go after a swivel or closer to the joint ranges.
-        A move stopped by contact ends early with ``blocked=True``.
+        ``joint_margin`` (0.02 rad), is the last resort. A downward move inside the workspace
+        is never refused, but takes the same search and goes its way (the plain line where
+        the search finds none). This is what :meth:`reachable` answers, so every move it says
+        yes to goes, the way its ``assist`` says. A move stopped by contact ends early with
+        ``blocked=True``.
 
         Raises:
             InvalidInputError: malformed, NaN or infinite position, yaw, speed or approach;
@@ -653,6 +658,9 @@ class MujocoBackend:
                     f"{np.round(direction, 3).tolist()} is out of reach{bounds}: "
                     f"{answer.reason}. The top-down workspace is {self.workspace.describe()}."
                 )
+        else:  # the arm reaches straight down here; the search may still ease its way
+            found = self._probe(target, yaw_value, direction, swivel=True)[1]
+            plan = found if found is not None and found.reachable else None
         controller = episode.controller
         current = tool_yaw(controller.tcp_rotation())
         if yaw_value is None:

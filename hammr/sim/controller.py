@@ -250,6 +250,16 @@ class _ArmIK:
         their ranges from now on."""
         self.limits = self._close_limits if close else self._normal_limits
 
+    def in_close_band(self, arm_q: NDArray[np.float64]) -> bool:
+        """Whether a joint of ``arm_q`` (rad) lies nearer its range than halfway between
+        ``joint_margin`` and ``close_margin``: the posture a move with close limits left
+        behind, from which a move or probe keeps the close limits (under the normal ones the
+        IK would first jerk that joint back inside ``joint_margin``)."""
+        s = self._settings
+        band = 0.5 * (s.joint_margin + s.close_margin)
+        q = np.asarray(arm_q, dtype=float)
+        return bool(np.any((q < robot.JOINT_LOWER + band) | (q > robot.JOINT_UPPER - band)))
+
     def sync(self, arm_q: NDArray[np.float64], finger_q: NDArray[np.float64]) -> None:
         """Set the IK's joint angles, keeping its posture target."""
         q = self.configuration.q.copy()
@@ -327,8 +337,15 @@ class _ArmIK:
         The line is followed in steps of at most 4 cm and 0.15 rad, a few IK iterations each
         (joint, speed and table limits as in a move), then the end pose is converged. The pose
         counts as reachable when the IK ends within ``PROBE_POSITION_TOLERANCE`` and
-        ``PROBE_ROTATION_TOLERANCE`` of it.
+        ``PROBE_ROTATION_TOLERANCE`` of it. From a posture :meth:`in_close_band` the close
+        limits are kept, as a move from there keeps them.
         """
+        if self.limits is not self._close_limits and self.in_close_band(start_q):
+            self.use_close_limits(True)
+            try:
+                return self.probe(start_q, finger_q, position, rotation)
+            finally:
+                self.use_close_limits(False)
         self.sync(start_q, finger_q)
         start_pos = self.tcp_position()
         start_rot = mink.SO3.from_matrix(self.tcp_rotation())
@@ -516,6 +533,17 @@ class ProbeResult:
     self_motion: NDArray[np.float64] | None = None
     close_limits: bool = False
 
+    def assist(self) -> str | None:
+        """What the move needs beyond the line from the start posture (a phrase), ``None``
+        when that line reaches as it is (or the pose is out of reach)."""
+        if not self.reachable:
+            return None
+        if self.self_motion is not None:
+            return "after swivelling the elbow with the tool held still"
+        if self.close_limits:
+            return "with its joints allowed closer to their ranges"
+        return None
+
     def reason(self) -> str | None:
         """Why the pose is out of reach (a sentence), ``None`` when reachable."""
         if self.reachable:
@@ -638,9 +666,11 @@ class ArmController:
         ``self_motion`` (``(k, 7)`` arm postures, rad, from :meth:`_ArmIK.plan`) is gone
         through first with the tool held still (:meth:`reconfigure`); the outcome's steps and
         time include it. ``close_limits`` lets the IK take the joints within
-        ``settings.close_margin`` of their ranges for this move (``joint_margin`` otherwise).
+        ``settings.close_margin`` of their ranges for this move (``joint_margin`` otherwise),
+        as does a move starting from a posture :meth:`_ArmIK.in_close_band` (one a close move
+        left behind).
         """
-        self.ik.use_close_limits(close_limits)
+        self.ik.use_close_limits(close_limits or self.ik.in_close_band(self.ik.arm_q))
         try:
             return self._move_linear(position, yaw, speed, approach, self_motion)
         finally:

@@ -7,12 +7,15 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Callable
+from dataclasses import replace
 
 import numpy as np
 from numpy.typing import NDArray
 
 from hammr.agents.approach import (
     ApproachChoice,
+    PointsFor,
+    ReachQuery,
     choose_approach,
     hand_obstructions,
     reach_memo,
@@ -22,6 +25,7 @@ from hammr.agents.motion.results import _round
 from hammr.agents.motion.state import _Run, _xy
 from hammr.agents.motion.yaw import _SQUARE, _GraspYaw
 from hammr.agents.stacking import seat_height
+from hammr.backend import Capabilities, Reachability
 from hammr.errors import MotionError
 from hammr.perception.ground import Object3D
 from hammr.plan import Category, Primitive, Step
@@ -161,15 +165,22 @@ class _Approaches(_GraspYaw):
         if run.grounded is not None:
             shown = run.grounded.steps[step.index - 1]
             prefer = (shown.approach, shown.yaw, shown.approach_reason or "As approved.")
-        choice, refusals = choose_approach(
-            reach_memo(run.scene, self._backend),  # grounding's answers serve the execution
-            np.asarray(obj.position, dtype=float),
-            points,
-            yaws=yaws,
-            offsets=offsets,
-            what=what,
-            obstructed=obstructed,
-            prefer=prefer,
+
+        def choose(robot: ReachQuery) -> tuple[ApproachChoice | None, list[str]]:
+            return choose_approach(
+                robot,
+                np.asarray(obj.position, dtype=float),
+                points,
+                yaws=yaws,
+                offsets=offsets,
+                what=what,
+                obstructed=obstructed,
+                prefer=prefer,
+            )
+
+        # grounding's answers serve the execution
+        choice, refusals = _choose_plain_first(
+            reach_memo(run.scene, self._backend), choose, points, prefer
         )
         if choice is None:
             return refusals
@@ -207,6 +218,79 @@ class _Approaches(_GraspYaw):
         if run.plan.category is Category.STACK:
             seat = seat_height(dest, run.stacked, run.scene.stack_top)
         return _xy(dest, seat + values["approach_height"] + clearance)
+
+
+class _PlainLine:
+    """A robot's reachability with only the yeses that need no assist (the plain line from
+    the current posture); a yes that needs one reads as a no saying so."""
+
+    def __init__(self, robot: ReachQuery) -> None:
+        self._robot = robot
+
+    @property
+    def capabilities(self) -> Capabilities:
+        """The robot's capabilities."""
+        return self._robot.capabilities
+
+    def reachable(
+        self,
+        position: NDArray[np.float64] | tuple[float, float, float] | list[float],
+        *,
+        yaw: float | None = None,
+        approach: tuple[float, float, float] | None = None,
+    ) -> Reachability:
+        """The robot's answer, a yes only when it needs no assist."""
+        answer = self._robot.reachable(position, yaw=yaw, approach=approach)
+        if answer.reachable and answer.assist:
+            return Reachability(False, f"the arm gets there only {answer.assist}")
+        return answer
+
+
+def _choose_plain_first(
+    robot: ReachQuery,
+    choose: Callable[[ReachQuery], tuple[ApproachChoice | None, list[str]]],
+    points: PointsFor,
+    prefer: tuple[tuple[float, float, float] | None, float | None, str] | None,
+) -> tuple[ApproachChoice | None, list[str]]:
+    """The way in ``choose`` finds when the robot's assisted yeses
+    (:attr:`~hammr.backend.Reachability.assist`, e.g. an elbow swivel first) count as no;
+    only where none is found that way, the one it finds taking them as yes, with its reason
+    saying what the arm needs. So wherever a way in needs no assist, the choice is the one
+    made without assists; the approved way in (``prefer``: approach, yaw, reason) is kept
+    when it still goes, assisted or not, before another is taken.
+    """
+    plain, refusals = choose(_PlainLine(robot))
+    if plain is not None and (prefer is None or _is_preferred(plain, prefer)):
+        return plain, refusals
+    assisted, more = choose(robot)
+    if assisted is None:  # no plain way in either (the assisted search takes every plain one)
+        return None, more
+    if plain is not None and not _is_preferred(assisted, prefer):
+        return plain, refusals
+    if _is_preferred(assisted, prefer):
+        return assisted, more
+    needs: list[str] = []
+    for point in points(assisted.vector, assisted.offset):
+        answer = robot.reachable(point, yaw=assisted.yaw, approach=assisted.approach)
+        if answer.assist is not None and answer.assist not in needs:
+            needs.append(answer.assist)
+    if not needs:
+        return assisted, more
+    reason = f"{assisted.reason.rstrip('.')}; the arm gets there only {' and '.join(needs)}."
+    return replace(assisted, reason=reason), more
+
+
+def _is_preferred(
+    choice: ApproachChoice,
+    prefer: tuple[tuple[float, float, float] | None, float | None, str] | None,
+) -> bool:
+    """Whether ``choice`` is the way in ``prefer`` (approach, yaw, reason) describes."""
+    return (
+        prefer is not None
+        and choice.approach == prefer[0]
+        and choice.yaw == prefer[1]
+        and choice.reason == prefer[2]
+    )
 
 
 def _after_grasp(
