@@ -350,3 +350,87 @@ def test_refusals_of_one_kind_are_said_once_with_a_count() -> None:
         "limits); tilt 8 deg towards the base: the hand would meet 7 measured points (and 3 "
         "more like it); tilt 45 deg away from the base: outside the arm's reach"
     )
+
+
+# ============================================================ ways in that need an assist
+class AssistFake(ReachFake):
+    """As ReachFake, and from 0.25 m to 0.3 m from the base axis also straight down (or any
+    approach that ReachFake refuses there), but only with an assist (say, an elbow swivel
+    first); ``tilts`` False refuses every tilted approach there."""
+
+    def __init__(self, *, tilts: bool = True, **kwargs) -> None:  # type: ignore[no-untyped-def]
+        super().__init__(**kwargs)
+        self.tilts = tilts
+
+    def reachable(self, position, *, yaw=None, approach=None) -> Reachability:  # type: ignore[no-untyped-def]
+        p = np.asarray(position, dtype=float)
+        r = math.hypot(p[0], p[1])
+        if 0.25 <= r < 0.3:
+            self.asked.append((tuple(np.round(position, 3)), approach))
+            if approach is not None and not self.tilts:
+                return Reachability(False, "no tilt here")
+            plain = super().reachable(position, yaw=yaw, approach=approach)
+            if plain.reachable:
+                return plain
+            return Reachability(True, assist="after swivelling the elbow")
+        return super().reachable(position, yaw=yaw, approach=approach)
+
+
+def _lift(robot: ReachFake, x: float):  # type: ignore[no-untyped-def]
+    near = cube("red cube", (x, 0.0), yaw=0.0)
+    scene = SceneEstimate({"red cube": (near,), "lift target": (zone(),)})
+    plan = approved("pick up the red cube and lift it to the lift target")
+    agent = MotionAgent(robot)
+    return agent, plan, scene
+
+
+def test_a_way_in_that_needs_no_assist_is_taken_before_one_that_does() -> None:
+    robot = AssistFake()
+    agent, plan, scene = _lift(robot, 0.28)
+    grounded = agent.ground(plan.plan, scene)
+    shown = next(s for s in grounded.steps if s.primitive.value == "APPROACH_ABOVE")
+    # Straight down needs a swivel there; a tilt towards the base needs none: the tilt.
+    assert shown.approach is not None and shown.approach[2] > -0.999
+    reason = shown.approach_reason or ""
+    assert reason.startswith("Tilted") and "; the arm gets there only" not in reason
+    assert "straight down is out of reach (the arm gets there only after swivelling" in reason
+
+
+def test_where_only_an_assisted_way_in_exists_it_is_taken_and_said() -> None:
+    from hammr.approval import always_approve, request_approval
+
+    robot = AssistFake(tilts=False)
+    agent, plan, scene = _lift(robot, 0.28)
+    grounded = agent.ground(plan.plan, scene)
+    shown = next(s for s in grounded.steps if s.primitive.value == "APPROACH_ABOVE")
+    assert shown.approach is None  # straight down
+    assert "only after swivelling the elbow" in (shown.approach_reason or "")
+    sealed = request_approval(plan.plan, always_approve, ground=lambda p: agent.ground(p, scene))
+    result = agent.execute(sealed, scene)
+    assert result.success, result.error
+    approach_step = next(o for o in result.outcomes if o.approach is not None)
+    assert approach_step.approach is not None
+    assert approach_step.approach.reason == shown.approach_reason  # as approved
+
+
+def test_the_approved_way_in_is_kept_when_it_goes_only_with_an_assist() -> None:
+    from hammr.agents.motion.approaches import _choose_plain_first
+
+    robot = AssistFake()
+    anchor = np.array([0.28, 0.0, 0.03])
+
+    def points(a: np.ndarray, off: float) -> list[np.ndarray]:
+        return _points(a, off, anchor)
+
+    def choose(prefer):  # type: ignore[no-untyped-def]
+        return lambda r: choose_approach(
+            r, anchor, points, yaws=[math.pi / 2], offsets=[0.12], what="it", prefer=prefer
+        )
+
+    approved_down = (None, math.pi / 2, "Straight down, as approved.")
+    choice, _ = _choose_plain_first(robot, choose(approved_down), points, approved_down)
+    assert choice is not None and choice.approach is None
+    assert choice.reason == "Straight down, as approved."
+    # With nothing approved, the plain tilt is taken.
+    choice, _ = _choose_plain_first(robot, choose(None), points, None)
+    assert choice is not None and choice.approach is not None

@@ -1,5 +1,5 @@
-"""Near the base: the elbow's self-motion before a straight line, and reachable() agreeing
-with the move that follows."""
+"""Near the base: the elbow's self-motion before a straight line, the joints allowed closer to
+their ranges, and reachable() answering what the move that follows does."""
 
 from __future__ import annotations
 
@@ -98,9 +98,15 @@ def test_near_base_retract_swivels_the_elbow_then_follows_the_line(
 ) -> None:
     approach = _unit(APPROACH)
     answers = [backend.reachable(RETRACT, approach=approach) for _ in range(2)]
-    # From this posture the line alone falls short: reachable() says so, the same each time.
-    assert not answers[0].reachable and answers[1] == answers[0]
-    assert answers[0].reason is not None and "joint(s) 4" in answers[0].reason
+    # From this posture the line alone falls short: reachable() says yes after a swivel, the
+    # same each time.
+    assert answers[0].reachable and answers[1] == answers[0]
+    assert answers[0].assist is not None and "swivelling the elbow" in answers[0].assist
+    fingers = backend.controller.finger_q
+    rotation = backend.controller.tcp_rotation()
+    rotation = tool_rotation(tool_yaw(rotation), np.array(approach))
+    plain = backend._probe_ik.probe(PRESS_Q, fingers, RETRACT + scene.ROBOT_BASE_POS, rotation)
+    assert not plain.reachable and 4 in plain.joints_at_limit
 
     along, off_line = _track_line(backend, RETRACT)
     result = backend.move_to_position(RETRACT, approach=approach)
@@ -122,7 +128,8 @@ def test_a_near_base_move_reachable_says_yes_to_goes_without_a_swivel(
 ) -> None:
     approach = _unit(APPROACH)
     goal = RETRACT + np.array([0.05, 0.0, -0.05])
-    assert backend.reachable(goal, approach=approach).reachable
+    answer = backend.reachable(goal, approach=approach)
+    assert answer.reachable and answer.assist is None
     along, _ = _track_line(backend, goal)
     result = backend.move_to_position(goal, approach=approach)
     assert result.success, result.reason
@@ -145,7 +152,7 @@ def test_near_base_lift_goes_with_the_joints_closer_to_their_ranges() -> None:
     b.controller.set_posture(GRASP_Q, robot.GRIPPER_OPEN)
     approach = _unit(LIFT_APPROACH)
     answer = b.reachable(LIFT, yaw=LIFT_YAW, approach=approach)
-    assert not answer.reachable and answer.reason is not None and "joint(s) 2, 4" in answer.reason
+    assert answer.reachable and answer.assist is not None and "closer" in answer.assist
 
     settings = b.controller.settings
     nearest: list[float] = []
@@ -161,3 +168,49 @@ def test_near_base_lift_goes_with_the_joints_closer_to_their_ranges() -> None:
     assert settings.close_margin - 1e-3 <= min(nearest) < settings.joint_margin - 1e-3
     # The next move keeps the usual margin again.
     assert b.controller.ik.limits is b.controller.ik._normal_limits
+
+
+# The pre-point of a top-down grasp 0.24 m from the base axis, 15 cm above the table (the
+# rubbish of a PutRubbishInBin layout, seed 832024987), and its grasp below, base frame, m:
+# from the home posture the line falls 5.6 mm short with joints 2 and 4 at their margins.
+NEAR_PRE = np.array([0.238, 0.038, 0.167])
+NEAR_GRASP = np.array([0.238, 0.038, 0.020])
+NEAR_YAW = 1.222
+
+
+def test_reachable_says_what_a_downward_move_near_the_base_needs_and_the_move_does_it() -> None:
+    b = MujocoBackend(render=False)
+    b.load_task("reach_target", seed=0)
+    answer = b.reachable(NEAR_PRE, yaw=NEAR_YAW)
+    assert answer.reachable, answer.reason
+    assert answer.assist is not None and "closer to their ranges" in answer.assist
+    result = b.move_to_position(NEAR_PRE, yaw=NEAR_YAW)
+    assert result.success, result.reason
+    q = b.controller.ik.arm_q
+    settings = b.controller.settings
+    nearest = np.minimum(q - robot.JOINT_LOWER, robot.JOINT_UPPER - q)
+    assert np.min(nearest) < settings.joint_margin - 1e-3  # it needed the closer margin
+
+    # The descent from there keeps the close margin rather than jerking the joints back
+    # inside the usual one: the servo commands change smoothly, tick by tick.
+    assert b.controller.ik.in_close_band(q)
+    grasp = b.reachable(NEAR_GRASP, yaw=NEAR_YAW)
+    assert grasp.reachable and grasp.assist is None
+    commands: list[np.ndarray] = [b.controller.arm_command]
+    b.controller.tick_callbacks.append(lambda: commands.append(b.controller.arm_command))
+    result = b.move_to_position(NEAR_GRASP, yaw=NEAR_YAW, speed=0.05)
+    assert result.success, result.reason
+    assert np.abs(np.diff(np.array(commands), axis=0)).max() < 0.012
+
+
+def test_a_downward_move_inside_the_workspace_goes_the_way_reachable_says() -> None:
+    b = MujocoBackend(render=False)
+    b.load_task("reach_target", seed=0)
+    goal = np.array([0.27, 0.0, 0.20])  # inside the top-down workspace, near its inner bound
+    assert not b.workspace.violations(goal)
+    answer = b.reachable(goal, yaw=0.0)
+    assert answer.reachable and answer.assist is not None and "swivel" in answer.assist
+    along, _ = _track_line(b, goal)
+    result = b.move_to_position(goal, yaw=0.0)
+    assert result.success, result.reason
+    assert sum(abs(a) < 5e-4 for a in along) > 50  # the elbow swivelled first, tool still
