@@ -64,6 +64,9 @@ MAX_WAIT = 60.0
 """Longest single :meth:`MujocoBackend.wait`, simulated seconds."""
 SETTLE_TIME = 0.3
 """Simulated seconds objects are left to settle after a task is loaded."""
+NEAR_INNER = 0.05
+"""How far beyond the top-down workspace's inner sphere (m) a downward move, though inside the
+workspace, runs the reach search of a tilted one (it is never refused there)."""
 
 
 _VIEW_REDRAWS = 50
@@ -321,17 +324,30 @@ class MujocoBackend:
 
         Answered by the arm's own inverse kinematics from the current posture (joint limits,
         speed limits, the table), on a model of its own: nothing in the simulation moves. It
-        is the search the move runs (:meth:`_ArmIK.plan`): the straight line from the current
-        posture, and where that falls just short, the line after an elbow swivel, then the
-        line with the joints allowed ``close_margin`` of their ranges. A yes is a move that
-        gets there; its ``assist`` names the swivel or the closer margin when the plain line
-        does not (``None`` when it does). The answer is a function of the current posture and
-        the arguments only. Malformed input raises InvalidInputError as
-        :meth:`move_to_position` does.
+        is the search the move runs (:meth:`_ArmIK.plan`; see :meth:`move_to_position` for
+        where): the straight line from the current posture, and where that falls just short,
+        the line after an elbow swivel, then the line with the joints allowed
+        ``close_margin`` of their ranges. A yes is a move that gets there; its ``assist``
+        names the swivel or the closer margin when the plain line does not (``None`` when it
+        does). Where the move runs no search (straight down inside the workspace, more than
+        ``NEAR_INNER`` beyond its inner sphere) this is the plain line's answer, and a no
+        there may still go. The answer is a function of the current posture and the
+        arguments only. Malformed input raises InvalidInputError as :meth:`move_to_position`
+        does.
         """
         target, yaw_value, _ = self._validate_target(position, yaw, None, check_bounds=False)
         direction = self._validate_approach(approach)
-        return self._probe(target, yaw_value, direction, swivel=True)[0]
+        searched = self._searched(target, direction)
+        return self._probe(target, yaw_value, direction, swivel=searched)[0]
+
+    def _searched(self, target: NDArray[np.float64], direction: NDArray[np.float64]) -> bool:
+        """Whether a move to ``target`` (base frame, m) along ``direction`` runs the search of
+        :meth:`_ArmIK.plan`: tilted, outside the top-down workspace, or within
+        ``NEAR_INNER`` of its inner sphere (where the arm folds)."""
+        if float(direction[2]) > -1.0 + 1e-12 or self.workspace.violations(target):
+            return True
+        ws = self.workspace
+        return float(np.linalg.norm(target - ws.inner_centre)) < ws.inner_radius + NEAR_INNER
 
     def _probe(
         self,
@@ -623,10 +639,10 @@ class MujocoBackend:
         along the line. Where no swivel does, the line from the current posture with the
         joints allowed ``settings.close_margin`` (0.005 rad) of their ranges, rather than
         ``joint_margin`` (0.02 rad), is the last resort. A downward move inside the workspace
-        is never refused, but takes the same search and goes its way (the plain line where
-        the search finds none). This is what :meth:`reachable` answers, so every move it says
-        yes to goes, the way its ``assist`` says. A move stopped by contact ends early with
-        ``blocked=True``.
+        is never refused; within ``NEAR_INNER`` of its inner sphere it takes the same search
+        and goes its way (the plain line where the search finds none). This is what
+        :meth:`reachable` answers, so every move it says yes to goes, the way its ``assist``
+        says. A move stopped by contact ends early with ``blocked=True``.
 
         Raises:
             InvalidInputError: malformed, NaN or infinite position, yaw, speed or approach;
@@ -658,7 +674,7 @@ class MujocoBackend:
                     f"{np.round(direction, 3).tolist()} is out of reach{bounds}: "
                     f"{answer.reason}. The top-down workspace is {self.workspace.describe()}."
                 )
-        else:  # the arm reaches straight down here; the search may still ease its way
+        elif self._searched(target, direction):  # straight down, near the inner bound
             found = self._probe(target, yaw_value, direction, swivel=True)[1]
             plan = found if found is not None and found.reachable else None
         controller = episode.controller
