@@ -355,12 +355,16 @@ def test_refusals_of_one_kind_are_said_once_with_a_count() -> None:
 # ============================================================ ways in that need an assist
 class AssistFake(ReachFake):
     """As ReachFake, and from 0.25 m to 0.3 m from the base axis also straight down (or any
-    approach that ReachFake refuses there), but only with an assist (say, an elbow swivel
-    first); ``tilts`` False refuses every tilted approach there."""
+    approach that ReachFake refuses there): between the heights ``assisted`` (m) only with
+    an assist (say, an elbow swivel first), plainly elsewhere; ``tilts`` False refuses every
+    tilted approach there. By default only a grasp's pre-point (15 cm up) needs the assist."""
 
-    def __init__(self, *, tilts: bool = True, **kwargs) -> None:  # type: ignore[no-untyped-def]
+    def __init__(  # type: ignore[no-untyped-def]
+        self, *, tilts: bool = True, assisted: tuple[float, float] = (0.16, 0.2), **kwargs
+    ) -> None:
         super().__init__(**kwargs)
         self.tilts = tilts
+        self.assisted = assisted
 
     def reachable(self, position, *, yaw=None, approach=None) -> Reachability:  # type: ignore[no-untyped-def]
         p = np.asarray(position, dtype=float)
@@ -370,8 +374,8 @@ class AssistFake(ReachFake):
             if approach is not None and not self.tilts:
                 return Reachability(False, "no tilt here")
             plain = super().reachable(position, yaw=yaw, approach=approach)
-            if plain.reachable:
-                return plain
+            if plain.reachable or not self.assisted[0] <= p[2] < self.assisted[1]:
+                return Reachability(True)
             return Reachability(True, assist="after swivelling the elbow")
         return super().reachable(position, yaw=yaw, approach=approach)
 
@@ -413,18 +417,29 @@ def test_where_only_an_assisted_way_in_exists_it_is_taken_and_said() -> None:
     assert approach_step.approach.reason == shown.approach_reason  # as approved
 
 
+def test_an_assist_counts_only_for_the_point_the_arm_moves_to_from_where_it_is() -> None:
+    # The pre-point needs no assist, the grasp below it would (from the posture asked in,
+    # not from the pre-point the arm reaches it from): no way in, nothing moves.
+    robot = AssistFake(tilts=False, assisted=(0.0, 0.1))
+    agent, plan, scene = _lift(robot, 0.28)
+    result = agent.execute(plan, scene)
+    assert not result.success and "no way in" in (result.error or "")
+    assert "the arm gets there only after swivelling the elbow" in (result.error or "")
+    assert not [c for c in robot.calls if c[0] == "move"]
+
+
 def test_the_approved_way_in_is_kept_when_it_goes_only_with_an_assist() -> None:
     from hammr.agents.motion.approaches import _choose_plain_first
 
     robot = AssistFake()
-    anchor = np.array([0.28, 0.0, 0.03])
+    anchor = np.array([0.28, 0.0, 0.05])  # its pre-point 0.17 m up needs the assist
 
     def points(a: np.ndarray, off: float) -> list[np.ndarray]:
         return _points(a, off, anchor)
 
     def choose(prefer):  # type: ignore[no-untyped-def]
-        return lambda r: choose_approach(
-            r, anchor, points, yaws=[math.pi / 2], offsets=[0.12], what="it", prefer=prefer
+        return lambda r, needed: choose_approach(
+            r, anchor, needed, yaws=[math.pi / 2], offsets=[0.12], what="it", prefer=prefer
         )
 
     approved_down = (None, math.pi / 2, "Straight down, as approved.")

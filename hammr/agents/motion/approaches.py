@@ -166,11 +166,11 @@ class _Approaches(_GraspYaw):
             shown = run.grounded.steps[step.index - 1]
             prefer = (shown.approach, shown.yaw, shown.approach_reason or "As approved.")
 
-        def choose(robot: ReachQuery) -> tuple[ApproachChoice | None, list[str]]:
+        def choose(robot: ReachQuery, needed: PointsFor) -> tuple[ApproachChoice | None, list[str]]:
             return choose_approach(
                 robot,
                 np.asarray(obj.position, dtype=float),
-                points,
+                needed,
                 yaws=yaws,
                 offsets=offsets,
                 what=what,
@@ -222,15 +222,30 @@ class _Approaches(_GraspYaw):
 
 class _PlainLine:
     """A robot's reachability with only the yeses that need no assist (the plain line from
-    the current posture); a yes that needs one reads as a no saying so."""
+    the current posture); a yes that needs one reads as a no saying so. With ``first_only``,
+    the first point of each way in (the one the arm moves to from where it is now) may take
+    an assisted yes: ask its questions with the points of :meth:`points` (an assist found
+    from here says how the arm gets there from here, not from the point before)."""
 
-    def __init__(self, robot: ReachQuery) -> None:
+    def __init__(self, robot: ReachQuery, *, first_only: bool = False) -> None:
         self._robot = robot
+        self._first_only = first_only
+        self._first: bytes | None = None
 
     @property
     def capabilities(self) -> Capabilities:
         """The robot's capabilities."""
         return self._robot.capabilities
+
+    def points(self, points_for: PointsFor) -> PointsFor:
+        """``points_for``, noting the first point of the way in it gives."""
+
+        def needed(a: NDArray[np.float64], off: float) -> list[NDArray[np.float64]]:
+            found = list(points_for(a, off))
+            self._first = _point_key(found[0]) if found else None
+            return found
+
+        return needed
 
     def reachable(
         self,
@@ -239,44 +254,51 @@ class _PlainLine:
         yaw: float | None = None,
         approach: tuple[float, float, float] | None = None,
     ) -> Reachability:
-        """The robot's answer, a yes only when it needs no assist."""
+        """The robot's answer, a yes only when it needs no assist (or, with ``first_only``,
+        for the first point of the way in)."""
         answer = self._robot.reachable(position, yaw=yaw, approach=approach)
-        if answer.reachable and answer.assist:
-            return Reachability(False, f"the arm gets there only {answer.assist}")
-        return answer
+        if not (answer.reachable and answer.assist):
+            return answer
+        if self._first_only and _point_key(position) == self._first:
+            return answer
+        return Reachability(False, f"the arm gets there only {answer.assist}")
+
+
+def _point_key(position: object) -> bytes:
+    return np.asarray(position, dtype=np.float64).tobytes()
 
 
 def _choose_plain_first(
     robot: ReachQuery,
-    choose: Callable[[ReachQuery], tuple[ApproachChoice | None, list[str]]],
+    choose: Callable[[ReachQuery, PointsFor], tuple[ApproachChoice | None, list[str]]],
     points: PointsFor,
     prefer: tuple[tuple[float, float, float] | None, float | None, str] | None,
 ) -> tuple[ApproachChoice | None, list[str]]:
     """The way in ``choose`` finds when the robot's assisted yeses
     (:attr:`~hammr.backend.Reachability.assist`, e.g. an elbow swivel first) count as no;
-    only where none is found that way, the one it finds taking them as yes, with its reason
-    saying what the arm needs. So wherever a way in needs no assist, the choice is the one
-    made without assists; the approved way in (``prefer``: approach, yaw, reason) is kept
-    when it still goes, assisted or not, before another is taken.
+    only where none is found that way, the one it finds when the first point of a way in
+    (the one the arm moves to from here) may take one, with its reason saying what the arm
+    needs. So wherever a way in needs no assist, the choice is the one made without assists;
+    the approved way in (``prefer``: approach, yaw, reason) is kept when it still goes that
+    way, before another is taken.
     """
-    plain, refusals = choose(_PlainLine(robot))
+    plain, refusals = choose(_PlainLine(robot), points)
     if plain is not None and (prefer is None or _is_preferred(plain, prefer)):
         return plain, refusals
-    assisted, more = choose(robot)
+    first = _PlainLine(robot, first_only=True)
+    assisted, more = choose(first, first.points(points))
     if assisted is None:  # no plain way in either (the assisted search takes every plain one)
         return None, more
     if plain is not None and not _is_preferred(assisted, prefer):
         return plain, refusals
     if _is_preferred(assisted, prefer):
         return assisted, more
-    needs: list[str] = []
-    for point in points(assisted.vector, assisted.offset):
-        answer = robot.reachable(point, yaw=assisted.yaw, approach=assisted.approach)
-        if answer.assist is not None and answer.assist not in needs:
-            needs.append(answer.assist)
-    if not needs:
+    needs = robot.reachable(
+        points(assisted.vector, assisted.offset)[0], yaw=assisted.yaw, approach=assisted.approach
+    ).assist
+    if needs is None:
         return assisted, more
-    reason = f"{assisted.reason.rstrip('.')}; the arm gets there only {' and '.join(needs)}."
+    reason = f"{assisted.reason.rstrip('.')}; the arm gets there only {needs}."
     return replace(assisted, reason=reason), more
 
 

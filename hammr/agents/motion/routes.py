@@ -12,6 +12,7 @@ from hammr.agents.clearance import CLEARANCE, box_points, clear_route
 from hammr.agents.motion.goals import _Goals
 from hammr.agents.motion.results import _fmt, _round
 from hammr.agents.motion.state import _Run
+from hammr.backend import Reachability
 from hammr.errors import MotionError
 from hammr.perception.ground import Object3D
 from hammr.plan import Primitive, Step
@@ -37,8 +38,11 @@ class _Routes(_Goals):
         if level is None:
             return route
         robot = reach_memo(run.scene, self._backend)
-        for point in route[:-1]:
+        for i, point in enumerate(route[:-1]):
             answer = robot.reachable(point, yaw=run.yaw, approach=run.approach)
+            if answer.reachable and answer.assist is not None and i > 0:
+                # how the arm gets there from here, not from the waypoint before
+                answer = Reachability(False, f"the arm gets there only {answer.assist}")
             if not answer.reachable:
                 raise MotionError(
                     f"Step {step.index}: no clear path to {_fmt(goal)}: keeping "
