@@ -12,6 +12,13 @@ Conventions (those of :mod:`hammr.backend`):
 * the robot mask is ``True`` where the pixel shows a geom of the robot (any body under the
   robot's root body ``panda_link0``: links, hand, fingers), from a segmentation render.
 
+Each observation draws two passes of one scene at once: the colour image in the calling thread
+and the flat pass (depth and segmentation, then the point cloud) in a thread of the rig's own,
+whose GL context is current there only (headless rendering: ``MUJOCO_GL=egl`` or ``osmesa``;
+otherwise both are drawn in the calling thread). With Mesa's software renderer (llvmpipe) one
+pass rasterises at a time, but each pass's reading back and arithmetic overlap the other's
+drawing.
+
 A camera's frame is drawn only when what it would draw has changed: rendering is a function of
 the abstract scene MuJoCo builds for the camera (``mjv_updateScene``: every geom's pose, size,
 colour and material, the lights, the camera), so when that scene is exactly the one of the
@@ -25,6 +32,9 @@ from __future__ import annotations
 import copy
 import hashlib
 import math
+from collections.abc import Callable
+from concurrent.futures import Future, ThreadPoolExecutor
+from typing import TypeVar
 
 import mujoco
 import numpy as np
@@ -36,6 +46,19 @@ from hammr.sim import robot, scene
 __all__ = ["CameraRig", "depth_to_points", "intrinsics_matrix", "robot_geoms"]
 
 _MUJOCO_TO_OPENCV = np.diag([1.0, -1.0, -1.0])
+
+_T = TypeVar("_T")
+_Flat = tuple[NDArray[np.float32], NDArray[np.bool_] | None, NDArray[np.float32] | None]
+"""What the flat pass gives: depth, robot mask (or ``None``), point cloud (or ``None``)."""
+
+
+def _headless() -> bool:
+    """Whether MuJoCo renders through EGL or OSMesa, whose contexts may be made current in any
+    thread (a GLFW window may belong to the main thread only)."""
+    from mujoco.rendering.classic import gl_context
+
+    context = getattr(gl_context, "GLContext", None)
+    return getattr(context, "__module__", "") in ("mujoco.egl", "mujoco.osmesa")
 
 
 def intrinsics_matrix(fovy_deg: float, width: int, height: int) -> NDArray[np.float64]:
@@ -72,6 +95,12 @@ class CameraRig:
         self._base = np.asarray(base_position, dtype=float)
         self._renderer: mujoco.Renderer | None = None
         self._flat: mujoco.Renderer | None = None  # the depth and segmentation passes' own
+        # the one thread the flat renderer is made and drawn in (None: drawn inline)
+        self._flat_thread: ThreadPoolExecutor | None = None
+        self._flat_scene = mujoco.MjvScene(model, maxgeom=_max_geom(model))
+        self._flat_camera = mujoco.MjvCamera()
+        self._flat_camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
+        self._option = mujoco.MjvOption()  # what both passes show (MuJoCo's defaults)
         self.names: tuple[str, ...] = tuple(
             model.camera(i).name for i in range(model.ncam) if model.camera(i).name
         )
@@ -94,7 +123,8 @@ class CameraRig:
         Multisampling smooths the edges of a colour image; the flat pass's depth and
         segmentation ids come out the same without it (MuJoCo draws that pass without
         blending samples), and a software rasteriser draws it in half the time without it.
-        Its context draws the colour renderer's scene, so both passes show one update.
+        Its context draws the rig's own scene (:meth:`_flat_pass`). Called in the flat
+        pass's thread only (:meth:`_in_flat_thread`), where its context is current.
         """
         if self._flat is None:
             flat_model = copy.copy(self.model)
@@ -125,6 +155,7 @@ class CameraRig:
         previous._renderer = None
         self._renderer = renderer
         self._flat, previous._flat = previous._flat, None  # same assets: its context serves
+        self._flat_thread, previous._flat_thread = previous._flat_thread, None
         return True
 
     def forget(self) -> None:
@@ -132,12 +163,31 @@ class CameraRig:
         self._frames.clear()
 
     def close(self) -> None:
-        """Release the rendering context."""
+        """Release the rendering contexts (and the flat pass's thread)."""
         self._frames.clear()
-        for renderer in (self._renderer, self._flat):
-            if renderer is not None:
-                renderer.close()
-        self._renderer = self._flat = None
+        flat, self._flat = self._flat, None
+        if flat is not None:
+            self._in_flat_thread(flat.close).result()
+        if self._flat_thread is not None:
+            self._flat_thread.shutdown(wait=True)
+            self._flat_thread = None
+        if self._renderer is not None:
+            self._renderer.close()
+        self._renderer = None
+
+    def _in_flat_thread(self, work: Callable[[], _T]) -> Future[_T]:
+        """Run ``work`` where the flat renderer lives: in the rig's one flat-pass thread when
+        rendering is headless (:func:`_headless`), else here and now."""
+        if self._flat_thread is None and _headless():
+            self._flat_thread = ThreadPoolExecutor(1, thread_name_prefix="hammr-flat-pass")
+        if self._flat_thread is not None:
+            return self._flat_thread.submit(work)
+        done: Future[_T] = Future()
+        try:
+            done.set_result(work())
+        except BaseException as exc:
+            done.set_exception(exc)
+        return done
 
     def intrinsics(self, camera: str) -> NDArray[np.float64]:
         """``(3, 3)`` intrinsics of ``camera`` at this rig's image size."""
@@ -157,68 +207,88 @@ class CameraRig:
     def rgb(self, camera: str, data: mujoco.MjData) -> NDArray[np.uint8]:
         """``(H, W, 3)`` uint8 colour image."""
         renderer = self._get_renderer()
-        renderer.update_scene(data, camera=camera)
+        renderer.update_scene(data, camera=camera, scene_option=self._option)
         return np.array(renderer.render(), dtype=np.uint8)
 
     def depth(self, camera: str, data: mujoco.MjData) -> NDArray[np.float32]:
         """``(H, W)`` float32 depth along the optical axis, metres; 0 where nothing is hit."""
-        renderer = self._get_renderer()
-        renderer.update_scene(data, camera=camera)
-        depth, _ = self._depth_and_mask(renderer, mask=False)
+        depth, _, _ = self._depth_and_mask(camera, data, mask=False).result()
         return depth
 
     def robot_mask(self, camera: str, data: mujoco.MjData) -> NDArray[np.bool_]:
         """``(H, W)`` bool, ``True`` where ``camera`` sees a geom of the robot."""
-        renderer = self._get_renderer()
-        renderer.update_scene(data, camera=camera)
-        _, mask = self._depth_and_mask(renderer, mask=True)
+        _, mask, _ = self._depth_and_mask(camera, data, mask=True).result()
         assert mask is not None
         return mask
 
     def _depth_and_mask(
-        self, renderer: mujoco.Renderer, *, mask: bool
-    ) -> tuple[NDArray[np.float32], NDArray[np.bool_] | None]:
-        """Metric depth (m, 0 where nothing is hit) and, with ``mask``, the robot mask, from
-        ONE render of the scene already updated in ``renderer``.
+        self,
+        camera: str,
+        data: mujoco.MjData,
+        *,
+        mask: bool,
+        points: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
+    ) -> Future[_Flat]:
+        """Metric depth (m, 0 where nothing is hit), with ``mask`` the robot mask, and with
+        ``points = (K, T_base_camera)`` the point cloud (:func:`depth_to_points`) of
+        ``camera``, from ONE flat render, started in the flat pass's thread
+        (:meth:`_in_flat_thread`): the caller may draw the colour image meanwhile, and must
+        leave ``data`` as it is until the result is in."""
+        return self._in_flat_thread(lambda: self._flat_pass(camera, data, mask, points))
 
-        That render is the one ``mujoco.Renderer`` makes for depth (and for segmentation):
-        geoms drawn flat in their segmentation colours. Its depth buffer gives the depth, the
-        same values the renderer's depth mode returns; its colour buffer, read in the same
-        call, holds each pixel's segmentation id, which is all the mask needs. It is drawn by
-        the flat renderer (:meth:`_get_flat`: the same pixels, no multisampling).
+    def _flat_pass(
+        self,
+        camera: str,
+        data: mujoco.MjData,
+        mask: bool,
+        points: tuple[NDArray[np.float64], NDArray[np.float64]] | None,
+    ) -> _Flat:
+        """:meth:`_depth_and_mask`'s work, in the thread where the flat renderer lives.
+
+        The scene is updated from ``data`` as the colour renderer's is (same model, same
+        options, the camera's fixed view) and drawn as ``mujoco.Renderer`` draws for depth
+        (and for segmentation): geoms flat in their segmentation colours. Its depth buffer
+        gives the depth, the same values the renderer's depth mode returns; its colour
+        buffer, read in the same call, holds each pixel's segmentation id, which is all the
+        mask needs. It is drawn by the flat renderer (:meth:`_get_flat`: the same pixels,
+        no multisampling).
         """
-        model = renderer.model
-        scn = renderer.scene
-        if renderer._mjr_context is None:
-            raise RuntimeError("The renderer was closed.")
+        model = self.model
+        scn = self._flat_scene
         flat = self._get_flat()
         context = flat._mjr_context
         if context is None:
             raise RuntimeError("The renderer was closed.")
+        self._flat_camera.fixedcamid = model.camera(camera).id
+        mujoco.mjv_updateScene(
+            model,
+            data,
+            self._option,
+            None,
+            self._flat_camera,
+            mujoco.mjtCatBit.mjCAT_ALL.value,
+            scn,
+        )
         h, w = self.height, self.width
         rect = mujoco.MjrRect(0, 0, w, h)
-        flags = scn.flags.copy()
         scn.flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = True
         scn.flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = True
         gl = flat._gl_context
-        try:
-            if gl:
-                gl.make_current()
-            zbuffer = np.empty((h, w), dtype=np.float32)
-            ids = np.empty((h, w, 3), dtype=np.uint8) if mask else None
-            mujoco.mjr_render(rect, scn, context)
-            mujoco.mjr_readPixels(ids, zbuffer, rect, context)
-            robot_mask = self._robot_segments(scn, ids) if ids is not None else None
-        finally:
-            np.copyto(scn.flags, flags)
+        if gl:
+            gl.make_current()
+        zbuffer = np.empty((h, w), dtype=np.float32)
+        ids = np.empty((h, w, 3), dtype=np.uint8) if mask else None
+        mujoco.mjr_render(rect, scn, context)
+        mujoco.mjr_readPixels(ids, zbuffer, rect, context)
+        robot_mask = self._robot_segments(scn, ids) if ids is not None else None
         depth = _metric_depth(zbuffer, model, orthographic=bool(scn.camera[0].orthographic))
         if gl:  # rows read bottom-up from an EGL/OSMesa/GLFW buffer: flip as mujoco.Renderer does
             depth = depth[::-1]
             robot_mask = None if robot_mask is None else robot_mask[::-1]
         depth[depth >= 0.999 * self._far] = 0.0
-        return np.ascontiguousarray(depth), (
-            None if robot_mask is None else np.ascontiguousarray(robot_mask)
-        )
+        depth = np.ascontiguousarray(depth)
+        cloud = None if points is None else depth_to_points(depth, *points)
+        return depth, None if robot_mask is None else np.ascontiguousarray(robot_mask), cloud
 
     def _robot_segments(self, scn: mujoco.MjvScene, ids: NDArray[np.uint8]) -> NDArray[np.bool_]:
         """Which pixels of a segmentation-colour image show a geom of the robot."""
@@ -237,12 +307,13 @@ class CameraRig:
 
     def observe(self, camera: str, data: mujoco.MjData, *, mask: bool = True) -> Observation:
         """RGB, depth, base-frame point cloud, intrinsics and pose of ``camera``, and (with
-        ``mask``) the robot mask; the scene is updated once, and drawn twice: once in colour,
-        once flat in segmentation colours for the depth and the mask together. When that scene
+        ``mask``) the robot mask; the scene is drawn twice at once: in colour here, and flat in
+        segmentation colours for the depth and the mask together in the flat pass's thread
+        (the module docs). When that scene
         is exactly the one of ``camera``'s last observation, nothing is drawn: that
         observation's images are returned again, copied (the module docs)."""
         renderer = self._get_renderer()
-        renderer.update_scene(data, camera=camera)
+        renderer.update_scene(data, camera=camera, scene_option=self._option)
         K = self.intrinsics(camera)
         T = self.T_base_camera(camera, data)
         digest = _scene_digest(renderer.scene)
@@ -257,9 +328,12 @@ class CameraRig:
         ):
             return _copied(last[2])
         self._frames.pop(camera, None)
-        rgb = renderer.render()
-        depth, robot_mask = self._depth_and_mask(renderer, mask=mask)
-        points = depth_to_points(depth, K, T)
+        flat = self._depth_and_mask(camera, data, mask=mask, points=(K, T))
+        try:
+            rgb = renderer.render()
+        finally:
+            depth, robot_mask, points = flat.result()  # data untouched until the flat pass is done
+        assert points is not None
         observation = Observation(
             camera=camera,
             rgb=rgb,

@@ -22,9 +22,9 @@ def _count_draws(rig: CameraRig, monkeypatch: pytest.MonkeyPatch) -> list[str]:
     draws: list[str] = []
     depth_and_mask = rig._depth_and_mask
 
-    def counted(renderer, *, mask):  # type: ignore[no-untyped-def]
+    def counted(camera, data, **kwargs):  # type: ignore[no-untyped-def]
         draws.append("drawn")
-        return depth_and_mask(renderer, mask=mask)
+        return depth_and_mask(camera, data, **kwargs)
 
     monkeypatch.setattr(rig, "_depth_and_mask", counted)
     return draws
@@ -119,7 +119,7 @@ def test_the_flat_pass_draws_without_multisampling_the_depth_and_ids_of_one_that
             assert np.array_equal(observed.robot_mask, robot)
     finally:
         reference.close()
-    assert rig._get_flat().model.vis.quality.offsamples == 0
+    assert rig._in_flat_thread(rig._get_flat).result().model.vis.quality.offsamples == 0
 
 
 def test_points_are_the_per_pixel_formula_bit_for_bit() -> None:
@@ -140,3 +140,27 @@ def test_points_are_the_per_pixel_formula_bit_for_bit() -> None:
     ).astype(np.float32)
     expected[depth <= 0.0] = np.nan
     assert np.array_equal(depth_to_points(depth, K, T), expected, equal_nan=True)
+
+
+def test_the_flat_pass_draws_in_the_rigs_own_thread_and_close_ends_it(sim) -> None:  # type: ignore[no-untyped-def]
+    import threading
+
+    rig = sim.camera_rig
+    where: list[int] = []
+    flat_pass = rig._flat_pass
+
+    def recorded(*args):  # type: ignore[no-untyped-def]
+        where.append(threading.get_ident())
+        return flat_pass(*args)
+
+    rig._flat_pass = recorded
+    rig.forget()
+    for camera in sim.cameras():
+        sim.get_camera_observation(camera)
+    assert len(where) == 3 and len(set(where)) == 1
+    assert where[0] != threading.get_ident()  # drawn beside the colour pass, not after it
+    thread = rig._flat_thread
+    assert thread is not None
+    rig.close()
+    assert rig._flat_thread is None and rig._flat is None
+    assert thread._shutdown
