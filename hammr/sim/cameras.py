@@ -363,15 +363,22 @@ def _copied(observation: Observation) -> Observation:
 
 
 def _fields(struct: object) -> tuple[str, ...]:
-    """The data fields of a MuJoCo struct binding, in a fixed order."""
-    return tuple(
-        sorted(
-            name
-            for name in dir(struct)
-            if not name.startswith("_") and not callable(getattr(struct, name))
+    """The data fields of a MuJoCo struct binding, in a fixed order (found once per type)."""
+    kind = type(struct)
+    names = _FIELDS.get(kind)
+    if names is None:
+        names = tuple(
+            sorted(
+                name
+                for name in dir(struct)
+                if not name.startswith("_") and not callable(getattr(struct, name))
+            )
         )
-    )
+        _FIELDS[kind] = names
+    return names
 
+
+_FIELDS: dict[type, tuple[str, ...]] = {}
 
 _SCENE_FIELDS = (
     "enabletransform",
@@ -388,18 +395,29 @@ _SCENE_FIELDS = (
 def _scene_digest(scn: mujoco.MjvScene) -> bytes | None:
     """Digest of everything ``mjr_render`` draws from ``scn``: every field of each geom, light
     and camera it holds and the scene's own flags and transform; ``None`` (never the same)
-    for a scene with skins or flexes, whose vertices are not digested."""
+    for a scene with skins or flexes, whose vertices are not digested.
+
+    A struct's array fields have the type's fixed dtype and shape, so their bytes alone say
+    their values; every other value is written as its ``repr`` and a separator."""
     if scn.nskin or scn.nflex:
         return None
-    digest = hashlib.blake2b(digest_size=20)
+    parts: list[bytes] = []
     for items, count in ((scn.geoms, scn.ngeom), (scn.lights, scn.nlight), (scn.camera, 2)):
-        digest.update(count.to_bytes(4, "little"))
-        names: tuple[str, ...] | None = None
+        parts.append(count.to_bytes(4, "little"))
+        if count == 0:
+            continue
+        names = _fields(items[0])
+        parts.append(repr(names).encode())
         for i in range(count):
             item = items[i]
-            names = names or _fields(item)
             for name in names:
-                _digest_value(digest, getattr(item, name))
+                value = getattr(item, name)
+                if isinstance(value, np.ndarray):
+                    parts.append(value.tobytes())  # C order, as the array's contiguous copy
+                else:
+                    parts.append(repr(value).encode())
+                    parts.append(b"\x00")
+    digest = hashlib.blake2b(b"".join(parts), digest_size=20)
     for name in _SCENE_FIELDS:
         _digest_value(digest, getattr(scn, name))
     return digest.digest()

@@ -164,3 +164,57 @@ def test_the_flat_pass_draws_in_the_rigs_own_thread_and_close_ends_it(sim) -> No
     rig.close()
     assert rig._flat_thread is None and rig._flat is None
     assert thread._shutdown
+
+
+def _plain_digest(scn: mujoco.MjvScene) -> bytes:
+    """Every field of every geom, light and camera, each value with its type and shape."""
+    import hashlib
+
+    out = hashlib.sha256()
+    for items, count in ((scn.geoms, scn.ngeom), (scn.lights, scn.nlight), (scn.camera, 2)):
+        out.update(repr(count).encode())
+        for i in range(count):
+            item = items[i]
+            for name in sorted(n for n in dir(item) if not n.startswith("_")):
+                value = getattr(item, name)
+                if callable(value):
+                    continue
+                if isinstance(value, np.ndarray):
+                    out.update(repr((name, value.dtype.str, value.shape)).encode())
+                    out.update(np.ascontiguousarray(value).tobytes())
+                else:
+                    out.update(repr((name, value)).encode())
+    for name in ("enabletransform", "translate", "rotate", "scale", "stereo", "framewidth"):
+        out.update(repr((name, np.asarray(getattr(scn, name)).tolist())).encode())
+    out.update(np.asarray(scn.framergb).tobytes() + np.asarray(scn.flags).tobytes())
+    return out.digest()
+
+
+def test_the_scene_digest_tells_scenes_apart_as_a_field_by_field_comparison_does(sim) -> None:  # type: ignore[no-untyped-def]
+    from hammr.sim.cameras import _scene_digest
+
+    renderer = mujoco.Renderer(sim.model, height=sim.height, width=sim.width)
+    try:
+        renderer.update_scene(sim.data, camera="front")
+        scn = renderer.scene
+        edits = [
+            lambda: scn.geoms[3].rgba.__setitem__(0, 0.25),  # an array field
+            lambda: setattr(scn.geoms[5], "matid", 2),  # a scalar field
+            lambda: scn.geoms[scn.ngeom - 1].pos.__setitem__(2, 0.4),  # the last geom
+            lambda: scn.lights[0].pos.__setitem__(1, 0.3),
+            lambda: scn.camera[1].pos.__setitem__(0, 0.1),
+            lambda: scn.flags.__setitem__(mujoco.mjtRndFlag.mjRND_SEGMENT, True),
+            lambda: setattr(scn, "ngeom", scn.ngeom - 1),
+        ]
+        seen = {_scene_digest(scn): _plain_digest(scn)}
+        assert _scene_digest(scn) in seen  # the same scene, the same digest
+        for edit in edits:
+            edit()
+            fast, plain = _scene_digest(scn), _plain_digest(scn)
+            assert fast not in seen and plain not in seen.values()
+            seen[fast] = plain
+        scn.flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = False
+        renderer.update_scene(sim.data, camera="front")  # the scene as it was drawn
+        assert _scene_digest(renderer.scene) == next(iter(seen))
+    finally:
+        renderer.close()
