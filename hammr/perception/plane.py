@@ -113,12 +113,18 @@ _INLIER = 0.008  # m: RANSAC inlier band (wide enough for a few mm of depth nois
 
 
 def _voxel_thin(points: FloatArray) -> FloatArray:
+    """The first of ``points (N, 3)`` in each 1 cm voxel, in the voxels' key order."""
     keys = np.floor(points / _VOXEL).astype(np.int64)
     keys -= keys.min(axis=0)
     span = keys.max(axis=0) + 1
     flat = (keys[:, 0] * span[1] + keys[:, 1]) * span[2] + keys[:, 2]
-    _, first = np.unique(flat, return_index=True)
-    return points[first]
+    # a point in the voxel of the point before it is not its voxel's first: sort without it
+    lead = np.empty(flat.shape[0], dtype=bool)
+    lead[:1] = True
+    np.not_equal(flat[1:], flat[:-1], out=lead[1:])
+    runs = np.flatnonzero(lead)
+    _, first = np.unique(flat[runs], return_index=True)
+    return points[runs[first]]
 
 
 def _inlier_counts(
@@ -128,7 +134,7 @@ def _inlier_counts(
     ``normals[k] . p + offsets[k] = 0``; a band of points at a time, so that the distances
     (each the one dot product of the whole ``points @ normals.T``) stay in cache."""
     counts = np.zeros(normals.shape[0], dtype=np.int64)
-    rows = max(1, _COUNT_BLOCK // max(normals.shape[0], 1))
+    rows = max(1, min(_COUNT_BLOCK // max(normals.shape[0], 1), np.iinfo(np.uint16).max))
     dist = np.empty((min(rows, points.shape[0]), normals.shape[0]))
     near = np.empty(dist.shape, dtype=bool)
     across = normals.T
@@ -139,7 +145,7 @@ def _inlier_counts(
         d += offsets
         np.abs(d, out=d)
         np.less(d, _INLIER, out=m)
-        counts += np.count_nonzero(m, axis=0)
+        counts += m.view(np.uint8).sum(axis=0, dtype=np.uint16)  # a band's count fits 16 bits
     return counts
 
 

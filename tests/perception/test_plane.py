@@ -46,3 +46,33 @@ def test_inliers_are_counted_as_over_every_distance_at_once() -> None:
     expected = np.count_nonzero(distances < _INLIER, axis=0)
     assert np.array_equal(_inlier_counts(points, normals, offsets), expected)
     assert expected.min() < expected.max()  # some planes fit better than others
+
+
+def test_inliers_are_counted_exactly_with_few_planes_and_many_points() -> None:
+    from hammr.perception.plane import _INLIER, _inlier_counts
+
+    rng = np.random.default_rng(6)
+    points = rng.uniform(-0.5, 0.5, (150_000, 3)) * np.array([1.0, 1.0, 0.004])
+    normals = np.array([[0.0, 0.0, 1.0], [0.01, 0.0, 1.0]])  # a band of over 65535 points
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    offsets = np.array([0.0, 0.003])
+    expected = np.count_nonzero(np.abs(points @ normals.T + offsets) < _INLIER, axis=0)
+    assert expected.max() > np.iinfo(np.uint16).max
+    assert np.array_equal(_inlier_counts(points, normals, offsets), expected)
+
+
+def test_thinning_keeps_each_voxels_first_point_in_the_voxels_order() -> None:
+    from hammr.perception.plane import _VOXEL, _voxel_thin
+
+    rng = np.random.default_rng(7)
+    # rows of a depth image: neighbours often share a voxel, and voxels recur further on
+    points = np.repeat(rng.uniform(-0.3, 0.3, (3000, 3)), rng.integers(1, 4, 3000), axis=0)
+    points += rng.normal(0.0, 0.002, points.shape)
+    keys = np.floor(points / _VOXEL).astype(np.int64)
+    keys -= keys.min(axis=0)
+    span = keys.max(axis=0) + 1
+    flat = (keys[:, 0] * span[1] + keys[:, 1]) * span[2] + keys[:, 2]
+    _, first = np.unique(flat, return_index=True)  # the first of each voxel, by voxel key
+    thin = _voxel_thin(points)
+    assert thin.shape[0] < points.shape[0]
+    assert np.array_equal(thin, points[first])
