@@ -29,7 +29,9 @@ def encode_png(rgb: NDArray[np.uint8]) -> bytes:
     if image.ndim != 3 or image.shape[2] != 3:
         raise ValueError("encode_png needs an (H, W, 3) image")
     h, w = image.shape[:2]
-    raw = b"".join(b"\x00" + image[row].tobytes() for row in range(h))
+    rows = np.zeros((h, 1 + 3 * w), dtype=np.uint8)  # each row: filter type 0, then its pixels
+    rows[:, 1:] = image.reshape(h, 3 * w)
+    raw = rows.tobytes()
 
     def chunk(tag: bytes, data: bytes) -> bytes:
         body = tag + data
@@ -39,7 +41,7 @@ def encode_png(rgb: NDArray[np.uint8]) -> bytes:
     return (
         b"\x89PNG\r\n\x1a\n"
         + chunk(b"IHDR", header)
-        + chunk(b"IDAT", zlib.compress(raw, 6))
+        + chunk(b"IDAT", zlib.compress(raw, 1))  # the fastest level: a third of level 6's time
         + chunk(b"IEND", b"")
     )
 
