@@ -175,6 +175,19 @@ class CameraRig:
             self._renderer.close()
         self._renderer = None
 
+    def __del__(self) -> None:
+        # A rig dropped without close(): its flat renderer's context is current in the flat
+        # pass's thread, so it is closed there (closed from another thread, it would fail).
+        flat, thread = self.__dict__.get("_flat"), self.__dict__.get("_flat_thread")
+        if flat is None or thread is None:
+            return
+        self._flat = self._flat_thread = None
+        try:
+            thread.submit(flat.close)
+            thread.shutdown(wait=False)
+        except RuntimeError:  # the interpreter is exiting: no new work runs any more
+            pass
+
     def _in_flat_thread(self, work: Callable[[], _T]) -> Future[_T]:
         """Run ``work`` where the flat renderer lives: in the rig's one flat-pass thread when
         rendering is headless (:func:`_headless`), else here and now."""

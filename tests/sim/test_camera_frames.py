@@ -218,3 +218,20 @@ def test_the_scene_digest_tells_scenes_apart_as_a_field_by_field_comparison_does
         assert _scene_digest(renderer.scene) == next(iter(seen))
     finally:
         renderer.close()
+
+
+def test_a_rig_dropped_without_close_releases_its_flat_pass_in_its_thread(sim, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    import gc
+    import sys
+
+    failures: list[object] = []
+    monkeypatch.setattr(sys, "unraisablehook", failures.append)
+    rig = CameraRig(sim.model, sim.width, sim.height)
+    rig.observe("front", sim.data)
+    thread = rig._flat_thread
+    assert thread is not None and rig._flat is not None
+    del rig
+    gc.collect()
+    thread.shutdown(wait=True)  # the close it was given has run
+    gc.collect()
+    assert failures == []
