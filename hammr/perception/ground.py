@@ -250,22 +250,30 @@ def _candidates(
     cands: list[_Candidate] = []
     for det in non_max_suppression([d for d in dets if d.phrase == query.phrase]):
         mask = det.mask if det.mask is not None else _box_mask(obs, det.box, ctx)
-        valid = mask & np.isfinite(obs.points[..., 2])
+        # the rows and columns the mask spans: the same pixels, in the same order, as over
+        # the whole image
+        rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
+        if rows.size == 0:
+            continue
+        window = (slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1))
+        seen = obs.points[window]
+        valid = mask[window] & np.isfinite(seen[..., 2])
         if ctx.robot is not None:
-            valid &= ~ctx.robot
+            valid &= ~ctx.robot[window]
         if valid.sum() < 10:
             continue
-        lab = region_lab(obs.rgb, valid)
+        lab = region_lab(obs.rgb[window], valid)
+        points = np.asarray(seen[valid], dtype=np.float64)
         cands.append(
             _Candidate(
                 query=query,
-                points=np.asarray(obs.points[valid], dtype=np.float64),
+                points=points,
                 camera=obs.camera,
                 score=det.score,
                 color=det.color,
                 kind=det.kind if det.kind is not None else query.kind,
                 lab=lab,
-                spread=_sideways_noise(obs, ctx.plane, np.asarray(obs.points[valid], np.float64)),
+                spread=_sideways_noise(obs, ctx.plane, points),
             )
         )
     if query.color is None or not cands:
