@@ -158,6 +158,8 @@ def frame_change(before: Observation, after: Observation) -> int:
         or not np.allclose(before.intrinsics, after.intrinsics)
     ):
         return int(after.depth.size)
+    if np.array_equal(before.depth, after.depth) and np.array_equal(before.rgb, after.rgb):
+        return 0  # the same frame: no depth or colour differs, so no step is exceeded
     z0 = np.asarray(before.depth, dtype=np.float32)
     z1 = np.asarray(after.depth, dtype=np.float32)
     valid0, valid1 = z0 > 0.0, z1 > 0.0

@@ -108,6 +108,21 @@ def test_the_count_of_changed_pixels_is_the_rule_exactly(sim, sigma: float) -> N
     assert frame_change(after, shown) == _changed_by_the_rule(after, shown)
 
 
+def test_the_same_frame_again_and_frames_one_value_apart_count_by_the_rule(sim) -> None:  # type: ignore[no-untyped-def]
+    sim.load_task("pick_and_lift", seed=0)
+    shown = sim.get_camera_observation("front")
+    again = sim.get_camera_observation("front")  # the unchanged scene's frame, new arrays
+    assert again.rgb is not shown.rgb
+    assert frame_change(shown, again) == _changed_by_the_rule(shown, again) == 0
+    rgb = shown.rgb.copy()
+    rgb[100, 200] = 255 - rgb[100, 200]  # one pixel of colour
+    assert frame_change(shown, replace(shown, rgb=rgb)) == 1
+    depth = shown.depth.copy()
+    depth[200, 300] *= 1.5  # one pixel of depth
+    after = replace(shown, depth=depth)
+    assert frame_change(shown, after) == _changed_by_the_rule(shown, after) == 1
+
+
 def test_another_camera_pose_or_size_counts_as_every_pixel_changed(sim) -> None:
     sim.load_task("pick_and_lift", seed=0)
     shown = sim.get_camera_observation("front")
