@@ -8,7 +8,7 @@ that cannot be found raises :class:`~hammr.errors.PerceptionError`.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -23,12 +23,22 @@ from hammr.backend import (
 )
 from hammr.errors import InvalidInputError, PerceptionError
 from hammr.perception import detect_object_3d, detect_objects_3d
+from hammr.perception.color_detector import hint_for
+from hammr.perception.colors import normalize_color_word
 from hammr.perception.detector import Detector
 from hammr.perception.ground import Object3D
+from hammr.perception.phrases import parse_phrase
 from hammr.perception.selfmask import ToolPose, robot_pixels
 from hammr.plan import Category, Plan
 
-__all__ = ["PerceptionAgent", "SceneEstimate", "finger_reach", "hand_reach", "over_footprint"]
+__all__ = [
+    "PerceptionAgent",
+    "SceneEstimate",
+    "expected_in_view",
+    "finger_reach",
+    "hand_reach",
+    "over_footprint",
+]
 
 _GENERIC_HAND: GripperGeometry = next(
     f.default
@@ -54,6 +64,38 @@ def over_footprint(obj: Object3D, base: Object3D) -> bool:
     return bool(np.all(np.abs(local) <= half))
 
 
+def expected_in_view(
+    objects: tuple[ObjectDescription, ...], phrase: str, placed: int
+) -> tuple[ObjectDescription, ...]:
+    """The task's object descriptions as a look at a stack in progress should count them.
+
+    ``placed`` blocks of ``phrase`` stand on one another on the destination by now, and a
+    camera sees them as one column, not as ``placed`` objects of their colour. The
+    description that ``phrase`` names (its kind and colour) counts ``placed - 1`` fewer (at
+    least one); every other description, and every description when ``phrase`` names no
+    colour, is kept as it is.
+
+    The colour detector fits each frame's light so that as many objects look like a known
+    colour as the task says it holds (:func:`hammr.perception.colors.plausible_lightings`)
+    and names others after that colour while too few do (``match_color``): counting stacked
+    blocks one by one, it bends the light or the names until blocks of a near colour (gray
+    ones for silver, white ones for gray) make up the number.
+    """
+    if placed <= 1:
+        return objects
+    try:
+        query = parse_phrase(phrase)
+    except InvalidInputError:
+        return objects
+    hint = hint_for(query, objects)
+    if query.color is None or hint is None or not hint.color:
+        return objects
+    if normalize_color_word(hint.color) != query.color:
+        return objects
+    fewer = replace(hint, count=max(1, hint.count - placed + 1))
+    return tuple(fewer if d is hint else d for d in objects)
+
+
 def hand_reach(gripper: GripperGeometry, capabilities: Capabilities | None = None) -> float:
     """How far (m, horizontally) from the tool centre point the hand reaches: the half
     diagonal of the hand, leaning out by its clearance above the tool centre point at the
@@ -75,12 +117,15 @@ class SceneEstimate:
     ``surroundings`` holds, per instance, the measured surface points (``(N, 3)``, base frame,
     m) on and around the object above its supporting surface: what a grasp must fit between.
     ``stack_top`` (stack plans) is the measured top (z, m) of the blocks of the plan's phrase
-    found standing on the destination, ``None`` when none stands there.
+    found standing on the destination, ``None`` when none stands there. ``placed`` (stack
+    plans) is how many blocks the plan has put on the destination when the estimate is looked
+    at again (the Motion agent's count; 0 before the first is put there).
     """
 
     objects: Mapping[str, tuple[Object3D, ...]]
     surroundings: Mapping[str, tuple[NDArray[np.float32], ...]] = field(default_factory=dict)
     stack_top: float | None = None
+    placed: int = 0
 
     def points_around(self, phrase: str, index: int = 0) -> NDArray[np.float32]:
         """Surface points around instance ``index`` of ``phrase`` (empty if none were kept)."""
@@ -169,13 +214,18 @@ class PerceptionAgent:
         self._set_context(task, state)
         return self._locate(observations, phrase)
 
-    def _locate(self, observations: Sequence[Observation], phrase: str) -> tuple[Object3D, ...]:
+    def _locate(
+        self,
+        observations: Sequence[Observation],
+        phrase: str,
+        objects: tuple[ObjectDescription, ...] | None = None,
+    ) -> tuple[Object3D, ...]:
         return tuple(
             detect_objects_3d(
                 observations,
                 phrase,
                 detector=self._detector,
-                objects=self._objects,
+                objects=self._objects if objects is None else objects,
                 tool=self._tool,
             )
         )
@@ -235,24 +285,34 @@ class PerceptionAgent:
         """Look again at a stack in progress: the blocks still to be stacked, best first.
 
         The destination keeps its earlier estimate (the growing stack now hides it); blocks
-        standing on it are left out. Raises PerceptionError when no block is left to take.
+        standing on it are left out. ``previous.placed`` blocks stand on it by now: the task's
+        description of the block phrase is told to expect that many fewer objects of its
+        colour in view, the stack counting as one (:func:`expected_in_view`). Raises
+        PerceptionError when no block is left to take.
         """
         if plan.category is not Category.STACK or plan.destination is None:
             raise InvalidInputError("relocate looks again only at a stack in progress.")
         self._tool = ToolPose.from_state(state, self._gripper) if state is not None else None
         base = previous.first(plan.destination)
-        blocks, top = self._blocks_off(observations, plan.objects[0], base)
+        hints = expected_in_view(self._objects, plan.objects[0], previous.placed)
+        blocks, top = self._blocks_off(observations, plan.objects[0], base, hints)
         if not blocks:
             raise PerceptionError(f"No {plan.objects[0]!r} is left off the {plan.destination}.")
         objects = {plan.objects[0]: blocks, plan.destination: (base,)}
-        return SceneEstimate(objects, self._surroundings(observations, objects), top)
+        surroundings = self._surroundings(observations, objects)
+        return SceneEstimate(objects, surroundings, top, placed=previous.placed)
 
     def _blocks_off(
-        self, observations: Sequence[Observation], phrase: str, base: Object3D
+        self,
+        observations: Sequence[Observation],
+        phrase: str,
+        base: Object3D,
+        objects: tuple[ObjectDescription, ...] | None = None,
     ) -> tuple[tuple[Object3D, ...], float | None]:
         """The blocks of ``phrase`` not on ``base``, and the measured top (z, m) of those
-        standing on it (``None`` when none does)."""
-        found = self._locate(observations, phrase)
+        standing on it (``None`` when none does); ``objects``: the task's descriptions to
+        use (the agent's own when ``None``)."""
+        found = self._locate(observations, phrase, objects)
         on = [float(b.top_z) for b in found if over_footprint(b, base)]
         return tuple(b for b in found if not over_footprint(b, base)), max(on, default=None)
 

@@ -292,6 +292,20 @@ def test_stack_looks_again_before_each_later_cycle() -> None:
     ]
 
 
+def test_each_look_between_stack_cycles_is_told_how_many_blocks_are_stacked() -> None:
+    first = tuple(cube("green cube", xy) for xy in [(0.5, 0.2), (0.45, -0.2), (0.6, 0.1)])
+    told: list[int] = []
+
+    def relocate(plan, scene):  # type: ignore[no-untyped-def]
+        told.append(scene.placed)
+        return _stack_scene(scene.instances("green cube")[1:])
+
+    result = MotionAgent(FakeBackend(), relocate=relocate).execute(
+        approved("stack 3 green blocks"), _stack_scene(first)
+    )
+    assert result.success and told == [1, 2]
+
+
 def test_a_failed_look_keeps_the_first_estimate(tmp_path) -> None:
     from hammr.errors import PerceptionError
 

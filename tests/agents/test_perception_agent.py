@@ -19,11 +19,12 @@ from synthetic import ABOVE, FLOOR, FRONT, TABLE, Box, Camera, Rect, Scene, rend
 from hammr import Planner
 from hammr.agents.perception import (
     PerceptionAgent,
+    expected_in_view,
     finger_reach,
     hand_reach,
     over_footprint,
 )
-from hammr.backend import Capabilities, GripperGeometry
+from hammr.backend import Capabilities, GripperGeometry, ObjectDescription, TaskInfo
 from hammr.colors import COLORS
 from hammr.perception import Object3D
 
@@ -186,3 +187,66 @@ def test_the_surroundings_are_every_point_around_each_object_not_the_robot() -> 
                 )
             assert np.array_equal(points, cloud[near])
     assert sum(len(p) for kept in found.values() for p in kept) > 0
+
+
+_EDGE = 0.045  # m: the blocks of the stack scenes below
+
+
+def _stacked_scene(color: str, near: str, stacked: int) -> Scene:
+    """A green target with ``stacked`` blocks of ``color`` standing on one another on it, one
+    block of ``color`` left beside it and four of the near colour ``near`` around."""
+    e = _EDGE
+    parts: list[Box | Rect] = [
+        TABLE,
+        FLOOR,
+        Rect(0.002, (0.41, 0.49, -0.04, 0.04), COLORS["green"]),
+    ]
+    parts += [
+        Box((0.45, 0.0, 0.002 + e * (k + 0.5)), (e, e, e), COLORS[color]) for k in range(stacked)
+    ]
+    parts.append(Box((0.30, 0.22, e / 2), (e, e, e), COLORS[color]))
+    near_xy = ((0.62, 0.2), (0.30, -0.22), (0.62, -0.2), (0.5, 0.3))
+    parts += [Box((x, y, e / 2), (e, e, e), COLORS[near]) for x, y in near_xy]
+    return Scene(parts)
+
+
+def test_a_look_at_a_stack_in_progress_counts_the_stacked_blocks_as_one_column() -> None:
+    # three silver blocks stand on the target, one is left; the task holds four silver and
+    # four other blocks. Were the look to expect four separate silver objects in view, the
+    # frame's light would bend until the four gray blocks look silver and the silver one white
+    size = (_EDGE,) * 3
+    task = TaskInfo(
+        name="stack",
+        variation=0,
+        num_variations=1,
+        parameters={},
+        descriptions=(),
+        objects=(
+            ObjectDescription("silver cube", "cube", "silver", size, count=4),
+            ObjectDescription("cube", "cube", None, size, count=4),
+            ObjectDescription("green target", "plate", None, (0.08, 0.08, 0.002)),
+        ),
+    )
+    plan = Planner().plan("stack 4 silver blocks on the green target")
+    agent = PerceptionAgent()
+    first = _stacked_scene("silver", "gray", 0)
+    start = agent.perceive([render(first, FRONT), render(first, ABOVE)], plan, task=task)
+    later = _stacked_scene("silver", "gray", 3)
+    obs = [render(later, FRONT), render(later, ABOVE)]
+    seen = agent.relocate(obs, plan, replace(start, placed=3))
+    found = seen.instances("silver cube")
+    assert len(found) == 1 and _off(found, (0.30, 0.22)) < 0.005
+
+
+def test_expected_in_view_counts_a_stack_once_and_leaves_other_descriptions() -> None:
+    size = (0.05, 0.05, 0.05)
+    red = ObjectDescription("red cube", "cube", "red", size, count=4)
+    other = ObjectDescription("cube", "cube", None, size, count=4)
+    ball = ObjectDescription("red ball", "sphere", "red", (0.04,) * 3, count=2)
+    objects = (red, other, ball)
+    assert expected_in_view(objects, "red cube", 0) == objects
+    assert expected_in_view(objects, "red cube", 1) == objects
+    assert expected_in_view(objects, "red cube", 3) == (replace(red, count=2), other, ball)
+    assert expected_in_view(objects, "red cube", 9) == (replace(red, count=1), other, ball)
+    assert expected_in_view(objects, "blue cube", 3) == objects  # no description names it
+    assert expected_in_view(objects, "cube", 3) == objects  # no colour to count

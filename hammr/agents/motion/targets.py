@@ -78,8 +78,8 @@ class _Targets(_AgentBase):
         """Re-locate the remaining blocks; on failure keep the earlier estimate (and log)."""
         assert self._relocate is not None
         copy = run.copy() if run.copy is not None else run.plan
-        try:
-            seen = self._relocate(copy, run.scene)
+        try:  # the look knows how many blocks the plan has stacked by now
+            seen = self._relocate(copy, replace(run.scene, placed=step.stack_level))
         except HammrError as exc:
             self._log("relocate_failed", digest=run.plan.digest, step=step.index, error=str(exc))
             return
