@@ -68,6 +68,7 @@ _TABLE_DELTA_E = 20.0  # colour difference from the plane that marks a flat obje
 _MAX_POINTS = 1500  # descriptors use at most this many points per region
 _MANIPULABLE = 0.8  # m: regions wider or taller than this are no tabletop object
 _BASE_CLEARANCE = 0.09  # m: regions centred this close to the base axis are the robot's base
+_SCATTER = 2.0  # sigmas of a frame's sideways depth-noise scatter kept off a footprint's edge
 
 
 def _plane_key(plane: SupportPlane) -> tuple[object, ...]:
@@ -296,7 +297,12 @@ def _describe(
         sc = np.full(3, np.nan)
         radius, rms, centre_h = float("nan"), float("nan"), float("nan")
     flat_top = float(np.mean(hz > top - band))
-    inner = _in_rect(pts[:, :2], centre, sides, yaw, 0.6)
+    elevation = _elevation(obs, np.median(pts, axis=0))
+    # the inner part of the footprint, kept _SCATTER sigmas of the sideways scatter of depth
+    # noise inside its edge: seen from low down, the noise moves points of the low side
+    # faces into the footprint (and widens it), where they would make a solid block hollow
+    scatter = _SCATTER * _sideways_noise(plane.noise, elevation)
+    inner = _in_rect(pts[:, :2], centre, np.maximum(0.6 * sides - 2.0 * scatter, 0.0), yaw, 1.0)
     inside_low = (
         float(np.mean(hz[inner] < top - max(0.35 * top, 2 * band))) if inner.sum() >= 10 else 0.0
     )
@@ -349,7 +355,7 @@ def _describe(
         upper_sides=upper_sides,
         plane_z=plane.z_at(float(centre[0]), float(centre[1])),
         noise=plane.noise,
-        elevation=_elevation(obs, np.median(pts, axis=0)),
+        elevation=elevation,
         sphere_centre=np.asarray(sc, dtype=np.float64),
         occluded=_occlusion(crop, box, robot, obs.rgb.shape[:2]),
     )
@@ -375,6 +381,15 @@ def _occlusion(
         inside = ~hidden
         hidden[inside] = robot[ys[inside], xs[inside]]
     return float(np.mean(hidden))
+
+
+def _sideways_noise(noise: float, elevation: float) -> float:
+    """One sigma (m) of the horizontal scatter of a frame's depth noise at ``elevation``
+    (rad): the plane's residual ``noise`` (m, across the table) is ``noise / sin(e)`` along
+    the ray, of which ``cos(e)`` lies sideways. 0 for exact depth."""
+    if not noise > 0.0:
+        return 0.0
+    return float(noise / max(np.tan(max(elevation, 1e-3)), 1e-3))
 
 
 def _elevation(obs: Observation, point: FloatArray) -> float:

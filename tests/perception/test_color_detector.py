@@ -139,3 +139,42 @@ def test_a_sphere_in_front_of_the_arm_is_still_a_sphere() -> None:
     # the same sphere with nothing behind it is found as before
     alone = render(Scene([TABLE, FLOOR, ball]), FRONT)
     assert len(detect_objects_3d([alone], "olive sphere")) == 1
+
+
+def _bin(centre: tuple[float, float], side: float, height: float, wall: float) -> list[Box]:
+    """An open box: four walls of one colour round a floor, on the table."""
+    x, y = centre
+    c, h = COLORS["olive"], height / 2
+    off = side / 2 - wall / 2
+    return [
+        Box((x, y, wall / 2), (side, side, wall), c),
+        Box((x + off, y, h), (wall, side, height), c),
+        Box((x - off, y, h), (wall, side, height), c),
+        Box((x, y + off, h), (side, wall, height), c),
+        Box((x, y - off, h), (side, wall, height), c),
+    ]
+
+
+def test_blocks_seen_from_low_down_under_depth_noise_are_solid_and_a_bin_stays_hollow() -> None:
+    # from 2.3 m away, 27 deg down, 0.3 % depth noise moves points 6 mm sideways (one sigma):
+    # the low side faces' points spread into a block's footprint, which must not make it
+    # hollow; a bin seen under the same noise from higher up is still one
+    low = Camera("low", (2.4, 0.0, 1.2), (0.4, 0.0, 0.0), fovy_deg=40.0, width=640, height=480)
+    high = Camera("high", (1.6, 0.0, 1.6), (0.4, 0.0, 0.0), fovy_deg=40.0, width=640, height=480)
+    spots = [(0.25, -0.2), (0.55, 0.2), (0.3, 0.2), (0.6, -0.15)]
+    blocks = [Box((x, y, 0.0225), (0.045, 0.045, 0.045), COLORS["maroon"]) for x, y in spots]
+    seen = render(Scene([TABLE, FLOOR, *blocks]), low)
+    bin_seen = render(Scene([TABLE, FLOOR, *_bin((0.4, 0.0), 0.18, 0.16, 0.01)]), high)
+    cubes = []
+    for seed in range(8):
+        rng = np.random.default_rng(seed)
+        obs = _with_depth_noise(seen, 0.003, rng)
+        regions = describe_regions(obs, plane=fit_support_plane(obs))
+        for xy in spots:
+            assert kind_score(_at(regions, xy), "bin") < 0.2, (seed, xy)
+            cubes.append(kind_score(_at(regions, xy), "cube") > 0.5)
+        obs = _with_depth_noise(bin_seen, 0.003, rng)
+        regions = describe_regions(obs, plane=fit_support_plane(obs))
+        assert kind_score(_at(regions, (0.4, 0.0)), "bin") > 0.8, seed
+    # other noise effects (a footprint cut short, a noisy top taken for two levels) remain
+    assert np.mean(cubes) >= 0.9
