@@ -13,6 +13,7 @@ from dataclasses import dataclass, field, fields, replace
 import numpy as np
 from numpy.typing import NDArray
 
+from hammr.agents.recheck import object_pixels_moved
 from hammr.backend import (
     Capabilities,
     GripperGeometry,
@@ -38,6 +39,7 @@ __all__ = [
     "finger_reach",
     "hand_reach",
     "over_footprint",
+    "unmoved",
 ]
 
 _GENERIC_HAND: GripperGeometry = next(
@@ -96,6 +98,49 @@ def expected_in_view(
     return tuple(fewer if d is hint else d for d in objects)
 
 
+_SAME_BLOCK = 0.02
+"""m: a block found within this distance (horizontally) of an earlier estimate is that block."""
+
+_UNMOVED_PIXELS = 30
+"""Pixels of a block one camera must see again at their earlier depth to show it still there."""
+
+_MOVED_SHARE = 0.05
+"""Of a block's pixels seen again (at their depth or farther), the most that may now see
+farther in any camera for it to count as not moved."""
+
+
+def _apart(a: Object3D, b: Object3D) -> bool:
+    d = np.asarray(a.position[:2], dtype=float) - np.asarray(b.position[:2], dtype=float)
+    return float(np.hypot(*d)) > _SAME_BLOCK
+
+
+def unmoved(obj: Object3D, before: Sequence[Observation], after: Sequence[Observation]) -> bool:
+    """Whether the cameras show that ``obj``, located from the frames ``before``, still
+    stands where it was in the frames ``after``.
+
+    Each camera that kept its pose compares the pixels that saw the object's upper part then
+    (:func:`hammr.agents.recheck.object_pixels_moved`): in every such camera at most
+    :data:`_MOVED_SHARE` of those seen again may now see farther (the object gone from
+    them), and at least one camera must see :data:`_UNMOVED_PIXELS` of them at their
+    earlier depth. Pixels now hidden (the arm, a stack in front) count neither way; a camera
+    that moved (the wrist's) is not compared. A block nudged by a few millimetres uncovers
+    what lay behind its edge and fails.
+    """
+    now = {o.camera: o for o in after}
+    confirmed = False
+    for earlier in before:
+        later = now.get(earlier.camera)
+        if later is None:
+            continue
+        seen = object_pixels_moved(earlier, later, obj)
+        if seen is None or seen.pixels == 0:
+            continue
+        if seen.moved > _MOVED_SHARE * max(seen.same + seen.moved, 1):
+            return False
+        confirmed |= seen.same >= _UNMOVED_PIXELS
+    return confirmed
+
+
 def hand_reach(gripper: GripperGeometry, capabilities: Capabilities | None = None) -> float:
     """How far (m, horizontally) from the tool centre point the hand reaches: the half
     diagonal of the hand, leaning out by its clearance above the tool centre point at the
@@ -119,13 +164,15 @@ class SceneEstimate:
     ``stack_top`` (stack plans) is the measured top (z, m) of the blocks of the plan's phrase
     found standing on the destination, ``None`` when none stands there. ``placed`` (stack
     plans) is how many blocks the plan has put on the destination when the estimate is looked
-    at again (the Motion agent's count; 0 before the first is put there).
+    at again (the Motion agent's count; 0 before the first is put there). ``frames`` are the
+    observations it was located from (a later look tells by them what has not moved).
     """
 
     objects: Mapping[str, tuple[Object3D, ...]]
     surroundings: Mapping[str, tuple[NDArray[np.float32], ...]] = field(default_factory=dict)
     stack_top: float | None = None
     placed: int = 0
+    frames: tuple[Observation, ...] = ()
 
     def points_around(self, phrase: str, index: int = 0) -> NDArray[np.float32]:
         """Surface points around instance ``index`` of ``phrase`` (empty if none were kept)."""
@@ -261,7 +308,8 @@ class PerceptionAgent:
             tool=self._tool,
         )
         objects = {phrase: (obj,) for phrase, obj in zip(phrases, found.objects, strict=True)}
-        return SceneEstimate(objects, self._surroundings(observations, objects))
+        surroundings = self._surroundings(observations, objects)
+        return SceneEstimate(objects, surroundings, frames=tuple(observations))
 
     def _only_button(self, observations: Sequence[Observation], phrase: str) -> None:
         """A button named by no colour of its own (a light's colour says which light, not which
@@ -287,20 +335,32 @@ class PerceptionAgent:
         The destination keeps its earlier estimate (the growing stack now hides it); blocks
         standing on it are left out. ``previous.placed`` blocks stand on it by now: the task's
         description of the block phrase is told to expect that many fewer objects of its
-        colour in view, the stack counting as one (:func:`expected_in_view`). Raises
-        PerceptionError when no block is left to take.
+        colour in view, the stack counting as one (:func:`expected_in_view`). A block of the
+        earlier estimate that the cameras which saw it then show has not moved
+        (:func:`unmoved`) keeps that estimate, first, in place of what this look finds there:
+        the arm or the stack may hide enough of it now that it is found off its centre, or
+        not at all. Raises PerceptionError when no block is left to take.
         """
         if plan.category is not Category.STACK or plan.destination is None:
             raise InvalidInputError("relocate looks again only at a stack in progress.")
         self._tool = ToolPose.from_state(state, self._gripper) if state is not None else None
         base = previous.first(plan.destination)
-        hints = expected_in_view(self._objects, plan.objects[0], previous.placed)
-        blocks, top = self._blocks_off(observations, plan.objects[0], base, hints)
+        phrase = plan.objects[0]
+        hints = expected_in_view(self._objects, phrase, previous.placed)
+        found, top = self._blocks_off(observations, phrase, base, hints)
+        kept = tuple(
+            b
+            for b in previous.objects.get(phrase, ())
+            if not over_footprint(b, base) and unmoved(b, previous.frames, observations)
+        )
+        blocks = (*kept, *(o for o in found if all(_apart(o, b) for b in kept)))
         if not blocks:
-            raise PerceptionError(f"No {plan.objects[0]!r} is left off the {plan.destination}.")
-        objects = {plan.objects[0]: blocks, plan.destination: (base,)}
+            raise PerceptionError(f"No {phrase!r} is left off the {plan.destination}.")
+        objects = {phrase: blocks, plan.destination: (base,)}
         surroundings = self._surroundings(observations, objects)
-        return SceneEstimate(objects, surroundings, top, placed=previous.placed)
+        return SceneEstimate(
+            objects, surroundings, top, placed=previous.placed, frames=tuple(observations)
+        )
 
     def _blocks_off(
         self,
@@ -334,7 +394,8 @@ class PerceptionAgent:
                 f"off the {destination}; check the scene or lower the count."
             )
         objects = {phrase: blocks, destination: (base,)}
-        return SceneEstimate(objects, self._surroundings(observations, objects), top)
+        surroundings = self._surroundings(observations, objects)
+        return SceneEstimate(objects, surroundings, top, frames=tuple(observations))
 
     def _surroundings(
         self, observations: Sequence[Observation], objects: Mapping[str, tuple[Object3D, ...]]

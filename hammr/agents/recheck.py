@@ -41,6 +41,7 @@ from hammr.backend import Observation, RobotState
 
 if TYPE_CHECKING:
     from hammr.agents.perception import SceneEstimate
+    from hammr.perception.ground import Object3D
 
 __all__ = [
     "CHANGED_PIXEL_FRACTION",
@@ -48,8 +49,10 @@ __all__ = [
     "DEPTH_STEP",
     "ROBOT_SLACK",
     "SceneCheck",
+    "StillThere",
     "check_unchanged",
     "frame_change",
+    "object_pixels_moved",
     "robot_moved",
     "watching_camera",
 ]
@@ -233,3 +236,78 @@ def check_unchanged(
         f"the {before.camera} camera's frame is as shown ({changed} pixels differ) and the "
         "robot has not moved",
     )
+
+
+@dataclass(frozen=True)
+class StillThere:
+    """The answer of :func:`object_pixels_moved` for one camera.
+
+    Attributes:
+        pixels: pixels of the earlier frame that saw the object's upper part.
+        same: of them, those whose depth now is the earlier one (within the noise).
+        moved: those that now see farther (what stood there is gone, or moved off them).
+        hidden: those that now see nearer (something in front: the arm, a stack) or nothing.
+    """
+
+    pixels: int
+    same: int
+    moved: int
+    hidden: int
+
+
+def object_pixels_moved(
+    before: Observation, after: Observation, obj: Object3D
+) -> StillThere | None:
+    """Whether what one camera saw of ``obj`` in ``before`` is still there in ``after``.
+
+    The object's pixels are those of ``before`` whose points lie inside its measured box
+    (footprint ``size[:2]`` turned by ``yaw``, less :data:`_EDGE` at each side, a disc for no
+    yaw) above the lower :data:`_LOW_SHARE` of its height: its top and the upper part of its
+    sides, never the table beside it. Each is compared in depth as in :func:`frame_change`:
+    the same depth within the larger of :data:`DEPTH_STEP` and six sigmas of the noise measured
+    between the frames, farther (moved), or nearer or unmeasured (hidden). ``None`` when the
+    frames are not of one camera at one pose (a camera that moved).
+    """
+    if (
+        before.depth.shape != after.depth.shape
+        or not np.allclose(before.T_base_camera, after.T_base_camera, atol=ROBOT_SLACK)
+        or not np.allclose(before.intrinsics, after.intrinsics)
+    ):
+        return None
+    pts = np.asarray(before.points, dtype=np.float64)
+    d = pts[..., :2] - np.asarray(obj.position[:2], dtype=np.float64)
+    half = np.asarray(obj.size[:2], dtype=np.float64) / 2.0 - _EDGE
+    if obj.yaw is None:
+        inside = np.hypot(d[..., 0], d[..., 1]) <= float(half.max())
+    else:
+        c, s = math.cos(float(obj.yaw)), math.sin(float(obj.yaw))
+        u, v = c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1]
+        inside = (np.abs(u) <= half[0]) & (np.abs(v) <= half[1])
+    height = float(obj.size[2])
+    low = float(obj.top_z) - (1.0 - _LOW_SHARE) * height
+    with np.errstate(invalid="ignore"):
+        on = inside & (pts[..., 2] > low) & (pts[..., 2] < float(obj.top_z) + _EDGE)
+    z0 = np.asarray(before.depth, dtype=np.float64)
+    z1 = np.asarray(after.depth, dtype=np.float64)
+    on &= z0 > 0.0
+    n = int(np.count_nonzero(on))
+    if n == 0:
+        return StillThere(0, 0, 0, 0)
+    both = (z0 > 0.0) & (z1 > 0.0)
+    relative = np.abs(z1[both] - z0[both]) / z0[both]
+    sigma = _MAD_TO_SIGMA * float(np.median(relative)) / np.sqrt(2.0) if relative.size else 0.0
+    a, b = z0[on], z1[on]
+    step = np.maximum(DEPTH_STEP, _NOISE_SIGMAS * np.sqrt(2.0) * sigma * a)
+    seen = b > 0.0
+    same = seen & (np.abs(b - a) <= step)
+    moved = seen & (b - a > step)
+    return StillThere(n, int(same.sum()), int(moved.sum()), n - int(same.sum() + moved.sum()))
+
+
+_EDGE = 0.003
+"""m: how far inside an object's measured footprint its pixels are taken (its edges may be
+the table's, or a neighbour's, in the earlier frame)."""
+
+_LOW_SHARE = 0.3
+"""The lower share of an object's height left out of its pixels (where the table's noisy
+points and a view's lowest side rows lie)."""

@@ -193,18 +193,19 @@ _EDGE = 0.045  # m: the blocks of the stack scenes below
 
 
 def _stacked_scene(color: str, near: str, stacked: int) -> Scene:
-    """A green target with ``stacked`` blocks of ``color`` standing on one another on it, one
-    block of ``color`` left beside it and four of the near colour ``near`` around."""
+    """A green target with the first ``stacked`` of four blocks of ``color`` standing on one
+    another on it, the others where all four stood at first, and four blocks of the near
+    colour ``near`` around."""
     e = _EDGE
     parts: list[Box | Rect] = [
         TABLE,
         FLOOR,
         Rect(0.002, (0.41, 0.49, -0.04, 0.04), COLORS["green"]),
     ]
-    parts += [
-        Box((0.45, 0.0, 0.002 + e * (k + 0.5)), (e, e, e), COLORS[color]) for k in range(stacked)
-    ]
-    parts.append(Box((0.30, 0.22, e / 2), (e, e, e), COLORS[color]))
+    starts = ((0.62, 0.0), (0.25, 0.0), (0.45, -0.32), (0.30, 0.22))
+    for k, (x, y) in enumerate(starts):
+        z = 0.002 + e * (k + 0.5) if k < stacked else e / 2
+        parts.append(Box((0.45, 0.0, z) if k < stacked else (x, y, z), (e, e, e), COLORS[color]))
     near_xy = ((0.62, 0.2), (0.30, -0.22), (0.62, -0.2), (0.5, 0.3))
     parts += [Box((x, y, e / 2), (e, e, e), COLORS[near]) for x, y in near_xy]
     return Scene(parts)
@@ -250,3 +251,49 @@ def test_expected_in_view_counts_a_stack_once_and_leaves_other_descriptions() ->
     assert expected_in_view(objects, "red cube", 9) == (replace(red, count=1), other, ball)
     assert expected_in_view(objects, "blue cube", 3) == objects  # no description names it
     assert expected_in_view(objects, "cube", 3) == objects  # no colour to count
+
+
+_FRONT_VGA = Camera("front", FRONT.position, FRONT.target, fovy_deg=45.0, width=640, height=480)
+_ABOVE_VGA = Camera("above", ABOVE.position, ABOVE.target, fovy_deg=50.0, width=640, height=480)
+_HIDDEN = (0.3, 0.18)  # the block the arm comes to hide
+
+
+def _arm_scene(block: tuple[float, float] | None, arm: bool) -> Scene:
+    """Red blocks of 4.5 cm, one at ``block`` (none when ``None``); with ``arm``, parts of the
+    robot over ``_HIDDEN`` (hiding it from above) and in front of it (hiding most of it from
+    the front camera)."""
+    e = 0.045
+    parts: list[Box | Rect] = [
+        TABLE,
+        FLOOR,
+        Rect(0.002, (0.41, 0.49, -0.04, 0.04), COLORS["green"]),
+    ]
+    spots = [(0.62, 0.2), (0.62, -0.2), (0.3, -0.2), *([block] if block else [])]
+    parts += [Box((x, y, e / 2), (e, e, e), COLORS["red"]) for x, y in spots]
+    if arm:
+        x, y = _HIDDEN
+        grey = (0.9, 0.9, 0.9)
+        parts.append(Box((x, y, 0.2), (0.12, 0.12, 0.04), grey, robot=True))
+        parts.append(Box((x + 0.07, y, 0.06), (0.03, 0.03, 0.12), grey, robot=True))
+    return Scene(parts)
+
+
+def test_a_block_the_arm_hides_at_a_later_look_keeps_its_estimate_while_it_has_not_moved() -> None:
+    plan = Planner().plan("stack 2 red blocks on the green target")
+    agent = PerceptionAgent()
+    cams = (_FRONT_VGA, _ABOVE_VGA)
+    start = _arm_scene(_HIDDEN, arm=False)
+    first = agent.perceive([render(start, c) for c in cams], plan)
+    assert _off(first.instances("red cube"), _HIDDEN) < 0.002
+
+    def later(block: tuple[float, float] | None, frames: bool) -> tuple[Object3D, ...]:
+        obs = [render(_arm_scene(block, arm=True), c) for c in cams]
+        previous = first if frames else replace(first, frames=())
+        return agent.relocate(obs, plan, previous).instances("red cube")
+
+    # too little of it shows to find it again; the pixels that do show it have not moved
+    assert _off(later(_HIDDEN, frames=False), _HIDDEN) > 0.02
+    assert _off(later(_HIDDEN, frames=True), _HIDDEN) < 0.002
+    # nudged by a centimetre, or gone: what lay behind it shows, and nothing is kept there
+    assert _off(later((_HIDDEN[0], _HIDDEN[1] + 0.01), frames=True), _HIDDEN) > 0.02
+    assert _off(later(None, frames=True), _HIDDEN) > 0.02
