@@ -274,7 +274,11 @@ def object_pixels_moved(
         or not np.allclose(before.intrinsics, after.intrinsics)
     ):
         return None
-    pts = np.asarray(before.points, dtype=np.float64)
+    window = _window(before, obj)
+    if window is None:
+        return StillThere(0, 0, 0, 0)
+    rows, cols = window
+    pts = np.asarray(before.points[rows, cols], dtype=np.float64)
     d = pts[..., :2] - np.asarray(obj.position[:2], dtype=np.float64)
     half = np.asarray(obj.size[:2], dtype=np.float64) / 2.0 - _EDGE
     if obj.yaw is None:
@@ -287,14 +291,17 @@ def object_pixels_moved(
     low = float(obj.top_z) - (1.0 - _LOW_SHARE) * height
     with np.errstate(invalid="ignore"):
         on = inside & (pts[..., 2] > low) & (pts[..., 2] < float(obj.top_z) + _EDGE)
-    z0 = np.asarray(before.depth, dtype=np.float64)
-    z1 = np.asarray(after.depth, dtype=np.float64)
+    z0 = np.asarray(before.depth[rows, cols], dtype=np.float64)
+    z1 = np.asarray(after.depth[rows, cols], dtype=np.float64)
     on &= z0 > 0.0
     n = int(np.count_nonzero(on))
     if n == 0:
         return StillThere(0, 0, 0, 0)
-    both = (z0 > 0.0) & (z1 > 0.0)
-    relative = np.abs(z1[both] - z0[both]) / z0[both]
+    # one frame's relative depth noise, from every fourth row and column of the whole frames
+    s0 = np.asarray(before.depth[::4, ::4], dtype=np.float64)
+    s1 = np.asarray(after.depth[::4, ::4], dtype=np.float64)
+    both = (s0 > 0.0) & (s1 > 0.0)
+    relative = np.abs(s1[both] - s0[both]) / s0[both]
     sigma = _MAD_TO_SIGMA * float(np.median(relative)) / np.sqrt(2.0) if relative.size else 0.0
     a, b = z0[on], z1[on]
     step = np.maximum(DEPTH_STEP, _NOISE_SIGMAS * np.sqrt(2.0) * sigma * a)
@@ -302,6 +309,31 @@ def object_pixels_moved(
     same = seen & (np.abs(b - a) <= step)
     moved = seen & (b - a > step)
     return StillThere(n, int(same.sum()), int(moved.sum()), n - int(same.sum() + moved.sum()))
+
+
+def _window(obs: Observation, obj: Object3D) -> tuple[slice, slice] | None:
+    """The rows and columns of ``obs`` onto which ``obj``'s box (its footprint's disc, from
+    its underside to its top) projects, a few pixels wider; ``None`` when none of it lies
+    in front of the camera."""
+    T = np.asarray(obs.T_base_camera, dtype=np.float64)
+    K = np.asarray(obs.intrinsics, dtype=np.float64)
+    r = float(np.hypot(obj.size[0], obj.size[1])) / 2.0
+    x, y = float(obj.position[0]), float(obj.position[1])
+    top, bottom = float(obj.top_z), float(obj.top_z) - float(obj.size[2])
+    corners = np.array(
+        [[x + dx, y + dy, z] for dx in (-r, r) for dy in (-r, r) for z in (bottom, top)]
+    )
+    p = (corners - T[:3, 3]) @ T[:3, :3]
+    if not np.all(p[:, 2] > 1e-6):
+        return None
+    u = K[0, 0] * p[:, 0] / p[:, 2] + K[0, 2]
+    v = K[1, 1] * p[:, 1] / p[:, 2] + K[1, 2]
+    h, w = obs.depth.shape
+    c0, c1 = max(int(np.floor(u.min())) - 3, 0), min(int(np.ceil(u.max())) + 4, w)
+    r0, r1 = max(int(np.floor(v.min())) - 3, 0), min(int(np.ceil(v.max())) + 4, h)
+    if c0 >= c1 or r0 >= r1:
+        return None
+    return slice(r0, r1), slice(c0, c1)
 
 
 _EDGE = 0.003
