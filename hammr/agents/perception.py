@@ -8,11 +8,12 @@ that cannot be found raises :class:`~hammr.errors.PerceptionError`.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 from numpy.typing import NDArray
 
+from hammr.agents.recheck import object_pixels_moved
 from hammr.backend import (
     Capabilities,
     GripperGeometry,
@@ -23,12 +24,23 @@ from hammr.backend import (
 )
 from hammr.errors import InvalidInputError, PerceptionError
 from hammr.perception import detect_object_3d, detect_objects_3d
+from hammr.perception.color_detector import hint_for
+from hammr.perception.colors import normalize_color_word
 from hammr.perception.detector import Detector
 from hammr.perception.ground import Object3D
+from hammr.perception.phrases import parse_phrase
 from hammr.perception.selfmask import ToolPose, robot_pixels
 from hammr.plan import Category, Plan
 
-__all__ = ["PerceptionAgent", "SceneEstimate", "finger_reach", "hand_reach", "over_footprint"]
+__all__ = [
+    "PerceptionAgent",
+    "SceneEstimate",
+    "expected_in_view",
+    "finger_reach",
+    "hand_reach",
+    "over_footprint",
+    "unmoved",
+]
 
 _GENERIC_HAND: GripperGeometry = next(
     f.default
@@ -54,6 +66,81 @@ def over_footprint(obj: Object3D, base: Object3D) -> bool:
     return bool(np.all(np.abs(local) <= half))
 
 
+def expected_in_view(
+    objects: tuple[ObjectDescription, ...], phrase: str, placed: int
+) -> tuple[ObjectDescription, ...]:
+    """The task's object descriptions as a look at a stack in progress should count them.
+
+    ``placed`` blocks of ``phrase`` stand on one another on the destination by now, and a
+    camera sees them as one column, not as ``placed`` objects of their colour. The
+    description that ``phrase`` names (its kind and colour) counts ``placed - 1`` fewer (at
+    least one); every other description, and every description when ``phrase`` names no
+    colour, is kept as it is.
+
+    The colour detector fits each frame's light so that as many objects look like a known
+    colour as the task says it holds (:func:`hammr.perception.colors.plausible_lightings`)
+    and names others after that colour while too few do (``match_color``): counting stacked
+    blocks one by one, it bends the light or the names until blocks of a near colour (gray
+    ones for silver, white ones for gray) make up the number.
+    """
+    if placed <= 1:
+        return objects
+    try:
+        query = parse_phrase(phrase)
+    except InvalidInputError:
+        return objects
+    hint = hint_for(query, objects)
+    if query.color is None or hint is None or not hint.color:
+        return objects
+    if normalize_color_word(hint.color) != query.color:
+        return objects
+    fewer = replace(hint, count=max(1, hint.count - placed + 1))
+    return tuple(fewer if d is hint else d for d in objects)
+
+
+_SAME_BLOCK = 0.02
+"""m: a block found within this distance (horizontally) of an earlier estimate is that block."""
+
+_UNMOVED_PIXELS = 30
+"""Pixels of a block one camera must see again at their earlier depth to show it still there."""
+
+_MOVED_SHARE = 0.05
+"""Of a block's pixels seen again (at their depth or farther), the most that may now see
+farther in any camera for it to count as not moved."""
+
+
+def _apart(a: Object3D, b: Object3D) -> bool:
+    d = np.asarray(a.position[:2], dtype=float) - np.asarray(b.position[:2], dtype=float)
+    return float(np.hypot(*d)) > _SAME_BLOCK
+
+
+def unmoved(obj: Object3D, before: Sequence[Observation], after: Sequence[Observation]) -> bool:
+    """Whether the cameras show that ``obj``, located from the frames ``before``, still
+    stands where it was in the frames ``after``.
+
+    Each camera that kept its pose compares the pixels that saw the object's upper part then
+    (:func:`hammr.agents.recheck.object_pixels_moved`): in every such camera at most
+    :data:`_MOVED_SHARE` of those seen again may now see farther (the object gone from
+    them), and at least one camera must see :data:`_UNMOVED_PIXELS` of them at their
+    earlier depth. Pixels now hidden (the arm, a stack in front) count neither way; a camera
+    that moved (the wrist's) is not compared. A block nudged by a few millimetres uncovers
+    what lay behind its edge and fails.
+    """
+    now = {o.camera: o for o in after}
+    confirmed = False
+    for earlier in before:
+        later = now.get(earlier.camera)
+        if later is None:
+            continue
+        seen = object_pixels_moved(earlier, later, obj)
+        if seen is None or seen.pixels == 0:
+            continue
+        if seen.moved > _MOVED_SHARE * max(seen.same + seen.moved, 1):
+            return False
+        confirmed |= seen.same >= _UNMOVED_PIXELS
+    return confirmed
+
+
 def hand_reach(gripper: GripperGeometry, capabilities: Capabilities | None = None) -> float:
     """How far (m, horizontally) from the tool centre point the hand reaches: the half
     diagonal of the hand, leaning out by its clearance above the tool centre point at the
@@ -75,12 +162,17 @@ class SceneEstimate:
     ``surroundings`` holds, per instance, the measured surface points (``(N, 3)``, base frame,
     m) on and around the object above its supporting surface: what a grasp must fit between.
     ``stack_top`` (stack plans) is the measured top (z, m) of the blocks of the plan's phrase
-    found standing on the destination, ``None`` when none stands there.
+    found standing on the destination, ``None`` when none stands there. ``placed`` (stack
+    plans) is how many blocks the plan has put on the destination when the estimate is looked
+    at again (the Motion agent's count; 0 before the first is put there). ``frames`` are the
+    observations it was located from (a later look tells by them what has not moved).
     """
 
     objects: Mapping[str, tuple[Object3D, ...]]
     surroundings: Mapping[str, tuple[NDArray[np.float32], ...]] = field(default_factory=dict)
     stack_top: float | None = None
+    placed: int = 0
+    frames: tuple[Observation, ...] = ()
 
     def points_around(self, phrase: str, index: int = 0) -> NDArray[np.float32]:
         """Surface points around instance ``index`` of ``phrase`` (empty if none were kept)."""
@@ -169,13 +261,18 @@ class PerceptionAgent:
         self._set_context(task, state)
         return self._locate(observations, phrase)
 
-    def _locate(self, observations: Sequence[Observation], phrase: str) -> tuple[Object3D, ...]:
+    def _locate(
+        self,
+        observations: Sequence[Observation],
+        phrase: str,
+        objects: tuple[ObjectDescription, ...] | None = None,
+    ) -> tuple[Object3D, ...]:
         return tuple(
             detect_objects_3d(
                 observations,
                 phrase,
                 detector=self._detector,
-                objects=self._objects,
+                objects=self._objects if objects is None else objects,
                 tool=self._tool,
             )
         )
@@ -211,7 +308,8 @@ class PerceptionAgent:
             tool=self._tool,
         )
         objects = {phrase: (obj,) for phrase, obj in zip(phrases, found.objects, strict=True)}
-        return SceneEstimate(objects, self._surroundings(observations, objects))
+        surroundings = self._surroundings(observations, objects)
+        return SceneEstimate(objects, surroundings, frames=tuple(observations))
 
     def _only_button(self, observations: Sequence[Observation], phrase: str) -> None:
         """A button named by no colour of its own (a light's colour says which light, not which
@@ -235,24 +333,46 @@ class PerceptionAgent:
         """Look again at a stack in progress: the blocks still to be stacked, best first.
 
         The destination keeps its earlier estimate (the growing stack now hides it); blocks
-        standing on it are left out. Raises PerceptionError when no block is left to take.
+        standing on it are left out. ``previous.placed`` blocks stand on it by now: the task's
+        description of the block phrase is told to expect that many fewer objects of its
+        colour in view, the stack counting as one (:func:`expected_in_view`). A block of the
+        earlier estimate that the cameras which saw it then show has not moved
+        (:func:`unmoved`) keeps that estimate, first, in place of what this look finds there:
+        the arm or the stack may hide enough of it now that it is found off its centre, or
+        not at all. Raises PerceptionError when no block is left to take.
         """
         if plan.category is not Category.STACK or plan.destination is None:
             raise InvalidInputError("relocate looks again only at a stack in progress.")
         self._tool = ToolPose.from_state(state, self._gripper) if state is not None else None
         base = previous.first(plan.destination)
-        blocks, top = self._blocks_off(observations, plan.objects[0], base)
+        phrase = plan.objects[0]
+        hints = expected_in_view(self._objects, phrase, previous.placed)
+        found, top = self._blocks_off(observations, phrase, base, hints)
+        kept = tuple(
+            b
+            for b in previous.objects.get(phrase, ())
+            if not over_footprint(b, base) and unmoved(b, previous.frames, observations)
+        )
+        blocks = (*kept, *(o for o in found if all(_apart(o, b) for b in kept)))
         if not blocks:
-            raise PerceptionError(f"No {plan.objects[0]!r} is left off the {plan.destination}.")
-        objects = {plan.objects[0]: blocks, plan.destination: (base,)}
-        return SceneEstimate(objects, self._surroundings(observations, objects), top)
+            raise PerceptionError(f"No {phrase!r} is left off the {plan.destination}.")
+        objects = {phrase: blocks, plan.destination: (base,)}
+        surroundings = self._surroundings(observations, objects)
+        return SceneEstimate(
+            objects, surroundings, top, placed=previous.placed, frames=tuple(observations)
+        )
 
     def _blocks_off(
-        self, observations: Sequence[Observation], phrase: str, base: Object3D
+        self,
+        observations: Sequence[Observation],
+        phrase: str,
+        base: Object3D,
+        objects: tuple[ObjectDescription, ...] | None = None,
     ) -> tuple[tuple[Object3D, ...], float | None]:
         """The blocks of ``phrase`` not on ``base``, and the measured top (z, m) of those
-        standing on it (``None`` when none does)."""
-        found = self._locate(observations, phrase)
+        standing on it (``None`` when none does); ``objects``: the task's descriptions to
+        use (the agent's own when ``None``)."""
+        found = self._locate(observations, phrase, objects)
         on = [float(b.top_z) for b in found if over_footprint(b, base)]
         return tuple(b for b in found if not over_footprint(b, base)), max(on, default=None)
 
@@ -274,7 +394,8 @@ class PerceptionAgent:
                 f"off the {destination}; check the scene or lower the count."
             )
         objects = {phrase: blocks, destination: (base,)}
-        return SceneEstimate(objects, self._surroundings(observations, objects), top)
+        surroundings = self._surroundings(observations, objects)
+        return SceneEstimate(objects, surroundings, top, frames=tuple(observations))
 
     def _surroundings(
         self, observations: Sequence[Observation], objects: Mapping[str, tuple[Object3D, ...]]
