@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from fake_backend import FakeBackend
+from fake_backend import PANDA_LIKE, FakeBackend
 from test_motion_agent import approved, cube, zone
 
 from hammr.agents import MotionAgent, SceneEstimate
@@ -396,7 +396,7 @@ def test_a_way_in_that_needs_no_assist_is_taken_before_one_that_does() -> None:
     # Straight down needs a swivel there; a tilt towards the base needs none: the tilt.
     assert shown.approach is not None and shown.approach[2] > -0.999
     reason = shown.approach_reason or ""
-    assert reason.startswith("Tilted") and "; the arm gets there only" not in reason
+    assert reason.startswith("Tilted") and "reaches the pre-point only" not in reason
     assert "straight down is out of reach (the arm gets there only after swivelling" in reason
 
 
@@ -408,7 +408,7 @@ def test_where_only_an_assisted_way_in_exists_it_is_taken_and_said() -> None:
     grounded = agent.ground(plan.plan, scene)
     shown = next(s for s in grounded.steps if s.primitive.value == "APPROACH_ABOVE")
     assert shown.approach is None  # straight down
-    assert "only after swivelling the elbow" in (shown.approach_reason or "")
+    assert "reaches the pre-point only after swivelling the elbow" in (shown.approach_reason or "")
     sealed = request_approval(plan.plan, always_approve, ground=lambda p: agent.ground(p, scene))
     result = agent.execute(sealed, scene)
     assert result.success, result.error
@@ -424,7 +424,7 @@ def test_an_assist_counts_only_for_the_point_the_arm_moves_to_from_where_it_is()
     agent, plan, scene = _lift(robot, 0.28)
     result = agent.execute(plan, scene)
     assert not result.success and "no way in" in (result.error or "")
-    assert "the arm gets there only after swivelling the elbow" in (result.error or "")
+    assert "from here the arm gets there only after swivelling the elbow" in (result.error or "")
     assert not [c for c in robot.calls if c[0] == "move"]
 
 
@@ -449,3 +449,46 @@ def test_the_approved_way_in_is_kept_when_it_goes_only_with_an_assist() -> None:
     # With nothing approved, the plain tilt is taken.
     choice, _ = _choose_plain_first(robot, choose(None), points, None)
     assert choice is not None and choice.approach is not None
+
+
+def _tall(x: float, y: float, height: float):  # type: ignore[no-untyped-def]
+    from hammr.perception.ground import Object3D
+
+    return Object3D(
+        "gray box",
+        np.array([x, y, height / 2.0]),
+        height,
+        0.0,
+        np.array([0.04, 0.04, height]),
+        0.9,
+        "gray",
+        "box",
+    )
+
+
+@pytest.mark.parametrize(("height", "goes"), [(0.30, True), (0.45, False)])
+def test_a_route_waypoint_takes_an_assisted_yes_only_first(height: float, goes: bool) -> None:
+    # From (0.6, 0, 0.4) to the pre-point above a cube 0.28 m from the base a tall box is in
+    # the way. At 0.30 m the route comes down over it to a point above the pre-point, which
+    # the arm reaches from here with an assist; at 0.45 m it rises first, and that point
+    # above the pre-point is the second waypoint: an assist found from here says nothing of
+    # the move from the first, so there is no clear path and nothing moves.
+    level = height + 0.02 + PANDA_LIKE.tip_offset
+    robot = AssistFake(tilts=False, assisted=(level - 0.01, level + 0.01))
+    robot.position = np.array([0.6, 0.0, 0.4])
+    near = cube("red cube", (0.28, 0.0), yaw=math.pi / 2)
+    scene = SceneEstimate(
+        {"red cube": (near,), "gray box": (_tall(0.45, -0.05, height),), "lift target": (zone(),)}
+    )
+    result = MotionAgent(robot).execute(
+        approved("pick up the red cube and lift it to the lift target"), scene
+    )
+    approach = next(o for o in result.outcomes if o.primitive.value == "APPROACH_ABOVE")
+    asked = [p for p, _ in robot.asked]
+    assert any(abs(p[0] - 0.28) < 1e-3 and abs(p[2] - level) < 2e-3 for p in asked)
+    if goes:
+        assert approach.success, result.error
+    else:
+        assert not approach.success and "no clear path" in (result.error or "")
+        assert "says nothing of the move from the waypoint before" in (result.error or "")
+        assert not [c for c in robot.calls if c[0] == "move"]

@@ -259,9 +259,15 @@ class _PlainLine:
         answer = self._robot.reachable(position, yaw=yaw, approach=approach)
         if not (answer.reachable and answer.assist):
             return answer
-        if self._first_only and _point_key(position) == self._first:
+        if not self._first_only:
+            return Reachability(False, f"the arm gets there only {answer.assist}")
+        if _point_key(position) == self._first:
             return answer
-        return Reachability(False, f"the arm gets there only {answer.assist}")
+        return Reachability(
+            False,
+            f"from here the arm gets there only {answer.assist}, which says nothing of the "
+            "move from the point before",
+        )
 
 
 def _point_key(position: object) -> bytes:
@@ -298,7 +304,7 @@ def _choose_plain_first(
     ).assist
     if needs is None:
         return assisted, more
-    reason = f"{assisted.reason.rstrip('.')}; the arm gets there only {needs}."
+    reason = f"{assisted.reason.rstrip('.')}; the arm reaches the pre-point only {needs}."
     return replace(assisted, reason=reason), more
 
 

@@ -42,7 +42,11 @@ class _Routes(_Goals):
             answer = robot.reachable(point, yaw=run.yaw, approach=run.approach)
             if answer.reachable and answer.assist is not None and i > 0:
                 # how the arm gets there from here, not from the waypoint before
-                answer = Reachability(False, f"the arm gets there only {answer.assist}")
+                answer = Reachability(
+                    False,
+                    f"from here the arm gets there only {answer.assist}, which says nothing "
+                    "of the move from the waypoint before",
+                )
             if not answer.reachable:
                 raise MotionError(
                     f"Step {step.index}: no clear path to {_fmt(goal)}: keeping "
