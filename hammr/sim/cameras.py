@@ -32,6 +32,7 @@ from __future__ import annotations
 import copy
 import hashlib
 import math
+import sys
 from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
 from typing import TypeVar
@@ -175,17 +176,21 @@ class CameraRig:
             self._renderer.close()
         self._renderer = None
 
-    def __del__(self) -> None:
+    def __del__(self, _finalizing: Callable[[], bool] = sys.is_finalizing) -> None:
         # A rig dropped without close(): its flat renderer's context is current in the flat
         # pass's thread, so it is closed there (closed from another thread, it would fail).
         flat, thread = self.__dict__.get("_flat"), self.__dict__.get("_flat_thread")
         if flat is None or thread is None:
             return
         self._flat = self._flat_thread = None
+        # At interpreter exit (module globals may already be gone, hence the bound default)
+        # the process's exit releases the context.
+        if _finalizing():
+            return
         try:
             thread.submit(flat.close)
             thread.shutdown(wait=False)
-        except RuntimeError:  # the interpreter is exiting: no new work runs any more
+        except Exception:  # a pool half torn down: nothing more to release here
             pass
 
     def _in_flat_thread(self, work: Callable[[], _T]) -> Future[_T]:

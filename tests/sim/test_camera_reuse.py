@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 
 from hammr.sim import MujocoBackend
@@ -38,3 +42,21 @@ def test_a_rig_of_another_size_is_not_adopted() -> None:
         other.close()
     finally:
         backend.close()
+
+
+def test_a_backend_left_open_at_exit_prints_nothing(tmp_path: Path) -> None:
+    """A script that renders and ends without closing its backend exits quietly: the
+    renderer's clean-up at interpreter exit raises nothing that Python would print."""
+    script = tmp_path / "left_open.py"
+    script.write_text(
+        "from hammr.sim import MujocoBackend\n"
+        "backend = MujocoBackend(width=64, height=48)\n"
+        "backend.load_task('pick_and_lift', seed=0)\n"
+        "backend.get_camera_observation('front')\n"
+    )
+    done = subprocess.run(
+        [sys.executable, str(script)], capture_output=True, text=True, timeout=120, check=False
+    )
+    assert done.returncode == 0, done.stderr
+    assert "Exception ignored" not in done.stderr, done.stderr
+    assert "Traceback" not in done.stderr, done.stderr
