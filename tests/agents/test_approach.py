@@ -451,6 +451,29 @@ def test_the_approved_way_in_is_kept_when_it_goes_only_with_an_assist() -> None:
     assert choice is not None and choice.approach is not None
 
 
+def test_the_approved_way_in_is_kept_when_a_later_point_needs_an_assist() -> None:
+    # At a later step (say, over a stack in progress) the approved way in goes only with an
+    # assist at its grasp point, below the pre-point; any other way in would not be the
+    # approved one, so the approved one is kept rather than another taken.
+    from hammr.agents.motion.approaches import _choose_plain_first
+
+    robot = AssistFake(assisted=(0.0, 0.1))
+    anchor = np.array([0.28, 0.0, 0.05])
+
+    def points(a: np.ndarray, off: float) -> list[np.ndarray]:
+        return _points(a, off, anchor)
+
+    def choose(prefer):  # type: ignore[no-untyped-def]
+        return lambda r, needed: choose_approach(
+            r, anchor, needed, yaws=[math.pi / 2], offsets=[0.12], what="it", prefer=prefer
+        )
+
+    approved_down = (None, math.pi / 2, "Straight down, as approved.")
+    choice, _ = _choose_plain_first(robot, choose(approved_down), points, approved_down)
+    assert choice is not None and choice.approach is None
+    assert choice.reason == "Straight down, as approved."
+
+
 def _tall(x: float, y: float, height: float):  # type: ignore[no-untyped-def]
     from hammr.perception.ground import Object3D
 
