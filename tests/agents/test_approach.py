@@ -451,10 +451,10 @@ def test_the_approved_way_in_is_kept_when_it_goes_only_with_an_assist() -> None:
     assert choice is not None and choice.approach is not None
 
 
-def test_the_approved_way_in_is_kept_when_a_later_point_needs_an_assist() -> None:
-    # At a later step (say, over a stack in progress) the approved way in goes only with an
-    # assist at its grasp point, below the pre-point; any other way in would not be the
-    # approved one, so the approved one is kept rather than another taken.
+def test_the_approved_way_in_is_not_kept_on_an_assist_at_a_later_point() -> None:
+    # Over a stack in progress the approved way in goes, from where the arm is, only with an
+    # assist at its grasp point below the pre-point. That assist says nothing of the descent
+    # from the pre-point, which may then fail after the arm has moved: it is not taken.
     from hammr.agents.motion.approaches import _choose_plain_first
 
     robot = AssistFake(assisted=(0.0, 0.1))
@@ -470,8 +470,7 @@ def test_the_approved_way_in_is_kept_when_a_later_point_needs_an_assist() -> Non
 
     approved_down = (None, math.pi / 2, "Straight down, as approved.")
     choice, _ = _choose_plain_first(robot, choose(approved_down), points, approved_down)
-    assert choice is not None and choice.approach is None
-    assert choice.reason == "Straight down, as approved."
+    assert choice is not None and choice.approach is not None  # a plain tilt, not the approved
 
 
 def _tall(x: float, y: float, height: float):  # type: ignore[no-untyped-def]

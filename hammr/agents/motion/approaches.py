@@ -285,18 +285,12 @@ def _choose_plain_first(
     only where none is found that way, the one it finds when the first point of a way in
     (the one the arm moves to from here) may take one, with its reason saying what the arm
     needs. So wherever a way in needs no assist, the choice is the one made without assists;
-    the approved way in (``prefer``: approach, yaw, reason) is kept when it still goes, with
-    assists at any of its points if need be, before another is taken.
+    the approved way in (``prefer``: approach, yaw, reason) is kept when it still goes that
+    way, before another is taken.
     """
     plain, refusals = choose(_PlainLine(robot), points)
     if plain is not None and (prefer is None or _is_preferred(plain, prefer)):
         return plain, refusals
-    if prefer is not None:
-        # The approved way in goes with assists at any of its points: kept, as another way in
-        # would not be the approved one (the step halts when its pre-point moves too far).
-        approved, _ = choose(robot, points)
-        if approved is not None and _is_preferred(approved, prefer):
-            return approved, refusals
     first = _PlainLine(robot, first_only=True)
     assisted, more = choose(first, first.points(points))
     if assisted is None:  # no plain way in either (the assisted search takes every plain one)
