@@ -428,26 +428,34 @@ def test_an_assist_counts_only_for_the_point_the_arm_moves_to_from_where_it_is()
     assert not [c for c in robot.calls if c[0] == "move"]
 
 
-def test_the_approved_way_in_is_kept_when_it_goes_only_with_an_assist() -> None:
+_APPROVED_DOWN = (None, math.pi / 2, "Straight down, as approved.")
+
+
+def _choice_over(robot: AssistFake, prefer):  # type: ignore[no-untyped-def]
+    """The way in to a grasp at (0.28, 0, 0.05) m (pre-point 0.17 m up) that the execution's
+    choice takes with ``prefer`` approved (``None``: nothing approved)."""
     from hammr.agents.motion.approaches import _choose_plain_first
 
-    robot = AssistFake()
-    anchor = np.array([0.28, 0.0, 0.05])  # its pre-point 0.17 m up needs the assist
+    anchor = np.array([0.28, 0.0, 0.05])
 
     def points(a: np.ndarray, off: float) -> list[np.ndarray]:
         return _points(a, off, anchor)
 
-    def choose(prefer):  # type: ignore[no-untyped-def]
-        return lambda r, needed: choose_approach(
+    def choose(r, needed):  # type: ignore[no-untyped-def]
+        return choose_approach(
             r, anchor, needed, yaws=[math.pi / 2], offsets=[0.12], what="it", prefer=prefer
         )
 
-    approved_down = (None, math.pi / 2, "Straight down, as approved.")
-    choice, _ = _choose_plain_first(robot, choose(approved_down), points, approved_down)
+    return _choose_plain_first(robot, choose, points, prefer)[0]
+
+
+def test_the_approved_way_in_is_kept_when_it_goes_only_with_an_assist() -> None:
+    robot = AssistFake()  # the pre-point needs the assist
+    choice = _choice_over(robot, _APPROVED_DOWN)
     assert choice is not None and choice.approach is None
     assert choice.reason == "Straight down, as approved."
     # With nothing approved, the plain tilt is taken.
-    choice, _ = _choose_plain_first(robot, choose(None), points, None)
+    choice = _choice_over(robot, None)
     assert choice is not None and choice.approach is not None
 
 
@@ -455,21 +463,7 @@ def test_the_approved_way_in_is_not_kept_on_an_assist_at_a_later_point() -> None
     # Over a stack in progress the approved way in goes, from where the arm is, only with an
     # assist at its grasp point below the pre-point. That assist says nothing of the descent
     # from the pre-point, which may then fail after the arm has moved: it is not taken.
-    from hammr.agents.motion.approaches import _choose_plain_first
-
-    robot = AssistFake(assisted=(0.0, 0.1))
-    anchor = np.array([0.28, 0.0, 0.05])
-
-    def points(a: np.ndarray, off: float) -> list[np.ndarray]:
-        return _points(a, off, anchor)
-
-    def choose(prefer):  # type: ignore[no-untyped-def]
-        return lambda r, needed: choose_approach(
-            r, anchor, needed, yaws=[math.pi / 2], offsets=[0.12], what="it", prefer=prefer
-        )
-
-    approved_down = (None, math.pi / 2, "Straight down, as approved.")
-    choice, _ = _choose_plain_first(robot, choose(approved_down), points, approved_down)
+    choice = _choice_over(AssistFake(assisted=(0.0, 0.1)), _APPROVED_DOWN)
     assert choice is not None and choice.approach is not None  # a plain tilt, not the approved
 
 
