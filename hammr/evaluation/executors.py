@@ -169,8 +169,13 @@ def run_on_ray(
                 for ref in done:
                     yield ray.get(ref)
         except BaseException:
-            for ref in pending:
-                ray.cancel(ref, force=True)
+            # A local instance this call started ends with its workers at ray.shutdown()
+            # below; cancelling its tasks first races with their replies (an interrupt reaches
+            # the workers too), which Ray's task manager can take for a fatal inconsistency
+            # and end this process. Tasks on a cluster that outlives the call are cancelled.
+            if not (started and address is None):
+                for ref in pending:
+                    ray.cancel(ref, force=True)
             raise
     finally:
         if started:
