@@ -72,6 +72,13 @@ FLOOR_CHECKER = 0.86
 PHYSICS_TIMESTEP = 0.002
 """Physics step, seconds."""
 CAMERA_NAMES: tuple[str, ...] = ("front", "overhead", "wrist")
+CAMERA_SAMPLES = 0
+"""Multisamples per pixel of the cameras' colour images (MuJoCo's ``offsamples``; its default
+is 4). None: each pixel shows the one surface at its centre, as the depth and segmentation
+passes always have, so colour, depth and robot mask agree at every edge. Mesa's software
+renderer draws a 640 x 480 colour frame in about a third of the time without multisampling
+(12-20 ms against 34-45 ms on this project's 2-core machine); perception reads object
+interiors and fitted geometry, not smoothed edges. Edges in videos show their steps."""
 
 _TABLE_THICKNESS = 0.04
 _FRONT_TARGET = np.array([-0.02, 0.0, TABLE_HEIGHT + 0.20])
@@ -325,6 +332,7 @@ def build_spec(
     spec.visual.headlight.specular = [0.0, 0.0, 0.0]
     spec.visual.map.znear = 0.005
     spec.visual.map.zfar = 20.0
+    spec.visual.quality.offsamples = CAMERA_SAMPLES
     spec.camera("wrist").fovy = float(look.wrist_fovy)
     if scene_dressing:
         _add_dressing(spec, look)

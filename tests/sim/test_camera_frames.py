@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import copy
+
 import mujoco
 import numpy as np
 import pytest
 
-from hammr.sim import MujocoBackend
+from hammr.sim import MujocoBackend, scene
 from hammr.sim.cameras import CameraRig, depth_to_points, robot_geoms
 
 
@@ -99,13 +101,17 @@ def test_forget_draws_the_next_frame_anew(sim, monkeypatch) -> None:  # type: ig
 
 def test_the_flat_pass_draws_without_multisampling_the_depth_and_ids_of_one_that_does(sim) -> None:  # type: ignore[no-untyped-def]
     rig = sim.camera_rig
-    assert sim.model.vis.quality.offsamples > 0  # the colour image is multisampled
-    reference = mujoco.Renderer(sim.model, height=sim.height, width=sim.width)
+    assert sim.model.vis.quality.offsamples == scene.CAMERA_SAMPLES
+    colour = mujoco.Renderer(sim.model, height=sim.height, width=sim.width)
+    multisampled = copy.copy(sim.model)
+    multisampled.vis.quality.offsamples = 4
+    reference = mujoco.Renderer(multisampled, height=sim.height, width=sim.width)
     try:
         for camera in sim.cameras():
             observed = sim.get_camera_observation(camera)
+            colour.update_scene(sim.data, camera=camera)
+            assert np.array_equal(observed.rgb, colour.render())
             reference.update_scene(sim.data, camera=camera)
-            assert np.array_equal(observed.rgb, reference.render())
             reference.enable_depth_rendering()
             depth = reference.render()
             reference.disable_depth_rendering()
@@ -118,6 +124,7 @@ def test_the_flat_pass_draws_without_multisampling_the_depth_and_ids_of_one_that
             robot = (ids[..., 1] == mujoco.mjtObj.mjOBJ_GEOM) & geoms[np.maximum(ids[..., 0], 0)]
             assert np.array_equal(observed.robot_mask, robot)
     finally:
+        colour.close()
         reference.close()
     assert rig._in_flat_thread(rig._get_flat).result().model.vis.quality.offsamples == 0
 
