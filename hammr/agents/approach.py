@@ -12,9 +12,11 @@ The choice asks the robot, never a model of it: each candidate (yaw, approach, h
 along the approach the tool starts) is accepted when ``backend.reachable`` says yes for every
 point the step sequence needs. Candidates come in this order: straight down (for each
 allowed yaw; with each pre-point distance in turn), then tilts of 8 to 45 degrees (at
-most ``capabilities.max_tilt``) leaning the natural way first. A backend whose
-``capabilities.approach`` is ``"down"`` gets only straight-down candidates, and yaws are kept
-inside ``capabilities.yaw_range`` (a fixed wrist, ``None``, gets no yaw at all).
+most ``capabilities.max_tilt``) leaning the natural way first, and last of all the tilts
+that lean sideways (a finger axis pointing at the base leans across the radial direction,
+which gains the arm less reach: tried only when every lean in or out is refused). A backend
+whose ``capabilities.approach`` is ``"down"`` gets only straight-down candidates, and yaws are
+kept inside ``capabilities.yaw_range`` (a fixed wrist, ``None``, gets no yaw at all).
 
 The robot is asked each question once per measured state (:func:`reach_memo`): grounding a
 plan before approval and executing it after ask the same points from the same posture, and
@@ -54,7 +56,10 @@ TILTS: tuple[float, ...] = tuple(math.radians(d) for d in (8.0, 15.0, 22.0, 30.0
 _NEAR = 0.45
 """Horizontal distance from the base axis (m) under which a tilt leans towards the base first."""
 
-Lean = Literal["down", "towards the base", "away from the base"]
+Lean = Literal["down", "towards the base", "away from the base", "sideways"]
+_SIDEWAYS = 0.3
+"""A lean whose horizontal direction's component along the base's radial direction is below
+this (cosine; the lean is more than about 73 degrees off radial) leans sideways."""
 PointsFor = Callable[[NDArray[np.float64], float], Sequence[NDArray[np.float64]]]
 """(approach unit vector, pre-point distance along it in m) -> points that must be reachable."""
 
@@ -327,6 +332,16 @@ def allowed_yaws(yaws: Sequence[float | None], caps: Capabilities) -> list[float
     return out
 
 
+def _lean(direction: NDArray[np.float64], radial: NDArray[np.float64]) -> Lean:
+    """How a lean along the horizontal ``direction`` goes relative to the unit ``radial``
+    direction from the base axis to the object (both ``(2,)``, base frame)."""
+    h = np.asarray(direction, dtype=float)[:2]
+    along = float(h @ radial) / max(float(np.linalg.norm(h)), 1e-12)
+    if abs(along) < _SIDEWAYS:
+        return "sideways"
+    return "away from the base" if along > 0 else "towards the base"
+
+
 def _tilts(caps: Capabilities) -> list[float]:
     if caps.approach != "any":
         return []
@@ -390,10 +405,7 @@ def choose_approach(
         shown, shown_yaw, shown_reason = prefer
         vector = down if shown is None else np.asarray(shown, dtype=float)
         shown_tilt = math.acos(max(-1.0, min(1.0, -float(vector[2]))))
-        shown_lean: Lean = "down"
-        if shown is not None:
-            outwards = float(vector[:2] @ radial) > 0
-            shown_lean = "away from the base" if outwards else "towards the base"
+        shown_lean: Lean = "down" if shown is None else _lean(vector[:2], radial)
         for offset in offsets:
             ok, why = works(vector, shown_yaw, offset)
             if ok:
@@ -419,10 +431,36 @@ def choose_approach(
                 return choice, refusals
             refusals.append(f"down: {why}")
             first_refusal = first_refusal or why
+
+    def tilted(tilt: float, yaw: float | None, h: NDArray[np.float64]) -> ApproachChoice | None:
+        """The candidate leaning along ``h`` at ``tilt``, if the robot reaches it (else its
+        refusals are recorded)."""
+        lean = _lean(h, radial)
+        vector = np.array(lean_vector(h, tilt))
+        if obstructed is not None:
+            hits = obstructed(vector, yaw)
+            if hits:
+                refusals.append(
+                    f"tilt {math.degrees(tilt):.0f} deg {lean}: the hand would meet "
+                    f"{hits} measured points of the objects around"
+                )
+                return None
+        for offset in offsets:
+            ok, why = works(vector, yaw, offset)
+            if ok:
+                reason = (
+                    f"Tilted {math.degrees(tilt):.0f} deg, leaning {lean}, onto {what}: "
+                    f"pointing straight down is out of reach ({first_refusal})"
+                )
+                unit = (float(vector[0]), float(vector[1]), float(vector[2]))
+                return ApproachChoice(unit, yaw, tilt, lean, offset, reason + ".")
+            refusals.append(f"tilt {math.degrees(tilt):.0f} deg {lean}: {why}")
+        return None
+
     natural = -1.0 if r < _NEAR else 1.0
+    sideways: list[tuple[float, float | None, NDArray[np.float64]]] = []
     for tilt in _tilts(caps):
         for sign in (natural, -natural):
-            lean: Lean = "away from the base" if sign > 0 else "towards the base"
             for yaw in yaw_options:
                 if yaw is None:
                     h = sign * radial
@@ -430,33 +468,14 @@ def choose_approach(
                     # lean in the plane perpendicular to the finger axis, on the side of the lean
                     perp = np.array([-math.sin(yaw), math.cos(yaw)])
                     h = perp if float(perp @ radial) * sign >= 0 else -perp
-                    if abs(float(h @ radial)) < 0.3:
-                        continue  # this yaw would lean the tool sideways, not in or out
-                vector = np.array(lean_vector(h, tilt))
-                if obstructed is not None:
-                    hits = obstructed(vector, yaw)
-                    if hits:
-                        refusals.append(
-                            f"tilt {math.degrees(tilt):.0f} deg {lean}: the hand would meet "
-                            f"{hits} measured points of the objects around"
-                        )
+                    if _lean(h, radial) == "sideways":
+                        sideways.append((tilt, yaw, h))  # tried once every in or out lean fails
                         continue
-                for offset in offsets:
-                    ok, why = works(vector, yaw, offset)
-                    if ok:
-                        reason = (
-                            f"Tilted {math.degrees(tilt):.0f} deg, leaning {lean}, onto {what}: "
-                            f"pointing straight down is out of reach ({first_refusal})"
-                        )
-                        unit = (float(vector[0]), float(vector[1]), float(vector[2]))
-                        choice = ApproachChoice(
-                            unit,
-                            yaw,
-                            tilt,
-                            lean,
-                            offset,
-                            reason + ".",
-                        )
-                        return choice, refusals
-                    refusals.append(f"tilt {math.degrees(tilt):.0f} deg {lean}: {why}")
+                found = tilted(tilt, yaw, h)
+                if found is not None:
+                    return found, refusals
+    for tilt, yaw, h in sideways:
+        found = tilted(tilt, yaw, h)
+        if found is not None:
+            return found, refusals
     return None, refusals

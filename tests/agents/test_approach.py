@@ -99,6 +99,45 @@ def test_choice_follows_where_the_object_is(x: float, lean: str) -> None:
         )
 
 
+class AnyLeanFake(ReachFake):
+    """As :class:`ReachFake`, but near the base any lean of at least 14 degrees reaches, in
+    whatever horizontal direction (sideways too)."""
+
+    def reachable(self, position, *, yaw=None, approach=None) -> Reachability:  # type: ignore[no-untyped-def]
+        p = np.asarray(position, dtype=float)
+        a = np.array(approach if approach is not None else (0.0, 0.0, -1.0))
+        if 0.12 <= math.hypot(p[0], p[1]) < 0.3 and math.hypot(a[0], a[1]) >= math.sin(
+            math.radians(14.0)
+        ):
+            self.asked.append((tuple(np.round(position, 3)), approach))
+            return Reachability(True)
+        return super().reachable(position, yaw=yaw, approach=approach)
+
+
+@pytest.mark.parametrize(
+    ("yaws", "lean"), [([0.0], "sideways"), ([0.0, math.pi / 2], "towards the base")]
+)
+def test_a_sideways_lean_is_the_last_resort(yaws: list[float], lean: str) -> None:
+    # the finger axis at yaw 0 points at the base: its lean goes across the radial direction
+    robot = AnyLeanFake()
+    anchor = np.array([0.2, 0.0, 0.03])
+    choice, _ = choose_approach(
+        robot,
+        anchor,
+        lambda a, off: _points(a, off, anchor),
+        yaws=yaws,
+        offsets=[0.12],
+        what="the grasp",
+    )
+    assert choice is not None and choice.lean == lean
+    assert f"leaning {lean}" in choice.reason
+    a = choice.vector
+    assert choice.yaw is not None
+    assert abs(a[:2] @ np.array([math.cos(choice.yaw), math.sin(choice.yaw)])) < 1e-9
+    if lean == "sideways":
+        assert abs(a[0]) < 1e-9 and abs(a[1]) > 0.2
+
+
 def test_down_only_backend_gets_only_top_down_and_the_reasons() -> None:
     robot = ReachFake(capabilities=Capabilities())  # approach="down"
     anchor = np.array([0.82, 0.0, 0.03])
