@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 from fake_backend import PANDA_LIKE, FakeBackend
-from test_motion_agent import approved, cube, zone
+from test_motion_agent import PLANNER, _stack_scene, approved, cube, zone
 
 from hammr.agents import MotionAgent, SceneEstimate
 from hammr.agents.approach import (
@@ -547,3 +547,28 @@ def test_a_route_waypoint_takes_an_assisted_yes_only_first(height: float, goes: 
         assert not approach.success and "no clear path" in (result.error or "")
         assert "says nothing of the move from the waypoint before" in (result.error or "")
         assert not [c for c in robot.calls if c[0] == "move"]
+
+
+@pytest.mark.parametrize(
+    ("spots", "taken"),
+    [
+        # the cycle's first block needs a tilt; two others go straight down: they are taken
+        ([(0.2, 0.1), (0.5, 0.2), (0.55, -0.2)], [((0.5, 0.2), None), ((0.55, -0.2), None)]),
+        # only one other goes straight down: the tilted block is taken after it
+        ([(0.2, 0.1), (0.5, 0.2)], [((0.5, 0.2), None), ((0.2, 0.1), "towards the base")]),
+    ],
+)
+def test_a_stack_takes_a_block_reached_straight_down_before_one_that_needs_a_tilt(
+    spots: list[tuple[float, float]], taken: list[tuple[tuple[float, float], str | None]]
+) -> None:
+    blocks = tuple(cube("green cube", xy) for xy in spots)
+    grounded = MotionAgent(ReachFake()).ground(
+        PLANNER.plan("stack 2 green blocks"), _stack_scene(blocks)
+    )
+    where = {o.key: o.position[:2] for o in grounded.objects}
+    approaches = [s for s in grounded.steps if s.primitive.value == "APPROACH_ABOVE"]
+    assert [pytest.approx(where[s.object]) for s in approaches] == [xy for xy, _ in taken]  # type: ignore[index]
+    for step, (_, lean) in zip(approaches, taken, strict=True):
+        assert (step.approach is None) == (lean is None)
+        if lean is not None:
+            assert f"leaning {lean}" in (step.approach_reason or "")

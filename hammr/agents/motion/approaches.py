@@ -75,18 +75,40 @@ class _Approaches(_GraspYaw):
         """
         candidates = self._candidates(run, step)
         refusals: list[str] = []
+        tilted: tuple[Object3D, tuple[ApproachChoice, NDArray[np.float64]]] | None = None
         for index, obj in candidates:
             found = self._approach_for(run, step, values, index, obj)
             if isinstance(found, list):
                 refusals.extend(found)
                 continue
-            choice, anchor = found
-            run.target, run.anchor, run.choice = obj, anchor, choice
-            run.yaw, run.approach = choice.yaw, choice.approach
-            if run.plan.category is Category.STACK:
-                run.picked = [*(run.picked or []), np.array(obj.position, dtype=float)]
-            if run.virtual is not None:  # grounding: shown in the grounded plan, not logged
-                return anchor - choice.offset * choice.vector
+            if found[0].approach is not None and run.grounded is None and len(candidates) > 1:
+                # Blocks of a stack are interchangeable: one the arm reaches straight down is
+                # taken before one it must tilt to (a block held tilted may turn in the grip).
+                tilted = tilted or (obj, found)
+                continue
+            return self._take(run, step, obj, *found)
+        if tilted is not None:
+            return self._take(run, step, tilted[0], *tilted[1])
+        why = summarize_refusals(refusals) or "no candidate"
+        raise MotionError(
+            f"Step {step.index}: no way in to the {step.target!r} that the arm reaches "
+            f"(straight down or tilted): {why}. Nothing moved in this step."
+        )
+
+    def _take(
+        self,
+        run: _Run,
+        step: Step,
+        obj: Object3D,
+        choice: ApproachChoice,
+        anchor: NDArray[np.float64],
+    ) -> NDArray[np.float64]:
+        """Make ``choice`` onto ``obj`` the run's way in; the pre-point (base frame, m)."""
+        run.target, run.anchor, run.choice = obj, anchor, choice
+        run.yaw, run.approach = choice.yaw, choice.approach
+        if run.plan.category is Category.STACK:
+            run.picked = [*(run.picked or []), np.array(obj.position, dtype=float)]
+        if run.virtual is None:  # grounding shows it in the grounded plan; execution logs it
             self._log(
                 "approach_chosen",
                 digest=run.plan.digest,
@@ -95,12 +117,7 @@ class _Approaches(_GraspYaw):
                 position=_round(obj.position),
                 **choice.to_dict(),
             )
-            return anchor - choice.offset * choice.vector
-        why = summarize_refusals(refusals) or "no candidate"
-        raise MotionError(
-            f"Step {step.index}: no way in to the {step.target!r} that the arm reaches "
-            f"(straight down or tilted): {why}. Nothing moved in this step."
-        )
+        return anchor - choice.offset * choice.vector
 
     def _approach_for(
         self, run: _Run, step: Step, values: dict[str, float], index: int, obj: Object3D
