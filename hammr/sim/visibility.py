@@ -23,6 +23,9 @@ geoms, which no camera shows and which hide nothing."""
 
 _SHARE = 0.7
 """Of the geom's bounding radius: how far off its centre the side rays aim."""
+MOST_RAYS = 3
+"""Of the five rays at a geom (its centre and four side points): how many must reach it for a
+camera to see it: most of it, not a sliver past the arm's edge."""
 
 
 def _in_view(
@@ -43,10 +46,11 @@ def seen(
     cameras: Sequence[str],
     aspect: float,
 ) -> bool:
-    """Whether any of ``cameras`` (image width / height ``aspect``) sees a geom of ``body``:
-    a ray from the camera to the geom's centre, or to a point ``_SHARE`` of its bounding radius
-    off it across the line of sight, inside the field of view, meets that geom first among the
-    drawn geoms. ``data`` must be forwarded (positions current)."""
+    """Whether any of ``cameras`` (image width / height ``aspect``) sees most of a geom of
+    ``body``: of five rays from the camera, to the geom's centre and to four points ``_SHARE``
+    of its bounding radius off it across the line of sight, at least ``MOST_RAYS`` lie inside
+    the field of view and meet that geom first among the drawn geoms. ``data`` must be
+    forwarded (positions current)."""
     body_id = model.body(body).id
     geoms = np.flatnonzero(model.geom_bodyid == body_id)
     hit = np.array([-1], dtype=np.int32)
@@ -64,11 +68,13 @@ def seen(
             across /= np.linalg.norm(across)
             up = np.cross(across, sight / np.linalg.norm(sight))
             r = _SHARE * float(model.geom_rbound[g])
+            reached = 0
             for offset in (np.zeros(3), r * across, -r * across, r * up, -r * up):
                 target = centre + offset
                 if not _in_view(model, data, cam, target, aspect):
                     continue
                 mujoco.mj_ray(model, data, eye, target - eye, DRAWN_GROUPS, 1, -1, hit)
-                if int(hit[0]) == g:
-                    return True
+                reached += int(hit[0]) == g
+            if reached >= MOST_RAYS:
+                return True
     return False

@@ -5,7 +5,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from hammr.sim import MujocoBackend, robot, scene
+from hammr.sim import MujocoBackend, robot, scene, visibility
 from hammr.sim.tasks import get_task
 from hammr.sim.visibility import seen
 
@@ -41,3 +41,17 @@ def test_a_target_hidden_behind_the_arm_is_drawn_again() -> None:
     backend.load_task("reach_target", seed=HIDDEN_SEED, variation=HIDDEN_VARIATION)
     assert backend.ground_truth().info["layout_draws"] == 2
     assert _points_on(backend, "target") > 20  # the cameras now show it
+
+
+def test_a_target_seen_only_as_a_sliver_past_the_arm_is_drawn_again(monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    # this seed's first layout floats the target behind the arm: two of the five rays reach it
+    # from the front camera, none from the others
+    seed = 8420 * 100003 + 26
+    backend = MujocoBackend(render=False)
+    backend.load_task("reach_target", seed=seed, variation=0)
+    kept = backend.ground_truth()
+    monkeypatch.setattr(visibility, "MOST_RAYS", 1)
+    backend.load_task("reach_target", seed=seed, variation=0)
+    sliver = backend.ground_truth()
+    assert kept.info["layout_draws"] > sliver.info["layout_draws"]
+    assert not np.allclose(kept.objects["target"].position, sliver.objects["target"].position)
