@@ -100,7 +100,7 @@ class LiveView:
         """Render the streamed camera now (robot thread) and keep it as the latest frame."""
         if self._rig is None:
             return
-        rgb = self._rig.rgb(self.camera, self._data)
+        rgb = self._rig.picture(self.camera, self._data)
         self._publish(encode_jpeg(rgb), float(self._data.time))
 
     def __call__(self) -> None:

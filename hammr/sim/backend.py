@@ -169,7 +169,7 @@ class _Recorder:
 
     def __call__(self) -> None:
         if self.data.time + 1e-9 >= self.next_time:
-            self.frames.append(self.rig.rgb(self.camera, self.data))
+            self.frames.append(self.rig.picture(self.camera, self.data))
             self.next_time += self.period
 
 

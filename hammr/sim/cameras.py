@@ -19,6 +19,10 @@ otherwise both are drawn in the calling thread). With Mesa's software renderer (
 pass rasterises at a time, but each pass's reading back and arithmetic overlap the other's
 drawing.
 
+Pictures for people (:meth:`CameraRig.picture`: videos, the console's live view) come from a
+third renderer of the same view, multisampled (``PICTURE_SAMPLES``), whose edges are smooth;
+observations keep the model's own multisampling (``hammr.sim.scene.CAMERA_SAMPLES``: none).
+
 A camera's frame is drawn only when what it would draw has changed: rendering is a function of
 the abstract scene MuJoCo builds for the camera (``mjv_updateScene``: every geom's pose, size,
 colour and material, the lights, the camera), so when that scene is exactly the one of the
@@ -44,7 +48,18 @@ from numpy.typing import NDArray
 from hammr.backend import Observation
 from hammr.sim import robot, scene
 
-__all__ = ["CameraRig", "depth_to_points", "intrinsics_matrix", "robot_geoms"]
+__all__ = [
+    "PICTURE_SAMPLES",
+    "CameraRig",
+    "depth_to_points",
+    "intrinsics_matrix",
+    "robot_geoms",
+]
+
+PICTURE_SAMPLES = 4
+"""Multisamples per pixel of the pictures drawn for people (videos, the console's live view):
+smooth edges. The observations' colour images have the model's own (``scene.CAMERA_SAMPLES``:
+none, as a depth or segmentation pass)."""
 
 _MUJOCO_TO_OPENCV = np.diag([1.0, -1.0, -1.0])
 
@@ -95,6 +110,7 @@ class CameraRig:
         self.height = height
         self._base = np.asarray(base_position, dtype=float)
         self._renderer: mujoco.Renderer | None = None
+        self._picture: mujoco.Renderer | None = None  # multisampled, for people
         self._flat: mujoco.Renderer | None = None  # the depth and segmentation passes' own
         # the one thread the flat renderer is made and drawn in (None: drawn inline)
         self._flat_thread: ThreadPoolExecutor | None = None
@@ -117,6 +133,19 @@ class CameraRig:
                 self.model, height=self.height, width=self.width, max_geom=_max_geom(self.model)
             )
         return self._renderer
+
+    def _get_picture(self) -> mujoco.Renderer:
+        """The renderer of pictures for people: ``PICTURE_SAMPLES`` multisamples."""
+        if self._picture is None:
+            model = self.model
+            if model.vis.quality.offsamples != PICTURE_SAMPLES:
+                model = copy.copy(self.model)
+                model.vis.quality.offsamples = PICTURE_SAMPLES
+            self._picture = mujoco.Renderer(
+                model, height=self.height, width=self.width, max_geom=_max_geom(self.model)
+            )
+            self._picture._model = self.model  # scenes are this model's; the context is the copy's
+        return self._picture
 
     def _get_flat(self) -> mujoco.Renderer:
         """The renderer of the flat pass (depth and segmentation): one without multisampling.
@@ -151,10 +180,13 @@ class CameraRig:
             or not hasattr(renderer, "_model")  # a mujoco whose Renderer cannot be rebound
         ):
             return False
-        renderer._model = self.model
-        renderer._scene = mujoco.MjvScene(self.model, maxgeom=_max_geom(self.model))
+        for adopted in (renderer, previous._picture):
+            if adopted is not None:
+                adopted._model = self.model
+                adopted._scene = mujoco.MjvScene(self.model, maxgeom=_max_geom(self.model))
         previous._renderer = None
         self._renderer = renderer
+        self._picture, previous._picture = previous._picture, None
         self._flat, previous._flat = previous._flat, None  # same assets: its context serves
         self._flat_thread, previous._flat_thread = previous._flat_thread, None
         return True
@@ -172,9 +204,10 @@ class CameraRig:
         if self._flat_thread is not None:
             self._flat_thread.shutdown(wait=True)
             self._flat_thread = None
-        if self._renderer is not None:
-            self._renderer.close()
-        self._renderer = None
+        for renderer in (self._renderer, self._picture):
+            if renderer is not None:
+                renderer.close()
+        self._renderer = self._picture = None
 
     def __del__(self, _finalizing: Callable[[], bool] = sys.is_finalizing) -> None:
         # A rig dropped without close(): its flat renderer's context is current in the flat
@@ -223,8 +256,17 @@ class CameraRig:
         return T
 
     def rgb(self, camera: str, data: mujoco.MjData) -> NDArray[np.uint8]:
-        """``(H, W, 3)`` uint8 colour image."""
-        renderer = self._get_renderer()
+        """``(H, W, 3)`` uint8 colour image, as an observation's (the model's multisampling)."""
+        return self._draw(self._get_renderer(), camera, data)
+
+    def picture(self, camera: str, data: mujoco.MjData) -> NDArray[np.uint8]:
+        """``(H, W, 3)`` uint8 colour image for people (videos, live views): the same view
+        drawn with ``PICTURE_SAMPLES`` multisamples, its edges smoothed."""
+        return self._draw(self._get_picture(), camera, data)
+
+    def _draw(
+        self, renderer: mujoco.Renderer, camera: str, data: mujoco.MjData
+    ) -> NDArray[np.uint8]:
         renderer.update_scene(data, camera=camera, scene_option=self._option)
         return np.array(renderer.render(), dtype=np.uint8)
 

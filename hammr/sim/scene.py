@@ -78,7 +78,8 @@ is 4). None: each pixel shows the one surface at its centre, as the depth and se
 passes always have, so colour, depth and robot mask agree at every edge. Mesa's software
 renderer draws a 640 x 480 colour frame in about a third of the time without multisampling
 (12-20 ms against 34-45 ms on this project's 2-core machine); perception reads object
-interiors and fitted geometry, not smoothed edges. Edges in videos show their steps."""
+interiors and fitted geometry, not smoothed edges. Pictures for people (videos, the console's
+live view) are drawn multisampled (``hammr.sim.cameras.PICTURE_SAMPLES``)."""
 
 _TABLE_THICKNESS = 0.04
 _FRONT_TARGET = np.array([-0.02, 0.0, TABLE_HEIGHT + 0.20])

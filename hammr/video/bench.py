@@ -47,7 +47,7 @@ def main(argv: list[str] | None = None) -> int:
         (0.55, 0.0, 0.2),
         "front  t = 1.23 s",
     )
-    rig.rgb("front", data)  # warm up the renderer
+    rig.picture("front", data)  # warm up the renderer
     render_s = 0.0
     write_s = 0.0
     folder = Path(args.out) if args.out else Path(tempfile.mkdtemp())
@@ -56,7 +56,7 @@ def main(argv: list[str] | None = None) -> int:
     with VideoWriter(path, fps=25) as writer:
         for i in range(args.frames):
             t = time.perf_counter()
-            frame = rig.rgb("front", data)
+            frame = rig.picture("front", data)
             render_s += time.perf_counter() - t
             t = time.perf_counter()
             draw(frame, notes, K, T)

@@ -145,7 +145,7 @@ class EpisodeVideo:
         images = []
         goal = self._goal() if self.annotate else None
         for camera in self.cameras:
-            image = rig.rgb(camera, data)
+            image = rig.picture(camera, data)
             if self.annotate:
                 notes = FrameAnnotations(
                     self.notes.title if camera == self.cameras[0] else camera,

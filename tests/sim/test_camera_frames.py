@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from hammr.sim import MujocoBackend, scene
+from hammr.sim import MujocoBackend, cameras, scene
 from hammr.sim.cameras import CameraRig, depth_to_points, robot_geoms
 
 
@@ -127,6 +127,24 @@ def test_the_flat_pass_draws_without_multisampling_the_depth_and_ids_of_one_that
         colour.close()
         reference.close()
     assert rig._in_flat_thread(rig._get_flat).result().model.vis.quality.offsamples == 0
+
+
+def test_pictures_for_people_are_multisampled_in_every_episode(sim) -> None:  # type: ignore[no-untyped-def]
+    for seed in (0, 1):  # the second episode's rig adopts the first one's renderers
+        sim.load_task("pick_and_lift", seed=seed)
+        multisampled = copy.copy(sim.model)
+        multisampled.vis.quality.offsamples = cameras.PICTURE_SAMPLES
+        reference = mujoco.Renderer(multisampled, height=sim.height, width=sim.width)
+        try:
+            for camera in sim.cameras():
+                reference.update_scene(sim.data, camera=camera)
+                expected = reference.render()
+                picture = sim.camera_rig.picture(camera, sim.data)
+                assert np.array_equal(picture, expected)
+                observed = sim.get_camera_observation(camera).rgb
+                assert not np.array_equal(observed, picture)  # the observation's edges are hard
+        finally:
+            reference.close()
 
 
 def test_points_are_the_per_pixel_formula_bit_for_bit() -> None:
