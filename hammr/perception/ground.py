@@ -15,9 +15,12 @@ ever guessed.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import os
+import threading
+from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -414,17 +417,46 @@ def _consensus(planes: list[SupportPlane | None]) -> list[SupportPlane | None]:
     ]
 
 
+_A = TypeVar("_A")
+_T = TypeVar("_T")
+_POOL: ThreadPoolExecutor | None = None
+_POOL_LOCK = threading.Lock()
+
+
+def _pool() -> ThreadPoolExecutor:
+    """The threads that work on a look's frames at once (one per core, at most four)."""
+    global _POOL
+    with _POOL_LOCK:
+        if _POOL is None:
+            workers = max(1, min(4, os.cpu_count() or 1))
+            _POOL = ThreadPoolExecutor(workers, thread_name_prefix="hammr-perception")
+        return _POOL
+
+
+def _per_frame(work: Callable[[_A], _T], frames: Sequence[_A]) -> list[_T]:
+    """``work`` on every frame, in order; several frames at once, in threads of this module's
+    pool (numpy and OpenCV release the GIL over their large arrays)."""
+    if len(frames) < 2:
+        return [work(f) for f in frames]
+    return list(_pool().map(work, frames))
+
+
+def _context(
+    o: Observation, tool: ToolPose | None
+) -> tuple[NDArray[np.bool_], SupportPlane | None]:
+    robot = robot_pixels(o, tool)
+    try:
+        return robot, fit_support_plane(o, exclude=robot)
+    except PerceptionError:
+        return robot, None
+
+
 def _contexts(
     obs: list[Observation], objects: Sequence[ObjectDescription], tool: ToolPose | None
 ) -> list[FrameContext]:
-    robots = [robot_pixels(o, tool) for o in obs]
-    planes: list[SupportPlane | None] = []
-    for o, r in zip(obs, robots, strict=True):
-        try:
-            planes.append(fit_support_plane(o, exclude=r))
-        except PerceptionError:
-            planes.append(None)
-    planes = _consensus(planes)
+    found = _per_frame(lambda o: _context(o, tool), obs)
+    robots = [r for r, _ in found]
+    planes = _consensus([p for _, p in found])
     return [
         FrameContext(plane=p, robot=r if r.any() else None, objects=tuple(objects))
         for p, r in zip(planes, robots, strict=True)
@@ -446,13 +478,19 @@ def _locate(
     tables = [c.plane.z for c in contexts if c.plane is not None]
     if not tables:
         return {q.phrase: [] for q in queries}
-    for o, ctx in zip(obs, contexts, strict=True):
-        if ctx.plane is None:
-            continue
+    from hammr.perception.color_detector import ColorDetector
+
+    def detect(frame: tuple[Observation, FrameContext]) -> list[Detection2D]:
+        o, ctx = frame
         if isinstance(det, ContextDetector):
-            dets = det.detect_in(o, prompt, ctx)
-        else:
-            dets = det.detect(o, prompt)
+            return det.detect_in(o, prompt, ctx)
+        return det.detect(o, prompt)
+
+    seen = [(o, c) for o, c in zip(obs, contexts, strict=True) if c.plane is not None]
+    # the embedded detector keeps no state (its frames at once); another may not be thread-safe
+    at_once = type(det) is ColorDetector
+    all_dets = _per_frame(detect, seen) if at_once else [detect(f) for f in seen]
+    for (o, ctx), dets in zip(seen, all_dets, strict=True):
         for q in {q.phrase: q for q in queries}.values():
             per_query[q.phrase].extend(_candidates(o, dets, q, ctx))
     table_z = float(np.median(tables))

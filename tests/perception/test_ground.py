@@ -169,3 +169,23 @@ def test_non_max_suppression_keeps_the_best_of_duplicates() -> None:
     assert non_max_suppression([m1, m2]) == [m1, m2]
     with pytest.raises(InvalidInputError):
         non_max_suppression([a], iou_threshold=2.0)
+
+
+def test_frames_worked_on_at_once_give_what_one_by_one_gives(backend, observe, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    from hammr.perception import framecache, ground
+
+    obs = observe("stack_blocks", 4, 0, ALL)
+    color = backend.ground_truth().objects["target0"].color
+    prompt = f"{color} cube . target plane"
+    framecache.clear()
+    at_once = detect_objects_3d(obs, f"{color} cube")
+    pair = detect_object_3d(obs, prompt)
+    monkeypatch.setattr(ground, "_per_frame", lambda work, frames: [work(f) for f in frames])
+    framecache.clear()
+    one_by_one = detect_objects_3d(obs, f"{color} cube")
+    assert [o.position.tolist() for o in at_once] == [o.position.tolist() for o in one_by_one]
+    assert len(at_once) >= 2
+    again = detect_object_3d(obs, prompt)
+    assert [o.position.tolist() for o in again.objects] == [
+        o.position.tolist() for o in pair.objects
+    ]
