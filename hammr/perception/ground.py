@@ -419,18 +419,21 @@ def _consensus(planes: list[SupportPlane | None]) -> list[SupportPlane | None]:
 
 _A = TypeVar("_A")
 _T = TypeVar("_T")
-_POOL: ThreadPoolExecutor | None = None
+_POOL: tuple[int, ThreadPoolExecutor] | None = None  # (the process it serves, the pool)
 _POOL_LOCK = threading.Lock()
 
 
 def _pool() -> ThreadPoolExecutor:
-    """The threads that work on a look's frames at once (one per core, at most four)."""
+    """The threads that work on a look's frames at once (one per core, at most four), this
+    process's own: a process forked from one that had them gets new ones (threads do not
+    survive a fork)."""
     global _POOL
     with _POOL_LOCK:
-        if _POOL is None:
+        if _POOL is None or _POOL[0] != os.getpid():
             workers = max(1, min(4, os.cpu_count() or 1))
-            _POOL = ThreadPoolExecutor(workers, thread_name_prefix="hammr-perception")
-        return _POOL
+            pool = ThreadPoolExecutor(workers, thread_name_prefix="hammr-perception")
+            _POOL = (os.getpid(), pool)
+        return _POOL[1]
 
 
 def _per_frame(work: Callable[[_A], _T], frames: Sequence[_A]) -> list[_T]:

@@ -6,8 +6,11 @@ Ground truth is read only to judge the answers, after detecting.
 from __future__ import annotations
 
 import math
+import os
+import signal
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -189,3 +192,32 @@ def test_frames_worked_on_at_once_give_what_one_by_one_gives(backend, observe, m
     assert [o.position.tolist() for o in again.objects] == [
         o.position.tolist() for o in pair.objects
     ]
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="needs fork")
+def test_a_forked_process_works_on_frames_with_threads_of_its_own(backend, observe) -> None:  # type: ignore[no-untyped-def]
+    from hammr.perception import ground
+
+    obs = observe("pick_and_lift", 3, 5, ALL)
+    color = backend.ground_truth().objects["target"].color
+    parent = detect_object_3d(obs, f"{color} cube").position.tolist()
+    pid = os.fork()
+    if pid == 0:  # the child: the parent's pool threads are gone here
+        try:
+            from hammr.perception import framecache
+
+            framecache.clear()
+            same = detect_object_3d(obs, f"{color} cube").position.tolist() == parent
+            os._exit(0 if same and ground._pool() is not None else 1)
+        except BaseException:
+            os._exit(2)
+    for _ in range(600):  # a child left waiting on threads it does not have would never end
+        done, status = os.waitpid(pid, os.WNOHANG)
+        if done:
+            break
+        time.sleep(0.1)
+    else:
+        os.kill(pid, signal.SIGKILL)
+        os.waitpid(pid, 0)
+        pytest.fail("the forked process never finished its look")
+    assert os.waitstatus_to_exitcode(status) == 0
