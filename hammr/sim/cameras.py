@@ -134,17 +134,20 @@ class CameraRig:
             )
         return self._renderer
 
+    def _sampled(self, samples: int, max_geom: int) -> mujoco.Renderer:
+        """A renderer of this rig's image size whose context draws ``samples`` multisamples
+        per pixel (built from a copy of the model where its own ``offsamples`` differs)."""
+        model = self.model
+        if model.vis.quality.offsamples != samples:
+            model = copy.copy(self.model)
+            model.vis.quality.offsamples = samples
+        return mujoco.Renderer(model, height=self.height, width=self.width, max_geom=max_geom)
+
     def _get_picture(self) -> mujoco.Renderer:
         """The renderer of pictures for people: ``PICTURE_SAMPLES`` multisamples."""
         if self._picture is None:
-            model = self.model
-            if model.vis.quality.offsamples != PICTURE_SAMPLES:
-                model = copy.copy(self.model)
-                model.vis.quality.offsamples = PICTURE_SAMPLES
-            self._picture = mujoco.Renderer(
-                model, height=self.height, width=self.width, max_geom=_max_geom(self.model)
-            )
-            self._picture._model = self.model  # scenes are this model's; the context is the copy's
+            self._picture = self._sampled(PICTURE_SAMPLES, _max_geom(self.model))
+            self._picture._model = self.model  # scenes are this model's, whatever its context's
         return self._picture
 
     def _get_flat(self) -> mujoco.Renderer:
@@ -157,11 +160,7 @@ class CameraRig:
         pass's thread only (:meth:`_in_flat_thread`), where its context is current.
         """
         if self._flat is None:
-            flat_model = copy.copy(self.model)
-            flat_model.vis.quality.offsamples = 0
-            self._flat = mujoco.Renderer(
-                flat_model, height=self.height, width=self.width, max_geom=1
-            )
+            self._flat = self._sampled(0, max_geom=1)
         return self._flat
 
     def adopt(self, previous: CameraRig) -> bool:
