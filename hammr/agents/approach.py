@@ -44,6 +44,7 @@ __all__ = [
     "ApproachChoice",
     "ReachQuery",
     "allowed_yaws",
+    "assisted_elsewhere",
     "choose_approach",
     "hand_obstructions",
     "lean_vector",
@@ -314,6 +315,17 @@ def hand_obstructions(
         & (z < -gripper.hand_clearance + margin)
     )
     return int(np.count_nonzero(finger) + np.count_nonzero(hand))
+
+
+def assisted_elsewhere(answer: Reachability, before: str) -> Reachability:
+    """The no for an assisted yes (``answer.assist``) to a point the arm reaches only after
+    ``before`` (e.g. ``"the point before"``): the assist was found from where the arm is now,
+    which says nothing of the move from there."""
+    return Reachability(
+        False,
+        f"from here the arm gets there only {answer.assist}, which says nothing of the move "
+        f"from {before}",
+    )
 
 
 def allowed_yaws(yaws: Sequence[float | None], caps: Capabilities) -> list[float | None]:

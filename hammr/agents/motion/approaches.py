@@ -16,6 +16,7 @@ from hammr.agents.approach import (
     ApproachChoice,
     PointsFor,
     ReachQuery,
+    assisted_elsewhere,
     choose_approach,
     hand_obstructions,
     reach_memo,
@@ -280,11 +281,7 @@ class _PlainLine:
             return Reachability(False, f"the arm gets there only {answer.assist}")
         if _point_key(position) == self._first:
             return answer
-        return Reachability(
-            False,
-            f"from here the arm gets there only {answer.assist}, which says nothing of the "
-            "move from the point before",
-        )
+        return assisted_elsewhere(answer, "the point before")
 
 
 def _point_key(position: object) -> bytes:

@@ -7,12 +7,11 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from hammr.agents.approach import reach_memo
+from hammr.agents.approach import assisted_elsewhere, reach_memo
 from hammr.agents.clearance import CLEARANCE, box_points, clear_route
 from hammr.agents.motion.goals import _Goals
 from hammr.agents.motion.results import _fmt, _round
 from hammr.agents.motion.state import _Run
-from hammr.backend import Reachability
 from hammr.errors import MotionError
 from hammr.perception.ground import Object3D
 from hammr.plan import Primitive, Step
@@ -41,12 +40,7 @@ class _Routes(_Goals):
         for i, point in enumerate(route[:-1]):
             answer = robot.reachable(point, yaw=run.yaw, approach=run.approach)
             if answer.reachable and answer.assist is not None and i > 0:
-                # how the arm gets there from here, not from the waypoint before
-                answer = Reachability(
-                    False,
-                    f"from here the arm gets there only {answer.assist}, which says nothing "
-                    "of the move from the waypoint before",
-                )
+                answer = assisted_elsewhere(answer, "the waypoint before")
             if not answer.reachable:
                 raise MotionError(
                     f"Step {step.index}: no clear path to {_fmt(goal)}: keeping "
