@@ -130,9 +130,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--full-relook",
         action="store_true",
-        help="after approval, capture every camera and locate the objects again (default: "
-        "compare one camera's frame with the one shown, and look again in full only when it "
-        "or the robot changed)",
+        help="kept for earlier scripts: after approval the Motion agent always captures every "
+        "camera and locates the objects again before it moves",
     )
     run.add_argument(
         "--video",

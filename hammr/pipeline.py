@@ -24,11 +24,9 @@ from hammr.agents import (
     PerceptionAgent,
     SceneEstimate,
     SensingAgent,
-    SensingResult,
 )
 from hammr.agents.detections import detection_image
 from hammr.agents.motion import CancelToken
-from hammr.agents.recheck import check_unchanged
 from hammr.approval import (
     ApprovedPlan,
     Approver,
@@ -38,7 +36,8 @@ from hammr.approval import (
     request_approval,
 )
 from hammr.audit import AuditLog
-from hammr.backend import Observation, RobotBackend, RobotState, Scorer, TaskInfo
+from hammr.backend import Observation, RobotBackend, Scorer, TaskInfo
+from hammr.backend_checks import checked_state
 from hammr.backend_compat import adapt
 from hammr.backend_view import ProtocolView
 from hammr.errors import (
@@ -209,22 +208,23 @@ def run(
         grounded: the grounded order (default): load the task, sense and perceive first
             (none of which moves the arm), and show the approver the grounded plan: which
             located object each step acts on, its tool goals, speeds, the tolerance and the
-            image with the detections drawn. The seal covers it; after approval the scene is
-            looked at again and must still match within ``tolerance``. ``False``: the
-            ungrounded order (approve the plan's words, then sense, perceive and move).
+            image with the detections drawn. The seal covers it; after approval the Motion
+            agent looks again itself, before its first motion, and the scene must still match
+            within ``tolerance``. ``False``: the ungrounded order (approve the plan's words,
+            then sense, perceive and move; the Motion agent still looks again before moving).
         tolerance: how far (m) objects and goals may drift from the grounded plan approved.
         cancel: a token (``threading.Event``) checked before every robot action; set, it stops
             the arm and the episode ends ``interrupted``. Ctrl-C during sensing, perception or
             motion does the same.
         progress: called with a :class:`~hammr.progress.RunEvent` as each stage (planning,
             approval, sensing, perception, motion) and each plan step starts and ends.
-        relook: how the grounded order makes sure, after approval, that the scene shown still
-            holds. ``"check"`` (default): when the robot has not moved and one camera that sees
-            every located object shows the frame it showed (:mod:`hammr.agents.recheck`), the
-            scene approved is kept; else every camera is captured and perceived again.
-            ``"full"``: always capture and perceive again.
+        relook: ``"check"`` (default) or ``"full"``, kept for callers of earlier versions:
+            either way the Motion agent captures every camera and perceives again, once, before
+            its first motion (:mod:`hammr.agents.motion.look`), and refuses to move when an
+            object the plan acts on is off the scene approved.
 
-    Any exception or malformed result from the backend halts the episode, calls
+    Any exception or malformed result from the backend (a camera frame or a state of the wrong
+    type, shape or dtype included, :mod:`hammr.backend_checks`) halts the episode, calls
     ``backend.stop()``, records ``execution_halted`` with the cause and returns a failed
     EpisodeResult; the arm stays where it stopped (recovery is a new plan, approved anew).
 
@@ -269,7 +269,7 @@ def run(
     episode = _Episode(text, plan, robot, scorer, log, timings, started, report)
     sensing = SensingAgent(robot, cameras)
     perception = PerceptionAgent(detector, gripper=robot.gripper, capabilities=robot.capabilities)
-    agent_options: dict[str, Any] = {"audit": log}
+    agent_options: dict[str, Any] = {"audit": log, "perception": perception, "cameras": cameras}
     task: TaskInfo | None = None
     scene: SceneEstimate | None = None
     approved: ApprovedPlan | None = None
@@ -280,7 +280,6 @@ def run(
             )
             if scene is None:
                 return episode.ended(None, task, None, f"{shown}")
-            seen_with = episode.seen_with
             looker = MotionAgent(robot, **agent_options)
             front: Observation | None = shown[0] if shown else None
 
@@ -299,12 +298,7 @@ def run(
             plan = approved.plan
             timings["approval"] = time.perf_counter() - t
             report.finished_stage("approval", timings["approval"], plan=plan)
-            # a person may have taken a while: make sure the scene shown still holds
-            scene = _look_again(episode, sensing, perception, task, scene, shown, seen_with, relook)
-            if scene is None:
-                return episode.ended(
-                    approved, task, None, episode.relook_error, "perception_failed"
-                )
+            # a person may have taken a while: the Motion agent looks again before it moves
         else:
             t = time.perf_counter()
             report.started_stage("approval")
@@ -338,7 +332,7 @@ def run(
             robot, relocate=relocate, after_action=watch, on_step=report.step, **agent_options
         )
         home = _tool_position(robot)  # where the episode's motion begins: the safe place
-        execution = agent.execute(approved, scene, cancel=cancel)
+        execution = agent.execute(approved, scene, cancel=cancel, task=task)
         timings["motion"] = time.perf_counter() - t
         report.finished_stage("motion", timings["motion"])
     except KeyboardInterrupt:
@@ -439,8 +433,6 @@ class _Episode:
     timings: dict[str, float]
     started: float
     report: Reporter
-    seen_with: RobotState | None = None  # the robot's state when the scene was perceived
-    relook_error: str = ""  # why perception failed when looking again after approval
 
     def record(self, event: str, **data: Any) -> None:
         if self.log is not None:
@@ -514,8 +506,7 @@ def _look(
     report.finished_stage("sensing", timings["sensing"], sensed=observed)
     t = time.perf_counter()
     report.started_stage("perception")
-    state = episode.robot.get_state()
-    episode.seen_with = state
+    state = checked_state(episode.robot.get_state())
     try:
         scene = perception.perceive(observed.observations, episode.plan, task=task, state=state)
     except PerceptionError as exc:
@@ -527,74 +518,6 @@ def _look(
     report.finished_stage("perception", timings["perception"], scene=scene)
     episode.record("perceived", digest=digest or episode.plan.digest, objects=scene.summary())
     return task, scene, observed.observations
-
-
-def _look_again(
-    episode: _Episode,
-    sensing: SensingAgent,
-    perception: PerceptionAgent,
-    task: TaskInfo | None,
-    scene: SceneEstimate,
-    shown: Sequence[Observation],
-    seen_with: RobotState | None,
-    relook: str,
-) -> SceneEstimate | None:
-    """After approval: the scene to move in, or ``None`` when perception failed (the error in
-    ``episode.relook_error``).
-
-    ``relook="check"``: when the robot has not moved and one camera that sees every located
-    object shows the frame it showed at approval (:func:`hammr.agents.recheck.check_unchanged`),
-    the scene approved is kept; otherwise, and with ``relook="full"``, every camera is
-    captured and perceived again, and the Motion agent holds that scene to the sealed tolerance.
-    """
-    timings, report, robot = episode.timings, episode.report, episode.robot
-    plan_digest = episode.plan.digest
-    t = time.perf_counter()
-    report.started_stage("sensing")
-    if relook == "check":
-        captured: list[Observation] = []
-
-        def capture(camera: str) -> Observation:
-            captured.append(robot.get_camera_observation(camera))
-            return captured[-1]
-
-        check = check_unchanged(shown, scene, seen_with, robot.get_state(), capture)
-        seconds = time.perf_counter() - t
-        timings["sensing"] += seconds
-        episode.record(
-            "rechecked",
-            digest=plan_digest,
-            unchanged=check.unchanged,
-            camera=check.camera,
-            changed_pixels=check.changed_pixels,
-            reason=check.reason,
-        )
-        if check.unchanged:
-            report.finished_stage(
-                "sensing",
-                seconds,
-                sensed=SensingResult(task, tuple(captured)),
-                detail=f"the scene is as approved: {check.reason}",
-            )
-            return scene
-        t = time.perf_counter()
-    observed = sensing.capture(task)
-    report.finished_stage("sensing", time.perf_counter() - t, sensed=observed)
-    timings["sensing"] += time.perf_counter() - t
-    t = time.perf_counter()
-    report.started_stage("perception")
-    try:
-        scene = perception.perceive(
-            observed.observations, episode.plan, task=task, state=robot.get_state()
-        )
-    except PerceptionError as exc:
-        timings["perception"] += time.perf_counter() - t
-        report.finished_stage("perception", time.perf_counter() - t, detail=str(exc))
-        episode.relook_error = str(exc)
-        return None
-    report.finished_stage("perception", time.perf_counter() - t, scene=scene)
-    timings["perception"] += time.perf_counter() - t
-    return scene
 
 
 class _ScoreWatch:

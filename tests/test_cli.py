@@ -272,12 +272,9 @@ def test_run_shows_the_grounded_plan_and_writes_the_detection_image(
     assert image.read_bytes().startswith(b"\x89PNG")
 
 
-def test_after_approval_one_camera_is_checked_unless_a_full_relook_is_asked(capsys) -> None:
-    assert main(["run", "reach the red target", "--yes", "--seed", "1"]) == 0
-    lines = capsys.readouterr().out.splitlines()
-    assert sum(x.startswith("perception done") for x in lines) == 1
-    assert any(x.startswith("sensing done") and "the scene is as approved" in x for x in lines)
-    assert main(["run", "reach the red target", "--yes", "--seed", "1", "--full-relook"]) == 0
-    lines = capsys.readouterr().out.splitlines()
-    assert sum(x.startswith("perception done") for x in lines) == 2
-    assert not any("the scene is as approved" in x for x in lines)
+def test_after_approval_the_motion_agent_looks_with_or_without_full_relook(capsys) -> None:
+    for extra in ([], ["--full-relook"]):  # the flag is still accepted; the agent looks in full
+        assert main(["run", "reach the red target", "--yes", "--seed", "1", *extra]) == 0
+        lines = capsys.readouterr().out.splitlines()
+        assert sum(x.startswith("perception done") for x in lines) == 1  # before approval
+        assert sum(x.startswith("motion ...") for x in lines) == 1

@@ -12,17 +12,9 @@ from hammr.progress import EventKind, RunEvent, format_event
 from hammr.sim import MujocoBackend
 
 ORDERS = {
-    # after approval one camera is checked; the scene shown holds, so it is not perceived again
-    (True, "check"): ("planning", "sensing", "perception", "approval", "sensing", "motion"),
-    (True, "full"): (
-        "planning",
-        "sensing",
-        "perception",
-        "approval",
-        "sensing",
-        "perception",
-        "motion",
-    ),
+    # after approval the Motion agent looks again itself, as part of the motion stage
+    (True, "check"): ("planning", "sensing", "perception", "approval", "motion"),
+    (True, "full"): ("planning", "sensing", "perception", "approval", "motion"),
     (False, "check"): ("planning", "approval", "sensing", "perception", "motion"),
 }
 

@@ -6,7 +6,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from hammr.backend import Observation, RobotBackend, TaskInfo
-from hammr.errors import InvalidInputError
+from hammr.backend_checks import checked_observation
+from hammr.errors import BackendError, InvalidInputError
 
 __all__ = ["DEFAULT_CAMERAS", "SensingAgent", "SensingResult"]
 
@@ -69,9 +70,26 @@ class SensingAgent:
         return chosen
 
     def capture(self, task: TaskInfo | None = None) -> SensingResult:
-        """Capture every chosen camera now."""
-        observations = tuple(self._backend.get_camera_observation(c) for c in self.cameras())
+        """Capture every chosen camera now.
+
+        Raises:
+            InvalidInputError: none of the cameras asked for exists.
+            BackendError: the backend refused a camera it lists, or returned a frame that is
+                no well-formed :class:`Observation` of that camera
+                (:func:`hammr.backend_checks.checked_observation`): the backend's fault,
+                never the caller's.
+        """
+        observations = tuple(self._observe(c) for c in self.cameras())
         return SensingResult(task=task, observations=observations)
+
+    def _observe(self, camera: str) -> Observation:
+        try:
+            obs = self._backend.get_camera_observation(camera)
+        except InvalidInputError as exc:  # a camera the backend itself listed
+            raise BackendError(
+                f"The robot backend lists camera {camera!r} but refused to capture it: {exc}"
+            ) from exc
+        return checked_observation(obs, camera)
 
     def sense(
         self, name: str, *, seed: int | None = None, variation: int | None = None

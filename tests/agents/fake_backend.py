@@ -7,6 +7,7 @@ import threading
 
 import numpy as np
 
+from hammr.agents.perception import SceneEstimate
 from hammr.backend import (
     GRIPPER_ACTIONS,
     PROTOCOL_VERSION,
@@ -19,7 +20,7 @@ from hammr.backend import (
     RobotState,
     TaskInfo,
 )
-from hammr.errors import InvalidInputError
+from hammr.errors import InvalidInputError, PerceptionError
 
 PANDA_LIKE = GripperGeometry(
     max_opening=0.08,
@@ -47,6 +48,9 @@ class FakeBackend:
             it is refused with InvalidInputError, a yaw given to a fixed wrist too).
         variations: what ``task_variations`` returns for every task name.
         wrist_yaw: the tool yaw at start, rad.
+        world: where the objects really are (what a MotionAgent's own look before it moves
+            finds, see tests/agents/conftest.py); ``None``: the scene each execution is handed.
+            Its cameras' frames are black either way.
     """
 
     def __init__(
@@ -58,7 +62,9 @@ class FakeBackend:
         capabilities: Capabilities | None = None,
         variations: tuple[dict[str, object], ...] = (),
         wrist_yaw: float = 0.0,
+        world: SceneEstimate | None = None,
     ) -> None:
+        self.world = world
         self.calls: list[tuple[str, object]] = []
         self.position = np.array([0.4, 0.0, 0.4])
         self.yaw = float(wrist_yaw)
@@ -197,6 +203,21 @@ class FakeBackend:
         return [c for c in self.calls if c[0] in ("move", "gripper")]
 
 
+class Sees:
+    """A perception that finds ``scene`` in any frames (a world the test lays out); counts its
+    looks."""
+
+    def __init__(self, scene: SceneEstimate | None) -> None:
+        self.scene = scene
+        self.looks = 0
+
+    def perceive(self, observations, plan, *, task=None, state=None) -> SceneEstimate:  # type: ignore[no-untyped-def]
+        self.looks += 1
+        if self.scene is None:
+            raise PerceptionError("The frames are black: nothing is located.")
+        return self.scene
+
+
 class FakeScorer:
     """A scorer that says solved after the ``solved_after``-th call (1-based) only, like a button
     that springs back; counts its calls."""
@@ -219,4 +240,4 @@ def wrap_pi(angle: float) -> float:
     return (angle + math.pi / 2) % math.pi - math.pi / 2
 
 
-__all__ = ["PANDA_LIKE", "FakeBackend", "FakeScorer", "wrap_pi"]
+__all__ = ["PANDA_LIKE", "FakeBackend", "FakeScorer", "Sees", "wrap_pi"]

@@ -156,13 +156,16 @@ def test_the_camera_compared_must_see_every_object(sim) -> None:
 
 
 # ========================================================================== in run()
-def test_an_unchanged_scene_is_kept_after_approval(sim, tmp_path) -> None:
+# After approval run() does not look again itself: the Motion agent does, once, in full, before
+# its first motion (hammr.agents.motion.look), whatever ``relook`` says.
+def test_after_approval_the_motion_agent_looks_once(sim, tmp_path) -> None:
     log = tmp_path / "audit.jsonl"
     result = run(PICK, approve=always_approve, backend=sim, scorer=sim.scorer, seed=0, audit=log)
     assert result.success, result.error
-    (check,) = _events(log, "rechecked")
-    assert check["unchanged"] is True and check["camera"] == "front"
-    assert len(_events(log, "perceived")) == 1  # perceived once, before approval
+    (looked,) = _events(log, "looked")
+    assert looked["error"] is None and "red cube" in looked["objects"]
+    assert len(_events(log, "perceived")) == 1  # run() perceived once, before approval
+    assert _events(log, "rechecked") == []
 
 
 def test_a_block_moved_while_the_person_decides_is_looked_at_again_and_refused(
@@ -175,8 +178,8 @@ def test_a_block_moved_while_the_person_decides_is_looked_at_again_and_refused(
         return always_approve(plan)
 
     result = run(PICK, approve=meanwhile, backend=sim, scorer=sim.scorer, seed=0, audit=log)
-    (check,) = _events(log, "rechecked")
-    assert check["unchanged"] is False and "pixels of the front camera changed" in check["reason"]
+    (looked,) = _events(log, "looked")
+    assert "has moved" in looked["error"]
     assert not result.success and result.execution is not None
     assert result.execution.halted_by == "off_plan" and "moved" in (result.error or "")
     assert result.sim_time == 0.0  # the arm never moved
@@ -190,10 +193,10 @@ def test_a_robot_moved_while_the_person_decides_is_looked_at_again(sim, tmp_path
         sim.move_to_position(state.tool_position + np.array([0.0, 0.0, 0.01]))
         return always_approve(plan)
 
-    run(PICK, approve=meanwhile, backend=sim, scorer=sim.scorer, seed=0, audit=log)
-    (check,) = _events(log, "rechecked")
-    assert check["unchanged"] is False and "robot" in check["reason"]
-    assert len(_events(log, "execution_started")) == 1
+    result = run(PICK, approve=meanwhile, backend=sim, scorer=sim.scorer, seed=0, audit=log)
+    (looked,) = _events(log, "looked")
+    assert looked["error"] is None  # the objects are where they were shown: the agent moves
+    assert len(_events(log, "execution_started")) == 1 and result.executed
 
 
 def test_a_full_relook_can_be_asked_for_and_other_values_are_refused(sim, tmp_path) -> None:

@@ -16,9 +16,12 @@ approaches are vertical; tilted, they run along the approach axis.
 Derive, don't trust, and execute from what was sealed: :meth:`MotionAgent.execute` derives the
 sealed plan again (:func:`hammr.approval.derive`), runs from the seal's private snapshot
 (:meth:`~hammr.approval.ApprovedPlan.snapshot`), re-checked before every step, and hands
-callbacks copies only. When a grounded plan was sealed (:meth:`MotionAgent.ground` made it, the
-person saw it), the scene must still match it and every commanded tool position must lie within
-its tolerance of the goal shown, with the speeds and yaws shown; otherwise nothing more moves.
+callbacks copies only. Before the first motion it looks for itself (``look``: every camera,
+perceived with the caller's detector) and moves nothing when an object the plan acts on, in the
+scene it was handed or in the sealed grounded plan, is off what it sees by more than the
+tolerance. When a grounded plan was sealed (:meth:`MotionAgent.ground` made it, the person saw
+it), every commanded tool position must lie within its tolerance of the goal shown, with the
+speeds and yaws shown; otherwise nothing more moves.
 
 Any exception or malformed result (``None``, NaN) from the backend, a cancel token set, or
 Ctrl-C halts the plan, calls ``backend.stop()`` and ends in a failed :class:`ExecutionResult`
@@ -34,8 +37,9 @@ state), ``faults`` (why a run halts, malformed backend results), ``base`` (const
 state, stop, audit), ``targets`` (which located object a step means, stack cycles, re-looks),
 ``yaw`` (grasp yaw and finger fit), ``approaches`` (the way in to an object), ``goals`` (each
 motion step's tool goal and speed), ``routes`` (free moves kept clear of other objects),
-``actions`` (one step's robot actions), ``grounding`` (:meth:`MotionAgent.ground`, the scene
-check against a sealed grounding) and ``agent`` (:meth:`MotionAgent.execute` and
+``actions`` (one step's robot actions), ``grounding`` (:meth:`MotionAgent.ground`), ``look``
+(the agent's own look before its first motion, held to the scene handed and the sealed
+grounding) and ``agent`` (:meth:`MotionAgent.execute` and
 :meth:`MotionAgent.recover`).
 """
 

@@ -5,13 +5,16 @@ recovery.
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from hammr.agents.motion.actions import _Actions
 from hammr.agents.motion.faults import _Fault, _gripper_result, _Interrupted, _move_result, _OffPlan
-from hammr.agents.motion.grounding import _Grounding, _scene_problem
+from hammr.agents.motion.grounding import _Grounding
+from hammr.agents.motion.look import Eyes, Perceiver, moved_since
 from hammr.agents.motion.results import CancelToken, ExecutionResult, HaltCause, StepOutcome, _fmt
 from hammr.agents.motion.state import _Run
 from hammr.agents.perception import SceneEstimate
@@ -22,11 +25,11 @@ from hammr.approval import (
     require_approval,
     require_recovery,
 )
-from hammr.errors import ApprovalError, HammrError
-from hammr.grounded import (
-    DEFAULT_TOLERANCE,
-)
-from hammr.plan import Primitive
+from hammr.backend import RobotBackend, TaskInfo
+from hammr.errors import ApprovalError, HammrError, PerceptionError
+from hammr.grounded import DEFAULT_TOLERANCE, GroundedPlan
+from hammr.perception.detector import Detector
+from hammr.plan import Plan, Primitive
 
 
 class MotionAgent(_Grounding, _Actions):
@@ -47,7 +50,27 @@ class MotionAgent(_Grounding, _Actions):
         on_step: called as each step starts (with a copy of the step and ``None``) and as it
             ends (with the copy and its :class:`StepOutcome`), e.g. to show progress; ``None``
             calls nothing. What it returns is ignored.
+        perception: what locates the plan's objects in the agent's own look before it moves
+            (:mod:`hammr.agents.motion.look`), e.g. the caller's :class:`PerceptionAgent`;
+            ``None``: a PerceptionAgent with ``detector``.
+        detector: the 2D detector of that look when no ``perception`` is given (``None``: the
+            embedded colour detector); give the one the caller perceived with.
+        cameras: the cameras that look captures, as :class:`SensingAgent` takes them.
     """
+
+    def __init__(
+        self,
+        backend: RobotBackend,
+        *,
+        perception: Perceiver | None = None,
+        detector: Detector | None = None,
+        cameras: Sequence[str] | None = None,
+        **options: Any,
+    ) -> None:
+        super().__init__(backend, **options)
+        self._eyes = Eyes.of(
+            self._backend, perception=perception, detector=detector, cameras=cameras
+        )
 
     def execute(
         self,
@@ -55,14 +78,24 @@ class MotionAgent(_Grounding, _Actions):
         scene: SceneEstimate,
         *,
         cancel: CancelToken | None = None,
+        task: TaskInfo | None = None,
     ) -> ExecutionResult:
-        """Execute ``approved`` with object positions from ``scene``.
+        """Execute ``approved`` in the scene the agent sees, which must hold ``scene``.
+
+        Before the first robot action the agent looks for itself (every camera, perceived
+        with its ``perception``): each object the plan acts on, in ``scene`` and in the
+        sealed grounded plan, must be within the tolerance (the grounded plan's, else
+        :data:`~hammr.grounded.DEFAULT_TOLERANCE`) of where the agent sees it now, or nothing
+        moves (``halted_by="off_plan"``; a backend fault while looking: ``"fault"``). The
+        steps then use the positions of that look.
 
         Args:
             approved: the seal from :func:`hammr.approval.request_approval`.
-            scene: where the objects are now (robot base frame).
+            scene: where the caller saw the objects (robot base frame).
             cancel: checked before every robot action; once set, the arm is stopped and the
                 result says ``halted_by="interrupted"``. Ctrl-C does the same.
+            task: the task loaded, whose nominal object descriptions guide the look (as they
+                guided the caller's perception); ``None``: none.
 
         Raises:
             ApprovalError: ``approved`` is not a valid ApprovedPlan, or its plan is not what the
@@ -77,7 +110,6 @@ class MotionAgent(_Grounding, _Actions):
             )
         grounded = sealed.grounded()
         started = time.perf_counter()
-        run = _Run(plan=plan, scene=scene, grounded=grounded, cancel=cancel, copy=sealed.plan)
         self._log(
             "execution_started",
             digest=plan.digest,
@@ -86,9 +118,9 @@ class MotionAgent(_Grounding, _Actions):
         )
         outcomes: list[StepOutcome] = []
         halted_by: HaltCause | None = None
-        refused = None if grounded is None else _scene_problem(grounded, scene)
+        seen, refused, halted_by = self._look_first(plan, scene, grounded, task)
+        run = _Run(plan=plan, scene=seen, grounded=grounded, cancel=cancel, copy=sealed.plan)
         if refused is not None:
-            halted_by = "off_plan"
             first = plan.steps[0]
             outcomes.append(StepOutcome(first.index, first.primitive, first.target, False, refused))
         for step in plan.steps if refused is None else ():
@@ -147,6 +179,39 @@ class MotionAgent(_Grounding, _Actions):
             sim_time=round(result.sim_time, 4),
         )
         return result
+
+    def _look_first(
+        self,
+        plan: Plan,
+        handed: SceneEstimate,
+        grounded: GroundedPlan | None,
+        task: TaskInfo | None,
+    ) -> tuple[SceneEstimate, str | None, HaltCause | None]:
+        """The agent's own look before the first motion (:mod:`hammr.agents.motion.look`):
+        ``(scene to move in, why nothing moves or None, halt cause or None)``; recorded."""
+        t = time.perf_counter()
+        try:
+            seen = self._eyes.look(plan, task)
+            refused = moved_since(plan, handed, seen, grounded)
+        except KeyboardInterrupt:
+            return handed, "Interrupted: the arm was stopped.", "interrupted"
+        except PerceptionError as exc:
+            refused = f"{exc} Nothing moves."
+            self._log("looked", digest=plan.digest, error=refused, seconds=_since(t))
+            return handed, refused, "off_plan"
+        except Exception as exc:  # a backend's fault or malformed answer: halt, no traceback
+            error = str(exc) if isinstance(exc, HammrError) else f"{type(exc).__name__}: {exc}"
+            detail = f"The robot backend failed while the agent looked: {error}"
+            self._log("looked", digest=plan.digest, error=detail, seconds=_since(t))
+            return handed, detail, "fault"
+        self._log(
+            "looked",
+            digest=plan.digest,
+            objects=seen.summary(),
+            error=refused,
+            seconds=_since(t),
+        )
+        return seen, refused, None if refused is None else "off_plan"
 
     def recover(
         self, approved: ApprovedRecovery, *, cancel: CancelToken | None = None
@@ -232,3 +297,7 @@ class MotionAgent(_Grounding, _Actions):
             cause=halted_by,
         )
         return result
+
+
+def _since(t: float) -> float:
+    return round(time.perf_counter() - t, 4)

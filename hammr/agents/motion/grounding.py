@@ -1,5 +1,6 @@
-"""Grounding a plan: the objects, tool goals, yaws and speeds it will use (moves nothing), and
-the check that a scene still matches a sealed grounding.
+"""Grounding a plan: the objects, tool goals, yaws and speeds it will use (moves nothing). Whether
+the world still matches a sealed grounding is the Motion agent's own look
+(:mod:`hammr.agents.motion.look`).
 """
 
 from __future__ import annotations
@@ -10,7 +11,7 @@ from hammr.agents.motion.goals import _Goals
 from hammr.agents.motion.state import _Run
 from hammr.agents.motion.targets import _index_of
 from hammr.agents.perception import SceneEstimate
-from hammr.errors import HammrError, InvalidInputError
+from hammr.errors import InvalidInputError
 from hammr.grounded import (
     DEFAULT_TOLERANCE,
     DetectionImage,
@@ -141,21 +142,3 @@ def _grounded_object(key: str, obj: Object3D, index: int) -> GroundedObject:
         cameras=tuple(obj.cameras),
         source=obj.source,
     )
-
-
-def _scene_problem(grounded: GroundedPlan, scene: SceneEstimate) -> str | None:
-    """Why ``scene`` no longer matches the sealed grounding, or ``None`` when it does."""
-    for shown in grounded.objects:
-        try:
-            instances = scene.instances(shown.phrase)
-        except HammrError:
-            return f"The {shown.phrase!r} shown for approval is no longer located; nothing moves."
-        where = np.asarray(shown.position, dtype=float)
-        off = min(float(np.linalg.norm(np.asarray(o.position) - where)) for o in instances)
-        if not off <= grounded.tolerance:
-            return (
-                f"The {shown.key} has moved {off * 100:.1f} cm since the plan was approved (the "
-                f"approved tolerance is {grounded.tolerance * 100:.1f} cm); nothing moves. Look "
-                "again and approve a new plan."
-            )
-    return None

@@ -1,0 +1,157 @@
+"""The Motion agent's own look before its first motion: the scene it was handed must be the world.
+
+A caller hands :meth:`~hammr.agents.MotionAgent.execute` a scene, which may be stale: perceived
+before a person took a minute to approve, before someone moved a block. The check belongs where
+the motion is, so before the first robot action the agent looks for itself: it captures the
+cameras as the :class:`~hammr.agents.SensingAgent` does (every frame checked,
+:mod:`hammr.backend_checks`) and locates the plan's objects as the
+:class:`~hammr.agents.PerceptionAgent` does, with the same detector. Then every object the plan
+acts on, as the scene handed shows it and as the sealed grounded plan shows it, must have an
+instance of its phrase in the new look within the tolerance (the sealed grounded plan's, else
+:data:`hammr.grounded.DEFAULT_TOLERANCE`); otherwise nothing moves. The agent moves in the scene
+of its own look.
+
+What the plan's own steps move later (a block picked up, a stack built) is not this check's
+business: it runs once, before the first motion. Base frame, metres.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from hammr.agents.perception import PerceptionAgent, SceneEstimate
+from hammr.agents.sensing import SensingAgent
+from hammr.backend import Observation, RobotBackend, RobotState, TaskInfo
+from hammr.backend_checks import checked_state
+from hammr.errors import InvalidInputError, PerceptionError
+from hammr.grounded import DEFAULT_TOLERANCE, GroundedObject, GroundedPlan
+from hammr.perception.detector import Detector
+from hammr.perception.ground import Object3D
+from hammr.plan import Category, Plan
+
+__all__ = ["Eyes", "Perceiver", "moved_since"]
+
+
+class Perceiver(Protocol):
+    """What locates a plan's objects in frames (a :class:`PerceptionAgent`)."""
+
+    def perceive(
+        self,
+        observations: Sequence[Observation],
+        plan: Plan,
+        *,
+        task: TaskInfo | None = None,
+        state: RobotState | None = None,
+    ) -> SceneEstimate: ...
+
+
+@dataclass(frozen=True)
+class Eyes:
+    """How the Motion agent looks: the cameras it captures and what perceives in them.
+
+    Build it with :meth:`of`; :meth:`look` moves nothing.
+    """
+
+    sensing: SensingAgent
+    perception: Perceiver
+    backend: RobotBackend
+
+    @classmethod
+    def of(
+        cls,
+        backend: RobotBackend,
+        *,
+        perception: Perceiver | None = None,
+        detector: Detector | None = None,
+        cameras: Sequence[str] | None = None,
+    ) -> Eyes:
+        """Eyes on ``backend``: ``perception`` as given, else a :class:`PerceptionAgent` with
+        ``detector`` (``None``: the embedded colour detector) and the backend's gripper;
+        ``cameras`` as :class:`SensingAgent` takes them."""
+        if perception is not None and detector is not None:
+            raise InvalidInputError("Give perception or detector, not both.")
+        if perception is not None and not callable(getattr(perception, "perceive", None)):
+            raise InvalidInputError("perception must have perceive() (a PerceptionAgent).")
+        if perception is None:
+            perception = PerceptionAgent(
+                detector, gripper=backend.gripper, capabilities=backend.capabilities
+            )
+        return cls(SensingAgent(backend, cameras), perception, backend)
+
+    def look(self, plan: Plan, task: TaskInfo | None) -> SceneEstimate:
+        """Capture every camera now and locate ``plan``'s objects (base frame, m).
+
+        Raises:
+            PerceptionError: an object of the plan is not found.
+            BackendError: a frame or the measured state is malformed; other exceptions of the
+                backend propagate unchanged.
+        """
+        observed = self.sensing.capture(task)
+        state = checked_state(self.backend.get_state())
+        scene = self.perception.perceive(observed.observations, plan, task=task, state=state)
+        if not isinstance(scene, SceneEstimate):
+            raise PerceptionError(f"Perception returned {type(scene).__name__}, not a scene.")
+        return scene
+
+
+def moved_since(
+    plan: Plan, handed: SceneEstimate, seen: SceneEstimate, grounded: GroundedPlan | None
+) -> str | None:
+    """Why ``seen`` (the agent's own look) does not hold what ``handed`` and ``grounded`` show
+    of the objects ``plan`` acts on (a sentence ending in "nothing moves"), or ``None``."""
+    tolerance = DEFAULT_TOLERANCE if grounded is None else float(grounded.tolerance)
+    shown: list[tuple[str, str, np.ndarray]] = []
+    if grounded is not None:
+        shown += [
+            (f"The {o.key} has moved {{off}} cm since the plan was approved", o.phrase, _at(o))
+            for o in grounded.objects
+        ]
+    for phrase, objects in _acted_on(plan, handed):
+        said = f"The {phrase!r} of the scene handed is {{off}} cm from where the robot sees it now"
+        shown += [(said, phrase, _where(o)) for o in objects]
+    for said, phrase, where in shown:
+        found = seen.objects.get(phrase) or ()
+        if not found:
+            return (
+                f"The {phrase!r} the plan acts on is no longer located; nothing moves. Look "
+                "again and approve a new plan."
+            )
+        off = min(float(np.linalg.norm(_where(o) - where)) for o in found)
+        if not off <= tolerance:
+            return (
+                said.format(off=f"{off * 100:.1f}")
+                + f" (the approved tolerance is {tolerance * 100:.1f} cm); nothing moves. Look "
+                "again and approve a new plan."
+            )
+    return None
+
+
+def _acted_on(plan: Plan, scene: SceneEstimate) -> list[tuple[str, tuple[Object3D, ...]]]:
+    """Per phrase a step of ``plan`` acts on, the instances of ``scene`` it may act on: every
+    block of a stack's ``count``, else the first. A phrase ``scene`` lacks is refused."""
+    phrases = list(dict.fromkeys(s.target for s in plan.steps if s.target is not None))
+    out = []
+    for phrase in phrases:
+        instances = scene.objects.get(phrase) or ()
+        if not instances:
+            raise PerceptionError(
+                f"The scene handed holds no {phrase!r}, which the plan acts on; nothing moves."
+            )
+        stacked = plan.category is Category.STACK and phrase in plan.objects
+        out.append((phrase, tuple(instances[: plan.count] if stacked else instances[:1])))
+    return out
+
+
+def _at(obj: GroundedObject) -> np.ndarray:
+    return np.asarray(obj.position, dtype=float)
+
+
+def _where(obj: Object3D) -> np.ndarray:
+    position = np.asarray(obj.position, dtype=float)
+    if position.shape != (3,) or not np.all(np.isfinite(position)):
+        raise PerceptionError(f"{obj.phrase!r} has no finite position; nothing moves.")
+    return position

@@ -1,0 +1,178 @@
+"""A malformed answer of the backend is its fault: run() ends in a failed, recorded episode."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fake_backend import FakeBackend
+from test_motion_agent import pick_scene
+
+from hammr.approval import always_approve
+from hammr.audit import verify
+from hammr.backend import Observation, RobotState
+from hammr.backend_checks import checked_observation, checked_state
+from hammr.errors import BackendError, InvalidInputError
+from hammr.pipeline import run
+
+PICK = "pick up the red block and lift it up to the target"
+
+
+def _good() -> Observation:
+    return FakeBackend().get_camera_observation("front")
+
+
+def _nan_k(o: Observation) -> Observation:
+    k = o.intrinsics.copy()
+    k[0, 0] = np.nan
+    return replace(o, intrinsics=k)
+
+
+def _reflected(o: Observation) -> Observation:
+    t = o.T_base_camera.copy()
+    t[:3, :3] = np.diag([1.0, 1.0, -1.0])
+    return replace(o, T_base_camera=t)
+
+
+def _nan_points(o: Observation) -> Observation:
+    points = o.points.copy()
+    points[0, 0] = np.nan  # where a depth was measured
+    return replace(o, points=points)
+
+
+MALFORMED = {
+    "None": lambda o: None,
+    "a dict": lambda o: {"rgb": o.rgb},
+    "another camera": lambda o: replace(o, camera="overhead"),
+    "rgb of the wrong shape": lambda o: replace(o, rgb=o.rgb[..., :2]),
+    "float64 rgb": lambda o: replace(o, rgb=o.rgb.astype(np.float64)),
+    "rgb as a list": lambda o: replace(o, rgb=o.rgb.tolist()),
+    "an empty image": lambda o: replace(o, rgb=o.rgb[:0]),
+    "depth of the wrong shape": lambda o: replace(o, depth=o.depth[:2]),
+    "float64 depth": lambda o: replace(o, depth=o.depth.astype(np.float64)),
+    "NaN depth": lambda o: replace(o, depth=np.full_like(o.depth, np.nan)),
+    "negative depth": lambda o: replace(o, depth=-o.depth),
+    "points of the wrong shape": lambda o: replace(o, points=o.points[..., :2]),
+    "NaN points where depth was measured": _nan_points,
+    "NaN intrinsics": _nan_k,
+    "intrinsics of the wrong shape": lambda o: replace(o, intrinsics=np.eye(4)),
+    "a camera pose of the wrong shape": lambda o: replace(o, T_base_camera=np.eye(3)),
+    "a reflected camera pose": _reflected,
+    "a robot mask of the wrong dtype": lambda o: replace(
+        o, robot_mask=np.zeros(o.depth.shape, np.uint8)
+    ),
+}
+
+
+@pytest.mark.parametrize("kind", list(MALFORMED))
+def test_a_malformed_observation_is_the_backends_fault(kind: str) -> None:
+    with pytest.raises(BackendError, match="malformed observation for camera 'front'"):
+        checked_observation(MALFORMED[kind](_good()), "front")
+
+
+def test_a_well_formed_observation_passes_unchanged() -> None:
+    good = _good()
+    assert checked_observation(good, "front") is good
+    masked = replace(good, robot_mask=np.zeros(good.depth.shape, bool))
+    assert checked_observation(masked, "front") is masked
+
+
+def test_a_malformed_state_is_the_backends_fault() -> None:
+    good = FakeBackend().get_state()
+    assert checked_state(good) is good
+    for bad in (
+        None,
+        replace(good, tool_position=np.array([np.nan, 0.0, 0.0])),
+        replace(good, tool_rotation=np.eye(2)),
+        replace(good, tool_yaw=float("inf")),
+        replace(good, gripper_opening="wide"),
+        replace(good, holding="yes"),
+    ):
+        with pytest.raises(BackendError, match="get_state"):
+            checked_state(bad)
+    assert isinstance(good, RobotState)
+
+
+class _Malformed(FakeBackend):
+    """Answers its ``bad_from``-th camera call and those after it with a malformed frame."""
+
+    def __init__(self, kind: str, bad_from: int = 1) -> None:
+        super().__init__()
+        self.kind = kind
+        self.bad_from = bad_from
+        self.observed = 0
+
+    def get_camera_observation(self, camera: str = "front"):  # type: ignore[no-untyped-def]
+        obs = super().get_camera_observation(camera)
+        self.observed += 1
+        return MALFORMED[self.kind](obs) if self.observed >= self.bad_from else obs
+
+
+def _records(path: Path) -> list[dict]:
+    return [json.loads(line) for line in path.read_text().splitlines()]
+
+
+@pytest.mark.parametrize("grounded", [True, False])
+@pytest.mark.parametrize("kind", list(MALFORMED))
+def test_run_ends_a_malformed_observation_in_a_failed_recorded_episode(
+    kind: str, grounded: bool, tmp_path
+) -> None:
+    backend = _Malformed(kind)
+    log = tmp_path / "audit.jsonl"
+    result = run(
+        "reach the red target",
+        approve=always_approve,
+        backend=backend,
+        audit=log,
+        grounded=grounded,
+    )  # never raises
+    assert not result.success and not result.executed
+    assert "malformed observation" in (result.error or "")
+    assert backend.motions() == [] and backend.stopped.is_set()
+    halted = [r["data"] for r in _records(log) if r["event"] == "execution_halted"]
+    assert halted and halted[0]["cause"] == "fault"
+    assert "malformed observation" in halted[0]["error"]
+    assert verify(log)
+
+
+def test_a_malformed_state_while_looking_is_a_failed_recorded_episode(tmp_path) -> None:
+    class NaNState(FakeBackend):
+        def get_state(self) -> RobotState:
+            return replace(super().get_state(), tool_rotation=np.full((3, 3), np.nan))
+
+    backend = NaNState()
+    log = tmp_path / "audit.jsonl"
+    result = run("reach the red target", approve=always_approve, backend=backend, audit=log)
+    assert not result.success and "get_state" in (result.error or "")
+    assert backend.motions() == [] and backend.stopped.is_set()
+    assert any(r["event"] == "execution_halted" for r in _records(log))
+
+
+@pytest.mark.parametrize("kind", ["None", "float64 rgb", "NaN intrinsics"])
+def test_a_malformed_frame_in_the_motion_agents_look_is_a_fault(kind: str, monkeypatch, tmp_path):  # type: ignore[no-untyped-def]
+    scene = pick_scene()
+    monkeypatch.setattr(
+        "hammr.pipeline.PerceptionAgent.perceive", lambda self, obs, plan, **_: scene
+    )
+    backend = _Malformed(kind, bad_from=2)  # looked at well before approval, badly after
+    log = tmp_path / "audit.jsonl"
+    result = run(PICK, approve=always_approve, backend=backend, audit=log)
+    assert result.approved is not None and result.execution is not None
+    assert result.execution.halted_by == "fault" and "malformed observation" in (result.error or "")
+    assert backend.motions() == [] and backend.stopped.is_set()
+    halted = [r["data"] for r in _records(log) if r["event"] == "execution_halted"]
+    assert halted[0]["cause"] == "fault" and verify(log)
+
+
+def test_a_camera_the_backend_lists_but_refuses_is_its_fault(tmp_path) -> None:
+    class Refusing(FakeBackend):
+        def get_camera_observation(self, camera: str = "front"):  # type: ignore[no-untyped-def]
+            raise InvalidInputError(f"camera {camera!r} is not ready")
+
+    log = tmp_path / "audit.jsonl"
+    result = run("reach the red target", approve=always_approve, backend=Refusing(), audit=log)
+    assert not result.success and "refused to capture" in (result.error or "")
+    assert any(r["event"] == "execution_halted" for r in _records(log))
