@@ -88,6 +88,10 @@ def test_the_agent_looks_once_with_the_perception_it_was_given() -> None:
     backend = FakeBackend()
     result = MotionAgent(backend, perception=eyes).execute(approved(PICK), pick_scene())
     assert result.success and eyes.looks == 1
+    moved = len(backend.motions())
+    with pytest.raises(InvalidInputError, match="SceneEstimate"):
+        MotionAgent(backend, perception=eyes).execute(approved(PICK), None)  # type: ignore[arg-type]
+    assert eyes.looks == 1 and len(backend.motions()) == moved  # refused before looking
     with pytest.raises(InvalidInputError, match="perception or detector"):
         MotionAgent(backend, perception=eyes, detector=object())  # type: ignore[arg-type]
     with pytest.raises(InvalidInputError, match="perceive"):

@@ -26,7 +26,7 @@ from hammr.approval import (
     require_recovery,
 )
 from hammr.backend import RobotBackend, TaskInfo
-from hammr.errors import ApprovalError, HammrError, PerceptionError
+from hammr.errors import ApprovalError, HammrError, InvalidInputError, PerceptionError
 from hammr.grounded import DEFAULT_TOLERANCE, GroundedPlan
 from hammr.perception.detector import Detector
 from hammr.plan import Plan, Primitive
@@ -100,8 +100,14 @@ class MotionAgent(_Grounding, _Actions):
         Raises:
             ApprovalError: ``approved`` is not a valid ApprovedPlan, or its plan is not what the
                 templates build (nothing moves).
+            InvalidInputError: ``scene`` is no SceneEstimate (nothing moves).
         """
         require_approval(approved)
+        if not isinstance(scene, SceneEstimate):
+            raise InvalidInputError(
+                f"scene must be a SceneEstimate (where the objects were seen), got "
+                f"{type(scene).__name__}; nothing moves."
+            )
         sealed = approved.snapshot()
         plan = sealed.plan()  # the agent's own copy, parsed from the sealed bytes
         if derive(plan).digest != sealed.digest:
@@ -196,7 +202,7 @@ class MotionAgent(_Grounding, _Actions):
         except KeyboardInterrupt:
             return handed, "Interrupted: the arm was stopped.", "interrupted"
         except PerceptionError as exc:
-            refused = f"{exc} Nothing moves."
+            refused = str(exc) if "nothing moves" in str(exc).lower() else f"{exc} Nothing moves."
             self._log("looked", digest=plan.digest, error=refused, seconds=_since(t))
             return handed, refused, "off_plan"
         except Exception as exc:  # a backend's fault or malformed answer: halt, no traceback
