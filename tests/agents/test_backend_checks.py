@@ -176,3 +176,26 @@ def test_a_camera_the_backend_lists_but_refuses_is_its_fault(tmp_path) -> None:
     result = run("reach the red target", approve=always_approve, backend=Refusing(), audit=log)
     assert not result.success and "refused to capture" in (result.error or "")
     assert any(r["event"] == "execution_halted" for r in _records(log))
+
+
+def test_a_malformed_frame_in_a_look_between_stack_cycles_halts_as_a_fault(tmp_path) -> None:
+    from test_motion_agent import _stack_scene, approved, cube
+
+    from hammr.agents import MotionAgent, SensingAgent
+    from hammr.audit import AuditLog
+
+    backend = _Malformed("float64 rgb", bad_from=2)  # the agent's own look is the first frame
+    sensing = SensingAgent(backend)
+
+    def relocate(plan, scene):  # type: ignore[no-untyped-def]
+        sensing.capture()  # as run()'s relocate does: capture every camera, then perceive
+        return scene
+
+    blocks = tuple(cube("green cube", xy) for xy in [(0.5, 0.2), (0.45, -0.2)])
+    log = tmp_path / "audit.jsonl"
+    result = MotionAgent(backend, audit=AuditLog(log), relocate=relocate).execute(
+        approved("stack 2 green blocks"), _stack_scene(blocks)
+    )
+    assert result.halted_by == "fault" and "malformed observation" in (result.error or "")
+    assert backend.stopped.is_set()
+    assert not any(r["event"] == "relocate_failed" for r in _records(log))

@@ -10,9 +10,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hammr.agents.motion.base import _AgentBase
+from hammr.agents.motion.faults import _Fault
 from hammr.agents.motion.state import _Run
 from hammr.agents.stacking import seat_height, stack_points
-from hammr.errors import ApprovalError, HammrError, InvalidInputError
+from hammr.errors import ApprovalError, BackendError, HammrError, InvalidInputError
 from hammr.grounded import (
     GroundedPlan,
 )
@@ -75,11 +76,14 @@ class _Targets(_AgentBase):
         )
 
     def _look_again(self, run: _Run, step: Step) -> None:
-        """Re-locate the remaining blocks; on failure keep the earlier estimate (and log)."""
+        """Re-locate the remaining blocks; when perception fails keep the earlier estimate (and
+        log); a fault of the backend (BackendError) halts."""
         assert self._relocate is not None
         copy = run.copy() if run.copy is not None else run.plan
         try:  # the look knows how many blocks the plan has stacked by now
             seen = self._relocate(copy, replace(run.scene, placed=step.stack_level))
+        except BackendError as exc:  # a camera fault or a malformed frame: the backend's fault
+            raise _Fault(f"The robot backend failed while looking again: {exc}") from exc
         except HammrError as exc:
             self._log("relocate_failed", digest=run.plan.digest, step=step.index, error=str(exc))
             return
