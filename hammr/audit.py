@@ -16,9 +16,16 @@ reports, never raises on, the first bad record: invalid UTF-8, duplicate keys, n
 JSON, a changed, deleted, reordered or re-hashed record, and a tail cut off or forged (the
 chain no longer ends at the head kept beside it, or at the ``head`` a caller kept).
 
+The head file lives where the log lives; a copy of it, the anchor, is kept in the installation's
+state folder (:mod:`hammr.audit_anchor`), out of reach of whoever can write the log's folder.
+:class:`AuditLog` writes it after every append and refuses a log that is shorter than its
+anchor or differs from it (a rollback with an old head file put back, a forged tail with a
+rewritten head, a log replaced or deleted whole); :func:`verify` checks it when there is one.
+
 Writers take an exclusive lock on the log file (``fcntl.flock``) for each append and pick up
 records another writer appended meanwhile, so two writers, in one process or two, never
 interleave: the second waits, up to ``lock_timeout`` seconds, then gets a clear error.
+:func:`verify` reads under a shared lock, so it never sees a record without its head.
 """
 
 from __future__ import annotations
@@ -42,13 +49,16 @@ from typing import IO, Any
 
 from pydantic import BaseModel
 
+from hammr.audit_anchor import Anchor, anchor_path, compare, read_anchor, write_anchor
 from hammr.errors import BackendError, InvalidInputError
+from hammr.installation import installation_key
 
 __all__ = [
     "GENESIS",
     "KEY_ENV",
     "AuditLog",
     "AuditReport",
+    "anchor_path",
     "head_path",
     "verify",
     "verify_audit_log",
@@ -147,6 +157,9 @@ class AuditReport:
         head: hash of the last intact record (``GENESIS`` for an empty log).
         first_bad: 1-based line number of the first broken record, or ``None``.
         problem: a sentence naming the first record changed, deleted or reordered.
+        keyed: whether the log's records carry an HMAC.
+        anchor: the anchor file the log was checked against, or ``None`` (none was found, or
+            ``anchor=False`` was passed).
     """
 
     ok: bool
@@ -154,6 +167,10 @@ class AuditReport:
     head: str
     first_bad: int | None = None
     problem: str | None = None
+    keyed: bool = False
+    anchor: str | None = None
+    by_anchor: bool = dataclasses.field(default=False, repr=False, compare=False)
+    """Whether the problem is the anchor's (the log and its head file agree with each other)."""
 
     def __bool__(self) -> bool:
         return self.ok
@@ -222,36 +239,145 @@ def _read_head(file: Path) -> tuple[dict[str, Any] | None, str | None]:
     return data, None
 
 
+def _anchor_file(file: Path, anchor: str | os.PathLike[str] | bool | None) -> Path | None:
+    """The anchor ``verify`` checks ``file`` against (``None``: no anchor is checked)."""
+    if anchor is False:
+        return None
+    if anchor is None or anchor is True:
+        where = anchor_path(file)
+        return where if where.exists() else None
+    if isinstance(anchor, (str, os.PathLike)):
+        given = Path(anchor)
+        if not given.is_file():
+            raise InvalidInputError(
+                f"There is no anchor at {given}; pass the anchor_path() of the log's original "
+                "place, or anchor=False to check the log and its head file only."
+            )
+        return given
+    raise InvalidInputError("anchor= must be a path, None (the log's own) or False (none).")
+
+
+@contextmanager
+def _locked(
+    file: Path, *, exclusive: bool, timeout: float, create: bool = False
+) -> Iterator[IO[bytes]]:
+    """``file`` opened for appending (``exclusive``) or reading, and locked, waiting up to
+    ``timeout`` seconds for another writer. Only ``create`` makes a missing file."""
+    if exclusive:
+        flags = os.O_WRONLY | os.O_APPEND | (os.O_CREAT if create else 0)
+        try:
+            f: IO[bytes] = os.fdopen(os.open(file, flags, 0o644), "ab")
+        except FileNotFoundError:
+            raise InvalidInputError(
+                f"The audit log {file} disappeared while it was being opened; nothing was "
+                "written. Restore it, or open a new log."
+            ) from None
+    else:
+        f = file.open("rb")
+    try:
+        deadline = time.monotonic() + timeout
+        mode = fcntl.LOCK_EX if exclusive else fcntl.LOCK_SH
+        while True:
+            try:
+                fcntl.flock(f.fileno(), mode | fcntl.LOCK_NB)
+                break
+            except BlockingIOError:
+                if time.monotonic() >= deadline:
+                    what = "nothing was written" if exclusive else "it was not read"
+                    raise BackendError(
+                        f"Another writer has held the audit log {file} for {timeout:g} s; "
+                        f"{what}. Close the other writer or give this one its own log."
+                    ) from None
+                time.sleep(0.01)
+        yield f
+    finally:
+        f.close()  # closing releases the lock
+
+
+def _keyed_bytes(raw: bytes) -> bool:
+    """Whether the first record of a log's bytes carries an HMAC."""
+    rec, _ = _parse_line(raw.split(b"\n", 1)[0])
+    return rec is not None and "mac" in rec
+
+
 def verify(
     path: str | os.PathLike[str],
     *,
     head: str | None = None,
     key: bytes | str | None = None,
+    anchor: str | os.PathLike[str] | bool | None = None,
+    lock_timeout: float = 10.0,
 ) -> AuditReport:
-    """Check an audit log, byte by byte, against its chain and the head kept beside it.
+    """Check an audit log, byte by byte, against its chain, the head kept beside it and its
+    anchor in the state folder.
 
     Args:
         path: the JSONL file.
         head: a hash the log should end with (``AuditLog.head`` kept elsewhere), checked in
             addition to the head file beside the log.
-        key: the HMAC key the log was written with (``None``: from :data:`KEY_ENV`, if set).
-            A keyed log cannot be verified without its key, and a log that should be keyed
-            but is not fails.
+        key: the HMAC key the log was written with. ``None``: from :data:`KEY_ENV` if set,
+            else, for a log that is keyed (or anchored as keyed), the installation's key
+            (:func:`hammr.installation.installation_key`). A keyed log cannot be verified
+            without its key, and a log that should be keyed but is not fails.
+        anchor: ``None``: the log's own anchor in the state folder, checked when there is one
+            (:attr:`AuditReport.anchor` says which); a path: that anchor file (to verify a copy
+            or a moved log against the anchor of its original place, ``anchor_path(original)``);
+            ``False``: no anchor.
+        lock_timeout: seconds to wait for a writer's lock (the log is read under a shared lock).
 
     Returns:
         An :class:`AuditReport`; a bad record is reported there, never raised.
 
     Raises:
-        InvalidInputError: there is no file at ``path``, or the key is malformed.
+        InvalidInputError: there is no file at ``path`` (the message says what its anchor
+            records, if it has one), the key is malformed, or ``anchor`` names no file.
+        BackendError: a writer held the log's lock for ``lock_timeout`` seconds.
     """
     file = Path(path)
-    secret = _key(key)
+    given = _key(key)
+    where = _anchor_file(file, anchor)
     if not file.is_file():
-        raise InvalidInputError(f"There is no audit log at {file}.")
+        kept, _ = read_anchor(where) if where is not None else (None, None)
+        said = "" if kept is None else f" {_missing_said(kept, where)}"
+        raise InvalidInputError(f"There is no audit log at {file}.{said}")
     try:
-        raw = file.read_bytes()
+        with _locked(file, exclusive=False, timeout=float(lock_timeout)) as f:
+            raw = f.read()
+            state = _State(raw, _read_head(file), _read_anchor(where))
     except OSError as exc:
         raise InvalidInputError(f"The audit log {file} cannot be read: {exc}.") from None
+    secret = given
+    if secret is None and (_keyed_bytes(raw) or (state.anchor[0] and state.anchor[0].keyed)):
+        secret = installation_key(create=False)
+    return _check(file, state, secret, where, head)
+
+
+def _missing_said(kept: Anchor, where: Path | None) -> str:
+    return (
+        f"Its anchor {where} records {kept.records} records ending at {kept.head}: the log "
+        "was deleted or moved. Restore it (a log moved on purpose is verified with "
+        "verify(new_path, anchor=anchor_path(old_path)))."
+    )
+
+
+def _read_anchor(where: Path | None) -> tuple[Anchor | None, str | None]:
+    return read_anchor(where) if where is not None else (None, None)
+
+
+@dataclasses.dataclass(frozen=True)
+class _State:
+    """What a check reads: the log's bytes, its head file, its anchor (read together)."""
+
+    raw: bytes
+    head: tuple[dict[str, Any] | None, str | None]
+    anchor: tuple[Anchor | None, str | None]
+
+
+def _check(
+    file: Path, state: _State, secret: bytes | None, where: Path | None, head: str | None
+) -> AuditReport:
+    """The report on a log's bytes, head file and anchor under ``secret`` (no fallback)."""
+    raw = state.raw
     lines = raw.split(b"\n")
     complete = lines[-1] == b""
     if complete:
@@ -261,11 +387,17 @@ def verify(
     n = len(parsed)
     prev = GENESIS
     keyed: bool | None = None
+    hashes: list[str] = []
+    anchored = None if where is None else str(where)
     for i, (rec, problem) in enumerate(parsed):
         line_no, expected = i + 1, i + 1
 
-        def bad(problem: str, line_no: int = line_no, head: str = prev) -> AuditReport:
-            return AuditReport(False, n, head, line_no, f"line {line_no}: {problem}")
+        def bad(
+            problem: str, line_no: int = line_no, head: str = prev, keyed: bool = bool(keyed)
+        ) -> AuditReport:
+            return AuditReport(
+                False, n, head, line_no, f"line {line_no}: {problem}", keyed, anchored
+            )
 
         if i == n - 1 and not complete:
             return bad("the last record is incomplete (the log was cut inside a line)")
@@ -276,8 +408,8 @@ def verify(
         seq = rec["seq"]
         if seq != expected:
             if isinstance(seq, int) and seq > expected and expected in seqs[i + 1 :]:
-                where = seqs.index(expected, i + 1) + 1
-                return bad(f"records were reordered: record {expected} is at line {where}")
+                where_at = seqs.index(expected, i + 1) + 1
+                return bad(f"records were reordered: record {expected} is at line {where_at}")
             if isinstance(seq, int) and seq > expected:
                 return bad(f"record {expected} was deleted (the next record is {seq})")
             return bad(f"records were reordered: record {seq!r} appears where {expected} should")
@@ -303,35 +435,49 @@ def verify(
         elif secret is not None:
             return bad("record has no HMAC, but a key was given: the log was rewritten unkeyed")
         prev = rec["hash"]
+        hashes.append(prev)
+    is_keyed = bool(keyed)
+
+    def fail(problem: str, *, by_anchor: bool = False) -> AuditReport:
+        return AuditReport(False, n, prev, n + 1, problem, is_keyed, anchored, by_anchor)
+
     if n == 0 and raw:
-        return AuditReport(False, 0, GENESIS, 1, "line 1: the log holds no complete record")
-    kept, problem = _read_head(file)
+        return AuditReport(
+            False, 0, GENESIS, 1, "line 1: the log holds no complete record", False, anchored
+        )
+    kept, problem = state.head
     if kept is None:
         if n:
-            return AuditReport(False, n, prev, n + 1, f"{problem}: a cut tail cannot be ruled out")
+            return fail(f"{problem}: a cut tail cannot be ruled out")
     else:
         tail = (
-            f"the log ends at record {n} (hash {prev[:12]}), but its head file records "
-            f"{kept['records']} records ending at {str(kept['head'])[:12]}: records were "
-            "deleted from the end or the log was rewritten"
+            f"the log ends at record {n} (hash {prev[:12]}), but its head file "
+            f"{head_path(file).name} records {kept['records']} records ending at "
+            f"{str(kept['head'])[:12]}: records were deleted from the end or the log was "
+            "rewritten"
         )
         if kept["records"] != n or kept["head"] != prev:
-            return AuditReport(False, n, prev, n + 1, tail)
+            return fail(tail)
         if secret is not None and not (
             isinstance(kept["mac"], str)
             and hmac.compare_digest(kept["mac"], _head_mac(secret, n, prev))
         ):
-            return AuditReport(False, n, prev, n + 1, "the head file's HMAC does not match")
+            return fail(f"the head file {head_path(file).name}'s HMAC does not match the key")
+    anchor, problem = state.anchor
+    if problem is not None:
+        return fail(problem, by_anchor=True)
+    if anchor is not None and where is not None:
+        problem = compare(anchor, hashes, is_keyed, where)
+        if problem is not None:
+            return fail(problem, by_anchor=True)
+        if secret is not None and anchor.keyed and not anchor.signed_by(secret):
+            return fail(f"its anchor {where}'s HMAC does not match the key", by_anchor=True)
     if head is not None and head != prev:
-        return AuditReport(
-            False,
-            n,
-            prev,
-            n + 1,
+        return fail(
             f"the log ends at record {n} but not at the expected head "
-            f"{head[:12]}: records were deleted from the end or the log was rewritten",
+            f"{head[:12]}: records were deleted from the end or the log was rewritten"
         )
-    return AuditReport(True, n, prev)
+    return AuditReport(True, n, prev, keyed=is_keyed, anchor=anchored)
 
 
 verify_audit_log = verify
@@ -339,20 +485,26 @@ verify_audit_log = verify
 
 
 class AuditLog:
-    """Append-only hash-chained JSONL log at ``path`` (created if absent), its head beside it.
+    """Append-only hash-chained JSONL log at ``path`` (created at its first record), its head
+    beside it and its anchor in the state folder.
 
-    An existing file is verified first and appended to; a broken one is refused.
+    An existing file is verified first (against its anchor too) and appended to; a broken one
+    is refused, and so is a log that is missing while its head file or anchor says it held
+    records (it was deleted): a refused open creates nothing. The first open of an existing
+    log that has no anchor yet anchors it as it is.
 
     Args:
         path: the JSONL file.
         key: HMAC key (bytes or text, at least 16 bytes); ``None`` reads :data:`KEY_ENV`, and
             without either the log is unkeyed.
-        fsync: flush every record to disk before returning.
+        fsync: flush every record (and its anchor) to disk before returning.
         lock_timeout: seconds to wait for another writer's lock before giving up.
+        anchored: keep the log's anchor in the state folder (``False``: the head file beside
+            the log only, which whoever can write the log's folder can roll back).
 
     Raises:
-        InvalidInputError: the folder does not exist, the key is malformed, or the existing
-            log fails :func:`verify`.
+        InvalidInputError: the folder does not exist, the key is malformed, the state folder
+            cannot be made, or the existing log fails :func:`verify` or was deleted.
     """
 
     def __init__(
@@ -362,6 +514,7 @@ class AuditLog:
         key: bytes | str | None = None,
         fsync: bool = False,
         lock_timeout: float = 10.0,
+        anchored: bool = True,
     ) -> None:
         self.path = Path(path)
         if not self.path.parent.is_dir():
@@ -374,18 +527,58 @@ class AuditLog:
         self._lock = threading.Lock()
         self._seq = 0
         self._head = GENESIS
-        if self.path.exists():
-            with self._exclusive(), self._lock:
-                self._load()
+        self._anchor = anchor_path(self.path, create=True) if anchored else None
+        if not self.path.exists():
+            self._refuse_missing()
+            return
+        with self._exclusive(), self._lock:
+            self._load()
+            if self._anchor is not None and not self._anchor.exists():
+                self._write_anchor()
+
+    def _read(self) -> _State:
+        """The log's bytes, head file and anchor (under the log's lock)."""
+        return _State(self.path.read_bytes(), _read_head(self.path), _read_anchor(self._anchor))
 
     def _load(self) -> None:
-        report = verify(self.path, key=self._key)
+        where = self._anchor if self._anchor is not None and self._anchor.exists() else None
+        report = _check(self.path, self._read(), self._key, where, None)
         if not report.ok:
+            if report.by_anchor:
+                advice = (
+                    "Restore the log from a copy, or start a new log at another path (if you "
+                    f"removed the log on purpose, remove its anchor {where} too)."
+                )
+            else:
+                advice = "Move it aside and start a new log."
             raise InvalidInputError(
                 f"The audit log {self.path} fails verification ({report.problem}); refusing "
-                "to append to it. Move it aside and start a new log."
+                f"to append to it. {advice}"
             )
         self._seq, self._head = report.records, report.head
+
+    def _refuse_missing(self) -> None:
+        """Refuse a log that is not there although its head file, its anchor or this writer
+        says it held records (it was deleted or moved); otherwise it is a new log."""
+        where = head_path(self.path)
+        if where.exists():
+            raise InvalidInputError(
+                f"The audit log {self.path} is missing, but its head file {where} is there: "
+                "the log was deleted or moved. Restore it, or move the head file aside too "
+                "to start a new log here."
+            )
+        if self._seq:
+            raise InvalidInputError(
+                f"The audit log {self.path} was deleted after this writer wrote {self._seq} "
+                "records to it; nothing was written. Restore it, or open a new log."
+            )
+        kept, problem = _read_anchor(self._anchor)
+        if problem is not None or (kept is not None and kept.records):
+            said = problem or _missing_said(kept, self._anchor)  # type: ignore[arg-type]
+            raise InvalidInputError(
+                f"The audit log {self.path} is missing: {said} To start a new log at this "
+                f"path on purpose, remove that anchor first; nothing was written."
+            )
 
     @property
     def head(self) -> str:
@@ -397,30 +590,43 @@ class AuditLog:
         """Whether records carry an HMAC."""
         return self._key is not None
 
+    @property
+    def anchor_path(self) -> Path | None:
+        """Where this log's anchor is kept in the state folder (``None``: not anchored)."""
+        return self._anchor
+
     def __len__(self) -> int:
         return self._seq
 
+    def verify(self) -> AuditReport:
+        """:func:`verify` of this log with its own key and anchor (no key is looked up)."""
+        where = self._anchor if self._anchor is not None and self._anchor.exists() else None
+        if not self.path.is_file():
+            raise InvalidInputError(f"There is no audit log at {self.path}.")
+        with _locked(self.path, exclusive=False, timeout=self._timeout):
+            state = self._read()
+        return _check(self.path, state, self._key, where, None)
+
+    def describe(self) -> dict[str, Any]:
+        """What an operator's status shows of this log: its path, how many records it holds,
+        its head, whether it is keyed and anchored (and where), and whether it verifies."""
+        report = self.verify() if self.path.is_file() else AuditReport(True, 0, GENESIS)
+        return {
+            "path": str(self.path),
+            "records": report.records,
+            "head": report.head,
+            "keyed": self.keyed,
+            "anchored": report.anchor is not None,
+            "anchor": None if self._anchor is None else str(self._anchor),
+            "verified": report.ok,
+            "problem": report.problem,
+        }
+
     @contextmanager
-    def _exclusive(self) -> Iterator[IO[bytes]]:
+    def _exclusive(self, create: bool = False) -> Iterator[IO[bytes]]:
         """The log file, opened for appending and exclusively locked against other writers."""
-        f = self.path.open("ab")
-        try:
-            deadline = time.monotonic() + self._timeout
-            while True:
-                try:
-                    fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
-                    break
-                except BlockingIOError:
-                    if time.monotonic() >= deadline:
-                        raise BackendError(
-                            f"Another writer has held the audit log {self.path} for "
-                            f"{self._timeout:g} s; nothing was written. Close the other "
-                            "writer or give this one its own log."
-                        ) from None
-                    time.sleep(0.01)
+        with _locked(self.path, exclusive=True, timeout=self._timeout, create=create) as f:
             yield f
-        finally:
-            f.close()  # closing releases the lock
 
     def record(self, event: str, **data: Any) -> dict[str, Any]:
         """Append one record; returns it (with its ``seq`` and ``hash``).
@@ -433,8 +639,9 @@ class AuditLog:
 
         Raises:
             InvalidInputError: a bad event name or a value that cannot be recorded, or the log
-                was changed by someone else since; nothing is written.
-            BackendError: another writer held the log's lock for ``lock_timeout`` seconds.
+                was changed, rolled back or deleted by someone else since; nothing is written.
+            BackendError: another writer held the log's lock for ``lock_timeout`` seconds, or
+                the anchor could not be written (the record was).
         """
         if not isinstance(event, str) or not _EVENT.match(event):
             raise InvalidInputError(
@@ -442,36 +649,51 @@ class AuditLog:
                 "starting with a letter (e.g. 'plan', 'motion.step')."
             )
         body = _plain(dict(data), "data")
-        with self._lock, self._exclusive() as f:
-            self._catch_up()
-            rec: dict[str, Any] = {
-                "seq": self._seq + 1,
-                "time": _dt.datetime.now(_dt.timezone.utc).isoformat(),
-                "event": event,
-                "data": body,
-                "prev": self._head,
-            }
-            rec["hash"] = _hash(rec)
-            if self._key is not None:
-                rec["mac"] = _mac(self._key, rec["hash"])
-            f.write((_canonical(rec) + "\n").encode("utf-8"))
-            f.flush()
-            if self._fsync:
-                os.fsync(f.fileno())
-            self._seq += 1
-            self._head = rec["hash"]
-            self._write_head()
+        with self._lock:
+            if not self.path.exists():
+                self._refuse_missing()
+            with self._exclusive(create=True) as f:
+                self._catch_up()
+                rec: dict[str, Any] = {
+                    "seq": self._seq + 1,
+                    "time": _dt.datetime.now(_dt.timezone.utc).isoformat(),
+                    "event": event,
+                    "data": body,
+                    "prev": self._head,
+                }
+                rec["hash"] = _hash(rec)
+                if self._key is not None:
+                    rec["mac"] = _mac(self._key, rec["hash"])
+                f.write((_canonical(rec) + "\n").encode("utf-8"))
+                f.flush()
+                if self._fsync:
+                    os.fsync(f.fileno())
+                self._seq += 1
+                self._head = rec["hash"]
+                self._write_head()
+                self._write_anchor()
         return rec
 
     def _size(self) -> int:
         return self.path.stat().st_size
 
     def _catch_up(self) -> None:
-        """Take up records another writer appended since this one last wrote (under the lock)."""
+        """Take up records another writer appended since this one last wrote, and refuse a log
+        rolled back or rewritten meanwhile (under the lock)."""
         kept, _ = _read_head(self.path)
-        if kept is not None and kept["records"] == self._seq and kept["head"] == self._head:
+        anchor, _ = _read_anchor(self._anchor)
+        anchor_agrees = self._anchor is None or (
+            anchor is not None and anchor.records == self._seq and anchor.head == self._head
+        )
+        if (
+            anchor_agrees
+            and kept is not None
+            and kept["records"] == self._seq
+            and kept["head"] == self._head
+        ):
             return
-        if kept is None and self._seq == 0 and self._size() == 0:
+        new = self._anchor is None or anchor is None or anchor.records == 0
+        if kept is None and self._seq == 0 and self._size() == 0 and new:
             return
         self._load()
 
@@ -482,3 +704,8 @@ class AuditLog:
         tmp = where.with_name(where.name + f".{os.getpid()}.tmp")
         tmp.write_text(blob + "\n", encoding="utf-8")
         os.replace(tmp, where)
+
+    def _write_anchor(self) -> None:
+        if self._anchor is not None:
+            made = Anchor.make(self.path, self._seq, self._head, self._key)
+            write_anchor(self._anchor, made, fsync=self._fsync)

@@ -11,8 +11,9 @@ from pathlib import Path
 
 import pytest
 
-from hammr.audit import KEY_ENV, AuditLog, head_path, verify
+from hammr.audit import KEY_ENV, AuditLog, anchor_path, head_path, verify
 from hammr.errors import BackendError, InvalidInputError
+from hammr.installation import installation_key
 
 KEY = "a key of at least sixteen bytes"
 
@@ -22,8 +23,10 @@ def _no_key_in_the_environment(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.delenv(KEY_ENV, raising=False)
 
 
-def _log(path: Path, key: str | None = None, n: int = 4) -> AuditLog:
-    log = AuditLog(path, key=key)
+def _log(
+    path: Path, key: str | bytes | None = None, n: int = 4, *, anchored: bool = True
+) -> AuditLog:
+    log = AuditLog(path, key=key, anchored=anchored)
     for i in range(n):
         log.record("note", i=i, text=f"record {i}")
     return log
@@ -132,9 +135,11 @@ def test_with_a_key_a_rehashed_chain_and_head_are_caught(tmp_path: Path) -> None
         out.append(_canonical(rec))
     _put(log.path, out)
     head_path(log.path).write_text(json.dumps({"records": 4, "head": prev, "mac": None}))
-    assert verify(log.path).ok  # without the key nobody can tell...
-    report = verify(log.path, key=KEY)  # ...with it, the forgery shows
+    assert verify(log.path, anchor=False).ok  # without the key or the anchor nobody can tell...
+    report = verify(log.path, key=KEY, anchor=False)  # ...with the key, the forgery shows
     assert not report.ok and "no HMAC" in (report.problem or "")
+    report = verify(log.path)  # ...and the anchor in the state folder shows it without the key
+    assert not report.ok and "rewritten" in (report.problem or "")
 
 
 def test_a_wrong_key_fails_and_the_key_can_come_from_the_environment(
@@ -203,3 +208,174 @@ def test_a_held_lock_gives_a_clear_error(tmp_path: Path) -> None:
         assert log.path.read_bytes() == before
     waiting.record("note", text="now free")
     assert verify(log.path).records == 2
+
+
+# ============================================== the anchor kept in the state folder
+def _fifteen(path: Path, key: str | None) -> tuple[AuditLog, bytes, bytes]:
+    """A log of 15 records (a plan, a rejection, an approval, actions) and its first 10
+    records' bytes with the head file as it was at record 10."""
+    log = AuditLog(path, key=key)
+    log.record("plan", digest="a" * 64)
+    log.record("decision", kind="reject", reason="too close to the bin")
+    for i in range(8):
+        log.record("note", i=i)
+    saved, saved_head = path.read_bytes(), head_path(path).read_bytes()
+    log.record("decision", kind="approve")
+    for i in range(4):
+        log.record("action", index=i + 1, ok=True)
+    assert len(log) == 15
+    return log, saved, saved_head
+
+
+@pytest.mark.parametrize("key", [None, KEY], ids=["unkeyed", "keyed"])
+def test_a_rollback_with_the_head_file_put_back_is_caught(tmp_path: Path, key: str | None) -> None:
+    log, saved, saved_head = _fifteen(tmp_path / "a.jsonl", key)
+    anchor = anchor_path(log.path)
+    log.path.write_bytes(saved)
+    head_path(log.path).write_bytes(saved_head)
+    assert verify(log.path, key=key, anchor=False).ok  # the log and its head agree...
+    report = verify(log.path, key=key)  # ...but the anchor in the state folder does not
+    assert not report.ok and report.records == 10
+    assert "rolled back" in (report.problem or "")
+    assert "15 records" in (report.problem or "") and log.head in (report.problem or "")
+    assert str(anchor.parent) in (report.problem or "")
+    before = log.path.read_bytes()
+    with pytest.raises(InvalidInputError, match="rolled back") as refused:
+        AuditLog(log.path, key=key)
+    assert anchor.name in str(refused.value)
+    with pytest.raises(InvalidInputError, match="rolled back"):
+        log.record("note", text="after the rollback")  # a writer already open refuses too
+    assert log.path.read_bytes() == before
+
+
+def test_a_forged_unkeyed_tail_with_a_rewritten_head_is_caught(tmp_path: Path) -> None:
+    log = _log(tmp_path / "a.jsonl")
+    lines = _lines(log.path)
+    last = json.loads(lines[-1])
+    forged = _rehash(
+        {
+            "seq": 5,
+            "time": last["time"],
+            "event": "decision",
+            "data": {"kind": "approve", "who": "mallory"},
+            "prev": last["hash"],
+        }
+    )
+    _put(log.path, [*lines, _canonical(forged)])
+    head_path(log.path).write_text(json.dumps({"records": 5, "head": forged["hash"], "mac": None}))
+    assert verify(log.path, anchor=False).ok  # chain and head agree: only the anchor tells
+    report = verify(log.path)
+    assert not report.ok and "anchor" in (report.problem or "")
+    with pytest.raises(InvalidInputError, match="anchor"):
+        AuditLog(log.path)
+
+
+def test_a_whole_unkeyed_log_replaced_is_caught(tmp_path: Path) -> None:
+    path = tmp_path / "a.jsonl"
+    _log(path, n=6)
+    other = tmp_path / "elsewhere"
+    other.mkdir()
+    _log(other / "a.jsonl", n=6)  # a consistent log of its own, written elsewhere
+    path.write_bytes((other / "a.jsonl").read_bytes())
+    head_path(path).write_bytes(head_path(other / "a.jsonl").read_bytes())
+    report = verify(path)
+    assert not report.ok and "rewritten" in (report.problem or "")
+
+
+def test_a_keyed_log_rewritten_unkeyed_is_caught_without_the_key(tmp_path: Path) -> None:
+    log = _log(tmp_path / "a.jsonl", key=KEY)
+    recs = [json.loads(line) for line in _lines(log.path)]
+    prev, out = "0" * 64, []
+    for rec in recs:
+        rec.pop("mac")
+        rec["prev"] = prev
+        prev = _rehash(rec)["hash"]
+        out.append(_canonical(rec))
+    _put(log.path, out)
+    head_path(log.path).write_text(json.dumps({"records": 4, "head": prev, "mac": None}))
+    report = verify(log.path)  # no key given: the anchor still says the log is keyed
+    assert not report.ok and "keyed" in (report.problem or "")
+
+
+@pytest.mark.parametrize("recreate", [None, b""], ids=["deleted", "emptied"])
+def test_a_log_deleted_whole_is_refused_and_nothing_is_created(
+    tmp_path: Path, recreate: bytes | None
+) -> None:
+    log = _log(tmp_path / "a.jsonl", n=5)
+    log.path.unlink()
+    head_path(log.path).unlink()
+    if recreate is not None:
+        log.path.write_bytes(recreate)
+    with pytest.raises(InvalidInputError, match="anchor") as refused:
+        AuditLog(log.path)
+    assert anchor_path(log.path).name in str(refused.value)
+    assert "5 records" in str(refused.value)
+    assert log.path.exists() == (recreate is not None)
+    assert not head_path(log.path).exists()
+    if recreate is None:
+        with pytest.raises(InvalidInputError, match="anchor"):
+            verify(log.path)
+    else:
+        assert "rolled back" in (verify(log.path).problem or "")
+
+
+def test_a_refused_open_leaves_no_empty_log_behind(tmp_path: Path) -> None:
+    log = _log(tmp_path / "a.jsonl")
+    log.path.unlink()  # the head file stays: the log was deleted, not never written
+    with pytest.raises(InvalidInputError, match=r"a\.jsonl\.head"):
+        AuditLog(log.path, anchored=False).record("note", text="into a new file")
+    assert not log.path.exists()
+
+
+def test_the_first_open_anchors_an_existing_log(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    log = _log(tmp_path / "a.jsonl", n=6, anchored=False)
+    assert not anchor_path(log.path).exists()
+    assert verify(log.path).anchor is None  # no anchor: checked against the head file only
+    saved, saved_head = log.path.read_bytes(), head_path(log.path).read_bytes()
+    AuditLog(log.path).record("note", text="seventh")  # the first open anchors it
+    assert anchor_path(log.path).exists()
+    report = verify(log.path)
+    assert report.ok and report.anchor == str(anchor_path(log.path)) and report.records == 7
+    log.path.write_bytes(saved)
+    head_path(log.path).write_bytes(saved_head)
+    assert "rolled back" in (verify(log.path).problem or "")
+
+
+def test_a_copy_elsewhere_is_verified_against_the_original_anchor(tmp_path: Path) -> None:
+    log = _log(tmp_path / "a.jsonl", n=6)
+    copy = tmp_path / "copy"
+    copy.mkdir()
+    moved = copy / "a.jsonl"
+    moved.write_bytes(log.path.read_bytes())
+    head_path(moved).write_bytes(head_path(log.path).read_bytes())
+    assert verify(moved).anchor is None  # the anchor is by path: the copy has none
+    report = verify(moved, anchor=anchor_path(log.path))
+    assert report.ok and report.anchor == str(anchor_path(log.path))
+    _put(moved, _lines(moved)[:-2])
+    head = json.loads(_lines(moved)[-1])["hash"]
+    head_path(moved).write_text(json.dumps({"records": 4, "head": head, "mac": None}))
+    assert "rolled back" in (verify(moved, anchor=anchor_path(log.path)).problem or "")
+    with pytest.raises(InvalidInputError, match="no anchor"):
+        verify(moved, anchor=copy / "missing.anchor")
+
+
+def test_the_anchor_follows_two_writers(tmp_path: Path) -> None:
+    path = tmp_path / "a.jsonl"
+    first, second = AuditLog(path, key=KEY), AuditLog(path, key=KEY)
+    for i in range(5):
+        first.record("note", who="a", i=i)
+        second.record("note", who="b", i=i)
+    report = verify(path, key=KEY)
+    assert report.ok and report.records == 10 and report.keyed
+    assert report.anchor == str(anchor_path(path))
+    anchor = json.loads(anchor_path(path).read_text())
+    assert anchor["records"] == 10 and anchor["head"] == second.head and anchor["keyed"]
+
+
+def test_a_keyed_log_verifies_with_the_installation_key_by_default(tmp_path: Path) -> None:
+    key = installation_key()
+    log = _log(tmp_path / "a.jsonl", key=key)
+    report = verify(log.path)  # no key given, none in the environment: the installation's
+    assert report.ok and report.keyed and report.records == 4
