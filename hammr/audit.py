@@ -607,20 +607,34 @@ class AuditLog:
             state = self._read()
         return _check(self.path, state, self._key, where, None)
 
-    def describe(self) -> dict[str, Any]:
+    def describe(self, *, check: bool = True) -> dict[str, Any]:
         """What an operator's status shows of this log: its path, how many records it holds,
-        its head, whether it is keyed and anchored (and where), and whether it verifies."""
-        report = self.verify() if self.path.is_file() else AuditReport(True, 0, GENESIS)
-        return {
+        its head, whether it is keyed and anchored (and where its anchor is kept), and, when
+        ``check``, whether it verifies (:meth:`verify`; ``False``: this writer's own count and
+        head, ``verified`` is ``None``)."""
+        anchor = None if self._anchor is None else str(self._anchor)
+        out: dict[str, Any] = {
             "path": str(self.path),
-            "records": report.records,
-            "head": report.head,
+            "records": self._seq,
+            "head": self._head,
             "keyed": self.keyed,
-            "anchored": report.anchor is not None,
-            "anchor": None if self._anchor is None else str(self._anchor),
-            "verified": report.ok,
-            "problem": report.problem,
+            "anchored": self._anchor is not None and self._anchor.exists(),
+            "anchor": anchor,
+            "verified": None,
+            "problem": None,
         }
+        if check and self.path.is_file():
+            report = self.verify()
+            out.update(
+                records=report.records,
+                head=report.head,
+                anchored=report.anchor is not None,
+                verified=report.ok,
+                problem=report.problem,
+            )
+        elif check:
+            out.update(verified=True)  # nothing written yet: an empty log
+        return out
 
     @contextmanager
     def _exclusive(self, create: bool = False) -> Iterator[IO[bytes]]:

@@ -2,13 +2,13 @@
 
 It binds to loopback unless ``--allow-remote`` is given, prints the address with a random
 access token, and serves until interrupted; the audit log is kept in ``--audit`` (default: a
-new file in the current folder).
+new file in the state folder's ``audit`` folder), keyed with the installation's key unless
+``HAMMR_AUDIT_KEY`` or ``--audit-unkeyed`` says otherwise (see :mod:`hammr.server_audit`).
 """
 
 from __future__ import annotations
 
 import argparse
-import datetime as _dt
 import getpass
 import sys
 from collections.abc import Sequence
@@ -18,13 +18,31 @@ from hammr.console.guard import AccessGuard, check_bind
 from hammr.console.live import LiveView
 from hammr.console.session import Console, WatchedAudit
 from hammr.errors import HammrError, InvalidInputError
+from hammr.server_audit import AuditKey, note_key, open_server_audit
 
-__all__ = ["DESCRIPTION", "add_arguments", "build_console", "main", "run_from_args"]
+__all__ = [
+    "DESCRIPTION",
+    "add_arguments",
+    "build_console",
+    "console_audit",
+    "main",
+    "run_from_args",
+]
+
+
+def console_audit(
+    audit_path: str | Path | None, *, unkeyed: bool = False
+) -> tuple[WatchedAudit, AuditKey]:
+    """The console's audit log and its key: ``audit_path`` (``None``: a new file in the state
+    folder's ``audit`` folder), keyed with ``HAMMR_AUDIT_KEY`` or else the installation's key,
+    unless ``unkeyed`` (see :func:`hammr.server_audit.open_server_audit`)."""
+    return open_server_audit(audit_path, server="console", unkeyed=unkeyed, factory=WatchedAudit)
 
 
 def build_console(
-    audit_path: str | Path,
+    audit_path: str | Path | None,
     *,
+    audit_unkeyed: bool = False,
     backend: object | None = None,
     operator_name: str | None = None,
     pace: float | None = 1.0,
@@ -34,19 +52,22 @@ def build_console(
     height: int = 480,
     task: str | None = "pick_and_lift",
 ) -> Console:
-    """A console on a new operator core (and a new simulated robot unless ``backend``)."""
+    """A console on a new operator core (and a new simulated robot unless ``backend``), with
+    its audit log from :func:`console_audit` (keyed by default; ``audit_unkeyed`` is recorded)."""
     from hammr.backend import Scorer
     from hammr.operator import Operator
 
+    audit, key = console_audit(audit_path, unkeyed=audit_unkeyed)
     if backend is None:
         from hammr.sim import MujocoBackend
 
         backend = MujocoBackend(width=width, height=height)
     operator = Operator(
         backend,  # type: ignore[arg-type]
-        audit=WatchedAudit(audit_path),
+        audit=audit,
         scorer=backend if isinstance(backend, Scorer) else None,
     )
+    note_key(audit, key, server="console")
     console = Console(
         operator,
         backend,
@@ -74,7 +95,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--allow-remote", action="store_true", help="allow a non-loopback --host (explicit)"
     )
     parser.add_argument("--operator", default=None, help="default approver name (your login)")
-    parser.add_argument("--audit", default=None, help="audit log JSONL file (appended to)")
+    parser.add_argument(
+        "--audit",
+        default=None,
+        help="audit log JSONL file (appended to; default: a new file in the state folder)",
+    )
+    parser.add_argument(
+        "--audit-unkeyed",
+        action="store_true",
+        help="write the audit log without an HMAC (recorded in the log; default: keyed with "
+        "HAMMR_AUDIT_KEY, else the installation key)",
+    )
     parser.add_argument(
         "--pace",
         type=float,
@@ -113,20 +144,27 @@ def _serve(args: argparse.Namespace) -> int:
     check_bind(args.host, args.allow_remote)
     if not 1 <= args.port <= 65535:
         raise InvalidInputError(f"--port must be 1 to 65535, got {args.port}.")
-    stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y%m%dT%H%M%SZ")
-    audit = Path(args.audit) if args.audit else Path(f"hammr-console-{stamp}.audit.jsonl")
     console = build_console(
-        audit,
+        args.audit,
+        audit_unkeyed=args.audit_unkeyed,
         operator_name=args.operator,
         pace=None if args.pace == 0 else args.pace,
         fps=args.fps,
         seed=args.seed,
     )
     guard = AccessGuard(args.host, args.port)
-    print(f"hammr serve: audit log {audit}", file=sys.stderr, flush=True)
+    print(f"hammr serve: {_audit_line(console)}", file=sys.stderr, flush=True)
     print(f"hammr serve: open {guard.url(args.host, args.port)}", flush=True)
     try:
         uvicorn.run(build_app(console, guard), host=args.host, port=args.port, log_level="warning")
     finally:
         console.close()
     return 0
+
+
+def _audit_line(console: Console) -> str:
+    """The operator's line about the audit log: its path, key and anchor."""
+    log = console.audit
+    keyed = "keyed" if log.keyed else "UNKEYED (--audit-unkeyed)"
+    anchor = "not anchored" if log.anchor_path is None else f"anchored in {log.anchor_path.parent}"
+    return f"audit log {log.path} ({keyed}, {anchor})"

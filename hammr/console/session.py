@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from hammr.audit import AuditLog, verify
+from hammr.audit import AuditLog
 from hammr.console.live import LiveView
 from hammr.errors import HammrError, InvalidInputError
 from hammr.operator import Operator, PlanRecord
@@ -246,11 +246,13 @@ class Console:
             "live": self.streams_live,
             "pace": self.live.pace,
             "episode": self.episode(),
+            "audit": self.audit.describe(check=False),
         }
 
     def audit_trail(self) -> dict[str, Any]:
-        """This session's audit records and whether the whole log verifies."""
-        report = verify(self.audit.path)
+        """This session's audit records and whether the whole log verifies (with its key and
+        against its anchor): its path, record count, head, whether it is keyed and anchored."""
+        report = self.audit.verify()
         records = []
         with self.audit.path.open("rb") as f:
             for n, line in enumerate(f, start=1):
@@ -271,6 +273,9 @@ class Console:
             "records": report.records,
             "problem": report.problem,
             "head": report.head,
+            "keyed": self.audit.keyed,
+            "anchored": report.anchor is not None,
+            "anchor": report.anchor,
             "session": records,
         }
 

@@ -8,10 +8,8 @@ MCP channel on stdio.
 from __future__ import annotations
 
 import argparse
-import datetime as _dt
 import getpass
 import importlib
-import os
 import secrets
 import sys
 import tempfile
@@ -22,7 +20,9 @@ from typing import TYPE_CHECKING, Any
 from hammr.errors import HammrError, InvalidInputError
 
 if TYPE_CHECKING:
+    from hammr.audit import AuditLog
     from hammr.operator import Operator
+    from hammr.server_audit import AuditKey
 
 __all__ = ["main"]
 
@@ -42,7 +42,15 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--host", default="127.0.0.1", help="loopback address for --http")
     p.add_argument("--port", type=int, default=8765, help="port for --http")
     p.add_argument("--token", help="bearer token for --http (default: a random one, printed)")
-    p.add_argument("--audit", help="audit log file (default: a new file under ~/.local/state)")
+    p.add_argument(
+        "--audit", help="audit log file (default: a new file in the state folder's audit folder)"
+    )
+    p.add_argument(
+        "--audit-unkeyed",
+        action="store_true",
+        help="write the audit log without an HMAC (recorded in the log; default: keyed with "
+        "HAMMR_AUDIT_KEY, else the installation key)",
+    )
     p.add_argument("--operator", default=None, help="the operator's name (default: the user)")
     p.add_argument(
         "--approve",
@@ -90,14 +98,13 @@ def _load(spec: str, what: str) -> Any:
     return factory()
 
 
-def _audit_path(given: str | None) -> Path:
-    if given:
-        return Path(given)
-    state = Path(os.environ.get("XDG_STATE_HOME") or Path.home() / ".local" / "state")
-    folder = state / "hammr" / "audit"
-    folder.mkdir(parents=True, exist_ok=True)
-    stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y%m%dT%H%M%SZ")
-    return folder / f"mcp-{stamp}-{secrets.token_hex(3)}.jsonl"
+def audit_log(given: str | None, *, unkeyed: bool = False) -> tuple[AuditLog, AuditKey]:
+    """The server's audit log and its key: ``given`` (``None``: a new file in the state
+    folder's ``audit`` folder), keyed with ``HAMMR_AUDIT_KEY`` or else the installation's key,
+    unless ``unkeyed`` (see :func:`hammr.server_audit.open_server_audit`)."""
+    from hammr.server_audit import open_server_audit
+
+    return open_server_audit(given, server="mcp", unkeyed=unkeyed)
 
 
 def _tty_approver(name: str) -> Any:
@@ -123,13 +130,13 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _serve(args: argparse.Namespace) -> int:
-    from hammr.audit import AuditLog
     from hammr.backend import Scorer
     from hammr.backend_compat import adapt
     from hammr.mcp.http import check_loopback
     from hammr.mcp.observations import ObservationStore
     from hammr.mcp.server import build_server
     from hammr.operator import Bounds, Operator
+    from hammr.server_audit import note_key
 
     if args.http:
         check_loopback(args.host)
@@ -145,14 +152,15 @@ def _serve(args: argparse.Namespace) -> int:
     backend = adapt(made)  # InvalidInputError for anything that is no robot backend
     if args.scoring and scorer is None:
         raise InvalidInputError("--scoring needs a backend with a task_success() check.")
-    audit_file = _audit_path(args.audit)
+    audit, key = audit_log(args.audit, unkeyed=args.audit_unkeyed)
     operator = Operator(
         backend,
-        audit=AuditLog(audit_file),
+        audit=audit,
         approver=approver,
         gated=not args.ungated,
         scorer=scorer if args.scoring else None,
     )
+    note_key(audit, key, server="mcp")
     if bounds is not None:
         operator.open_manual_session(
             bounds, args.speed_cap, operator_name, duration=args.manual_duration
@@ -162,7 +170,8 @@ def _serve(args: argparse.Namespace) -> int:
         from hammr.operator.channel import OperatorChannel
 
         channel = OperatorChannel(operator, args.operator_socket)
-    say = f"hammr mcp: audit log {audit_file}"
+    anchored = "not anchored" if audit.anchor_path is None else "anchored"
+    say = f"hammr mcp: audit log {audit.path} ({key.source}, {anchored})"
     if channel is not None:
         say += f" | operator socket {channel.path}"
     if args.ungated:

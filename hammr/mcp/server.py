@@ -5,7 +5,7 @@ reference system named them (``load_task``, ``get_camera_observation``, ``detect
 ``move_to_position``, ``control_gripper``, ``get_current_state``), plus ``stop``, the plan tools
 (``propose_plan``, ``edit_plan``, ``preview_plan``, ``execute_plan``, ``plan_status``) and
 the rest of the RobotBackend protocol (``describe_robot``, ``check_reachable``, ``task_variations``,
-``release_control``).
+``release_control``), and ``audit_status`` (the audit log's path, count, head, key and anchor).
 
 No tool approves. ``execute_plan`` runs only a plan the operator approved at the server;
 ``move_to_position`` and ``control_gripper`` run only inside a manual session the operator
@@ -235,6 +235,14 @@ def build_server(operator: Operator, store: ObservationStore) -> MCPServer:
     def release_control(ctx: Context) -> dict[str, Any]:
         """Give up control of the robot so another controller may take it."""
         return {"released": operator.lease.release(who(ctx)), "controller": operator.lease.holder}
+
+    @tool
+    def audit_status(ctx: Context) -> dict[str, Any]:
+        """The server's audit log: its path, record count and head (last hash), whether it is
+        keyed (an HMAC on every record) and anchored (its count and head kept in the
+        operator's state folder, out of reach of whoever can write the log's folder), and
+        whether it verifies now. Moves nothing."""
+        return operator.audit.describe()
 
     # -------------------------------------------------------------------- plans
     @tool

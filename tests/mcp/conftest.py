@@ -16,6 +16,7 @@ MANUAL = "--manual=-0.1:0.8,-0.8:0.8,0.0:0.7"
 def server_env() -> dict[str, str]:
     """The environment a server subprocess needs (the SDK passes only a few variables on)."""
     keep = ("PATH", "HOME", "MUJOCO_GL", "LITELLM_LOCAL_MODEL_COST_MAP", "HF_HUB_OFFLINE")
+    keep += ("HAMMR_STATE_DIR",)  # the test's own state folder: installation key, anchors
     env = {k: os.environ[k] for k in keep if k in os.environ}
     here = str(Path(__file__).resolve().parent)  # for operator_stub
     env["PYTHONPATH"] = os.pathsep.join(

@@ -172,7 +172,9 @@ function showStatus(s) {
 async function refreshAudit() {
   try {
     const a = await api("api/audit");
-    $("audit-status").textContent = a.verified ? `verified (${a.records} records)` : `BROKEN: ${a.problem}`;
+    const kept = `${a.keyed ? "keyed" : "UNKEYED"}, ${a.anchored ? "anchored" : "not anchored"}`;
+    $("audit-status").textContent = a.verified ? `verified (${a.records} records, ${kept})` : `BROKEN: ${a.problem}`;
+    $("audit-status").title = `${a.path}\nhead ${a.head}${a.anchor ? `\nanchor ${a.anchor}` : ""}`;
     $("audit-status").className = "chip " + (a.verified ? "ok" : "bad");
     $("audit").replaceChildren(...a.session.map((r) => li(`#${r.seq} ${r.event} ${r.summary}`)));
     $("audit").scrollTop = $("audit").scrollHeight;
