@@ -379,3 +379,19 @@ def test_a_keyed_log_verifies_with_the_installation_key_by_default(tmp_path: Pat
     log = _log(tmp_path / "a.jsonl", key=key)
     report = verify(log.path)  # no key given, none in the environment: the installation's
     assert report.ok and report.keyed and report.records == 4
+
+
+@pytest.mark.parametrize("keep", [0, 1, 7, 14])
+def test_a_rollback_to_any_earlier_record_with_a_consistent_head_is_caught(
+    tmp_path: Path, keep: int
+) -> None:
+    log = _log(tmp_path / "a.jsonl", n=15)
+    lines = _lines(log.path)[:keep]
+    _put(log.path, lines)
+    head = json.loads(lines[-1])["hash"] if lines else "0" * 64
+    head_path(log.path).write_text(json.dumps({"records": keep, "head": head, "mac": None}))
+    assert verify(log.path, anchor=False).ok
+    report = verify(log.path)
+    assert not report.ok and "rolled back" in (report.problem or "")
+    with pytest.raises(InvalidInputError, match="rolled back"):
+        AuditLog(log.path)
