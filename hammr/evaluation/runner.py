@@ -9,6 +9,7 @@ hands each record to the journal and the progress display as it finishes. Ctrl-C
 from __future__ import annotations
 
 import os
+import sys
 from collections.abc import Callable, Iterator, Sequence
 from typing import TYPE_CHECKING, Any
 
@@ -18,14 +19,12 @@ from hammr.evaluation.executors import run_in_process, run_on_ray, run_on_worker
 from hammr.evaluation.journal import Journal
 from hammr.evaluation.progress import Progress
 from hammr.evaluation.records import EpisodeRecord, EpisodeSpec
+from hammr.evaluation.specs import SEED_STRIDE, plan_episodes
 
 if TYPE_CHECKING:
     from hammr.perception.detector import Detector
 
-__all__ = ["EvaluationInterrupted", "evaluate", "plan_episodes"]
-
-SEED_STRIDE = 100_003
-"""Episode ``i`` of an evaluation with seed ``s`` is laid out from seed ``s * SEED_STRIDE + i``."""
+__all__ = ["SEED_STRIDE", "EvaluationInterrupted", "evaluate", "plan_episodes"]
 
 
 class EvaluationInterrupted(HammrError):
@@ -40,47 +39,6 @@ class EvaluationInterrupted(HammrError):
         super().__init__(f"Interrupted after {len(records)} of {total} episodes.")
         self.records = records
         self.total = total
-
-
-def plan_episodes(
-    tasks: Sequence[str] | None = None,
-    *,
-    episodes: int = 15,
-    seed: int = 0,
-    variation: int | None = None,
-) -> list[EpisodeSpec]:
-    """Every episode of an evaluation, in task order.
-
-    Episode ``i`` of a task uses variation ``i`` modulo the task's variations (or ``variation``
-    for all), the task's phrasing ``i`` modulo its phrasings, and seed
-    ``seed * SEED_STRIDE + i``.
-
-    Raises:
-        InvalidInputError: a bad number of episodes, seed, variation or task name.
-    """
-    from hammr.sim.tasks import get_task, task_names
-
-    if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
-        raise InvalidInputError("episodes must be a positive integer.")
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise InvalidInputError("seed must be a non-negative integer.")
-    names = list(dict.fromkeys(get_task(t).name for t in (tasks or task_names())))
-    specs = []
-    for name in names:
-        task = get_task(name)
-        if variation is not None and not (
-            isinstance(variation, int) and 0 <= variation < task.num_variations
-        ):
-            raise InvalidInputError(
-                f"variation must be from 0 to {task.num_variations - 1} for {name}, "
-                f"got {variation!r}."
-            )
-        for episode in range(episodes):
-            v = episode % task.num_variations if variation is None else variation
-            phrasings = task.descriptions(v)
-            command = phrasings[episode % len(phrasings)]
-            specs.append(EpisodeSpec(name, episode, v, seed * SEED_STRIDE + episode, command))
-    return specs
 
 
 def evaluate(
@@ -101,6 +59,7 @@ def evaluate(
     fps: float = 25.0,
     progress: bool | None = False,
     on_record: Callable[[EpisodeRecord], object] | None = None,
+    on_journal_problem: Callable[[str], object] | None = None,
 ) -> list[EpisodeRecord]:
     """Run ``episodes`` episodes of each task; the records, in task and episode order.
 
@@ -117,12 +76,17 @@ def evaluate(
             local instance or the one this process already joined).
         jsonl: write one line per finished episode here, flushed as each finishes.
         resume: continue the evaluation ``jsonl`` holds (same options), running only the
-            episodes it lacks.
+            episodes it lacks or holds in lines that fail their checks (see
+            :func:`hammr.evaluation.journal.check_journal`).
         randomize: lay every episode out in the simulator's randomised world.
         video_dir: record each episode to ``video_dir/<task>-<episode>.mp4``.
         fps: frame rate of those videos.
         progress: a progress bar on stderr (``None``: only when stderr is a terminal).
         on_record: called with each record as its episode finishes.
+        on_journal_problem: called, on ``resume``, with one sentence per journal line that is
+            not believed (and so not counted: its episode runs again) and per doubt about the
+            whole journal, before any episode runs (``None``: each is printed to stderr as
+            ``resume: <sentence>``).
 
     Every record is the same for any ``workers`` (apart from wall times): an episode depends
     only on its seed.
@@ -163,7 +127,9 @@ def evaluate(
         "detector": None if detector is None else type(detector).__name__,
         "randomize": randomize,
     }
-    journal = Journal(jsonl, config, resume=resume) if jsonl is not None else None
+    journal = Journal(jsonl, config, resume=resume, specs=specs) if jsonl is not None else None
+    for problem in journal.problems if journal is not None else ():
+        _tell(on_journal_problem, problem)
     wanted = {s.key for s in specs}
     finished = [r for r in (journal.finished if journal else []) if r.key in wanted]
     done = {r.key for r in finished}
@@ -189,6 +155,13 @@ def evaluate(
         if journal is not None:
             journal.close()
     return _ordered(records, specs)
+
+
+def _tell(on_journal_problem: Callable[[str], object] | None, problem: str) -> None:
+    if on_journal_problem is None:
+        print(f"resume: {problem}", file=sys.stderr)
+    else:
+        on_journal_problem(problem)
 
 
 def _execute(
