@@ -13,7 +13,9 @@ seed; one JSONL line per finished episode; resume; Ctrl-C keeps what finished.
 
 Modules: :mod:`~hammr.evaluation.records` (spec and record), :mod:`~hammr.evaluation.episode`
 (one episode), :mod:`~hammr.evaluation.executors` (process, workers, Ray),
-:mod:`~hammr.evaluation.journal` (JSONL, resume), :mod:`~hammr.evaluation.runner` (evaluate),
+:mod:`~hammr.evaluation.specs` (which episodes), :mod:`~hammr.evaluation.journal` (JSONL,
+resume: chained, keyed), :mod:`~hammr.evaluation.validate` (what a journal line must be),
+:mod:`~hammr.evaluation.runner` (evaluate),
 :mod:`~hammr.evaluation.summary` (tables), :mod:`~hammr.evaluation.plot` (chart),
 :mod:`~hammr.evaluation.reference` (the paper's figures), :mod:`~hammr.evaluation.cli`.
 """

@@ -2,7 +2,8 @@
 
 Every output path is checked before the first episode (a bad one: one line, exit 2). Ctrl-C
 writes the summary of the episodes that finished and exits 130 with one line; ``--resume``
-continues from the ``--jsonl`` journal.
+continues from the ``--jsonl`` journal, telling on stderr each line it does not believe
+(:func:`hammr.evaluation.journal.check_journal`) before it runs those episodes again.
 """
 
 from __future__ import annotations
@@ -108,7 +109,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--resume",
         action="store_true",
-        help="continue the evaluation in --jsonl FILE, running only the episodes it lacks",
+        help="continue the evaluation in --jsonl FILE, running only the episodes it lacks; "
+        "a line that fails its checks (chain, HMAC, fields, seed) is told and run again",
     )
     parser.add_argument(
         "--plot",

@@ -105,7 +105,7 @@ class JournalCheck:
     lines: int = 0
     head: str = GENESIS
     journal: str | None = None
-    _untold: int = 0
+    _untold: int = field(default=0, init=False, repr=False)
 
     def tell(self, problem: str) -> None:
         """Keep ``problem`` (the first :data:`MAX_PROBLEMS`; the rest are counted)."""
@@ -155,7 +155,7 @@ def _chain_problem(
         )
     if entry["seq"] != number or type(entry["seq"]) is not int:
         return (
-            f"is numbered {entry['seq']!r} where line {number} should be: lines were deleted, "
+            f"is numbered {_show(entry['seq'])} where line {number} should be: lines were deleted, "
             "inserted or reordered"
         )
     if _canonical(entry).encode("ascii") != raw:
@@ -187,7 +187,10 @@ def _parse(file: Path, key: bytes | None) -> tuple[list[_Line], int | None]:
             if not ended:
                 problem = "was cut short (the journal ends inside it)"
             elif problem is None and entry is not None:
-                problem = _chain_problem(entry, raw, number, prev, key)
+                try:
+                    problem = _chain_problem(entry, raw, number, prev, key)
+                except (ValueError, TypeError, RecursionError):
+                    problem = "cannot be written back as it reads (it was not written here)"
             lines.append(_Line(number, entry, problem))
         line = lines[-1]
         if broken is None and line.problem is not None:
@@ -219,13 +222,21 @@ def _check_config(file: Path, lines: list[_Line], config: Mapping[str, Any]) -> 
             f"{file} is not an evaluation journal (its first line describes no evaluation); "
             "choose another --jsonl file."
         )
-    if not isinstance(first["config"], dict) or _canonical(first["config"]) != _canonical(config):
+    if not isinstance(first["config"], dict) or not _same(first["config"], config):
         raise InvalidInputError(
             f"{file} was written by a different evaluation ({_show(first['config'])}); resume "
             "with the same options or choose another --jsonl file."
         )
     name = first.get("journal")
     return name if type(name) is str else None
+
+
+def _same(a: Mapping[str, Any], b: Mapping[str, Any]) -> bool:
+    """The same JSON, types included (``1`` is not ``true``, ``2.0`` is not ``2``)."""
+    try:
+        return _canonical(a) == _canonical(b)
+    except (ValueError, TypeError, RecursionError):
+        return False
 
 
 def _show(value: object) -> str:
@@ -303,6 +314,9 @@ def check_journal(
             check.intact = False  # cut inside its first line: nothing finished
             return check
     check.journal = _check_config(file, lines, config)
+    first = lines[0]
+    if broken != 1 and (set(first.entry or ()) - set(_CHAIN) != _CONFIG_KEYS or not check.journal):
+        first.problem, broken = "is not a config line as the journal writes one", 1
     if key is not None and broken != 1:
         broken = _against_anchor(file, lines, broken, key, check)
     if broken == 1 and lines[0].problem is not None:

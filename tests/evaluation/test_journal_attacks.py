@@ -378,3 +378,47 @@ def test_a_journal_of_another_evaluation_is_still_refused(tmp_path: Path, ran) -
     with pytest.raises(InvalidInputError, match="different evaluation"):
         evaluate([TASK], episodes=4, seed=2, jsonl=journal, resume=True)
     assert ran == []
+
+
+def test_a_line_written_just_before_its_anchor_was_is_believed(tmp_path: Path, ran) -> None:
+    """A stop between a line and its anchor leaves one signed line past the anchor: it stands."""
+    from hammr.chain import Anchor, write_anchor
+    from hammr.evaluation.journal import anchor_path
+
+    journal = _journal(tmp_path, ran)
+    entries = _lines(journal)
+    name = str(journal.resolve())
+    anchor = Anchor(len(entries) - 1, entries[-2]["hash"])
+    write_anchor(anchor_path(journal), anchor, key=_key(), name=name)
+    told: list[str] = []
+    _evaluate(journal, resume=True, told=told)
+    assert ran == [] and told == []
+
+
+def test_a_flood_of_bad_lines_is_told_in_a_bounded_number_of_lines(tmp_path: Path, ran) -> None:
+    from hammr.evaluation.journal import MAX_PROBLEMS
+
+    journal = _journal(tmp_path, ran)
+    journal.write_bytes(journal.read_bytes() + b"junk\n" * 5000)
+    told: list[str] = []
+    records = _evaluate(journal, resume=True, told=told)
+    assert len(told) == MAX_PROBLEMS + 1 and "more lines are not believed" in told[-1]
+    assert ran == [] and len(records) == 4  # the lines before the junk stand
+
+
+def test_unkeyed_a_config_line_rewritten_is_not_believed(tmp_path: Path) -> None:
+    from hammr.evaluation.journal import Journal, check_journal
+    from hammr.evaluation.specs import plan_episodes
+
+    specs = plan_episodes([TASK], episodes=2, seed=0)
+    config = {"tasks": [TASK], "episodes": 2, "seed": 0}
+    journal = tmp_path / "unkeyed.jsonl"
+    writer = Journal(journal, config, resume=False, specs=specs, keyed=False)
+    for spec in specs:
+        writer.append(_record(spec))
+    writer.close()
+    entries = _lines(journal)
+    entries[0].pop("journal")
+    _write(journal, entries, "rechain")
+    check = check_journal(journal, config, specs=specs, key=None)
+    assert check.records == [] and check.problems[0].startswith("line 1:")
