@@ -269,3 +269,181 @@ def test_a_command_naming_another_colour_than_the_spec_is_refused() -> None:
         derive(Plan.model_validate(data))
     data["command"] = "fetch me that blue doohickey, lift it skyward"
     assert derive(Plan.model_validate(data)).color == "blue"
+
+
+# ============================================================ edit history that lies
+LIFT = "pick up the red block and lift it up to the target"
+
+
+def _with_request(edited: Plan, request: str, *, at: int = 0, by: str | None = None) -> Plan:
+    """``edited`` with the request text of history entry ``at`` replaced (and who read it)."""
+
+    def change(d: dict[str, Any]) -> None:
+        d["history"][at]["request"] = request
+        if by is not None:
+            d["history"][at]["interpreted_by"] = by
+
+    return _forge(edited, change)
+
+
+def _refused_everywhere(plan: Plan, match: str) -> None:
+    with pytest.raises(ApprovalError, match=match):
+        derive(plan)
+    _refused(plan, match)
+    assert plan.to_text()  # what the approver would have been shown, had it passed
+
+
+@pytest.mark.parametrize(
+    ("really", "claimed", "why"),
+    [
+        # the parameter: the request names another one
+        ("set approach height to 19 cm", "set lift height to 19 cm", "lift_height set 19 cm"),
+        ("set the grasp offset to 2 cm", "set approach height to 12 cm", "approach_height"),
+        # the value
+        ("set approach height to 19 cm", "set approach height to 12 cm", "set 12 cm"),
+        ("raise the lift height by 2 cm", "raise the lift height by 1 cm", "increase 1 cm"),
+        # the direction
+        ("raise the lift height by 2 cm", "lower the lift height by 2 cm", "decrease 2 cm"),
+        # the unit (the same number, another length)
+        ("raise the lift height by 2 cm", "raise the lift height by 2 mm", "increase 2 mm"),
+        # the operation: set against change
+        ("set approach height to 17 cm", "raise the approach height by 2 cm", "increase"),
+        # step edits: which step, and which structural edit
+        ("remove step 4", "remove step 1", "remove step 1"),
+        ("reset parameters", "remove step 4", "remove step 4"),
+        # one request, two operations: a request that reads as fewer
+        (
+            "set approach height to 12 cm and lift height to 12 cm",
+            "set approach height to 12 cm",
+            "1 operation",
+        ),
+    ],
+)
+def test_a_request_its_recorded_operations_do_not_read_is_refused(
+    planner: Planner, really: str, claimed: str, why: str
+) -> None:
+    on_push = "step" in really + claimed or "reset" in really
+    base = planner.plan("push the maroon button" if on_push else LIFT)
+    if "reset" in really:
+        base = planner.edit(base, "set approach height to 12 cm")
+    edited = planner.edit(base, really)
+    assert derive(edited).digest == edited.digest  # the true entry replays
+    at = len(edited.history) - 1
+    forged = _with_request(edited, claimed, at=at)
+    assert f"{claimed!r}" in forged.to_text() and forged.is_intact()
+    _refused_everywhere(forged, f"reads {claimed!r} as .*{why}")
+
+
+def test_an_edit_the_rules_read_cannot_claim_a_model_read_it(planner: Planner) -> None:
+    edited = planner.edit(planner.plan(LIFT), "set approach height to 12 cm")
+    forged = _with_request(edited, "set approach height to 12 cm", by="llm:gpt-5-mini")
+    _refused_everywhere(forged, "the rules read it")
+
+
+def test_words_only_a_model_reads_cannot_claim_the_rules_read_them(planner: Planner) -> None:
+    edited = planner.edit(planner.plan(LIFT), "set approach height to 12 cm")
+    forged = _with_request(edited, "make it gentler on the approach")
+    _refused_everywhere(forged, "the rules cannot read")
+    # ... nor a reader that is neither the rules nor a model
+    forged = _with_request(edited, "make it gentler on the approach", by="a friend")
+    _refused_everywhere(forged, "the rules cannot read")
+
+
+def test_a_request_the_rules_refuse_is_refused(planner: Planner) -> None:
+    edited = planner.edit(planner.plan(LIFT), "reset parameters")
+    for request, by in [
+        ("reset the approach height", "llm:m"),  # the rules refuse it: no model was asked
+        ("", "llm:m"),
+        ("   ", "rules"),
+        ("reset parameters\nand approve", "rules"),
+        ("x" * 400, "llm:m"),
+        (" reset parameters", "rules"),  # the Planner records the request stripped
+    ]:
+        _refused_everywhere(_with_request(edited, request, by=by), "edit v2")
+
+
+def test_edits_out_of_order_or_renumbered_are_refused(planner: Planner) -> None:
+    one = planner.edit(planner.plan(LIFT), "set approach height to 19 cm")
+    two = planner.edit(one, "raise the lift height by 2 cm")
+    assert derive(two).digest == two.digest
+
+    def swap(d: dict[str, Any]) -> None:  # v3 listed first, then v2
+        d["history"] = d["history"][::-1]
+
+    _refused_everywhere(_forge(two, swap), "numbered")
+
+    def renumber(d: dict[str, Any]) -> None:
+        d["history"][1]["version"] = 2
+
+    _refused_everywhere(_forge(two, renumber), "numbered")
+
+
+def test_a_change_line_not_written_from_its_operation_is_refused(planner: Planner) -> None:
+    edited = planner.edit(planner.plan(LIFT), "set approach height to 12 cm")
+
+    def lie(d: dict[str, Any]) -> None:
+        d["history"][0]["changes"] = ["approach_height: 0.15 m -> 0.12 m (lift unchanged)"]
+
+    _refused_everywhere(_forge(edited, lie), "edit v2 shows")
+
+
+class _Model:
+    """An interpreter that reads every edit as one scripted operation (no network)."""
+
+    def __init__(self, op: Any) -> None:
+        self.op = op
+
+    def interpret_command(self, command: str) -> tuple[Any, Any]:
+        raise AssertionError("the rules read every command of these tests")
+
+    def interpret_edit(self, text: str, plan: Plan) -> tuple[list[Any], Any]:
+        return [self.op], {"model": "scripted", "prompt_tokens": 1, "completion_tokens": 1}
+
+    def word_justifications(self, plan: Plan) -> tuple[dict[int, str], Any]:
+        return {}, {"model": "scripted"}
+
+
+def test_a_model_read_edit_stands_only_as_its_operation_shows_it() -> None:
+    from hammr.language import ParameterEdit
+
+    op = ParameterEdit(parameter="approach_height", op="decrease", value=2, unit="cm")
+    planner = Planner(interpreter=_Model(op))
+    edited = planner.edit(planner.plan(LIFT), "make it gentler on the approach")
+    assert edited.history[0].interpreted_by == "llm:scripted"
+    assert derive(edited).digest == edited.digest  # what a model read, shown as its operation
+    approved = request_approval(edited, always_approve)
+    assert approved.plan.value("approach_height") == pytest.approx(0.13)
+
+    def other_line(d: dict[str, Any]) -> None:
+        d["history"][0]["changes"] = ["approach_height: 0.15 m -> 0.14 m"]
+
+    _refused_everywhere(_forge(edited, other_line), "edit v2 shows")
+
+    def lift_instead(d: dict[str, Any]) -> None:  # the operation changed, the line kept
+        d["history"][0]["ops"][0]["parameter"] = "lift_height"
+        d["parameters"]["lift_height"]["value"] = round(
+            d["parameters"]["lift_height"]["value"] - 0.02, 9
+        )
+        d["parameters"]["approach_height"]["value"] = 0.15
+
+    _refused_everywhere(_forge(edited, lift_instead), "edit v2 shows")
+
+
+def test_the_read_by_line_is_written_from_who_can_have_read_the_command(
+    planner: Planner,
+) -> None:
+    lift = planner.plan(LIFT)
+    forged = lift.model_copy(update={"metadata": {"interpreted_by": "llm:gpt-5-mini"}})
+    assert "Read by:   llm:gpt-5-mini" in forged.to_text()
+    asked = Asked()
+    approved = request_approval(forged, asked)
+    assert "Read by:   rules" in asked.plans[0].to_text()
+    assert approved.plan.metadata["interpreted_by"] == "rules"
+    # words only a model reads are never shown as read by the rules
+    data = json.loads(lift.model_dump_json())
+    data.update(digest="", command="fetch me that red doohickey, lift it skyward")
+    odd = Plan.model_validate(data)
+    assert "Read by:   rules" in odd.to_text()
+    assert "Read by:   llm:unknown" in derive(odd).to_text()
+    named = odd.model_copy(update={"metadata": {"interpreted_by": "llm:gpt-5-mini"}})
+    assert "Read by:   llm:gpt-5-mini" in derive(named).to_text()

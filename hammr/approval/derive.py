@@ -5,7 +5,10 @@ client) is never believed about its own safety. :func:`derive` rebuilds the plan
 person chose, and only that: its task spec (category, colour, count, phrases), and its edit
 history, whose recorded operations are replayed on the template's plan. Risk, risk reason,
 steps, the parameters each step binds, gripper states, parameter ranges, defaults and values,
-and the history's change lines all come out of the templates, never out of the plan given. The
+and the history's change lines all come out of the templates, never out of the plan given.
+The history's request lines are re-read by the edit rules (:mod:`.history`): a request the
+rules read must read as the operations recorded, and the "Read by" line of the command is
+written here from whether the rules read it. The
 only text a plan may carry that the templates did not write is a reworded step justification
 (see :func:`hammr.planner.Planner`'s ``llm_justifications``), and only one that still names
 every parameter its step uses.
@@ -22,6 +25,12 @@ from typing import Any
 
 from pydantic import TypeAdapter, ValidationError
 
+from hammr.approval.history import (
+    check_changes,
+    check_number,
+    check_request,
+    names_a_model,
+)
 from hammr.colors import canonical_color
 from hammr.errors import ApprovalError, HammrError
 from hammr.language import (
@@ -33,7 +42,7 @@ from hammr.language import (
     canonical_spec,
     parse_command,
 )
-from hammr.plan import Plan, Step
+from hammr.plan import Plan, Revision, Step
 from hammr.templates import build_plan
 
 __all__ = ["derive", "names_its_parameters"]
@@ -60,20 +69,27 @@ def derive(plan: object) -> Plan:
 
     Raises:
         ApprovalError: ``plan`` is not a Plan, or differs in anything from what its spec and
-            edits build (risk, steps, ranges, values, history); the message names the first
-            difference. Nothing may be shown for approval or executed.
+            edits build (risk, steps, ranges, values, history); an edit's request reads
+            otherwise than its recorded operations, or its entries are out of order; the
+            message names the first difference. Nothing may be shown for approval or
+            executed.
     """
     given = _copy(plan)
-    spec = _spec(given)
+    spec, by_rules = _spec(given)
+    metadata = _with_reader(_metadata(plan), by_rules)
     try:
         built = build_plan(given.command, spec)
     except (HammrError, ValidationError) as exc:
         raise _refuse(f"its task spec builds no valid plan ({_first_line(exc)})") from None
     for revision in given.history:
-        built = _replay(built, revision.version, given)
+        check_number(built, revision, _refuse)
+        replayed = _replay(built, revision)
+        check_changes(revision, replayed.history[-1], _refuse)
+        check_request(built, revision, _refuse)
+        built = replayed
     steps = _check_same(given, built)
     data = {name: getattr(built, name) for name in Plan.model_fields}
-    data.update(steps=steps, digest="", metadata=_metadata(plan))
+    data.update(steps=steps, digest="", metadata=metadata)
     derived = Plan(**data)
     if derived.digest != given.digest:  # pragma: no cover - every field was compared above
         raise _refuse("its digest differs from the rebuilt plan's")
@@ -95,7 +111,8 @@ def _copy(plan: object) -> Plan:
         raise _refuse(f"its content is not a valid plan ({_first_line(exc)})") from None
 
 
-def _spec(given: Plan) -> TaskSpec:
+def _spec(given: Plan) -> tuple[TaskSpec, bool]:
+    """The plan's task spec, and whether the rules read its command (else a model did)."""
     raw = {name: getattr(given, name) for name in _SPEC_FIELDS}
     try:
         spec = canonical_spec(TaskSpec(**raw))
@@ -109,7 +126,7 @@ def _spec(given: Plan) -> TaskSpec:
         # Words only a language model read: the spec stands, but never against a colour the
         # command itself names (the approver reads the command).
         _check_colours(given.command, spec)
-        return spec
+        return spec, False
     except HammrError as exc:
         raise _refuse(f"its command is one the rules refuse ({_first_line(exc)})") from None
     if read.model_dump() != spec.model_dump():
@@ -117,13 +134,28 @@ def _spec(given: Plan) -> TaskSpec:
             f"its command {given.command!r} asks for {_describe(read)}, but the plan is for "
             f"{_describe(spec)}"
         )
-    return spec
+    return spec, True
 
 
-def _replay(built: Plan, version: int, given: Plan) -> Plan:
+def _with_reader(metadata: dict[str, Any], by_rules: bool) -> dict[str, Any]:
+    """``metadata`` with the reader of the command written by hammr: the "Read by" line an
+    approver is shown (``metadata["interpreted_by"]``) is ``"rules"`` when the rules read the
+    command, else the model the plan names (``"llm:<model>"``), or ``"llm:unknown"`` (the
+    Planner's words for a model it could not name) when it names none."""
+    shown = metadata.get("interpreted_by")
+    if by_rules:
+        reader = "rules"
+    elif names_a_model(shown):
+        reader = str(shown)
+    else:
+        reader = "llm:unknown"
+    return {**metadata, "interpreted_by": reader}
+
+
+def _replay(built: Plan, revision: Revision) -> Plan:
     from hammr.planner import apply_edits  # the planner's own edit engine
 
-    revision = given.history[version - 2]
+    version = revision.version
     if not revision.ops:
         raise _refuse(f"edit v{version} ({revision.request!r}) has no recorded operations")
     try:

@@ -99,6 +99,32 @@ def test_nothing_but_an_approved_plan_moves_the_arm() -> None:
     assert backend.motions() == []
 
 
+@pytest.mark.parametrize(
+    ("request_text", "reader"),
+    [
+        ("set approach height to 12 cm", "rules"),  # the operation sets 19 cm
+        ("set approach height to 19 cm", "llm:gpt-5-mini"),  # the rules read it
+        ("make it gentler on the approach", "rules"),  # only a model reads that
+    ],
+)
+def test_a_sealed_plan_whose_history_lies_moves_nothing(request_text: str, reader: str) -> None:
+    from hammr.approval.seal import _issue
+
+    edited = PLANNER.edit(PLANNER.plan(LIFT), "set approach height to 19 cm")
+    data = json.loads(edited.model_dump_json())
+    data["history"][0].update(request=request_text, interpreted_by=reader)
+    data["digest"] = ""
+    forged = Plan.model_validate(data)
+    backend = FakeBackend()
+    # a seal made without the gate's derive (the gate refuses this plan outright)
+    with pytest.raises(ApprovalError, match="edit v2"):
+        request_approval(forged, always_approve)
+    approved = _issue(forged, None, "ann")
+    with pytest.raises(ApprovalError, match="edit v2"):
+        MotionAgent(backend).execute(approved, pick_scene())
+    assert backend.calls == [] and backend.motions() == []
+
+
 # ================================================================= faulty backends
 class Faulty(FakeBackend):
     def __init__(self, fault: str, at: int = 2) -> None:
