@@ -229,6 +229,14 @@ def test_console_approver_rejects(stack: Plan, typed: str, reason: str) -> None:
     assert decision.kind == "reject" and decision.reason == reason
 
 
+def test_console_approver_asks_again_for_an_answer_no_decision_can_hold(stack: Plan) -> None:
+    typed = "lower \x1b[2J the approach\n" + "lower " * 500 + "\nn\nbad\x07\nno: too close\n"
+    out = io.StringIO()
+    decision = ConsoleApprover("ann", input=io.StringIO(typed), output=out)(stack)
+    assert decision == Decision.reject("too close", "ann")
+    assert out.getvalue().count("That answer cannot be used") == 3
+
+
 def test_auto_approve_only_up_to_its_limit(reach: Plan, stack: Plan) -> None:
     auto = auto_approve()
     assert request_approval(reach, auto).approver == "auto_approve(max_risk=LOW)"

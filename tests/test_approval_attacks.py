@@ -447,3 +447,116 @@ def test_the_read_by_line_is_written_from_who_can_have_read_the_command(
     assert "Read by:   llm:unknown" in derive(odd).to_text()
     named = odd.model_copy(update={"metadata": {"interpreted_by": "llm:gpt-5-mini"}})
     assert "Read by:   llm:gpt-5-mini" in derive(named).to_text()
+
+
+# ====================================================================== decisions
+class _Name(str):
+    """A string that says it is empty when asked (a str subclass)."""
+
+    def strip(self, chars: str | None = None) -> str:
+        return "ann"
+
+
+def _tampered(**fields: Any) -> Decision:
+    decision = Decision.approve("ann")
+    for name, value in fields.items():
+        object.__setattr__(decision, name, value)
+    return decision
+
+
+INVALID_DECISIONS: list[tuple[str, Any]] = [
+    ("no approver", lambda: Decision.model_construct(kind="approve")),
+    ("empty approver", lambda: Decision.model_construct(kind="approve", approver="")),
+    ("blank approver", lambda: Decision.model_construct(kind="approve", approver="  \t ")),
+    ("long approver", lambda: Decision.model_construct(kind="approve", approver="a" * 201)),
+    ("two-line approver", lambda: Decision.model_construct(kind="approve", approver="ann\nbob")),
+    ("number approver", lambda: Decision.model_construct(kind="approve", approver=7)),
+    ("str-subclass approver", lambda: Decision.model_construct(kind="approve", approver=_Name(""))),
+    ("other kind", lambda: Decision.model_construct(kind="launch", approver="ann")),
+    ("kind in capitals", lambda: Decision.model_construct(kind="APPROVE", approver="ann")),
+    ("reject without reason", lambda: Decision.model_construct(kind="reject", approver="ann")),
+    (
+        "long reason",
+        lambda: Decision.model_construct(kind="reject", approver="ann", reason="r" * 5000),
+    ),
+    ("blank edit", lambda: Decision.model_construct(kind="edit", approver="ann", text="  ")),
+    (
+        "long edit",
+        lambda: Decision.model_construct(kind="edit", approver="ann", text="lower " * 1000),
+    ),
+    (
+        "approve with text",
+        lambda: Decision.model_construct(kind="approve", approver="ann", text="remove step 1"),
+    ),
+    ("changed after making", lambda: _tampered(approver="")),
+    ("kind changed after making", lambda: _tampered(kind="launch")),
+    ("a dict", lambda: {"kind": "approve", "approver": "ann"}),
+    ("None", lambda: None),
+    ("a look-alike", lambda: type("Decision", (), {"kind": "approve", "approver": "ann"})()),
+    ("a subclass", lambda: type("Mine", (Decision,), {})(kind="approve", approver="ann")),
+]
+
+
+@pytest.mark.parametrize(("what", "make"), INVALID_DECISIONS, ids=[w for w, _ in INVALID_DECISIONS])
+def test_an_invalid_decision_is_refused_and_seals_nothing(
+    planner: Planner, what: str, make: Any, tmp_path: Any
+) -> None:
+    from hammr.audit import AuditLog
+
+    log = AuditLog(tmp_path / "audit.jsonl")
+    with pytest.raises(ApprovalError, match="approver returned an invalid decision") as err:
+        request_approval(planner.plan("reach the red target"), lambda p: make(), audit=log)
+    assert "Nothing will execute" in str(err.value)
+    records = [json.loads(line) for line in log.path.read_text().splitlines()]
+    decisions = [r["data"] for r in records if r["event"] == "decision"]
+    assert [d["kind"] for d in decisions] == ["invalid"]
+    assert decisions[0]["error"] == str(err.value)
+
+
+@pytest.mark.parametrize(("what", "make"), INVALID_DECISIONS, ids=[w for w, _ in INVALID_DECISIONS])
+def test_an_invalid_decision_seals_no_recovery(what: str, make: Any) -> None:
+    from hammr.approval import approve_recovery, propose_recovery
+
+    recovery = propose_recovery((0.4, 0.0, 0.2), (0.3, 0.0, 0.3), from_digest="a" * 64, reason="x")
+    with pytest.raises(ApprovalError, match="approver returned an invalid decision"):
+        approve_recovery(recovery, lambda r: make())
+
+
+class _Broken(Exception):
+    pass
+
+
+def _raises(*_: Any) -> Decision:
+    raise _Broken("the approval screen lost its connection")
+
+
+def test_an_approver_that_raises_is_an_approval_error(planner: Planner) -> None:
+    from hammr.approval import approve_recovery, propose_recovery
+
+    plan = planner.plan("reach the red target")
+    with pytest.raises(ApprovalError, match="The approver failed: _Broken: the approval screen"):
+        request_approval(plan, _raises)
+    recovery = propose_recovery((0.4, 0.0, 0.2), (0.3, 0.0, 0.3), from_digest="a" * 64, reason="x")
+    with pytest.raises(ApprovalError, match="The approver failed: _Broken"):
+        approve_recovery(recovery, _raises)
+
+
+def test_an_approver_whose_notify_raises_is_an_approval_error(planner: Planner) -> None:
+    class Loud(Asked):
+        def __call__(self, plan: Plan) -> Decision:
+            self.plans.append(plan)
+            return Decision.edit("set the approach height to 90 cm", "ann")  # out of range
+
+        def notify(self, message: str) -> None:
+            raise _Broken("the screen is gone")
+
+    with pytest.raises(ApprovalError, match="The approver failed: _Broken: the screen is gone"):
+        request_approval(planner.plan("reach the red target"), Loud(), planner=planner)
+
+
+def test_an_approver_may_still_refuse_with_an_approval_error(planner: Planner) -> None:
+    def stop(plan: Plan) -> Decision:
+        raise ApprovalError("The operator has left; nothing will execute.")
+
+    with pytest.raises(ApprovalError, match=r"^The operator has left"):
+        request_approval(planner.plan("reach the red target"), stop)

@@ -7,6 +7,8 @@ import sys
 from pathlib import Path
 from typing import TextIO
 
+from pydantic import ValidationError
+
 from hammr.approval.decision import Decision
 from hammr.errors import InvalidInputError
 from hammr.grounded import GroundedPlan
@@ -88,17 +90,32 @@ class ConsoleApprover:
                 continue
             if lowered in {"y", "yes", "approve"}:
                 return Decision.approve(approver=self.name)
+            reason: str | None
             if lowered in {"n", "no", "reject"}:
                 writer.write("Reason for rejecting (optional): ")
                 writer.flush()
-                reason = reader.readline().strip()
-                return Decision.reject(reason or "rejected at the console", approver=self.name)
-            for prefix in ("n:", "no:", "reject:"):
-                if lowered.startswith(prefix):
-                    reason = answer[len(prefix) :].strip() or "rejected at the console"
+                reason = reader.readline().strip() or "rejected at the console"
+            else:
+                reason = next(
+                    (
+                        answer[len(prefix) :].strip() or "rejected at the console"
+                        for prefix in ("n:", "no:", "reject:")
+                        if lowered.startswith(prefix)
+                    ),
+                    None,
+                )
+            try:
+                if reason is not None:
                     return Decision.reject(reason, approver=self.name)
-            return Decision.edit(answer, approver=self.name)
+                return Decision.edit(answer, approver=self.name)
+            except ValidationError as exc:  # too long, or control characters: ask again
+                writer.write(f"That answer cannot be used ({_first_problem(exc)}); try again.\n")
 
     def notify(self, message: str) -> None:
         """Show a message from the gate (e.g. why an edit was refused)."""
         self._io()[1].write(message + "\n")
+
+
+def _first_problem(exc: ValidationError) -> str:
+    errors = exc.errors()
+    return str(errors[0]["msg"]) if errors else "invalid"

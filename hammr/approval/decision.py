@@ -3,16 +3,33 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Literal, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Any, Literal, Protocol, runtime_checkable
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from hammr.errors import ApprovalError
 from hammr.plan import Plan
 
 if TYPE_CHECKING:
     from hammr.grounded import GroundedPlan
 
-__all__ = ["Approver", "Decision", "GroundedApprover"]
+__all__ = [
+    "MAX_APPROVER",
+    "MAX_REASON",
+    "MAX_TEXT",
+    "Approver",
+    "Decision",
+    "GroundedApprover",
+    "valid_decision",
+]
+
+MAX_APPROVER = 200
+"""Characters an approver's name may have at most."""
+MAX_REASON = 2000
+"""Characters a rejection's reason may have at most."""
+MAX_TEXT = 2000
+"""Characters an edit decision's request may have at most (the Planner reads at most
+``hammr.language.MAX_COMMAND_LENGTH`` of them and says so)."""
 
 
 class Decision(BaseModel):
@@ -22,22 +39,29 @@ class Decision(BaseModel):
 
     Attributes:
         kind: ``"approve"``, ``"reject"`` or ``"edit"``.
-        approver: who decided (a person's name, or the policy's name).
-        reason: why a plan was rejected (required for ``reject``).
-        text: the edit request in words (required for ``edit``).
+        approver: who decided (a person's name, or the policy's name), one line of at most
+            :data:`MAX_APPROVER` characters.
+        reason: why a plan was rejected (required for ``reject``), one line of at most
+            :data:`MAX_REASON` characters.
+        text: the edit request in words (required for ``edit``), one line of at most
+            :data:`MAX_TEXT` characters.
     """
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = ConfigDict(frozen=True, extra="forbid", strict=True)
 
     kind: Literal["approve", "reject", "edit"]
-    approver: str = Field(min_length=1, max_length=200)
-    reason: str | None = None
-    text: str | None = None
+    approver: str = Field(min_length=1, max_length=MAX_APPROVER)
+    reason: str | None = Field(default=None, max_length=MAX_REASON)
+    text: str | None = Field(default=None, max_length=MAX_TEXT)
 
     @model_validator(mode="after")
     def _check(self) -> Decision:
         if not self.approver.strip():
             raise ValueError("approver must name who decided")
+        for name in ("approver", "reason", "text"):
+            value = getattr(self, name)
+            if value is not None and not value.isprintable():
+                raise ValueError(f"the {name} must be one line of text without control characters")
         if self.kind == "reject" and not (self.reason and self.reason.strip()):
             raise ValueError("a rejection needs a reason")
         if self.kind == "edit" and not (self.text and self.text.strip()):
@@ -62,6 +86,43 @@ class Decision(BaseModel):
     def edit(cls, text: str, approver: str) -> Decision:
         """Ask for an edit in words ("lower the approach height by 2 cm")."""
         return cls(kind="edit", approver=approver, text=text)
+
+
+def valid_decision(answer: object) -> Decision:
+    """A new Decision validated from every field of ``answer``, which must be exactly one.
+
+    The gate and the recovery gate call this on whatever an approver returned: a Decision made
+    with ``model_construct``, changed after it was made, of a subclass, or anything that only
+    looks like one is refused, as is any field that ``Decision(...)`` would refuse.
+
+    Raises:
+        ApprovalError: ``answer`` is not a valid Decision; the message says why, beginning
+            "The approver returned an invalid decision".
+    """
+    if type(answer) is not Decision:
+        raise _invalid(
+            f"{type(answer).__name__} is not a Decision (make one with Decision.approve, "
+            "Decision.reject or Decision.edit)"
+        )
+    fields: dict[str, Any] = dict(object.__getattribute__(answer, "__dict__"))
+    for name in Decision.model_fields:
+        value = fields.get(name)
+        if value is not None and type(value) is not str:
+            raise _invalid(f"its {name} is {type(value).__name__}, not text")
+    try:
+        return Decision.model_validate(fields)
+    except ValidationError as exc:
+        error = exc.errors()[0] if exc.errors() else {"loc": (), "msg": "invalid"}
+        where = ".".join(str(part) for part in error["loc"])
+        raise _invalid(f"{where + ': ' if where else ''}{error['msg']}") from None
+
+
+def _invalid(why: str) -> ApprovalError:
+    return ApprovalError(
+        f"The approver returned an invalid decision: {why}. Nothing will execute; the "
+        "approver must return Decision.approve(name), Decision.reject(reason, name) or "
+        "Decision.edit(text, name)."
+    )
 
 
 Approver = Callable[[Plan], Decision]

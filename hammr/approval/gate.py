@@ -8,15 +8,16 @@ edit makes a new plan that needs its own decision), and on approval seals its ow
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import contextlib
+from collections.abc import Callable, Iterator
 from typing import TYPE_CHECKING, Any
 
 from pydantic import ValidationError
 
-from hammr.approval.decision import Approver, Decision
+from hammr.approval.decision import Approver, valid_decision
 from hammr.approval.derive import derive
 from hammr.approval.seal import ApprovedPlan, _issue
-from hammr.errors import ApprovalError, EditError, InvalidInputError
+from hammr.errors import ApprovalError, EditError, InvalidInputError, PlanningError
 from hammr.grounded import GroundedPlan
 from hammr.plan import Plan
 
@@ -57,7 +58,9 @@ def request_approval(
 
     Raises:
         ApprovalError: the plan is not what its spec builds, it was rejected, the approver
-            returned something other than a Decision, an edit was asked without a
+            returned anything but a valid Decision (:func:`~.decision.valid_decision`) or
+            raised (the message names its exception), the planner failed on an edit
+            request other than by refusing it, an edit was asked without a
             ``planner``, the grounding does not match the plan, or ``max_rounds`` decisions
             passed without approval or rejection. Nothing may execute.
         InvalidInputError: ``approve``, ``planner``, ``ground`` or ``max_rounds`` is malformed.
@@ -81,14 +84,19 @@ def request_approval(
             plan=current,
             grounded=None if grounded is None else _grounded_record(grounded),
         )
-        decision = _ask(approve, current, grounded)
-        if type(decision) is not Decision:
-            _log(audit, "decision", digest=current.digest, kind="invalid", approver=None)
-            raise ApprovalError(
-                f"The approver returned {type(decision).__name__}, not a Decision; nothing "
-                "will execute."
+        try:
+            decision = valid_decision(_ask(approve, current, grounded))
+        except ApprovalError as exc:
+            _log(
+                audit,
+                "decision",
+                digest=current.digest,
+                version=current.version,
+                kind="invalid",
+                approver=None,
+                error=str(exc),
             )
-        decision = Decision.model_validate_json(decision.model_dump_json())
+            raise
         _log(
             audit,
             "decision",
@@ -114,11 +122,18 @@ def request_approval(
         assert decision.text is not None
         try:
             edited = planner.edit(_shown(current), decision.text)
-        except (EditError, InvalidInputError, ValidationError) as exc:
+        except (EditError, InvalidInputError, PlanningError, ValidationError) as exc:
             message = str(exc) if not isinstance(exc, ValidationError) else _pydantic(exc)
             _log(audit, "edit_refused", digest=current.digest, text=decision.text, error=message)
             _notify(approve, f"Edit not applied: {message}")
             continue
+        except ApprovalError:
+            raise
+        except Exception as exc:  # the planner's own fault (e.g. its interpreter): one line
+            raise ApprovalError(
+                f"The planner failed on the edit request {decision.text!r}: "
+                f"{type(exc).__name__}: {exc}. Nothing will execute."
+            ) from None
         edited = _derive(edited, audit)
         _log(
             audit,
@@ -175,10 +190,27 @@ def _ground(ground: Grounder | None, plan: Plan) -> GroundedPlan | None:
 
 
 def _ask(approve: Approver, plan: Plan, grounded: GroundedPlan | None) -> object:
+    """What the approver answers (not yet validated); ApprovalError if it fails."""
     review = getattr(approve, "review_grounded", None)
-    if grounded is not None and callable(review):
-        return review(_shown(plan), GroundedPlan.model_validate_json(grounded.model_dump_json()))
-    return approve(_shown(plan))
+    with _approver_faults():
+        if grounded is not None and callable(review):
+            shown = GroundedPlan.model_validate_json(grounded.model_dump_json())
+            return review(_shown(plan), shown)
+        return approve(_shown(plan))
+
+
+@contextlib.contextmanager
+def _approver_faults() -> Iterator[None]:
+    """An approver's exception as one ApprovalError naming it (its own ApprovalError stands;
+    Ctrl-C and other BaseExceptions pass through)."""
+    try:
+        yield
+    except ApprovalError:
+        raise
+    except Exception as exc:
+        raise ApprovalError(
+            f"The approver failed: {type(exc).__name__}: {exc}. Nothing will execute."
+        ) from None
 
 
 def _shown(plan: Plan) -> Plan:
@@ -212,4 +244,5 @@ def _log(audit: AuditLog | None, event: str, **data: Any) -> None:
 def _notify(approve: object, message: str) -> None:
     notify = getattr(approve, "notify", None)
     if callable(notify):
-        notify(message)
+        with _approver_faults():
+            notify(message)

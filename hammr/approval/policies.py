@@ -6,7 +6,7 @@ claims a lower risk than its task has is rejected, never believed.
 
 from __future__ import annotations
 
-from hammr.approval.decision import Approver, Decision
+from hammr.approval.decision import MAX_REASON, Approver, Decision
 from hammr.approval.derive import derive
 from hammr.errors import ApprovalError, InvalidInputError
 from hammr.plan import Plan, RiskLevel
@@ -29,7 +29,7 @@ class _AutoApprover:
         try:
             risk = derive(plan).risk
         except ApprovalError as exc:
-            return Decision.reject(str(exc), approver=self.name)
+            return Decision.reject(_reason(str(exc)), approver=self.name)
         if risk <= self.max_risk:
             return Decision.approve(approver=self.name)
         if self.person is not None:
@@ -44,6 +44,13 @@ class _AutoApprover:
         notify = getattr(self.person, "notify", None)
         if callable(notify):
             notify(message)
+
+
+def _reason(text: str) -> str:
+    """``text`` as a rejection's reason: one line, at most MAX_REASON characters (cut short
+    with an ellipsis, never refused: a policy's rejection must stand)."""
+    line = " ".join(text.split())
+    return line if len(line) <= MAX_REASON else line[: MAX_REASON - 1] + "\u2026"
 
 
 def auto_approve(

@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING, Any, NoReturn, final
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from hammr.approval.decision import Decision
+from hammr.approval.decision import valid_decision
 from hammr.errors import ApprovalError, InvalidInputError
 from hammr.grounded import Vec3
 
@@ -211,6 +211,20 @@ def require_recovery(approved: object) -> RecoveryPlan:
     return approved.recovery
 
 
+def _ask(approve: Callable[[Any], object], own: RecoveryPlan) -> object:
+    """The approver's answer about a copy of ``own``; ApprovalError naming it if it fails
+    (its own ApprovalError stands; Ctrl-C passes through)."""
+    try:
+        return approve(RecoveryPlan.model_validate_json(own.model_dump_json()))
+    except ApprovalError:
+        raise
+    except Exception as exc:
+        raise ApprovalError(
+            f"The approver failed: {type(exc).__name__}: {exc}. Nothing will execute; the arm "
+            "stays where it is."
+        ) from None
+
+
 def approve_recovery(
     recovery: RecoveryPlan,
     approve: Callable[[Any], object],
@@ -221,7 +235,9 @@ def approve_recovery(
 
     Raises:
         ApprovalError: ``recovery`` is not a valid RecoveryPlan (waypoints not derived from its
-            start, safe place and clearance), or the answer is not an approval.
+            start, safe place and clearance); the approver raised, or returned anything but a
+            valid Decision (:func:`~.decision.valid_decision`: nothing is sealed); or the
+            answer is not an approval.
     """
     if type(recovery) is not RecoveryPlan:
         raise ApprovalError(f"A recovery must be a RecoveryPlan, not {type(recovery).__name__}.")
@@ -231,9 +247,18 @@ def approve_recovery(
         raise ApprovalError(f"This recovery is refused: {exc.errors()[0]['msg']}.") from None
     if audit is not None:
         audit.record("recovery_offered", digest=own.digest, recovery=own)
-    decision = approve(RecoveryPlan.model_validate_json(own.model_dump_json()))
-    if type(decision) is not Decision:
-        raise ApprovalError("The approver did not return a Decision; nothing moves.")
+    try:
+        decision = valid_decision(_ask(approve, own))
+    except ApprovalError as exc:
+        if audit is not None:
+            audit.record(
+                "recovery_decision",
+                digest=own.digest,
+                kind="invalid",
+                approver=None,
+                error=str(exc),
+            )
+        raise
     if audit is not None:
         audit.record(
             "recovery_decision",

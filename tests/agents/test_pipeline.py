@@ -225,6 +225,52 @@ def test_a_rejection_in_the_grounded_order_moves_nothing(perceived, tmp_path) ->
     assert plan_record["data"]["grounded"]["digest"] == grounded.digest
 
 
+class _Unfinished:
+    """An approver whose answers are no valid decision, or who fails while deciding."""
+
+    def __init__(self, answer: str) -> None:
+        self.answer = answer
+
+    def __call__(self, plan):  # type: ignore[no-untyped-def]
+        return self.review_grounded(plan, None)
+
+    def review_grounded(self, plan, grounded):  # type: ignore[no-untyped-def]
+        if self.answer == "raise":
+            raise ConnectionError("the approval screen went away")
+        if self.answer == "no approver":
+            return Decision.model_construct(kind="approve")
+        return Decision.model_construct(kind="approve", approver="   ")
+
+
+@pytest.mark.parametrize("grounded", [True, False])
+@pytest.mark.parametrize(
+    ("answer", "said"),
+    [
+        ("no approver", "approver returned an invalid decision"),
+        ("blank approver", "approver returned an invalid decision"),
+        ("raise", "The approver failed: ConnectionError: the approval screen went away"),
+    ],
+)
+def test_an_invalid_decision_is_reported_as_one_and_moves_nothing(
+    perceived, tmp_path, grounded: bool, answer: str, said: str
+) -> None:
+    backend = FakeBackend()
+    with pytest.raises(ApprovalError, match=said) as err:
+        run(
+            PICK,
+            approve=_Unfinished(answer),
+            backend=backend,
+            audit=tmp_path / "log.jsonl",
+            grounded=grounded,
+        )
+    assert "robot backend failed" not in str(err.value)
+    assert backend.motions() == []
+    records = [json.loads(line) for line in (tmp_path / "log.jsonl").read_text().splitlines()]
+    (decision,) = [r["data"] for r in records if r["event"] == "decision"]
+    assert decision["kind"] == "invalid" and decision["error"] == str(err.value)
+    assert verify(tmp_path / "log.jsonl")
+
+
 def test_the_seal_covers_the_grounding_and_motion_follows_it(perceived) -> None:
     backend = FakeBackend()
     result = run(PICK, approve=always_approve, backend=backend)
