@@ -560,3 +560,20 @@ def test_an_approver_may_still_refuse_with_an_approval_error(planner: Planner) -
 
     with pytest.raises(ApprovalError, match=r"^The operator has left"):
         request_approval(planner.plan("reach the red target"), stop)
+
+
+def test_an_approver_failure_is_one_line(planner: Planner) -> None:
+    plan = planner.plan("reach the red target")
+    for name in ("ann\nbob", "x" * 300):
+        with pytest.raises(ApprovalError, match="The approver failed: ValidationError") as err:
+            request_approval(plan, lambda p, name=name: Decision.approve(name))
+        assert "\n" not in str(err.value)
+
+    def planner_bug(plan: Plan, text: str) -> Plan:
+        raise KeyError("interpreter\nstate")
+
+    edit = Decision.edit("make it gentler on the approach", "ann")
+    broken = type("Broken", (), {"edit": staticmethod(planner_bug)})()
+    with pytest.raises(ApprovalError, match="The planner failed on the edit request") as err:
+        request_approval(plan, lambda p: edit, planner=broken)  # type: ignore[arg-type]
+    assert "\n" not in str(err.value)

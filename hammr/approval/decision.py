@@ -20,6 +20,7 @@ __all__ = [
     "Approver",
     "Decision",
     "GroundedApprover",
+    "approver_failed",
     "valid_decision",
 ]
 
@@ -115,6 +116,19 @@ def valid_decision(answer: object) -> Decision:
         error = exc.errors()[0] if exc.errors() else {"loc": (), "msg": "invalid"}
         where = ".".join(str(part) for part in error["loc"])
         raise _invalid(f"{where + ': ' if where else ''}{error['msg']}") from None
+
+
+def approver_failed(exc: Exception, consequence: str = "Nothing will execute.") -> ApprovalError:
+    """The one-line ApprovalError for an approver (or its ``notify``) that raised ``exc``."""
+    if isinstance(exc, ValidationError) and exc.errors():
+        error = exc.errors()[0]
+        where = ".".join(str(part) for part in error["loc"])
+        said = f"{where + ': ' if where else ''}{error['msg']}"
+    else:
+        said = " ".join(str(exc).split())
+    return ApprovalError(
+        f"The approver failed: {type(exc).__name__}{': ' + said if said else ''}. {consequence}"
+    )
 
 
 def _invalid(why: str) -> ApprovalError:

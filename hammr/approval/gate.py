@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 from pydantic import ValidationError
 
-from hammr.approval.decision import Approver, valid_decision
+from hammr.approval.decision import Approver, approver_failed, valid_decision
 from hammr.approval.derive import derive
 from hammr.approval.seal import ApprovedPlan, _issue
 from hammr.errors import ApprovalError, EditError, InvalidInputError, PlanningError
@@ -130,9 +130,10 @@ def request_approval(
         except ApprovalError:
             raise
         except Exception as exc:  # the planner's own fault (e.g. its interpreter): one line
+            said = " ".join(str(exc).split())
             raise ApprovalError(
                 f"The planner failed on the edit request {decision.text!r}: "
-                f"{type(exc).__name__}: {exc}. Nothing will execute."
+                f"{type(exc).__name__}: {said}. Nothing will execute."
             ) from None
         edited = _derive(edited, audit)
         _log(
@@ -208,9 +209,7 @@ def _approver_faults() -> Iterator[None]:
     except ApprovalError:
         raise
     except Exception as exc:
-        raise ApprovalError(
-            f"The approver failed: {type(exc).__name__}: {exc}. Nothing will execute."
-        ) from None
+        raise approver_failed(exc) from None
 
 
 def _shown(plan: Plan) -> Plan:

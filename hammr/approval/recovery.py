@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING, Any, NoReturn, final
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from hammr.approval.decision import valid_decision
+from hammr.approval.decision import approver_failed, valid_decision
 from hammr.errors import ApprovalError, InvalidInputError
 from hammr.grounded import Vec3
 
@@ -219,10 +219,7 @@ def _ask(approve: Callable[[Any], object], own: RecoveryPlan) -> object:
     except ApprovalError:
         raise
     except Exception as exc:
-        raise ApprovalError(
-            f"The approver failed: {type(exc).__name__}: {exc}. Nothing will execute; the arm "
-            "stays where it is."
-        ) from None
+        raise approver_failed(exc, "Nothing will execute; the arm stays where it is.") from None
 
 
 def approve_recovery(
