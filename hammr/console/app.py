@@ -11,7 +11,8 @@ Routes (all need the token; see :mod:`hammr.console.guard`):
   ``{digest, reason, approver}``, ``/api/stop`` ``{approver}``, ``/api/scene`` ``{seed}``.
 
 Errors come back as ``{"error": sentence}`` with 400 (bad input), 403 (no access), 409 (a stale
-page or a busy robot) or 500 (a backend fault); nothing changed on any of them.
+page, a busy robot, or a plan already approved, executing or executed: an approval is used
+once) or 500 (a backend fault); nothing changed on any of them.
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ from starlette.types import ASGIApp, Receive, Scope, Send
 from hammr.console.guard import TOKEN_HEADER, AccessGuard
 from hammr.console.session import ConflictError, Console
 from hammr.errors import HammrError, InvalidInputError
-from hammr.operator import ControlError
+from hammr.operator import ControlError, PlanStateError
 
 __all__ = ["build_app"]
 
@@ -114,6 +115,8 @@ def _api(fn: Callable[[dict[str, Any]], Any]) -> Handler:
         except ConflictError as exc:
             return _error(409, str(exc))
         except ControlError as exc:
+            return _error(409, str(exc))
+        except PlanStateError as exc:  # already approved, executing or executed
             return _error(409, str(exc))
         except HammrError as exc:
             return _error(400, str(exc))

@@ -3,10 +3,10 @@
 The console is one controller of one robot (:class:`~hammr.operator.Operator`); the person at
 the page is its operator. It plans a command (loading the plan's task when the scene holds
 another), edits by words, grounds a plan for the page, approves exactly the digest the page
-shows (and only the newest plan of the session: a stale page cannot approve), rejects with a
-reason, runs the approved plan on a worker thread while the :class:`~hammr.console.live.LiveView`
-paces and streams it, and stops the arm at once. Every decision is the operator core's, in its
-audit log, with the approver's name.
+shows (and only the newest plan of the session: a stale page cannot approve; a plan approved
+once cannot be approved again), rejects with a reason, runs the approved plan on a worker
+thread while the :class:`~hammr.console.live.LiveView` paces and streams it, and stops the arm
+at once. Every decision is the operator core's, in its audit log, with the approver's name.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from typing import Any
 from hammr.audit import AuditLog, verify
 from hammr.console.live import LiveView
 from hammr.errors import HammrError, InvalidInputError
-from hammr.operator import Operator, PlanRecord
+from hammr.operator import ExecutionClaim, Operator, PlanRecord
 from hammr.pipeline import EpisodeResult, matching_variation
 from hammr.plan import Plan
 
@@ -86,6 +86,7 @@ class Console:
         self._current: str | None = None
         self._grounded: dict[str, str] = {}
         self._lock = threading.Lock()
+        self._deciding = threading.Lock()  # one approval of the page at a time
         self._thread: threading.Thread | None = None
         self._episode: dict[str, Any] = {"status": "idle"}
         self.streams_live = False
@@ -145,30 +146,40 @@ class Console:
     # ------------------------------------------------------- the operator's decisions
     def approve(self, digest: str, approver: str, grounded_digest: str | None) -> dict[str, Any]:
         """Approve exactly the shown plan ``digest`` (and the grounded view the page shows,
-        when it names one) and start executing it; returns at once."""
-        self._refuse_while_running()
-        self._require_current(digest)
-        with self._lock:
-            shown = self._grounded.get(digest)
-        if grounded_digest is not None and grounded_digest != shown:
-            raise ConflictError(
-                "The grounded view on the page is not the latest one of this plan; look again "
-                "and approve what is shown. Nothing moved."
-            )
-        self._lay_out(self.operator.plans.get(digest).plan)
-        approved = self.operator.approve(digest, approver)
-        with self._lock:
-            self._episode = {
-                "status": "running",
-                "digest": digest,
-                "steps": len(approved.plan.steps),
-                "approver": approved.approver,
-                "started": time.time(),
-            }
-            self._thread = threading.Thread(
-                target=self._execute, args=(digest,), name="hammr-console-episode", daemon=True
-            )
-            self._thread.start()
+        when it names one) and start executing it; returns at once.
+
+        One step for the page: the approval and the claim of its one execution are taken
+        together, one request at a time, so a second approval of the plan (a double click, a
+        second tab) is refused (:class:`~hammr.operator.PlanStateError`) and nothing else
+        starts.
+        """
+        with self._deciding:
+            self._require_current(digest)
+            self.operator.plans.expect(digest, ("awaiting_approval",), "approve")
+            self._refuse_while_running()
+            with self._lock:
+                shown = self._grounded.get(digest)
+            if grounded_digest is not None and grounded_digest != shown:
+                raise ConflictError(
+                    "The grounded view on the page is not the latest one of this plan; look "
+                    "again and approve what is shown. Nothing moved."
+                )
+            self._lay_out(self.operator.plans.get(digest).plan)
+            self.operator.lease.claim(self.holder)  # before the approval: it is not left unused
+            approved = self.operator.approve(digest, approver)
+            claim = self.operator.claim_execution(self.holder, digest)
+            with self._lock:
+                self._episode = {
+                    "status": "running",
+                    "digest": digest,
+                    "steps": len(approved.plan.steps),
+                    "approver": approved.approver,
+                    "started": time.time(),
+                }
+                self._thread = threading.Thread(
+                    target=self._execute, args=(claim,), name="hammr-console-episode", daemon=True
+                )
+                self._thread.start()
         return self.episode()
 
     def reject(self, digest: str, reason: str, approver: str) -> dict[str, Any]:
@@ -194,9 +205,9 @@ class Console:
         self.operator.close()
 
     # ------------------------------------------------------------------ execution
-    def _execute(self, digest: str) -> None:
+    def _execute(self, claim: ExecutionClaim) -> None:
         try:
-            result = self.operator.execute(self.holder, digest)
+            result = self.operator.execute_claimed(claim)
             outcome: dict[str, Any] = _result_view(result)
             if result.execution is not None and result.execution.halted_by is not None:
                 self._scene = None  # halted (and stopped): the next plan lays the scene out anew

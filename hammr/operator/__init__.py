@@ -5,9 +5,9 @@ The MCP server (:mod:`hammr.mcp`) and the browser console share it. See
 """
 
 from hammr.operator.control import ControlError, ControlLease
-from hammr.operator.core import UNGATED_APPROVER, Operator
+from hammr.operator.core import UNGATED_APPROVER, ExecutionClaim, Operator
 from hammr.operator.manual import Bounds, ManualSession
-from hammr.operator.plans import PlanBook, PlanRecord, PlanStatus
+from hammr.operator.plans import PlanBook, PlanRecord, PlanStateError, PlanStatus
 from hammr.operator.robot import RobotThread
 
 __all__ = [
@@ -15,10 +15,12 @@ __all__ = [
     "Bounds",
     "ControlError",
     "ControlLease",
+    "ExecutionClaim",
     "ManualSession",
     "Operator",
     "PlanBook",
     "PlanRecord",
+    "PlanStateError",
     "PlanStatus",
     "RobotThread",
 ]

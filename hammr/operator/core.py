@@ -11,8 +11,11 @@ each step acts on, the tool goals, the speeds, an image), and an approval given 
 execution to that grounded plan within its tolerance.
 
 Every backend call runs on the robot's own thread (:class:`~hammr.operator.robot.RobotThread`),
-except ``stop``. An approval is used once: executing a plan again needs a new one. A stop cuts
-the running plan short; its remaining steps never run.
+except ``stop``. An approval is used once: executing a plan again needs a new one. Every change
+of a plan's status (a decision, the claim of an execution, its end) is one atomic step under the
+core's lock and the plan book's compare-and-set, so two requests racing on one plan end with at
+most one execution and a :class:`~hammr.operator.plans.PlanStateError` for the other. A stop
+cuts the running plan short; its remaining steps never run.
 
 ``gated=False`` (trusted set-ups only) executes plans and raw moves without an operator's
 decision; the audit log says so at start and in every execution's approver name.
@@ -22,6 +25,7 @@ from __future__ import annotations
 
 import threading
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
 from typing import TypeVar
 
 import numpy as np
@@ -45,7 +49,7 @@ from hammr.operator.control import ControlLease
 from hammr.operator.grounding import differences, preview
 from hammr.operator.guard import StopGuard
 from hammr.operator.manual import Bounds, ManualSession
-from hammr.operator.plans import PlanBook, PlanRecord
+from hammr.operator.plans import PlanBook, PlanRecord, PlanStateError, PlanStatus, refusal
 from hammr.operator.robot import RobotThread
 from hammr.perception.detector import Detector
 from hammr.perception.ground import Object3D
@@ -53,7 +57,7 @@ from hammr.pipeline import EpisodeResult, run
 from hammr.plan import Plan
 from hammr.planner import Planner
 
-__all__ = ["UNGATED_APPROVER", "Operator"]
+__all__ = ["UNGATED_APPROVER", "ExecutionClaim", "Operator"]
 
 T = TypeVar("T")
 
@@ -113,7 +117,8 @@ class Operator:
         self._approvals: dict[str, ApprovedPlan] = {}
         self._previews: dict[str, GroundedPlan] = {}
         self._shown: dict[str, GroundedPlan] = {}
-        self._lock = threading.Lock()
+        self._claims: set[ExecutionClaim] = set()
+        self._lock = threading.Lock()  # every decision and claim of a plan, one at a time
         self._manual: ManualSession | None = None
         audit.record(
             "operator.started",
@@ -240,90 +245,116 @@ class Operator:
     def approve(self, digest: str, approver: str) -> ApprovedPlan:
         """The operator approves exactly plan ``digest`` (a console's act, never a client's).
 
+        A plan is decided once: of two approvals (or an approval and a rejection) of one
+        proposal, racing or not, one is taken and the other refused.
+
         Raises:
             InvalidInputError: no such plan, or no approver name.
-            ApprovalError: the plan was already rejected or executed.
+            PlanStateError: the plan is already approved, executing or executed.
+            ApprovalError: the plan was rejected.
         """
-        record = self.plans.get(digest)
-        if record.status in ("rejected", "executed", "executing"):
-            raise ApprovalError(
-                f"Plan {record.plan.digest[:12]} is {record.status.replace('_', ' ')}; propose "
-                "it again to approve it."
-            )
         if not isinstance(approver, str) or not approver.strip():
             raise InvalidInputError("An approval must name the operator who gives it.")
         name = approver.strip()
-        with self._lock:
-            shown = self._previews.get(record.plan.digest)
-        approved = request_approval(
-            record.plan, lambda plan: Decision.approve(name), audit=self.audit
-        )
-        self._keep(approved)
-        with self._lock:
-            if shown is not None:
-                self._shown[record.plan.digest] = shown
-            else:
-                self._shown.pop(record.plan.digest, None)
-        if shown is not None:
-            self.audit.record(
-                "approved_grounded", digest=record.plan.digest, grounded_digest=shown.digest
+        with self._lock:  # the check, the seal and the move to "approved": one step
+            record = self.plans.expect(digest, ("awaiting_approval",), "approve")
+            plan = record.plan
+            shown = self._previews.get(plan.digest)
+            approved = request_approval(plan, lambda p: Decision.approve(name), audit=self.audit)
+            self.plans.transition(
+                plan.digest,
+                "approved",
+                expect=("awaiting_approval",),
+                approver=approved.approver,
+                reason=None,
+                doing="approve",
             )
+            self._approvals[plan.digest] = approved
+            if shown is not None:
+                self._shown[plan.digest] = shown
+            else:
+                self._shown.pop(plan.digest, None)
+        if shown is not None:
+            self.audit.record("approved_grounded", digest=plan.digest, grounded_digest=shown.digest)
         return approved
 
     def reject(self, digest: str, reason: str, approver: str) -> None:
-        """The operator rejects plan ``digest``; it never executes."""
-        record = self.plans.get(digest)
-        decision = Decision.reject(reason, approver)  # validates the reason and the name
-        with self._lock:
-            self._approvals.pop(record.plan.digest, None)
-        self.plans.set(
-            record.plan.digest, "rejected", approver=decision.approver, reason=decision.reason
-        )
-        self.audit.record(
-            "decision",
-            digest=record.plan.digest,
-            version=record.plan.version,
-            kind="reject",
-            approver=decision.approver,
-            reason=decision.reason,
-        )
+        """The operator rejects plan ``digest``; it never executes.
 
-    def _keep(self, approved: ApprovedPlan) -> None:
-        plan = approved.plan
-        with self._lock:
-            self._approvals[plan.digest] = approved
-        self.plans.add(plan, approved.approver)
-        self.plans.set(plan.digest, "approved", approver=approved.approver, reason=None)
+        Raises:
+            InvalidInputError: no such plan, or no reason or approver name.
+            PlanStateError: the plan is already approved, executing or executed.
+            ApprovalError: the plan was already rejected.
+        """
+        digest = self.plans.get(digest).plan.digest  # InvalidInputError for an unknown one
+        decision = Decision.reject(reason, approver)  # validates the reason and the name
+        with self._lock:  # the check, the record and the move to "rejected": one step
+            record = self.plans.expect(digest, ("awaiting_approval",), "reject")
+            self.audit.record(
+                "decision",
+                digest=digest,
+                version=record.plan.version,
+                kind="reject",
+                approver=decision.approver,
+                reason=decision.reason,
+            )
+            self.plans.transition(
+                digest,
+                "rejected",
+                expect=("awaiting_approval",),
+                approver=decision.approver,
+                reason=decision.reason,
+                doing="reject",
+            )
+            self._approvals.pop(digest, None)
+            self._shown.pop(digest, None)
 
     def _approver_for(self, record: PlanRecord) -> Approver:
-        """Who decides at the gate when ``record`` is executed now (refusing if nobody may)."""
+        """Who decides at the gate when ``record`` is executed now, taking the operator's
+        approval out of the core (it is used by this execution only); refuses if nobody may.
+        Call with ``self._lock`` held."""
         digest = record.plan.digest
-        if record.status == "rejected":
-            raise ApprovalError(
-                f"The operator ({record.approver}) rejected plan {digest[:12]}: {record.reason}. "
-                "Nothing moved."
-            )
-        if record.status in ("executing", "executed"):
-            raise ApprovalError(
-                f"Plan {digest[:12]} was already executed with its approval; an approval is "
-                "used once. Propose it again for a new decision. Nothing moved."
-            )
+        if record.status not in ("awaiting_approval", "approved"):
+            raise refusal(record, "execute")
+        approved = self._approvals.pop(digest, None) if record.status == "approved" else None
+        shown = self._shown.pop(digest, None) if approved is not None else None
         if not self.gated:
             return _Given(UNGATED_APPROVER, digest, None)
-        with self._lock:
-            approved = self._approvals.pop(digest, None)
-            shown = self._shown.pop(digest, None)
         if approved is not None:
             return _Given(approved.approver, digest, shown)
         if self._approver is None:
-            raise ApprovalError(
-                f"Plan {digest[:12]} (version {record.plan.version}) is awaiting the operator's "
-                "approval at the server; no tool call can approve it. Ask the operator, then "
-                "call execute_plan again. Nothing moved."
-            )
+            raise refusal(replace(record, status="awaiting_approval"), "execute")
         return self._approver
 
     # ------------------------------------------------------------------ execution
+    def claim_execution(self, who: str, digest: str) -> ExecutionClaim:
+        """Take plan ``digest`` for one execution by controller ``who``, in one atomic step:
+        its status becomes ``executing`` and the operator's approval (or, without one, the
+        operator's callback) is bound to this claim. Run it with :meth:`execute_claimed`.
+
+        Raises:
+            ApprovalError: without the operator's approval (or callback), or the plan was
+                rejected; PlanStateError when it is executing or was executed (an approval is
+                used once). Nothing moves.
+            ControlError: another controller holds the robot.
+        """
+        self.plans.get(digest)  # InvalidInputError for an unknown digest, before the lease
+        self.lease.claim(who)
+        with self._lock:
+            record = self.plans.get(digest)
+            approver = self._approver_for(record)
+            self.plans.transition(
+                record.plan.digest,
+                "executing",
+                expect=(record.status,),
+                approver=approver.name if isinstance(approver, _Given) else None,
+                reason=None,
+                doing="execute",
+            )
+            claim = ExecutionClaim(who, record.plan, approver)
+            self._claims.add(claim)
+        return claim
+
     def execute(self, who: str, digest: str) -> EpisodeResult:
         """Run plan ``digest`` with the core's own agents, if the operator approves it.
 
@@ -332,20 +363,35 @@ class Operator:
         plan previewed then; or the operator's callback, shown the grounded plan, which may
         edit it: what runs is then the version it approved, reported in the result), and move;
         :meth:`stop` cuts it short. Raises ApprovalError (nothing moves) without the
-        operator's approval, ControlError when another controller holds the robot.
+        operator's approval, PlanStateError when it is executing or was executed already,
+        ControlError when another controller holds the robot.
+
+        The approval is used by this execution however it ends: executing the plan again
+        needs a new decision.
         """
-        record = self.plans.get(digest)
-        self.lease.claim(who)
-        approver = self._approver_for(record)
-        plan = record.plan
-        self.plans.set(plan.digest, "executing", approver=record.approver, reason=None)
-        self.audit.record("execute", who=who, digest=plan.digest)
+        return self.execute_claimed(self.claim_execution(who, digest))
+
+    def execute_claimed(self, claim: ExecutionClaim) -> EpisodeResult:
+        """Run the execution ``claim`` (from :meth:`claim_execution`); a claim runs once.
+
+        Raises:
+            PlanStateError: the claim already ran (or is not this core's).
+        """
+        with self._lock:
+            if claim not in self._claims:
+                raise PlanStateError(
+                    f"This execution of plan {claim.plan.digest[:12]} already ran (a claim runs "
+                    "once); propose the plan again for a new decision. Nothing moved."
+                )
+            self._claims.discard(claim)
+        plan = claim.plan
+        self.audit.record("execute", who=claim.who, digest=plan.digest)
         self._stopped.clear()
         try:
             result = self._robot.call(
                 lambda: run(
                     plan,
-                    approve=approver,
+                    approve=claim.approver,
                     backend=self._guarded,
                     scorer=self.scorer,
                     planner=self._planner,
@@ -357,20 +403,47 @@ class Operator:
                 )
             )
         except ApprovalError as exc:
-            self.plans.set(plan.digest, "rejected", approver="operator", reason=str(exc))
+            self._settle(plan.digest, "rejected", approver="operator", reason=str(exc))
             raise
         except BaseException:
-            self.plans.set(plan.digest, "awaiting_approval", approver=None, reason=None)
+            self._settle(plan.digest, "awaiting_approval")
             raise
-        if result.approved is None:  # the scene was not understood: nothing was approved
-            self.plans.set(plan.digest, "awaiting_approval", approver=None, reason=None)
+        if result.approved is None:  # the scene was not understood: the approval is used
+            self._settle(plan.digest, "awaiting_approval")
             return result
         ran = result.plan
         if ran.digest != plan.digest:  # the operator edited it at the gate
             self.plans.add(ran, f"operator ({result.approved.approver})", parent=plan.digest)
-            self.plans.set(plan.digest, "awaiting_approval", approver=None, reason=None)
-        self.plans.set(ran.digest, "executed", approver=result.approved.approver, reason=None)
+            self._settle(plan.digest, "awaiting_approval")
+            with self._lock:
+                if self.plans.get(ran.digest).status != "executing":  # not run elsewhere now
+                    self._approvals.pop(ran.digest, None)
+                    self._shown.pop(ran.digest, None)
+                    self.plans.transition(
+                        ran.digest,
+                        "executed",
+                        expect=("awaiting_approval", "approved", "rejected", "executed"),
+                        approver=result.approved.approver,
+                        reason=None,
+                        doing="execute",
+                    )
+            return result
+        self._settle(plan.digest, "executed", approver=result.approved.approver)
         return result
+
+    def _settle(
+        self,
+        digest: str,
+        status: PlanStatus,
+        *,
+        approver: str | None = None,
+        reason: str | None = None,
+    ) -> None:
+        """What became of a plan this core was executing (only an execution moves a plan out
+        of ``executing``)."""
+        self.plans.transition(
+            digest, status, expect=("executing",), approver=approver, reason=reason, doing="end"
+        )
 
     # -------------------------------------------------------------- manual control
     @property
@@ -480,6 +553,23 @@ class Operator:
         self._robot.stop()
         self._robot.close()
         self.audit.record("operator.closed")
+
+
+@dataclass(frozen=True, eq=False)
+class ExecutionClaim:
+    """One execution of a plan, claimed from the operator core (:meth:`Operator.claim_execution`)
+    and run once (:meth:`Operator.execute_claimed`).
+
+    Attributes:
+        who: the controller that executes it.
+        plan: the plan claimed.
+        approver: who decides at the gate: the operator's approval given earlier, the
+            operator's callback, or the ungated core.
+    """
+
+    who: str
+    plan: Plan
+    approver: Approver
 
 
 class _Given:

@@ -2,6 +2,13 @@
 
 Plans are made here from words (a command, an edit request) by the server's own planner,
 never accepted as data from a client, so every plan in the book is what its spec builds.
+
+A plan's status moves one way per proposal: ``awaiting_approval`` -> ``approved`` (or
+``rejected``) -> ``executing`` -> ``executed`` (or back to ``awaiting_approval`` when the
+execution ended before motion: its approval is used all the same). Every move is a
+compare-and-set (:meth:`PlanBook.transition`): it happens only from the status the caller
+expects, under the book's lock, so of two requests racing for one move exactly one wins and the
+other gets a :class:`PlanStateError`.
 """
 
 from __future__ import annotations
@@ -10,12 +17,18 @@ import threading
 from dataclasses import dataclass, replace
 from typing import Literal
 
-from hammr.errors import InvalidInputError
+from hammr.errors import ApprovalError, InvalidInputError
 from hammr.plan import Plan
 
-__all__ = ["PlanBook", "PlanRecord", "PlanStatus"]
+__all__ = ["PlanBook", "PlanRecord", "PlanStateError", "PlanStatus", "refusal"]
 
 PlanStatus = Literal["awaiting_approval", "approved", "rejected", "executing", "executed"]
+
+
+class PlanStateError(ApprovalError):
+    """The plan is past the step a request asks for: already approved, executing or executed
+    (a plan is decided once, and its approval is used by one execution). Nothing changed and
+    nothing started."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -90,10 +103,54 @@ class PlanBook:
             )
         return record
 
+    def expect(self, digest: object, statuses: tuple[PlanStatus, ...], doing: str) -> PlanRecord:
+        """The record of ``digest`` when its status is one of ``statuses``.
+
+        Args:
+            digest: the plan's digest.
+            statuses: the statuses ``doing`` may start from.
+            doing: what the caller means to do, in words ("approve", "reject", "execute").
+
+        Raises:
+            InvalidInputError: no plan has that digest.
+            PlanStateError: the plan is already approved, executing or executed.
+            ApprovalError: the plan was rejected, or awaits a decision ``doing`` needs.
+        """
+        record = self.get(digest)
+        if record.status not in statuses:
+            raise refusal(record, doing)
+        return record
+
+    def transition(
+        self,
+        digest: str,
+        status: PlanStatus,
+        *,
+        expect: tuple[PlanStatus, ...],
+        approver: str | None,
+        reason: str | None,
+        doing: str,
+    ) -> PlanRecord:
+        """Move plan ``digest`` to ``status``, only from one of ``expect`` (one atomic step).
+
+        Returns the new record. Raises like :meth:`expect` (and changes nothing) when the plan
+        is in another status now.
+        """
+        with self._lock:
+            old = self._records.get(digest)
+            if old is None:
+                raise InvalidInputError(f"No plan has the digest {digest!r}.")
+            if old.status not in expect:
+                raise refusal(old, doing)
+            record = replace(old, status=status, approver=approver, reason=reason)
+            self._records[digest] = record
+            return record
+
     def set(
         self, digest: str, status: PlanStatus, *, approver: str | None, reason: str | None
     ) -> PlanRecord:
-        """Record what became of plan ``digest``; returns the new record."""
+        """Record what became of plan ``digest``, whatever its status was; returns the new
+        record. (The operator core moves plans with :meth:`transition` only.)"""
         with self._lock:
             old = self._records[digest]
             record = replace(old, status=status, approver=approver, reason=reason)
@@ -104,3 +161,38 @@ class PlanBook:
         """Every record, oldest first."""
         with self._lock:
             return tuple(self._records.values())
+
+
+def refusal(record: PlanRecord, doing: str) -> ApprovalError:
+    """Why ``doing`` (in words: "approve", "reject", "execute") is refused for ``record`` in
+    its status now: a :class:`PlanStateError` for a plan already approved, executing or
+    executed; an :class:`~hammr.errors.ApprovalError` for a rejected plan or one that awaits
+    the operator's decision."""
+    short = record.plan.digest[:12]
+    if record.status == "approved":
+        return PlanStateError(
+            f"Plan {short} was already approved by {record.approver}; a plan is decided once "
+            "and its approval is used by one execution, so the request to "
+            f"{doing} it changed nothing."
+        )
+    if record.status == "executing":
+        by = "" if record.approver is None else f" with {record.approver}'s approval"
+        return PlanStateError(
+            f"Plan {short} is executing now{by}; an approval is used once. Stop the arm to cut "
+            "it short. Nothing else started."
+        )
+    if record.status == "executed":
+        return PlanStateError(
+            f"Plan {short} was already executed with its approval; an approval is used once. "
+            "Propose it again for a new decision. Nothing moved."
+        )
+    if record.status == "rejected":
+        return ApprovalError(
+            f"The operator ({record.approver}) rejected plan {short}: {record.reason}. "
+            "Propose it again for a new decision. Nothing moved."
+        )
+    return ApprovalError(
+        f"Plan {short} (version {record.plan.version}) is awaiting the operator's approval at "
+        "the server; no tool call can approve it. Ask the operator, then call execute_plan "
+        "again. Nothing moved."
+    )

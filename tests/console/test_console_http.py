@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import threading
 from collections.abc import Iterator
 from typing import Any
 
@@ -124,3 +125,31 @@ def test_a_rejection_is_recorded_with_its_reason_and_nothing_moves(
     assert trail["verified"] is True and trail["session"][-1]["event"] == "decision"
     status = client.get("/api/status").json()
     assert status["holder"] == "console" and status["episode"]["status"] == "idle"
+
+
+def test_two_approvals_sent_at_once_run_the_plan_once(client: TestClient, console: Console) -> None:
+    assert console.wait(300)
+    plan = post(client, "/api/plan", {"command": "reach the red target"}).json()
+    approval = {"digest": plan["digest"], "approver": "alice"}
+    started = sum(e["event"] == "execute" for e in events(console))
+    barrier = threading.Barrier(2)
+    answers: list[Any] = [None, None]
+
+    def send(i: int) -> None:
+        barrier.wait(60)
+        answers[i] = post(client, "/api/approve", approval)
+
+    senders = [threading.Thread(target=send, args=(i,)) for i in range(2)]
+    for sender in senders:
+        sender.start()
+    for sender in senders:
+        sender.join(300)
+    assert sorted(a.status_code for a in answers) == [200, 409], [a.json() for a in answers]
+    refused = next(a for a in answers if a.status_code == 409).json()["error"]
+    assert "already approved" in refused or "executing" in refused or "executed" in refused
+    assert console.wait(300)
+    assert sum(e["event"] == "execute" for e in events(console)) == started + 1
+    assert console.episode()["result"]["executed"], console.episode()
+    again = post(client, "/api/approve", approval)  # the approval was used
+    assert again.status_code == 409 and "already executed" in again.json()["error"]
+    assert sum(e["event"] == "execute" for e in events(console)) == started + 1
