@@ -353,6 +353,8 @@ class Operator:
             )
             claim = ExecutionClaim(who, record.plan, approver)
             self._claims.add(claim)
+            # A stop from here on cuts this execution short, even one given before it starts.
+            self._stopped.clear()
         return claim
 
     def execute(self, who: str, digest: str) -> EpisodeResult:
@@ -386,7 +388,6 @@ class Operator:
             self._claims.discard(claim)
         plan = claim.plan
         self.audit.record("execute", who=claim.who, digest=plan.digest)
-        self._stopped.clear()
         try:
             result = self._robot.call(
                 lambda: run(

@@ -266,3 +266,16 @@ def test_the_operator_socket_refuses_a_second_approval(robot, tmp_path):
     finally:
         channel.close()
         op.close()
+
+
+def test_a_stop_between_the_claim_and_the_run_is_not_lost(tmp_path):
+    robot = ScriptedRobot()
+    op = Operator(robot, audit=AuditLog(tmp_path / "audit.jsonl"))
+    digest = op.propose("client", COMMAND).plan.digest
+    op.approve(digest, "alice")
+    claim = op.claim_execution("client", digest)
+    op.stop("alice")  # pressed after the approval was taken, before the run began
+    result = op.execute_claimed(claim)
+    assert not result.success
+    assert not robot.motions
+    op.close()
