@@ -269,13 +269,19 @@ def test_the_operator_socket_refuses_a_second_approval(robot, tmp_path):
 
 
 def test_a_stop_between_the_claim_and_the_run_is_not_lost(tmp_path):
-    robot = ScriptedRobot()
-    op = Operator(robot, audit=AuditLog(tmp_path / "audit.jsonl"))
-    digest = op.propose("client", COMMAND).plan.digest
+    import numpy as np
+
+    from hammr.sim import MujocoBackend
+
+    op = Operator(MujocoBackend(), audit=AuditLog(tmp_path / "audit.jsonl"))
+    op.load_task("client", "reach_target", seed=0, variation=0)
+    digest = op.propose("client", "reach the red target").plan.digest
     op.approve(digest, "alice")
     claim = op.claim_execution("client", digest)
+    before = op.state().tool_position
     op.stop("alice")  # pressed after the approval was taken, before the run began
     result = op.execute_claimed(claim)
-    assert not result.success
-    assert not robot.motions
+    assert not result.executed and result.execution is not None
+    assert result.execution.halted_by == "interrupted"
+    assert np.allclose(op.state().tool_position, before, atol=1e-3)
     op.close()
