@@ -1,5 +1,6 @@
-"""Carrying out one step on the robot: its moves and gripper actions, held to the sealed
-grounding, with presses judged by how far they got.
+"""Carrying out one step on the robot: its moves and gripper actions (each through the drive,
+:mod:`hammr.agents.motion.drive`), held to the sealed grounding, with presses judged by how far
+they got (the measured tool position).
 """
 
 from __future__ import annotations
@@ -9,7 +10,7 @@ from dataclasses import replace
 import numpy as np
 from numpy.typing import NDArray
 
-from hammr.agents.motion.faults import _gripper_result, _Interrupted, _move_result, _OffPlan
+from hammr.agents.motion.faults import _Interrupted, _OffPlan
 from hammr.agents.motion.results import StepOutcome, _fmt
 from hammr.agents.motion.routes import _Routes
 from hammr.agents.motion.state import _name, _Run
@@ -22,6 +23,13 @@ class _Actions(_Routes):
     """One step's robot actions."""
 
     def _step(self, run: _Run, step: Step) -> StepOutcome:
+        """Carry out ``step`` of the execution in progress in ``run``.
+
+        Raises:
+            ApprovalError: ``run`` has no live execution whose step being executed is ``step``
+                (the drive permits nothing else; nothing moves, no callback is called).
+        """
+        self._drive.permit(run, step)
         p = step.primitive
         if p is Primitive.OPEN_GRIPPER or p is Primitive.CLOSE_GRIPPER:
             return self._gripper(run, step)
@@ -62,8 +70,7 @@ class _Actions(_Routes):
 
     def _gripper(self, run: _Run, step: Step) -> StepOutcome:
         action = "open" if step.primitive is Primitive.OPEN_GRIPPER else "close"
-        self._checkpoint(run)
-        result = _gripper_result(self._backend.control_gripper(action))
+        result = self._drive.gripper(run, step)
         self._acted(step, result)
         grasping = action == "close" and run.target is not None and self._after_descent(run, step)
         if grasping and not result.holding:
@@ -92,6 +99,7 @@ class _Actions(_Routes):
     ) -> StepOutcome:
         """Rise to the goal's height first, then travel level to it, higher where the held
         object and the hand would come too close to something (:mod:`hammr.agents.clearance`)."""
+        self._drive.permit(run, step)
         here = self._here(run)
         waypoints = []
         if goal[2] > here[2] + 1e-3:
@@ -106,14 +114,13 @@ class _Actions(_Routes):
         sim_time = 0.0
         result = None
         for point in waypoints:
-            self._checkpoint(run)
-            result = _move_result(
-                self._backend.move_to_position(
-                    point.copy(),
-                    yaw=run.yaw,
-                    speed=speed if speed is not None else self._speed,
-                    approach=run.approach,
-                )
+            result = self._drive.move(
+                run,
+                step,
+                point,
+                yaw=run.yaw,
+                speed=speed if speed is not None else self._speed,
+                approach=run.approach,
             )
             sim_time += result.sim_time
             self._acted(step, result)

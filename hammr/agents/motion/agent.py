@@ -7,10 +7,9 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from numpy.typing import NDArray
 
 from hammr.agents.motion.actions import _Actions
-from hammr.agents.motion.faults import _Fault, _gripper_result, _Interrupted, _move_result, _OffPlan
+from hammr.agents.motion.faults import _Fault, _Interrupted, _OffPlan
 from hammr.agents.motion.grounding import _Grounding, _scene_problem
 from hammr.agents.motion.results import CancelToken, ExecutionResult, HaltCause, StepOutcome, _fmt
 from hammr.agents.motion.state import _Run
@@ -18,6 +17,7 @@ from hammr.agents.perception import SceneEstimate
 from hammr.approval import (
     ApprovedPlan,
     ApprovedRecovery,
+    RecoveryPlan,
     derive,
     require_approval,
     require_recovery,
@@ -26,7 +26,7 @@ from hammr.errors import ApprovalError, HammrError
 from hammr.grounded import (
     DEFAULT_TOLERANCE,
 )
-from hammr.plan import Primitive
+from hammr.plan import Step
 
 
 class MotionAgent(_Grounding, _Actions):
@@ -91,40 +91,44 @@ class MotionAgent(_Grounding, _Actions):
             halted_by = "off_plan"
             first = plan.steps[0]
             outcomes.append(StepOutcome(first.index, first.primitive, first.target, False, refused))
-        for step in plan.steps if refused is None else ():
-            shown = step.model_copy(deep=True)  # callbacks get copies, never the sealed data
-            if self._on_step is not None:
-                self._on_step(shown, None)
-            try:
-                sealed.check()
-                if plan.compute_digest() != sealed.digest:
-                    raise ApprovalError("The plan changed during execution; the arm stops here.")
-                outcome = self._step(run, step)
-                cause: HaltCause = "failed_step"
-            except (KeyboardInterrupt, _Interrupted):
-                outcome, cause = (
-                    self._failed(step, "Interrupted: the arm was stopped."),
-                    "interrupted",
-                )
-            except ApprovalError as exc:
-                outcome, cause = self._failed(step, str(exc)), "approval"
-            except _OffPlan as exc:
-                outcome, cause = self._failed(step, str(exc)), "off_plan"
-            except _Fault as exc:
-                outcome, cause = self._failed(step, str(exc)), "fault"
-            except HammrError as exc:
-                outcome, cause = self._failed(step, str(exc)), "failed_step"
-            except Exception as exc:  # a backend's own error: halt, never a traceback
-                detail = f"The robot backend failed: {type(exc).__name__}: {exc}"
-                outcome, cause = self._failed(step, detail), "fault"
-            run.sim_time += outcome.sim_time
-            outcomes.append(outcome)
-            self._log("action", digest=plan.digest, **outcome.to_dict())
-            if self._on_step is not None:
-                self._on_step(shown, outcome)
-            if not outcome.success:
-                halted_by = cause
-                break
+        with self._drive.executing(sealed, run) as lease:  # the only way anything moves
+            for step in plan.steps if refused is None else ():
+                shown = step.model_copy(deep=True)  # callbacks get copies, never the sealed data
+                if self._on_step is not None:
+                    self._on_step(shown, None)
+                try:
+                    sealed.check()
+                    if plan.compute_digest() != sealed.digest:
+                        raise ApprovalError(
+                            "The plan changed during execution; the arm stops here."
+                        )
+                    with lease.at(step.index):
+                        outcome = self._step(run, step)
+                    cause: HaltCause = "failed_step"
+                except (KeyboardInterrupt, _Interrupted):
+                    outcome, cause = (
+                        self._failed(step, "Interrupted: the arm was stopped."),
+                        "interrupted",
+                    )
+                except ApprovalError as exc:
+                    outcome, cause = self._failed(step, str(exc)), "approval"
+                except _OffPlan as exc:
+                    outcome, cause = self._failed(step, str(exc)), "off_plan"
+                except _Fault as exc:
+                    outcome, cause = self._failed(step, str(exc)), "fault"
+                except HammrError as exc:
+                    outcome, cause = self._failed(step, str(exc)), "failed_step"
+                except Exception as exc:  # a backend's own error: halt, never a traceback
+                    detail = f"The robot backend failed: {type(exc).__name__}: {exc}"
+                    outcome, cause = self._failed(step, detail), "fault"
+                run.sim_time += outcome.sim_time
+                outcomes.append(outcome)
+                self._log("action", digest=plan.digest, **outcome.to_dict())
+                if self._on_step is not None:
+                    self._on_step(shown, outcome)
+                if not outcome.success:
+                    halted_by = cause
+                    break
         failed = outcomes[-1] if outcomes and not outcomes[-1].success else None
         if failed is not None:
             stop_problem = self._stop()
@@ -172,51 +176,34 @@ class MotionAgent(_Grounding, _Actions):
         started = time.perf_counter()
         self._log("recovery_started", digest=recovery.digest, from_digest=recovery.from_digest)
         run = _Run(plan=None, scene=SceneEstimate({}), cancel=cancel)  # type: ignore[arg-type]
-        actions: list[tuple[Primitive, NDArray[np.float64] | None]] = [
-            (Primitive.MOVE_TO, np.asarray(w, dtype=float)) for w in recovery.waypoints
-        ]
-        if recovery.open_gripper:
-            actions.append((Primitive.OPEN_GRIPPER, None))
         outcomes: list[StepOutcome] = []
         halted_by: HaltCause | None = None
-        for index, (primitive, goal) in enumerate(actions, start=1):
-            try:
-                self._checkpoint(run)
-                if goal is None:
-                    grip = _gripper_result(self._backend.control_gripper("open"))
-                    outcome = StepOutcome(
-                        index, primitive, None, True, "Gripper open.", None, None, grip.sim_time
-                    )
-                else:
-                    moved = _move_result(
-                        self._backend.move_to_position(goal.copy(), speed=recovery.speed)
-                    )
-                    outcome = StepOutcome(
-                        index,
-                        primitive,
-                        None,
-                        moved.success and not moved.stopped,
-                        f"Tool at {_fmt(moved.position)}"
-                        + ("" if moved.success else f": {moved.reason}"),
-                        goal,
-                        np.array(moved.position, dtype=float),
-                        moved.sim_time,
-                    )
-                    if moved.stopped:
-                        raise _Interrupted
-                cause: HaltCause = "failed_step"
-            except (KeyboardInterrupt, _Interrupted):
-                outcome = StepOutcome(index, primitive, None, False, "Interrupted: stopped.")
-                cause = "interrupted"
-            except Exception as exc:  # the backend failed: halt, never a traceback
-                outcome = StepOutcome(index, primitive, None, False, f"{type(exc).__name__}: {exc}")
-                cause = "fault"
-            outcomes.append(outcome)
-            self._log("recovery_action", digest=recovery.digest, **outcome.to_dict())
-            if not outcome.success:
-                halted_by = cause
-                self._stop()
-                break
+        with self._drive.recovering(approved, run) as lease:  # its sealed waypoints only
+            for action in lease.actions:
+                index, primitive = action.step.index, action.step.primitive
+                try:
+                    with lease.at(index):
+                        outcome = self._recovery_action(run, action.step, action.goal, recovery)
+                    cause: HaltCause = "failed_step"
+                except (KeyboardInterrupt, _Interrupted):
+                    outcome = StepOutcome(index, primitive, None, False, "Interrupted: stopped.")
+                    cause = "interrupted"
+                except ApprovalError as exc:
+                    outcome = StepOutcome(index, primitive, None, False, str(exc))
+                    cause = "approval"
+                except _Fault as exc:
+                    outcome = StepOutcome(index, primitive, None, False, str(exc))
+                    cause = "fault"
+                except Exception as exc:  # the backend failed: halt, never a traceback
+                    detail = f"{type(exc).__name__}: {exc}"
+                    outcome = StepOutcome(index, primitive, None, False, detail)
+                    cause = "fault"
+                outcomes.append(outcome)
+                self._log("recovery_action", digest=recovery.digest, **outcome.to_dict())
+                if not outcome.success:
+                    halted_by = cause
+                    self._stop()
+                    break
         result = ExecutionResult.of(
             recovery.digest,
             outcomes,
@@ -232,3 +219,32 @@ class MotionAgent(_Grounding, _Actions):
             cause=halted_by,
         )
         return result
+
+    def _recovery_action(
+        self,
+        run: _Run,
+        step: Step,
+        goal: tuple[float, float, float] | None,
+        recovery: RecoveryPlan,
+    ) -> StepOutcome:
+        """One action of an approved recovery: a move to its waypoint ``goal`` (base frame, m)
+        or, without one, opening the gripper."""
+        if goal is None:
+            grip = self._drive.gripper(run, step)
+            return StepOutcome(
+                step.index, step.primitive, None, True, "Gripper open.", None, None, grip.sim_time
+            )
+        point = np.asarray(goal, dtype=float)
+        moved = self._drive.move(run, step, point, speed=recovery.speed)
+        if moved.stopped:
+            raise _Interrupted
+        return StepOutcome(
+            step.index,
+            step.primitive,
+            None,
+            moved.success,
+            f"Tool at {_fmt(moved.position)}" + ("" if moved.success else f": {moved.reason}"),
+            point,
+            np.array(moved.position, dtype=float),
+            moved.sim_time,
+        )

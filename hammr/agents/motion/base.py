@@ -1,18 +1,17 @@
-"""What every part of the MotionAgent shares: its construction, the backend's state, stop,
-cancel checks, audit records and action callbacks.
+"""What every part of the MotionAgent shares: its construction, the drive (its one way to the
+robot's motion, state and stop), audit records and action callbacks.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import math
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from hammr.agents.motion.faults import _Fault, _Interrupted
+from hammr.agents.motion.drive import _Drive
 from hammr.agents.motion.results import ActionRecord, StepOutcome
 from hammr.agents.motion.state import _Run
 from hammr.agents.perception import SceneEstimate
@@ -49,6 +48,7 @@ class _AgentBase:
         self._relocate = relocate
         self._after_action = after_action
         self._on_step = on_step
+        self._drive = _Drive(self._backend)  # the one way to the robot's motion
 
     def _resolved(self, speed: float | None) -> float:
         """The tool speed a move will be commanded with, m/s."""
@@ -67,29 +67,11 @@ class _AgentBase:
 
     def _stop(self) -> str | None:
         """Ask the backend to hold where it is; what went wrong, or ``None``."""
-        stop = getattr(self._backend, "stop", None)
-        if not callable(stop):
-            return "the backend has no stop()"
-        try:
-            stop()
-        except Exception as exc:  # recorded, never raised: the halt is already under way
-            return f"{type(exc).__name__}: {exc}"
-        return None
-
-    def _checkpoint(self, run: _Run) -> None:
-        if run.cancel is not None and run.cancel.is_set():
-            raise _Interrupted
+        return self._drive.stop()
 
     def _state(self) -> RobotState:
-        state = self._backend.get_state()
-        if not isinstance(state, RobotState):
-            raise _Fault(f"get_state returned {type(state).__name__}, not a RobotState.")
-        position = np.asarray(state.tool_position, dtype=float)
-        if position.shape != (3,) or not np.all(np.isfinite(position)):
-            raise _Fault(f"get_state reported the tool at {state.tool_position!r}, not a position.")
-        if not math.isfinite(float(state.tool_yaw)):
-            raise _Fault(f"get_state reported a tool yaw of {state.tool_yaw!r}.")
-        return state
+        """The robot's measured state, checked (a malformed one is a fault)."""
+        return self._drive.state()
 
     def _here(self, run: _Run) -> NDArray[np.float64]:
         if run.virtual is not None:
