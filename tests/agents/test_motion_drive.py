@@ -239,6 +239,35 @@ def test_a_run_with_an_unapproved_plan_swapped_in_moves_nothing() -> None:
     assert result.halted_by == "approval" and len(backend.motions()) == 1
 
 
+def test_another_thread_cannot_move_the_step_being_executed() -> None:
+    backend = FakeBackend()
+    agent = MotionAgent(backend)
+    refused: list[BaseException] = []
+    original = agent._step
+
+    def meddle(run, step):  # type: ignore[no-untyped-def]
+        if step.primitive is Primitive.APPROACH_ABOVE:
+            point = np.array([0.5, -0.1, 0.3])
+
+            def elsewhere() -> None:
+                try:
+                    agent._move(run, step, [point], None)
+                except ApprovalError as exc:
+                    refused.append(exc)
+
+            before = len(backend.motions())
+            other = threading.Thread(target=elsewhere)
+            other.start()
+            other.join(SAFETY)
+            assert len(backend.motions()) == before
+        return original(run, step)
+
+    agent._step = meddle  # type: ignore[method-assign]
+    approved = request_approval(PLANNER.plan(LIFT), always_approve)
+    assert agent.execute(approved, pick_scene()).success
+    assert len(refused) == 1 and "another thread" in str(refused[0])
+
+
 # ============================================================= arrival is measured, not believed
 class Lying(FakeBackend):
     """The ``at``-th move (1-based) reports arrival (``error`` 0) while the tool stands
@@ -326,3 +355,21 @@ def test_a_blocked_press_is_judged_by_where_the_tool_is_measured() -> None:
     result = MotionAgent(backend).execute(approved, SceneEstimate({"button": (push_button(),)}))
     assert not result.success and result.halted_by == "fault", result.error
     assert backend.stopped.is_set() and backend.moves == 2
+
+
+def test_a_backends_wide_tolerance_does_not_widen_the_approved_one() -> None:
+    from hammr.backend import Capabilities
+
+    class Coarse(Lying):
+        @property
+        def capabilities(self) -> Capabilities:
+            return Capabilities(position_tolerance=0.05)  # it calls 5 cm "arrived"
+
+    backend = Coarse(at=2, off=(0.03, 0.0, 0.0), claim="truth")
+    agent = MotionAgent(backend)
+    approved = request_approval(
+        PLANNER.plan(LIFT), always_approve, ground=lambda p: agent.ground(p, pick_scene())
+    )
+    assert approved.grounded is not None and approved.grounded.tolerance < 0.03
+    result = agent.execute(approved, pick_scene())
+    assert not result.success and result.halted_by == "fault" and backend.moves == 2

@@ -20,9 +20,13 @@ callbacks copies only. When a grounded plan was sealed (:meth:`MotionAgent.groun
 person saw it), the scene must still match it and every commanded tool position must lie within
 its tolerance of the goal shown, with the speeds and yaws shown; otherwise nothing more moves.
 
-Any exception or malformed result (``None``, NaN) from the backend, a cancel token set, or
-Ctrl-C halts the plan, calls ``backend.stop()`` and ends in a failed :class:`ExecutionResult`
-that says why (``halted_by``); the arm stays where it stopped.
+Any exception or malformed result (``None``, NaN) from the backend, a move whose reported
+arrival the measured tool position contradicts, a cancel token set (watched while each move
+runs, so a move still running is stopped at once), or Ctrl-C halts the plan, calls
+``backend.stop()`` and ends in a failed :class:`ExecutionResult` that says why
+(``halted_by``); the arm stays where it stopped. Every robot motion goes through one drive
+(:mod:`~hammr.agents.motion.drive`), which moves nothing without a live seal for the step
+being executed.
 
 The agent never sees a scorer: whether the task is solved is not its business. Whoever holds
 one (``hammr.pipeline.run``, an evaluation) passes ``after_action``, which is called after every
@@ -30,8 +34,11 @@ robot action with its :class:`ActionRecord`, and asks the scorer there.
 
 The agent is assembled from one module an idea, each layer using only those below it:
 :mod:`~hammr.agents.motion.results` (what an execution reports), ``state`` (one run's mutable
-state), ``faults`` (why a run halts, malformed backend results), ``base`` (construction, robot
-state, stop, audit), ``targets`` (which located object a step means, stack cycles, re-looks),
+state), ``faults`` (why a run halts, malformed backend results), ``watch`` (a cancel token
+watched while a robot call runs), ``arrival`` (a move that ends at rest, held to the measured
+tool position), ``drive`` (the only way to the robot's motion: a live seal for the step being
+executed, the token watched, arrival measured), ``base`` (construction, robot state, stop,
+audit), ``targets`` (which located object a step means, stack cycles, re-looks),
 ``yaw`` (grasp yaw and finger fit), ``approaches`` (the way in to an object), ``goals`` (each
 motion step's tool goal and speed), ``routes`` (free moves kept clear of other objects),
 ``actions`` (one step's robot actions), ``grounding`` (:meth:`MotionAgent.ground`, the scene

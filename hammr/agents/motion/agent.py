@@ -61,8 +61,9 @@ class MotionAgent(_Grounding, _Actions):
         Args:
             approved: the seal from :func:`hammr.approval.request_approval`.
             scene: where the objects are now (robot base frame).
-            cancel: checked before every robot action; once set, the arm is stopped and the
-                result says ``halted_by="interrupted"``. Ctrl-C does the same.
+            cancel: checked before every robot action and watched while each one runs: once
+                set, ``backend.stop()`` is called at once (a move still running is cut short)
+                and the result says ``halted_by="interrupted"``. Ctrl-C does the same.
 
         Raises:
             ApprovalError: ``approved`` is not a valid ApprovedPlan, or its plan is not what the

@@ -71,6 +71,7 @@ class _Lease:
         self.actions = actions
         self._by_index = {a.step.index: a for a in actions}
         self._current: int | None = None
+        self._thread: int | None = None  # the thread executing the current action
         self._live = True
 
     @contextmanager
@@ -78,16 +79,16 @@ class _Lease:
         """Permit the action ``index`` (and only it) while the block runs."""
         if not self._live or index not in self._by_index or self._current is not None:
             raise ApprovalError(f"Step {index} cannot start now; nothing moves.")
-        self._current = index
+        self._current, self._thread = index, threading.get_ident()
         try:
             yield
         finally:
-            self._current = None
+            self._current = self._thread = None
 
     def end(self) -> None:
         """Permit nothing more, ever."""
         self._live = False
-        self._current = None
+        self._current = self._thread = None
 
     def permit(self, step: Step, goal: NDArray[np.float64] | None) -> None:
         """Raise ApprovalError unless ``step`` (towards ``goal``) is the sealed action being
@@ -101,6 +102,10 @@ class _Lease:
                 f"Step {index} is not the step being executed"
                 + ("" if self._current is None else f" (step {self._current})")
                 + "; nothing moves."
+            )
+        if threading.get_ident() != self._thread:
+            raise ApprovalError(
+                f"Step {index} is being executed by another thread; nothing moves from this one."
             )
         action = self._by_index[self._current]
         if type(step) is not Step or step != action.step:
@@ -218,6 +223,8 @@ class _Drive:
         Args:
             tolerance: how close to ``goal`` (m) the measured tool must be for a move that
                 reports success; ``None``: the robot's ``capabilities.position_tolerance``.
+                Either way no more than the sealed grounding's tolerance, when there is one
+                (the person approved goals within it).
 
         Returns:
             The result, with the measured tool position and its measured distance to ``goal``
@@ -257,6 +264,8 @@ class _Drive:
             if tolerance is None
             else tolerance
         )
+        if run.grounded is not None:
+            limit = min(limit, float(run.grounded.tolerance))
         return arrived(result, np.asarray(self.state().tool_position), target, limit)
 
     def gripper(self, run: _Run, step: Step) -> GripperResult:
