@@ -18,6 +18,9 @@ chain no longer ends at the head kept beside it, or at the ``head`` a caller kep
 
 The head file lives where the log lives; a copy of it, the anchor, is kept in the installation's
 state folder (:mod:`hammr.audit_anchor`), out of reach of whoever can write the log's folder.
+The mechanics (the canonical form, hashing, HMAC, strict reading of a line, replacing a small
+file atomically, the anchor file) are those the evaluation journal uses too: :mod:`hammr.chain`
+and :mod:`hammr.anchor`.
 :class:`AuditLog` writes it after every append and refuses a log that is shorter than its
 anchor or differs from it (a rollback with an old head file put back, a forged tail with a
 rewritten head, a log replaced or deleted whole); :func:`verify` checks it when there is one.
@@ -34,9 +37,6 @@ import dataclasses
 import datetime as _dt
 import enum
 import fcntl
-import hashlib
-import hmac
-import json
 import math
 import os
 import re
@@ -49,7 +49,19 @@ from typing import IO, Any
 
 from pydantic import BaseModel
 
-from hammr.audit_anchor import Anchor, anchor_path, compare, read_anchor, write_anchor
+from hammr.anchor import AUDIT, Anchor
+from hammr.audit_anchor import anchor_path, compare, write_anchor
+from hammr.chain import (
+    COMPACT_UTF8,
+    GENESIS,
+    load_file,
+    loads_strict,
+    log_key,
+    mac,
+    mac_matches,
+    replace_file,
+    seal,
+)
 from hammr.errors import BackendError, InvalidInputError
 from hammr.installation import installation_key
 
@@ -63,9 +75,6 @@ __all__ = [
     "verify",
     "verify_audit_log",
 ]
-
-GENESIS = "0" * 64
-"""The ``prev`` of the first record."""
 
 KEY_ENV = "HAMMR_AUDIT_KEY"
 """Environment variable holding the HMAC key (text) when none is passed."""
@@ -81,42 +90,36 @@ def head_path(path: str | os.PathLike[str]) -> Path:
     return file.with_name(file.name + ".head")
 
 
-def _canonical(record: Mapping[str, Any]) -> str:
-    return json.dumps(
-        record, sort_keys=True, separators=(",", ":"), ensure_ascii=False, allow_nan=False
-    )
-
-
-def _hash(record: Mapping[str, Any]) -> str:
-    body = {k: v for k, v in record.items() if k not in ("hash", "mac")}
-    return hashlib.sha256(_canonical(body).encode("utf-8")).hexdigest()
-
-
-def _mac(key: bytes, text: str) -> str:
-    return hmac.new(key, text.encode("utf-8"), hashlib.sha256).hexdigest()
+_FORM = COMPACT_UTF8
+"""Every record's form: sorted keys, no spaces, UTF-8 (:mod:`hammr.chain`)."""
 
 
 def _key(key: bytes | str | None) -> bytes | None:
-    if key is None:
-        key = os.environ.get(KEY_ENV) or None
-    if key is None:
-        return None
-    if isinstance(key, str):
-        key = key.encode("utf-8")
-    if not isinstance(key, bytes) or len(key) < 16:
+    return log_key(key, env=KEY_ENV, what="An audit key")
+
+
+def _head_text(records: int, head: str) -> str:
+    """What the head file's HMAC covers."""
+    return f"{records}:{head}"
+
+
+def _unicode(text: str, where: str) -> str:
+    """``text``, refused when UTF-8 cannot hold it (a lone surrogate)."""
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:
         raise InvalidInputError(
-            f"An audit key must be at least 16 bytes of text or bytes (from key= or {KEY_ENV})."
-        )
-    return key
-
-
-def _head_mac(key: bytes, records: int, head: str) -> str:
-    return _mac(key, f"{records}:{head}")
+            f"{where} holds a lone surrogate ({text[:40]!r}), which is not text UTF-8 can "
+            "hold; pass valid Unicode text."
+        ) from None
+    return text
 
 
 def _plain(value: Any, where: str) -> Any:
     """``value`` as JSON data (models, enums, dataclasses, datetimes and tuples converted)."""
-    if value is None or isinstance(value, (bool, str, int)):
+    if isinstance(value, str):
+        return _unicode(value, where)
+    if value is None or isinstance(value, (bool, int)):
         return value
     if isinstance(value, float):
         if not math.isfinite(value):
@@ -135,7 +138,7 @@ def _plain(value: Any, where: str) -> Any:
         for key, item in value.items():
             if not isinstance(key, str):
                 raise InvalidInputError(f"{where} has a non-text key {key!r}; use str keys.")
-            out[key] = _plain(item, f"{where}.{key}")
+            out[_unicode(key, f"a key of {where}")] = _plain(item, f"{where}.{key}")
         return out
     if isinstance(value, (list, tuple)):
         return [_plain(item, f"{where}[{i}]") for i, item in enumerate(value)]
@@ -176,41 +179,21 @@ class AuditReport:
         return self.ok
 
 
-class _Duplicate(ValueError):
-    pass
-
-
-def _no_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for key, value in pairs:
-        if key in out:
-            raise _Duplicate(key)
-        out[key] = value
-    return out
-
-
-def _no_constants(name: str) -> Any:
-    raise ValueError(f"{name} is not JSON")
-
-
 def _parse_line(line: bytes) -> tuple[dict[str, Any] | None, str | None]:
     """A record and ``None``, or ``None`` and what is wrong with the line's bytes."""
-    try:
-        text = line.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        return None, f"is not valid UTF-8 (byte {exc.start})"
-    try:
-        rec = json.loads(text, object_pairs_hook=_no_duplicates, parse_constant=_no_constants)
-    except _Duplicate as exc:
-        return None, f"has the key {exc.args[0]!r} twice"
-    except ValueError:
-        return None, "is not JSON"
+    rec, problem = loads_strict(line)
+    if problem is not None:
+        return None, problem
     if not isinstance(rec, dict):
         return None, "is not a JSON object"
     keys = set(rec)
     if keys != _KEYS and keys != {*_KEYS, "mac"}:
         return None, "was changed (it is not a complete audit record)"
-    if _canonical(rec).encode("utf-8") != line:
+    try:
+        canonical = _FORM.encode(rec) == line
+    except (ValueError, TypeError, RecursionError):  # a lone surrogate; nesting at the limit
+        canonical = False
+    if not canonical:
         return None, "is not in canonical JSON form (it was rewritten)"
     return rec, None
 
@@ -219,13 +202,8 @@ def _read_head(file: Path) -> tuple[dict[str, Any] | None, str | None]:
     where = head_path(file)
     if not where.exists():
         return None, f"the head file {where.name} beside the log is missing"
-    try:
-        data = json.loads(
-            where.read_bytes().decode("utf-8"),
-            object_pairs_hook=_no_duplicates,
-            parse_constant=_no_constants,
-        )
-    except (OSError, ValueError):
+    data, problem = load_file(where)
+    if problem is not None:
         return None, f"the head file {where.name} is unreadable"
     ok = (
         isinstance(data, dict)
@@ -337,7 +315,7 @@ def verify(
     given = _key(key)
     where = _anchor_file(file, anchor)
     if not file.is_file():
-        kept, _ = read_anchor(where) if where is not None else (None, None)
+        kept, _ = _read_anchor(where)
         said = "" if kept is None else f" {_missing_said(kept, where)}"
         raise InvalidInputError(f"There is no audit log at {file}.{said}")
     try:
@@ -361,7 +339,7 @@ def _missing_said(kept: Anchor, where: Path | None) -> str:
 
 
 def _read_anchor(where: Path | None) -> tuple[Anchor | None, str | None]:
-    return read_anchor(where) if where is not None else (None, None)
+    return AUDIT.read(where) if where is not None else (None, None)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -403,7 +381,7 @@ def _check(
             return bad("the last record is incomplete (the log was cut inside a line)")
         if rec is None:
             return bad(f"record {problem}")
-        if rec["hash"] != _hash(rec):
+        if rec["hash"] != _FORM.hash(rec):
             return bad(f"record {rec.get('seq')!r} was changed (its hash does not match)")
         seq = rec["seq"]
         if seq != expected:
@@ -427,10 +405,7 @@ def _check(
         if has_mac:
             if secret is None:
                 return bad(f"the log is keyed: pass its key (key= or {KEY_ENV}) to verify it")
-            if not (
-                isinstance(rec["mac"], str)
-                and hmac.compare_digest(rec["mac"], _mac(secret, rec["hash"]))
-            ):
+            if not mac_matches(secret, rec["hash"], rec["mac"]):
                 return bad("record's HMAC does not match the key: it was forged or re-keyed")
         elif secret is not None:
             return bad("record has no HMAC, but a key was given: the log was rewritten unkeyed")
@@ -458,10 +433,7 @@ def _check(
         )
         if kept["records"] != n or kept["head"] != prev:
             return fail(tail)
-        if secret is not None and not (
-            isinstance(kept["mac"], str)
-            and hmac.compare_digest(kept["mac"], _head_mac(secret, n, prev))
-        ):
+        if secret is not None and not mac_matches(secret, _head_text(n, prev), kept["mac"]):
             return fail(f"the head file {head_path(file).name}'s HMAC does not match the key")
     anchor, problem = state.anchor
     if problem is not None:
@@ -470,7 +442,7 @@ def _check(
         problem = compare(anchor, hashes, is_keyed, where)
         if problem is not None:
             return fail(problem, by_anchor=True)
-        if secret is not None and anchor.keyed and not anchor.signed_by(secret):
+        if secret is not None and anchor.keyed and not AUDIT.signed_by(anchor, secret):
             return fail(f"its anchor {where}'s HMAC does not match the key", by_anchor=True)
     if head is not None and head != prev:
         return fail(
@@ -668,17 +640,15 @@ class AuditLog:
                 self._refuse_missing()
             with self._exclusive(create=True) as f:
                 self._catch_up()
-                rec: dict[str, Any] = {
+                unsealed = {
                     "seq": self._seq + 1,
                     "time": _dt.datetime.now(_dt.timezone.utc).isoformat(),
                     "event": event,
                     "data": body,
                     "prev": self._head,
                 }
-                rec["hash"] = _hash(rec)
-                if self._key is not None:
-                    rec["mac"] = _mac(self._key, rec["hash"])
-                f.write((_canonical(rec) + "\n").encode("utf-8"))
+                rec = seal(unsealed, _FORM, self._key)
+                f.write(_FORM.encode(rec) + b"\n")
                 f.flush()
                 if self._fsync:
                     os.fsync(f.fileno())
@@ -712,14 +682,12 @@ class AuditLog:
         self._load()
 
     def _write_head(self) -> None:
-        where = head_path(self.path)
-        mac = None if self._key is None else _head_mac(self._key, self._seq, self._head)
-        blob = _canonical({"records": self._seq, "head": self._head, "mac": mac})
-        tmp = where.with_name(where.name + f".{os.getpid()}.tmp")
-        tmp.write_text(blob + "\n", encoding="utf-8")
-        os.replace(tmp, where)
+        """Replace the head file beside the log (mode 0644, as the log)."""
+        signed = None if self._key is None else mac(self._key, _head_text(self._seq, self._head))
+        blob = _FORM.text({"records": self._seq, "head": self._head, "mac": signed})
+        replace_file(head_path(self.path), blob + "\n", mode=0o644, fsync=self._fsync)
 
     def _write_anchor(self) -> None:
         if self._anchor is not None:
-            made = Anchor.make(self.path, self._seq, self._head, self._key)
+            made = AUDIT.make(self.path, self._seq, self._head, self._key)
             write_anchor(self._anchor, made, fsync=self._fsync)

@@ -1,14 +1,17 @@
 """What a hash-chained, optionally keyed JSONL log needs, whatever it records.
 
-Each line of such a log holds the SHA-256 of its own canonical text (``hash``), the hash of the
-line before (``prev``, :data:`GENESIS` for the first) and, when keyed, the HMAC-SHA256 of its
-hash under a key (``mac``). An *anchor* kept elsewhere (in the installation's state folder,
-which the attacker of the log cannot write) holds the number of lines and the last hash, so
-that a cut or replaced log is seen too.
+Each line of such a log is one JSON object in the log's canonical form (:class:`Form`). It
+holds the SHA-256 of its own canonical text without ``hash`` and ``mac`` (``hash``), the hash of
+the line before (``prev``, :data:`GENESIS` for the first) and, when keyed, the HMAC-SHA256 of
+its hash under a key (``mac``): :func:`seal` adds both. Lines are read back with
+:func:`loads_strict` (no duplicate keys, no NaN or infinities, no nesting bombs). The small
+files a log keeps beside itself or in the state folder (a head, an anchor: see
+:mod:`hammr.anchor`) are replaced whole with :func:`replace_file` and read with
+:func:`load_file`.
 
-This module holds the pieces: the digests, strict JSON reading of a line's bytes (no
-duplicate keys, no NaN or infinities, no nesting bombs) and the anchor file. Each log decides
-its own canonical form and its own fields.
+The audit log (:mod:`hammr.audit`) and the evaluation journal
+(:mod:`hammr.evaluation.journal`) are both built from these pieces; each decides its own fields
+and its own form.
 """
 
 from __future__ import annotations
@@ -18,23 +21,90 @@ import hmac
 import json
 import math
 import os
+import secrets
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from hammr.errors import InvalidInputError
+
 __all__ = [
+    "COMPACT_UTF8",
     "GENESIS",
-    "Anchor",
+    "MIN_KEY_BYTES",
+    "SPACED_ASCII",
+    "Form",
     "digest",
+    "load_file",
     "loads_strict",
+    "log_key",
     "mac",
     "mac_matches",
-    "read_anchor",
-    "write_anchor",
+    "replace_file",
+    "seal",
 ]
 
 GENESIS = "0" * 64
 """The ``prev`` of a chain's first line."""
+
+MIN_KEY_BYTES = 16
+"""The shortest key a log accepts."""
+
+_UNSEALED = ("hash", "mac")
+
+
+@dataclass(frozen=True)
+class Form:
+    """One canonical JSON text of a value: keys sorted, no NaN or infinities.
+
+    A log chooses its form once (its separators, and whether text outside ASCII is escaped)
+    and writes every line in it; a line read back whose bytes are not its value's canonical
+    text was rewritten.
+
+    Attributes:
+        separators: between items and between a key and its value.
+        ascii: escape every character outside ASCII (``\\u00e9``); ``False``: UTF-8 as is.
+    """
+
+    separators: tuple[str, str]
+    ascii: bool
+
+    def text(self, value: Any) -> str:
+        """The canonical text of ``value``.
+
+        Raises:
+            ValueError: ``value`` holds NaN or an infinity (or is nested too deep:
+                ``RecursionError``); TypeError: it holds what JSON cannot.
+        """
+        return json.dumps(
+            value,
+            sort_keys=True,
+            separators=self.separators,
+            ensure_ascii=self.ascii,
+            allow_nan=False,
+        )
+
+    def encode(self, value: Any) -> bytes:
+        """The canonical text of ``value`` as UTF-8 bytes (what a line holds, without its newline).
+
+        Raises:
+            ValueError: as :meth:`text`, or the text holds a lone surrogate (which UTF-8 cannot
+                hold: ``UnicodeEncodeError``).
+        """
+        return self.text(value).encode("utf-8")
+
+    def hash(self, entry: Mapping[str, Any]) -> str:
+        """SHA-256 hex of the canonical bytes of ``entry`` without its ``hash`` and ``mac``."""
+        body = {k: v for k, v in entry.items() if k not in _UNSEALED}
+        return hashlib.sha256(self.encode(body)).hexdigest()
+
+
+COMPACT_UTF8 = Form((",", ":"), ascii=False)
+"""The audit log's form: no spaces, UTF-8 as is."""
+
+SPACED_ASCII = Form((", ", ": "), ascii=True)
+"""The evaluation journal's form: JSON's default separators, ASCII only."""
 
 
 def digest(text: str) -> str:
@@ -50,6 +120,43 @@ def mac(key: bytes, text: str) -> str:
 def mac_matches(key: bytes, text: str, given: object) -> bool:
     """``given`` is the HMAC of ``text`` under ``key`` (compared in constant time)."""
     return isinstance(given, str) and hmac.compare_digest(given, mac(key, text))
+
+
+def seal(entry: Mapping[str, Any], form: Form, key: bytes | None) -> dict[str, Any]:
+    """``entry`` with its ``hash`` in ``form`` and, under ``key``, the ``mac`` of that hash."""
+    out = dict(entry)
+    out["hash"] = form.hash(out)
+    if key is not None:
+        out["mac"] = mac(key, out["hash"])
+    return out
+
+
+def log_key(
+    given: bytes | str | None, *, env: str | None = None, what: str = "A log's key"
+) -> bytes | None:
+    """The key a log is written or checked with: ``given``, else the text of the environment
+    variable ``env`` (when named and set), else ``None`` (unkeyed).
+
+    Args:
+        given: the key (text is taken as UTF-8).
+        env: the environment variable to read when ``given`` is ``None``.
+        what: how the error names the key (``"An audit key"``).
+
+    Raises:
+        InvalidInputError: the key is shorter than :data:`MIN_KEY_BYTES` or not text or bytes.
+    """
+    if given is None and env is not None:
+        given = os.environ.get(env) or None
+    if given is None:
+        return None
+    if isinstance(given, str):
+        given = given.encode("utf-8")
+    if not isinstance(given, bytes) or len(given) < MIN_KEY_BYTES:
+        source = "key=" if env is None else f"key= or {env}"
+        raise InvalidInputError(
+            f"{what} must be at least {MIN_KEY_BYTES} bytes of text or bytes (from {source})."
+        )
+    return given
 
 
 class _Duplicate(ValueError):
@@ -107,71 +214,42 @@ def loads_strict(raw: bytes) -> tuple[Any, str | None]:
     return value, None
 
 
-@dataclass(frozen=True)
-class Anchor:
-    """Where a chain ended when it was last written: ``records`` lines, the last ``head``.
-
-    Attributes:
-        records: number of lines in the chain.
-        head: ``hash`` of its last line (:data:`GENESIS` for none).
-    """
-
-    records: int
-    head: str
-
-
-def _anchor_text(records: int, head: str, name: str) -> str:
-    return f"{name}:{records}:{head}"
-
-
-def write_anchor(where: Path, anchor: Anchor, *, key: bytes | None, name: str) -> None:
-    """Write ``anchor`` to the file ``where`` atomically (a temporary file, then a rename).
-
-    Args:
-        where: the anchor file (its folder is created, mode 0700).
-        anchor: what to keep.
-        key: HMAC key of the anchor's own MAC, or ``None``.
-        name: what the anchor is for (a log's path), kept in it and covered by its MAC.
-
-    Raises:
-        OSError: the folder or the file cannot be written.
-    """
-    where.parent.mkdir(mode=0o700, parents=True, exist_ok=True)
-    blob = {
-        "name": name,
-        "records": anchor.records,
-        "head": anchor.head,
-        "mac": None if key is None else mac(key, _anchor_text(anchor.records, anchor.head, name)),
-    }
-    tmp = where.with_name(f"{where.name}.{os.getpid()}.tmp")
-    tmp.write_text(json.dumps(blob, sort_keys=True) + "\n", encoding="utf-8")
-    os.replace(tmp, where)
-
-
-def read_anchor(where: Path, *, key: bytes | None, name: str) -> tuple[Anchor | None, str | None]:
-    """The anchor at ``where`` and ``None``; or ``None`` and why there is none usable.
-
-    ``(None, None)``: no anchor was ever written there. Never raises.
-    """
-    if not where.exists():
-        return None, None
+def load_file(where: Path) -> tuple[Any, str | None]:
+    """The JSON value of the small file at ``where`` (read as :func:`loads_strict` reads a
+    line) and ``None``, or ``None`` and what is wrong (``"cannot be read"`` or
+    :func:`loads_strict`'s sentence). Never raises."""
     try:
         raw = where.read_bytes()
     except OSError:
-        return None, f"the anchor {where} cannot be read"
-    data, problem = loads_strict(raw)
-    ok = (
-        problem is None
-        and isinstance(data, dict)
-        and set(data) == {"name", "records", "head", "mac"}
-        and data["name"] == name
-        and type(data["records"]) is int
-        and data["records"] >= 0
-        and isinstance(data["head"], str)
-    )
-    if not ok:
-        return None, f"the anchor {where} is malformed"
-    text = _anchor_text(data["records"], data["head"], name)
-    if key is not None and not mac_matches(key, text, data["mac"]):
-        return None, f"the anchor {where} does not match this installation's key"
-    return Anchor(data["records"], data["head"]), None
+        return None, "cannot be read"
+    return loads_strict(raw)
+
+
+def replace_file(where: Path, text: str, *, mode: int = 0o600, fsync: bool = False) -> None:
+    """Replace the file at ``where`` with ``text`` (UTF-8) atomically: a reader sees the old
+    file or the new one, never a part.
+
+    The text is written to a new file of its own in the same folder (created with ``mode``,
+    less the umask), then renamed over ``where``; two writers never share a temporary file.
+
+    Args:
+        where: the file (its folder must exist).
+        text: its new content.
+        mode: the new file's permissions.
+        fsync: flush the new file to disk before the rename.
+
+    Raises:
+        OSError: the folder cannot be written (no temporary file is left behind).
+    """
+    tmp = where.with_name(f".{where.name}.{secrets.token_hex(6)}.tmp")
+    try:
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, mode)
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+            if fsync:
+                f.flush()
+                os.fsync(f.fileno())
+        os.replace(tmp, where)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise

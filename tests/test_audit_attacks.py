@@ -79,6 +79,44 @@ def test_non_canonical_json_is_a_bad_record(tmp_path: Path) -> None:
     assert not report.ok and report.first_bad == 1 and "canonical" in (report.problem or "")
 
 
+HOSTILE_VALUES: dict[str, bytes] = {
+    "nested too deep": b"[" * 100_000 + b"]" * 100_000,
+    "objects nested too deep": b'{"a":' * 5_000 + b"1" + b"}" * 5_000,
+    "a number too large for a float": b"1e999",
+    "NaN": b"NaN",
+    "-Infinity": b"-Infinity",
+    "a lone surrogate": b'"\\ud800"',
+}
+
+
+@pytest.mark.parametrize("value", list(HOSTILE_VALUES))
+def test_a_line_json_cannot_hold_faithfully_is_reported_never_raised(
+    tmp_path: Path, value: str
+) -> None:
+    """Every line is read with the same strict reader as the evaluation journal's."""
+    log = _log(tmp_path / "a.jsonl")
+    lines = _lines(log.path)
+    lines[1] = lines[1].replace(b'"i":1', b'"i":' + HOSTILE_VALUES[value])
+    _put(log.path, lines)
+    report = verify(log.path, anchor=False)
+    assert not report.ok and report.first_bad == 2 and report.records == 4
+    with pytest.raises(InvalidInputError, match="fails verification"):
+        AuditLog(log.path)
+
+
+@pytest.mark.parametrize("where", ["value", "key"])
+def test_text_that_is_not_unicode_is_refused_before_anything_is_written(
+    tmp_path: Path, where: str
+) -> None:
+    log = _log(tmp_path / "a.jsonl")
+    before = log.path.read_bytes()
+    data = {"text": "\ud800"} if where == "value" else {"nested": {"\udfff": 1}}
+    with pytest.raises(InvalidInputError, match="surrogate"):
+        log.record("note", **data)
+    assert log.path.read_bytes() == before and len(log) == 4
+    assert verify(log.path).ok
+
+
 def test_a_line_cut_in_the_middle_is_reported(tmp_path: Path) -> None:
     log = _log(tmp_path / "a.jsonl")
     log.path.write_bytes(log.path.read_bytes()[:-10])
@@ -359,6 +397,34 @@ def test_a_copy_elsewhere_is_verified_against_the_original_anchor(tmp_path: Path
     assert "rolled back" in (verify(moved, anchor=anchor_path(log.path)).problem or "")
     with pytest.raises(InvalidInputError, match="no anchor"):
         verify(moved, anchor=copy / "missing.anchor")
+
+
+@pytest.mark.parametrize(
+    "forge",
+    [
+        lambda t: t.replace('"records":4', '"records":4,"records":4'),
+        lambda t: t.replace('"records":4', '"records":4.0'),
+        lambda t: t.replace('"keyed":false', '"keyed":0'),
+        lambda t: t.replace('"version":1', '"version":1,"extra":1'),
+    ],
+    ids=["a key twice", "a float count", "an int for a bool", "an unknown field"],
+)
+def test_an_anchor_not_as_its_writer_writes_one_is_refused(tmp_path: Path, forge) -> None:
+    log = _log(tmp_path / "a.jsonl")
+    where = anchor_path(log.path)
+    where.write_text(forge(where.read_text()))
+    report = verify(log.path)
+    assert not report.ok and "malformed" in (report.problem or "")
+    with pytest.raises(InvalidInputError, match="malformed"):
+        AuditLog(log.path)
+
+
+def test_the_anchor_and_its_folder_are_private(tmp_path: Path) -> None:
+    log = _log(tmp_path / "a.jsonl", key=KEY)
+    where = anchor_path(log.path)
+    assert where.stat().st_mode & 0o777 == 0o600
+    assert where.parent.stat().st_mode & 0o777 == 0o700
+    assert [p.name for p in where.parent.iterdir()] == [where.name]  # no temporary left
 
 
 def test_the_anchor_follows_two_writers(tmp_path: Path) -> None:

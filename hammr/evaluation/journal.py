@@ -13,11 +13,13 @@ hash) is rewritten in the installation's state folder.
 line that fails the record's own checks (:mod:`hammr.evaluation.validate`) and every line of an
 episode held by two lines is reported and not counted; those episodes run again. A journal
 cut at its end, or replaced by another, is seen against the anchor.
+
+The chain's mechanics (canonical form, hashing, HMAC, strict reading of a line) are
+:mod:`hammr.chain`'s and the anchor file is :mod:`hammr.anchor`'s, shared with the audit log.
 """
 
 from __future__ import annotations
 
-import json
 import os
 import secrets
 from collections.abc import Iterator, Mapping, Sequence
@@ -25,16 +27,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
-from hammr.chain import (
-    GENESIS,
-    Anchor,
-    digest,
-    loads_strict,
-    mac,
-    mac_matches,
-    read_anchor,
-    write_anchor,
-)
+from hammr.anchor import JOURNAL, Anchor, log_name
+from hammr.chain import GENESIS, SPACED_ASCII, loads_strict, mac_matches, seal
 from hammr.errors import InvalidInputError
 from hammr.evaluation.records import EpisodeRecord, EpisodeSpec
 from hammr.evaluation.validate import BadRecord, claimed_key, record_from_entry
@@ -59,29 +53,15 @@ _CONFIG_KEYS = frozenset({"type", "config", "journal"})
 _CONFIG_START = b'{"config": '
 
 
-def _canonical(entry: Mapping[str, Any]) -> str:
-    """The one text of a line (sorted keys, JSON's default separators, ASCII)."""
-    return json.dumps(entry, sort_keys=True, allow_nan=False)
-
-
-def _hash(entry: Mapping[str, Any]) -> str:
-    return digest(_canonical({k: v for k, v in entry.items() if k not in ("hash", "mac")}))
-
-
-def _anchor_name(path: Path) -> str:
-    return str(path.resolve())
+_FORM = SPACED_ASCII
+"""The one text of a line: sorted keys, JSON's default separators, ASCII (:mod:`hammr.chain`)."""
 
 
 def anchor_path(path: str | os.PathLike[str]) -> Path:
     """Where the anchor of the journal at ``path`` is kept: a file in the state folder's
-    ``journals`` folder, named by the hash of the journal's absolute path."""
-    return _anchor_file(_anchor_name(Path(path)))
-
-
-def _anchor_file(name: str) -> Path:
-    from hammr.installation import state_dir
-
-    return state_dir() / "journals" / f"{digest(name)[:32]}.json"
+    ``journals`` folder, named by the hash of the journal's absolute path (a link in the
+    journal's place is not followed: see :mod:`hammr.anchor`)."""
+    return JOURNAL.path(path)
 
 
 @dataclass
@@ -158,9 +138,9 @@ def _chain_problem(
             f"is numbered {_show(entry['seq'])} where line {number} should be: lines were deleted, "
             "inserted or reordered"
         )
-    if _canonical(entry).encode("ascii") != raw:
+    if _FORM.encode(entry) != raw:
         return "is not in the journal's own form: it was rewritten"
-    if entry["hash"] != _hash(entry):
+    if entry["hash"] != _FORM.hash(entry):
         return "was changed (its hash does not match it)"
     if entry["prev"] != prev:
         return f"does not follow line {number - 1}: a line before it was changed or replaced"
@@ -234,7 +214,7 @@ def _check_config(file: Path, lines: list[_Line], config: Mapping[str, Any]) -> 
 def _same(a: Mapping[str, Any], b: Mapping[str, Any]) -> bool:
     """The same JSON, types included (``1`` is not ``true``, ``2.0`` is not ``2``)."""
     try:
-        return _canonical(a) == _canonical(b)
+        return _FORM.text(a) == _FORM.text(b)
     except (ValueError, TypeError, RecursionError):
         return False
 
@@ -244,12 +224,24 @@ def _show(value: object) -> str:
     return text if len(text) <= 300 else text[:297] + "..."
 
 
+def _read_anchor(file: Path, key: bytes) -> tuple[Anchor | None, str | None]:
+    """The journal's anchor, signed with ``key``; or ``None`` and why there is none usable."""
+    where = JOURNAL.path(file)
+    anchor, problem = JOURNAL.read(where)
+    if anchor is None:
+        return None, problem
+    if anchor.name != log_name(file):
+        return None, f"its anchor {where} is another journal's ({_show(anchor.name)})"
+    if not JOURNAL.signed_by(anchor, key):
+        return None, f"its anchor {where} does not match this installation's key"
+    return anchor, None
+
+
 def _against_anchor(
     file: Path, lines: list[_Line], broken: int | None, key: bytes, check: JournalCheck
 ) -> int | None:
     """Check the intact chain against the anchor in the state folder; the break, maybe earlier."""
-    name = _anchor_name(file)
-    anchor, problem = read_anchor(_anchor_file(name), key=key, name=name)
+    anchor, problem = _read_anchor(file, key)
     intact = (broken - 1) if broken is not None else len(lines)
     if anchor is None:
         why = problem or "the state folder holds no anchor for this journal (was it moved?)"
@@ -432,7 +424,7 @@ class Journal:
         self.path = Path(path)
         self.config = dict(config)
         self._key = _installation_key(keyed)
-        self._anchor_name = _anchor_name(self.path)
+        self._anchor = None if self._key is None else JOURNAL.path(self.path, create=True)
         check = (
             check_journal(self.path, self.config, specs=specs, key=self._key)
             if resume
@@ -477,11 +469,8 @@ class Journal:
         return {"type": "episode", **record.to_dict()}
 
     def _write(self, entry: Mapping[str, Any], *, anchor: bool = True) -> None:
-        line = {**entry, "seq": self._seq + 1, "prev": self._head}
-        line["hash"] = _hash(line)
-        if self._key is not None:
-            line["mac"] = mac(self._key, line["hash"])
-        self._file.write(_canonical(line) + "\n")
+        line = seal({**entry, "seq": self._seq + 1, "prev": self._head}, _FORM, self._key)
+        self._file.write(_FORM.text(line) + "\n")
         self._file.flush()
         os.fsync(self._file.fileno())
         self._seq, self._head = line["seq"], line["hash"]
@@ -489,10 +478,8 @@ class Journal:
             self._write_anchor()
 
     def _write_anchor(self) -> None:
-        if self._key is None:
-            return
-        where = _anchor_file(self._anchor_name)
-        write_anchor(where, Anchor(self._seq, self._head), key=self._key, name=self._anchor_name)
+        if self._anchor is not None:
+            JOURNAL.write(self._anchor, JOURNAL.make(self.path, self._seq, self._head, self._key))
 
     def append(self, record: EpisodeRecord) -> None:
         """Write one finished episode now (and the anchor after it).

@@ -91,12 +91,15 @@ def _write(journal: Path, entries: list[dict[str, Any]], attacker: str) -> None:
     text = "".join(json.dumps(e, sort_keys=True) + "\n" for e in entries)
     journal.write_text(text)
     if attacker == "resign":
-        from hammr.chain import Anchor, write_anchor
-        from hammr.evaluation.journal import anchor_path
+        _anchor(journal, len(entries), entries[-1]["hash"])
 
-        name = str(journal.resolve())
-        anchor = Anchor(len(entries), entries[-1]["hash"])
-        write_anchor(anchor_path(journal), anchor, key=_key(), name=name)
+
+def _anchor(journal: Path, lines: int, head: str) -> None:
+    """Re-anchor ``journal`` at ``lines`` lines ending at ``head``, as the key's holder can."""
+    from hammr.anchor import JOURNAL
+    from hammr.evaluation.journal import anchor_path
+
+    JOURNAL.write(anchor_path(journal), JOURNAL.make(journal, lines, head, _key()))
 
 
 def _key() -> bytes:
@@ -270,6 +273,33 @@ def test_a_journal_replaced_by_an_older_one_is_not_believed(tmp_path: Path, ran)
     assert any("replaced" in t for t in told), told
 
 
+def test_a_journal_replaced_by_a_link_to_another_is_not_believed(tmp_path: Path, ran) -> None:
+    """The anchor is found by the journal's own path, not by where a link put there leads."""
+    journal = _journal(tmp_path, ran)
+    other = tmp_path / "elsewhere"
+    other.mkdir()
+    _evaluate(other / "eval.jsonl", resume=False)  # a genuine journal of its own, anchored
+    ran.clear()
+    journal.unlink()
+    journal.symlink_to(other / "eval.jsonl")
+    told: list[str] = []
+    _evaluate(journal, resume=True, told=told)
+    assert sorted(ran) == [0, 1, 2, 3]
+    assert any("replaced" in t for t in told), told
+
+
+def test_the_anchor_is_private_and_apart_from_the_audit_logs(tmp_path: Path, ran) -> None:
+    from hammr.audit import anchor_path as audit_anchor_path
+    from hammr.evaluation.journal import anchor_path
+
+    journal = _journal(tmp_path, ran)
+    where = anchor_path(journal)
+    assert where.stat().st_mode & 0o777 == 0o600
+    assert where.parent.stat().st_mode & 0o777 == 0o700
+    assert [p.name for p in where.parent.iterdir()] == [where.name]  # no temporary left
+    assert audit_anchor_path(journal).parent != where.parent
+
+
 JUNK: dict[str, bytes] = {
     "success as text": b'{"type": "episode", "success": "false"}',
     "binary junk": bytes(range(256)),
@@ -382,14 +412,9 @@ def test_a_journal_of_another_evaluation_is_still_refused(tmp_path: Path, ran) -
 
 def test_a_line_written_just_before_its_anchor_was_is_believed(tmp_path: Path, ran) -> None:
     """A stop between a line and its anchor leaves one signed line past the anchor: it stands."""
-    from hammr.chain import Anchor, write_anchor
-    from hammr.evaluation.journal import anchor_path
-
     journal = _journal(tmp_path, ran)
     entries = _lines(journal)
-    name = str(journal.resolve())
-    anchor = Anchor(len(entries) - 1, entries[-2]["hash"])
-    write_anchor(anchor_path(journal), anchor, key=_key(), name=name)
+    _anchor(journal, len(entries) - 1, entries[-2]["hash"])
     told: list[str] = []
     _evaluate(journal, resume=True, told=told)
     assert ran == [] and told == []
