@@ -261,27 +261,30 @@ def test_a_cut_end_is_seen_against_the_anchor(tmp_path: Path, ran) -> None:
     assert any("cut from its end" in t for t in told), told
 
 
-def test_a_journal_replaced_by_an_older_one_is_not_believed(tmp_path: Path, ran) -> None:
-    journal = _journal(tmp_path, ran)
+def _replace_by_an_older_one(journal: Path, tmp_path: Path) -> None:
     older = journal.read_bytes()
     _evaluate(journal, resume=False)  # the same evaluation again: a new journal at the path
-    ran.clear()
     journal.write_bytes(older)
-    told: list[str] = []
-    _evaluate(journal, resume=True, told=told)
-    assert sorted(ran) == [0, 1, 2, 3]
-    assert any("replaced" in t for t in told), told
 
 
-def test_a_journal_replaced_by_a_link_to_another_is_not_believed(tmp_path: Path, ran) -> None:
+def _replace_by_a_link_to_another(journal: Path, tmp_path: Path) -> None:
     """The anchor is found by the journal's own path, not by where a link put there leads."""
-    journal = _journal(tmp_path, ran)
     other = tmp_path / "elsewhere"
     other.mkdir()
     _evaluate(other / "eval.jsonl", resume=False)  # a genuine journal of its own, anchored
-    ran.clear()
     journal.unlink()
     journal.symlink_to(other / "eval.jsonl")
+
+
+@pytest.mark.parametrize(
+    "replace",
+    [_replace_by_an_older_one, _replace_by_a_link_to_another],
+    ids=["by an older one", "by a link to another"],
+)
+def test_a_journal_replaced_is_not_believed(tmp_path: Path, ran, replace) -> None:
+    journal = _journal(tmp_path, ran)
+    replace(journal, tmp_path)
+    ran.clear()
     told: list[str] = []
     _evaluate(journal, resume=True, told=told)
     assert sorted(ran) == [0, 1, 2, 3]
@@ -376,17 +379,25 @@ def test_after_a_resume_the_journal_is_whole_again(tmp_path: Path, ran) -> None:
     assert sorted(r.episode for r in check.records) == [0, 1, 2, 3]
 
 
-def test_unkeyed_the_chain_and_the_records_checks_still_hold(tmp_path: Path) -> None:
-    from hammr.evaluation.journal import Journal, check_journal
+def _unkeyed_journal(tmp_path: Path) -> tuple[Path, dict[str, Any], list[EpisodeSpec]]:
+    """A journal of two episodes written without the key; its config and episodes."""
+    from hammr.evaluation.journal import Journal
     from hammr.evaluation.specs import plan_episodes
 
     specs = plan_episodes([TASK], episodes=2, seed=0)
-    config = {"tasks": [TASK], "episodes": 2, "seed": 0}
+    config: dict[str, Any] = {"tasks": [TASK], "episodes": 2, "seed": 0}
     journal = tmp_path / "unkeyed.jsonl"
     writer = Journal(journal, config, resume=False, specs=specs, keyed=False)
     for spec in specs:
         writer.append(_record(spec))
     writer.close()
+    return journal, config, specs
+
+
+def test_unkeyed_the_chain_and_the_records_checks_still_hold(tmp_path: Path) -> None:
+    from hammr.evaluation.journal import check_journal
+
+    journal, config, specs = _unkeyed_journal(tmp_path)
     assert "mac" not in journal.read_text()
     assert len(check_journal(journal, config, specs=specs, key=None).records) == 2
 
@@ -432,16 +443,9 @@ def test_a_flood_of_bad_lines_is_told_in_a_bounded_number_of_lines(tmp_path: Pat
 
 
 def test_unkeyed_a_config_line_rewritten_is_not_believed(tmp_path: Path) -> None:
-    from hammr.evaluation.journal import Journal, check_journal
-    from hammr.evaluation.specs import plan_episodes
+    from hammr.evaluation.journal import check_journal
 
-    specs = plan_episodes([TASK], episodes=2, seed=0)
-    config = {"tasks": [TASK], "episodes": 2, "seed": 0}
-    journal = tmp_path / "unkeyed.jsonl"
-    writer = Journal(journal, config, resume=False, specs=specs, keyed=False)
-    for spec in specs:
-        writer.append(_record(spec))
-    writer.close()
+    journal, config, specs = _unkeyed_journal(tmp_path)
     entries = _lines(journal)
     entries[0].pop("journal")
     _write(journal, entries, "rechain")
