@@ -54,6 +54,7 @@ from hammr.audit_anchor import anchor_path, compare, write_anchor
 from hammr.chain import (
     COMPACT_UTF8,
     GENESIS,
+    MAX_DEPTH,
     load_file,
     loads_strict,
     log_key,
@@ -115,8 +116,12 @@ def _unicode(text: str, where: str) -> str:
     return text
 
 
-def _plain(value: Any, where: str) -> Any:
-    """``value`` as JSON data (models, enums, dataclasses, datetimes and tuples converted)."""
+def _plain(value: Any, where: str, depth: int = 2) -> Any:
+    """``value`` as JSON data (models, enums, dataclasses, datetimes and tuples converted).
+
+    ``depth``: how deeply ``value`` stands in its record (the record is 1, its ``data`` 2); a
+    list or dict deeper than :data:`hammr.chain.MAX_DEPTH` is refused, as reading it would be.
+    """
     if isinstance(value, str):
         return _unicode(value, where)
     if value is None or isinstance(value, (bool, int)):
@@ -126,24 +131,29 @@ def _plain(value: Any, where: str) -> Any:
             raise InvalidInputError(f"{where} is {value}; audit records hold finite numbers.")
         return value
     if isinstance(value, BaseModel):
-        return _plain(value.model_dump(mode="json"), where)
+        return _plain(value.model_dump(mode="json"), where, depth)
     if isinstance(value, enum.Enum):
-        return _plain(value.value, where)
+        return _plain(value.value, where, depth)
     if isinstance(value, (_dt.datetime, _dt.date)):
         return value.isoformat()
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return _plain(dataclasses.asdict(value), where)
+        return _plain(dataclasses.asdict(value), where, depth)
+    if isinstance(value, (Mapping, list, tuple)) and depth > MAX_DEPTH:
+        raise InvalidInputError(
+            f"{where} is nested deeper than {MAX_DEPTH} levels (the record counted), which an "
+            "audit record cannot hold; record a flatter summary."
+        )
     if isinstance(value, Mapping):
         out = {}
         for key, item in value.items():
             if not isinstance(key, str):
                 raise InvalidInputError(f"{where} has a non-text key {key!r}; use str keys.")
-            out[_unicode(key, f"a key of {where}")] = _plain(item, f"{where}.{key}")
+            out[_unicode(key, f"a key of {where}")] = _plain(item, f"{where}.{key}", depth + 1)
         return out
     if isinstance(value, (list, tuple)):
-        return [_plain(item, f"{where}[{i}]") for i, item in enumerate(value)]
+        return [_plain(item, f"{where}[{i}]", depth + 1) for i, item in enumerate(value)]
     if hasattr(value, "tolist"):  # numpy arrays and scalars
-        return _plain(value.tolist(), where)
+        return _plain(value.tolist(), where, depth)
     raise InvalidInputError(
         f"{where} is a {type(value).__name__}, which an audit record cannot hold; pass text, "
         "numbers, lists, dicts, enums, datetimes or pydantic models."

@@ -21,6 +21,7 @@ import hmac
 import json
 import math
 import os
+import re
 import secrets
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -32,6 +33,7 @@ from hammr.errors import InvalidInputError
 __all__ = [
     "COMPACT_UTF8",
     "GENESIS",
+    "MAX_DEPTH",
     "MIN_KEY_BYTES",
     "SPACED_ASCII",
     "Form",
@@ -41,6 +43,7 @@ __all__ = [
     "log_key",
     "mac",
     "mac_matches",
+    "nested_deeper",
     "replace_file",
     "seal",
 ]
@@ -50,6 +53,13 @@ GENESIS = "0" * 64
 
 MIN_KEY_BYTES = 16
 """The shortest key a log accepts."""
+
+MAX_DEPTH = 100
+"""How deeply a line's arrays and objects may nest (the line's own object is 1): far more than
+any record holds, and a tenth of Python's default recursion limit, so a line a log wrote reads
+back the same from any ordinary depth of calls, not only from where it was tried."""
+
+_SPECIAL = re.compile(r'["\\\[\]{}]')
 
 _UNSEALED = ("hash", "mac")
 
@@ -187,17 +197,45 @@ def _finite(text: str) -> float:
     return value
 
 
+def nested_deeper(text: str, limit: int = MAX_DEPTH) -> bool:
+    """Whether the JSON ``text`` nests arrays and objects deeper than ``limit`` (brackets inside
+    strings do not count). Linear in the text; a text with few brackets is not scanned."""
+    if text.count("[") + text.count("{") <= limit:
+        return False
+    depth, in_string, escaped = 0, False, -1
+    for match in _SPECIAL.finditer(text):
+        at, char = match.start(), match.group()
+        if in_string:
+            if at == escaped:
+                continue
+            if char == "\\":
+                escaped = at + 1
+            elif char == '"':
+                in_string = False
+        elif char == '"':
+            in_string = True
+        elif char in "[{":
+            depth += 1
+            if depth > limit:
+                return True
+        elif char in "]}":
+            depth -= 1
+    return False
+
+
 def loads_strict(raw: bytes) -> tuple[Any, str | None]:
     """The JSON value in ``raw`` and ``None``, or ``None`` and what is wrong with the bytes.
 
-    Refused: invalid UTF-8, a key given twice in one object, ``NaN``, ``Infinity`` or a number
-    too large for a float, and anything else :func:`json.loads` refuses (nesting too deep
-    included). Never raises.
+    Refused: invalid UTF-8, nesting deeper than :data:`MAX_DEPTH`, a key given twice in one
+    object, ``NaN``, ``Infinity`` or a number too large for a float, and anything else
+    :func:`json.loads` refuses. Never raises.
     """
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
         return None, f"is not valid UTF-8 (byte {exc.start})"
+    if nested_deeper(text):
+        return None, f"is nested deeper than {MAX_DEPTH} levels"
     try:
         value = json.loads(
             text,

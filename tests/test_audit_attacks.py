@@ -248,6 +248,29 @@ def test_a_held_lock_gives_a_clear_error(tmp_path: Path) -> None:
     assert verify(log.path).records == 2
 
 
+def test_data_nested_deeper_than_a_line_may_be_is_refused_before_anything_is_written(
+    tmp_path: Path,
+) -> None:
+    from hammr.chain import MAX_DEPTH
+
+    log = _log(tmp_path / "a.jsonl")
+    before = log.path.read_bytes()
+
+    def nested(depth: int) -> list:
+        value: list = []
+        for _ in range(depth - 1):
+            value = [value]
+        return value
+
+    with pytest.raises(InvalidInputError, match="nested deeper"):
+        log.record("note", value=nested(2000))
+    with pytest.raises(InvalidInputError, match="nested deeper"):
+        log.record("note", value=nested(MAX_DEPTH - 1))  # the record and its data hold two
+    assert log.path.read_bytes() == before and len(log) == 4
+    log.record("note", value=nested(MAX_DEPTH - 2))  # as deep as a line may be: it verifies
+    assert verify(log.path).ok
+
+
 # ============================================== the anchor kept in the state folder
 def _fifteen(path: Path, key: str | None) -> tuple[AuditLog, bytes, bytes]:
     """A log of 15 records (a plan, a rejection, an approval, actions) and its first 10

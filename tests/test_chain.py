@@ -3,13 +3,16 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from pathlib import Path
+from typing import TypeVar
 
 import pytest
 
 from hammr.chain import (
     COMPACT_UTF8,
     GENESIS,
+    MAX_DEPTH,
     SPACED_ASCII,
     load_file,
     loads_strict,
@@ -21,6 +24,7 @@ from hammr.chain import (
 from hammr.errors import InvalidInputError
 
 KEY = b"a key of at least sixteen bytes"
+T = TypeVar("T")
 
 
 def test_the_two_forms_are_the_texts_the_two_logs_have_always_written() -> None:
@@ -52,7 +56,7 @@ def test_a_seal_covers_everything_but_itself() -> None:
         (b'{"a": NaN}', "not a finite number"),
         (b'{"a": -Infinity}', "not a finite number"),
         (b'{"a": 1e999}', "not a finite number"),
-        (b"[" * 100_000 + b"]" * 100_000, "not JSON"),
+        (b"[" * 100_000 + b"]" * 100_000, "nested deeper"),
         (b'{"a": "\xff"}', "UTF-8"),
         (b'{"a": 1', "not JSON"),
     ],
@@ -86,3 +90,24 @@ def test_a_small_file_is_replaced_whole_or_not_at_all(tmp_path: Path) -> None:
     replace_file(where, "{}\n", mode=0o644)
     assert where.stat().st_mode & 0o777 == 0o644
     assert load_file(tmp_path / "missing.json") == (None, "cannot be read")
+
+
+def _nested(depth: int) -> bytes:
+    """A line ``depth`` levels deep, with brackets and an escaped quote inside its strings."""
+    return b'{"a": ' * (depth - 2) + b'["[", "\\"", {"b": "]}"}]' + b"}" * (depth - 2)
+
+
+def _within(frames: int, call: Callable[[], T]) -> T:
+    """``call()`` made ``frames`` Python frames deeper than here."""
+    return call() if frames == 0 else _within(frames - 1, call)
+
+
+def test_a_line_is_read_to_a_fixed_depth_wherever_it_is_read_from() -> None:
+    """The bound is hammr's, not what is left of Python's stack where the line is read (the
+    bound leaves most of the stack to whoever reads)."""
+    assert loads_strict(_nested(MAX_DEPTH))[1] is None  # brackets inside text do not count
+    for frames in (0, 500):
+        value, problem = _within(frames, lambda: loads_strict(_nested(MAX_DEPTH)))
+        assert problem is None and value is not None
+        value, problem = _within(frames, lambda: loads_strict(_nested(MAX_DEPTH + 1)))
+        assert value is None and f"deeper than {MAX_DEPTH}" in (problem or "")
