@@ -91,12 +91,15 @@ def _write(journal: Path, entries: list[dict[str, Any]], attacker: str) -> None:
     text = "".join(json.dumps(e, sort_keys=True) + "\n" for e in entries)
     journal.write_text(text)
     if attacker == "resign":
-        from hammr.chain import Anchor, write_anchor
-        from hammr.evaluation.journal import anchor_path
+        _anchor(journal, len(entries), entries[-1]["hash"])
 
-        name = str(journal.resolve())
-        anchor = Anchor(len(entries), entries[-1]["hash"])
-        write_anchor(anchor_path(journal), anchor, key=_key(), name=name)
+
+def _anchor(journal: Path, lines: int, head: str) -> None:
+    """Re-anchor ``journal`` at ``lines`` lines ending at ``head``, as the key's holder can."""
+    from hammr.anchor import JOURNAL
+    from hammr.evaluation.journal import anchor_path
+
+    JOURNAL.write(anchor_path(journal), JOURNAL.make(journal, lines, head, _key()))
 
 
 def _key() -> bytes:
@@ -258,16 +261,46 @@ def test_a_cut_end_is_seen_against_the_anchor(tmp_path: Path, ran) -> None:
     assert any("cut from its end" in t for t in told), told
 
 
-def test_a_journal_replaced_by_an_older_one_is_not_believed(tmp_path: Path, ran) -> None:
-    journal = _journal(tmp_path, ran)
+def _replace_by_an_older_one(journal: Path, tmp_path: Path) -> None:
     older = journal.read_bytes()
     _evaluate(journal, resume=False)  # the same evaluation again: a new journal at the path
-    ran.clear()
     journal.write_bytes(older)
+
+
+def _replace_by_a_link_to_another(journal: Path, tmp_path: Path) -> None:
+    """The anchor is found by the journal's own path, not by where a link put there leads."""
+    other = tmp_path / "elsewhere"
+    other.mkdir()
+    _evaluate(other / "eval.jsonl", resume=False)  # a genuine journal of its own, anchored
+    journal.unlink()
+    journal.symlink_to(other / "eval.jsonl")
+
+
+@pytest.mark.parametrize(
+    "replace",
+    [_replace_by_an_older_one, _replace_by_a_link_to_another],
+    ids=["by an older one", "by a link to another"],
+)
+def test_a_journal_replaced_is_not_believed(tmp_path: Path, ran, replace) -> None:
+    journal = _journal(tmp_path, ran)
+    replace(journal, tmp_path)
+    ran.clear()
     told: list[str] = []
     _evaluate(journal, resume=True, told=told)
     assert sorted(ran) == [0, 1, 2, 3]
     assert any("replaced" in t for t in told), told
+
+
+def test_the_anchor_is_private_and_apart_from_the_audit_logs(tmp_path: Path, ran) -> None:
+    from hammr.audit import anchor_path as audit_anchor_path
+    from hammr.evaluation.journal import anchor_path
+
+    journal = _journal(tmp_path, ran)
+    where = anchor_path(journal)
+    assert where.stat().st_mode & 0o777 == 0o600
+    assert where.parent.stat().st_mode & 0o777 == 0o700
+    assert [p.name for p in where.parent.iterdir()] == [where.name]  # no temporary left
+    assert audit_anchor_path(journal).parent != where.parent
 
 
 JUNK: dict[str, bytes] = {
@@ -346,17 +379,25 @@ def test_after_a_resume_the_journal_is_whole_again(tmp_path: Path, ran) -> None:
     assert sorted(r.episode for r in check.records) == [0, 1, 2, 3]
 
 
-def test_unkeyed_the_chain_and_the_records_checks_still_hold(tmp_path: Path) -> None:
-    from hammr.evaluation.journal import Journal, check_journal
+def _unkeyed_journal(tmp_path: Path) -> tuple[Path, dict[str, Any], list[EpisodeSpec]]:
+    """A journal of two episodes written without the key; its config and episodes."""
+    from hammr.evaluation.journal import Journal
     from hammr.evaluation.specs import plan_episodes
 
     specs = plan_episodes([TASK], episodes=2, seed=0)
-    config = {"tasks": [TASK], "episodes": 2, "seed": 0}
+    config: dict[str, Any] = {"tasks": [TASK], "episodes": 2, "seed": 0}
     journal = tmp_path / "unkeyed.jsonl"
     writer = Journal(journal, config, resume=False, specs=specs, keyed=False)
     for spec in specs:
         writer.append(_record(spec))
     writer.close()
+    return journal, config, specs
+
+
+def test_unkeyed_the_chain_and_the_records_checks_still_hold(tmp_path: Path) -> None:
+    from hammr.evaluation.journal import check_journal
+
+    journal, config, specs = _unkeyed_journal(tmp_path)
     assert "mac" not in journal.read_text()
     assert len(check_journal(journal, config, specs=specs, key=None).records) == 2
 
@@ -382,14 +423,9 @@ def test_a_journal_of_another_evaluation_is_still_refused(tmp_path: Path, ran) -
 
 def test_a_line_written_just_before_its_anchor_was_is_believed(tmp_path: Path, ran) -> None:
     """A stop between a line and its anchor leaves one signed line past the anchor: it stands."""
-    from hammr.chain import Anchor, write_anchor
-    from hammr.evaluation.journal import anchor_path
-
     journal = _journal(tmp_path, ran)
     entries = _lines(journal)
-    name = str(journal.resolve())
-    anchor = Anchor(len(entries) - 1, entries[-2]["hash"])
-    write_anchor(anchor_path(journal), anchor, key=_key(), name=name)
+    _anchor(journal, len(entries) - 1, entries[-2]["hash"])
     told: list[str] = []
     _evaluate(journal, resume=True, told=told)
     assert ran == [] and told == []
@@ -407,16 +443,9 @@ def test_a_flood_of_bad_lines_is_told_in_a_bounded_number_of_lines(tmp_path: Pat
 
 
 def test_unkeyed_a_config_line_rewritten_is_not_believed(tmp_path: Path) -> None:
-    from hammr.evaluation.journal import Journal, check_journal
-    from hammr.evaluation.specs import plan_episodes
+    from hammr.evaluation.journal import check_journal
 
-    specs = plan_episodes([TASK], episodes=2, seed=0)
-    config = {"tasks": [TASK], "episodes": 2, "seed": 0}
-    journal = tmp_path / "unkeyed.jsonl"
-    writer = Journal(journal, config, resume=False, specs=specs, keyed=False)
-    for spec in specs:
-        writer.append(_record(spec))
-    writer.close()
+    journal, config, specs = _unkeyed_journal(tmp_path)
     entries = _lines(journal)
     entries[0].pop("journal")
     _write(journal, entries, "rechain")
