@@ -43,6 +43,7 @@ from hammr.backend import (
     Scorer,
     TaskInfo,
 )
+from hammr.backend_checks import checked_observation, checked_state
 from hammr.errors import ApprovalError, InvalidInputError
 from hammr.grounded import GroundedPlan
 from hammr.operator.control import ControlLease
@@ -152,15 +153,21 @@ class Operator:
         return task
 
     def observe(self, camera: str) -> Observation:
-        """One camera frame (moves nothing)."""
-        return self._robot.call(lambda: self._guarded.get_camera_observation(camera))
+        """One camera frame (moves nothing); BackendError when the backend's frame is
+        malformed (:mod:`hammr.backend_checks`)."""
+        return self._robot.call(
+            lambda: checked_observation(self._guarded.get_camera_observation(camera), camera)
+        )
 
     def observe_all(self) -> tuple[Observation, ...]:
-        """A frame from every camera the agents use (moves nothing)."""
+        """A frame from every camera the agents use (moves nothing); BackendError when one
+        is malformed."""
 
         def capture() -> tuple[Observation, ...]:
             names = self._cameras or self._guarded.cameras()
-            return tuple(self._guarded.get_camera_observation(c) for c in names)
+            return tuple(
+                checked_observation(self._guarded.get_camera_observation(c), c) for c in names
+            )
 
         return self._robot.call(capture)
 
@@ -178,8 +185,8 @@ class Operator:
         return tuple(found)
 
     def state(self) -> RobotState:
-        """The robot's measured state."""
-        return self._robot.call(self._guarded.get_state)
+        """The robot's measured state; BackendError when the backend's answer is malformed."""
+        return self._robot.call(lambda: checked_state(self._guarded.get_state()))
 
     def stop(self, who: str) -> None:
         """Halt the arm at once and cut any running plan short (never refused)."""

@@ -3,6 +3,7 @@ sessions bound raw moves; one controller at a time; stop; everything audited."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import threading
 
@@ -232,3 +233,23 @@ def test_operator_channel_decides_from_another_terminal(robot, tmp_path, capsys)
         channel.close()
         op.close()
     assert not path.exists()
+
+
+def test_a_malformed_frame_or_state_is_the_backends_fault(tmp_path):
+    from hammr.errors import BackendError
+
+    class Broken(ScriptedRobot):
+        def get_camera_observation(self, camera):
+            obs = super().get_camera_observation(camera)
+            return dataclasses.replace(obs, rgb=obs.rgb.astype(np.float64))
+
+        def get_state(self):
+            return RobotState(
+                np.array([np.nan, 0.0, 0.3]), np.eye(3), 0.0, np.zeros(7), 0.08, False
+            )
+
+    op = make(Broken(), tmp_path)
+    for look in (lambda: op.observe("front"), op.observe_all, op.state):
+        with pytest.raises(BackendError):
+            look()
+    op.close()
