@@ -13,7 +13,7 @@ from dataclasses import dataclass, field, fields, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from hammr.agents.recheck import object_pixels_moved
+from hammr.agents.still_there import object_pixels_moved
 from hammr.backend import (
     Capabilities,
     GripperGeometry,
@@ -119,7 +119,7 @@ def unmoved(obj: Object3D, before: Sequence[Observation], after: Sequence[Observ
     stands where it was in the frames ``after``.
 
     Each camera that kept its pose compares the pixels that saw the object's upper part then
-    (:func:`hammr.agents.recheck.object_pixels_moved`): in every such camera at most
+    (:func:`hammr.agents.still_there.object_pixels_moved`): in every such camera at most
     :data:`_MOVED_SHARE` of those seen again may now see farther (the object gone from
     them), and at least one camera must see :data:`_UNMOVED_PIXELS` of them at their
     earlier depth. Pixels now hidden (the arm, a stack in front) count neither way; a camera
