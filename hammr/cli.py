@@ -128,12 +128,6 @@ def build_parser() -> argparse.ArgumentParser:
         "and approve the grounded plan: objects, tool goals, speeds, tolerance)",
     )
     run.add_argument(
-        "--full-relook",
-        action="store_true",
-        help="kept for earlier scripts: after approval the Motion agent always captures every "
-        "camera and locates the objects again before it moves",
-    )
-    run.add_argument(
         "--video",
         default=None,
         metavar="FILE.mp4",
@@ -351,7 +345,6 @@ def _run_command(args: argparse.Namespace) -> int:
             on_task_loaded=on_loaded,
             grounded=not args.ungrounded,
             progress=on_progress,
-            relook="full" if args.full_relook else "check",
         )
     finally:
         for listener in listeners:

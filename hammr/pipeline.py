@@ -1,4 +1,4 @@
-"""run(): command -> plan -> approval -> sense -> perceive -> move -> EpisodeResult.
+"""run(): command -> plan -> sense, perceive -> approval -> look again, move -> EpisodeResult.
 
 The one invariant holds here by construction: nothing touches the robot before the approval gate
 has sealed exactly the plan that runs, and the Motion agent re-checks that seal before moving.
@@ -68,7 +68,9 @@ class EpisodeResult:
         approved: the approval seal, or ``None`` when the episode ended before approval (in
             the grounded order, perception failed or the backend faulted while looking).
         task: the task the backend loaded, or ``None`` when none was loaded.
-        scene: the objects perception located (robot base frame), or ``None`` if it failed.
+        scene: the objects located (robot base frame): in the grounded order by perception
+            before approval, in the ungrounded order by the Motion agent's own look before its
+            first motion; ``None`` if that failed.
         execution: the Motion agent's result, or ``None`` if it never started.
         executed: every step of the plan was carried out and succeeded.
         solved: the scorer judged the task solved after some action or at the end (as in
@@ -82,7 +84,8 @@ class EpisodeResult:
             runs unless approved (:func:`hammr.approval.approve_recovery`,
             :meth:`hammr.agents.MotionAgent.recover`).
         timings: wall seconds per stage (planning, approval, sensing, perception, motion,
-            total).
+            total); the Motion agent's own look is part of ``motion``, and in the ungrounded
+            order ``sensing`` is loading the task only.
         sim_time: robot seconds spent moving.
         solved_at: index of the plan step during whose actions the scorer first judged the
             task solved, or ``None``.
@@ -180,7 +183,6 @@ def run(
     tolerance: float = DEFAULT_TOLERANCE,
     cancel: CancelToken | None = None,
     progress: ProgressCallback | None = None,
-    relook: str = "check",
 ) -> EpisodeResult:
     """Plan ``command``, ask ``approve``, then sense, perceive and move.
 
@@ -211,17 +213,18 @@ def run(
             image with the detections drawn. The seal covers it; after approval the Motion
             agent looks again itself, before its first motion, and the scene must still match
             within ``tolerance``. ``False``: the ungrounded order (approve the plan's words,
-            then sense, perceive and move; the Motion agent still looks again before moving).
+            then load the task and move: the Motion agent's own look before its first motion
+            is the one capture and perception, and ``EpisodeResult.scene`` is what it saw).
         tolerance: how far (m) objects and goals may drift from the grounded plan approved.
         cancel: a token (``threading.Event``) checked before every robot action; set, it stops
             the arm and the episode ends ``interrupted``. Ctrl-C during sensing, perception or
             motion does the same.
-        progress: called with a :class:`~hammr.progress.RunEvent` as each stage (planning,
-            approval, sensing, perception, motion) and each plan step starts and ends.
-        relook: ``"check"`` (default) or ``"full"``, kept for callers of earlier versions:
-            either way the Motion agent captures every camera and perceives again, once, before
-            its first motion (:mod:`hammr.agents.motion.look`), and refuses to move when an
-            object the plan acts on is off the scene approved.
+        progress: called with a :class:`~hammr.progress.RunEvent` as each stage and each
+            plan step starts and ends: planning, sensing, perception, approval, motion in the
+            grounded order; planning, approval, sensing (the task loaded; with ``load_task``
+            only), motion in the ungrounded order. Inside motion, in either order, the stage
+            ``look`` is the Motion agent's own look before its first motion (its frames and
+            the objects it located).
 
     Any exception or malformed result from the backend (a camera frame or a state of the wrong
     type, shape or dtype included, :mod:`hammr.backend_checks`) halts the episode, calls
@@ -241,8 +244,6 @@ def run(
     planner = planner or Planner()
     if not isinstance(grounded, bool):
         raise InvalidInputError("grounded must be True or False.")
-    if relook not in ("check", "full"):
-        raise InvalidInputError(f"relook must be 'check' or 'full', got {relook!r}.")
     report = Reporter(progress, started)
 
     t = time.perf_counter()
@@ -306,18 +307,12 @@ def run(
             plan = approved.plan
             timings["approval"] = time.perf_counter() - t
             report.finished_stage("approval", timings["approval"], plan=plan)
-            task, scene, shown = _look(
-                episode,
-                sensing,
-                perception,
-                load_task,
-                seed,
-                chosen,
-                on_task_loaded,
-                digest=plan.digest,
-            )
-            if scene is None:
-                return episode.ended(approved, task, None, f"{shown}")
+            if load_task:  # the Motion agent's own look below is the one capture and perception
+                t = time.perf_counter()
+                report.started_stage("sensing")
+                task = _load(episode, sensing, seed, chosen, on_task_loaded)
+                timings["sensing"] = time.perf_counter() - t
+                report.finished_stage("sensing", timings["sensing"], detail="task loaded")
 
         def relocate(current_plan: Plan, current: SceneEstimate) -> SceneEstimate:
             """Look again between stack cycles: capture every camera, re-locate the blocks."""
@@ -329,12 +324,19 @@ def run(
         t = time.perf_counter()
         report.started_stage("motion")
         agent = MotionAgent(
-            robot, relocate=relocate, after_action=watch, on_step=report.step, **agent_options
+            robot,
+            relocate=relocate,
+            after_action=watch,
+            on_step=report.step,
+            on_look=report.look,
+            **agent_options,
         )
         home = _tool_position(robot)  # where the episode's motion begins: the safe place
         execution = agent.execute(approved, scene, cancel=cancel, task=task)
         timings["motion"] = time.perf_counter() - t
         report.finished_stage("motion", timings["motion"])
+        if scene is None:  # the ungrounded order: what the agent's look saw is the scene
+            scene = execution.scene
     except KeyboardInterrupt:
         problem = episode.halt()
         episode.record("interrupted", digest=plan.digest, stop_error=problem)
@@ -479,6 +481,21 @@ class _Episode:
         )
 
 
+def _load(
+    episode: _Episode,
+    sensing: SensingAgent,
+    seed: int | None,
+    variation: int | None,
+    on_task_loaded: Callable[[TaskInfo], object] | None,
+) -> TaskInfo:
+    """Load the plan's task (never moves a real arm), recorded; tells ``on_task_loaded``."""
+    task = sensing.load_task(episode.plan.task, seed=seed, variation=variation)
+    episode.record("task_loaded", name=task.name, variation=task.variation, seed=task.seed)
+    if on_task_loaded is not None:
+        on_task_loaded(task)
+    return task
+
+
 def _look(
     episode: _Episode,
     sensing: SensingAgent,
@@ -487,7 +504,6 @@ def _look(
     seed: int | None,
     variation: int | None,
     on_task_loaded: Callable[[TaskInfo], object] | None,
-    digest: str | None = None,
 ) -> tuple[TaskInfo | None, SceneEstimate | None, Any]:
     """Load the task (never moves a real arm), capture and perceive: ``(task, scene, what)``,
     where ``what`` is the observations, or the error text when perception failed."""
@@ -497,10 +513,7 @@ def _look(
     report.started_stage("sensing")
     task: TaskInfo | None = None
     if load_task:
-        task = sensing.load_task(episode.plan.task, seed=seed, variation=variation)
-        episode.record("task_loaded", name=task.name, variation=task.variation, seed=task.seed)
-        if on_task_loaded is not None:
-            on_task_loaded(task)
+        task = _load(episode, sensing, seed, variation, on_task_loaded)
     observed = sensing.capture(task)
     timings["sensing"] = time.perf_counter() - t
     report.finished_stage("sensing", timings["sensing"], sensed=observed)
@@ -512,11 +525,11 @@ def _look(
     except PerceptionError as exc:
         timings["perception"] = time.perf_counter() - t
         report.finished_stage("perception", timings["perception"], detail=str(exc))
-        episode.record("perception_failed", digest=digest or episode.plan.digest, error=str(exc))
+        episode.record("perception_failed", digest=episode.plan.digest, error=str(exc))
         return task, None, str(exc)
     timings["perception"] = time.perf_counter() - t
     report.finished_stage("perception", timings["perception"], scene=scene)
-    episode.record("perceived", digest=digest or episode.plan.digest, objects=scene.summary())
+    episode.record("perceived", digest=episode.plan.digest, objects=scene.summary())
     return task, scene, observed.observations
 
 

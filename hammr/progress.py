@@ -1,9 +1,10 @@
 """What ``run()`` reports while it works: a stage or a plan step starting or finishing.
 
 ``run(..., progress=callback)`` calls ``callback(event)`` with a :class:`RunEvent` at each stage
-boundary (planning, approval, sensing, perception, motion) and as each plan step starts and
-ends. The command line prints them; videos and Rerun recordings draw from them. A callback must
-not raise; what it returns is ignored.
+boundary (planning, approval, sensing, perception, motion, and inside motion the Motion agent's
+own look before its first motion) and as each plan step starts and ends. The command line
+prints them; videos and Rerun recordings draw from them. A callback must not raise; what it
+returns is ignored.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from hammr.agents import SceneEstimate, StepOutcome
+    from hammr.agents.motion.look import Look
     from hammr.agents.sensing import SensingResult
     from hammr.plan import Plan, Step
 
@@ -40,13 +42,17 @@ class RunEvent:
 
     Attributes:
         kind: what happened.
-        stage: ``"planning"``, ``"approval"``, ``"sensing"``, ``"perception"`` or ``"motion"``.
+        stage: ``"planning"``, ``"approval"``, ``"sensing"``, ``"perception"``, ``"motion"``,
+            or ``"look"``: the Motion agent's own look before its first motion, which starts
+            and ends inside ``"motion"`` (captures every camera and perceives: its
+            STAGE_FINISHED carries both ``sensed`` and ``scene``).
         elapsed: wall seconds since run() started.
         plan: the plan (the approved one from approval on), or ``None`` before planning ends.
         step: the step starting or finishing, or ``None`` for stage events.
         outcome: the step's measured result (STEP_FINISHED), or ``None``.
-        sensed: what the cameras saw (``sensing`` STAGE_FINISHED), or ``None``.
-        scene: the located objects (``perception`` STAGE_FINISHED), or ``None``.
+        sensed: what the cameras saw (``sensing`` or ``look`` STAGE_FINISHED), or ``None``
+            (``sensing`` that only loaded the task, as in the ungrounded order).
+        scene: the located objects (``perception`` or ``look`` STAGE_FINISHED), or ``None``.
         seconds: wall seconds the stage took (STAGE_FINISHED), or ``None``.
         detail: a short sentence for a person (e.g. why perception failed), or ``""``.
     """
@@ -78,11 +84,12 @@ def format_event(event: RunEvent) -> str | None:
         o = event.outcome
         mark = "ok  " if o.success else "FAIL"
         return f"  {mark} {o.index:>2}. {o.primitive.value:<16} {o.detail} [{o.sim_time:.1f} s]"
-    if k is EventKind.STAGE_STARTED and event.stage in ("sensing", "perception", "motion"):
-        return f"{event.stage} ..."
-    if k is EventKind.STAGE_FINISHED and event.stage in ("sensing", "perception"):
+    indent = "  " if event.stage == "look" else ""  # the look is part of motion
+    if k is EventKind.STAGE_STARTED and event.stage in ("sensing", "perception", "motion", "look"):
+        return f"{indent}{event.stage} ..."
+    if k is EventKind.STAGE_FINISHED and event.stage in ("sensing", "perception", "look"):
         extra = f": {event.detail}" if event.detail else ""
-        return f"{event.stage} done in {event.seconds or 0.0:.2f} s{extra}"
+        return f"{indent}{event.stage} done in {event.seconds or 0.0:.2f} s{extra}"
     return None
 
 
@@ -118,6 +125,20 @@ class Reporter:
         if values.get("plan") is not None:
             self.plan = values["plan"]
         self._send(EventKind.STAGE_FINISHED, stage, seconds=seconds, **values)
+
+    def look(self, look: Look | None) -> None:
+        """The Motion agent's own look starts (``None``) or ends (with what it saw)."""
+        if look is None:
+            self._send(EventKind.STAGE_STARTED, "look")
+        else:
+            self._send(
+                EventKind.STAGE_FINISHED,
+                "look",
+                seconds=look.seconds,
+                sensed=look.sensed,
+                scene=look.scene,
+                detail=look.error or "",
+            )
 
     def step(self, step: Step, outcome: StepOutcome | None) -> None:
         """A plan step starts (``outcome`` ``None``) or ends (with its outcome)."""

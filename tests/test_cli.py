@@ -272,9 +272,22 @@ def test_run_shows_the_grounded_plan_and_writes_the_detection_image(
     assert image.read_bytes().startswith(b"\x89PNG")
 
 
-def test_after_approval_the_motion_agent_looks_with_or_without_full_relook(capsys) -> None:
-    for extra in ([], ["--full-relook"]):  # the flag is still accepted; the agent looks in full
-        assert main(["run", "reach the red target", "--yes", "--seed", "1", *extra]) == 0
-        lines = capsys.readouterr().out.splitlines()
-        assert sum(x.startswith("perception done") for x in lines) == 1  # before approval
-        assert sum(x.startswith("motion ...") for x in lines) == 1
+def test_after_approval_the_motion_agent_looks_once_and_says_so(capsys) -> None:
+    assert main(["run", "reach the red target", "--yes", "--seed", "1"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert sum(x.startswith("perception done") for x in lines) == 1  # before approval
+    assert sum(x.startswith("motion ...") for x in lines) == 1
+    (looked,) = [x for x in lines if x.startswith("  look done in")]  # the agent's own look
+    assert lines.index(looked) > lines.index("motion ...")
+    assert main(["run", "reach the red target", "--yes", "--seed", "1", "--ungrounded"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert not any(x.startswith("perception") for x in lines)  # one look: the agent's
+    assert sum(x.startswith("  look done in") for x in lines) == 1
+
+
+def test_an_option_that_would_change_nothing_is_refused(capsys) -> None:
+    with pytest.raises(SystemExit) as exc:
+        main(["run", "reach the red target", "--yes", "--full-relook"])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "hammr: error: unrecognized arguments: --full-relook" in err.splitlines()[-1]

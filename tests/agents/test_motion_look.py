@@ -13,6 +13,7 @@ from fake_backend import FakeBackend, Sees
 from test_motion_agent import approved, cube, pick_scene, zone
 
 from hammr.agents import MotionAgent, PerceptionAgent, SceneEstimate, SensingAgent
+from hammr.agents.motion.look import Look
 from hammr.approval import always_approve, request_approval
 from hammr.audit import AuditLog, verify
 from hammr.backend import Observation
@@ -90,12 +91,61 @@ def test_the_agent_looks_once_with_the_perception_it_was_given() -> None:
     assert result.success and eyes.looks == 1
     moved = len(backend.motions())
     with pytest.raises(InvalidInputError, match="SceneEstimate"):
-        MotionAgent(backend, perception=eyes).execute(approved(PICK), None)  # type: ignore[arg-type]
+        MotionAgent(backend, perception=eyes).execute(approved(PICK), {})  # type: ignore[arg-type]
     assert eyes.looks == 1 and len(backend.motions()) == moved  # refused before looking
     with pytest.raises(InvalidInputError, match="perception or detector"):
         MotionAgent(backend, perception=eyes, detector=object())  # type: ignore[arg-type]
     with pytest.raises(InvalidInputError, match="perceive"):
         MotionAgent(backend, perception=object())  # type: ignore[arg-type]
+
+
+def test_with_no_scene_handed_the_agent_moves_in_what_it_sees_and_reports_it() -> None:
+    seen = pick_scene()
+    eyes = Sees(seen)
+    backend = FakeBackend()
+    looks: list[Look | None] = []
+    result = MotionAgent(backend, perception=eyes, on_look=looks.append).execute(
+        approved(PICK), None
+    )
+    assert result.success, result.error
+    assert eyes.looks == 1 and result.scene is seen
+    started, finished = looks
+    assert started is None and finished is not None
+    assert finished.scene is seen and finished.error is None and finished.seconds >= 0.0
+    assert finished.sensed is not None
+    assert {o.camera for o in finished.sensed.observations} == {"front"}  # the frames it took
+    approach = next(c[1][0] for c in backend.calls if c[0] == "move")
+    assert approach == pytest.approx((0.5, -0.1, 0.025 + 0.15))  # the cube it saw
+
+
+def test_with_no_scene_handed_the_sealed_grounding_still_holds(tmp_path) -> None:
+    backend = FakeBackend()
+    looks: list[Look | None] = []
+    log = tmp_path / "audit.jsonl"
+    agent = MotionAgent(
+        backend, perception=Sees(_moved_cube()), on_look=looks.append, audit=AuditLog(log)
+    )
+    plan = Planner().plan(PICK)
+    sealed = request_approval(plan, always_approve, ground=lambda p: agent.ground(p, pick_scene()))
+    result = agent.execute(sealed, None)
+    assert result.halted_by == "off_plan" and "has moved 5.0 cm" in (result.error or "")
+    assert backend.motions() == [] and result.scene is not None  # it saw, and refused
+    assert looks[-1] is not None and looks[-1].error == result.error
+    (looked,) = _events(log, "looked")
+    assert looked["error"] == result.error
+
+
+def test_with_no_scene_handed_a_look_that_finds_nothing_moves_nothing() -> None:
+    backend = FakeBackend()
+    looks: list[Look | None] = []
+    agent = MotionAgent(backend, perception=Sees(None), on_look=looks.append)
+    result = agent.execute(approved(PICK), None)
+    assert result.halted_by == "off_plan" and "nothing is located" in (result.error or "")
+    assert result.scene is None and backend.motions() == []
+    assert looks[-1] is not None and looks[-1].scene is None
+    assert looks[-1].sensed is not None  # the frames were taken; perception found nothing
+    with pytest.raises(InvalidInputError, match="on_look"):
+        MotionAgent(backend, on_look="print")  # type: ignore[arg-type]
 
 
 class _BadFrames(FakeBackend):

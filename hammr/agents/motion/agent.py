@@ -5,7 +5,7 @@ recovery.
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -13,7 +13,7 @@ import numpy as np
 from hammr.agents.motion.actions import _Actions
 from hammr.agents.motion.faults import _Fault, _Interrupted, _OffPlan
 from hammr.agents.motion.grounding import _Grounding
-from hammr.agents.motion.look import Eyes, Perceiver, moved_since
+from hammr.agents.motion.look import Eyes, Look, Perceiver, moved_since
 from hammr.agents.motion.results import CancelToken, ExecutionResult, HaltCause, StepOutcome, _fmt
 from hammr.agents.motion.state import _Run
 from hammr.agents.perception import SceneEstimate
@@ -56,6 +56,9 @@ class MotionAgent(_Grounding, _Actions):
         detector: the 2D detector of that look when no ``perception`` is given (``None``: the
             embedded colour detector); give the one the caller perceived with.
         cameras: the cameras that look captures, as :class:`SensingAgent` takes them.
+        on_look: called as that look starts (with ``None``) and as it ends (with its
+            :class:`~hammr.agents.motion.look.Look`: the frames, the scene, why nothing moves),
+            e.g. to show progress; ``None`` calls nothing. What it returns is ignored.
     """
 
     def __init__(
@@ -65,17 +68,21 @@ class MotionAgent(_Grounding, _Actions):
         perception: Perceiver | None = None,
         detector: Detector | None = None,
         cameras: Sequence[str] | None = None,
+        on_look: Callable[[Look | None], object] | None = None,
         **options: Any,
     ) -> None:
+        if on_look is not None and not callable(on_look):
+            raise InvalidInputError("on_look must be callable (or None).")
         super().__init__(backend, **options)
         self._eyes = Eyes.of(
             self._backend, perception=perception, detector=detector, cameras=cameras
         )
+        self._on_look = on_look
 
     def execute(
         self,
         approved: ApprovedPlan,
-        scene: SceneEstimate,
+        scene: SceneEstimate | None,
         *,
         cancel: CancelToken | None = None,
         task: TaskInfo | None = None,
@@ -86,12 +93,15 @@ class MotionAgent(_Grounding, _Actions):
         with its ``perception``): each object the plan acts on, in ``scene`` and in the
         sealed grounded plan, must be within the tolerance (the grounded plan's, else
         :data:`~hammr.grounded.DEFAULT_TOLERANCE`) of where the agent sees it now, or nothing
-        moves (``halted_by="off_plan"``; a backend fault while looking: ``"fault"``). The
-        steps then use the positions of that look.
+        moves (``halted_by="off_plan"``, as when an object is not found; a backend fault while
+        looking: ``"fault"``). The steps then use the positions of that look, and the result's
+        ``scene`` is what it saw.
 
         Args:
             approved: the seal from :func:`hammr.approval.request_approval`.
-            scene: where the caller saw the objects (robot base frame).
+            scene: where the caller saw the objects (robot base frame); ``None``: the caller
+                has not looked, and the agent's own look is the perception (it moves in what
+                it sees, held to the sealed grounded plan when there is one).
             cancel: checked before every robot action and watched while each one runs: once
                 set, ``backend.stop()`` is called at once (a move still running is cut short)
                 and the result says ``halted_by="interrupted"``. Ctrl-C does the same.
@@ -101,13 +111,14 @@ class MotionAgent(_Grounding, _Actions):
         Raises:
             ApprovalError: ``approved`` is not a valid ApprovedPlan, or its plan is not what the
                 templates build (nothing moves).
-            InvalidInputError: ``scene`` is no SceneEstimate (nothing moves).
+            InvalidInputError: ``scene`` is neither a SceneEstimate nor ``None`` (nothing
+                moves).
         """
         require_approval(approved)
-        if not isinstance(scene, SceneEstimate):
+        if scene is not None and not isinstance(scene, SceneEstimate):
             raise InvalidInputError(
-                f"scene must be a SceneEstimate (where the objects were seen), got "
-                f"{type(scene).__name__}; nothing moves."
+                f"scene must be a SceneEstimate (where the objects were seen) or None (look "
+                f"and use what the robot sees), got {type(scene).__name__}; nothing moves."
             )
         sealed = approved.snapshot()
         plan = sealed.plan()  # the agent's own copy, parsed from the sealed bytes
@@ -126,7 +137,13 @@ class MotionAgent(_Grounding, _Actions):
         outcomes: list[StepOutcome] = []
         halted_by: HaltCause | None = None
         seen, refused, halted_by = self._look_first(plan, scene, grounded, task)
-        run = _Run(plan=plan, scene=seen, grounded=grounded, cancel=cancel, copy=sealed.plan)
+        run = _Run(
+            plan=plan,
+            scene=seen if seen is not None else SceneEstimate({}),  # nothing runs without one
+            grounded=grounded,
+            cancel=cancel,
+            copy=sealed.plan,
+        )
         if refused is not None:
             first = plan.steps[0]
             outcomes.append(StepOutcome(first.index, first.primitive, first.target, False, refused))
@@ -179,6 +196,7 @@ class MotionAgent(_Grounding, _Actions):
             sim_time=run.sim_time,
             wall_time=time.perf_counter() - started,
             halted_by=halted_by,
+            scene=seen,
         )
         self._log(
             "execution_finished" if failed is None else "execution_halted",
@@ -194,35 +212,39 @@ class MotionAgent(_Grounding, _Actions):
     def _look_first(
         self,
         plan: Plan,
-        handed: SceneEstimate,
+        handed: SceneEstimate | None,
         grounded: GroundedPlan | None,
         task: TaskInfo | None,
-    ) -> tuple[SceneEstimate, str | None, HaltCause | None]:
+    ) -> tuple[SceneEstimate | None, str | None, HaltCause | None]:
         """The agent's own look before the first motion (:mod:`hammr.agents.motion.look`):
-        ``(scene to move in, why nothing moves or None, halt cause or None)``; recorded."""
+        ``(scene it saw or None, why nothing moves or None, halt cause or None)``; recorded
+        (``looked``) and told to ``on_look``."""
+        if self._on_look is not None:
+            self._on_look(None)
         t = time.perf_counter()
+        sensed = seen = None
+        cause: HaltCause | None = None
         try:
-            seen = self._eyes.look(plan, task)
+            sensed = self._eyes.capture(task)
+            seen = self._eyes.perceive(sensed, plan, task)
             refused = moved_since(plan, handed, seen, grounded)
         except KeyboardInterrupt:
-            return handed, "Interrupted: the arm was stopped.", "interrupted"
+            refused, cause = "Interrupted: the arm was stopped.", "interrupted"
         except PerceptionError as exc:
             refused = str(exc) if "nothing moves" in str(exc).lower() else f"{exc} Nothing moves."
-            self._log("looked", digest=plan.digest, error=refused, seconds=_since(t))
-            return handed, refused, "off_plan"
+            cause = "off_plan"
         except Exception as exc:  # a backend's fault or malformed answer: halt, no traceback
             error = str(exc) if isinstance(exc, HammrError) else f"{type(exc).__name__}: {exc}"
-            detail = f"The robot backend failed while the agent looked: {error}"
-            self._log("looked", digest=plan.digest, error=detail, seconds=_since(t))
-            return handed, detail, "fault"
-        self._log(
-            "looked",
-            digest=plan.digest,
-            objects=seen.summary(),
-            error=refused,
-            seconds=_since(t),
-        )
-        return seen, refused, None if refused is None else "off_plan"
+            refused, cause = f"The robot backend failed while the agent looked: {error}", "fault"
+        else:
+            cause = None if refused is None else "off_plan"
+        seconds = _since(t)
+        if cause != "interrupted":
+            summary = None if seen is None else seen.summary()
+            self._log("looked", digest=plan.digest, objects=summary, error=refused, seconds=seconds)
+        if self._on_look is not None:
+            self._on_look(Look(sensed, seen, refused, seconds))
+        return seen, refused, cause
 
     def recover(
         self, approved: ApprovedRecovery, *, cancel: CancelToken | None = None

@@ -9,7 +9,8 @@ cameras as the :class:`~hammr.agents.SensingAgent` does (every frame checked,
 acts on, as the scene handed shows it and as the sealed grounded plan shows it, must have an
 instance of its phrase in the new look within the tolerance (the sealed grounded plan's, else
 :data:`hammr.grounded.DEFAULT_TOLERANCE`); otherwise nothing moves. The agent moves in the scene
-of its own look.
+of its own look. Handed no scene (``execute(approved, None)``), the agent's look is the
+perception: it moves in what it sees, still held to the sealed grounded plan when there is one.
 
 What the plan's own steps move later (a block picked up, a stack built) is not this check's
 business: it runs once, before the first motion. Base frame, metres.
@@ -24,7 +25,7 @@ from typing import Protocol
 import numpy as np
 
 from hammr.agents.perception import PerceptionAgent, SceneEstimate
-from hammr.agents.sensing import SensingAgent
+from hammr.agents.sensing import SensingAgent, SensingResult
 from hammr.backend import Observation, RobotBackend, RobotState, TaskInfo
 from hammr.backend_checks import checked_state
 from hammr.errors import InvalidInputError, PerceptionError
@@ -33,7 +34,7 @@ from hammr.perception.detector import Detector
 from hammr.perception.ground import Object3D
 from hammr.plan import Category, Plan
 
-__all__ = ["Eyes", "Perceiver", "moved_since"]
+__all__ = ["Eyes", "Look", "Perceiver", "moved_since"]
 
 
 class Perceiver(Protocol):
@@ -53,7 +54,7 @@ class Perceiver(Protocol):
 class Eyes:
     """How the Motion agent looks: the cameras it captures and what perceives in them.
 
-    Build it with :meth:`of`; :meth:`look` moves nothing.
+    Build it with :meth:`of`; :meth:`capture` and :meth:`perceive` move nothing.
     """
 
     sensing: SensingAgent
@@ -82,15 +83,24 @@ class Eyes:
             )
         return cls(SensingAgent(backend, cameras), perception, backend)
 
-    def look(self, plan: Plan, task: TaskInfo | None) -> SceneEstimate:
-        """Capture every camera now and locate ``plan``'s objects (base frame, m).
+    def capture(self, task: TaskInfo | None) -> SensingResult:
+        """Capture every camera now (moves nothing).
+
+        Raises:
+            BackendError: a frame is malformed; other exceptions of the backend propagate
+                unchanged.
+        """
+        return self.sensing.capture(task)
+
+    def perceive(self, observed: SensingResult, plan: Plan, task: TaskInfo | None) -> SceneEstimate:
+        """Locate ``plan``'s objects in the frames ``observed`` (base frame, m), with the robot
+        as measured now.
 
         Raises:
             PerceptionError: an object of the plan is not found.
-            BackendError: a frame or the measured state is malformed; other exceptions of the
-                backend propagate unchanged.
+            BackendError: the measured state is malformed; other exceptions of the backend
+                propagate unchanged.
         """
-        observed = self.sensing.capture(task)
         state = checked_state(self.backend.get_state())
         scene = self.perception.perceive(observed.observations, plan, task=task, state=state)
         if not isinstance(scene, SceneEstimate):
@@ -98,11 +108,33 @@ class Eyes:
         return scene
 
 
+@dataclass(frozen=True, eq=False)
+class Look:
+    """What the agent's own look before its first motion saw (``MotionAgent(on_look=...)``).
+
+    Attributes:
+        sensed: the frames it captured, or ``None`` when capturing failed.
+        scene: the objects it located (base frame, m), or ``None`` when it located nothing
+            (``error`` says why).
+        error: why nothing moves after this look (an object off the scene approved or not
+            found, a backend fault), or ``None`` when the agent moves.
+        seconds: wall seconds the look took.
+    """
+
+    sensed: SensingResult | None
+    scene: SceneEstimate | None
+    error: str | None
+    seconds: float
+
+
 def moved_since(
-    plan: Plan, handed: SceneEstimate, seen: SceneEstimate, grounded: GroundedPlan | None
+    plan: Plan, handed: SceneEstimate | None, seen: SceneEstimate, grounded: GroundedPlan | None
 ) -> str | None:
     """Why ``seen`` (the agent's own look) does not hold what ``handed`` and ``grounded`` show
-    of the objects ``plan`` acts on (a sentence ending in "nothing moves"), or ``None``."""
+    of the objects ``plan`` acts on (a sentence ending in "nothing moves"), or ``None``.
+
+    ``handed`` ``None`` (no scene was handed): ``seen`` must hold every phrase the plan acts
+    on, and what ``grounded`` shows."""
     tolerance = DEFAULT_TOLERANCE if grounded is None else float(grounded.tolerance)
     shown: list[tuple[str, str, np.ndarray]] = []
     if grounded is not None:
@@ -110,9 +142,14 @@ def moved_since(
             (f"The {o.key} has moved {{off}} cm since the plan was approved", o.phrase, _at(o))
             for o in grounded.objects
         ]
-    for phrase, objects in _acted_on(plan, handed):
-        said = f"The {phrase!r} of the scene handed is {{off}} cm from where the robot sees it now"
-        shown += [(said, phrase, _where(o)) for o in objects]
+    if handed is None:
+        _acted_on(plan, seen, "The robot's look finds")
+    else:
+        for phrase, objects in _acted_on(plan, handed, "The scene handed holds"):
+            said = (
+                f"The {phrase!r} of the scene handed is {{off}} cm from where the robot sees it now"
+            )
+            shown += [(said, phrase, _where(o)) for o in objects]
     for said, phrase, where in shown:
         found = seen.objects.get(phrase) or ()
         if not found:
@@ -130,17 +167,18 @@ def moved_since(
     return None
 
 
-def _acted_on(plan: Plan, scene: SceneEstimate) -> list[tuple[str, tuple[Object3D, ...]]]:
+def _acted_on(
+    plan: Plan, scene: SceneEstimate, which: str
+) -> list[tuple[str, tuple[Object3D, ...]]]:
     """Per phrase a step of ``plan`` acts on, the instances of ``scene`` it may act on: every
-    block of a stack's ``count``, else the first. A phrase ``scene`` lacks is refused."""
+    block of a stack's ``count``, else the first. A phrase ``scene`` lacks is refused, in a
+    sentence that begins with ``which`` ("The scene handed holds")."""
     phrases = list(dict.fromkeys(s.target for s in plan.steps if s.target is not None))
     out = []
     for phrase in phrases:
         instances = scene.objects.get(phrase) or ()
         if not instances:
-            raise PerceptionError(
-                f"The scene handed holds no {phrase!r}, which the plan acts on; nothing moves."
-            )
+            raise PerceptionError(f"{which} no {phrase!r}, which the plan acts on; nothing moves.")
         stacked = plan.category is Category.STACK and phrase in plan.objects
         out.append((phrase, tuple(instances[: plan.count] if stacked else instances[:1])))
     return out

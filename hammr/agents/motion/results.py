@@ -6,7 +6,7 @@ Positions are in the robot base frame, metres.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Literal, Protocol
+from typing import TYPE_CHECKING, Any, Literal, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -14,6 +14,9 @@ from numpy.typing import NDArray
 from hammr.agents.approach import ApproachChoice
 from hammr.backend import GripperResult, MoveResult
 from hammr.plan import Primitive
+
+if TYPE_CHECKING:
+    from hammr.agents.perception import SceneEstimate
 
 
 class CancelToken(Protocol):
@@ -98,6 +101,9 @@ class ExecutionResult:
             ``"interrupted"`` (cancel token or Ctrl-C), ``"off_plan"`` (the scene or a goal left
             the sealed grounded plan's tolerance), ``"approval"`` (the seal no longer held); or
             ``None`` when every step ran.
+        scene: what the agent's own look before its first motion located (base frame, m),
+            the scene its steps began in; ``None`` when that look located nothing (or for a
+            recovery, which does not look).
         interrupted: ``halted_by == "interrupted"``.
     """
 
@@ -109,6 +115,7 @@ class ExecutionResult:
     sim_time: float = 0.0
     wall_time: float = 0.0
     halted_by: HaltCause | None = None
+    scene: SceneEstimate | None = None
 
     @property
     def interrupted(self) -> bool:
@@ -124,8 +131,10 @@ class ExecutionResult:
         sim_time: float,
         wall_time: float,
         halted_by: HaltCause | None,
+        scene: SceneEstimate | None = None,
     ) -> ExecutionResult:
-        """The result of the steps carried out (``outcomes``, a failed one last)."""
+        """The result of the steps carried out (``outcomes``, a failed one last), begun in
+        ``scene``."""
         failed = outcomes[-1] if outcomes and not outcomes[-1].success else None
         return cls(
             digest=digest,
@@ -136,6 +145,7 @@ class ExecutionResult:
             sim_time=sim_time,
             wall_time=wall_time,
             halted_by=halted_by,
+            scene=scene,
         )
 
 
