@@ -12,6 +12,7 @@ __all__ = [
     "BackendError",
     "EditError",
     "HammrError",
+    "InputTooLargeError",
     "InvalidInputError",
     "MotionError",
     "PerceptionError",
@@ -27,6 +28,10 @@ class HammrError(Exception):
 
 class InvalidInputError(HammrError, ValueError):
     """An argument is malformed or out of range (unknown name, NaN, wrong type, ...)."""
+
+
+class InputTooLargeError(InvalidInputError):
+    """A request, a line or a value is larger than hammr accepts (see hammr.operator.limits)."""
 
 
 class WorkspaceError(InvalidInputError):

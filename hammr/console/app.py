@@ -18,11 +18,13 @@ from __future__ import annotations
 
 import asyncio
 import base64
+import functools
 import json
 from collections.abc import AsyncIterator, Awaitable, Callable
 from importlib import resources
 from typing import Any
 
+from pydantic import ValidationError
 from starlette.applications import Starlette
 from starlette.requests import Request
 from starlette.responses import HTMLResponse, JSONResponse, Response, StreamingResponse
@@ -31,12 +33,10 @@ from starlette.types import ASGIApp, Receive, Scope, Send
 
 from hammr.console.guard import TOKEN_HEADER, AccessGuard
 from hammr.console.session import ConflictError, Console
-from hammr.errors import HammrError, InvalidInputError
-from hammr.operator import ControlError
+from hammr.errors import HammrError, InputTooLargeError, InvalidInputError
+from hammr.operator import ControlError, limits
 
 __all__ = ["build_app"]
-
-_MAX_BODY = 16_384
 
 
 class _Guarded:
@@ -80,48 +80,104 @@ def _error(status: int, text: str) -> Response:
 
 
 async def _body(request: Request) -> dict[str, Any]:
-    raw = await request.body()
-    if len(raw) > _MAX_BODY:
-        raise InvalidInputError("The request is too large.")
-    try:
-        body = json.loads(raw or b"{}")
-    except ValueError as exc:
-        raise InvalidInputError(f"The request is not JSON: {exc}.") from None
+    """The request's JSON object, read no further than :data:`limits.MAX_BODY_BYTES`."""
+    too_large = InputTooLargeError(
+        f"The request is too large: at most {limits.MAX_BODY_BYTES} bytes are accepted."
+    )
+    declared = request.headers.get("content-length", "")
+    if declared.isdigit() and int(declared) > limits.MAX_BODY_BYTES:
+        raise too_large
+    raw = bytearray()
+    async for chunk in request.stream():
+        raw += chunk
+        if len(raw) > limits.MAX_BODY_BYTES:
+            raise too_large
+    body = limits.parse_json(bytes(raw) or b"{}")
     if not isinstance(body, dict):
         raise InvalidInputError("The request must be a JSON object.")
     return body
 
 
-def _text(body: dict[str, Any], key: str, *, optional: bool = False) -> Any:
-    value = body.get(key)
-    if value is None and optional:
-        return None
-    if not isinstance(value, str) or not value.strip():
-        raise InvalidInputError(f"{key} must be a non-empty string.")
-    return value.strip()
+Check = Callable[[object, str], Any]
+"""A validator of :mod:`hammr.operator.limits`: (value, field name) -> the value to use."""
+
+
+def _fields(
+    body: dict[str, Any], required: dict[str, Check], optional: dict[str, Check] | None = None
+) -> dict[str, Any]:
+    """The body's fields, each checked; a missing required field, an unknown field or a bad
+    value is an InvalidInputError naming the field (an optional field absent or ``null`` is
+    ``None``)."""
+    optional = optional or {}
+    unknown = sorted(set(body) - set(required) - set(optional))
+    if unknown:
+        takes = ", ".join([*required, *optional]) or "no fields"
+        names = ", ".join(repr(k[:40]) for k in unknown[:4])
+        raise InvalidInputError(f"Unknown field {names}; this request takes {takes}.")
+    values: dict[str, Any] = {}
+    for key, check in required.items():
+        if body.get(key) is None:
+            raise InvalidInputError(f"{key} is required.")
+        values[key] = check(body[key], key)
+    for key, check in optional.items():
+        values[key] = None if body.get(key) is None else check(body[key], key)
+    return values
 
 
 Handler = Callable[[Request], Awaitable[Response]]
 
 
-def _api(fn: Callable[[dict[str, Any]], Any]) -> Handler:
-    """A POST endpoint: the JSON body in, the console's answer (or a typed error) out."""
+def _api(
+    fn: Callable[[dict[str, Any]], Any],
+    required: dict[str, Check],
+    optional: dict[str, Check] | None = None,
+    *,
+    bad_input: Callable[[InvalidInputError], Any] | None = None,
+) -> Handler:
+    """A POST endpoint: the JSON body in, checked field by field before anything runs (bad
+    input: 400, a body too large: 413), the console's answer (or a typed error) out.
+
+    ``bad_input`` (for what is never refused: a stop) runs instead of ``fn`` when the body is
+    bad; it raises the error the caller gets."""
 
     async def endpoint(request: Request) -> Response:
+        run = fn
         try:
-            body = await _body(request)
-            result = await asyncio.to_thread(fn, body)
+            values = _fields(await _body(request), required, optional)
+        except InvalidInputError as exc:
+            if bad_input is None:
+                return _error(413 if isinstance(exc, InputTooLargeError) else 400, str(exc))
+            values, run = {}, functools.partial(_instead, bad_input, exc)
+        try:
+            result = await asyncio.to_thread(run, values)
         except ConflictError as exc:
             return _error(409, str(exc))
         except ControlError as exc:
             return _error(409, str(exc))
+        except InputTooLargeError as exc:
+            return _error(413, str(exc))
         except HammrError as exc:
             return _error(400, str(exc))
+        except ValidationError as exc:  # hammr's own models refusing what the caller sent
+            return _error(400, str(limits.input_error(exc)))
         except Exception as exc:  # a backend fault: the page says so, never a traceback
             return _error(500, f"The robot backend failed: {type(exc).__name__}: {exc}")
         return JSONResponse(result)
 
     return endpoint
+
+
+def _stopper(value: object, key: str) -> str | None:
+    """A stop's name: empty means the console's operator (the page's field left blank)."""
+    if isinstance(value, str) and not value.strip():
+        return None
+    return limits.name(value, key)
+
+
+def _instead(
+    bad_input: Callable[[InvalidInputError], Any], problem: InvalidInputError, _: object
+) -> Any:
+    return bad_input(problem)
 
 
 def _page() -> str:
@@ -180,53 +236,70 @@ def build_app(console: Console, guard: AccessGuard) -> ASGIApp:
             events(), media_type="text/event-stream", headers={"Cache-Control": "no-store"}
         )
 
-    def scene(body: dict[str, Any]) -> Any:
-        seed = body.get("seed")
-        if seed is not None and (not isinstance(seed, int) or isinstance(seed, bool)):
-            raise InvalidInputError("seed must be a whole number.")
+    def scene(values: dict[str, Any]) -> Any:
         task = console.status()["task"]
         if task is None:
             raise InvalidInputError("Plan a command first: its task sets the scene.")
-        return console.load(task, seed)
+        return console.load(task, values["seed"])
 
+    def stop_badly_asked(problem: InvalidInputError) -> Any:
+        """A stop is never refused: a malformed request stops the arm too (recorded under the
+        console's operator name), then hears what was wrong with it."""
+        console.stop("")
+        raise type(problem)(f"The arm was stopped (recorded as {console.operator_name}); {problem}")
+
+    digest, name = limits.digest, limits.name
     routes = [
         Route("/", index),
         Route("/api/status", status),
         Route("/api/audit", audit),
         Route("/api/frame.jpg", frame),
         Route("/api/stream", stream),
-        Route("/api/plan", _api(lambda b: console.propose(_text(b, "command"))), methods=["POST"]),
         Route(
-            "/api/edit",
-            _api(lambda b: console.edit(_text(b, "digest"), _text(b, "text"))),
+            "/api/plan",
+            _api(lambda v: console.propose(v["command"]), {"command": limits.command}),
             methods=["POST"],
         ),
-        Route("/api/ground", _api(lambda b: console.ground(_text(b, "digest"))), methods=["POST"]),
+        Route(
+            "/api/edit",
+            _api(
+                lambda v: console.edit(v["digest"], v["text"]),
+                {"digest": digest, "text": limits.edit_text},
+            ),
+            methods=["POST"],
+        ),
+        Route(
+            "/api/ground",
+            _api(lambda v: console.ground(v["digest"]), {"digest": digest}),
+            methods=["POST"],
+        ),
         Route(
             "/api/approve",
             _api(
-                lambda b: console.approve(
-                    _text(b, "digest"),
-                    _text(b, "approver"),
-                    _text(b, "grounded_digest", optional=True),
-                )
+                lambda v: console.approve(v["digest"], v["approver"], v["grounded_digest"]),
+                {"digest": digest, "approver": name},
+                {"grounded_digest": digest},
             ),
             methods=["POST"],
         ),
         Route(
             "/api/reject",
             _api(
-                lambda b: console.reject(
-                    _text(b, "digest"), _text(b, "reason"), _text(b, "approver")
-                )
+                lambda v: console.reject(v["digest"], v["reason"], v["approver"]),
+                {"digest": digest, "reason": limits.reason, "approver": name},
             ),
             methods=["POST"],
         ),
         Route(
             "/api/stop",
-            _api(lambda b: console.stop(str(b.get("approver") or ""))),
+            _api(
+                lambda v: console.stop(v["approver"] or ""),
+                {},
+                {"approver": _stopper},
+                bad_input=stop_badly_asked,
+            ),
             methods=["POST"],
         ),
-        Route("/api/scene", _api(scene), methods=["POST"]),
+        Route("/api/scene", _api(scene, {}, {"seed": limits.seed}), methods=["POST"]),
     ]
     return _Guarded(Starlette(routes=routes), guard)
