@@ -16,6 +16,7 @@ keeps running. Every call is written to the audit log with its caller and outcom
 from __future__ import annotations
 
 import functools
+import inspect
 import math
 from collections.abc import Callable
 from typing import Annotated, Any, Literal, TypeVar
@@ -23,12 +24,12 @@ from typing import Annotated, Any, Literal, TypeVar
 from mcp.server.mcpserver import Context, MCPServer
 from mcp.server.mcpserver.exceptions import ToolError
 from mcp_types import CallToolResult, ImageContent, TextContent
-from pydantic import Field, ValidationError
+from pydantic import AfterValidator, Field, ValidationError
 
 from hammr.errors import HammrError, InvalidInputError
 from hammr.mcp.observations import URI_PREFIX, ObservationStore, summarize
 from hammr.mcp.wire import error_text, plain
-from hammr.operator import Operator
+from hammr.operator import Operator, limits
 from hammr.operator.plans import PlanRecord
 from hammr.pipeline import EpisodeResult
 
@@ -36,10 +37,25 @@ __all__ = ["build_server"]
 
 F = TypeVar("F", bound=Callable[..., Any])
 
+
+def _checked(check: Callable[[object, str], Any], what: str) -> AfterValidator:
+    """The validator of :mod:`hammr.operator.limits` for argument ``what``."""
+    return AfterValidator(lambda value: check(value, what))
+
+
 Metres = Annotated[float, Field(strict=True, allow_inf_nan=False)]
 Radians = Annotated[float, Field(strict=True, allow_inf_nan=False)]
 Digest = Annotated[str, Field(min_length=64, max_length=64, pattern=r"^[0-9a-f]{64}$")]
-Words = Annotated[str, Field(min_length=1, max_length=2000)]
+_Words = Field(min_length=1, max_length=limits.MAX_COMMAND_LENGTH)
+Command = Annotated[str, _Words, _checked(limits.command, "command")]
+EditText = Annotated[str, _Words, _checked(limits.edit_text, "text")]
+Prompt = Annotated[str, _Words, _checked(limits.command, "text_prompt")]
+_Label = Field(min_length=1, max_length=limits.MAX_LABEL_LENGTH)
+TaskName = Annotated[str, _Label, _checked(limits.label, "task_name")]
+Camera = Annotated[str, _Label, _checked(limits.label, "camera")]
+Seed = Annotated[int | None, Field(strict=True, ge=0, le=limits.MAX_SEED)]
+Variation = Annotated[int | None, Field(strict=True, ge=0, le=limits.MAX_VARIATION)]
+Flag = Annotated[bool, Field(strict=True)]
 Approach = Annotated[
     list[Annotated[float, Field(strict=True, allow_inf_nan=False)]],
     Field(min_length=3, max_length=3),
@@ -66,7 +82,8 @@ def build_server(operator: Operator, store: ObservationStore) -> MCPServer:
     server = _AuditedServer(operator, "hammr", instructions=INSTRUCTIONS, log_level="WARNING")
 
     def tool(fn: F) -> F:
-        """Register ``fn`` as a tool whose hammr errors are tool errors with their class."""
+        """Register ``fn`` as a tool whose hammr errors are tool errors with their class (and
+        hammr's models refusing what the caller sent, input errors)."""
 
         @functools.wraps(fn)
         def wrapper(*args: Any, **kwargs: Any) -> Any:
@@ -74,17 +91,21 @@ def build_server(operator: Operator, store: ObservationStore) -> MCPServer:
                 return fn(*args, **kwargs)
             except HammrError as exc:
                 raise ToolError(error_text(exc)) from exc
+            except ValidationError as exc:
+                raise ToolError(error_text(limits.input_error(exc))) from exc
 
         server.add_tool(wrapper, name=fn.__name__, description=(fn.__doc__ or "").strip())
+        names = inspect.signature(fn).parameters
+        server.parameters[fn.__name__] = tuple(n for n in names if n != "ctx")
         return fn
 
     # ------------------------------------------------------------- what is there
     @tool
     def load_task(
-        task_name: Annotated[str, Field(min_length=1, max_length=64)],
+        task_name: TaskName,
         ctx: Context,
-        variation: Annotated[int | None, Field(strict=True, ge=0)] = None,
-        seed: Annotated[int | None, Field(strict=True, ge=0)] = None,
+        variation: Variation = None,
+        seed: Seed = None,
     ) -> dict[str, Any]:
         """Prepare (simulator) or describe (real cell) an episode of a task; moves no real arm.
         task_name: reach_target, push_button, pick_and_lift, put_rubbish_in_bin,
@@ -95,8 +116,8 @@ def build_server(operator: Operator, store: ObservationStore) -> MCPServer:
     @tool
     def get_camera_observation(
         ctx: Context,
-        camera: Annotated[str, Field(min_length=1, max_length=64)] = "front",
-        include_image: bool = True,
+        camera: Camera = "front",
+        include_image: Flag = True,
     ) -> CallToolResult:
         """One camera frame: the colour image as image content, depth and the point cloud
         summarised; the full arrays (rgb, depth m, points in the base frame, intrinsics,
@@ -117,7 +138,7 @@ def build_server(operator: Operator, store: ObservationStore) -> MCPServer:
         return CallToolResult(content=content, structured_content=summary)
 
     @tool
-    def detect_object_3d(text_prompt: Words, ctx: Context) -> dict[str, Any]:
+    def detect_object_3d(text_prompt: Prompt, ctx: Context) -> dict[str, Any]:
         """Locate objects named in words ("red cube", or several phrases separated by '.')
         in every camera, fused, in the base frame: position (m), top_z (m), yaw (rad), size
         (m), confidence, colour. A phrase that matches nothing is an error."""
@@ -176,9 +197,7 @@ def build_server(operator: Operator, store: ObservationStore) -> MCPServer:
         return operator.call(read)
 
     @tool
-    def task_variations(
-        task_name: Annotated[str, Field(min_length=1, max_length=64)], ctx: Context
-    ) -> dict[str, Any]:
+    def task_variations(task_name: TaskName, ctx: Context) -> dict[str, Any]:
         """The parameters of each variation of a task (index = variation); moves nothing."""
         variations = operator.call(lambda: operator.backend.task_variations(task_name))
         return {"variations": plain(list(variations))}
@@ -238,14 +257,14 @@ def build_server(operator: Operator, store: ObservationStore) -> MCPServer:
 
     # -------------------------------------------------------------------- plans
     @tool
-    def propose_plan(command: Words, ctx: Context) -> dict[str, Any]:
+    def propose_plan(command: Command, ctx: Context) -> dict[str, Any]:
         """Plan a command in words ("pick up the red block and lift it up to the target"):
         the plan's text, risk, steps, parameters and digest. It awaits the operator's
         approval at the server; nothing moves."""
         return _plan(operator.propose(who(ctx), command))
 
     @tool
-    def edit_plan(digest: Digest, text: Words, ctx: Context) -> dict[str, Any]:
+    def edit_plan(digest: Digest, text: EditText, ctx: Context) -> dict[str, Any]:
         """Edit a proposed plan in words ("set the approach height to 12 cm"): a new plan
         with a new digest, which needs its own approval."""
         return _plan(operator.edit(who(ctx), digest, text))
@@ -329,6 +348,8 @@ class _AuditedServer(MCPServer):
     def __init__(self, operator: Operator, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
         self._operator = operator
+        self.parameters: dict[str, tuple[str, ...]] = {}
+        """Each tool's argument names: any other argument is refused, not dropped."""
 
     async def call_tool(
         self, name: str, arguments: dict[str, Any], context: Context | None = None
@@ -336,6 +357,7 @@ class _AuditedServer(MCPServer):
         record = {"tool": name, "who": who(context), "arguments": _clip(arguments)}
         try:
             try:
+                self._check(name, arguments, context)
                 result = await super().call_tool(name, arguments, context)
             except ToolError as exc:
                 if isinstance(exc.__cause__, ValidationError):
@@ -349,20 +371,45 @@ class _AuditedServer(MCPServer):
         self._operator.audit.record("mcp.call", **record, ok=ok)
         return result
 
+    def _check(self, name: str, arguments: dict[str, Any], context: Context | None) -> None:
+        """Refuse arguments nested too deeply or that the tool does not take (a stop still
+        stops: it is never refused)."""
+        try:
+            for key, value in arguments.items():
+                limits.check_depth(value, what=str(key)[:40])
+            takes = self.parameters.get(name)
+            unknown = sorted(str(k)[:40] for k in arguments if takes is not None and k not in takes)
+            if unknown:
+                raise InvalidInputError(
+                    f"{name} takes no argument {', '.join(map(repr, unknown[:4]))}; its "
+                    f"arguments are: {', '.join(takes or ()) or 'none'}."
+                )
+        except InvalidInputError as exc:
+            if name == "stop":
+                self._operator.stop(who(context))
+                exc = InvalidInputError(f"The arm was stopped; {exc}")
+            raise ToolError(error_text(exc)) from None
+
 
 def _invalid(tool: str, exc: ValidationError) -> str:
     """A tool error's text for arguments that fail the tool's schema (hammr's input error)."""
     problems = []
     for error in exc.errors()[:6]:
         where = ".".join(str(part) for part in error.get("loc", ())) or "arguments"
-        problems.append(f"{where}: {error.get('msg', 'invalid')}")
+        message = str(error.get("msg", "invalid")).removeprefix("Value error, ")
+        problems.append(f"{where}: {message}")
     return f"[InvalidInputError] Invalid arguments for {tool}: {'; '.join(problems)}."
 
 
 def _clip(arguments: object) -> str:
-    """A call's arguments as JSON text for the audit log (at most 2000 characters)."""
+    """A call's arguments as JSON text for the audit log (at most 2000 characters; arguments
+    nested too deeply to write are recorded as such)."""
     import json
 
+    try:
+        limits.check_depth(arguments, what="The arguments")
+    except InvalidInputError as exc:
+        return str(exc)
     return json.dumps(arguments, default=repr, sort_keys=True)[:2000]
 
 
