@@ -27,11 +27,14 @@ import socketserver
 import struct
 import sys
 import threading
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+from pydantic import ValidationError
+
 from hammr.errors import HammrError, InvalidInputError
+from hammr.operator import limits
 from hammr.operator.core import Operator
 
 __all__ = ["OperatorChannel", "ask", "main"]
@@ -53,9 +56,11 @@ class OperatorChannel:
                 if not _same_user(self.request):
                     self.wfile.write(b'{"ok": false, "error": "not the server\'s user"}\n')
                     return
-                for line in self.rfile:
-                    answer = channel.answer(line)
-                    self.wfile.write((json.dumps(answer) + "\n").encode())
+                while line := self.rfile.readline(limits.MAX_LINE_BYTES + 1):
+                    if len(line) > limits.MAX_LINE_BYTES:  # the rest of it is never read
+                        self.wfile.write(_reply(_too_large()))
+                        return
+                    self.wfile.write(_reply(channel.answer(line)))
 
         old = os.umask(0o177)  # the socket file is created 0600
         try:
@@ -69,18 +74,23 @@ class OperatorChannel:
         self._thread.start()
 
     def answer(self, line: bytes) -> dict[str, Any]:
-        """The answer to one request line."""
+        """The answer to one request line (checked whole before anything runs: a bad request
+        changes nothing, but a stop, which is never refused)."""
         try:
-            request = json.loads(line)
-            command = request["command"]
-            args = [str(a) for a in request.get("args", [])]
-            name = str(request["operator"])
-        except (ValueError, KeyError, TypeError):
-            return {"ok": False, "error": "a request is {command, args, operator} as JSON"}
+            command, args, name = _request(limits.parse_json(line, limit=limits.MAX_LINE_BYTES))
+        except _BadStop as exc:
+            self._operator.stop("operator (name refused)")
+            return {"ok": False, "error": f"The arm was stopped; {exc}"}
+        except InvalidInputError as exc:
+            return {"ok": False, "error": str(exc)}
         try:
             return {"ok": True, "text": self._run(command, args, name)}
         except HammrError as exc:
             return {"ok": False, "error": str(exc)}
+        except ValidationError as exc:  # hammr's own models refusing what was sent
+            return {"ok": False, "error": str(limits.input_error(exc))}
+        except Exception as exc:  # a backend fault: answered, and the channel serves on
+            return {"ok": False, "error": f"The robot backend failed: {type(exc).__name__}: {exc}"}
 
     def _run(self, command: str, args: list[str], name: str) -> str:
         op = self._operator
@@ -107,16 +117,73 @@ class OperatorChannel:
         if command == "release" and not args:
             op.lease.release(f"operator {name}")
             return "Released."
-        raise InvalidInputError(
-            f"Unknown command {command!r} with {len(args)} arguments; commands: pending, "
-            "preview DIGEST, approve DIGEST, reject DIGEST REASON, stop, take-over, release."
-        )
+        raise InvalidInputError(f"Unknown command {command[:40]!r}; {_USAGE}.")
 
     def close(self) -> None:
         """Stop serving and remove the socket file."""
         self._server.shutdown()
         self._server.server_close()
         self.path.unlink(missing_ok=True)
+
+
+_ARGUMENTS: dict[str, tuple[tuple[str, Callable[[object, str], str]], ...]] = {
+    "pending": (),
+    "preview": (("digest", limits.digest),),
+    "approve": (("digest", limits.digest),),
+    "reject": (("digest", limits.digest), ("reason", limits.reason)),
+    "stop": (),
+    "take-over": (),
+    "release": (),
+}
+"""Each command's arguments, in order, with the validator of each."""
+
+_USAGE = (
+    "commands: pending, preview DIGEST, approve DIGEST, reject DIGEST REASON, stop, take-over, "
+    "release"
+)
+
+
+class _BadStop(InvalidInputError):
+    """A stop request whose operator name is refused (the arm stops all the same)."""
+
+
+def _request(request: object) -> tuple[str, list[str], str]:
+    """(command, arguments, operator name) of a parsed request, every part checked."""
+    if not isinstance(request, dict):
+        raise InvalidInputError("A request is one JSON object {command, args, operator}.")
+    unknown = sorted(set(request) - {"command", "args", "operator"})
+    if unknown:
+        names = ", ".join(repr(str(k)[:40]) for k in unknown[:4])
+        raise InvalidInputError(f"Unknown field {names}; a request is {{command, args, operator}}.")
+    command = request.get("command")
+    if not isinstance(command, str) or command not in _ARGUMENTS:
+        shown = repr(command[:40]) if isinstance(command, str) else "not a word"
+        raise InvalidInputError(f"Unknown command ({shown}); {_USAGE}.")
+    args = request.get("args", [])
+    if not isinstance(args, list):
+        raise InvalidInputError("args must be a list of the command's arguments.")
+    kinds = _ARGUMENTS[command]
+    if len(args) != len(kinds):
+        raise InvalidInputError(
+            f"{command} takes {len(kinds)} arguments, args holds {len(args)}; {_USAGE}."
+        )
+    checked = [check(value, what) for (what, check), value in zip(kinds, args, strict=True)]
+    try:
+        name = limits.name(request.get("operator"), "operator")
+    except InvalidInputError as exc:
+        raise (_BadStop(str(exc)) if command == "stop" else exc) from None
+    return command, checked, name
+
+
+def _too_large() -> dict[str, Any]:
+    return {
+        "ok": False,
+        "error": f"The request is too large: at most {limits.MAX_LINE_BYTES} bytes a line.",
+    }
+
+
+def _reply(answer: dict[str, Any]) -> bytes:
+    return (json.dumps(answer) + "\n").encode()
 
 
 def _same_user(conn: socket.socket) -> bool:
