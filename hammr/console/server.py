@@ -2,7 +2,9 @@
 
 It binds to loopback unless ``--allow-remote`` is given, prints the address with a random
 access token, and serves until interrupted; the audit log is kept in ``--audit`` (default: a
-new file in the current folder).
+new file in the current folder). SIGTERM and SIGHUP end it as Ctrl-C does (the arm stopped, the
+operator closed, one line on stderr; exit status 0, 130 after Ctrl-C):
+:mod:`hammr.operator.shutdown`.
 """
 
 from __future__ import annotations
@@ -10,6 +12,7 @@ from __future__ import annotations
 import argparse
 import datetime as _dt
 import getpass
+import importlib.util
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -102,13 +105,12 @@ def run_from_args(args: argparse.Namespace) -> int:
 
 
 def _serve(args: argparse.Namespace) -> int:
-    try:
-        import uvicorn
-    except ImportError:
+    if importlib.util.find_spec("uvicorn") is None:
         raise InvalidInputError(
             "hammr serve needs the console extra: pip install 'hammr[console]'."
-        ) from None
+        )
     from hammr.console.app import build_app
+    from hammr.operator.shutdown import Shutdown, serve_http
 
     check_bind(args.host, args.allow_remote)
     if not 1 <= args.port <= 65535:
@@ -125,8 +127,19 @@ def _serve(args: argparse.Namespace) -> int:
     guard = AccessGuard(args.host, args.port)
     print(f"hammr serve: audit log {audit}", file=sys.stderr, flush=True)
     print(f"hammr serve: open {guard.url(args.host, args.port)}", flush=True)
-    try:
-        uvicorn.run(build_app(console, guard), host=args.host, port=args.port, log_level="warning")
-    finally:
-        console.close()
-    return 0
+    with Shutdown() as ending:
+        try:
+            serve_http(build_app(console, guard), args.host, args.port)
+        except KeyboardInterrupt:  # SIGINT, SIGTERM or SIGHUP, after uvicorn's own shutdown
+            ending.interrupted()
+        finally:
+            ending.hold()  # the clean-up runs to its end, whatever signal comes now
+            console.close()  # stops the arm, closes the operator core once
+    if ending.name is not None:
+        print(
+            f"hammr serve: {ending.name}: the arm was stopped and the console closed "
+            f"(audit log {audit}).",
+            file=sys.stderr,
+            flush=True,
+        )
+    return ending.exit_status

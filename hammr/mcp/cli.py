@@ -120,6 +120,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except HammrError as exc:
         print(f"hammr mcp: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # before the server was up: nothing had moved
+        print("hammr mcp: interrupted while starting; nothing moved.", file=sys.stderr)
+        return 130
 
 
 def _serve(args: argparse.Namespace) -> int:
@@ -130,6 +133,7 @@ def _serve(args: argparse.Namespace) -> int:
     from hammr.mcp.observations import ObservationStore
     from hammr.mcp.server import build_server
     from hammr.operator import Bounds, Operator
+    from hammr.operator.shutdown import Shutdown
 
     if args.http:
         check_loopback(args.host)
@@ -167,38 +171,52 @@ def _serve(args: argparse.Namespace) -> int:
         say += f" | operator socket {channel.path}"
     if args.ungated:
         say += " | UNGATED: plans and raw moves run without approval"
-    print(say, file=sys.stderr, flush=True)
-    with tempfile.TemporaryDirectory(prefix="hammr-mcp-") as folder:
-        store = ObservationStore(Path(folder))
-        server = build_server(operator, store)
+    with Shutdown() as ending, tempfile.TemporaryDirectory(prefix="hammr-mcp-") as folder:
         try:
+            store = ObservationStore(Path(folder))
+            server = build_server(operator, store)
+            print(say, file=sys.stderr, flush=True)
             if args.http:
                 token = args.token or secrets.token_urlsafe(32)
                 _serve_http(server, operator, args.host, args.port, token)
             else:
                 server.run("stdio")
+        except KeyboardInterrupt:  # SIGINT, SIGTERM or SIGHUP
+            ending.interrupted()
         finally:
+            ending.hold()  # the clean-up runs to its end, whatever signal comes now
+            operator.stop(
+                f"mcp server (closing{'' if ending.name is None else ': ' + ending.name})"
+            )
             if channel is not None:
                 channel.close()
             operator.close()  # closes the backend on the robot thread
-    return 0
+    if ending.name is not None:
+        print(
+            f"hammr mcp: {ending.name}: the arm was stopped and the server closed "
+            f"(audit log {audit_file}).",
+            file=sys.stderr,
+            flush=True,
+        )
+    return ending.exit_status
 
 
 def _serve_http(server: Any, operator: Operator, host: str, port: int, token: str) -> None:
-    import uvicorn
-
     from hammr.mcp.http import BearerToken, SessionEnd
     from hammr.mcp.server import controller_name
+    from hammr.operator import limits
+    from hammr.operator.shutdown import serve_http
 
     def ended(session: str) -> None:  # the client ended its session: it controls nothing now
         name = controller_name(session)
         if operator.lease.release(name):
             operator.audit.record("control.released", who=name, reason="MCP session ended")
 
-    app = BearerToken(SessionEnd(server.streamable_http_app(host=host), ended), token)
+    served = server.streamable_http_app(host=host, max_request_body_size=limits.MAX_MESSAGE_BYTES)
+    app = BearerToken(SessionEnd(served, ended), token)
     print(
         f"hammr mcp: http://{host}:{port}/mcp  bearer token: {token}",
         file=sys.stderr,
         flush=True,
     )
-    uvicorn.run(app, host=host, port=port, log_level="warning")
+    serve_http(app, host, port)

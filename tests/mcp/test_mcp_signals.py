@@ -1,0 +1,108 @@
+"""``python -m hammr.mcp`` ends on SIGTERM and SIGHUP as on SIGINT: the arm stopped, the
+operator closed once, its folders and socket removed, one line on stderr, the documented exit
+status; over stdio and over HTTP."""
+
+from __future__ import annotations
+
+import json
+import queue
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+from conftest import server_env
+
+from hammr.audit import verify
+
+EXIT = {signal.SIGINT: 130, signal.SIGTERM: 0, signal.SIGHUP: 0}
+"""The exit status of a server ended by each signal (docs/mcp.md)."""
+
+
+def lines_of(stream) -> queue.Queue[str]:
+    """The lines of ``stream`` as they come, read on a thread (so that every wait is bounded)."""
+    lines: queue.Queue[str] = queue.Queue()
+
+    def pump() -> None:
+        for line in stream:
+            lines.put(line)
+        lines.put("")
+
+    threading.Thread(target=pump, daemon=True).start()
+    return lines
+
+
+def wait_for(lines: queue.Queue[str], words: str, timeout: float = 60.0) -> str:
+    seen = ""
+    deadline = time.monotonic() + timeout
+    while words not in seen:
+        line = lines.get(timeout=max(0.1, deadline - time.monotonic()))
+        assert line, f"the server ended before saying {words!r}: {seen}"
+        seen += line
+    return seen
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def answering(port: int, timeout: float = 60.0) -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        with socket.socket() as s:
+            if s.connect_ex(("127.0.0.1", port)) == 0:
+                return
+        time.sleep(0.05)
+    raise AssertionError(f"nothing listens on port {port}")
+
+
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP, signal.SIGINT])
+@pytest.mark.parametrize("transport", ["stdio", "http"])
+def test_a_signal_shuts_the_server_down_like_ctrl_c(
+    tmp_path: Path, transport: str, signum: signal.Signals
+) -> None:
+    audit = tmp_path / "audit.jsonl"
+    temp = tmp_path / "tmp"
+    temp.mkdir()
+    sock = tmp_path / "op.sock"
+    args = [sys.executable, "-m", "hammr.mcp", "--backend", "operator_stub:robot"]
+    args += ["--audit", str(audit), "--operator-socket", str(sock)]
+    port = free_port()
+    if transport == "http":
+        args += ["--http", "--port", str(port), "--token", "test-token-0123456789abcdef"]
+    env = {**server_env(), "TMPDIR": str(temp)}
+    proc = subprocess.Popen(
+        args, env=env, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE
+    )
+    try:
+        assert proc.stderr is not None
+        err = lines_of(line.decode() for line in proc.stderr)
+        wait_for(err, "bearer token" if transport == "http" else "audit log")
+        if transport == "http":
+            answering(port)
+        assert [p.name for p in temp.iterdir()], "the server keeps its arrays in a folder"
+        assert sock.exists()
+        proc.send_signal(signum)
+        status = proc.wait(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(timeout=10)
+    rest = []
+    while (line := err.get(timeout=10)) != "":
+        rest.append(line)
+    assert status == EXIT[signum], (status, rest)
+    assert len(rest) == 1 and signum.name in rest[0], rest  # one line, naming the signal
+    assert "Traceback" not in "".join(rest)
+    events = [json.loads(line)["event"] for line in audit.read_text().splitlines()]
+    assert events.count("operator.closed") == 1 and events[-1] == "operator.closed", events
+    assert "stop" in events
+    assert verify(audit).ok
+    assert list(temp.iterdir()) == [], "the camera-array folder is removed"
+    assert not sock.exists(), "the operator socket is removed"
