@@ -8,4 +8,9 @@ os.environ.setdefault("LITELLM_LOCAL_MODEL_COST_MAP", "True")
 
 from hammr.mcp.cli import main
 
-sys.exit(main())
+status = main()  # the server has stopped the arm, closed the operator and said why
+sys.stdout.flush()
+sys.stderr.flush()
+# After a signal, the stdio transport's thread may still block reading stdin: the process
+# ends here, after the clean-up, with the status main() returned.
+os._exit(status)

@@ -179,8 +179,8 @@ def _serve(args: argparse.Namespace) -> int:
             if args.http:
                 token = args.token or secrets.token_urlsafe(32)
                 _serve_http(server, operator, args.host, args.port, token)
-            else:
-                server.run("stdio")
+            else:  # its reader blocks on stdin: a signal ends the wait, not the transport
+                ending.serve_on_thread(lambda: server.run("stdio"), "hammr-mcp-stdio")
         except KeyboardInterrupt:  # SIGINT, SIGTERM or SIGHUP
             ending.interrupted()
         finally:

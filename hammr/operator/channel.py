@@ -57,9 +57,11 @@ class OperatorChannel:
                     self.wfile.write(b'{"ok": false, "error": "not the server\'s user"}\n')
                     return
                 while line := self.rfile.readline(limits.MAX_LINE_BYTES + 1):
-                    if len(line) > limits.MAX_LINE_BYTES:  # the rest of it is never read
+                    if len(line) > limits.MAX_LINE_BYTES:
+                        while line and not line.endswith(b"\n"):  # skipped, never kept
+                            line = self.rfile.readline(limits.MAX_LINE_BYTES)
                         self.wfile.write(_reply(_too_large()))
-                        return
+                        continue
                     self.wfile.write(_reply(channel.answer(line)))
 
         old = os.umask(0o177)  # the socket file is created 0600

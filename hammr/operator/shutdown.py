@@ -7,6 +7,9 @@ to whatever answers SIGINT at that moment (asyncio's runner, uvicorn's graceful 
 Python's ``KeyboardInterrupt``), so that each transport ends by its own path; the server then
 cleans up once, with every further signal noted but no longer interrupting the clean-up.
 
+A transport that no signal can end in time (MCP over stdio, whose reader blocks on stdin)
+runs on a thread of its own (:meth:`Shutdown.serve_on_thread`): a signal ends the wait for it.
+
 Exit statuses (:data:`EXIT_STATUS`): 130 after SIGINT, as a shell reports Ctrl-C; 0 after
 SIGTERM or SIGHUP, which a service manager (systemd, supervisord, Docker) asked for and which
 ended cleanly. A clean-up cut short by SIGKILL is the one end this cannot cover.
@@ -16,6 +19,7 @@ from __future__ import annotations
 
 import signal
 import threading
+from collections.abc import Callable
 from types import FrameType, TracebackType
 from typing import Any
 
@@ -43,6 +47,7 @@ class Shutdown:
         self.signum: int | None = None
         """The signal that ended serving (``None``: none did)."""
         self._held = False
+        self._woken: threading.Event | None = None
         self._previous: dict[int, Any] = {}
 
     def __enter__(self) -> Shutdown:
@@ -63,6 +68,9 @@ class Shutdown:
     def _handle(self, signum: int, frame: FrameType | None) -> None:
         if self.signum is None:
             self.signum = signum
+        if self._woken is not None:  # serving on a thread (see serve_on_thread)
+            self._woken.set()
+            return
         if self._held:
             return
         answer = signal.getsignal(signal.SIGINT)
@@ -70,6 +78,32 @@ class Shutdown:
             answer(signal.SIGINT, frame)
         else:  # SIGINT ignored (a background job): end all the same
             raise KeyboardInterrupt
+
+    def serve_on_thread(self, run: Callable[[], object], name: str) -> None:
+        """Run ``run()`` on a thread of its own until it returns, or until SIGINT, SIGTERM or
+        SIGHUP comes: then return at once, leaving the thread to the end of the process.
+
+        For a transport that no signal can end in time (MCP over stdio: its reader thread
+        blocks on stdin until the client writes or closes it). An exception of ``run()`` is
+        raised here.
+        """
+        woken = self._woken = threading.Event()
+        failure: list[BaseException] = []
+
+        def target() -> None:
+            try:
+                run()
+            except BaseException as exc:  # raised again on the main thread
+                failure.append(exc)
+            finally:
+                woken.set()
+
+        if threading.current_thread() is threading.main_thread():
+            self._previous.setdefault(signal.SIGINT, signal.signal(signal.SIGINT, self._handle))
+        threading.Thread(target=target, name=name, daemon=True).start()
+        woken.wait()
+        if failure and self.signum is None:
+            raise failure[0]
 
     def interrupted(self) -> None:
         """Serving ended by ``KeyboardInterrupt``: SIGINT, unless SIGTERM or SIGHUP came."""
@@ -80,8 +114,9 @@ class Shutdown:
         """From now on a signal is noted and interrupts nothing (the clean-up runs to its end)."""
         self._held = True
         if threading.current_thread() is threading.main_thread():
-            previous = signal.signal(signal.SIGINT, self._handle)
-            self._previous.setdefault(signal.SIGINT, previous)
+            for signum in (signal.SIGINT, *_ENDING):
+                previous = signal.signal(signum, self._handle)
+                self._previous.setdefault(signum, previous)
 
     @property
     def name(self) -> str | None:

@@ -60,6 +60,9 @@ def test_a_line_too_long_is_refused_and_the_channel_serves_on(served, tmp_path: 
     for payload in (b"x" * 200_000 + b"\n", request("approve", [digest], LONG * 10) + b"\n"):
         (answer,) = send(path, payload)
         assert answer["ok"] is False and "too large" in answer["error"]
+    # the connection serves on after an over-long line: its rest is skipped, not read as a request
+    answers = send(path, b"y" * 50_000 + b"\n" + request("pending", []) + b"\n")
+    assert [a["ok"] for a in answers] == [False, True] and digest in answers[1]["text"]
     unchanged(op, tmp_path, digest, before)
     assert digest in ask(path, "pending", operator="alice")["text"]
 
