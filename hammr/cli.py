@@ -152,6 +152,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="record cameras, depth, point clouds, detections, the tool path and the plan's "
         "steps to a Rerun file, or open the viewer when no file is given (hammr[rerun])",
     )
+    run.add_argument(
+        "--viewer",
+        action="store_true",
+        help="watch the simulated scene in MuJoCo's own viewer (a window; needs a display) "
+        "from when the task is loaded until the run ends, motions at their real speed",
+    )
     _add_llm(run)
     _add_detector(run)
     run.set_defaults(handler=_run_command)
@@ -293,6 +299,10 @@ def _run_command(args: argparse.Namespace) -> int:
     from hammr.sim.backend import MujocoBackend
 
     _check_run_outputs(args)
+    if args.viewer:
+        from hammr.sim.viewer import check_viewer
+
+        check_viewer()  # no display: said before anything is planned, asked or moved
     console = ConsoleApprover("console user", image_dir=args.images)
     approve: Approver
     if args.yes:
@@ -318,6 +328,10 @@ def _run_command(args: argparse.Namespace) -> int:
         listeners.append(RerunRecording(backend, args.rerun or None))
 
     def on_loaded(task: object) -> None:
+        if args.viewer:
+            from hammr.sim.viewer import SimViewer
+
+            listeners.append(SimViewer(backend))
         if args.video:
             from hammr.video import EpisodeVideo
 
