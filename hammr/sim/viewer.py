@@ -2,14 +2,18 @@
 
 The viewer is MuJoCo's passive viewer (``mujoco.viewer.launch_passive``): a window, drawn by
 GLFW on the desktop's display, that shows the current episode's model and is synced from the
-simulation as it steps. It looks only: the simulation runs in hammr, the window's own physics
-controls do nothing, and closing the window stops nothing (the plan runs on). Offscreen camera
+simulation as it steps. It looks only. The window is given a copy of the model and of the
+simulation's data, overwritten from the simulation at each update, so what its keys and mouse
+can do to a passive viewer's data (a reset, a perturbation with Ctrl and the mouse, a keyframe,
+zeroing the controls; its sync also clears ``xfrc_applied``) never reaches the simulation; the
+camera moves freely. Closing the window stops nothing (the plan runs on). Offscreen camera
 rendering (``MUJOCO_GL``, ``egl`` by default) is unaffected: the window has a GL context of its
 own.
 """
 
 from __future__ import annotations
 
+import copy
 import os
 import queue
 import sys
@@ -95,7 +99,9 @@ class SimViewer:
         backend: a :class:`~hammr.sim.backend.MujocoBackend` with a task loaded.
         realtime: while the window is open, pace the simulation so that a simulated second
             takes at least a wall second, so motions play at their real speed (the run then
-            lasts at least its robot time). ``False`` shows the simulation as fast as it runs.
+            lasts at least its robot time). ``False`` shows the simulation as fast as it runs;
+            the window then shows the end of a move only at the next update (a tick, an event
+            or :meth:`sync`).
         fps: the window's updates per wall second, 1 to 240.
 
     Raises:
@@ -115,13 +121,19 @@ class SimViewer:
             raise InvalidInputError(f"realtime must be True or False, got {realtime!r}.")
         if isinstance(fps, bool) or not isinstance(fps, int | float) or not 1 <= fps <= 240:
             raise InvalidInputError(f"fps must be a number from 1 to 240, got {fps!r}.")
+        import mujoco
+
         self.model = backend.model  # raises BackendError when no task is loaded
         self.data = backend.data
         self._controller = backend.controller
         self.realtime = realtime
         self.period = 1.0 / float(fps)
         check_viewer()
-        self._handle = _launch(self.model, self.data)
+        # What the window is given and may change: copies, overwritten at each update.
+        self.shown_model = copy.copy(self.model)
+        self.shown_data = mujoco.MjData(self.shown_model)
+        mujoco.mj_copyData(self.shown_data, self.shown_model, self.data)
+        self._handle = _launch(self.shown_model, self.shown_data)
         with self._handle.lock():
             camera = self._handle.cam
             camera.lookat[:] = _VIEW_TARGET_WORLD
@@ -142,7 +154,11 @@ class SimViewer:
     def sync(self) -> None:
         """Show the simulation's state now (does nothing once the window is closed)."""
         if self.is_running():
+            import mujoco
+
             assert self._handle is not None
+            with self._handle.lock():
+                mujoco.mj_copyData(self.shown_data, self.shown_model, self.data)
             self._handle.sync()
             self.syncs += 1
             self._last_sync = time.monotonic()

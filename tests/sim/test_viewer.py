@@ -95,6 +95,8 @@ def test_the_viewer_shows_the_scene_follows_the_simulation_and_closes(
     assert (tmp_path / "opened.png").exists()
     assert seen["synced_while_moving"] > 0, "the window was not updated while the arm moved"
     assert seen["changed"] is not None, "the window did not change as the arm moved"
+    assert seen["simulation_kept"] is True, "the window's data reached the simulation"
+    assert seen["window_restored"] is True
     assert seen["running_after_close"] is False
     assert seen["cleared"] is True, "the window stayed open after close()"
 
@@ -123,7 +125,8 @@ def test_hammr_run_viewer_shows_the_run_and_closes_at_the_end(
     assert run.returncode == 0, out[-2000:] + err[-3000:]  # 0: the task was solved
     assert frames, "no window showed the scene during the run"
     screen.save(frames[-1], tmp_path / "run.png")
-    assert len(frames) >= 2, "the window never changed while the arm moved"
+    # Two frames differ as the viewer aims its camera; the rest as the arm moves.
+    assert len(frames) >= 5, "the window did not follow the arm as it moved"
     assert screen.lit(screen.screenshot(framebuffer)) == 0.0, "the window outlived the run"
 
 

@@ -59,6 +59,20 @@ def wait_for(framebuffer: Path, test, timeout: float = 60.0) -> NDArray[np.uint8
     return None
 
 
+def settled(framebuffer: Path, timeout: float = 60.0) -> NDArray[np.uint8] | None:
+    """The screen once a window shows and stops changing (the viewer draws its first frame or
+    two before its camera is aimed), polled for up to ``timeout`` s."""
+    end = time.monotonic() + timeout
+    before = None
+    while time.monotonic() < end:
+        image = screenshot(framebuffer)
+        if lit(image) > SHOWN and before is not None and np.array_equal(image, before):
+            return image
+        before = image
+        time.sleep(0.3)
+    return None
+
+
 def save(image: NDArray[np.uint8] | None, path: Path) -> None:
     if image is not None:
         from PIL import Image
@@ -67,6 +81,7 @@ def save(image: NDArray[np.uint8] | None, path: Path) -> None:
 
 
 def main(framebuffer: Path, out: Path) -> None:
+    from hammr.sim import robot
     from hammr.sim.backend import MujocoBackend
     from hammr.sim.viewer import SimViewer
 
@@ -75,18 +90,29 @@ def main(framebuffer: Path, out: Path) -> None:
     report: dict[str, object] = {}
     viewer = SimViewer(backend, realtime=False)
     report["running"] = viewer.is_running()
-    opened = wait_for(framebuffer, lambda im: lit(im) > SHOWN)
+    opened = settled(framebuffer)
     save(opened, out / "opened.png")
     report["opened_lit"] = None if opened is None else lit(opened)
     syncs = viewer.syncs
     tool = backend.get_state().tool_position
     backend.move_to_position(tool + np.array([0.0, 0.15, 0.1]), speed=0.5)
     report["synced_while_moving"] = viewer.syncs - syncs
+    viewer.sync()  # the end of the move (unpaced, the last tick's update may be older)
     moved = None
     if opened is not None:
         moved = wait_for(framebuffer, lambda im: changed(im, opened) > 0.002)
     save(moved, out / "moved.png")
     report["changed"] = None if moved is None or opened is None else changed(moved, opened)
+    # What the window's keys and mouse may do to the data it was given stays in the window.
+    hand = backend.model.body(robot.HAND_BODY).id
+    backend.data.xfrc_applied[hand] = (0.0, 0.0, 0.0, 0.0, 0.0, 1e-9)
+    qpos = backend.data.qpos.copy()
+    viewer.shown_data.qpos[:] = 0.0  # as the window's Backspace (reset) would
+    viewer.sync()
+    report["simulation_kept"] = bool(
+        np.array_equal(backend.data.qpos, qpos) and backend.data.xfrc_applied[hand, 5] == 1e-9
+    )
+    report["window_restored"] = bool(np.array_equal(viewer.shown_data.qpos, qpos))
     viewer.close()
     report["running_after_close"] = viewer.is_running()
     cleared = wait_for(framebuffer, lambda im: lit(im) == 0.0)
