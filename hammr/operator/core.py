@@ -46,6 +46,7 @@ from hammr.backend import (
 from hammr.backend_checks import checked_observation, checked_state
 from hammr.errors import ApprovalError, InvalidInputError
 from hammr.grounded import GroundedPlan
+from hammr.operator import limits
 from hammr.operator.control import ControlLease
 from hammr.operator.grounding import differences, preview
 from hammr.operator.guard import StopGuard
@@ -262,7 +263,7 @@ class Operator:
         """
         if not isinstance(approver, str) or not approver.strip():
             raise InvalidInputError("An approval must name the operator who gives it.")
-        name = approver.strip()
+        name = limits.name(approver)
         with self._lock:  # the check, the seal and the move to "approved": one step
             record = self.plans.expect(digest, ("awaiting_approval",), "approve")
             plan = record.plan
@@ -294,7 +295,7 @@ class Operator:
             ApprovalError: the plan was already rejected.
         """
         digest = self.plans.get(digest).plan.digest  # InvalidInputError for an unknown one
-        decision = Decision.reject(reason, approver)  # validates the reason and the name
+        decision = Decision.reject(limits.reason(reason), limits.name(approver))
         with self._lock:  # the check, the record and the move to "rejected": one step
             record = self.plans.expect(digest, ("awaiting_approval",), "reject")
             self.audit.record(

@@ -253,3 +253,23 @@ def test_a_malformed_frame_or_state_is_the_backends_fault(tmp_path):
         with pytest.raises(BackendError):
             look()
     op.close()
+
+
+@pytest.mark.parametrize(
+    "name",
+    ["x" * 10_000, "alice\nbob", "\u202ealice", "alice\x00"],
+    ids=["long", "newline", "bidi", "nul"],
+)
+def test_a_bad_name_or_reason_is_an_input_error_in_process(robot, tmp_path, name):
+    from hammr.errors import InvalidInputError
+
+    op = make(robot, tmp_path)
+    digest = op.propose("client", "reach the red target").plan.digest
+    with pytest.raises(InvalidInputError):
+        op.approve(digest, name)
+    with pytest.raises(InvalidInputError):
+        op.reject(digest, "wrong block", name)
+    with pytest.raises(InvalidInputError):
+        op.reject(digest, name, "alice")
+    assert op.plans.get(digest).status == "awaiting_approval"
+    op.close()
