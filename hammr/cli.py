@@ -36,7 +36,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from hammr.argtypes import non_negative, positive
-from hammr.errors import HammrError
+from hammr.errors import HammrError, InvalidInputError
 
 if TYPE_CHECKING:
     from hammr.approval import Approver, Decision
@@ -281,8 +281,15 @@ _show_and_approve = _ShowAndApprove()
 
 def _check_run_outputs(args: argparse.Namespace) -> None:
     """Every output path of ``hammr run``, before anything is planned, asked or moved."""
-    from hammr.outputs import check_output_file
+    from hammr.outputs import check_output_dir, check_output_file
 
+    if args.images is not None:  # an existing folder, as its help says
+        if not Path(args.images).is_dir():
+            raise InvalidInputError(
+                f"--images {args.images}: the folder does not exist; make it first or give "
+                "another folder."
+            )
+        check_output_dir(args.images, "--images")
     if args.video:
         check_output_file(args.video, "--video", suffixes=(".mp4",))
     if args.audit:
@@ -394,11 +401,11 @@ def run_demo(
     """
     import cv2
 
+    from hammr.outputs import check_output_dir
     from hammr.sim.backend import MujocoBackend
     from hammr.sim.oracle import solve
 
-    folder = Path(out)
-    folder.mkdir(parents=True, exist_ok=True)
+    folder = check_output_dir(out, "--out")
     video_path = folder / "demo.mp4"
     image_path = folder / "front.png"
 

@@ -2,7 +2,9 @@
 
 A bad path (a missing or read-only folder, a folder where a file should be, a file that
 cannot be replaced) is an InvalidInputError with one sentence, raised before the first episode or
-before approval is asked, so nothing has moved when it is reported.
+before approval is asked, so nothing has moved when it is reported. Missing folders are never
+made on the way: a mistyped ``--video /tmp/vidoes/x.mp4`` is refused, not written somewhere new.
+An output folder (``--videos DIR``) may itself be new, but the folder it goes into must exist.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ __all__ = ["check_output_dir", "check_output_file"]
 def check_output_file(
     path: str | os.PathLike[str], what: str, *, suffixes: Sequence[str] | None = None
 ) -> Path:
-    """``path`` as a Path when a file can be written there (its folder is made if missing).
+    """``path`` as a Path when a file can be written there (in a folder that exists).
 
     Args:
         path: the file to be written.
@@ -28,7 +30,7 @@ def check_output_file(
         suffixes: accepted file endings (lower case, with the dot), or ``None`` for any.
 
     Raises:
-        InvalidInputError: it cannot be written.
+        InvalidInputError: it cannot be written, or its folder does not exist.
     """
     file = Path(path)
     if suffixes is not None and file.suffix.lower() not in suffixes:
@@ -43,26 +45,34 @@ def check_output_file(
 
 
 def check_output_dir(path: str | os.PathLike[str], what: str) -> Path:
-    """``path`` as a Path when files can be written in it (it is made if missing).
+    """``path`` as a Path when files can be written in it: an existing folder, or a new one
+    (made here) in a folder that exists.
 
     Raises:
-        InvalidInputError: it is a file, or it cannot be made or written.
+        InvalidInputError: it is a file, the folder it would go into does not exist, or it
+            cannot be made or written.
     """
     folder = Path(path)
     if folder.exists() and not folder.is_dir():
         raise InvalidInputError(f"{what} {folder} is a file; give a folder.")
+    if not folder.exists():
+        _check_folder(folder.parent, what, folder)
+        try:
+            folder.mkdir()
+        except OSError as exc:
+            reason = exc.strerror or type(exc).__name__
+            raise InvalidInputError(
+                f"{what} {folder}: cannot make folder {folder} ({reason})."
+            ) from None
     _check_folder(folder, what, folder)
     return folder
 
 
 def _check_folder(folder: Path, what: str, shown: Path) -> None:
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        reason = exc.strerror or type(exc).__name__
+    if not folder.is_dir():
         raise InvalidInputError(
-            f"{what} {shown}: cannot make folder {folder} ({reason})."
-        ) from None
+            f"{what} {shown}: folder {folder} does not exist; make it first or give another path."
+        )
     try:  # a real probe: permission bits say little to root or on read-only mounts
         with tempfile.TemporaryFile(dir=folder):
             pass

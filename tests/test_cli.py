@@ -291,3 +291,28 @@ def test_an_option_that_would_change_nothing_is_refused(capsys) -> None:
     assert exc.value.code == 2
     err = capsys.readouterr().err
     assert "hammr: error: unrecognized arguments: --full-relook" in err.splitlines()[-1]
+
+
+@pytest.mark.parametrize(
+    ("option", "name"),
+    [("--video", "x.mp4"), ("--rerun", "x.rrd"), ("--audit", "x.jsonl"), ("--images", "")],
+)
+def test_an_output_in_a_missing_folder_is_refused_before_anything_runs(
+    option: str, name: str, tmp_path: Path, capsys
+) -> None:
+    bad = tmp_path / "nonexistent" / "dir" / name if name else tmp_path / "nonexistent"
+    log = tmp_path / "audit.jsonl"
+    argv = ["run", "reach the red target", "--yes", option, str(bad)]
+    if option != "--audit":
+        argv += ["--audit", str(log)]
+    assert main(argv) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and len(captured.err.strip().splitlines()) == 1
+    assert "does not exist" in captured.err
+    assert not (tmp_path / "nonexistent").exists() and not log.exists()
+
+
+def test_demo_refuses_an_output_folder_in_a_missing_folder(tmp_path: Path, capsys) -> None:
+    assert main(["demo", "--out", str(tmp_path / "no" / "out")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    assert not (tmp_path / "no").exists()

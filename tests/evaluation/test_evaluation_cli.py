@@ -201,3 +201,14 @@ def test_a_bad_depth_noise_is_one_line_before_any_episode(bad: str, capsys) -> N
     assert exc.value.code == 2
     err = capsys.readouterr().err
     assert "--depth-noise" in err and "fraction" in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("option", ["--json", "--csv", "--jsonl", "--plot", "--videos"])
+def test_an_output_in_a_missing_folder_is_refused_before_any_episode(
+    option: str, tmp_path: Path, capsys
+) -> None:
+    bad = tmp_path / "nonexistent" / ("out.png" if option == "--plot" else "out")
+    argv = ["eval", "--episodes", "1", "--tasks", "reach_target", "--quiet", option, str(bad)]
+    assert main(argv) == 2
+    assert "does not exist" in capsys.readouterr().err
+    assert not (tmp_path / "nonexistent").exists()
