@@ -40,6 +40,7 @@ from hammr.errors import HammrError, InvalidInputError
 
 if TYPE_CHECKING:
     from hammr.approval import Approver, Decision
+    from hammr.backend import TaskInfo
     from hammr.grounded import GroundedPlan
     from hammr.plan import Plan
     from hammr.planner import Planner
@@ -327,6 +328,7 @@ def _run_command(args: argparse.Namespace) -> int:
         detector = GroundingDinoDetector(args.dino_model)
         detector.load()
     planner = _planner(args)
+    seed, drawn = (args.seed, False) if args.seed is not None else (_draw_seed(), True)
     backend = MujocoBackend()
     listeners: list[Any] = []
     if args.rerun is not None:
@@ -334,7 +336,9 @@ def _run_command(args: argparse.Namespace) -> int:
 
         listeners.append(RerunRecording(backend, args.rerun or None))
 
-    def on_loaded(task: object) -> None:
+    def on_loaded(task: TaskInfo) -> None:
+        again = f" (drawn; --seed {seed} lays this scene out again)" if drawn else ""
+        print(f"task {task.name}, variation {task.variation}, seed {seed}{again}", flush=True)
         if args.viewer:
             from hammr.sim.viewer import SimViewer
 
@@ -361,7 +365,7 @@ def _run_command(args: argparse.Namespace) -> int:
             planner=planner,
             detector=detector,
             audit=args.audit,
-            seed=args.seed,
+            seed=seed,
             variation=args.variation,
             on_task_loaded=on_loaded,
             grounded=not args.ungrounded,
@@ -380,6 +384,13 @@ def _run_command(args: argparse.Namespace) -> int:
         print("hammr run: interrupted; the arm was stopped where it was.", file=sys.stderr)
         return 130
     return 0 if result.success else 1
+
+
+def _draw_seed() -> int:
+    """A fresh episode seed, short enough to type back after ``--seed``."""
+    import secrets
+
+    return secrets.randbelow(1_000_000)
 
 
 def run_demo(

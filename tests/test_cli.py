@@ -316,3 +316,21 @@ def test_demo_refuses_an_output_folder_in_a_missing_folder(tmp_path: Path, capsy
     assert main(["demo", "--out", str(tmp_path / "no" / "out")]) == 2
     assert "does not exist" in capsys.readouterr().err
     assert not (tmp_path / "no").exists()
+
+
+def test_run_without_a_seed_draws_one_prints_it_and_records_it(
+    monkeypatch, tmp_path: Path, capsys
+) -> None:
+    import io
+    import json
+
+    monkeypatch.setattr("sys.stdin", io.StringIO(""))  # nothing needs to move for this
+    log = tmp_path / "audit.jsonl"
+    assert main(["run", "reach the red target", "--audit", str(log)]) == 2
+    out = capsys.readouterr().out
+    (loaded,) = [
+        r for r in map(json.loads, log.read_text().splitlines()) if r["event"] == "task_loaded"
+    ]
+    seed = loaded["data"]["seed"]
+    assert isinstance(seed, int) and seed >= 0
+    assert f"--seed {seed}" in out  # the person can lay the same scene out again
