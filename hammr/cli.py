@@ -263,7 +263,11 @@ def _plan_command(args: argparse.Namespace) -> int:
 
 class _ShowAndApprove:
     """``--yes``: print the plan (grounded when it is), then approve it with the named
-    always-approve approver."""
+    always-approve approver; with ``image_dir``, write the detection image there as the
+    console approver does."""
+
+    def __init__(self, image_dir: str | None = None) -> None:
+        self.image_dir = None if image_dir is None else Path(image_dir)
 
     def __call__(self, plan: Plan) -> Decision:
         from hammr.approval import always_approve
@@ -273,11 +277,12 @@ class _ShowAndApprove:
         return always_approve(plan)
 
     def review_grounded(self, plan: Plan, grounded: GroundedPlan) -> Decision:
+        from hammr.approval.console import write_detection_image
+
         print(grounded.to_text())
+        if self.image_dir is not None:
+            print(write_detection_image(self.image_dir, plan, grounded))
         return self(plan)
-
-
-_show_and_approve = _ShowAndApprove()
 
 
 def _check_run_outputs(args: argparse.Namespace) -> None:
@@ -314,7 +319,7 @@ def _run_command(args: argparse.Namespace) -> int:
     console = ConsoleApprover("console user", image_dir=args.images)
     approve: Approver
     if args.yes:
-        approve = _show_and_approve
+        approve = _ShowAndApprove(args.images)
     elif args.auto_approve_low:
         approve = auto_approve(RiskLevel.LOW, person=console)
     else:
@@ -330,6 +335,13 @@ def _run_command(args: argparse.Namespace) -> int:
     planner = _planner(args)
     seed, drawn = (args.seed, False) if args.seed is not None else (_draw_seed(), True)
     backend = MujocoBackend()
+    unknown = [c for c in args.cameras if c not in backend.cameras()]
+    if unknown:  # said before anything is planned, asked or moved
+        backend.close()
+        raise InvalidInputError(
+            f"--cameras: unknown camera(s) {', '.join(unknown)}; the cameras are "
+            f"{', '.join(backend.cameras())}."
+        )
     listeners: list[Any] = []
     if args.rerun is not None:
         from hammr.video.rerun_log import RerunRecording

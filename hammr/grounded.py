@@ -280,9 +280,7 @@ class GroundedPlan(BaseModel):
             f"  Tolerance: {format_length(self.tolerance)}: if any object has moved, or any "
             "goal would lie, farther than this from what is shown, the arm does not move."
         )
-        if self.image is not None:
-            lines.append(f"  Image: {self.image.camera} camera, detections drawn.")
-        return "\n".join(lines)
+        return "\n".join(lines)  # the image is announced by whoever shows or writes it
 
 
 def _xyz(v: tuple[float, float, float]) -> str:

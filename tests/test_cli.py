@@ -334,3 +334,31 @@ def test_run_without_a_seed_draws_one_prints_it_and_records_it(
     seed = loaded["data"]["seed"]
     assert isinstance(seed, int) and seed >= 0
     assert f"--seed {seed}" in out  # the person can lay the same scene out again
+
+
+def test_no_image_is_announced_unless_one_is_written(monkeypatch, tmp_path: Path, capsys) -> None:
+    import io
+
+    monkeypatch.setattr("sys.stdin", io.StringIO("n: not now\n"))
+    assert main(["run", "reach the red target", "--seed", "1"]) == 2
+    out = capsys.readouterr().out
+    assert "Grounded in the scene" in out
+    assert "Image:" not in out and "detections drawn" not in out.lower()
+
+
+def test_yes_with_images_writes_the_image_it_announces(tmp_path: Path, capsys) -> None:
+    argv = ["run", "reach the red target", "--yes", "--seed", "1", "--images", str(tmp_path)]
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    (image,) = tmp_path.glob("plan-*.png")
+    assert image.read_bytes().startswith(b"\x89PNG") and f"Detections drawn: {image}" in out
+
+
+def test_an_unknown_camera_is_refused_before_anything_runs(tmp_path: Path, capsys) -> None:
+    log = tmp_path / "audit.jsonl"
+    argv = ["run", "reach the red target", "--yes", "--audit", str(log)]
+    assert main([*argv, "--video", str(tmp_path / "x.mp4"), "--cameras", "front", "side"]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and len(captured.err.strip().splitlines()) == 1
+    assert "side" in captured.err and "overhead" in captured.err  # what there is instead
+    assert not log.exists() and not (tmp_path / "x.mp4").exists()

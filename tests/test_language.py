@@ -432,3 +432,20 @@ def test_a_bare_number_in_millimetres_where_the_plan_shows_mm() -> None:
 
     push = dict(default_parameters(Category.PUSH))
     assert parse_edits("push depth 4", push) == [_p("push_depth", "set", 4, "mm")]  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize(
+    ("text", "unread"),
+    [
+        ("make it faster", None),
+        ("make it faster and set the lift height to 5 cm", "make it faster"),
+    ],
+)
+def test_an_unread_edit_is_named_once(text: str, unread: str | None) -> None:
+    with pytest.raises(EditError) as caught:
+        parse_edits(text, STACK_PARAMS)
+    message = str(caught.value)
+    if unread is None:  # the whole request: not "'make it faster' in 'make it faster'"
+        assert message.count("make it faster") == 1 and "Could not read 'make it faster'" in message
+    else:  # a part of a longer request: which part, in which request
+        assert f"Could not read {unread!r} in {text!r}" in message

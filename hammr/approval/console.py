@@ -14,7 +14,20 @@ from hammr.errors import InvalidInputError
 from hammr.grounded import GroundedPlan
 from hammr.plan import Plan
 
-__all__ = ["ConsoleApprover"]
+__all__ = ["ConsoleApprover", "write_detection_image"]
+
+
+def write_detection_image(folder: Path, plan: Plan, grounded: GroundedPlan) -> str:
+    """Write ``grounded``'s image (the detections drawn) into ``folder``; the line that says
+    where it is, or why there is none."""
+    if grounded.image is None:
+        return "  (no camera image to draw the detections on)"
+    path = folder / f"plan-{plan.digest[:12]}-{grounded.image.camera}.png"
+    try:
+        path.write_bytes(grounded.image.png)
+    except OSError as exc:
+        return f"  (the detection image could not be written: {exc})"
+    return f"  Detections drawn: {path}"
 
 
 class ConsoleApprover:
@@ -63,13 +76,8 @@ class ConsoleApprover:
         """Show ``plan`` and what the arm will do in the scene, then read the decision."""
         writer = self._io()[1]
         writer.write(plan.to_text() + "\n\n" + grounded.to_text() + "\n")
-        if self._image_dir is not None and grounded.image is not None:
-            path = self._image_dir / f"plan-{plan.digest[:12]}-{grounded.image.camera}.png"
-            try:
-                path.write_bytes(grounded.image.png)
-                writer.write(f"  Detections drawn: {path}\n")
-            except OSError as exc:
-                writer.write(f"  (the detection image could not be written: {exc})\n")
+        if self._image_dir is not None:
+            writer.write(write_detection_image(self._image_dir, plan, grounded) + "\n")
         return self._read()
 
     def _read(self) -> Decision:

@@ -324,7 +324,7 @@ def _parse_clause(
                 raise EditError(
                     f"Which parameter does {clause!r} mean? This plan has: {', '.join(names)}."
                 )
-            raise EditNotUnderstood(f"Could not read {clause!r} in {request!r}. {_EDIT_EXAMPLES}")
+            raise _unread(clause, request)
         return [], pending, pending_direction, last_structural
     if len(quantities) > 1:
         raise EditError(f"Give one value per parameter ({clause!r}). {_EDIT_EXAMPLES}")
@@ -332,7 +332,7 @@ def _parse_clause(
     if set(before) - _FILLER - _SET - _INCREASE - _DECREASE - _LIST_WORDS - {"_"}:
         # "make it gentler on the approach and set ... to 5 cm": words the rules cannot read
         # stand between the parameter and its value.
-        raise EditNotUnderstood(f"Could not read {clause!r} in {request!r}. {_EDIT_EXAMPLES}")
+        raise _unread(clause, request)
     if pending and set(before) & (_SET | _INCREASE | _DECREASE):
         # "raise the approach height and set the lift height to 5 cm": the value has its own
         # verb, so it does not also belong to the parameters named before it.
@@ -443,6 +443,13 @@ def _shown_unit(
         + " or ".join(f"'{number} {u}'" for u in offered)
         + ". The plan is unchanged."
     )
+
+
+def _unread(clause: str, request: str) -> EditNotUnderstood:
+    """The error for a clause the rules cannot read; the request is named only when the clause
+    is a part of it."""
+    where = "" if clause == " ".join(_clauses(_edit_words(request))) else f" in {request!r}"
+    return EditNotUnderstood(f"Could not read {clause!r}{where}. {_EDIT_EXAMPLES}")
 
 
 def _no_value(request: str, params: Sequence[str]) -> EditNotUnderstood:
