@@ -177,6 +177,15 @@ def test_ctrl_c_during_a_move_stops_the_arm() -> None:
     assert backend.moves == 2
 
 
+def test_ctrl_c_during_a_move_keeps_the_robot_time_it_ran() -> None:
+    backend = Faulty("ctrl-c")  # the second move runs 0.5 s on the robot's clock, then Ctrl-C
+    approved = request_approval(PLANNER.plan(LIFT), always_approve)
+    result = MotionAgent(backend).execute(approved, pick_scene())
+    assert result.interrupted
+    assert result.outcomes[-1].sim_time == pytest.approx(0.5)  # measured on the robot's clock
+    assert result.sim_time == pytest.approx(backend.time)  # every robot second is counted
+
+
 def test_a_cancel_token_stops_before_the_next_action() -> None:
     cancel = threading.Event()
     backend = FakeBackend()

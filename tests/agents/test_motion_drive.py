@@ -124,6 +124,32 @@ def test_a_cancel_token_stops_a_gripper_action_that_hangs() -> None:
     assert [c for c in backend.motions() if c[0] == "gripper"] == [("gripper", "open")]
 
 
+@pytest.mark.parametrize(("report", "robot_s"), [("stopped", 0.2), ("success", 0.5)])
+def test_a_stopped_move_keeps_its_robot_time(report: str, robot_s: float) -> None:
+    backend = Hanging(hang_at=2, report=report)
+    token = threading.Event()
+    approved = request_approval(PLANNER.plan(LIFT), always_approve)
+    setter = _cancel_when_hung(backend.hung, token)
+    result = MotionAgent(backend).execute(approved, pick_scene(), cancel=token)
+    setter.join(SAFETY)
+    cut = result.outcomes[-1]
+    assert result.interrupted and not cut.success
+    assert cut.sim_time == pytest.approx(robot_s)  # what the stopped move's result said
+    assert result.sim_time == pytest.approx(sum(o.sim_time for o in result.outcomes))
+    # every action before (the fake's clock: the hung move adds nothing to it), then the cut one
+    assert result.sim_time == pytest.approx(backend.time + robot_s)
+
+
+def test_a_stopped_gripper_action_keeps_its_robot_time() -> None:
+    backend = HangingGripper()
+    token = threading.Event()
+    approved = request_approval(PLANNER.plan(LIFT), always_approve)
+    setter = _cancel_when_hung(backend.hung, token)
+    result = MotionAgent(backend).execute(approved, pick_scene(), cancel=token)
+    setter.join(SAFETY)
+    assert result.interrupted and result.outcomes[-1].sim_time == pytest.approx(0.1)
+
+
 def _approved_recovery(backend: FakeBackend):  # type: ignore[no-untyped-def]
     recovery = propose_recovery(
         tuple(backend.position), (0.3, 0.0, 0.3), from_digest="a" * 64, reason="a test halt"

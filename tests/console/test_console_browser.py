@@ -177,6 +177,7 @@ def test_stop_halts_the_arm_mid_episode(page: Page, console: Console) -> None:
     finally:
         console.live.pace = None
     assert page.get_attribute("#result-text", "data-verdict") == "stopped"
+    assert page.inner_text("#plan-status") == "stopped"  # not "executed"
     page.wait_for_selector("#audit li:text('execution_halted')")
     events = _events(console)
     started = max(i for i, e in enumerate(events) if e["event"] == "execution_started")
@@ -188,6 +189,12 @@ def test_stop_halts_the_arm_mid_episode(page: Page, console: Console) -> None:
     cut = actions[-1]
     assert not cut["success"] and "stopped" in cut["detail"]
     assert cut["index"] == len(actions) <= 3  # no step after the stop ran
+    # The stopped move's robot time is counted, in the step and in the page's result.
+    assert cut["sim_time"] > 0
+    robot_s = round(sum(a["sim_time"] for a in actions), 3)
+    assert halted["sim_time"] == pytest.approx(robot_s, abs=1e-3)
+    shown_s = re.search(r"([\d.]+) s of robot time", page.inner_text("#result-text"))
+    assert shown_s is not None and float(shown_s.group(1)) == pytest.approx(robot_s, abs=2e-3)
     # The halted move never reached its goal, the tool goal shown for that step.
     shown = page.inner_text(f"#grounded-steps li:nth-child({cut['index']})")
     goal = [float(x) for x in re.findall(r"-?\d+\.\d+", shown.split("tool to")[1])[:3]]

@@ -114,18 +114,21 @@ class _Actions(_Routes):
         sim_time = 0.0
         result = None
         for point in waypoints:
-            result = self._drive.move(
-                run,
-                step,
-                point,
-                yaw=run.yaw,
-                speed=speed if speed is not None else self._speed,
-                approach=run.approach,
-            )
+            try:
+                result = self._drive.move(
+                    run,
+                    step,
+                    point,
+                    yaw=run.yaw,
+                    speed=speed if speed is not None else self._speed,
+                    approach=run.approach,
+                )
+            except _Interrupted as cut:  # the earlier waypoints' robot time is kept too
+                raise _Interrupted(sim_time + cut.sim_time) from None
             sim_time += result.sim_time
             self._acted(step, result)
             if result.stopped:
-                raise _Interrupted
+                raise _Interrupted(sim_time)  # the step's robot time so far is kept
             if (
                 not result.success
                 and result.blocked

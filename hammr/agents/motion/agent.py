@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -161,9 +162,12 @@ class MotionAgent(_Grounding, _Actions):
                     with lease.at(step.index):
                         outcome = self._step(run, step)
                     cause: HaltCause = "failed_step"
-                except (KeyboardInterrupt, _Interrupted):
+                except (KeyboardInterrupt, _Interrupted) as cut:
                     outcome, cause = (
-                        self._failed(step, "Interrupted: the arm was stopped."),
+                        replace(
+                            self._failed(step, "Interrupted: the arm was stopped."),
+                            sim_time=getattr(cut, "sim_time", 0.0),  # the robot time it ran
+                        ),
                         "interrupted",
                     )
                 except ApprovalError as exc:
@@ -279,8 +283,15 @@ class MotionAgent(_Grounding, _Actions):
                     with lease.at(index):
                         outcome = self._recovery_action(run, action.step, action.goal, recovery)
                     cause: HaltCause = "failed_step"
-                except (KeyboardInterrupt, _Interrupted):
-                    outcome = StepOutcome(index, primitive, None, False, "Interrupted: stopped.")
+                except (KeyboardInterrupt, _Interrupted) as cut:
+                    outcome = StepOutcome(
+                        index,
+                        primitive,
+                        None,
+                        False,
+                        "Interrupted: stopped.",
+                        sim_time=getattr(cut, "sim_time", 0.0),
+                    )
                     cause = "interrupted"
                 except ApprovalError as exc:
                     outcome = StepOutcome(index, primitive, None, False, str(exc))
@@ -331,7 +342,7 @@ class MotionAgent(_Grounding, _Actions):
         point = np.asarray(goal, dtype=float)
         moved = self._drive.move(run, step, point, speed=recovery.speed)
         if moved.stopped:
-            raise _Interrupted
+            raise _Interrupted(moved.sim_time)
         return StepOutcome(
             step.index,
             step.primitive,

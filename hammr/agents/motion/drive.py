@@ -13,7 +13,9 @@ Every move and gripper action of :class:`~hammr.agents.MotionAgent` goes through
 * reads the cancel token, and watches it while the call runs (:mod:`.watch`): once it is set,
   ``backend.stop()`` is called from the watcher's thread and the call counts as stopped;
 * after a move that ended at rest, measures the tool (``get_state()``) and holds the result to
-  the arrival rule (:mod:`.arrival`).
+  the arrival rule (:mod:`.arrival`);
+* keeps the robot time of an action cut short: a stopped move's own ``sim_time``, or, where a
+  stop or Ctrl-C left no result, the robot's clock (``RobotState.time``) read before and after.
 
 Reading the robot's state and ``stop()`` need no lease: they move nothing. In one Python process
 this stops mistakes and careless code, not hostile code (docs/approval.md says why).
@@ -233,7 +235,8 @@ class _Drive:
 
         Raises:
             ApprovalError: no live lease permits ``step`` (nothing moves).
-            _Interrupted: the cancel token was set before the move.
+            _Interrupted: the cancel token was set before the move, or Ctrl-C came during it
+                (carrying the robot seconds it ran).
             _Fault: a malformed result, or one the measured position contradicts.
         """
         target = np.array(goal, dtype=float)
@@ -241,20 +244,23 @@ class _Drive:
             raise ApprovalError(f"Step {step.index} is a gripper action; the arm does not move.")
         self.permit(run, step, target)
         self._checkpoint(run)
+        began = self._clock()  # for the robot time of a move cut short without a result
         with CancelWatch(run.cancel, self.stop) as watch:
             try:
                 raw = self._backend.move_to_position(
                     target.copy(), yaw=yaw, speed=speed, approach=approach
                 )
+            except KeyboardInterrupt:  # Ctrl-C inside the driver: no result, but a clock
+                raise _Interrupted(self._since(began)) from None
             except Exception:
                 if watch.fired:  # the stop that cut it short made it fail
-                    raise _Interrupted from None
+                    raise _Interrupted(self._since(began)) from None
                 raise
         if watch.fired:
             try:
                 result = _move_result(raw)
             except _Fault:
-                raise _Interrupted from None
+                raise _Interrupted(self._since(began)) from None
             return replace(result, success=False, stopped=True, reason="stopped: cancelled")
         result = _move_result(raw)
         if result.stopped:
@@ -273,7 +279,8 @@ class _Drive:
 
         Raises:
             ApprovalError: no live lease permits ``step``, or it is no gripper action.
-            _Interrupted: the cancel token was set before or during the action.
+            _Interrupted: the cancel token was set before or during the action, or Ctrl-C came
+                (carrying the robot seconds it ran).
             _Fault: a malformed result.
         """
         action = _GRIPPER.get(step.primitive)
@@ -281,15 +288,22 @@ class _Drive:
             raise ApprovalError(f"Step {step.index} is not a gripper action; nothing moves.")
         self.permit(run, step)
         self._checkpoint(run)
+        began = self._clock()
         with CancelWatch(run.cancel, self.stop) as watch:
             try:
                 raw = self._backend.control_gripper(action)
+            except KeyboardInterrupt:  # the agent stops the arm and records it
+                raise _Interrupted(self._since(began)) from None
             except Exception:
                 if watch.fired:
-                    raise _Interrupted from None
+                    raise _Interrupted(self._since(began)) from None
                 raise
         if watch.fired:
-            raise _Interrupted
+            try:
+                spent = _gripper_result(raw).sim_time
+            except _Fault:
+                spent = self._since(began)
+            raise _Interrupted(spent)
         return _gripper_result(raw)
 
     # ------------------------------------------------- no lease: moves nothing
@@ -304,6 +318,21 @@ class _Drive:
         if not math.isfinite(float(state.tool_yaw)):
             raise _Fault(f"get_state reported a tool yaw of {state.tool_yaw!r}.")
         return state
+
+    def _clock(self) -> float | None:
+        """The robot's clock (``RobotState.time``, s), or ``None`` when it cannot be read."""
+        try:
+            now = float(self._backend.get_state().time)
+        except Exception:  # only the robot time of a stopped move depends on it
+            return None
+        return now if math.isfinite(now) else None
+
+    def _since(self, began: float | None) -> float:
+        """Robot seconds since ``began`` by the robot's clock (0.0 when it cannot say)."""
+        now = self._clock()
+        if began is None or now is None:
+            return 0.0
+        return max(0.0, now - began)
 
     def stop(self) -> str | None:
         """Ask the robot to hold where it is; what went wrong, or ``None``."""

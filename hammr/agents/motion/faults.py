@@ -13,7 +13,15 @@ from hammr.errors import MotionError
 
 
 class _Interrupted(Exception):
-    """The cancel token was set (or Ctrl-C was pressed)."""
+    """The cancel token was set (or Ctrl-C was pressed).
+
+    Args:
+        sim_time: robot seconds the step ran before it was stopped (0.0: it had not begun).
+    """
+
+    def __init__(self, sim_time: float = 0.0) -> None:
+        super().__init__("interrupted")
+        self.sim_time = float(sim_time)
 
 
 class _OffPlan(MotionError):

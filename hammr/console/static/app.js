@@ -145,6 +145,13 @@ function showResult(r) {
     li(`${a.primitive}${a.target ? " " + a.target : ""}: ${a.success ? "ok" : a.detail}`)));
 }
 
+// The plan's badge after its run: executed to the end, stopped (the operator's stop or an
+// interruption), or halted (a step failed, a fault, the scene left the approved tolerance).
+function outcomeBadge(r) {
+  if (r.success) return "executed";
+  return r.stopped_by || r.halted_by === "interrupted" ? "stopped" : "halted";
+}
+
 let lastFinished = null;
 function showStatus(s) {
   $("holder").textContent = "robot held by: " + (s.holder || "nobody");
@@ -161,7 +168,7 @@ function showStatus(s) {
     if (lastFinished !== e.started) {
       lastFinished = e.started;
       showResult(e.result);
-      if (plan && plan.digest === e.digest) $("plan-status").textContent = "executed";
+      if (plan && plan.digest === e.digest) $("plan-status").textContent = outcomeBadge(e.result);
       refreshAudit();
     }
   } else {
