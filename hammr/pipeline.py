@@ -55,7 +55,7 @@ from hammr.plan import Plan
 from hammr.planner import Planner
 from hammr.progress import ProgressCallback, Reporter
 
-__all__ = ["EpisodeResult", "matching_variation", "run"]
+__all__ = ["EpisodeResult", "matching_variation", "plan_wants", "run", "variation_fits"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -584,6 +584,18 @@ def matching_variation(robot: RobotBackend, plan: Plan) -> int | None:
     variations = _variations(robot, plan)
     if not variations:
         return None
+    for v, params in enumerate(variations):
+        if variation_fits(params, plan):
+            return v
+    raise VariationError(
+        f"The backend's {plan.task} task has no variation with {plan_wants(plan)}; change the "
+        "command."
+    )
+
+
+def plan_wants(plan: Plan) -> dict[str, Any]:
+    """What of a variation's parameters ``plan`` decides: its colour, its block count (stack
+    tasks) and its destination, where it names them."""
     wanted: dict[str, Any] = {}
     if plan.color is not None:
         wanted["color"] = plan.color
@@ -591,9 +603,10 @@ def matching_variation(robot: RobotBackend, plan: Plan) -> int | None:
         wanted["num_blocks"] = plan.count
     if plan.destination is not None:  # a task whose variations name a destination (place_on)
         wanted["destination"] = plan.destination
-    for v, params in enumerate(variations):
-        if all(params.get(k) == value for k, value in wanted.items() if k in params):
-            return v
-    raise VariationError(
-        f"The backend's {plan.task} task has no variation with {wanted}; change the command."
-    )
+    return wanted
+
+
+def variation_fits(params: Mapping[str, object], plan: Plan) -> bool:
+    """Whether a variation with parameters ``params`` is one ``plan`` can run in: each
+    parameter the plan decides that the variation states is the plan's."""
+    return all(params.get(k) == value for k, value in plan_wants(plan).items() if k in params)

@@ -26,7 +26,7 @@ from mcp.server.mcpserver.exceptions import ToolError
 from mcp_types import CallToolResult, ImageContent, TextContent
 from pydantic import AfterValidator, Field, ValidationError
 
-from hammr.errors import HammrError, InvalidInputError
+from hammr.errors import BackendError, HammrError, InvalidInputError
 from hammr.mcp.observations import URI_PREFIX, ObservationStore, summarize
 from hammr.mcp.wire import error_text, plain
 from hammr.operator import Operator, limits
@@ -36,6 +36,17 @@ from hammr.pipeline import EpisodeResult
 __all__ = ["build_server"]
 
 F = TypeVar("F", bound=Callable[..., Any])
+
+_MEASURED = (
+    "tool_position",
+    "tool_rotation",
+    "tool_yaw",
+    "joint_positions",
+    "gripper_opening",
+    "holding",
+    "time",
+)
+"""The fields of get_current_state that measure the robot."""
 
 
 def _checked(check: Callable[[object, str], Any], what: str) -> AfterValidator:
@@ -79,7 +90,11 @@ def build_server(operator: Operator, store: ObservationStore) -> MCPServer:
             ``execute_plan`` reports ``solved``.
         store: where observation arrays are kept for clients to fetch.
     """
-    server = _AuditedServer(operator, "hammr", instructions=INSTRUCTIONS, log_level="WARNING")
+    from hammr import __version__
+
+    server = _AuditedServer(
+        operator, "hammr", instructions=INSTRUCTIONS, version=__version__, log_level="WARNING"
+    )
 
     def tool(fn: F) -> F:
         """Register ``fn`` as a tool whose hammr errors are tool errors with their class (and
@@ -163,10 +178,28 @@ def build_server(operator: Operator, store: ObservationStore) -> MCPServer:
     @tool
     def get_current_state(ctx: Context) -> dict[str, Any]:
         """The robot's measured state (tool position m and rotation in the base frame, tool
-        yaw rad, joints rad, gripper opening m, holding), who controls it, the manual session
-        and whether the server is gated."""
-        state = operator.state()
+        yaw rad, joints rad, gripper opening m, holding), who controls it, the manual session,
+        whether the server is gated and which task is loaded (name, variation, seed; null
+        before load_task). Before a task is loaded a simulator has no arm to measure: the
+        measured fields are then null and note says so."""
         session = operator.manual_session
+        task = operator.task
+        about = {
+            "controller": operator.lease.holder,
+            "manual_session": None if session is None else session.to_dict(),
+            "gated": operator.gated,
+            "task": None
+            if task is None
+            else {"name": task.name, "variation": task.variation, "seed": task.seed},
+        }
+        try:
+            state = operator.state()
+        except BackendError as exc:
+            if task is not None:  # a loaded robot that cannot say its state: an error
+                raise
+            measured = dict.fromkeys(_MEASURED)
+            note = f"Nothing measured yet: {exc} (load_task moves no real arm)."
+            return {**measured, **about, "note": note}
         return {
             "tool_position": plain(state.tool_position),
             "tool_rotation": plain(state.tool_rotation),
@@ -175,9 +208,7 @@ def build_server(operator: Operator, store: ObservationStore) -> MCPServer:
             "gripper_opening": float(state.gripper_opening),
             "holding": bool(state.holding),
             "time": float(state.time),
-            "controller": operator.lease.holder,
-            "manual_session": None if session is None else session.to_dict(),
-            "gated": operator.gated,
+            **about,
         }
 
     @tool
@@ -269,7 +300,7 @@ def build_server(operator: Operator, store: ObservationStore) -> MCPServer:
         """Plan a command in words ("pick up the red block and lift it up to the target"):
         the plan's text, risk, steps, parameters and digest. It awaits the operator's
         approval at the server; nothing moves."""
-        return _plan(operator.propose(who(ctx), command))
+        return _plan(operator.propose(who(ctx), command, match_scene=True))
 
     @tool
     def edit_plan(digest: Digest, text: EditText, ctx: Context) -> dict[str, Any]:
@@ -305,7 +336,8 @@ def build_server(operator: Operator, store: ObservationStore) -> MCPServer:
         sense, perceive, ground, move. Refused unless the operator approved exactly this plan
         at the server (an approval is used once); the result's digest is the plan that ran,
         which differs when the operator edited it before approving."""
-        return _episode(operator.execute(who(ctx), digest))
+        claim = operator.claim_execution(who(ctx), digest)
+        return _episode(operator.execute_claimed(claim), approved_by=claim.approved_by)
 
     scorer = operator.scorer
     if scorer is not None:
@@ -443,12 +475,14 @@ def _plan(record: PlanRecord) -> dict[str, Any]:
     }
 
 
-def _episode(result: EpisodeResult) -> dict[str, Any]:
+def _episode(result: EpisodeResult, *, approved_by: str | None = None) -> dict[str, Any]:
+    """The result of an execution; ``approved_by``: the operator whose approval, given before
+    it, the execution carried out (named even when it failed before the gate sealed it)."""
     execution = result.execution
     return {
         "digest": result.plan.digest,
         "version": result.plan.version,
-        "approver": None if result.approved is None else result.approved.approver,
+        "approver": approved_by if result.approved is None else result.approved.approver,
         "executed": result.executed,
         "solved": result.solved,
         "error": result.error,

@@ -55,7 +55,7 @@ from hammr.operator.plans import PlanBook, PlanRecord, PlanStateError, PlanStatu
 from hammr.operator.robot import RobotThread
 from hammr.perception.detector import Detector
 from hammr.perception.ground import Object3D
-from hammr.pipeline import EpisodeResult, run
+from hammr.pipeline import EpisodeResult, matching_variation, plan_wants, run, variation_fits
 from hammr.plan import Plan
 from hammr.planner import Planner
 
@@ -122,6 +122,7 @@ class Operator:
         self._claims: set[ExecutionClaim] = set()
         self._lock = threading.Lock()  # every decision and claim of a plan, one at a time
         self._manual: ManualSession | None = None
+        self._task: TaskInfo | None = None  # the task this core loaded last, if any
         audit.record(
             "operator.started",
             gated=gated,
@@ -148,10 +149,42 @@ class Operator:
         task = self._robot.call(
             lambda: self._guarded.load_task(name, seed=seed, variation=variation)
         )
+        self._task = task
         self.audit.record(
             "task_loaded", who=who, name=task.name, variation=task.variation, seed=task.seed
         )
         return task
+
+    @property
+    def task(self) -> TaskInfo | None:
+        """The task this core loaded last, or ``None`` before any (a real cell may need none)."""
+        return self._task
+
+    def scene_problem(self, plan: Plan) -> str | None:
+        """Why ``plan`` cannot run in the task this core loaded (another task, or a variation
+        whose colour, block count or destination is not the plan's), with the load that would
+        fit; ``None`` when it can, or when no task was loaded. Moves nothing.
+
+        The variation that fits is chosen as ``hammr run`` chooses it
+        (:func:`hammr.pipeline.matching_variation`)."""
+        task = self._task
+        if task is None:
+            return None
+        if plan.task == task.name and variation_fits(task.parameters, plan):
+            return None
+        laid_out = ", ".join(f"{k}={v}" for k, v in task.parameters.items())
+        shown = f"{task.name} variation {task.variation}" + (f" ({laid_out})" if laid_out else "")
+        try:
+            fits = self.call(lambda: matching_variation(self._guarded, plan))
+        except InvalidInputError as exc:  # the robot has no variation this plan can run in
+            return f"The loaded scene is {shown}, and {exc}"
+        load = f"load_task('{plan.task}'" + ("" if fits is None else f", variation={fits}") + ")"
+        wants = ", ".join(f"{k}={v}" for k, v in plan_wants(plan).items())
+        asks = f"a {plan.task} plan" + (f" with {wants}" if wants else "")
+        return (
+            f"The loaded scene is {shown}; this is {asks}. Call {load} first, or change the "
+            "command."
+        )
 
     def observe(self, camera: str) -> Observation:
         """One camera frame (moves nothing); BackendError when the backend's frame is
@@ -196,11 +229,24 @@ class Operator:
         self.audit.record("stop", who=who)
 
     # --------------------------------------------------------------------- plans
-    def propose(self, who: str, command: str) -> PlanRecord:
-        """Plan ``command`` (moves nothing); the plan awaits the operator's decision."""
+    def propose(self, who: str, command: str, *, match_scene: bool = False) -> PlanRecord:
+        """Plan ``command`` (moves nothing); the plan awaits the operator's decision.
+
+        Args:
+            match_scene: refuse a plan the loaded task cannot run (:meth:`scene_problem`),
+                before it is recorded: for a client that works in the scene it loaded (MCP).
+                A console that lays out each plan's scene itself leaves it ``False``.
+
+        Raises:
+            InvalidInputError: no command, or (``match_scene``) the loaded scene does not fit
+                the plan; nothing is recorded.
+        """
         if not isinstance(command, str) or not command.strip():
             raise InvalidInputError("command must be an instruction in words.")
         plan = self._planner.plan(command)
+        problem = self.scene_problem(plan) if match_scene else None
+        if problem is not None:
+            raise InvalidInputError(f"{problem} Nothing was planned.")
         record = self.plans.add(plan, who)
         self.audit.record("plan", who=who, digest=plan.digest, version=plan.version, plan=plan)
         return record
@@ -345,8 +391,12 @@ class Operator:
                 rejected; PlanStateError when it is executing or was executed (an approval is
                 used once). Nothing moves.
             ControlError: another controller holds the robot.
+            InvalidInputError: the task this core loaded cannot run the plan
+                (:meth:`scene_problem`); the approval still holds.
         """
-        self.plans.get(digest)  # InvalidInputError for an unknown digest, before the lease
+        problem = self.scene_problem(self.plans.get(digest).plan)  # unknown: InvalidInputError
+        if problem is not None:  # before the lease and the approval are touched
+            raise InvalidInputError(f"{problem} Nothing moved; the approval still holds.")
         self.lease.claim(who)
         with self._lock:
             record = self.plans.get(digest)
@@ -579,6 +629,12 @@ class ExecutionClaim:
     who: str
     plan: Plan
     approver: Approver
+
+    @property
+    def approved_by(self) -> str | None:
+        """The operator (or the ungated core) whose decision this execution carries out, when
+        it was made before the execution; ``None`` when the operator's callback decides."""
+        return self.approver.name if isinstance(self.approver, _Given) else None
 
 
 class _Given:
