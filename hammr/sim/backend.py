@@ -249,12 +249,27 @@ class MujocoBackend:
         self.render = render
         self.default_speed = float(speed)
         self.settings = settings or ControllerSettings()
-        self._ik = _ArmIK(self.settings)
-        self._probe_ik = _ArmIK(self.settings)
+        self._iks: tuple[_ArmIK, _ArmIK] | None = None  # built at first use (see _ik)
         self._episode: _Episode | None = None
         self._recorder: _Recorder | None = None
 
     # --- helpers ------------------------------------------------------------------------
+    @property
+    def _ik(self) -> _ArmIK:
+        """The IK the episodes' controllers share, built (with its library) at first use, so
+        that a backend made at a server's start costs little until a task is laid out."""
+        return self._arm_iks()[0]
+
+    @property
+    def _probe_ik(self) -> _ArmIK:
+        """A second IK for reachability questions, which leave the episode's IK as it is."""
+        return self._arm_iks()[1]
+
+    def _arm_iks(self) -> tuple[_ArmIK, _ArmIK]:
+        if self._iks is None:
+            self._iks = (_ArmIK(self.settings), _ArmIK(self.settings))
+        return self._iks
+
     @staticmethod
     def _check_speed(speed: object) -> float:
         value = _real(speed)

@@ -25,13 +25,19 @@ import math
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
 
-import mink
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
 from hammr.sim import robot, scene
+from hammr.sim.lazy import lazy_module
+
+if TYPE_CHECKING:
+    import mink
+else:  # imported when the first task's IK is built, not when a server starts
+    mink = lazy_module("mink")
 
 __all__ = [
     "DOWN",

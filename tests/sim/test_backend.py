@@ -377,3 +377,23 @@ def test_tilted_move_takes_the_approach_and_refusals_leave_state(backend: Mujoco
     yaw_error = (state.tool_yaw - 0.3 + math.pi / 2) % math.pi - math.pi / 2
     assert abs(yaw_error) < 0.02
     np.testing.assert_allclose(state.tool_position, goal, atol=0.003)
+
+
+def test_the_ik_library_loads_when_a_task_is_laid_out_not_when_a_backend_is_made() -> None:
+    """A server that makes its backend at start answers its first calls without waiting for
+    the IK library (mink and its QP solvers), which the first task's controller loads."""
+    import subprocess
+    import sys
+
+    script = (
+        "import sys\n"
+        "from hammr.sim import MujocoBackend\n"
+        "b = MujocoBackend(render=False)\n"
+        "print('mink.solve_ik' in sys.modules)\n"
+        "b.load_task('reach_target', seed=1)\n"
+        "print('mink.solve_ik' in sys.modules)\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, check=True, timeout=300
+    ).stdout.split()
+    assert out == ["False", "True"]
