@@ -70,6 +70,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from hammr.angles import wrap_angle
 from hammr.backend import ObjectDescription, Observation
 from hammr.colors import COLOR_NAMES
 from hammr.errors import PerceptionError
@@ -242,8 +243,7 @@ class _Tally:
 
 
 def _yaw_error(estimate: float, truth: float, period: float) -> float:
-    d = (estimate - truth + period / 2) % period - period / 2
-    return abs(float(d))
+    return abs(wrap_angle(estimate - truth, period))
 
 
 def _asks(task: str, params: dict[str, object]) -> list[tuple[str, str]]:

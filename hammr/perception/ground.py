@@ -25,6 +25,7 @@ from typing import Literal, TypeVar
 import numpy as np
 from numpy.typing import NDArray
 
+from hammr.angles import wrap_angle
 from hammr.backend import ObjectDescription, Observation
 from hammr.errors import InvalidInputError, PerceptionError
 from hammr.perception.colors import estimate_lighting, match_color, name_color, region_lab
@@ -319,7 +320,7 @@ def _layers(pts: FloatArray, kind: str | None, pose: Pose, table_z: float) -> li
             xy_l, sides_l, yaw_l = footprint(chosen[:, :2])
             # side faces seen from one side outline less than the block: keep the top's then
             if float(sides_l.min()) >= 0.8 * float(pose.size[:2].min()):
-                xy, sides, yaw = xy_l, sides_l, (yaw_l + np.pi / 4) % (np.pi / 2) - np.pi / 4
+                xy, sides, yaw = xy_l, sides_l, wrap_angle(yaw_l, np.pi / 2)
         centre = np.array([xy[0], xy[1], (low + level) / 2.0])
         size = np.array([sides[0], sides[1], level - low])
         poses.append(Pose(centre, level, yaw, size, int(chosen.shape[0])))

@@ -21,6 +21,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from hammr.angles import wrap_angle
 from hammr.errors import InvalidInputError, PerceptionError
 
 __all__ = [
@@ -128,12 +129,8 @@ def footprint(xy: NDArray[np.floating]) -> tuple[FloatArray, FloatArray, float]:
     centre = corners.mean(axis=0)
     sides = np.array([np.linalg.norm(e0), np.linalg.norm(e1)])
     yaw = float(np.arctan2(e0[1], e0[0]))
-    yaw = (yaw + np.pi / 2) % np.pi - np.pi / 2
+    yaw = wrap_angle(yaw, np.pi)
     return centre, sides, yaw
-
-
-def _wrap(angle: float, period: float) -> float:
-    return float((angle + period / 2) % period - period / 2)
 
 
 def _top_z(z: FloatArray) -> float:
@@ -200,7 +197,7 @@ def estimate_pose(points: NDArray[np.floating], kind: str | None, table_z: float
                 xy, sides, yaw = xy_t, sides_t, yaw_t
     height = top_z - table_z
     if kind == "cube":
-        yaw = _wrap(yaw, np.pi / 2)
+        yaw = wrap_angle(yaw, np.pi / 2)
         edge = float(np.mean(sides))
         if height > 1.5 * edge:  # on top of something: trust the top face and the edge
             zc = top_z - edge / 2.0

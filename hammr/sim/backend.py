@@ -757,6 +757,12 @@ class MujocoBackend:
         return _SimScorer(self)
 
     @property
+    def loaded_task(self) -> Task:
+        """The task of the current episode (its layout, success check and oracle). For
+        evaluation only."""
+        return self._require_episode("loaded_task").task
+
+    @property
     def world(self) -> SimWorld:
         """The simulated world (world frame, ground truth). For evaluation only."""
         return self._require_episode("world").world

@@ -31,6 +31,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from hammr.angles import wrap_angle
 from hammr.sim import robot, scene
 
 __all__ = [
@@ -171,10 +172,6 @@ def tilt_of(rotation: NDArray[np.float64]) -> float:
     return float(math.acos(max(-1.0, min(1.0, -float(rotation[2, 2])))))
 
 
-def _wrap(angle: float) -> float:
-    return float((angle + math.pi) % (2.0 * math.pi) - math.pi)
-
-
 def nearest_yaw(target: float, current: float, joint7: float, margin: float = 0.1) -> float:
     """The yaw equivalent to ``target`` modulo pi that is reached by the smallest wrist turn.
 
@@ -183,7 +180,7 @@ def nearest_yaw(target: float, current: float, joint7: float, margin: float = 0.
     (currently ``joint7`` rad; a tool yaw increase turns joint 7 the other way) past its
     range, less ``margin``. Returns an angle within pi of ``current`` (not wrapped).
     """
-    delta = _wrap(target - current)
+    delta = wrap_angle(target - current)
     candidates = sorted((delta, delta - math.pi, delta + math.pi), key=abs)[:2]
     lo, hi = robot.JOINT_LOWER[6] + margin, robot.JOINT_UPPER[6] - margin
     for d in candidates:
@@ -863,8 +860,3 @@ class ArmController:
             if ticks >= min_ticks and still >= 5:
                 break
         return ticks * self.substeps
-
-    @property
-    def gripper_command(self) -> float:
-        """Current finger-slide target, m."""
-        return float(self.data.ctrl[self._grip_act])

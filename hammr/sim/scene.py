@@ -50,9 +50,7 @@ __all__ = [
     "SceneLook",
     "build_model",
     "build_spec",
-    "build_xml",
     "look_at_rotation",
-    "look_at_xyaxes",
 ]
 
 TABLE_HEIGHT = 0.75
@@ -163,20 +161,6 @@ def look_at_rotation(position: NDArray[np.float64], target: NDArray[np.float64])
     up = np.cross(right, forward)
     R = np.column_stack([right, up, -forward])
     return tuple(tuple(float(v) for v in row) for row in R)  # type: ignore[return-value]
-
-
-def look_at_xyaxes(position: NDArray[np.float64], target: NDArray[np.float64]) -> str:
-    """MJCF ``xyaxes`` of a camera at ``position`` looking at ``target`` (world frame), z up.
-
-    A MuJoCo camera looks along its -z axis with +y up in the image; the returned string lists
-    its x (image right) and y (image up) axes in world coordinates.
-    """
-    forward = np.asarray(target, float) - np.asarray(position, float)
-    forward /= np.linalg.norm(forward)
-    right = np.cross(forward, [0.0, 0.0, 1.0])
-    right /= np.linalg.norm(right)
-    up = np.cross(right, forward)
-    return " ".join(f"{v:.6f}" for v in (*right, *up))
 
 
 def _front_camera_pos() -> NDArray[np.float64]:
@@ -358,16 +342,3 @@ def build_model(
     """
     spec = build_spec(layout, offscreen=offscreen, scene_dressing=scene_dressing, look=look)
     return spec.compile()
-
-
-def build_xml(
-    layout: Layout | None = None,
-    *,
-    offscreen: tuple[int, int] = (640, 480),
-    scene_dressing: bool = True,
-    look: SceneLook = NOMINAL_LOOK,
-) -> str:
-    """The scene as MJCF text (for inspection and saving; the scene is built from data)."""
-    spec = build_spec(layout, offscreen=offscreen, scene_dressing=scene_dressing, look=look)
-    spec.compile()
-    return str(spec.to_xml())

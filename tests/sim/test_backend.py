@@ -10,6 +10,7 @@ import pytest
 from hammr.backend import RobotBackend
 from hammr.errors import BackendError, InvalidInputError, WorkspaceError
 from hammr.sim import MujocoBackend, scene
+from hammr.sim.scripted import ScriptedRun, cube_yaws, pick
 from hammr.sim.tasks.base import Layout, SceneObject, Task, World
 
 
@@ -41,6 +42,11 @@ class OneCube(Task):
 
     def success(self, world: World, layout: Layout) -> bool:
         return world.is_held("cube") and world.body_position("cube")[2] > world.table_height + 0.1
+
+    def solve(self, run: ScriptedRun) -> None:
+        if pick(run, "target", cube_yaws(run.truth().objects["target"].yaw), 0.0):
+            tool = run.tool()
+            run.move(np.array([tool[0], tool[1], tool[2] + 0.1]))
 
 
 @pytest.fixture(scope="module")

@@ -10,7 +10,8 @@ import pytest
 
 from hammr.errors import InvalidInputError
 from hammr.sim.backend import MujocoBackend
-from hammr.sim.oracle import _route, _segment_inside, episode_seed, main, run_episode, run_oracle
+from hammr.sim.oracle import episode_seed, main, run_episode, run_oracle
+from hammr.sim.scripted import route, segment_inside
 from hammr.sim.workspace import DEFAULT_WORKSPACE
 
 # (task, variation, seed): one seeded episode each; stack_blocks stacks 3 blocks. Every sampled
@@ -46,12 +47,12 @@ def test_oracle_solves_a_seeded_episode(
 def test_route_detours_around_the_region_near_the_base() -> None:
     ws = DEFAULT_WORKSPACE
     start, goal = np.array([0.05, 0.32, 0.2]), np.array([0.05, -0.32, 0.2])
-    assert ws.contains(start) and ws.contains(goal) and not _segment_inside(ws, start, goal)
-    via, end = _route(ws, start, goal)
+    assert ws.contains(start) and ws.contains(goal) and not segment_inside(ws, start, goal)
+    via, end = route(ws, start, goal)
     assert end is goal and via[0] > 0.05 and via[2] == pytest.approx(0.2)
-    assert _segment_inside(ws, start, via) and _segment_inside(ws, via, goal)
+    assert segment_inside(ws, start, via) and segment_inside(ws, via, goal)
     far = np.array([0.6, 0.1, 0.1])
-    assert len(_route(ws, goal, far)) == 1  # a straight line in reach needs no detour
+    assert len(route(ws, goal, far)) == 1  # a straight line in reach needs no detour
 
 
 def test_oracle_episode_is_reproducible(backend: MujocoBackend) -> None:

@@ -1,67 +1,57 @@
-"""The simulated tasks (RLBench's five and placing one block on another) and their registry.
+"""The simulated tasks and their registry (RLBench's five, placing one block on another, and any
+a package of one's own adds).
 
-``TASKS`` maps each canonical name to its task; :func:`get_task` also accepts RLBench's class
-names (``"PickAndLift"``) as aliases.
+A task is one module: its layout, variations, success check and scripted oracle in one
+:class:`Task` subclass, which the module registers with :func:`register`. Other packages add
+tasks the same way or through the entry-point group ``hammr.sim_tasks``
+(:mod:`hammr.sim.tasks.registry`; docs/sim-tasks.md walks through one).
+
+``TASKS`` maps each canonical name to its task, in registration order (hammr's own first, in
+the paper's table order); :func:`get_task` also accepts aliases such as RLBench's class names
+(``"PickAndLift"``).
 """
 
 from __future__ import annotations
 
-from hammr.errors import InvalidInputError
+import importlib
+
 from hammr.sim.tasks.base import Layout, SceneObject, Task, World
-from hammr.sim.tasks.pick_and_lift import PickAndLift
-from hammr.sim.tasks.place_on import PlaceOn
-from hammr.sim.tasks.push_button import PushButton
-from hammr.sim.tasks.put_rubbish_in_bin import PutRubbishInBin
-from hammr.sim.tasks.reach_target import ReachTarget
-from hammr.sim.tasks.stack_blocks import StackBlocks
+from hammr.sim.tasks.registry import ENTRY_POINT_GROUP, TaskRegistry
 
 __all__ = [
+    "ENTRY_POINT_GROUP",
     "TASKS",
     "Layout",
-    "PickAndLift",
-    "PlaceOn",
-    "PushButton",
-    "PutRubbishInBin",
-    "ReachTarget",
     "SceneObject",
-    "StackBlocks",
     "Task",
+    "TaskRegistry",
     "World",
     "get_task",
+    "register",
     "task_names",
 ]
 
-TASKS: dict[str, Task] = {
-    task.name: task
-    for task in (
-        ReachTarget(),
-        PushButton(),
-        PickAndLift(),
-        PutRubbishInBin(),
-        StackBlocks(),
-        PlaceOn(),
-    )
-}
-"""Canonical name -> task: the paper's table in its order, then placing one block on another."""
+TASKS = TaskRegistry(ENTRY_POINT_GROUP)
+"""Canonical name -> task: every simulated task, hammr's own and those other packages add."""
 
-_ALIASES: dict[str, str] = {
-    alias: task.name for task in TASKS.values() for alias in (task.name, *task.aliases)
-}
+register = TASKS.register
+"""Add a task to the simulator's registry (:meth:`TaskRegistry.register`)."""
 
+get_task = TASKS.lookup
+"""The task of a canonical name or alias (:meth:`TaskRegistry.lookup`)."""
 
-def task_names() -> tuple[str, ...]:
-    """The canonical task names, in registry order."""
-    return tuple(TASKS)
+task_names = TASKS.names
+"""The canonical task names, in registration order (:meth:`TaskRegistry.names`)."""
 
+_BUILT_IN = (
+    "reach_target",
+    "push_button",
+    "pick_and_lift",
+    "put_rubbish_in_bin",
+    "stack_blocks",
+    "place_on",
+)
+"""hammr's own task modules, imported (each registers its task) in the paper's table order."""
 
-def get_task(name: str) -> Task:
-    """The task called ``name``: a canonical name or an RLBench class name (``"PickAndLift"``).
-
-    Raises:
-        InvalidInputError: for any other name (the message lists the valid ones).
-    """
-    canonical = _ALIASES.get(name) if isinstance(name, str) else None
-    if canonical is None:
-        valid = ", ".join(f"{t.name} ({'/'.join(t.aliases)})" for t in TASKS.values())
-        raise InvalidInputError(f"Unknown task {name!r}; valid tasks are: {valid}.")
-    return TASKS[canonical]
+for _module in _BUILT_IN:
+    importlib.import_module(f"{__name__}.{_module}")

@@ -1,7 +1,8 @@
-"""What a simulated task is: layout, randomisation, success and instructions.
+"""What a simulated task is: layout, randomisation, success, instructions and its oracle.
 
 A task is kept apart from the robot and the scene it is put into (as in dm_control's composer):
-it only says which objects to add for an episode, where, and when the episode is solved.
+it only says which objects to add for an episode, where, when the episode is solved, and how a
+script that reads ground truth solves it (:meth:`Task.solve`).
 
 Frames: tasks lay objects out in the **world frame**, relative to the workspace centre on the
 table top (``hammr.sim.scene.WORKSPACE_CENTRE``); z is up, metres, radians. The backend converts
@@ -13,7 +14,7 @@ from __future__ import annotations
 import abc
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import ClassVar, Protocol
+from typing import TYPE_CHECKING, ClassVar, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -21,6 +22,9 @@ from numpy.typing import NDArray
 from hammr.backend import ObjectDescription
 from hammr.sim.parts import Body
 from hammr.sim.randomize import Randomizer
+
+if TYPE_CHECKING:
+    from hammr.sim.scripted import ScriptedRun
 
 __all__ = ["Layout", "SceneObject", "Task", "World"]
 
@@ -108,7 +112,8 @@ class Layout:
 
 
 class Task(abc.ABC):
-    """Base class of the five RLBench-style tasks. One subclass per file in this package."""
+    """Base class of a simulated task. One subclass per module, registered by name
+    (:func:`hammr.sim.tasks.register`)."""
 
     name: ClassVar[str]
     """Canonical snake_case name, e.g. ``"pick_and_lift"``."""
@@ -143,3 +148,11 @@ class Task(abc.ABC):
     @abc.abstractmethod
     def success(self, world: World, layout: Layout) -> bool:
         """Whether the episode laid out as ``layout`` is solved in ``world`` now."""
+
+    @abc.abstractmethod
+    def solve(self, run: ScriptedRun) -> None:
+        """The scripted oracle: solve the loaded episode reading ground truth (``run.truth()``,
+        base frame) and moving only through ``run`` (:mod:`hammr.sim.scripted`), which proves
+        the task solvable with this robot and physics. It need not check success (the run asks
+        the scorer after every action); a step that cannot be carried out is a note in
+        ``run.notes`` or a :class:`~hammr.errors.HammrError`, which ends the script."""

@@ -31,6 +31,8 @@ from hammr.backend import ObjectDescription
 from hammr.colors import COLOR_NAMES
 from hammr.sim.parts import Body, Geom
 from hammr.sim.randomize import NOMINAL, Randomizer
+from hammr.sim.scripted import SLOW_SPEED, ScriptedRun, cube_yaws, pick
+from hammr.sim.tasks import register
 from hammr.sim.tasks.base import Layout, SceneObject, Task, World
 from hammr.sim.tasks.common import (
     CUBE_SIZE,
@@ -145,3 +147,17 @@ class PickAndLift(Task):
         block = world.body_position(body)
         zone = world.body_position(layout.objects["zone"].body)
         return math.dist(block, zone) <= float(layout.info["zone_radius"])  # type: ignore[arg-type]
+
+    def solve(self, run: ScriptedRun) -> None:
+        """Pick the target block and carry it into the lift-target sphere."""
+        target = run.truth().objects["target"]
+        if not pick(run, "target", cube_yaws(target.yaw), 0.0):
+            return
+        truth = run.truth()
+        zone = truth.objects["zone"].position  # the lift-target sphere's centre
+        offset = truth.objects["target"].position - run.tool()
+        run.travel(zone - offset, speed=SLOW_SPEED)
+        run.wait(0.3)
+
+
+register(PickAndLift())

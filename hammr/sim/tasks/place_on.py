@@ -35,6 +35,9 @@ from hammr.backend import ObjectDescription
 from hammr.colors import COLOR_NAMES
 from hammr.errors import InvalidInputError
 from hammr.sim.randomize import NOMINAL, Randomizer
+from hammr.sim.robot import TIP_OFFSET
+from hammr.sim.scripted import STACK_CLEARANCE, ScriptedRun, cube_yaws, pick, put_held_on
+from hammr.sim.tasks import register
 from hammr.sim.tasks.base import Layout, SceneObject, Task, World
 from hammr.sim.tasks.common import (
     CUBE_SIZE,
@@ -172,3 +175,19 @@ class PlaceOn(Task):
 
     def success(self, world: World, layout: Layout) -> bool:
         return self.resting_on(world, layout) and not world.holding_anything()
+
+    def solve(self, run: ScriptedRun) -> None:
+        """Pick the block, passing over the destination, and put it on the destination's top."""
+        truth = run.truth()
+        below = truth.objects["destination"]
+        block = truth.objects["object"]
+        top = float(below.position[2] + 0.5 * below.size[2])
+        if not pick(
+            run, "object", cube_yaws(block.yaw), 0.0, clear_z=top + TIP_OFFSET + STACK_CLEARANCE
+        ):
+            return
+        put_held_on(run, "object", below.position[:2].copy(), below.yaw, top, 0.004)
+        run.wait(0.3)
+
+
+register(PlaceOn())

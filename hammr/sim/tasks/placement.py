@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from hammr.angles import wrap_angle
 from hammr.errors import InvalidInputError
 
 __all__ = [
@@ -36,14 +37,8 @@ __all__ = [
     "place_objects",
     "random_yaw",
     "sample_points",
-    "wrap_angle",
     "yaw_quat",
 ]
-
-
-def wrap_angle(angle: float) -> float:
-    """``angle`` wrapped into ``[-pi, pi)``, radians."""
-    return float((angle + math.pi) % (2.0 * math.pi) - math.pi)
 
 
 def random_yaw(rng: np.random.Generator) -> float:

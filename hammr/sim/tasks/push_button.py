@@ -28,6 +28,9 @@ from hammr.backend import ObjectDescription
 from hammr.colors import COLOR_NAMES
 from hammr.sim.parts import Body, Geom, Joint
 from hammr.sim.randomize import NOMINAL, Randomizer
+from hammr.sim.robot import TIP_OFFSET
+from hammr.sim.scripted import SLOW_SPEED, ScriptedRun
+from hammr.sim.tasks import register
 from hammr.sim.tasks.base import Layout, SceneObject, Task, World
 from hammr.sim.tasks.common import check_variation, layout_frame
 from hammr.sim.tasks.placement import Boundary, place_objects, random_yaw, yaw_quat
@@ -167,3 +170,17 @@ class PushButton(Task):
         local = world.body_rotation(base).T @ (world.body_position(cap) - world.body_position(base))
         rest = float(layout.info["cap_rest_offset"])  # type: ignore[arg-type]
         return abs(float(local[2]) - rest) > self.THRESHOLD
+
+    def solve(self, run: ScriptedRun) -> None:
+        """Close the hand, come down on the cap from above until it is pressed, and rise."""
+        cap = run.truth().objects["cap"]
+        top = cap.position[2] + cap.size[2] / 2.0
+        above = np.array([*cap.position[:2], top + TIP_OFFSET + 0.06])
+        run.grip("close")
+        run.travel(above)
+        run.move(np.array([*cap.position[:2], top + TIP_OFFSET - 0.0055]), speed=SLOW_SPEED)
+        run.wait(0.2)
+        run.move(above, speed=SLOW_SPEED)
+
+
+register(PushButton())

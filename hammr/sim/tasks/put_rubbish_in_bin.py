@@ -26,13 +26,17 @@ and its rim).
 
 from __future__ import annotations
 
+import math
 from typing import ClassVar
 
 import numpy as np
 
+from hammr.angles import wrap_angle
 from hammr.backend import ObjectDescription
 from hammr.sim.parts import Body, Geom, Joint
 from hammr.sim.randomize import NOMINAL, Randomizer
+from hammr.sim.scripted import SLOW_SPEED, ScriptedRun, pick
+from hammr.sim.tasks import register
 from hammr.sim.tasks.base import Layout, SceneObject, Task, World
 from hammr.sim.tasks.common import check_variation, layout_frame, vec3
 from hammr.sim.tasks.placement import LayoutFrame, random_yaw, yaw_quat
@@ -295,6 +299,21 @@ class PutRubbishInBin(Task):
         rim = float(layout.info["bin_rim"])  # type: ignore[arg-type]
         return bool(abs(local[0]) < inner and abs(local[1]) < inner and floor < local[2] < rim)
 
+    def solve(self, run: ScriptedRun) -> None:
+        """Pick the rubbish across its narrow core, carry it over the bin high enough, drop it."""
+        truth = run.truth()
+        rubbish = truth.objects["rubbish"]
+        carry = float(truth.info["carry_height"])  # type: ignore[arg-type]
+        yaws = [wrap_angle(rubbish.yaw + math.pi / 2.0)]  # close across the paper's narrow core
+        if not pick(run, "rubbish", yaws, 0.0):
+            return
+        bin_pos = run.truth().objects["bin"].position
+        tool = run.tool()
+        run.move(np.array([tool[0], tool[1], carry]), speed=SLOW_SPEED)
+        run.travel(np.array([bin_pos[0], bin_pos[1], carry]), speed=SLOW_SPEED)
+        run.grip("open")
+        run.wait(0.6)
+
 
 def _scaled(values: tuple[float, float, float], k: float) -> Size:
     return (values[0] * k, values[1] * k, values[2] * k)
@@ -303,3 +322,6 @@ def _scaled(values: tuple[float, float, float], k: float) -> Size:
 def _unit(q: tuple[float, float, float, float]) -> tuple[float, float, float, float]:
     n = float(np.linalg.norm(q))
     return (q[0] / n, q[1] / n, q[2] / n, q[3] / n)
+
+
+register(PutRubbishInBin())

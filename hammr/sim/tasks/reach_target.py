@@ -30,7 +30,10 @@ from hammr.backend import ObjectDescription
 from hammr.colors import COLOR_NAMES
 from hammr.sim.parts import Body, Geom
 from hammr.sim.randomize import NOMINAL, Randomizer
+from hammr.sim.robot import TIP_OFFSET
 from hammr.sim.scene import WORKSPACE_CENTRE
+from hammr.sim.scripted import ScriptedRun
+from hammr.sim.tasks import register
 from hammr.sim.tasks.base import Layout, SceneObject, Task, World
 from hammr.sim.tasks.common import check_variation, other_colors, vec3
 from hammr.sim.tasks.placement import sample_points
@@ -108,3 +111,12 @@ class ReachTarget(Task):
         tool = world.tool_position()
         radius = float(layout.info["target_radius"])  # type: ignore[arg-type]
         return math.dist(tool, target) <= radius
+
+    def solve(self, run: ScriptedRun) -> None:
+        """Travel to the target's centre, the fingertips kept off the table."""
+        goal = np.array(run.truth().objects["target"].position, float)
+        goal[2] = max(goal[2], TIP_OFFSET + 0.02)
+        run.travel(goal)
+
+
+register(ReachTarget())

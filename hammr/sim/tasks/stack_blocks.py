@@ -30,8 +30,12 @@ import numpy as np
 
 from hammr.backend import ObjectDescription
 from hammr.colors import COLOR_NAMES
+from hammr.errors import WorkspaceError
 from hammr.sim.parts import Body, Geom
 from hammr.sim.randomize import NOMINAL, Randomizer
+from hammr.sim.robot import TIP_OFFSET
+from hammr.sim.scripted import STACK_CLEARANCE, ScriptedRun, cube_yaws, pick, put_held_on
+from hammr.sim.tasks import register
 from hammr.sim.tasks.base import Layout, SceneObject, Task, World
 from hammr.sim.tasks.common import (
     CUBE_SIZE,
@@ -188,3 +192,49 @@ class StackBlocks(Task):
     def success(self, world: World, layout: Layout) -> bool:
         needed = int(layout.info["num_blocks"])  # type: ignore[call-overload]
         return self.stacked(world, layout) >= needed and not world.holding_anything()
+
+    def solve(self, run: ScriptedRun) -> None:
+        """Stack the needed number of target blocks on the plane, nearest the plane first.
+
+        Each block goes on the *measured* top of the stack (the last placed block's pose as it
+        settled) with its measured offset in the hand, released from a drop height that grows
+        with every placed block; a block out of reach or fallen off is passed over.
+        """
+        truth = run.truth()
+        needed = int(truth.info["num_blocks"])  # type: ignore[call-overload]
+        plane = truth.objects["plane"]
+        # Nearest the plane first: the shortest carries.
+        targets = sorted(
+            truth.info["targets"],  # type: ignore[call-overload]
+            key=lambda r: float(np.linalg.norm(truth.objects[r].position[:2] - plane.position[:2])),
+        )
+        base_xy = plane.position[:2].copy()
+        base_yaw = plane.yaw
+        top = 0.0  # height of the stack's top face above the table
+        placed = 0
+        for role in targets:
+            if placed == needed:
+                break
+            block = run.truth().objects[role]
+            clear_z = top + TIP_OFFSET + STACK_CLEARANCE if placed else 0.0
+            try:
+                picked = pick(run, role, cube_yaws(block.yaw), 0.0, clear_z=clear_z)
+            except WorkspaceError as exc:  # out of reach: try another target block
+                run.notes.append(f"{role}: {exc}")
+                picked = False
+            if not picked:
+                run.grip("open")
+                continue
+            settled = put_held_on(run, role, base_xy, base_yaw, top, 0.004 + 0.003 * placed)
+            half_plane = float(run.truth().info["plane_half"])  # type: ignore[arg-type]
+            if float(np.linalg.norm(settled.position[:2] - plane.position[:2])) > half_plane:
+                run.notes.append(f"{role} fell off the stack")
+                continue
+            placed += 1
+            top = float(settled.position[2] + 0.5 * settled.size[2])
+            base_xy = settled.position[:2].copy()
+            base_yaw = settled.yaw
+        run.wait(0.3)
+
+
+register(StackBlocks())
