@@ -4,9 +4,10 @@ Everything the protocol returns is in the robot base frame (x forward, y left, z
 radians). The base stands at ``hammr.sim.scene.ROBOT_BASE_POS`` in the world with the world's
 axes, so ``p_base = p_world - ROBOT_BASE_POS``.
 
-Ground truth lives outside the protocol: :meth:`MujocoBackend.ground_truth`,
-:meth:`MujocoBackend.task_success` (:attr:`MujocoBackend.scorer`) and :attr:`MujocoBackend.world`
-are the evaluation interface, for oracles and scoring only.
+This module is the protocol implementation, what agents may call. Ground truth lives outside
+the protocol, in the evaluation interface the backend inherits
+(:mod:`hammr.sim.evaluation_interface`: :meth:`MujocoBackend.ground_truth`,
+:attr:`MujocoBackend.scorer`, :attr:`MujocoBackend.world` ...), for oracles and scoring only.
 """
 
 from __future__ import annotations
@@ -14,10 +15,7 @@ from __future__ import annotations
 import math
 import secrets
 from collections.abc import Mapping
-from dataclasses import dataclass, replace
-from numbers import Integral, Real
 
-import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
@@ -31,165 +29,42 @@ from hammr.backend import (
     Observation,
     Reachability,
     RobotState,
-    Scorer,
     TaskInfo,
 )
 from hammr.errors import BackendError, InvalidInputError, WorkspaceError
 from hammr.sim import robot, scene
-from hammr.sim.cameras import CameraRig, depth_to_points
+from hammr.sim.arguments import MAX_SPEED, check_approach, check_speed, check_target, is_int, real
+from hammr.sim.cameras import CameraRig
 from hammr.sim.controller import (
-    ArmController,
     ControllerSettings,
     ProbeResult,
     _ArmIK,
     nearest_yaw,
     site_to_tool,
-    tool_rotation,
     tool_yaw,
 )
+from hammr.sim.episode import Episode, Recorder, lay_out
+from hammr.sim.evaluation_interface import EvaluationInterface, GroundTruth, ObjectTruth
 from hammr.sim.randomize import Randomizer
-from hammr.sim.tasks.base import Layout, Task
-from hammr.sim.tasks.reach import LAYOUT_DRAWS
-from hammr.sim.visibility import seen
+from hammr.sim.reach_probe import ReachProbe
+from hammr.sim.sensor_noise import MAX_DEPTH_NOISE, with_depth_noise, with_rgb_noise
+from hammr.sim.tasks.base import Task
 from hammr.sim.workspace import DEFAULT_WORKSPACE, MAX_TILT, TILTED_REACH, Workspace
 from hammr.sim.world import SimWorld
 
-__all__ = ["GroundTruth", "MujocoBackend", "ObjectTruth"]
+__all__ = ["MAX_DEPTH_NOISE", "MAX_SPEED", "GroundTruth", "MujocoBackend", "ObjectTruth"]
 
 DEFAULT_SPEED = 0.3
 """Default peak tool speed of a move, m/s."""
-MAX_SPEED = 1.0
-"""Highest tool speed a move accepts, m/s."""
 MAX_WAIT = 60.0
 """Longest single :meth:`MujocoBackend.wait`, simulated seconds."""
-SETTLE_TIME = 0.3
-"""Simulated seconds objects are left to settle after a task is loaded."""
-NEAR_INNER = 0.05
-"""How far beyond the top-down workspace's inner sphere (m) a downward move, though inside the
-workspace, runs the reach search of a tilted one (it is never refused there)."""
 
 
-_VIEW_REDRAWS = 50
-"""Layouts drawn at most until the task's ``in_view`` objects are seen (the last is kept)."""
-
-
-@dataclass(frozen=True, eq=False)
-class ObjectTruth:
-    """Ground truth of one layout object (robot base frame).
-
-    Attributes:
-        body: MJCF body name.
-        kind: object kind (``"cube"``, ``"sphere"``, ...).
-        color: RLBench colour name or ``None``.
-        size: actual full extents of the bounding box in the body frame, m (randomised
-            values in a randomised world).
-        position: ``(3,)`` body origin, base frame, m.
-        rotation: ``(3, 3)`` body orientation in the base frame.
-        yaw: rotation of the body's x axis about base +z, rad.
-        rgb: actual linear RGB of its main geom (a shade of ``color`` when randomised), or
-            ``None`` when the task does not record it.
-    """
-
-    body: str
-    kind: str
-    color: str | None
-    size: tuple[float, float, float]
-    position: NDArray[np.float64]
-    rotation: NDArray[np.float64]
-    yaw: float
-    rgb: tuple[float, float, float] | None = None
-
-
-@dataclass(frozen=True, eq=False)
-class GroundTruth:
-    """The simulator's evaluation view of an episode; never handed to agents.
-
-    Attributes:
-        task: canonical task name.
-        variation: variation index.
-        seed: the seed the episode was laid out from (drawn when none was given).
-        objects: layout role -> ground truth of that object.
-        info: the layout's task internals (world frame, as the task wrote them).
-        success: whether the task's success condition holds now.
-        layout_draws: how many layouts were drawn before this one was kept (1: the first
-            RLBench-style draw was workable; see ``hammr.sim.tasks.reach``).
-        randomized: whether the episode was laid out in the randomised world.
-        look: the actual lights, surface colours, camera poses and sensor noise of the
-            episode (:class:`hammr.sim.scene.SceneLook`; the nominal one when not randomised).
-    """
-
-    task: str
-    variation: int
-    seed: int
-    objects: Mapping[str, ObjectTruth]
-    info: Mapping[str, object]
-    success: bool
-    layout_draws: int = 1
-    randomized: bool = False
-    look: scene.SceneLook = scene.NOMINAL_LOOK
-
-
-@dataclass
-class _Episode:
-    task: Task
-    layout: Layout
-    variation: int
-    seed: int
-    model: mujoco.MjModel
-    data: mujoco.MjData
-    controller: ArmController
-    world: SimWorld
-    rig: CameraRig | None
-    randomized: bool = False
-    look: scene.SceneLook = scene.NOMINAL_LOOK
-
-
-def _is_int(value: object) -> bool:
-    return isinstance(value, Integral) and not isinstance(value, bool)
-
-
-def _real(value: object) -> float | None:
-    """``value`` as a float when it is a real number (not a bool), else ``None``."""
-    if isinstance(value, Real) and not isinstance(value, bool):
-        return float(value)
-    return None
-
-
-class _Recorder:
-    """Renders one camera at a fixed frame rate of simulated time."""
-
-    def __init__(self, episode: _Episode, camera: str, fps: float) -> None:
-        assert episode.rig is not None
-        self.rig = episode.rig
-        self.data = episode.data
-        self.camera = camera
-        self.period = 1.0 / fps
-        self.next_time = float(episode.data.time)
-        self.frames: list[NDArray[np.uint8]] = []
-
-    def __call__(self) -> None:
-        if self.data.time + 1e-9 >= self.next_time:
-            self.frames.append(self.rig.picture(self.camera, self.data))
-            self.next_time += self.period
-
-
-MAX_DEPTH_NOISE = 0.05
-"""The largest depth noise a backend takes: a standard deviation of 5 % of the range."""
-
-
-class _SimScorer:
-    """The simulator's success check as a :class:`~hammr.backend.Scorer`."""
-
-    def __init__(self, backend: MujocoBackend) -> None:
-        self._backend = backend
-
-    def task_success(self) -> bool:
-        """Whether the loaded task's success condition holds now."""
-        return self._backend.task_success()
-
-
-class MujocoBackend:
+class MujocoBackend(EvaluationInterface):
     """A simulated Franka-Panda-like arm on a table, in MuJoCo, driven by mink IK.
+
+    The :class:`~hammr.backend.RobotBackend` protocol is defined here; the evaluation
+    interface (ground truth, the scorer) comes from :class:`EvaluationInterface`.
 
     Args:
         width, height: camera image size in pixels (16 to 4096).
@@ -223,7 +98,7 @@ class MujocoBackend:
         randomize: bool = False,
     ) -> None:
         for label, value in (("width", width), ("height", height)):
-            if not _is_int(value) or not 16 <= int(value) <= 4096:
+            if not is_int(value) or not 16 <= int(value) <= 4096:
                 raise InvalidInputError(
                     f"{label} must be an integer number of pixels from 16 to 4096, got {value!r}."
                 )
@@ -235,8 +110,8 @@ class MujocoBackend:
         if not isinstance(randomize, bool):
             raise InvalidInputError(f"randomize must be True or False, got {randomize!r}.")
         self.randomize = randomize
-        self._check_speed(speed)
-        noise = _real(depth_noise)
+        check_speed(speed)
+        noise = real(depth_noise)
         if noise is None or not 0.0 <= noise <= MAX_DEPTH_NOISE:
             raise InvalidInputError(
                 f"depth_noise must be a number from 0 to {MAX_DEPTH_NOISE} (relative), got "
@@ -250,24 +125,21 @@ class MujocoBackend:
         self.default_speed = float(speed)
         self.settings = settings or ControllerSettings()
         self._ik = _ArmIK(self.settings)
-        self._probe_ik = _ArmIK(self.settings)
-        self._episode: _Episode | None = None
-        self._recorder: _Recorder | None = None
+        self._reach = ReachProbe(self.settings)
+        self._episode: Episode | None = None
+        self._recorder: Recorder | None = None
 
-    # --- helpers ------------------------------------------------------------------------
-    @staticmethod
-    def _check_speed(speed: object) -> float:
-        value = _real(speed)
-        if value is None or not 0 < value <= MAX_SPEED:  # NaN fails the comparison too
-            raise InvalidInputError(
-                f"speed must be a number of m/s in (0, {MAX_SPEED}], got {speed!r}."
-            )
-        return value
-
-    def _require_episode(self, call: str) -> _Episode:
-        if self._episode is None:
-            raise BackendError(f"{call} needs a task: call load_task(name) first.")
-        return self._episode
+    def _validate_target(
+        self, position: object, yaw: object, speed: object, *, check_bounds: bool = True
+    ) -> tuple[NDArray[np.float64], float | None, float]:
+        return check_target(
+            position,
+            yaw,
+            speed,
+            default_speed=self.default_speed,
+            workspace=self.workspace,
+            check_bounds=check_bounds,
+        )
 
     @property
     def workspace(self) -> Workspace:
@@ -336,91 +208,9 @@ class MujocoBackend:
         does.
         """
         target, yaw_value, _ = self._validate_target(position, yaw, None, check_bounds=False)
-        direction = self._validate_approach(approach)
-        searched = self._searched(target, direction)
-        return self._probe(target, yaw_value, direction, swivel=searched)[0]
-
-    def _searched(self, target: NDArray[np.float64], direction: NDArray[np.float64]) -> bool:
-        """Whether a move to ``target`` (base frame, m) along ``direction`` runs the search of
-        :meth:`_ArmIK.plan`: tilted, outside the top-down workspace, or within
-        ``NEAR_INNER`` of its inner sphere (where the arm folds)."""
-        if float(direction[2]) > -1.0 + 1e-12 or self.workspace.violations(target):
-            return True
-        ws = self.workspace
-        return float(np.linalg.norm(target - ws.inner_centre)) < ws.inner_radius + NEAR_INNER
-
-    def _probe(
-        self,
-        target: NDArray[np.float64],
-        yaw: float | None,
-        approach: NDArray[np.float64],
-        *,
-        swivel: bool = False,
-    ) -> tuple[Reachability, ProbeResult | None]:
-        """IK probe of a straight move to ``target`` (base frame) from the current posture,
-        and with ``swivel`` the searches of :meth:`_ArmIK.plan` too where that line falls just
-        short: the answer, and the probe's result (``None`` outside the tilted reach)."""
-        outside = TILTED_REACH.violation(target)
-        if outside is not None:
-            return Reachability(False, f"outside the arm's reach at any tilt: {outside}"), None
-        result = self._plan(target, yaw, approach, swivel)
-        return Reachability(result.reachable, result.reason(), result.assist()), result
-
-    def _plan(
-        self,
-        target: NDArray[np.float64],
-        yaw: float | None,
-        approach: NDArray[np.float64],
-        swivel: bool,
-    ) -> ProbeResult:
-        """:meth:`_ArmIK.probe` (``swivel`` false) or :meth:`_ArmIK.plan` (true) of a straight
-        move to ``target`` (base frame, inside ``TILTED_REACH``) from the current posture."""
-        episode = self._episode
-        if episode is not None:
-            start_q = episode.controller.ik.arm_q
-            finger_q = episode.controller.finger_q
-            current = tool_yaw(episode.controller.tcp_rotation())
-            joint7 = float(episode.controller.arm_command[6])
-        else:
-            start_q = robot.HOME_ARM_QPOS
-            finger_q = np.full(2, robot.GRIPPER_OPEN)
-            current, joint7 = 0.0, float(robot.HOME_ARM_QPOS[6])
-        goal_yaw = current if yaw is None else nearest_yaw(yaw, current, joint7)
-        try:
-            rotation = tool_rotation(goal_yaw, approach)
-        except ValueError as exc:
-            raise InvalidInputError(f"approach and yaw do not define a tool pose: {exc}.") from exc
-        search = self._probe_ik.plan if swivel else self._probe_ik.probe
-        return search(start_q, finger_q, target + scene.ROBOT_BASE_POS, rotation)
-
-    def _validate_approach(self, approach: object) -> NDArray[np.float64]:
-        """``approach`` as a unit base-frame vector within ``MAX_TILT`` of straight down."""
-        if approach is None:
-            return np.array([0.0, 0.0, -1.0])
-        try:
-            raw = np.asarray(approach, dtype=float)
-        except (TypeError, ValueError):
-            raw = np.asarray(None)
-        if raw.shape != (3,) or not np.all(np.isfinite(raw.astype(float, copy=False))):
-            raise InvalidInputError(
-                f"approach must be None or three finite numbers (a unit vector in the base "
-                f"frame), got {approach!r}."
-            )
-        norm = float(np.linalg.norm(raw))
-        if abs(norm - 1.0) > 1e-3:
-            raise InvalidInputError(
-                f"approach must be a unit vector (length 1), got length {norm:.4f}."
-            )
-        direction = raw / norm
-        tilt = math.acos(max(-1.0, min(1.0, -float(direction[2]))))
-        if tilt > MAX_TILT + 1e-9:
-            raise InvalidInputError(
-                f"approach is tilted {math.degrees(tilt):.1f} deg from straight down; this arm "
-                f"takes at most {math.degrees(MAX_TILT):.0f} deg (capabilities.max_tilt)."
-            )
-        if tilt < 1e-9:
-            direction = np.array([0.0, 0.0, -1.0])
-        return direction
+        direction = check_approach(approach)
+        searched = self._reach.searched(target, direction, self.workspace)
+        return self._reach.probe(self._episode, target, yaw_value, direction, swivel=searched)[0]
 
     def stop(self) -> None:
         """Cut the move in progress short; the arm holds where it is. Thread-safe."""
@@ -459,10 +249,10 @@ class MujocoBackend:
         from hammr.sim.tasks import get_task
 
         task = name if isinstance(name, Task) else get_task(name)
-        if seed is not None and (not _is_int(seed) or int(seed) < 0):
+        if seed is not None and (not is_int(seed) or int(seed) < 0):
             raise InvalidInputError(f"seed must be None or a non-negative integer, got {seed!r}.")
         n = task.num_variations
-        if variation is not None and (not _is_int(variation) or not 0 <= int(variation) < n):
+        if variation is not None and (not is_int(variation) or not 0 <= int(variation) < n):
             raise InvalidInputError(
                 f"variation must be None or an integer from 0 to {n - 1} for {task.name}, "
                 f"got {variation!r}."
@@ -478,39 +268,30 @@ class MujocoBackend:
         drawn_variation = int(rng.integers(n))
         var = int(variation) if variation is not None else drawn_variation
         randomizer = Randomizer(np.random.default_rng([drawn_seed, 2])) if randomized else None
-        draws = 0
-        for _ in range(_VIEW_REDRAWS):
-            layout = task.sample(rng, var, randomizer) if randomizer else task.sample(rng, var)
-            draws += int(layout.info.get(LAYOUT_DRAWS, 1))  # type: ignore[call-overload]
-            look = randomizer.scene_look() if randomizer else scene.NOMINAL_LOOK
-            try:
-                model = scene.build_model(layout, offscreen=(self.width, self.height), look=look)
-            except ValueError as exc:
-                raise BackendError(f"The layout of {task.name} does not compile: {exc}") from exc
-            data = mujoco.MjData(model)
-            controller = ArmController(model, data, self.settings, ik=self._ik)
-            for joint, value in layout.initial_joints.items():
-                data.qpos[model.joint(joint).qposadr[0]] = value
-            controller.set_posture(robot.HOME_ARM_QPOS, robot.GRIPPER_OPEN)
-            controller.hold(SETTLE_TIME)
-            if self._in_view(task, layout, model, data):
-                break
-        if draws > 1:
-            layout = replace(layout, info={**layout.info, LAYOUT_DRAWS: draws})
+        laid = lay_out(
+            task,
+            var,
+            rng,
+            randomizer,
+            image_size=(self.width, self.height),
+            settings=self.settings,
+            ik=self._ik,
+        )
+        model, data, layout, look = laid.model, laid.data, laid.layout, laid.look
 
         self.stop_recording()
         previous = self._episode.rig if self._episode is not None else None
         rig = CameraRig(model, self.width, self.height) if self.render else None
         if previous is not None and (rig is None or not rig.adopt(previous)):
             previous.close()  # the renderer is reused across episodes where it can be
-        self._episode = _Episode(
+        self._episode = Episode(
             task,
             layout,
             var,
             drawn_seed,
             model,
             data,
-            controller,
+            laid.controller,
             SimWorld(model, data),
             rig,
             randomized,
@@ -524,23 +305,6 @@ class MujocoBackend:
             descriptions=tuple(task.descriptions(var)),
             seed=None if seed is None else int(seed),
             objects=tuple(task.objects(var)),
-        )
-
-    def _in_view(
-        self, task: Task, layout: Layout, model: mujoco.MjModel, data: mujoco.MjData
-    ) -> bool:
-        """Whether some camera sees each of the task's ``in_view`` objects (on a copy of
-        ``data``: the episode's own state is left as it is)."""
-        if not task.in_view:
-            return True
-        probe = mujoco.MjData(model)
-        probe.qpos[:] = data.qpos
-        mujoco.mj_kinematics(model, probe)
-        mujoco.mj_camlight(model, probe)
-        aspect = self.width / self.height
-        return all(
-            seen(model, probe, layout.objects[role].body, scene.CAMERA_NAMES, aspect)
-            for role in task.in_view
         )
 
     def cameras(self) -> tuple[str, ...]:
@@ -564,54 +328,10 @@ class MujocoBackend:
         # The constructor's depth noise and a randomised episode's add as independent terms.
         depth_noise = math.hypot(self.depth_noise, episode.look.depth_noise)
         if depth_noise > 0.0:
-            observation = self._with_depth_noise(observation, depth_noise)
+            observation = with_depth_noise(observation, depth_noise, self._noise_rng)
         if episode.look.rgb_noise > 0.0:
-            observation = self._with_rgb_noise(observation, episode.look.rgb_noise)
+            observation = with_rgb_noise(observation, episode.look.rgb_noise, self._noise_rng)
         return observation
-
-    def _with_depth_noise(self, obs: Observation, relative: float) -> Observation:
-        """``obs`` with relative Gaussian depth noise and the points recomputed from it."""
-        depth = obs.depth.copy()
-        valid = depth > 0.0
-        noise = self._noise_rng.standard_normal(int(valid.sum())) * relative
-        depth[valid] *= (1.0 + noise).astype(np.float32)
-        points = depth_to_points(depth, obs.intrinsics, obs.T_base_camera)
-        return replace(obs, depth=depth, points=points)
-
-    def _with_rgb_noise(self, obs: Observation, sigma: float) -> Observation:
-        """``obs`` with Gaussian RGB noise of ``sigma`` 8-bit levels (clipped to 0-255)."""
-        noise = self._noise_rng.standard_normal(obs.rgb.shape) * sigma
-        rgb = np.clip(obs.rgb.astype(np.float64) + noise, 0.0, 255.0).round().astype(np.uint8)
-        return replace(obs, rgb=rgb)
-
-    def _validate_target(
-        self, position: object, yaw: object, speed: object, *, check_bounds: bool = True
-    ) -> tuple[NDArray[np.float64], float | None, float]:
-        try:
-            raw = np.asarray(position)
-        except (TypeError, ValueError):
-            raw = np.asarray(None)
-        if raw.shape != (3,) or raw.dtype.kind not in "iuf":
-            raise InvalidInputError(
-                f"position must be three numbers (x, y, z) in metres in the base frame, "
-                f"got {position!r}."
-            )
-        target = raw.astype(float)
-        if not np.all(np.isfinite(target)):
-            raise InvalidInputError(
-                f"position must be finite (no NaN or infinity), got {target.tolist()}."
-            )
-        yaw_value = _real(yaw)
-        if yaw is not None and (yaw_value is None or not math.isfinite(yaw_value)):
-            raise InvalidInputError(f"yaw must be None or a finite angle in radians, got {yaw!r}.")
-        speed_value = self._check_speed(self.default_speed if speed is None else speed)
-        problems = self.workspace.violations(target) if check_bounds else []
-        if problems:
-            raise WorkspaceError(
-                f"Target {np.round(target, 4).tolist()} m is outside the reachable workspace: "
-                f"{'; '.join(problems)}. The workspace is {self.workspace.describe()}."
-            )
-        return target, yaw_value, speed_value
 
     def move_to_position(
         self,
@@ -652,7 +372,7 @@ class MujocoBackend:
                 moves.
             BackendError: no task loaded.
         """
-        direction = self._validate_approach(approach)
+        direction = check_approach(approach)
         target, yaw_value, speed_value = self._validate_target(
             position, yaw, speed, check_bounds=False
         )
@@ -666,7 +386,9 @@ class MujocoBackend:
             )
         plan: ProbeResult | None = None
         if tilted or problems:
-            answer, plan = self._probe(target, yaw_value, direction, swivel=True)
+            answer, plan = self._reach.probe(
+                self._episode, target, yaw_value, direction, swivel=True
+            )
             if not answer.reachable:
                 bounds = f" ({'; '.join(problems)})" if problems else ""
                 raise WorkspaceError(
@@ -674,8 +396,10 @@ class MujocoBackend:
                     f"{np.round(direction, 3).tolist()} is out of reach{bounds}: "
                     f"{answer.reason}. The top-down workspace is {self.workspace.describe()}."
                 )
-        elif self._searched(target, direction):  # straight down, near the inner bound
-            found = self._probe(target, yaw_value, direction, swivel=True)[1]
+        elif self._reach.searched(
+            target, direction, self.workspace
+        ):  # straight down, near the inner bound
+            found = self._reach.probe(self._episode, target, yaw_value, direction, swivel=True)[1]
             plan = found if found is not None and found.reachable else None
         controller = episode.controller
         current = tool_yaw(controller.tcp_rotation())
@@ -740,122 +464,16 @@ class MujocoBackend:
             time=float(episode.data.time),
         )
 
-    @staticmethod
-    def _success(episode: _Episode) -> bool:
-        return bool(episode.task.success(episode.world, episode.layout))
-
-    # --- evaluation interface (not part of RobotBackend) --------------------------------
-    def task_success(self) -> bool:
-        """Whether the loaded task's success condition holds now (ground truth; the
-        :class:`~hammr.backend.Scorer` of this simulator, for evaluation only)."""
-        return self._success(self._require_episode("task_success"))
-
-    @property
-    def scorer(self) -> Scorer:
-        """This simulator's :class:`~hammr.backend.Scorer` (for the evaluation, never for
-        agents): it judges the episode loaded at the time it is asked."""
-        return _SimScorer(self)
-
-    @property
-    def loaded_task(self) -> Task:
-        """The task of the current episode (its layout, success check and oracle). For
-        evaluation only."""
-        return self._require_episode("loaded_task").task
-
-    @property
-    def world(self) -> SimWorld:
-        """The simulated world (world frame, ground truth). For evaluation only."""
-        return self._require_episode("world").world
-
-    @property
-    def controller(self) -> ArmController:
-        """The arm controller of the current episode (world frame). For evaluation only."""
-        return self._require_episode("controller").controller
-
-    @property
-    def camera_rig(self) -> CameraRig:
-        """The current episode's camera renderer (raises BackendError when rendering is off)."""
-        rig = self._require_episode("camera_rig").rig
-        if rig is None:
-            raise BackendError("This backend renders nothing: create MujocoBackend(render=True).")
-        return rig
-
-    @property
-    def model(self) -> mujoco.MjModel:
-        """The current episode's MuJoCo model."""
-        return self._require_episode("model").model
-
-    @property
-    def data(self) -> mujoco.MjData:
-        """The current episode's MuJoCo data."""
-        return self._require_episode("data").data
-
-    def ground_truth(self) -> GroundTruth:
-        """Task name, variation, seed, object poses (base frame), layout info and success."""
-        episode = self._require_episode("ground_truth")
-        objects = {}
-        for role, obj in episode.layout.objects.items():
-            rotation = episode.world.body_rotation(obj.body)
-            objects[role] = ObjectTruth(
-                body=obj.body,
-                kind=obj.kind,
-                color=obj.color,
-                size=obj.size,
-                position=episode.world.body_position(obj.body) - scene.ROBOT_BASE_POS,
-                rotation=rotation,
-                yaw=float(math.atan2(rotation[1, 0], rotation[0, 0])),
-                rgb=obj.rgb,
-            )
-        return GroundTruth(
-            task=episode.task.name,
-            variation=episode.variation,
-            seed=episode.seed,
-            objects=objects,
-            info=dict(episode.layout.info),
-            success=self._success(episode),
-            layout_draws=int(episode.layout.info.get(LAYOUT_DRAWS, 1)),  # type: ignore[call-overload]
-            randomized=episode.randomized,
-            look=episode.look,
-        )
-
     def wait(self, seconds: float) -> int:
         """Step physics for ``seconds`` (simulated, 0 to ``MAX_WAIT``) with the arm holding
         still; returns the physics steps taken."""
-        value = _real(seconds)
+        value = real(seconds)
         if value is None or not 0 <= value <= MAX_WAIT:
             raise InvalidInputError(
                 f"seconds must be a number from 0 to {MAX_WAIT}, got {seconds!r}."
             )
         episode = self._require_episode("wait")
         return episode.controller.hold(value)
-
-    def start_recording(self, camera: str = "front", fps: float = 25.0) -> None:
-        """Render ``camera`` every ``1/fps`` simulated seconds during moves, grips and waits.
-
-        Frames are ``(H, W, 3)`` uint8; collect them with :meth:`stop_recording`.
-        """
-        if not isinstance(camera, str) or camera not in scene.CAMERA_NAMES:
-            raise InvalidInputError(
-                f"Unknown camera {camera!r}; the cameras are {', '.join(scene.CAMERA_NAMES)}."
-            )
-        rate = _real(fps)
-        if rate is None or not 1 <= rate <= 100:
-            raise InvalidInputError(f"fps must be a number from 1 to 100, got {fps!r}.")
-        episode = self._require_episode("start_recording")
-        if episode.rig is None:
-            raise BackendError("Recording needs rendering: create MujocoBackend(render=True).")
-        self.stop_recording()
-        self._recorder = _Recorder(episode, camera, rate)
-        episode.controller.tick_callbacks.append(self._recorder)
-
-    def stop_recording(self) -> list[NDArray[np.uint8]]:
-        """Stop recording; the frames recorded since :meth:`start_recording` (empty if none)."""
-        recorder, self._recorder = self._recorder, None
-        if recorder is None:
-            return []
-        if self._episode is not None and recorder in self._episode.controller.tick_callbacks:
-            self._episode.controller.tick_callbacks.remove(recorder)
-        return recorder.frames
 
     def close(self) -> None:
         """Release rendering resources."""

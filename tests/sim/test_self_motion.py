@@ -105,7 +105,7 @@ def test_near_base_retract_swivels_the_elbow_then_follows_the_line(
     fingers = backend.controller.finger_q
     rotation = backend.controller.tcp_rotation()
     rotation = tool_rotation(tool_yaw(rotation), np.array(approach))
-    plain = backend._probe_ik.probe(PRESS_Q, fingers, RETRACT + scene.ROBOT_BASE_POS, rotation)
+    plain = backend._reach.ik.probe(PRESS_Q, fingers, RETRACT + scene.ROBOT_BASE_POS, rotation)
     assert not plain.reachable and 4 in plain.joints_at_limit
 
     along, off_line = _track_line(backend, RETRACT)
