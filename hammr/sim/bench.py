@@ -4,7 +4,7 @@ Run ``python -m hammr.sim.bench [--episodes N] [--seed S] [--frames F] [--json P
 prints a table of:
 
 * wall seconds per simulated second of oracle PickAndLift episodes without rendering (the
-  scripted solver of :mod:`hammr.sim.oracle`; loading excluded, and its cost shown apart);
+  task's own script, run by :mod:`hammr.sim.oracle`; loading excluded, its cost shown apart);
 * the control loop's cost (IK, min-jerk paths, grasp checks) as a ratio to plain ``mj_step``
   over the same number of physics steps of the same model;
 * milliseconds per 640 x 480 front-camera RGB + depth frame, and per full observation (RGB,
@@ -17,41 +17,18 @@ import argparse
 import json
 import statistics
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 
 import mujoco
-import numpy as np
 
 from hammr.sim.backend import MujocoBackend
+from hammr.sim.oracle import solve
 
 __all__ = ["bench_episodes", "bench_render", "main"]
 
 
-def _scripted_pick_and_lift(backend: MujocoBackend) -> bool:
-    """Approach 15 cm above the target, descend, close, lift 20 cm, hold (ground truth)."""
-    target = backend.ground_truth().objects["target"]
-    zone = backend.ground_truth().objects.get("zone")
-    p = target.position
-    backend.move_to_position(p + np.array([0.0, 0.0, 0.15]), yaw=target.yaw)
-    backend.move_to_position(p, yaw=target.yaw, speed=0.15)
-    backend.control_gripper("close")
-    lift = zone.position if zone is not None else p + np.array([0.0, 0.0, 0.2])
-    backend.move_to_position(lift)
-    backend.wait(0.5)
-    return backend.task_success()
-
-
-def _solver() -> Callable[[MujocoBackend], tuple[bool, float, tuple[str, ...]]] | None:
-    try:
-        from hammr.sim.oracle import solve
-    except ImportError:
-        return None
-    return solve
-
-
 def bench_episodes(episodes: int, seed: int) -> dict[str, float | str]:
     """Run ``episodes`` oracle PickAndLift episodes without rendering; timing figures."""
-    solve = _solver()
     backend = MujocoBackend(render=False)
     wall, sim, load, steps, successes = [], [], [], 0, 0
     for episode in range(episodes):
@@ -59,10 +36,7 @@ def bench_episodes(episodes: int, seed: int) -> dict[str, float | str]:
         backend.load_task("pick_and_lift", seed=seed + episode)
         t1 = time.perf_counter()
         start_time = backend.data.time
-        if solve is not None:
-            ok, _, _ = solve(backend)
-        else:
-            ok = _scripted_pick_and_lift(backend)
+        ok, _, _ = solve(backend)
         t2 = time.perf_counter()
         successes += int(ok)
         load.append(t1 - t0)
@@ -81,7 +55,7 @@ def bench_episodes(episodes: int, seed: int) -> dict[str, float | str]:
     return {
         "episodes": episodes,
         "successes": successes,
-        "solver": "hammr.sim.oracle" if solve is not None else "scripted pick-and-lift",
+        "solver": "hammr.sim.oracle",
         "sim_seconds": sum(sim),
         "wall_seconds": sum(wall),
         "wall_per_sim_second": sum(wall) / sum(sim),
