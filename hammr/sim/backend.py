@@ -34,21 +34,15 @@ from hammr.backend import (
 from hammr.errors import BackendError, InvalidInputError, WorkspaceError
 from hammr.sim import robot, scene
 from hammr.sim.arguments import MAX_SPEED, check_approach, check_speed, check_target, is_int, real
+from hammr.sim.arm_ik import ArmIK, ControllerSettings, ProbeResult
 from hammr.sim.cameras import CameraRig
-from hammr.sim.controller import (
-    ControllerSettings,
-    ProbeResult,
-    _ArmIK,
-    nearest_yaw,
-    site_to_tool,
-    tool_yaw,
-)
 from hammr.sim.episode import Episode, Recorder, lay_out
 from hammr.sim.evaluation_interface import EvaluationInterface, GroundTruth, ObjectTruth
 from hammr.sim.randomize import Randomizer
 from hammr.sim.reach_probe import ReachProbe
 from hammr.sim.sensor_noise import MAX_DEPTH_NOISE, with_depth_noise, with_rgb_noise
 from hammr.sim.tasks.base import Task
+from hammr.sim.tool_pose import nearest_yaw, site_to_tool, tool_yaw
 from hammr.sim.workspace import DEFAULT_WORKSPACE, MAX_TILT, TILTED_REACH, Workspace
 from hammr.sim.world import SimWorld
 
@@ -124,7 +118,7 @@ class MujocoBackend(EvaluationInterface):
         self.render = render
         self.default_speed = float(speed)
         self.settings = settings or ControllerSettings()
-        self._ik = _ArmIK(self.settings)
+        self._ik = ArmIK(self.settings)
         self._reach = ReachProbe(self.settings)
         self._episode: Episode | None = None
         self._recorder: Recorder | None = None
@@ -196,7 +190,7 @@ class MujocoBackend(EvaluationInterface):
 
         Answered by the arm's own inverse kinematics from the current posture (joint limits,
         speed limits, the table), on a model of its own: nothing in the simulation moves. It
-        is the search the move runs (:meth:`_ArmIK.plan`; see :meth:`move_to_position` for
+        is the search the move runs (:meth:`ArmIK.plan`; see :meth:`move_to_position` for
         where): the straight line from the current posture, and where that falls just short,
         the line after an elbow swivel, then the line with the joints allowed
         ``close_margin`` of their ranges. A yes is a move that gets there; its ``assist``
@@ -353,7 +347,7 @@ class MujocoBackend(EvaluationInterface):
         refused when out of reach; so is a downward move outside :attr:`workspace` (where the
         arm reaches straight down without a check). Where that line falls short by less than
         ``SELF_MOTION_TRIGGER`` (near the base, a joint at its limit), the lines from postures
-        along the arm's self-motion are checked too (:meth:`_ArmIK.plan`); when one reaches,
+        along the arm's self-motion are checked too (:meth:`ArmIK.plan`); when one reaches,
         the arm first swivels its elbow there with the tool held still
         (:meth:`ArmController.reconfigure`; ``steps`` and ``sim_time`` include it), then moves
         along the line. Where no swivel does, the line from the current posture with the

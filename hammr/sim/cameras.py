@@ -34,7 +34,6 @@ model, draws anew.
 from __future__ import annotations
 
 import copy
-import hashlib
 import math
 import sys
 from collections.abc import Callable
@@ -47,6 +46,7 @@ from numpy.typing import NDArray
 
 from hammr.backend import Observation
 from hammr.sim import robot, scene
+from hammr.sim.render_digest import render_assets_digest, scene_digest
 
 __all__ = [
     "PICTURE_SAMPLES",
@@ -175,7 +175,7 @@ class CameraRig:
             renderer is None
             or self._renderer is not None
             or (previous.width, previous.height) != (self.width, self.height)
-            or _render_assets(previous.model) != _render_assets(self.model)
+            or render_assets_digest(previous.model) != render_assets_digest(self.model)
             or not hasattr(renderer, "_model")  # a mujoco whose Renderer cannot be rebound
         ):
             return False
@@ -375,7 +375,7 @@ class CameraRig:
         renderer.update_scene(data, camera=camera, scene_option=self._option)
         K = self.intrinsics(camera)
         T = self.T_base_camera(camera, data)
-        digest = _scene_digest(renderer.scene)
+        digest = scene_digest(renderer.scene)
         last = self._frames.get(camera)
         if (
             digest is not None
@@ -421,77 +421,6 @@ def _copied(observation: Observation) -> Observation:
     )
 
 
-def _fields(struct: object) -> tuple[str, ...]:
-    """The data fields of a MuJoCo struct binding, in a fixed order (found once per type)."""
-    kind = type(struct)
-    names = _FIELDS.get(kind)
-    if names is None:
-        names = tuple(
-            sorted(
-                name
-                for name in dir(struct)
-                if not name.startswith("_") and not callable(getattr(struct, name))
-            )
-        )
-        _FIELDS[kind] = names
-    return names
-
-
-_FIELDS: dict[type, tuple[str, ...]] = {}
-
-_SCENE_FIELDS = (
-    "enabletransform",
-    "translate",
-    "rotate",
-    "scale",
-    "stereo",
-    "framewidth",
-    "framergb",
-    "flags",
-)
-
-
-def _scene_digest(scn: mujoco.MjvScene) -> bytes | None:
-    """Digest of everything ``mjr_render`` draws from ``scn``: every field of each geom, light
-    and camera it holds and the scene's own flags and transform; ``None`` (never the same)
-    for a scene with skins or flexes, whose vertices are not digested.
-
-    A struct's array fields have the type's fixed dtype and shape, so their bytes alone say
-    their values; every other value is written as its ``repr`` and a separator."""
-    if scn.nskin or scn.nflex:
-        return None
-    parts: list[bytes] = []
-    for items, count in ((scn.geoms, scn.ngeom), (scn.lights, scn.nlight), (scn.camera, 2)):
-        parts.append(count.to_bytes(4, "little"))
-        if count == 0:
-            continue
-        names = _fields(items[0])
-        parts.append(repr(names).encode())
-        for i in range(count):
-            item = items[i]
-            for name in names:
-                value = getattr(item, name)
-                if isinstance(value, np.ndarray):
-                    parts.append(value.tobytes())  # C order, as the array's contiguous copy
-                else:
-                    parts.append(repr(value).encode())
-                    parts.append(b"\x00")
-    digest = hashlib.blake2b(b"".join(parts), digest_size=20)
-    for name in _SCENE_FIELDS:
-        _digest_value(digest, getattr(scn, name))
-    return digest.digest()
-
-
-def _digest_value(digest: hashlib.blake2b, value: object) -> None:
-    if isinstance(value, np.ndarray):
-        digest.update(value.dtype.str.encode())
-        digest.update(repr(value.shape).encode())
-        digest.update(np.ascontiguousarray(value).tobytes())
-    else:
-        digest.update(repr(value).encode())
-        digest.update(b"\x00")
-
-
 def _metric_depth(
     zbuffer: NDArray[np.float32], model: mujoco.MjModel, *, orthographic: bool
 ) -> NDArray[np.float32]:
@@ -515,36 +444,6 @@ def _max_geom(model: mujoco.MjModel) -> int:
     a scene allocates every slot, and ``mujoco.Renderer``'s default of 10000 costs more to build
     per episode than the few dozen geoms a task draws need."""
     return max(1000, 4 * int(model.ngeom))
-
-
-def _render_assets(model: mujoco.MjModel) -> str:
-    """Digest of what a renderer uploads for ``model`` (meshes, textures, height fields, skins,
-    buffer sizes): two models with one digest can share a renderer."""
-    digest = hashlib.sha256()
-    sizes = (
-        model.nmesh,
-        model.ntex,
-        model.nhfield,
-        model.nskin,
-        model.nflex,
-        model.vis.global_.offwidth,
-        model.vis.global_.offheight,
-        model.vis.quality.offsamples,
-        model.vis.quality.shadowsize,
-    )
-    digest.update(repr(sizes).encode())
-    for name in (
-        "mesh_vert",
-        "mesh_face",
-        "mesh_normal",
-        "mesh_texcoord",
-        "tex_data",
-        "tex_width",
-        "tex_height",
-        "hfield_data",
-    ):
-        digest.update(np.ascontiguousarray(getattr(model, name)).tobytes())
-    return digest.hexdigest()
 
 
 def depth_to_points(

@@ -14,8 +14,9 @@ from numpy.typing import NDArray
 
 from hammr.errors import BackendError
 from hammr.sim import robot, scene
+from hammr.sim.arm_ik import ArmIK, ControllerSettings
 from hammr.sim.cameras import CameraRig
-from hammr.sim.controller import ArmController, ControllerSettings, _ArmIK
+from hammr.sim.controller import ArmController
 from hammr.sim.randomize import Randomizer
 from hammr.sim.tasks.base import Layout, Task
 from hammr.sim.tasks.reach import LAYOUT_DRAWS
@@ -66,7 +67,7 @@ def lay_out(
     *,
     image_size: tuple[int, int],
     settings: ControllerSettings,
-    ik: _ArmIK,
+    ik: ArmIK,
 ) -> LaidOut:
     """Draw layouts of ``task`` from ``rng`` (sizes and looks from ``randomizer``, ``None``:
     nominal) until some camera sees each of its ``in_view`` objects, at most

@@ -13,15 +13,9 @@ from numpy.typing import NDArray
 from hammr.backend import Reachability
 from hammr.errors import InvalidInputError
 from hammr.sim import robot, scene
-from hammr.sim.controller import (
-    ControllerSettings,
-    ProbeResult,
-    _ArmIK,
-    nearest_yaw,
-    tool_rotation,
-    tool_yaw,
-)
+from hammr.sim.arm_ik import ArmIK, ControllerSettings, ProbeResult
 from hammr.sim.episode import Episode
+from hammr.sim.tool_pose import nearest_yaw, tool_rotation, tool_yaw
 from hammr.sim.workspace import TILTED_REACH, Workspace
 
 __all__ = ["NEAR_INNER", "ReachProbe"]
@@ -36,7 +30,7 @@ class ReachProbe:
     tuning), answering for the posture of an episode's arm (home when none is loaded)."""
 
     def __init__(self, settings: ControllerSettings) -> None:
-        self.ik = _ArmIK(settings)
+        self.ik = ArmIK(settings)
         """The IK the answers come from, on a model of its own."""
 
     @staticmethod
@@ -44,7 +38,7 @@ class ReachProbe:
         target: NDArray[np.float64], direction: NDArray[np.float64], workspace: Workspace
     ) -> bool:
         """Whether a move to ``target`` (base frame, m) along ``direction`` runs the search of
-        :meth:`_ArmIK.plan`: tilted, outside the top-down ``workspace``, or within
+        :meth:`ArmIK.plan`: tilted, outside the top-down ``workspace``, or within
         ``NEAR_INNER`` of its inner sphere (where the arm folds)."""
         if float(direction[2]) > -1.0 + 1e-12 or workspace.violations(target):
             return True
@@ -61,7 +55,7 @@ class ReachProbe:
         swivel: bool = False,
     ) -> tuple[Reachability, ProbeResult | None]:
         """IK probe of a straight move to ``target`` (base frame) from the current posture,
-        and with ``swivel`` the searches of :meth:`_ArmIK.plan` too where that line falls just
+        and with ``swivel`` the searches of :meth:`ArmIK.plan` too where that line falls just
         short: the answer, and the probe's result (``None`` outside the tilted reach)."""
         outside = TILTED_REACH.violation(target)
         if outside is not None:
@@ -77,7 +71,7 @@ class ReachProbe:
         approach: NDArray[np.float64],
         swivel: bool,
     ) -> ProbeResult:
-        """:meth:`_ArmIK.probe` (``swivel`` false) or :meth:`_ArmIK.plan` (true) of a straight
+        """:meth:`ArmIK.probe` (``swivel`` false) or :meth:`ArmIK.plan` (true) of a straight
         move to ``target`` (base frame, inside ``TILTED_REACH``) from the current posture."""
         if episode is not None:
             start_q = episode.controller.ik.arm_q

@@ -216,7 +216,7 @@ def _plain_digest(scn: mujoco.MjvScene) -> bytes:
 
 
 def test_the_scene_digest_tells_scenes_apart_as_a_field_by_field_comparison_does(sim) -> None:  # type: ignore[no-untyped-def]
-    from hammr.sim.cameras import _scene_digest
+    from hammr.sim.render_digest import scene_digest
 
     renderer = mujoco.Renderer(sim.model, height=sim.height, width=sim.width)
     try:
@@ -231,16 +231,16 @@ def test_the_scene_digest_tells_scenes_apart_as_a_field_by_field_comparison_does
             lambda: scn.flags.__setitem__(mujoco.mjtRndFlag.mjRND_SEGMENT, True),
             lambda: setattr(scn, "ngeom", scn.ngeom - 1),
         ]
-        seen = {_scene_digest(scn): _plain_digest(scn)}
-        assert _scene_digest(scn) in seen  # the same scene, the same digest
+        seen = {scene_digest(scn): _plain_digest(scn)}
+        assert scene_digest(scn) in seen  # the same scene, the same digest
         for edit in edits:
             edit()
-            fast, plain = _scene_digest(scn), _plain_digest(scn)
+            fast, plain = scene_digest(scn), _plain_digest(scn)
             assert fast not in seen and plain not in seen.values()
             seen[fast] = plain
         scn.flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = False
         renderer.update_scene(sim.data, camera="front")  # the scene as it was drawn
-        assert _scene_digest(renderer.scene) == next(iter(seen))
+        assert scene_digest(renderer.scene) == next(iter(seen))
     finally:
         renderer.close()
 

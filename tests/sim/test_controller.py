@@ -208,9 +208,9 @@ def test_probe_moves_nothing_and_says_why(arm: ArmController) -> None:
     arm.set_posture(robot.HOME_ARM_QPOS, robot.GRIPPER_OPEN)
     ik = arm.ik
     before = (ik.arm_q.copy(), np.array(arm.data.qpos), float(arm.data.time))
-    from hammr.sim.controller import ControllerSettings, _ArmIK
+    from hammr.sim.arm_ik import ArmIK, ControllerSettings
 
-    probe_ik = _ArmIK(ControllerSettings())
+    probe_ik = ArmIK(ControllerSettings())
     ok = probe_ik.probe(
         arm.arm_q, arm.finger_q, BASE + np.array([0.5, 0.0, 0.2]), tool_rotation(0.0)
     )

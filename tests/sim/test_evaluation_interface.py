@@ -50,9 +50,11 @@ def test_ground_truth_and_scoring_live_in_the_evaluation_interface() -> None:
     assert ObjectTruth is evaluation_interface.ObjectTruth
 
 
-@pytest.mark.parametrize("module", [protocol_module, evaluation_interface])
-def test_each_half_stays_under_500_lines(module: object) -> None:
-    path = Path(inspect.getfile(module))  # type: ignore[arg-type]
+SIM = Path(inspect.getfile(protocol_module)).parent
+
+
+@pytest.mark.parametrize("path", sorted(SIM.rglob("*.py")), ids=lambda p: p.name)
+def test_every_simulator_module_stays_under_500_lines(path: Path) -> None:
     assert len(path.read_text().splitlines()) < 500
 
 

@@ -10,9 +10,10 @@ import pytest
 
 from hammr.errors import InvalidInputError
 from hammr.sim import robot, scene
-from hammr.sim.controller import ControllerSettings, _ArmIK, tool_rotation
+from hammr.sim.arm_ik import ArmIK, ControllerSettings
 from hammr.sim.tasks import TASKS, Layout, get_task, reach
 from hammr.sim.tasks.placement import footprints_overlap
+from hammr.sim.tool_pose import tool_rotation
 from hammr.sim.workspace import DEFAULT_WORKSPACE, MAX_TILT, TILTED_REACH
 
 
@@ -110,7 +111,7 @@ def test_envelope_bounds_and_margin() -> None:
 
 def test_envelope_agrees_with_the_arm() -> None:
     """Points inside the envelope are reached by the IK at some tilt; points well beyond are not."""
-    ik = _ArmIK(ControllerSettings())
+    ik = ArmIK(ControllerSettings())
     fingers = np.full(2, robot.GRIPPER_OPEN)
 
     def reached(r: float, z: float) -> bool:

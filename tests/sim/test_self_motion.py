@@ -7,13 +7,8 @@ import numpy as np
 import pytest
 
 from hammr.sim import MujocoBackend, robot, scene
-from hammr.sim.controller import (
-    SELF_MOTION_STEP,
-    ControllerSettings,
-    _ArmIK,
-    tool_rotation,
-    tool_yaw,
-)
+from hammr.sim.arm_ik import SELF_MOTION_STEP, ArmIK, ControllerSettings
+from hammr.sim.tool_pose import tool_rotation, tool_yaw
 
 # A tilted press near the base (0.17 m from its axis, the tool tilted 30 deg towards it) and
 # the arm's posture there, rad: the retract 10 cm up from it stopped 5 mm short with joint 4
@@ -38,7 +33,7 @@ def backend() -> MujocoBackend:
 
 
 def test_self_motion_path_holds_the_tool_pose_within_the_joint_ranges() -> None:
-    ik = _ArmIK(ControllerSettings())
+    ik = ArmIK(ControllerSettings())
     fingers = np.full(2, robot.GRIPPER_OPEN)
     ik.sync(PRESS_Q, fingers)
     start_pos, start_rot = ik.tcp_position(), ik.tcp_rotation()
@@ -56,7 +51,7 @@ def test_self_motion_path_holds_the_tool_pose_within_the_joint_ranges() -> None:
 
 
 def test_plan_is_deterministic_and_swivels_only_when_the_line_falls_short() -> None:
-    ik = _ArmIK(ControllerSettings())
+    ik = ArmIK(ControllerSettings())
     fingers = np.full(2, robot.GRIPPER_OPEN)
     ik.sync(PRESS_Q, fingers)
     rotation = tool_rotation(tool_yaw(ik.tcp_rotation()), np.array(_unit(APPROACH)))
