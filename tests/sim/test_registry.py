@@ -127,6 +127,25 @@ def test_a_broken_entry_point_is_named_at_every_lookup(
     assert len(lines) == 2 and all(says in line and "my-cell" in line for line in lines)
 
 
+def test_a_lookup_while_another_thread_discovers_waits_for_the_plugins(tmp_path: Path) -> None:
+    slow = CUBE_TASK + "\nimport time\n\ntime.sleep(1.0)  # a plugin that takes a while to import\n"
+    env = _plugin(tmp_path, "lift_cube = my_cell:LiftCube", slow)
+    code = (
+        "import threading\n"
+        "from hammr.sim.tasks import get_task\n"
+        "found = []\n"
+        "def look():\n"
+        "    found.append(get_task('lift_cube').name)\n"
+        "threads = [threading.Thread(target=look) for _ in range(3)]\n"
+        "for t in threads: t.start()\n"
+        "for t in threads: t.join()\n"
+        "print(found)\n"
+    )
+    out = _run(env, code)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "['lift_cube', 'lift_cube', 'lift_cube']", out.stderr
+
+
 class _Dot(Task):
     name = "dot"
     aliases = ("Dot",)

@@ -16,6 +16,7 @@ lookup, never skipped). A simulated task shares only its name with its planning 
 from __future__ import annotations
 
 import re
+import threading
 from collections.abc import Iterator, Mapping
 from importlib import metadata
 from typing import TypeVar
@@ -49,6 +50,7 @@ class TaskRegistry(Mapping[str, Task]):
         self._group = group
         self._discovered = group is None
         self._discovering = False
+        self._lock = threading.RLock()
 
     def register(self, task: T) -> T:
         """Add ``task`` (a :class:`Task` instance, or a subclass, made with no arguments) under
@@ -87,23 +89,25 @@ class TaskRegistry(Mapping[str, Task]):
             raise InvalidInputError(
                 f"Task {name!r} must have num_variations of at least 1, got {count!r}."
             )
-        existing = self._tasks.get(name)
-        if existing is not None and type(existing) is type(instance):
-            return task
         aliases = tuple(instance.aliases)
-        for key in (name, *aliases):
+        for key in aliases:
             if not isinstance(key, str) or not key:
                 raise InvalidInputError(f"Task {name!r} has an alias that is no name: {key!r}.")
-            holder = self._aliases.get(key)
-            if holder is not None:
-                raise InvalidInputError(
-                    f"Cannot register {type(instance).__name__} as {name!r}: the name {key!r} "
-                    f"is taken by {type(self._tasks[holder]).__name__} ({holder}); give the "
-                    "task another name."
-                )
-        self._tasks[name] = instance
-        for key in (name, *aliases):
-            self._aliases[key] = name
+        with self._lock:
+            existing = self._tasks.get(name)
+            if existing is not None and type(existing) is type(instance):
+                return task
+            for key in (name, *aliases):
+                holder = self._aliases.get(key)
+                if holder is not None:
+                    raise InvalidInputError(
+                        f"Cannot register {type(instance).__name__} as {name!r}: the name "
+                        f"{key!r} is taken by {type(self._tasks[holder]).__name__} ({holder}); "
+                        "give the task another name."
+                    )
+            self._tasks[name] = instance
+            for key in (name, *aliases):
+                self._aliases[key] = name
         return task
 
     def lookup(self, name: str) -> Task:
@@ -141,16 +145,22 @@ class TaskRegistry(Mapping[str, Task]):
         return len(self._tasks)
 
     def _discover(self) -> None:
-        """Register the tasks the installed packages declare in the entry-point group, once."""
-        if self._discovered or self._discovering or self._group is None:
+        """Register the tasks the installed packages declare in the entry-point group, once.
+
+        Another thread's first lookup waits for it; a lookup from inside a plugin's own import
+        (the same thread) sees the tasks registered so far."""
+        if self._discovered or self._group is None:
             return
-        self._discovering = True
-        try:
-            for point in metadata.entry_points(group=self._group):
-                self._load(point)
-            self._discovered = True
-        finally:
-            self._discovering = False
+        with self._lock:
+            if self._discovered or self._discovering:
+                return
+            self._discovering = True
+            try:
+                for point in metadata.entry_points(group=self._group):
+                    self._load(point)
+                self._discovered = True
+            finally:
+                self._discovering = False
 
     def _load(self, point: metadata.EntryPoint) -> None:
         where = f"entry point {point.name!r} = {point.value!r} in group {self._group!r}"
