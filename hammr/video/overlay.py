@@ -14,12 +14,13 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["Detection3D", "FrameAnnotations", "box_corners", "draw", "project"]
+__all__ = ["Detection3D", "FrameAnnotations", "box_corners", "draw", "draw_label", "project"]
 
 _BOX = (60, 220, 60)
 _GOAL = (255, 64, 255)
 _TEXT = (255, 255, 255)
 _BANNER = (0, 0, 0)
+_FONT = cv2.FONT_HERSHEY_SIMPLEX
 
 
 @dataclass(frozen=True)
@@ -98,7 +99,7 @@ def draw(
         if x1 < 0 or y1 < 0 or x0 >= width or y0 >= height:
             continue
         cv2.rectangle(frame, (int(x0), int(y0)), (int(x1), int(y1)), _BOX, thick)
-        _label(frame, det.label, (int(x0), max(int(y0) - 4, 12)), scale, _BOX)
+        draw_label(frame, det.label, (int(x0), max(int(y0) - 4, 12)), scale, _BOX)
     if notes.goal is not None:
         uv, front = project(np.asarray([notes.goal], dtype=float), K, T_base_camera)
         if front[0]:
@@ -113,11 +114,24 @@ def draw(
     return frame
 
 
-def _label(
+_AROUND = tuple((dx, dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1) if dx or dy)
+"""Pixel offsets the outline is stamped at: the eight neighbours."""
+
+
+def draw_label(
     frame: NDArray[np.uint8], text: str, at: tuple[int, int], scale: float, color: Sequence[int]
 ) -> None:
-    cv2.putText(frame, text, at, cv2.FONT_HERSHEY_SIMPLEX, scale, _BANNER, 2, cv2.LINE_AA)
-    cv2.putText(frame, text, at, cv2.FONT_HERSHEY_SIMPLEX, scale, tuple(color), 1, cv2.LINE_AA)
+    """``text`` in ``color`` with a dark 1-pixel outline, baseline starting at pixel ``at``.
+
+    The outline is the same 1-pixel text stamped one pixel around, never text drawn thicker:
+    opencv 5 lays thicker text out wider (its glyph advance grows with the thickness), so a
+    thick outline drifts off the text it outlines; stamped, the two share their extent with
+    every opencv.
+    """
+    u, v = at
+    for dx, dy in _AROUND:
+        cv2.putText(frame, text, (u + dx, v + dy), _FONT, scale, _BANNER, 1, cv2.LINE_AA)
+    cv2.putText(frame, text, at, _FONT, scale, tuple(color), 1, cv2.LINE_AA)
 
 
 def _banner(frame: NDArray[np.uint8], text: str, *, top: bool, scale: float) -> None:

@@ -39,3 +39,27 @@ def test_boxes_goal_and_title_are_drawn_where_they_belong() -> None:
     # The goal at (0, 0.2, 0): column 49.5 - 100 * 0.2 = 29.5, row 39.5.
     assert frame[36:44, 26:34].any()
     assert not frame[60:80, 80:100].any()  # nothing elsewhere
+
+
+def _extent(mask: np.ndarray) -> tuple[int, int, int, int]:
+    rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
+    return int(rows.min()), int(rows.max()), int(cols.min()), int(cols.max())
+
+
+def test_a_label_and_its_outline_share_their_extent() -> None:
+    # opencv 5 lays text drawn 2 px thick out wider than at 1 px: an outline drawn that way
+    # drifts off its text ("lift targett1.000"); the outline must hug the text it outlines.
+    frame = np.full((480, 640, 3), 128, np.uint8)
+    K_vga = np.array([[500.0, 0.0, 319.5], [0.0, 500.0, 239.5], [0.0, 0.0, 1.0]])
+    cube = Detection3D("lift target 1.00 red cube#1", (0.0, 0.0, 0.0), (0.05, 0.05, 0.05))
+    draw(frame, FrameAnnotations(detections=(cube,)), K_vga, T)
+    uv, _ = project(box_corners(cube), K_vga, T)
+    label = frame[: int(np.floor(uv[:, 1].min())) - 1]  # the rows above the box: the label
+    signed = label.astype(int)
+    text = signed[..., 1] - signed[..., 0] > 40  # greener than the grey background
+    outline = label.max(axis=2) < 90  # darker than it, and not green
+    assert text.any() and outline.any()
+    t_top, t_bottom, t_left, t_right = _extent(text)
+    o_top, o_bottom, o_left, o_right = _extent(outline)
+    assert t_left - 2 <= o_left <= t_left and t_right <= o_right <= t_right + 2
+    assert t_top - 2 <= o_top <= t_top and o_bottom <= t_bottom + 2
