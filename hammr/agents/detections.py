@@ -1,8 +1,10 @@
 """The image a person approves from: a camera frame with the located objects drawn on it.
 
 Each located object's box (its centre, extents and yaw, robot base frame) is projected into the
-camera through the observation's own intrinsics and pose, and its outline drawn; the result is a
-:class:`~hammr.grounded.DetectionImage` (PNG). Nothing here knows a size or colour of any scene.
+camera through the observation's own intrinsics and pose, its outline drawn and captioned with
+the object's key (``"red cube#2"``), the name the grounded plan's table and steps give it, in
+the outline's colour; the result is a :class:`~hammr.grounded.DetectionImage` (PNG). Nothing
+here knows a size or colour of any scene.
 """
 
 from __future__ import annotations
@@ -11,11 +13,13 @@ import struct
 import zlib
 from collections.abc import Sequence
 
+import cv2
 import numpy as np
 from numpy.typing import NDArray
 
 from hammr.backend import Observation
 from hammr.grounded import DetectionImage, GroundedObject
+from hammr.video.overlay import draw_label, text_scale
 
 __all__ = ["detection_image", "encode_png"]
 
@@ -66,26 +70,71 @@ def _project(obs: Observation, points: NDArray[np.float64]) -> NDArray[np.float6
     return uvw[:, :2] / uvw[:, 2:3]
 
 
-def _rectangle(image: NDArray[np.uint8], box: NDArray[np.float64], colour: tuple[int, ...]) -> None:
+def _rectangle(image: NDArray[np.uint8], box: NDArray[np.float64], colour: tuple[int, ...]) -> bool:
+    """The box's outline, 2 pixels wide, clipped to the image; whether any of it is inside."""
     h, w = image.shape[:2]
     u0, v0 = np.floor(box.min(axis=0)).astype(int)
     u1, v1 = np.ceil(box.max(axis=0)).astype(int)
     u0, u1 = max(u0, 0), min(u1, w - 1)
     v0, v1 = max(v0, 0), min(v1, h - 1)
     if u0 > u1 or v0 > v1:
-        return
+        return False
     for t in range(2):  # 2-pixel lines
         image[min(v0 + t, v1), u0 : u1 + 1] = colour
         image[max(v1 - t, v0), u0 : u1 + 1] = colour
         image[v0 : v1 + 1, min(u0 + t, u1)] = colour
         image[v0 : v1 + 1, max(u1 - t, u0)] = colour
+    return True
+
+
+def _caption(
+    image: NDArray[np.uint8],
+    text: str,
+    box: NDArray[np.float64],
+    colour: tuple[int, ...],
+    taken: list[tuple[int, int, int, int]],
+) -> None:
+    """``text`` just above the box's top-left corner, else just below the box, else higher
+    up: the first place inside the image that no caption in ``taken`` (pixel rectangles
+    ``(u0, v0, u1, v1)``) covers, which it then joins."""
+    h, w = image.shape[:2]
+    scale = text_scale(w, h)
+    (text_w, text_h), base = cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, scale, 1)
+    line = text_h + base + 3
+    u0, v0 = np.floor(box.min(axis=0)).astype(int)
+    v1 = int(np.ceil(box.max(axis=0)[1]))
+    u = min(max(int(u0), 1), max(w - text_w - 2, 1))
+    above = int(v0) - base - 2
+    baselines = [above, v1 + text_h + 3, *(above - k * line for k in range(1, 4))]
+    inside = [v for v in baselines if v - text_h >= 1 and v + base < h] or [
+        min(max(above, text_h + 1), h - base - 1)
+    ]
+
+    def rect(v: int) -> tuple[int, int, int, int]:
+        return (u - 1, v - text_h - 1, u + text_w + 1, v + base + 1)
+
+    def free(r: tuple[int, int, int, int]) -> bool:
+        return all(r[2] < o[0] or o[2] < r[0] or r[3] < o[1] or o[3] < r[1] for o in taken)
+
+    v = next((v for v in inside if free(rect(v))), inside[0])
+    taken.append(rect(v))
+    draw_label(image, text, (u, v), scale, colour)
 
 
 def detection_image(obs: Observation, objects: Sequence[GroundedObject]) -> DetectionImage:
-    """``obs``'s RGB image with the outline of each object's projected box drawn on it."""
+    """``obs``'s RGB image with each object's projected box outlined and captioned with its key.
+
+    Every outline is drawn before any caption, so that no box is drawn over another's key.
+    """
     image = np.array(obs.rgb, dtype=np.uint8, copy=True)
+    drawn = []
     for i, obj in enumerate(objects):
         box = _project(obs, _corners(obj))
         if box is not None:
-            _rectangle(image, box, _PALETTE[i % len(_PALETTE)])
+            colour = _PALETTE[i % len(_PALETTE)]
+            if _rectangle(image, box, colour):
+                drawn.append((obj.key, box, colour))
+    taken: list[tuple[int, int, int, int]] = []
+    for key, box, colour in drawn:
+        _caption(image, key, box, colour, taken)
     return DetectionImage(camera=obs.camera, png=encode_png(image))

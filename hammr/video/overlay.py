@@ -14,7 +14,15 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["Detection3D", "FrameAnnotations", "box_corners", "draw", "draw_label", "project"]
+__all__ = [
+    "Detection3D",
+    "FrameAnnotations",
+    "box_corners",
+    "draw",
+    "draw_label",
+    "project",
+    "text_scale",
+]
 
 _BOX = (60, 220, 60)
 _GOAL = (255, 64, 255)
@@ -80,6 +88,11 @@ def project(
     return np.stack([u, v], axis=1), front
 
 
+def text_scale(width: int, height: int) -> float:
+    """The font scale labels are drawn at on a ``width`` x ``height`` pixel image."""
+    return max(0.35, min(width, height) / 900.0)
+
+
 def draw(
     frame: NDArray[np.uint8],
     notes: FrameAnnotations,
@@ -88,7 +101,7 @@ def draw(
 ) -> NDArray[np.uint8]:
     """``frame`` with ``notes`` drawn on it (in place; also returned)."""
     height, width = frame.shape[:2]
-    scale = max(0.35, min(width, height) / 900.0)
+    scale = text_scale(width, height)
     thick = max(1, round(scale * 2))
     for det in notes.detections:
         uv, front = project(box_corners(det), K, T_base_camera)
