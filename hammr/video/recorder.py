@@ -6,7 +6,8 @@ step, the located objects and the tool goal, puts the cameras side by side and h
 the encoder. Nothing is kept in memory between frames.
 
 Feed it ``run()``'s progress events (:meth:`EpisodeVideo.on_event`) to show the step and the
-detections.
+detections: each box is labelled with the object's key in the grounded plan (``"red cube#2"``)
+and the simulated time it was seen there, since a box stays where its object was seen.
 """
 
 from __future__ import annotations
@@ -30,14 +31,21 @@ if TYPE_CHECKING:
 __all__ = ["EpisodeVideo", "detections_of"]
 
 
-def detections_of(scene: SceneEstimate) -> tuple[Detection3D, ...]:
-    """The located objects of ``scene`` as boxes to draw (base frame)."""
+def detections_of(scene: SceneEstimate, seen: float | None = None) -> tuple[Detection3D, ...]:
+    """The located objects of ``scene`` as boxes to draw (base frame).
+
+    Each is labelled with the key the grounded plan gives it (``"red cube#2"``: the phrase and
+    the instance, 1 = best) and perception's confidence; with ``seen`` (s, on the clock the
+    recording shows), also when it was seen there: a box stays where its object was seen,
+    and an object the arm has since moved is no longer in it.
+    """
+    when = "" if seen is None else f", seen at t = {seen:.2f} s"
     found = []
     for phrase, instances in scene.objects.items():
-        for obj in instances:
+        for i, obj in enumerate(instances):
             found.append(
                 Detection3D(
-                    label=f"{phrase} {obj.confidence:.2f}",
+                    label=f"{phrase}#{i + 1} {obj.confidence:.2f}{when}",
                     center=(
                         float(obj.position[0]),
                         float(obj.position[1]),
@@ -115,8 +123,9 @@ class EpisodeVideo:
             title = f"{self.notes.title} - {mark}"
             self.notes = FrameAnnotations(title, self.notes.detections, None, self.notes.footer)
         elif event.scene is not None:
+            seen = detections_of(event.scene, float(self.backend.data.time))
             self.notes = FrameAnnotations(
-                self.notes.title, detections_of(event.scene), self.notes.goal, self.notes.footer
+                self.notes.title, seen, self.notes.goal, self.notes.footer
             )
         elif event.kind is EventKind.STAGE_STARTED and event.plan is not None:
             self.notes = FrameAnnotations(
