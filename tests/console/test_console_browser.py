@@ -202,3 +202,31 @@ def test_a_stack_plan_shows_the_measured_stack_top(page: Page, console: Console)
     # the second block goes onto the first, named and measured
     assert "(target plane#1, as measured)" in steps
     assert re.search(r"\(target plane#1 \+ red cube#\d, as measured\)", steps)
+
+
+def test_the_grounded_view_shows_each_yaw(page: Page, console: Console) -> None:
+    # The approver sees which way each cube is turned and how the tool will turn to take it.
+    with page.expect_response(lambda r: r.url.endswith("/api/ground")) as answer:
+        _plan(page, "stack 2 red blocks")
+    grounded = answer.value.json()
+
+    def deg(rad: float | None) -> str:
+        return "round" if rad is None else f"{round(math.degrees(rad))} deg"
+
+    header = page.inner_text("#grounded-objects thead")
+    assert "yaw" in header
+    rows = page.locator("#grounded-objects tbody tr")
+    assert rows.count() == len(grounded["objects"]) == 3
+    for i, obj in enumerate(grounded["objects"]):
+        cells = rows.nth(i).locator("td")
+        assert cells.nth(0).inner_text() == obj["key"]
+        assert cells.nth(2).inner_text() == deg(obj["yaw"])
+    steps = page.locator("#grounded-steps li")
+    moving = [s for s in grounded["steps"] if s["gripper"] is None]
+    assert moving and all(s["yaw"] is not None for s in moving)
+    for s in grounded["steps"]:
+        shown = steps.nth(s["index"] - 1).inner_text()
+        if s["gripper"] is None:
+            assert f"tool yaw {deg(s['yaw'])}" in shown
+        else:
+            assert "yaw" not in shown

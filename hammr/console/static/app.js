@@ -35,6 +35,8 @@ function row(cells) {
 }
 
 function fmt(v) { return v.map((x) => x.toFixed(3)).join(", "); }
+// A yaw (rad, about +z of the robot base frame) in whole degrees; a round object has none.
+function deg(rad) { return rad === null || rad === undefined ? "round" : `${Math.round(rad * 180 / Math.PI)} deg`; }
 
 function showPlan(p) {
   plan = p;
@@ -61,10 +63,11 @@ function showGrounded(g) {
   $("grounded-digest").textContent = g.digest.slice(0, 12);
   if (g.image) $("grounded-image").src = g.image;
   $("grounded-objects").tBodies[0].replaceChildren(...g.objects.map((o) =>
-    row([o.key, fmt(o.position), o.confidence.toFixed(2)])));
+    row([o.key, fmt(o.position), deg(o.yaw), o.confidence.toFixed(2)])));
   $("grounded-steps").replaceChildren(...g.steps.map((s) => li(s.gripper
     ? `${s.primitive}: gripper ${s.gripper}`
     : `${s.primitive}${s.object ? " on " + s.object : ""}: tool to (${fmt(s.tool_goal)}) at ${s.speed.toFixed(2)} m/s`
+      + (s.yaw === null || s.yaw === undefined ? "" : `, tool yaw ${deg(s.yaw)}`)
       + (s.stack_top === null || s.stack_top === undefined ? ""
         : `; onto the stack top at z ${s.stack_top.toFixed(3)} (${[s.object, ...s.stack_below].join(" + ")}, as measured)`))));
 }
