@@ -152,6 +152,15 @@ def build_parser() -> argparse.ArgumentParser:
         help="record cameras, depth, point clouds, detections, the tool path and the plan's "
         "steps to a Rerun file, or open the viewer when no file is given (hammr[rerun])",
     )
+    run.add_argument(
+        "--rerun-fps",
+        type=non_negative,
+        default=None,
+        metavar="FPS",
+        help="camera frames per simulated second that --rerun streams while the arm moves "
+        "(default 2: each frame renders every camera, about 0.1 s a camera on a small CPU; "
+        "0: only the looks)",
+    )
     _add_llm(run)
     _add_detector(run)
     run.set_defaults(handler=_run_command)
@@ -285,6 +294,27 @@ def _check_run_outputs(args: argparse.Namespace) -> None:
         check_output_file(args.rerun, "--rerun", suffixes=(".rrd",))
 
 
+def _rerun_fps(args: argparse.Namespace) -> int:
+    """The camera rate of ``--rerun`` (frames per simulated second), checked before anything
+    runs: ``--rerun-fps`` without ``--rerun`` would change nothing, so it is refused."""
+    from hammr.errors import InvalidInputError
+    from hammr.video.rerun_log import DEFAULT_FPS, MAX_FPS
+
+    if args.rerun_fps is None:
+        return DEFAULT_FPS
+    if args.rerun is None:
+        raise InvalidInputError(
+            "--rerun-fps sets how often --rerun records the cameras; give --rerun FILE.rrd too, "
+            "or leave --rerun-fps out."
+        )
+    if args.rerun_fps > MAX_FPS:
+        raise InvalidInputError(
+            f"--rerun-fps {args.rerun_fps} is more than {MAX_FPS} frames per simulated second; "
+            "each frame renders every camera: choose a lower rate."
+        )
+    return int(args.rerun_fps)
+
+
 def _run_command(args: argparse.Namespace) -> int:
     from hammr.approval import ConsoleApprover, auto_approve
     from hammr.pipeline import run
@@ -293,6 +323,7 @@ def _run_command(args: argparse.Namespace) -> int:
     from hammr.sim.backend import MujocoBackend
 
     _check_run_outputs(args)
+    rerun_fps = _rerun_fps(args)
     console = ConsoleApprover("console user", image_dir=args.images)
     approve: Approver
     if args.yes:
@@ -315,7 +346,7 @@ def _run_command(args: argparse.Namespace) -> int:
     if args.rerun is not None:
         from hammr.video.rerun_log import RerunRecording
 
-        listeners.append(RerunRecording(backend, args.rerun or None))
+        listeners.append(RerunRecording(backend, args.rerun or None, fps=rerun_fps))
 
     def on_loaded(task: object) -> None:
         if args.video:

@@ -213,6 +213,7 @@ def test_rerun_without_a_file_needs_a_display(monkeypatch, tmp_path: Path, capsy
 
 
 def test_run_writes_an_annotated_video_and_a_rerun_recording(tmp_path: Path, capsys) -> None:
+    import re
     import subprocess
     import sys
 
@@ -244,6 +245,10 @@ def test_run_writes_an_annotated_video_and_a_rerun_recording(tmp_path: Path, cap
         "plan",
     ):
         assert entity in printed
+    # the cameras were streamed while the arm moved (2 a simulated second by default), not
+    # only at the two looks
+    pattern = r"with (\d+) rows \(.*?\) - /world/cameras/front/rgb - "
+    assert sum(int(n) for n in re.findall(pattern, printed)) > 4
 
 
 def test_verbose_logs_what_the_library_does(capsys) -> None:
@@ -291,3 +296,19 @@ def test_an_option_that_would_change_nothing_is_refused(capsys) -> None:
     assert exc.value.code == 2
     err = capsys.readouterr().err
     assert "hammr: error: unrecognized arguments: --full-relook" in err.splitlines()[-1]
+
+
+@pytest.mark.parametrize(
+    ("extra", "words"),
+    [(["--rerun-fps", "5"], "give --rerun"), (["--rerun", "r.rrd", "--rerun-fps", "31"], "lower")],
+)
+def test_a_rerun_camera_rate_that_would_do_nothing_or_too_much_is_refused_first(
+    tmp_path: Path, capsys, extra: list[str], words: str
+) -> None:
+    log = tmp_path / "audit.jsonl"
+    extra = [str(tmp_path / x) if x.endswith(".rrd") else x for x in extra]
+    assert main(["run", "reach the red target", "--yes", "--audit", str(log), *extra]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and words in captured.err and "--rerun-fps" in captured.err
+    assert not log.exists()  # nothing planned, asked or moved
+    assert not (tmp_path / "r.rrd").exists()
