@@ -10,9 +10,10 @@ from pathlib import Path
 
 import pytest
 
-from hammr.agents import SensingAgent
-from hammr.backend import Observation
+from hammr.agents import SensingAgent, StepOutcome
+from hammr.backend import Observation, RobotState
 from hammr.errors import BackendError, InvalidInputError
+from hammr.plan import Primitive
 from hammr.progress import EventKind, RunEvent
 from hammr.sim import MujocoBackend
 from hammr.sim.oracle import solve
@@ -106,3 +107,42 @@ def test_a_bad_rate_is_refused(tmp_path: Path, fps: object) -> None:
     finally:
         backend.close()
     assert not (tmp_path / "x.rrd").exists()
+
+
+class _NoClock:
+    """A robot seen through the protocol alone: no simulated clock to stream by."""
+
+    def __init__(self, backend: MujocoBackend) -> None:
+        self._backend = backend
+
+    def cameras(self) -> tuple[str, ...]:
+        return self._backend.cameras()
+
+    def get_camera_observation(self, camera: str = "front") -> Observation:
+        return self._backend.get_camera_observation(camera)
+
+    def get_state(self) -> RobotState:
+        return self._backend.get_state()
+
+
+@pytest.mark.parametrize(("fps", "frames"), [(2, 1 + 3), (0, 1)])
+def test_without_a_simulated_clock_the_cameras_are_logged_at_each_step(
+    tmp_path: Path, fps: int, frames: int
+) -> None:
+    backend = MujocoBackend(width=64, height=48)
+    try:
+        backend.load_task("reach_target", seed=0, variation=0)
+        robot = _NoClock(backend)
+        recording = RerunRecording(robot, tmp_path / "r.rrd", fps=fps)  # type: ignore[arg-type]
+        try:
+            sensed = SensingAgent(robot).capture()  # type: ignore[arg-type]
+            recording.on_event(RunEvent(EventKind.STAGE_FINISHED, "sensing", 0.1, sensed=sensed))
+            for index in (1, 2, 3):
+                done = StepOutcome(index, Primitive.OPEN_GRIPPER, None, True, "open")
+                recording.on_event(RunEvent(EventKind.STEP_FINISHED, "motion", 1.0, outcome=done))
+        finally:
+            recording.close()
+    finally:
+        backend.close()
+    rows = _rows(tmp_path / "r.rrd")
+    assert rows["/world/cameras/wrist/rgb"] == frames and rows["/world/tool"] == 3
