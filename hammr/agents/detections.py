@@ -13,13 +13,12 @@ import struct
 import zlib
 from collections.abc import Sequence
 
-import cv2
 import numpy as np
 from numpy.typing import NDArray
 
 from hammr.backend import Observation
 from hammr.grounded import DetectionImage, GroundedObject
-from hammr.video.overlay import draw_label, text_scale
+from hammr.video.overlay import draw_caption
 
 __all__ = ["detection_image", "encode_png"]
 
@@ -87,40 +86,6 @@ def _rectangle(image: NDArray[np.uint8], box: NDArray[np.float64], colour: tuple
     return True
 
 
-def _caption(
-    image: NDArray[np.uint8],
-    text: str,
-    box: NDArray[np.float64],
-    colour: tuple[int, ...],
-    taken: list[tuple[int, int, int, int]],
-) -> None:
-    """``text`` just above the box's top-left corner, else just below the box, else higher
-    up: the first place inside the image that no caption in ``taken`` (pixel rectangles
-    ``(u0, v0, u1, v1)``) covers, which it then joins."""
-    h, w = image.shape[:2]
-    scale = text_scale(w, h)
-    (text_w, text_h), base = cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, scale, 1)
-    line = text_h + base + 3
-    u0, v0 = np.floor(box.min(axis=0)).astype(int)
-    v1 = int(np.ceil(box.max(axis=0)[1]))
-    u = min(max(int(u0), 1), max(w - text_w - 2, 1))
-    above = int(v0) - base - 2
-    baselines = [above, v1 + text_h + 3, *(above - k * line for k in range(1, 4))]
-    inside = [v for v in baselines if v - text_h >= 1 and v + base < h] or [
-        min(max(above, text_h + 1), h - base - 1)
-    ]
-
-    def rect(v: int) -> tuple[int, int, int, int]:
-        return (u - 1, v - text_h - 1, u + text_w + 1, v + base + 1)
-
-    def free(r: tuple[int, int, int, int]) -> bool:
-        return all(r[2] < o[0] or o[2] < r[0] or r[3] < o[1] or o[3] < r[1] for o in taken)
-
-    v = next((v for v in inside if free(rect(v))), inside[0])
-    taken.append(rect(v))
-    draw_label(image, text, (u, v), scale, colour)
-
-
 def detection_image(obs: Observation, objects: Sequence[GroundedObject]) -> DetectionImage:
     """``obs``'s RGB image with each object's projected box outlined and captioned with its key.
 
@@ -136,5 +101,7 @@ def detection_image(obs: Observation, objects: Sequence[GroundedObject]) -> Dete
                 drawn.append((obj.key, box, colour))
     taken: list[tuple[int, int, int, int]] = []
     for key, box, colour in drawn:
-        _caption(image, key, box, colour, taken)
+        u0, v0 = np.floor(box.min(axis=0)).astype(int)
+        u1, v1 = np.ceil(box.max(axis=0)).astype(int)
+        draw_caption(image, key, (int(u0), int(v0), int(u1), int(v1)), colour, taken)
     return DetectionImage(camera=obs.camera, png=encode_png(image))

@@ -19,6 +19,7 @@ __all__ = [
     "FrameAnnotations",
     "box_corners",
     "draw",
+    "draw_caption",
     "draw_label",
     "project",
     "text_scale",
@@ -103,6 +104,7 @@ def draw(
     height, width = frame.shape[:2]
     scale = text_scale(width, height)
     thick = max(1, round(scale * 2))
+    boxes = []
     for det in notes.detections:
         uv, front = project(box_corners(det), K, T_base_camera)
         if not front.all():
@@ -112,7 +114,10 @@ def draw(
         if x1 < 0 or y1 < 0 or x0 >= width or y0 >= height:
             continue
         cv2.rectangle(frame, (int(x0), int(y0)), (int(x1), int(y1)), _BOX, thick)
-        draw_label(frame, det.label, (int(x0), max(int(y0) - 4, 12)), scale, _BOX)
+        boxes.append((det.label, (int(x0), int(y0), int(x1), int(y1))))
+    taken: list[tuple[int, int, int, int]] = []
+    for label, box in boxes:  # after every box, so that no box is drawn over a label
+        draw_caption(frame, label, box, _BOX, taken)
     if notes.goal is not None:
         uv, front = project(np.asarray([notes.goal], dtype=float), K, T_base_camera)
         if front[0]:
@@ -145,6 +150,40 @@ def draw_label(
     for dx, dy in _AROUND:
         cv2.putText(frame, text, (u + dx, v + dy), _FONT, scale, _BANNER, 1, cv2.LINE_AA)
     cv2.putText(frame, text, at, _FONT, scale, tuple(color), 1, cv2.LINE_AA)
+
+
+def draw_caption(
+    frame: NDArray[np.uint8],
+    text: str,
+    box: tuple[int, int, int, int],
+    color: Sequence[int],
+    taken: list[tuple[int, int, int, int]],
+) -> None:
+    """``text`` beside the pixel box ``(u0, v0, u1, v1)``: just above its top-left corner,
+    else just below it, else higher up, at the first place inside the frame that no caption
+    in ``taken`` (pixel rectangles of the same form) covers; its own rectangle joins
+    ``taken``. Where every place is covered, the first inside the frame is used."""
+    height, width = frame.shape[:2]
+    scale = text_scale(width, height)
+    (text_w, text_h), base = cv2.getTextSize(text, _FONT, scale, 1)
+    u0, v0, _u1, v1 = box
+    u = min(max(u0, 1), max(width - text_w - 2, 1))
+    above = v0 - base - 2
+    line = text_h + base + 3
+    baselines = [above, v1 + text_h + 3, *(above - k * line for k in range(1, 4))]
+    inside = [v for v in baselines if v - text_h >= 1 and v + base < height] or [
+        min(max(above, text_h + 1), height - base - 1)
+    ]
+
+    def rect(v: int) -> tuple[int, int, int, int]:
+        return (u - 1, v - text_h - 1, u + text_w + 1, v + base + 1)
+
+    def free(r: tuple[int, int, int, int]) -> bool:
+        return all(r[2] < o[0] or o[2] < r[0] or r[3] < o[1] or o[3] < r[1] for o in taken)
+
+    v = next((v for v in inside if free(rect(v))), inside[0])
+    taken.append(rect(v))
+    draw_label(frame, text, (u, v), scale, color)
 
 
 def _banner(frame: NDArray[np.uint8], text: str, *, top: bool, scale: float) -> None:

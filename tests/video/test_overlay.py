@@ -63,3 +63,17 @@ def test_a_label_and_its_outline_share_their_extent() -> None:
     o_top, o_bottom, o_left, o_right = _extent(outline)
     assert t_left - 2 <= o_left <= t_left and t_right <= o_right <= t_right + 2
     assert t_top - 2 <= o_top <= t_top and o_bottom <= t_bottom + 2
+
+
+def test_labels_of_neighbouring_boxes_do_not_cover_each_other() -> None:
+    # Two cubes side by side, each labelled with more than its width: one label moves away.
+    frame = np.full((480, 640, 3), 128, np.uint8)
+    K_vga = np.array([[500.0, 0.0, 319.5], [0.0, 500.0, 239.5], [0.0, 0.0, 1.0]])
+    cubes = tuple(
+        Detection3D(f"red cube#{i + 1} 0.95, seen at t = 0.30 s", (0.0, y, 0.0), (0.05,) * 3)
+        for i, y in enumerate((0.0, -0.07))
+    )
+    draw(frame, FrameAnnotations(detections=cubes), K_vga, T)
+    rows = np.flatnonzero((frame.max(axis=2) < 90).any(axis=1))  # the labels' dark outlines
+    bands = 1 + int(np.count_nonzero(np.diff(rows) > 1))
+    assert bands == 2
