@@ -39,7 +39,7 @@ def detections_of(scene: SceneEstimate, seen: float | None = None) -> tuple[Dete
     recording shows), also when it was seen there: a box stays where its object was seen,
     and an object the arm has since moved is no longer in it.
     """
-    when = "" if seen is None else f", seen at t = {seen:.2f} s"
+    when = "" if seen is None else f", seen at {seen:.2f} s"
     found = []
     for phrase, instances in scene.objects.items():
         for i, obj in enumerate(instances):

@@ -70,7 +70,7 @@ def test_labels_of_neighbouring_boxes_do_not_cover_each_other() -> None:
     frame = np.full((480, 640, 3), 128, np.uint8)
     K_vga = np.array([[500.0, 0.0, 319.5], [0.0, 500.0, 239.5], [0.0, 0.0, 1.0]])
     cubes = tuple(
-        Detection3D(f"red cube#{i + 1} 0.95, seen at t = 0.30 s", (0.0, y, 0.0), (0.05,) * 3)
+        Detection3D(f"red cube#{i + 1} 0.95, seen at 0.30 s", (0.0, y, 0.0), (0.05,) * 3)
         for i, y in enumerate((0.0, -0.07))
     )
     draw(frame, FrameAnnotations(detections=cubes), K_vga, T)

@@ -72,7 +72,7 @@ def test_boxes_are_named_as_in_the_grounded_plan_and_say_when_they_were_seen(
     finally:
         backend.close()
     assert labels == [
-        f"red cube#1 0.91, seen at t = {seen:.2f} s",
-        f"red cube#2 0.83, seen at t = {seen:.2f} s",
+        f"red cube#1 0.91, seen at {seen:.2f} s",
+        f"red cube#2 0.83, seen at {seen:.2f} s",
     ]
     assert [d.label for d in detections_of(scene)] == ["red cube#1 0.91", "red cube#2 0.83"]
