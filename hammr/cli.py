@@ -161,6 +161,12 @@ def build_parser() -> argparse.ArgumentParser:
         "(default 2: each frame renders every camera, about 0.1 s a camera on a small CPU; "
         "0: only the looks)",
     )
+    run.add_argument(
+        "--viewer",
+        action="store_true",
+        help="watch the simulated scene in MuJoCo's own viewer (a window; needs a display) "
+        "from when the task is loaded until the run ends, motions at their real speed",
+    )
     _add_llm(run)
     _add_detector(run)
     run.set_defaults(handler=_run_command)
@@ -324,6 +330,10 @@ def _run_command(args: argparse.Namespace) -> int:
 
     _check_run_outputs(args)
     rerun_fps = _rerun_fps(args)
+    if args.viewer:
+        from hammr.sim.viewer import check_viewer
+
+        check_viewer()  # no display: said before anything is planned, asked or moved
     console = ConsoleApprover("console user", image_dir=args.images)
     approve: Approver
     if args.yes:
@@ -349,6 +359,10 @@ def _run_command(args: argparse.Namespace) -> int:
         listeners.append(RerunRecording(backend, args.rerun or None, fps=rerun_fps))
 
     def on_loaded(task: object) -> None:
+        if args.viewer:
+            from hammr.sim.viewer import SimViewer
+
+            listeners.append(SimViewer(backend))
         if args.video:
             from hammr.video import EpisodeVideo
 
