@@ -35,7 +35,7 @@ import numpy as np
 
 from hammr.errors import InvalidInputError
 from hammr.progress import EventKind, RunEvent
-from hammr.video.overlay import box_corners, project
+from hammr.video.overlay import Detection3D, box_corners, project
 from hammr.video.recorder import detections_of
 
 if TYPE_CHECKING:
@@ -131,6 +131,7 @@ class RerunRecording:
         self._streaming = self.fps > 0
         self._hooked: Any = None
         self._cameras: dict[str, Observation] = {}
+        self._found: tuple[Detection3D, ...] = ()
         self.stream.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
 
     # ------------------------------------------------------------------ time
@@ -169,8 +170,9 @@ class RerunRecording:
             self.stream.log("plan", rr.TextLog(f"{event.stage} {what}{detail}", level="DEBUG"))
 
     def log_observation(self, obs: Observation, *, streamed: bool = False) -> None:
-        """One camera: pose, pinhole, image and its base-frame point cloud, and its depth
-        unless ``streamed`` (a frame streamed during motion: the cloud carries the depth)."""
+        """One camera: pose, pinhole, image and its base-frame point cloud, its depth unless
+        ``streamed`` (a frame streamed during motion: the cloud carries the depth), and the
+        located objects' 2D boxes once there are any."""
         rr = self._rr
         self._cameras[obs.camera] = obs
         entity = f"world/cameras/{obs.camera}"
@@ -202,6 +204,8 @@ class RerunRecording:
             f"world/points/{obs.camera}",
             rr.Points3D(points[valid], colors=colors[valid], radii=0.002),
         )
+        if self._found:
+            self._log_boxes_2d(obs)
 
     def _stream(self) -> None:
         """A frame of every camera a look captured, through the protocol; a camera that
@@ -228,6 +232,7 @@ class RerunRecording:
         found = detections_of(scene)
         if not found:
             return
+        self._found = found
         self.stream.log(
             "world/detections",
             rr.Boxes3D(
@@ -239,18 +244,27 @@ class RerunRecording:
                 labels=[d.label for d in found],
             ),
         )
-        for name, obs in self._cameras.items():
-            boxes, labels = [], []
-            for det in found:
-                uv, front = project(box_corners(det), obs.intrinsics, obs.T_base_camera)
-                if front.all():
-                    boxes.append([*uv.min(axis=0), *uv.max(axis=0)])
-                    labels.append(det.label)
-            if boxes:
-                self.stream.log(
-                    f"world/cameras/{name}/detections",
-                    rr.Boxes2D(array=boxes, array_format=rr.Box2DFormat.XYXY, labels=labels),
-                )
+        for obs in self._cameras.values():
+            self._log_boxes_2d(obs)
+
+    def _log_boxes_2d(self, obs: Observation) -> None:
+        """The located objects as 2D boxes in ``obs``'s image: their boxes where they were
+        seen, projected with the camera's pose of that frame, so that a moving camera's boxes
+        move with its images; none in view clears the camera's boxes."""
+        rr = self._rr
+        boxes, labels = [], []
+        for det in self._found:
+            uv, front = project(box_corners(det), obs.intrinsics, obs.T_base_camera)
+            if front.all():
+                boxes.append([*uv.min(axis=0), *uv.max(axis=0)])
+                labels.append(det.label)
+        entity = f"world/cameras/{obs.camera}/detections"
+        if boxes:
+            self.stream.log(
+                entity, rr.Boxes2D(array=boxes, array_format=rr.Box2DFormat.XYXY, labels=labels)
+            )
+        else:
+            self.stream.log(entity, rr.Clear(recursive=False))
 
     def log_tool(self) -> None:
         """The measured tool position now, and the path so far."""

@@ -8,11 +8,13 @@ import sys
 from collections import Counter
 from pathlib import Path
 
+import numpy as np
 import pytest
 
-from hammr.agents import SensingAgent, StepOutcome
+from hammr.agents import SceneEstimate, SensingAgent, StepOutcome
 from hammr.backend import Observation, RobotState
 from hammr.errors import BackendError, InvalidInputError
+from hammr.perception.ground import Object3D
 from hammr.plan import Primitive
 from hammr.progress import EventKind, RunEvent
 from hammr.sim import MujocoBackend
@@ -60,6 +62,11 @@ def _record(
         try:
             sensed = SensingAgent(backend).capture()
             recording.on_event(RunEvent(EventKind.STAGE_FINISHED, "sensing", 0.1, sensed=sensed))
+            cube = Object3D(
+                "red cube", np.array([0.5, 0.0, 0.025]), 0.05, 0.3, np.full(3, 0.05), 0.9, "red", ()
+            )
+            scene = SceneEstimate({"red cube": (cube,)})
+            recording.on_event(RunEvent(EventKind.STAGE_FINISHED, "perception", 0.2, scene=scene))
             start = backend.data.time
             solve(backend)
             seconds = backend.data.time - start
@@ -80,6 +87,8 @@ def test_the_cameras_are_streamed_at_the_chosen_rate_of_simulated_time(tmp_path:
         frames = rows[f"/world/cameras/{camera}/rgb"]
         assert abs(frames - expected) <= 2, (camera, frames, expected)
         assert rows[f"/world/points/{camera}"] == frames  # the cloud moves with the image
+        # and the 2D boxes with the (wrist) camera: projected anew for every frame
+        assert rows[f"/world/cameras/{camera}/detections"] == frames
     # every frame came through the protocol: the look's and the streamed ones
     assert asked == sum(rows[f"/world/cameras/{c}/rgb"] for c in cameras)
     assert rows["/world/tool"] > rows["/world/cameras/front/rgb"]  # the tool at its own rate
