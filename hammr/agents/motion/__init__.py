@@ -35,19 +35,22 @@ The agent never sees a scorer: whether the task is solved is not its business. W
 one (``hammr.pipeline.run``, an evaluation) passes ``after_action``, which is called after every
 robot action with its :class:`ActionRecord`, and asks the scorer there.
 
-The agent is assembled from one module an idea, each layer using only those below it:
+The agent is composed, not inherited: one module an idea, each handed the services it uses.
 :mod:`~hammr.agents.motion.results` (what an execution reports), ``state`` (one run's mutable
-state), ``faults`` (why a run halts, malformed backend results), ``watch`` (a cancel token
-watched while a robot call runs), ``arrival`` (a move that ends at rest, held to the measured
-tool position), ``drive`` (the only way to the robot's motion: a live seal for the step being
-executed, the token watched, arrival measured), ``base`` (construction, robot state, stop,
-audit), ``targets`` (which located object a step means, stack cycles, re-looks),
-``yaw`` (grasp yaw and finger fit), ``approaches`` (the way in to an object), ``goals`` (each
-motion step's tool goal and speed), ``routes`` (free moves kept clear of other objects),
-``actions`` (one step's robot actions), ``grounding`` (:meth:`MotionAgent.ground`), ``look``
-(the agent's own look before its first motion, held to the scene handed and the sealed
-grounding) and ``agent`` (:meth:`MotionAgent.execute` and
-:meth:`MotionAgent.recover`).
+state and what it has done so far), ``kinds`` (the one place the agent reads a task's kind),
+``faults`` (why a run halts, malformed backend results), ``watch`` (a cancel token watched
+while a robot call runs), ``arrival`` (a move that ends at rest, held to the measured tool
+position), ``drive`` (the only way to the robot's motion: a live seal for the step being
+executed, the token watched, arrival measured), ``arm`` (the drive, the robot's hand and
+capabilities, the speeds, the audit log, shared by all), and the services the primitives are
+handed: ``targets`` (which located object a step means, stack cycles, re-looks), ``yaw``
+(grasp yaw and finger fit), ``approaches`` (the way in to an object), ``routes`` (free moves
+kept clear of other objects) and ``moves`` (the tool through waypoints). ``primitives`` and
+``gripper`` hold one small object a primitive (its tool goal and how it is carried out);
+``step`` is one step's flow and the table of primitives; ``grounding``
+(:meth:`MotionAgent.ground`), ``look`` (the agent's own look before its first motion, held to
+the scene handed and the sealed grounding), ``recover`` (:meth:`MotionAgent.recover`) and
+``agent`` (:meth:`MotionAgent.execute`) use them.
 """
 
 from hammr.agents.motion.agent import MotionAgent

@@ -1,5 +1,5 @@
 """The MotionAgent: execute an approved plan (halting on the first failure) or an approved
-recovery.
+recovery, each step through its primitive (:mod:`hammr.agents.motion.step`).
 """
 
 from __future__ import annotations
@@ -9,30 +9,38 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
-from hammr.agents.motion.actions import _Actions
+from hammr.agents.motion.approaches import Approaches
+from hammr.agents.motion.arm import Arm
 from hammr.agents.motion.faults import _Fault, _Interrupted, _OffPlan
-from hammr.agents.motion.grounding import _Grounding
-from hammr.agents.motion.look import Eyes, Look, Perceiver, moved_since
-from hammr.agents.motion.results import CancelToken, ExecutionResult, HaltCause, StepOutcome, _fmt
-from hammr.agents.motion.state import _Run
-from hammr.agents.perception import SceneEstimate
-from hammr.approval import (
-    ApprovedPlan,
-    ApprovedRecovery,
-    RecoveryPlan,
-    derive,
-    require_approval,
-    require_recovery,
+from hammr.agents.motion.grounding import Grounding
+from hammr.agents.motion.look import Eyes, Look, Perceiver, look_first
+from hammr.agents.motion.recover import recover
+from hammr.agents.motion.results import (
+    ActionRecord,
+    CancelToken,
+    ExecutionResult,
+    HaltCause,
+    StepOutcome,
 )
+from hammr.agents.motion.routes import Routes
+from hammr.agents.motion.state import _Run
+from hammr.agents.motion.step import Steps
+from hammr.agents.motion.targets import Targets
+from hammr.agents.motion.yaw import GraspYaw
+from hammr.agents.perception import SceneEstimate
+from hammr.approval import ApprovedPlan, ApprovedRecovery, derive, require_approval
+from hammr.audit import AuditLog
 from hammr.backend import RobotBackend, TaskInfo
-from hammr.errors import ApprovalError, HammrError, InvalidInputError, PerceptionError
-from hammr.grounded import DEFAULT_TOLERANCE, GroundedPlan
+from hammr.backend_compat import adapt
+from hammr.errors import ApprovalError, HammrError, InvalidInputError
+from hammr.grounded import DEFAULT_TOLERANCE, DetectionImage, GroundedPlan
 from hammr.perception.detector import Detector
-from hammr.plan import Plan, Step
+from hammr.plan import Plan, Primitive, Step
 
 
-class MotionAgent(_Grounding, _Actions):
+class MotionAgent:
     """Carries out approved plans through a :class:`RobotBackend`.
 
     Args:
@@ -65,15 +73,38 @@ class MotionAgent(_Grounding, _Actions):
         self,
         backend: RobotBackend,
         *,
+        audit: AuditLog | None = None,
+        speed: float | None = None,
+        slow_speed: float = 0.15,
+        relocate: Callable[[Plan, SceneEstimate], SceneEstimate] | None = None,
+        after_action: Callable[[ActionRecord], object] | None = None,
+        on_step: Callable[[Step, StepOutcome | None], object] | None = None,
         perception: Perceiver | None = None,
         detector: Detector | None = None,
         cameras: Sequence[str] | None = None,
         on_look: Callable[[Look | None], object] | None = None,
-        **options: Any,
     ) -> None:
         if on_look is not None and not callable(on_look):
             raise InvalidInputError("on_look must be callable (or None).")
-        super().__init__(backend, **options)
+        if not (isinstance(slow_speed, (int, float)) and 0.0 < slow_speed <= 1.0):
+            raise InvalidInputError("slow_speed must be a speed in (0, 1] m/s.")
+        self._backend = adapt(backend, audit=audit)
+        self._on_step = on_step
+        arm = Arm(
+            self._backend,
+            hand=backend.gripper,
+            capabilities=backend.capabilities,
+            audit=audit,
+            speed=speed,
+            slow=float(slow_speed),
+            after_action=after_action,
+        )
+        self._arm = arm
+        self._drive = arm.drive  # the one way to the robot's motion
+        targets = Targets(arm, relocate)
+        approaches = Approaches(arm, targets, GraspYaw(arm, targets))
+        self._steps = Steps.of(arm, targets, approaches, Routes(arm))
+        self._grounding = Grounding(arm, targets, self._steps)
         self._eyes = Eyes.of(
             self._backend, perception=perception, detector=detector, cameras=cameras
         )
@@ -136,7 +167,9 @@ class MotionAgent(_Grounding, _Actions):
         )
         outcomes: list[StepOutcome] = []
         halted_by: HaltCause | None = None
-        seen, refused, halted_by = self._look_first(plan, scene, grounded, task)
+        seen, refused, halted_by = look_first(
+            self._eyes, plan, scene, grounded, task, log=self._log, on_look=self._on_look
+        )
         run = _Run(
             plan=plan,
             scene=seen if seen is not None else SceneEstimate({}),  # nothing runs without one
@@ -209,42 +242,24 @@ class MotionAgent(_Grounding, _Actions):
         )
         return result
 
-    def _look_first(
+    def ground(
         self,
         plan: Plan,
-        handed: SceneEstimate | None,
-        grounded: GroundedPlan | None,
-        task: TaskInfo | None,
-    ) -> tuple[SceneEstimate | None, str | None, HaltCause | None]:
-        """The agent's own look before the first motion (:mod:`hammr.agents.motion.look`):
-        ``(scene it saw or None, why nothing moves or None, halt cause or None)``; recorded
-        (``looked``) and told to ``on_look``."""
-        if self._on_look is not None:
-            self._on_look(None)
-        t = time.perf_counter()
-        sensed = seen = None
-        cause: HaltCause | None = None
-        try:
-            sensed = self._eyes.capture(task)
-            seen = self._eyes.perceive(sensed, plan, task)
-            refused = moved_since(plan, handed, seen, grounded)
-        except KeyboardInterrupt:
-            refused, cause = "Interrupted: the arm was stopped.", "interrupted"
-        except PerceptionError as exc:
-            refused = str(exc) if "nothing moves" in str(exc).lower() else f"{exc} Nothing moves."
-            cause = "off_plan"
-        except Exception as exc:  # a backend's fault or malformed answer: halt, no traceback
-            error = str(exc) if isinstance(exc, HammrError) else f"{type(exc).__name__}: {exc}"
-            refused, cause = f"The robot backend failed while the agent looked: {error}", "fault"
-        else:
-            cause = None if refused is None else "off_plan"
-        seconds = _since(t)
-        if cause != "interrupted":
-            summary = None if seen is None else seen.summary()
-            self._log("looked", digest=plan.digest, objects=summary, error=refused, seconds=seconds)
-        if self._on_look is not None:
-            self._on_look(Look(sensed, seen, refused, seconds))
-        return seen, refused, cause
+        scene: SceneEstimate,
+        *,
+        image: DetectionImage | None = None,
+        tolerance: float = DEFAULT_TOLERANCE,
+    ) -> GroundedPlan:
+        """Bind ``plan`` to ``scene``: the objects, tool goals, yaws and speeds it will use.
+
+        Moves nothing (it reads the tool's measured pose once). The goals of steps relative to
+        the tool (LIFT, RETRACT) are reckoned from the goal before them.
+
+        Raises:
+            InvalidInputError: the tolerance is not in (0, 0.1] m, or a step's object was not
+                located; PerceptionError: a phrase was not located.
+        """
+        return self._grounding(plan, scene, image=image, tolerance=tolerance)
 
     def recover(
         self, approved: ApprovedRecovery, *, cancel: CancelToken | None = None
@@ -259,90 +274,39 @@ class MotionAgent(_Grounding, _Actions):
             ApprovalError: ``approved`` is not an approved recovery, or the arm is no longer
                 where the recovery starts.
         """
-        recovery = require_recovery(approved)
-        here = np.array(self._state().tool_position, dtype=float)
-        off = float(np.linalg.norm(here - np.asarray(recovery.start)))
-        if not off <= DEFAULT_TOLERANCE:
-            raise ApprovalError(
-                f"The tool is {off * 100:.1f} cm from where the recovery starts; propose and "
-                "approve a new one. Nothing moves."
-            )
-        started = time.perf_counter()
-        self._log("recovery_started", digest=recovery.digest, from_digest=recovery.from_digest)
-        run = _Run(plan=None, scene=SceneEstimate({}), cancel=cancel)  # type: ignore[arg-type]
-        outcomes: list[StepOutcome] = []
-        halted_by: HaltCause | None = None
-        with self._drive.recovering(approved, run) as lease:  # its sealed waypoints only
-            for action in lease.actions:
-                index, primitive = action.step.index, action.step.primitive
-                try:
-                    with lease.at(index):
-                        outcome = self._recovery_action(run, action.step, action.goal, recovery)
-                    cause: HaltCause = "failed_step"
-                except (KeyboardInterrupt, _Interrupted):
-                    outcome = StepOutcome(index, primitive, None, False, "Interrupted: stopped.")
-                    cause = "interrupted"
-                except ApprovalError as exc:
-                    outcome = StepOutcome(index, primitive, None, False, str(exc))
-                    cause = "approval"
-                except _Fault as exc:
-                    outcome = StepOutcome(index, primitive, None, False, str(exc))
-                    cause = "fault"
-                except Exception as exc:  # the backend failed: halt, never a traceback
-                    detail = f"{type(exc).__name__}: {exc}"
-                    outcome = StepOutcome(index, primitive, None, False, detail)
-                    cause = "fault"
-                outcomes.append(outcome)
-                self._log("recovery_action", digest=recovery.digest, **outcome.to_dict())
-                if not outcome.success:
-                    halted_by = cause
-                    self._stop()
-                    break
-        result = ExecutionResult.of(
-            recovery.digest,
-            outcomes,
-            sim_time=sum(o.sim_time for o in outcomes),
-            wall_time=time.perf_counter() - started,
-            halted_by=halted_by,
-        )
-        self._log(
-            "recovery_finished" if result.success else "execution_halted",
-            digest=recovery.digest,
-            success=result.success,
-            error=result.error,
-            cause=halted_by,
-        )
-        return result
+        return recover(self._arm, approved, cancel=cancel)
 
-    def _recovery_action(
-        self,
-        run: _Run,
-        step: Step,
-        goal: tuple[float, float, float] | None,
-        recovery: RecoveryPlan,
+    # ------------------------------------------------------------------ one step
+    # Each goes through the drive, which refuses (ApprovalError, nothing moves) a run that no
+    # live execution holds, or a step other than the one being executed.
+    def _step(self, run: _Run, step: Step) -> StepOutcome:
+        """Carry out ``step`` of the execution in progress in ``run``, through its primitive."""
+        return self._steps(run, step)
+
+    def _move(
+        self, run: _Run, step: Step, waypoints: list[NDArray[np.float64]], speed: float | None
     ) -> StepOutcome:
-        """One action of an approved recovery: a move to its waypoint ``goal`` (base frame, m)
-        or, without one, opening the gripper."""
-        if goal is None:
-            grip = self._drive.gripper(run, step)
-            return StepOutcome(
-                step.index, step.primitive, None, True, "Gripper open.", None, None, grip.sim_time
-            )
-        point = np.asarray(goal, dtype=float)
-        moved = self._drive.move(run, step, point, speed=recovery.speed)
-        if moved.stopped:
-            raise _Interrupted
-        return StepOutcome(
-            step.index,
-            step.primitive,
-            None,
-            moved.success,
-            f"Tool at {_fmt(moved.position)}" + ("" if moved.success else f": {moved.reason}"),
-            point,
-            np.array(moved.position, dtype=float),
-            moved.sim_time,
-        )
+        """Move the tool through ``waypoints`` (base frame, m) for ``step``."""
+        return self._steps.move(run, step, waypoints, speed)
 
+    def _gripper(self, run: _Run, step: Step) -> StepOutcome:
+        """Open or close the gripper for ``step``."""
+        return self._steps.gripper(run, step)
 
-def _since(t: float) -> float:
-    return round(time.perf_counter() - t, 4)
+    def _transport(
+        self, run: _Run, step: Step, goal: NDArray[np.float64], speed: float | None
+    ) -> StepOutcome:
+        """Carry a held object to ``goal`` (base frame, m) for ``step``."""
+        return self._steps.motions[Primitive.TRANSPORT_TO].carry_out(run, step, goal, speed)
+
+    # ------------------------------------------------- helpers that move nothing
+    @staticmethod
+    def _failed(step: Step, detail: str) -> StepOutcome:
+        return StepOutcome(step.index, step.primitive, step.target, False, detail)
+
+    def _stop(self) -> str | None:
+        """Ask the backend to hold where it is; what went wrong, or ``None``."""
+        return self._drive.stop()
+
+    def _log(self, event: str, **data: Any) -> None:
+        self._arm.log(event, **data)

@@ -22,14 +22,16 @@ from hammr.agents.approach import (
     reach_memo,
     tool_frame,
 )
+from hammr.agents.motion.arm import Arm
 from hammr.agents.motion.results import _round
 from hammr.agents.motion.state import _Run, _xy
-from hammr.agents.motion.yaw import _SQUARE, _GraspYaw
+from hammr.agents.motion.targets import Targets
+from hammr.agents.motion.yaw import _SQUARE, GraspYaw
 from hammr.agents.stacking import seat_height
 from hammr.backend import Capabilities, Reachability
 from hammr.errors import MotionError
 from hammr.perception.ground import Object3D
-from hammr.plan import Category, Primitive, Step
+from hammr.plan import Primitive, Step
 
 _YAW_SLACK = math.radians(12.0)
 """How far off an elongated object's narrow axis a grasp may turn when the arm needs it, rad."""
@@ -60,21 +62,28 @@ def back_along(approach: NDArray[np.float64] | None, height: float) -> NDArray[n
     return -a * (height / abs(float(a[2])))
 
 
-class _Approaches(_GraspYaw):
-    """The choice of approach for each APPROACH_ABOVE step."""
+class Approaches:
+    """The choice of approach for each APPROACH_ABOVE step.
 
-    @staticmethod
-    def _approach_vector(run: _Run) -> NDArray[np.float64]:
-        return np.array(run.approach if run.approach is not None else (0.0, 0.0, -1.0))
+    Args:
+        robot: the robot, asked where it reaches (and its hand, its audit log).
+        targets: which objects a step may be about, the points around them, a stack's seat.
+        grasp_yaw: the tool yaw of a grasp.
+    """
 
-    def _approach(self, run: _Run, step: Step, values: dict[str, float]) -> NDArray[np.float64]:
+    def __init__(self, arm: Arm, targets: Targets, grasp_yaw: GraspYaw) -> None:
+        self._arm = arm
+        self._targets = targets
+        self._grasp_yaw = grasp_yaw
+
+    def __call__(self, run: _Run, step: Step, values: dict[str, float]) -> NDArray[np.float64]:
         """Choose how the tool comes at the step's object; the pre-point (base frame, m).
 
         Raises:
             MotionError: no way in reaches every point the following steps need (before
                 anything moves); the message carries the robot's reasons.
         """
-        candidates = self._candidates(run, step)
+        candidates = self._targets.candidates(run, step)
         refusals: list[str] = []
         tilted: tuple[Object3D, tuple[ApproachChoice, NDArray[np.float64]]] | None = None
         for index, obj in candidates:
@@ -107,10 +116,10 @@ class _Approaches(_GraspYaw):
         """Make ``choice`` onto ``obj`` the run's way in; the pre-point (base frame, m)."""
         run.target, run.anchor, run.choice = obj, anchor, choice
         run.yaw, run.approach = choice.yaw, choice.approach
-        if run.plan.category is Category.STACK:
+        if run.kind.stacks:
             run.picked = [*(run.picked or []), np.array(obj.position, dtype=float)]
         if run.virtual is None:  # grounding shows it in the grounded plan; execution logs it
-            self._log(
+            self._arm.log(
                 "approach_chosen",
                 digest=run.plan.digest,
                 step=step.index,
@@ -125,9 +134,9 @@ class _Approaches(_GraspYaw):
     ) -> tuple[ApproachChoice, NDArray[np.float64]] | list[str]:
         """The chosen way in to ``obj`` and its anchor point, or the robot's refusals."""
         height = values["approach_height"]
-        category = run.plan.category
+        kind = run.kind
         obstructed: Callable[[NDArray[np.float64], float | None], int] | None = None
-        if "grasp_offset" in values and category is not Category.PUSH:
+        if "grasp_offset" in values and not kind.presses:
             anchor = _xy(obj, obj.top_z - values["grasp_offset"])
             back = float(obj.position[2]) + height - float(anchor[2])
             yaw = self._grasp_yaw(run, step, obj, values["grasp_offset"], index)
@@ -144,8 +153,8 @@ class _Approaches(_GraspYaw):
             def points(a: NDArray[np.float64], off: float) -> list[NDArray[np.float64]]:
                 return [anchor - off * a, anchor, *_after_grasp(anchor, a, values, carry)]
 
-            around = self._around(run, obj.phrase, index)
-            gripper = self._backend.gripper
+            around = self._targets.around(run, obj.phrase, index)
+            gripper = self._arm.backend.gripper
 
             def hits(a: NDArray[np.float64], yaw: float | None) -> int:
                 if yaw is None:
@@ -156,17 +165,18 @@ class _Approaches(_GraspYaw):
 
             what = f"the grasp of the {obj.phrase!r}"
             offsets = [back]
-        elif category is Category.PUSH:
+        elif kind.presses:
             touch = _xy(obj, obj.top_z)
             depth = values.get("push_depth", 0.0)
-            back = max(float(obj.position[2]) + height - obj.top_z - self._tip, 0.01)
+            tip = self._arm.tip
+            back = max(float(obj.position[2]) + height - obj.top_z - tip, 0.01)
 
             def points(a: NDArray[np.float64], off: float) -> list[NDArray[np.float64]]:
-                start = touch - self._tip * a
+                start = touch - tip * a
                 pressed = start + depth * a
                 return [start - off * a, pressed, pressed + back_along(a, height)]
 
-            anchor_of = lambda a: touch - self._tip * a  # noqa: E731
+            anchor_of = lambda a: touch - tip * a  # noqa: E731
             yaws = [None]
             what = f"the press on the {obj.phrase!r}"
             offsets = [back, back / 2.0]
@@ -198,11 +208,11 @@ class _Approaches(_GraspYaw):
 
         # grounding's answers serve the execution
         choice, refusals = _choose_plain_first(
-            reach_memo(run.scene, self._backend), choose, points, prefer
+            reach_memo(run.scene, self._arm.backend), choose, points, prefer
         )
         if choice is None:
             return refusals
-        if category is Category.PUSH:
+        if kind.presses:
             return choice, anchor_of(choice.vector)
         if "grasp_offset" in values:
             return choice, anchor
@@ -229,11 +239,11 @@ class _Approaches(_GraspYaw):
         if not located:
             return None
         dest = located[0]
-        if run.plan.category is Category.PICK_AND_LIFT:
+        if run.kind.carries_to_centre:
             return np.array(dest.position, dtype=float)
         clearance = dest_step.stack_level * values.get("stack_clearance", 0.0)
         seat = float(dest.top_z)
-        if run.plan.category is Category.STACK:
+        if run.kind.stacks:
             seat = seat_height(dest, run.stacked, run.scene.stack_top)
         return _xy(dest, seat + values["approach_height"] + clearance)
 

@@ -7,9 +7,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from hammr.agents.motion.goals import _Goals
+from hammr.agents.motion.arm import Arm
 from hammr.agents.motion.state import _Run
-from hammr.agents.motion.targets import _index_of
+from hammr.agents.motion.step import Steps
+from hammr.agents.motion.targets import Targets, _index_of
 from hammr.agents.perception import SceneEstimate
 from hammr.errors import InvalidInputError
 from hammr.grounded import (
@@ -20,13 +21,25 @@ from hammr.grounded import (
     GroundedStep,
 )
 from hammr.perception.ground import Object3D
-from hammr.plan import Category, Plan, Primitive
+from hammr.plan import Plan, Primitive
 
 
-class _Grounding(_Goals):
-    """Binds a plan to a scene (:meth:`MotionAgent.ground`)."""
+class Grounding:
+    """Binds a plan to a scene (:meth:`hammr.agents.MotionAgent.ground`), reckoning each
+    step's goal as its primitive would (:class:`~hammr.agents.motion.step.Steps`).
 
-    def ground(
+    Args:
+        robot: the robot (its measured pose, its speeds).
+        targets: which object each step means.
+        steps: the primitives' goals.
+    """
+
+    def __init__(self, arm: Arm, targets: Targets, steps: Steps) -> None:
+        self._arm = arm
+        self._targets = targets
+        self._steps = steps
+
+    def __call__(
         self,
         plan: Plan,
         scene: SceneEstimate,
@@ -34,20 +47,13 @@ class _Grounding(_Goals):
         image: DetectionImage | None = None,
         tolerance: float = DEFAULT_TOLERANCE,
     ) -> GroundedPlan:
-        """Bind ``plan`` to ``scene``: the objects, tool goals, yaws and speeds it will use.
-
-        Moves nothing (it reads the tool's measured pose once). The goals of steps relative to
-        the tool (LIFT, RETRACT) are reckoned from the goal before them.
-
-        Raises:
-            InvalidInputError: the tolerance is not in (0, 0.1] m, or a step's object was not
-                located; PerceptionError: a phrase was not located.
-        """
+        """Bind ``plan`` to ``scene`` (see :meth:`hammr.agents.MotionAgent.ground`)."""
         if isinstance(tolerance, bool) or not isinstance(tolerance, (int, float)):
             raise InvalidInputError("tolerance must be a distance in metres.")
         if not 0.0 < tolerance <= 0.1:
             raise InvalidInputError("tolerance must be in (0, 0.1] m.")
-        state = self._state()
+        state = self._arm.state()
+        targets = self._targets
         run = _Run(
             plan=plan,
             scene=scene,
@@ -63,10 +69,10 @@ class _Grounding(_Goals):
             p = step.primitive
             if p is Primitive.OPEN_GRIPPER or p is Primitive.CLOSE_GRIPPER:
                 closing = p is Primitive.CLOSE_GRIPPER
-                if closing and run.target is not None and self._after_descent(run, step):
+                if closing and run.target is not None and run.after_descent(step):
                     run.held = run.target
                 if not closing:
-                    if run.held is not None and self._stacks_down(run, step):
+                    if run.held is not None and run.stacks_down(step):
                         run.stacked.append(run.held)
                         if held_key is not None:
                             below.append(held_key)
@@ -79,11 +85,11 @@ class _Grounding(_Goals):
                     )
                 )
                 continue
-            goal, speed = self._goal(run, step)
+            goal, speed = self._steps.goal(run, step)
             key = None
             if step.target is not None:
-                obj = self._object(run, step)
-                index = self._instance_index(run, step)
+                obj = targets.object(run, step)
+                index = targets.instance_index(run, step)
                 if run.target is not None and run.target.phrase == obj.phrase:
                     chosen = _index_of(run.scene.instances(obj.phrase), run.target)
                     if chosen is not None:
@@ -93,9 +99,9 @@ class _Grounding(_Goals):
                 if p is Primitive.DESCEND_TO_GRASP:
                     held_key = key
             seat = None
-            if plan.category is Category.STACK and p in (Primitive.TRANSPORT_TO, Primitive.PLACE):
+            if run.kind.stacks and p in (Primitive.TRANSPORT_TO, Primitive.PLACE):
                 assert step.target is not None
-                seat = self._seat(run, self._object(run, step))
+                seat = targets.seat(run, targets.object(run, step))
             run.virtual = goal
             if run.yaw is not None:
                 run.virtual_yaw = run.yaw
@@ -107,7 +113,7 @@ class _Grounding(_Goals):
                     tool_goal=(float(goal[0]), float(goal[1]), float(goal[2])),
                     relative=p in (Primitive.LIFT, Primitive.RETRACT),
                     yaw=run.yaw,
-                    speed=self._resolved(speed),
+                    speed=self._arm.resolved(speed),
                     approach=run.approach,
                     approach_reason=(
                         run.choice.reason

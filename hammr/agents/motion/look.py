@@ -18,23 +18,26 @@ business: it runs once, before the first motion. Base frame, metres.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
+from hammr.agents.motion.kinds import kind_of
+from hammr.agents.motion.results import HaltCause
 from hammr.agents.perception import PerceptionAgent, SceneEstimate
 from hammr.agents.sensing import SensingAgent, SensingResult
 from hammr.backend import Observation, RobotBackend, RobotState, TaskInfo
 from hammr.backend_checks import checked_state
-from hammr.errors import InvalidInputError, PerceptionError
+from hammr.errors import HammrError, InvalidInputError, PerceptionError
 from hammr.grounded import DEFAULT_TOLERANCE, GroundedObject, GroundedPlan
 from hammr.perception.detector import Detector
 from hammr.perception.ground import Object3D
-from hammr.plan import Category, Plan
+from hammr.plan import Plan
 
-__all__ = ["Eyes", "Look", "Perceiver", "moved_since"]
+__all__ = ["Eyes", "Look", "Perceiver", "look_first", "moved_since"]
 
 
 class Perceiver(Protocol):
@@ -127,6 +130,48 @@ class Look:
     seconds: float
 
 
+def look_first(
+    eyes: Eyes,
+    plan: Plan,
+    handed: SceneEstimate | None,
+    grounded: GroundedPlan | None,
+    task: TaskInfo | None,
+    *,
+    log: Callable[..., Any],
+    on_look: Callable[[Look | None], object] | None,
+) -> tuple[SceneEstimate | None, str | None, HaltCause | None]:
+    """The agent's own look before the first motion: ``(scene it saw or None, why nothing
+    moves or None, halt cause or None)``; recorded with ``log("looked", ...)`` and told to
+    ``on_look`` as it starts (``None``) and ends (its :class:`Look`). Never raises for a
+    fault of the backend or of perception: it is the reason nothing moves."""
+    if on_look is not None:
+        on_look(None)
+    t = time.perf_counter()
+    sensed = seen = None
+    cause: HaltCause | None = None
+    try:
+        sensed = eyes.capture(task)
+        seen = eyes.perceive(sensed, plan, task)
+        refused = moved_since(plan, handed, seen, grounded)
+    except KeyboardInterrupt:
+        refused, cause = "Interrupted: the arm was stopped.", "interrupted"
+    except PerceptionError as exc:
+        refused = str(exc) if "nothing moves" in str(exc).lower() else f"{exc} Nothing moves."
+        cause = "off_plan"
+    except Exception as exc:  # a backend's fault or malformed answer: halt, no traceback
+        error = str(exc) if isinstance(exc, HammrError) else f"{type(exc).__name__}: {exc}"
+        refused, cause = f"The robot backend failed while the agent looked: {error}", "fault"
+    else:
+        cause = None if refused is None else "off_plan"
+    seconds = round(time.perf_counter() - t, 4)
+    if cause != "interrupted":
+        summary = None if seen is None else seen.summary()
+        log("looked", digest=plan.digest, objects=summary, error=refused, seconds=seconds)
+    if on_look is not None:
+        on_look(Look(sensed, seen, refused, seconds))
+    return seen, refused, cause
+
+
 def moved_since(
     plan: Plan, handed: SceneEstimate | None, seen: SceneEstimate, grounded: GroundedPlan | None
 ) -> str | None:
@@ -179,7 +224,7 @@ def _acted_on(
         instances = scene.objects.get(phrase) or ()
         if not instances:
             raise PerceptionError(f"{which} no {phrase!r}, which the plan acts on; nothing moves.")
-        stacked = plan.category is Category.STACK and phrase in plan.objects
+        stacked = kind_of(plan).stacks and phrase in plan.objects
         out.append((phrase, tuple(instances[: plan.count] if stacked else instances[:1])))
     return out
 

@@ -9,7 +9,7 @@ from numpy.typing import NDArray
 
 from hammr.agents.approach import assisted_elsewhere, reach_memo
 from hammr.agents.clearance import CLEARANCE, box_points, clear_route
-from hammr.agents.motion.goals import _Goals
+from hammr.agents.motion.arm import Arm
 from hammr.agents.motion.results import _fmt, _round
 from hammr.agents.motion.state import _Run
 from hammr.errors import MotionError
@@ -20,10 +20,17 @@ _REGIONS = frozenset({"zone"})
 """Object kinds that mark a region of space (a lift target), not a body to keep clear of."""
 
 
-class _Routes(_Goals):
-    """Waypoints that keep ``CLEARANCE`` from what is around."""
+class Routes:
+    """Waypoints that keep ``CLEARANCE`` from what is around.
 
-    def _clear_route(
+    Args:
+        robot: the robot (asked where it reaches; its hand; its audit log).
+    """
+
+    def __init__(self, arm: Arm) -> None:
+        self._arm = arm
+
+    def __call__(
         self, run: _Run, step: Step, start: NDArray[np.float64], goal: NDArray[np.float64]
     ) -> list[NDArray[np.float64]]:
         """Waypoints from ``start`` to ``goal`` keeping ``CLEARANCE`` from the other objects.
@@ -36,7 +43,7 @@ class _Routes(_Goals):
         route, level = clear_route(start, goal, points, hang=hang, radius=radius)
         if level is None:
             return route
-        robot = reach_memo(run.scene, self._backend)
+        robot = reach_memo(run.scene, self._arm.backend)
         for i, point in enumerate(route[:-1]):
             answer = robot.reachable(point, yaw=run.yaw, approach=run.approach)
             if answer.reachable and answer.assist is not None and i > 0:
@@ -48,7 +55,7 @@ class _Routes(_Goals):
                     f"{level:.3f} m, out of reach ({answer.reason}). Nothing moved in this step."
                 )
         if run.virtual is None:
-            self._log(
+            self._arm.log(
                 "path_cleared",
                 digest=run.plan.digest,
                 step=step.index,
@@ -68,7 +75,7 @@ class _Routes(_Goals):
         below the tool centre point (the fingertips, or the held object's underside);
         ``radius``: its horizontal reach (the hand, or the held object).
         """
-        gripper = self._backend.gripper
+        gripper = self._arm.backend.gripper
         hand = float(math.hypot(gripper.hand_half_length, gripper.hand_half_width))
         hang, radius = float(gripper.tip_offset), hand
         held = run.held if step.primitive is Primitive.TRANSPORT_TO else None

@@ -17,8 +17,9 @@ from hammr.agents.grasp import (
     nearest_yaw_in_range,
     wrap_half_pi,
 )
+from hammr.agents.motion.arm import Arm
 from hammr.agents.motion.state import _name, _Run
-from hammr.agents.motion.targets import _Targets
+from hammr.agents.motion.targets import Targets
 from hammr.errors import MotionError
 from hammr.perception.ground import Object3D
 from hammr.plan import Step
@@ -27,10 +28,20 @@ _SQUARE = 0.005
 """Footprints whose sides differ by less than this (m) are grasped across either side."""
 
 
-class _GraspYaw(_Targets):
-    """Tool yaw for grasps and the fingers' fit."""
+class GraspYaw:
+    """Tool yaw for grasps and the fingers' fit.
 
-    def _grasp_yaw(
+    Args:
+        robot: the robot (its measured yaw, its wrist's range, its hand).
+        targets: which object a step acts on and the points around it.
+    """
+
+    def __init__(self, arm: Arm, targets: Targets) -> None:
+        self._arm = arm
+        self._targets = targets
+        self._hand = arm.hand
+
+    def __call__(
         self,
         run: _Run,
         step: Step,
@@ -51,8 +62,8 @@ class _GraspYaw(_Targets):
             MotionError: the fingers cannot fit around the object at any yaw the wrist can
                 take (nothing has moved for this step).
         """
-        current = run.virtual_yaw if run.virtual is not None else float(self._state().tool_yaw)
-        yaw_range = self._capabilities.yaw_range
+        current = run.virtual_yaw if run.virtual is not None else float(self._arm.state().tool_yaw)
+        yaw_range = self._arm.capabilities.yaw_range
         grasping = grasp_offset is not None and step.target is not None
         if yaw_range is None:
             if grasping:
@@ -62,9 +73,9 @@ class _GraspYaw(_Targets):
         if grasping:
             assert grasp_offset is not None and step.target is not None
             if index is None:
-                index = self._instance_index(run, step)
+                index = self._targets.instance_index(run, step)
             best = best_grasp(
-                self._around(run, step.target, index),
+                self._targets.around(run, step.target, index),
                 obj.position,
                 obj.top_z - grasp_offset,
                 gripper=self._hand,
@@ -112,7 +123,8 @@ class _GraspYaw(_Targets):
         """A wrist without yaw control grasps at its own yaw: refuse (before moving) when the
         fingers cannot fit there."""
         assert step.target is not None
-        points = self._around(run, step.target, self._instance_index(run, step))
+        targets = self._targets
+        points = targets.around(run, step.target, targets.instance_index(run, step))
         pts = np.asarray(points, dtype=float).reshape(-1, 3)
         pts = pts[np.all(np.isfinite(pts), axis=1)]
         if len(pts) >= 10:
