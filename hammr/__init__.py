@@ -49,6 +49,7 @@ _EXPORTS: dict[str, str] = {
     "RiskLevel": "hammr.plan",
     "Category": "hammr.plan",
     "Primitive": "hammr.plan",
+    "PlanningTask": "hammr.tasks",
     "TaskSpec": "hammr.language",
     "ParameterEdit": "hammr.language",
     "StepEdit": "hammr.language",

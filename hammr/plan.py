@@ -39,22 +39,23 @@ import hashlib
 import json
 import math
 from collections.abc import Iterator, Mapping
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, ClassVar, Literal
 
 from pydantic import (
     AfterValidator,
     BaseModel,
     ConfigDict,
     Field,
+    GetCoreSchemaHandler,
     PlainSerializer,
     field_validator,
     model_validator,
 )
+from pydantic_core import core_schema
 
 from hammr.errors import InvalidInputError
 
 __all__ = [
-    "TASKS",
     "Category",
     "FrozenMapping",
     "Parameter",
@@ -69,33 +70,93 @@ __all__ = [
     "place_height",
 ]
 
-TaskName = Literal[
-    "reach_target", "push_button", "pick_and_lift", "put_rubbish_in_bin", "stack_blocks", "place_on"
-]
-"""The simulated task a plan maps to (``hammr.sim.tasks``)."""
+TaskName = str
+"""A registered task's name (``hammr.tasks``), which the robot side uses too: ``"reach_target"``."""
 
 
-class Category(str, enum.Enum):
-    """What kind of manipulation a command asks for."""
+class _CategoryType(type):
+    """Iterating ``Category`` gives the kinds of the registered tasks, in registry order."""
 
-    REACH = "reach"
-    PUSH = "push"
-    PICK_AND_LIFT = "pick_and_lift"
-    PICK_AND_PLACE = "pick_and_place"
-    STACK = "stack"
-    PLACE_ON = "place_on"
+    def __iter__(cls) -> Iterator[Category]:
+        from hammr.tasks import registry
+
+        return iter([task.category for task in registry.all_tasks()])
+
+
+class Category(str, metaclass=_CategoryType):
+    """What kind of manipulation a command asks for: a registered task's kind, an open set.
+
+    A kind is the string a plan's JSON holds (``"reach"``); compare kinds with ``==``. The
+    constants below are the built-in tasks' kinds. :data:`PRESS` (``"push"``: the value plans
+    have always held) presses a button; :data:`PUSH` is its older name, kept for code that uses
+    it. A kind is valid in a plan or a task spec only when a registered task has it
+    (:func:`hammr.tasks.register`).
+    """
+
+    __slots__ = ()
+    _interned: ClassVar[dict[str, Category]] = {}
+
+    def __new__(cls, value: str) -> Category:
+        """The one kind object of ``value`` (interned: equal kinds are the same object, also
+        after a copy or a pickle round trip)."""
+        if not isinstance(value, str):
+            raise InvalidInputError(f"A task kind is text, not {type(value).__name__}.")
+        text = str.__str__(value)
+        kind = cls._interned.get(text)
+        if kind is None:
+            kind = cls._interned.setdefault(text, super().__new__(cls, text))
+        return kind
+
+    REACH: ClassVar[Category]
+    PRESS: ClassVar[Category]
+    PUSH: ClassVar[Category]
+    PICK_AND_LIFT: ClassVar[Category]
+    PICK_AND_PLACE: ClassVar[Category]
+    STACK: ClassVar[Category]
+    PLACE_ON: ClassVar[Category]
     """Put one object on another perceived object ("put the red block on the green block")."""
 
+    @property
+    def value(self) -> str:
+        """The kind as plain text, as a plan's JSON holds it (``"reach"``)."""
+        return str.__str__(self)
 
-TASKS: Mapping[Category, TaskName] = {
-    Category.REACH: "reach_target",
-    Category.PUSH: "push_button",
-    Category.PICK_AND_LIFT: "pick_and_lift",
-    Category.PICK_AND_PLACE: "put_rubbish_in_bin",
-    Category.STACK: "stack_blocks",
-    Category.PLACE_ON: "place_on",
-}
-"""Category -> task name."""
+    def __repr__(self) -> str:
+        return f"Category({self.value!r})"
+
+    @classmethod
+    def of(cls, value: object) -> Category:
+        """The registered kind ``value`` names.
+
+        Raises:
+            InvalidInputError: no registered task has that kind (the message lists them).
+        """
+        from hammr.tasks import registry
+
+        return registry.of_kind(value).category
+
+    @classmethod
+    def __get_pydantic_core_schema__(cls, source: Any, handler: GetCoreSchemaHandler) -> Any:
+        return core_schema.no_info_after_validator_function(
+            _registered_kind,
+            core_schema.str_schema(),
+            serialization=core_schema.plain_serializer_function_ser_schema(str.__str__),
+        )
+
+
+def _registered_kind(value: str) -> Category:
+    try:
+        return Category.of(value)
+    except InvalidInputError as exc:
+        raise ValueError(str(exc)) from None
+
+
+Category.REACH = Category("reach")
+Category.PRESS = Category.PUSH = Category("push")
+Category.PICK_AND_LIFT = Category("pick_and_lift")
+Category.PICK_AND_PLACE = Category("pick_and_place")
+Category.STACK = Category("stack")
+Category.PLACE_ON = Category("place_on")
 
 
 class RiskLevel(enum.Enum):
@@ -342,8 +403,7 @@ class Plan(BaseModel):
 
     @model_validator(mode="after")
     def _check(self) -> Plan:
-        if self.task != TASKS[self.category]:
-            raise ValueError(f"category {self.category.value} maps to task {TASKS[self.category]}")
+        _check_task(self.task, self.category)
         for i, step in enumerate(self.steps, start=1):
             if step.index != i:
                 raise ValueError(
@@ -436,18 +496,23 @@ def format_length(metres: float) -> str:
 
 
 def _describe_task(plan: Plan) -> str:
-    what = plan.objects[0]
-    if plan.category is Category.REACH:
-        return f"move the tool to the {what}"
-    if plan.category is Category.PUSH:
-        return f"press the {what}"
-    if plan.category is Category.PICK_AND_LIFT:
-        return f"pick up the {what} and lift it into the {plan.destination}"
-    if plan.category is Category.PICK_AND_PLACE:
-        return f"pick up the {what} and put it in the {plan.destination}"
-    if plan.category is Category.PLACE_ON:
-        return f"pick up the {what} and put it on the {plan.destination}"
-    return f"stack {plan.count} x {what} on the {plan.destination}"
+    from hammr.tasks import registry
+
+    return registry.get(plan.task).describe(plan)
+
+
+def _check_task(name: str, category: Category) -> None:
+    """A plan's task must be registered and of the plan's kind (ValueError otherwise)."""
+    from hammr.tasks import registry
+
+    try:
+        task = registry.get(name)
+    except InvalidInputError as exc:
+        raise ValueError(str(exc)) from None
+    if task.category != category:
+        raise ValueError(
+            f"category {category.value} maps to task {registry.of_kind(category).name}, not {name}"
+        )
 
 
 def _interpreted_by(plan: Plan) -> str:

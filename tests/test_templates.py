@@ -7,8 +7,8 @@ import pytest
 from hammr.errors import EditError
 from hammr.language import TaskSpec, parse_command
 from hammr.plan import Category, Primitive, RiskLevel, Step
+from hammr.tasks import registry
 from hammr.templates import (
-    PARAMETER_SPECS,
     assess_risk,
     build_steps,
     check_sequence,
@@ -63,7 +63,7 @@ def test_reference_defaults_kept_where_they_work() -> None:
 
 
 def test_every_category_has_its_parameters() -> None:
-    assert set(PARAMETER_SPECS) == set(Category)
+    assert {task.category for task in registry.all_tasks() if task.parameters} == set(Category)
     assert set(default_parameters(Category.STACK)) == {
         "approach_height",
         "grasp_offset",

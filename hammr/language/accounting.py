@@ -9,27 +9,29 @@ every remaining word: a known word it does not use is refused by name, unknown w
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from hammr.colors import COLOR_NAMES
 from hammr.errors import PlanningError
 from hammr.language.reading import (
-    _in_mentions,
     _kind_at,
     _next_mention_kind,
     _not_understood,
     _Words,
 )
 from hammr.language.vocabulary import (
-    _SUPPORTED,
     DETERMINERS,
     UNSUPPORTED_ACTIONS,
     VERBS,
+    supported,
 )
-from hammr.plan import Category
+
+if TYPE_CHECKING:
+    from hammr.tasks.base import PlanningTask
 
 __all__ = ["account", "refuse_unsupported"]
 
 
-C = Category
 _SELF_TOOLS = {"use", "using", "with"}
 """Words of tool use that are fine when the tool is the robot's own gripper (or a button)."""
 
@@ -49,7 +51,7 @@ def refuse_unsupported(w: _Words) -> None:
             what = UNSUPPORTED_ACTIONS.get(t, "that")
             raise PlanningError(
                 f"hammr cannot do '{w.clause(i)}' in {w.text!r} ({what} is not among its "
-                f"tasks); it plans a command only when it can do every part of it. {_SUPPORTED}"
+                f"tasks); it plans a command only when it can do every part of it. {supported()}"
             )
         kind = _kind_at(w, i) if role == "noun" else None
         if kind in {"tool", "unsupported", "tomato"}:
@@ -59,12 +61,12 @@ def refuse_unsupported(w: _Words) -> None:
                 "tomato": "the tomatoes stay where they are; only the rubbish goes in the bin",
             }[kind]
             raise PlanningError(
-                f"Cannot plan '{w.clause(i)}' in {w.text!r}: {reason}. {_SUPPORTED}"
+                f"Cannot plan '{w.clause(i)}' in {w.text!r}: {reason}. {supported()}"
             )
         if role in {"direction", "spatial"}:
             raise PlanningError(
                 f"hammr cannot do '{w.clause(i)}' in {w.text!r}: its tasks take no direction "
-                f"or placement beside other objects ('{t}'). {_SUPPORTED}"
+                f"or placement beside other objects ('{t}'). {supported()}"
             )
         if role == "discriminating" and _next_mention_kind(w, i) != "structure":
             raise PlanningError(
@@ -74,63 +76,34 @@ def refuse_unsupported(w: _Words) -> None:
 
 
 _ALWAYS = {"determiner", "courtesy", "conj", "adjective", "pronoun"}
-_ALLOWED_ROLES: dict[Category, set[str]] = {
-    C.REACH: _ALWAYS | {"to", "of", "particle", "manner", "near"},
-    C.PUSH: _ALWAYS | {"to", "of", "on", "particle", "manner"},
-    C.PICK_AND_LIFT: _ALWAYS | {"to", "of", "particle", "on"},
-    C.PICK_AND_PLACE: _ALWAYS | {"to", "of", "particle", "on"},
-    C.STACK: _ALWAYS | {"to", "of", "on", "particle"},
-    C.PLACE_ON: _ALWAYS | {"of", "on", "particle"},
-}
-_ALLOWED_KINDS: dict[Category, set[str]] = {
-    C.REACH: {"self", "table"},
-    C.PUSH: {"self", "table"},
-    C.PICK_AND_LIFT: {"self", "table"},
-    C.PICK_AND_PLACE: {"self", "table"},
-    C.STACK: {"self", "structure", "table"},
-    C.PLACE_ON: {"self", "table"},
-}
-_ALLOWED_PARTICLES: dict[Category, set[str]] = {
-    C.REACH: {"over", "up", "out"},
-    C.PUSH: {"down", "on", "off", "up", "over"},
-    C.PICK_AND_LIFT: {"up", "over", "off", "high", "upward", "upwards", "aloft"},
-    C.PICK_AND_PLACE: {"up", "away", "out", "over", "down", "off", "go"},
-    C.STACK: {"up", "down", "out", "over", "go", "off"},
-    C.PLACE_ON: {"up", "down", "over", "go", "off"},
-}
 
 
-def account(w: _Words, category: Category, used: set[int]) -> None:
+def account(w: _Words, task: PlanningTask, used: set[int]) -> None:
     """Refuse (naming it) any part of the command the chosen task does not use."""
+    category = task.category
     left: list[int] = []
     for i, role in enumerate(w.roles):
         if i in used:
             continue
         t = w.toks[i]
         if role == "verb":
-            if category.value in VERBS[t] or (
-                category is C.PUSH and VERBS[t] == frozenset({"light"})
-            ):
-                continue
-            if (category is C.PICK_AND_PLACE and t == "rid") or t == "make":
-                continue  # "get rid of"; "make the robot reach ...", "make a stack"
+            if category.value in VERBS[t] or t == "make":
+                continue  # "make the robot reach ...", "make a stack"
         elif role == "noun" or role == "color" or role == "number":
             kind = _kind_at(w, i)
-            if role == "noun" and kind in _ALLOWED_KINDS[category]:
+            if role == "noun" and kind in task.loose_kinds:
                 before = [x for x in w.toks[:i] if x not in DETERMINERS]
-                loose = category in (C.REACH, C.PUSH, C.PICK_AND_LIFT)
+                loose = task.table_anywhere
                 if kind != "table" or loose or (before and before[-1] in {"from", "off"}):
                     continue
-            if role == "number" and category is C.STACK and _in_mentions(w, i):
-                continue
         elif role == "particle":
-            if t in _ALLOWED_PARTICLES[category]:
+            if t in task.particles:
                 continue
-        elif (
-            (role == "to" and category is C.PLACE_ON and t in {"up", "over"})
-            or role in _ALLOWED_ROLES[category]
-            or (role in {"unsupported", "with", "of"} and t in _SELF_TOOLS)
+        elif role in _ALWAYS | task.roles or (
+            role in {"unsupported", "with", "of"} and t in _SELF_TOOLS
         ):
+            continue
+        if task.uses_word(w, i):
             continue
         left.append(i)
     if not left:
@@ -143,5 +116,5 @@ def account(w: _Words, category: Category, used: set[int]) -> None:
     raise PlanningError(
         f"hammr cannot plan '{w.clause(first)}' in {w.text!r}: the rest reads as a "
         f"{category.value} task, which does not use '{w.toks[first]}', and hammr does not make "
-        f"a plan that leaves part of a command out. {_SUPPORTED}"
+        f"a plan that leaves part of a command out. {supported()}"
     )

@@ -19,6 +19,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from hammr.errors import EditError
 from hammr.language.vocabulary import _NUMBER_WORDS, _ORDINALS, check_text
 from hammr.plan import Parameter, format_length
+from hammr.tasks import registry
 
 __all__ = [
     "EditNotUnderstood",
@@ -75,44 +76,16 @@ EditOp = Annotated[ParameterEdit | StepEdit, Field(discriminator="kind")]
 
 
 # ============================================================================ edits
-_PARAMETER_ALIASES: dict[str, tuple[str, ...]] = {
-    "approach_height": (
-        "approach height",
-        "approach distance",
-        "hover height",
-        "approach",
-        "hover",
-    ),
-    "grasp_offset": (
-        "grasp offset",
-        "grasp depth",
-        "grip offset",
-        "grip depth",
-        "grasp",
-        "grip",
-    ),
-    "lift_height": ("lift height", "lift distance", "lifting height", "lift"),
-    "push_depth": ("push depth", "press depth", "pressing depth", "push", "press"),
-    "press_limit": ("press limit", "press cap", "press travel", "maximum press depth"),
-    "drop_height": (
-        "bin drop height",
-        "drop height",
-        "release height",
-        "place height",
-        "placing height",
-        "drop distance",
-        "drop",
-    ),
-    "stack_clearance": (
-        "stack clearance",
-        "block clearance",
-        "layer clearance",
-        "stack spacing",
-        "block spacing",
-        "layer spacing",
-        "spacing",
-    ),
-}
+def _parameter_aliases() -> dict[str, tuple[str, ...]]:
+    """Parameter name -> the phrases an edit may name it by, from every registered task."""
+    aliases: dict[str, tuple[str, ...]] = {}
+    for task in registry.all_tasks():
+        for spec in task.parameters:
+            known = aliases.get(spec.name, ())
+            aliases[spec.name] = known + tuple(a for a in spec.aliases if a not in known)
+    return aliases
+
+
 _INCREASE = {
     "increase",
     "raise",
@@ -188,10 +161,16 @@ def _clauses(text: str) -> list[str]:
     return [p.strip(" .") for p in parts if p.strip(" .")]
 
 
-@functools.lru_cache(maxsize=64)
 def _alias_pattern(names: tuple[str, ...]) -> tuple[re.Pattern[str], dict[str, str]]:
     """One regex matching any parameter phrase (longest first), and phrase -> name."""
-    phrases = {alias: name for name, group in _PARAMETER_ALIASES.items() for alias in group}
+    return _alias_pattern_of(names, registry.generation())
+
+
+@functools.lru_cache(maxsize=64)
+def _alias_pattern_of(
+    names: tuple[str, ...], generation: int
+) -> tuple[re.Pattern[str], dict[str, str]]:
+    phrases = {alias: name for name, group in _parameter_aliases().items() for alias in group}
     for name in names:
         phrases.setdefault(name.replace("_", " "), name)
     ordered = sorted(phrases, key=len, reverse=True)
@@ -478,4 +457,4 @@ def _direction(words: set[str], clause: str) -> Literal["increase", "decrease"] 
 
 def known_parameter_aliases() -> dict[str, tuple[str, ...]]:
     """Parameter name -> the natural phrases :func:`parse_edits` reads for it."""
-    return dict(_PARAMETER_ALIASES)
+    return _parameter_aliases()

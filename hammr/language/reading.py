@@ -17,7 +17,6 @@ from hammr.language.spec import (
     Reading,
 )
 from hammr.language.vocabulary import (
-    _SUPPORTED,
     CONJUNCTIONS,
     COURTESY,
     DETERMINERS,
@@ -38,13 +37,10 @@ from hammr.language.vocabulary import (
     UNSUPPORTED_ACTIONS,
     VERBS,
     number,
+    supported,
 )
-from hammr.plan import Category
 
 __all__ = ["read_words"]
-
-
-C = Category
 
 
 @dataclass
@@ -362,7 +358,7 @@ def _reading(w: _Words) -> Reading:
 
 
 def _not_understood(w: _Words, detail: str) -> CommandNotUnderstood:
-    return CommandNotUnderstood(f"Could not read {w.text!r}: {detail}. {_SUPPORTED}", _reading(w))
+    return CommandNotUnderstood(f"Could not read {w.text!r}: {detail}. {supported()}", _reading(w))
 
 
 def _verbs_of(w: _Words) -> list[int]:

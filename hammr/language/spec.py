@@ -9,6 +9,7 @@ could not read whole, and :meth:`Reading.admits` says which specs a model may ch
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
@@ -20,12 +21,23 @@ from hammr.language.vocabulary import (
     NEUTRAL_ADJECTIVES,
     NOUN_COMPOUNDS,
     NOUNS,
-    STACK_COUNTS,
     tokens,
 )
 from hammr.plan import Category
+from hammr.tasks import registry
 
-__all__ = ["CommandNotUnderstood", "Reading", "TaskSpec", "canonical_spec", "object_phrase"]
+if TYPE_CHECKING:
+    from hammr.tasks.base import PlanningTask
+
+__all__ = [
+    "CommandNotUnderstood",
+    "Reading",
+    "TaskSpec",
+    "canonical_spec",
+    "fixed_destination",
+    "object_phrase",
+    "perceived_destination",
+]
 
 
 class TaskSpec(BaseModel):
@@ -155,25 +167,23 @@ def _read_phrase(phrase: str) -> _Phrase:
     return _Phrase(tuple(colors), kind, noun, tuple(other))
 
 
+def _task_of(spec: TaskSpec) -> PlanningTask:
+    """The registered task of a spec's kind."""
+    return registry.of_kind(spec.category)
+
+
 def _spec_colours(spec: TaskSpec) -> list[str]:
     phrases = [*spec.objects, *([spec.destination] if spec.destination else [])]
     found = [c for p in phrases for c in _read_phrase(p).colors]
-    if spec.category is Category.PICK_AND_PLACE:
-        found = [c for c in found if c != "silver"]
-    return found
+    ignored = _task_of(spec).ignored_colours
+    return [c for c in found if c not in ignored]
 
 
 def _spec_kinds(spec: TaskSpec) -> list[str]:
+    task = _task_of(spec)
     kinds = [_read_phrase(p).kind for p in spec.objects]
-    kinds.append(_DESTINATION_KIND.get(spec.category) or _dest_kind(spec.destination))
-    if spec.category is Category.REACH:
-        kinds.append("target")  # "the red target" names the sphere
-    if spec.category is Category.PICK_AND_LIFT:
-        kinds += ["zone", "target"]
-    if spec.category is Category.STACK:
-        kinds += ["target", "zone", "structure"]
-    if spec.category is Category.PUSH:
-        kinds.append("light")  # a light the button switches
+    kinds.append(task.destination_kind or _dest_kind(spec.destination))
+    kinds += task.mentioned_kinds(spec)
     return [k for k in kinds if k]
 
 
@@ -181,46 +191,15 @@ def _dest_kind(destination: str | None) -> str | None:
     return None if destination is None else _read_phrase(destination).kind
 
 
-_DESTINATIONS: dict[Category, str | None] = {
-    Category.REACH: None,
-    Category.PUSH: None,
-    Category.PICK_AND_LIFT: "lift target",
-    Category.PICK_AND_PLACE: "bin",
-    Category.STACK: "target plane",
-}
-"""The fixed destination of each category (``place_on`` has a perceived object instead)."""
-_DESTINATION_KIND = {
-    Category.PICK_AND_LIFT: "zone",
-    Category.PICK_AND_PLACE: "bin",
-    Category.STACK: "plane",
-}
-_DESTINATION_KINDS: dict[Category, set[str]] = {
-    Category.PICK_AND_LIFT: {"zone", "target"},
-    Category.PICK_AND_PLACE: {"bin"},
-    Category.STACK: {"plane", "target", "zone"},
-}
-_OBJECT_KINDS: dict[Category, set[str]] = {
-    Category.REACH: {"sphere", "target"},
-    Category.PUSH: {"button"},
-    Category.PICK_AND_LIFT: set(GRASPABLE),
-    Category.PICK_AND_PLACE: {"rubbish"},
-    Category.STACK: {"cube"},
-    Category.PLACE_ON: set(GRASPABLE),
-}
-_PLANE_COLOURS = {"green", "lime"}
-"""Colours that may describe the stack's light-green target plane."""
-_COUNTS_TEXT = "2, 3 or 4"
-
-
 def canonical_spec(spec: object) -> TaskSpec:
     """Validate a spec from any source and return it in canonical form.
 
-    The category decides the object kind and the destination; ``objects`` and
+    The category's task decides the object kind and the destination; ``objects`` and
     ``destination`` must agree with them (synonyms allowed: "red block" for "red cube",
-    "basket" for "bin"); ``color`` is required except for the rubbish (which has none) and a
-    button (the scene may have one); ``count`` is 2-4 for a stack and 1 otherwise. A
-    ``place_on`` spec puts one object (``color``) on another of a different colour, both named
-    by colour.
+    "basket" for "bin"); ``color`` is required except where the task says otherwise (the
+    rubbish has none; a button may have none: the scene may have one); ``count`` is one of the
+    task's counts (2-4 for a stack, else 1). A ``place_on`` spec puts one object (``color``)
+    on another of a different colour, both named by colour.
 
     Raises:
         PlanningError: the spec is malformed or does not describe a supported task.
@@ -233,38 +212,29 @@ def canonical_spec(spec: object) -> TaskSpec:
     if not isinstance(spec, TaskSpec):
         raise PlanningError(f"A task spec must be a TaskSpec, not {type(spec).__name__}.")
     category = spec.category
-    if category is Category.PICK_AND_PLACE:
+    task = _task_of(spec)
+    if task.colour == "none":
         if spec.color is not None:
-            raise PlanningError("The rubbish has no colour to choose by; color must be None.")
-    elif spec.color is None and category is not Category.PUSH:
+            raise PlanningError(task.colourless_error())
+    elif spec.color is None and task.colour == "required":
         raise PlanningError(f"A {category.value} task needs the colour of its object.")
-    if category is Category.STACK:
-        if spec.count not in STACK_COUNTS:
-            raise PlanningError(f"A stack can have {_COUNTS_TEXT} blocks, not {spec.count}.")
-    elif spec.count != 1:
-        raise PlanningError(f"A {category.value} task acts on one object, not {spec.count}.")
+    if spec.count not in task.counts:
+        raise PlanningError(task.count_error(spec.count))
     if len(spec.objects) != 1:
         raise PlanningError(
             f"A {category.value} task acts on one kind of object, not {spec.objects}."
         )
     obj = _read_phrase(spec.objects[0])
-    colors = list(dict.fromkeys(obj.colors))
-    if category is Category.PICK_AND_PLACE:
-        colors = [c for c in colors if c != "silver"]
+    colors = [c for c in dict.fromkeys(obj.colors) if c not in task.ignored_colours]
     expected = [] if spec.color is None else [spec.color]
-    if (
-        colors != expected
-        or obj.kind not in _OBJECT_KINDS[category]
-        or obj.other
-        or obj.noun is None
-    ):
+    if colors != expected or obj.kind not in task.object_kinds or obj.other or obj.noun is None:
         raise PlanningError(
             f"The object {spec.objects[0]!r} does not fit a {category.value} task"
             + (f" with colour {spec.color}" if spec.color else "")
             + "."
         )
     phrase = object_phrase(obj.kind, obj.noun, spec.color)
-    destination = _canonical_destination(category, spec)
+    destination = task.canonical_destination(spec)
     return TaskSpec(
         category=category,
         color=spec.color,
@@ -274,34 +244,50 @@ def canonical_spec(spec: object) -> TaskSpec:
     )
 
 
-def _canonical_destination(category: Category, spec: TaskSpec) -> str | None:
-    if category in (Category.REACH, Category.PUSH):
+def fixed_destination(task: PlanningTask, spec: TaskSpec) -> str | None:
+    """The canonical destination of a task whose destination is fixed (``task.destination``,
+    called by one of ``task.destination_kinds``, coloured only by one of
+    ``task.destination_colours``), or ``None`` for a task without one.
+
+    Raises:
+        PlanningError: the spec's destination is not the task's.
+    """
+    category = spec.category
+    if task.destination is None:
         if spec.destination is not None:
             raise PlanningError(f"A {category.value} task has no destination.")
         return None
-    if category is Category.PLACE_ON:
-        dest = _read_phrase(spec.destination or "")
-        colours = list(dict.fromkeys(dest.colors))
-        if dest.kind not in GRASPABLE or dest.noun is None or dest.other or len(colours) != 1:
-            raise PlanningError(
-                "A place_on task puts the object on another block named by its colour, e.g. "
-                f"'green cube', not {spec.destination!r}."
-            )
-        if colours[0] == spec.color:
-            raise PlanningError(
-                f"The object and the block it goes on are both {spec.color}; name two "
-                f"colours, or say 'stack 2 {spec.color} blocks'."
-            )
-        return object_phrase(dest.kind, dest.noun, colours[0])
-    wanted = _DESTINATIONS[category]
     dest = _read_phrase(spec.destination or "")
-    allowed_colours: set[str] = _PLANE_COLOURS if category is Category.STACK else set()
     if (
-        dest.kind not in _DESTINATION_KINDS[category]
+        dest.kind not in task.destination_kinds
         or dest.other
-        or any(c not in allowed_colours for c in dest.colors)
+        or any(c not in task.destination_colours for c in dest.colors)
     ):
         raise PlanningError(
-            f"A {category.value} task's destination is the {wanted}, not {spec.destination!r}."
+            f"A {category.value} task's destination is the {task.destination}, not "
+            f"{spec.destination!r}."
         )
-    return wanted
+    return task.destination
+
+
+def perceived_destination(spec: TaskSpec) -> str:
+    """The canonical destination of a task that puts its object on another perceived one,
+    named by one colour other than the object's (``"green cube"``).
+
+    Raises:
+        PlanningError: the destination is no graspable object, has no single colour, or has
+            the object's colour.
+    """
+    dest = _read_phrase(spec.destination or "")
+    colours = list(dict.fromkeys(dest.colors))
+    if dest.kind not in GRASPABLE or dest.noun is None or dest.other or len(colours) != 1:
+        raise PlanningError(
+            "A place_on task puts the object on another block named by its colour, e.g. "
+            f"'green cube', not {spec.destination!r}."
+        )
+    if colours[0] == spec.color:
+        raise PlanningError(
+            f"The object and the block it goes on are both {spec.color}; name two "
+            f"colours, or say 'stack 2 {spec.color} blocks'."
+        )
+    return object_phrase(dest.kind, dest.noun, colours[0])

@@ -11,14 +11,27 @@ asking for them is refused with the part named instead of planned without it. Co
 from __future__ import annotations
 
 import re
+from collections.abc import Callable, Iterator, Mapping
+from typing import Generic, TypeVar
+
+from hammr.tasks import registry
 
 __all__ = [
+    "BASE_NOUNS",
+    "CARRY_VERBS",
+    "GRASP_VERBS",
+    "LIFT_VERBS",
     "MAX_COMMAND_LENGTH",
     "NOUNS",
     "NOUN_COMPOUNDS",
+    "PLACING",
+    "PUT_VERBS",
     "STACK_COUNTS",
+    "STACK_VERBS",
     "UNKNOWN_COLOURS",
+    "VERBS",
     "check_text",
+    "supported",
     "tokens",
 ]
 
@@ -64,7 +77,7 @@ _ORDINALS = {
 # button, light, rubbish, bin, plane, zone (a lift goal), self (the robot's own parts),
 # structure (a stack / tower as a word), table, tool, unsupported (objects of tasks hammr
 # has not got), tomato.
-NOUNS: dict[str, str] = {
+BASE_NOUNS: dict[str, str] = {
     **dict.fromkeys(("block", "blocks", "cube", "cubes", "brick", "bricks"), "cube"),
     **dict.fromkeys(
         (
@@ -206,6 +219,7 @@ NOUNS: dict[str, str] = {
     ),
     **dict.fromkeys(("tomato", "tomatoes"), "tomato"),
 }
+"""The nouns every task shares, word -> kind (a task may add its own: ``PlanningTask.nouns``)."""
 
 NOUN_COMPOUNDS: dict[tuple[str, str], str] = {
     ("lift", "target"): "zone",
@@ -254,107 +268,129 @@ NOUN_COMPOUNDS: dict[tuple[str, str], str] = {
 GRASPABLE = frozenset({"cube", "shape"})
 """Kinds of objects the arm can pick up and place (blocks, and other small objects by name)."""
 
+
 # ============================================================================ verbs
-# Each action word -> the categories it may belong to (values of hammr.plan.Category), or
-# "light" for switching a light (which is done by pressing its button).
-_R, _PU, _PL, _PP, _ST, _PO = (
-    "reach",
-    "push",
-    "pick_and_lift",
-    "pick_and_place",
-    "stack",
-    "place_on",
+# A task lists the action words that may ask for it (``PlanningTask.verbs``); these groups are
+# the words several tasks share.
+GRASP_VERBS = frozenset(
+    {
+        "pick",
+        "grab",
+        "grasp",
+        "take",
+        "hold",
+        "fetch",
+        "seize",
+        "collect",
+        "picking",
+        "grabbing",
+        "grasping",
+        "taking",
+    }
 )
-VERBS: dict[str, frozenset[str]] = {}
+"""Words that ask for a grasp."""
+LIFT_VERBS = frozenset({"lift", "raise", "lifting", "raising"})
+CARRY_VERBS = frozenset({"get", "move", "bring", "carry", "transfer"})
+"""Words that move the tool or a held object somewhere (also reaching: "move to the target")."""
+PUT_VERBS = frozenset(
+    {
+        "put",
+        "place",
+        "set",
+        "drop",
+        "deposit",
+        "lay",
+        "rest",
+        "position",
+        "putting",
+        "placing",
+        "setting",
+        "release",
+        "let",
+    }
+)
+"""Words that put a held object down somewhere."""
+STACK_VERBS = frozenset({"stack", "pile", "heap", "stacking", "build", "arrange", "balance"})
+LIGHT_VERBS = frozenset({"turn", "switch", "illuminate", "light", "turning", "switching", "turns"})
+"""Words that switch a light (done by pressing its button): their category is ``"light"``."""
+
+PLACING = frozenset(
+    {
+        "put",
+        "place",
+        "set",
+        "drop",
+        "deposit",
+        "lay",
+        "rest",
+        "position",
+        "move",
+        "stack",
+        "pile",
+        "heap",
+        "transfer",
+        "carry",
+        "bring",
+        "balance",
+        "putting",
+        "placing",
+        "setting",
+        "stacking",
+    }
+)
+"""Action words that put an object somewhere (not those that only pick it up)."""
+
+K = TypeVar("K")
+V = TypeVar("V")
 
 
-def _verbs(categories: tuple[str, ...], *words: str) -> None:
-    for word in words:
-        VERBS[word] = VERBS.get(word, frozenset()) | frozenset(categories)
+class _FromTasks(Mapping[K, V], Generic[K, V]):
+    """A table derived from the registered tasks, rebuilt when the set of tasks changes."""
+
+    def __init__(self, build: Callable[[], dict[K, V]]) -> None:
+        self._build = build
+        self._table: dict[K, V] = {}
+        self._generation = -1
+
+    def _current(self) -> dict[K, V]:
+        now = registry.generation()
+        if now != self._generation:
+            self._table, self._generation = self._build(), now
+        return self._table
+
+    def __getitem__(self, key: K) -> V:
+        return self._current()[key]
+
+    def __iter__(self) -> Iterator[K]:
+        return iter(self._current())
+
+    def __len__(self) -> int:
+        return len(self._current())
 
 
-_verbs((_R,), "reach", "touch", "approach", "navigate", "head", "point", "hover", "reaching")
-_verbs((_R,), "position")
-_verbs((_R,), "touching", "go", "goes")
-_verbs(
-    (_PU,),
-    "push",
-    "press",
-    "tap",
-    "hit",
-    "click",
-    "poke",
-    "depress",
-    "activate",
-    "trigger",
-    "punch",
-    "toggle",
-    "pushing",
-    "pressing",
-    "tapping",
-    "hitting",
-    "clicking",
-    "poking",
-    "toggling",
-    "pushes",
-    "presses",
-    "taps",
-)
-_verbs(
-    (_PL, _PO, _PP, _ST),
-    "pick",
-    "grab",
-    "grasp",
-    "take",
-    "hold",
-    "fetch",
-    "seize",
-    "collect",
-    "picking",
-    "grabbing",
-    "grasping",
-    "taking",
-)
-_verbs((_PL, _PO, _ST), "lift", "raise", "lifting", "raising")
-_verbs((_PL,), "hoist", "elevate")
-_verbs((_ST,), "make", "create", "form")
-_verbs((_R, _PL, _PP, _PO), "get", "move", "bring", "carry", "transfer")
-_verbs(
-    (_PO, _PP, _ST),
-    "put",
-    "place",
-    "set",
-    "drop",
-    "deposit",
-    "lay",
-    "rest",
-    "position",
-    "putting",
-    "placing",
-    "setting",
-    "release",
-    "let",
-)
-_verbs((_PU,), "release", "flip", "flick")
-_verbs((_PO, _ST), "stack", "pile", "heap", "stacking", "build", "arrange", "balance")
-_verbs(
-    (_PP,),
-    "throw",
-    "toss",
-    "dispose",
-    "discard",
-    "dump",
-    "chuck",
-    "bin",
-    "clean",
-    "tidy",
-    "rid",
-    "leave",
-    "leaving",
-    "remove",
-    "throwing",
-)
-_verbs(("light",), "turn", "switch", "illuminate", "light", "turning", "switching", "turns")
+def _verb_table() -> dict[str, frozenset[str]]:
+    table: dict[str, frozenset[str]] = {}
+    for task in registry.all_tasks():
+        for word in task.verbs:
+            table[word] = table.get(word, frozenset()) | {task.category.value}
+    for word in LIGHT_VERBS:
+        table[word] = table.get(word, frozenset()) | {"light"}
+    return table
+
+
+def _noun_table() -> dict[str, str]:
+    table = dict(BASE_NOUNS)
+    for task in registry.all_tasks():
+        for word, kind in task.nouns.items():
+            table.setdefault(word, kind)
+    return table
+
+
+VERBS: Mapping[str, frozenset[str]] = _FromTasks(_verb_table)
+"""Each action word -> the kinds of the registered tasks it may ask for (``"light"`` for
+switching a light)."""
+NOUNS: Mapping[str, str] = _FromTasks(_noun_table)
+"""Each object noun -> its kind: :data:`BASE_NOUNS` and the registered tasks' own nouns."""
 
 LIGHT_PARTICLES = frozenset({"on", "off", "up"})
 """Words that make "turn" / "switch" / "light" an action on a light ("turn on", "light up")."""
@@ -657,13 +693,12 @@ COURTESY = frozenset(
 CONJUNCTIONS = frozenset({"and", "then", ",", "after", "before", "once", "while", "which"})
 PRONOUNS = frozenset({"it", "them", "one", "itself", "each", "other"})
 
-_SUPPORTED = (
-    "Supported: reach a coloured target sphere ('reach the red target'), push a button "
-    "('push the maroon button'), pick up a coloured block and lift it ('pick up the red block "
-    "and lift it to the target'), put one block on another ('put the red block on the green "
-    "block'), put the rubbish in the bin ('put rubbish in bin'), and stack 2-4 blocks of one "
-    "colour ('stack 3 green blocks')."
-)
+
+def supported() -> str:
+    """What the registered tasks do, each with an example: the end of every refusal."""
+    parts = [task.summary for task in registry.all_tasks()]
+    listed = parts[0] if len(parts) == 1 else ", ".join(parts[:-1]) + ", and " + parts[-1]
+    return f"Supported: {listed}."
 
 
 def check_text(text: object, what: str, error: type[Exception], hint: str = "") -> str:
@@ -672,7 +707,7 @@ def check_text(text: object, what: str, error: type[Exception], hint: str = "") 
         raise error(f"The {what} must be text (str), not {type(text).__name__}.")
     stripped = text.strip()
     if not stripped:
-        raise error(f"The {what} is empty. {hint or _SUPPORTED}")
+        raise error(f"The {what} is empty. {hint or supported()}")
     if len(stripped) > MAX_COMMAND_LENGTH:
         raise error(
             f"The {what} is {len(stripped)} characters long; at most {MAX_COMMAND_LENGTH} are "

@@ -1,4 +1,4 @@
-"""One template per category: its parameters (defaults, ranges), its steps and their reasons.
+"""The templates: a task's plan from its module's facts (``hammr.tasks``), built one way.
 
 Rooms: :mod:`~hammr.templates.parameters` (defaults and ranges), :mod:`~hammr.templates.steps`
 (the step list), :mod:`~hammr.templates.reasons` (justifications), :mod:`~hammr.templates.risk`
@@ -10,14 +10,13 @@ dependency rule every edited plan must still satisfy) and :mod:`~hammr.templates
 from __future__ import annotations
 
 from hammr.templates.build import build_plan
-from hammr.templates.parameters import PARAMETER_SPECS, ParameterSpec, default_parameters
+from hammr.templates.parameters import ParameterSpec, default_parameters
 from hammr.templates.reasons import justify_steps
 from hammr.templates.risk import assess_risk
 from hammr.templates.sequence import check_sequence
 from hammr.templates.steps import build_steps
 
 __all__ = [
-    "PARAMETER_SPECS",
     "ParameterSpec",
     "assess_risk",
     "build_plan",

@@ -8,7 +8,8 @@ from collections.abc import Mapping
 from typing import Any
 
 from hammr.language import TaskSpec
-from hammr.plan import TASKS, Plan
+from hammr.plan import Plan
+from hammr.tasks import registry
 from hammr.templates.parameters import default_parameters
 from hammr.templates.risk import assess_risk
 from hammr.templates.sequence import check_sequence
@@ -25,6 +26,7 @@ def build_plan(command: str, spec: TaskSpec, *, metadata: Mapping[str, Any] | No
         EditError: the steps break the sequence rule; ValidationError: a field of the plan is
             invalid.
     """
+    task = registry.of_kind(spec.category)
     parameters = default_parameters(spec.category)
     steps = build_steps(spec, parameters)
     check_sequence(spec, steps)
@@ -36,7 +38,7 @@ def build_plan(command: str, spec: TaskSpec, *, metadata: Mapping[str, Any] | No
         count=spec.count,
         objects=spec.objects,
         destination=spec.destination,
-        task=TASKS[spec.category],
+        task=task.name,
         steps=steps,
         risk=risk,
         risk_reason=reason,

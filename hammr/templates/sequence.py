@@ -1,31 +1,23 @@
 """The dependency rule every edited plan must still satisfy.
 
-A grasp before a lift, a lift before carrying, a placement before releasing over a stack, and the
-task's goal reached at the end.
+A grasp before a lift, a lift before carrying, a placement before releasing, each task's own
+preconditions (``PlanningTask.step_problem``), and the task's goal reached at the end
+(``PlanningTask.goal_problem``).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 from hammr.errors import EditError
 from hammr.language import TaskSpec
-from hammr.plan import Category, Primitive, Step
+from hammr.plan import Primitive, Step
+from hammr.tasks import registry
+from hammr.tasks.base import SequenceState
 
 __all__ = ["check_sequence"]
 
 P = Primitive
-
-
-@dataclass
-class _State:
-    gripper: str = "unknown"
-    holding: str | None = None
-    pose: tuple[str, str | None] = ("free", None)
-    placed: int = 0
-    delivered: int = 0
-    pressed: bool = False
 
 
 def _describe(step: Step) -> str:
@@ -33,7 +25,7 @@ def _describe(step: Step) -> str:
     return f"step {step.index} {step.primitive.value}{target}"
 
 
-def _low(state: _State) -> bool:
+def _low(state: SequenceState) -> bool:
     return state.pose[0] in {"grasp", "pressed", "placed"}
 
 
@@ -43,25 +35,20 @@ def check_sequence(spec: TaskSpec, steps: Sequence[Step]) -> None:
     Raises:
         EditError: naming the first step whose precondition fails, or the goal not reached.
     """
-    s = _State()
+    task = registry.of_kind(spec.category)
+    s = SequenceState()
     for step in steps:
-        problem = _precondition(spec, s, step)
+        problem = task.step_problem(spec, s, step) or _precondition(spec, s, step)
         if problem:
             raise EditError(f"{_describe(step)} {problem}")
         _advance(spec, s, step)
-    goal = _goal_problem(spec, s)
+    goal = task.goal_problem(spec, s)
     if goal:
         raise EditError(goal)
 
 
-def _precondition(spec: TaskSpec, s: _State, step: Step) -> str | None:
+def _precondition(spec: TaskSpec, s: SequenceState, step: Step) -> str | None:
     prim = step.primitive
-    if (
-        spec.category is Category.STACK
-        and prim in {P.APPROACH_ABOVE, P.PLACE}
-        and step.stack_level != s.delivered
-    ):
-        return f"expects {step.stack_level} block(s) stacked, but {s.delivered} would be"
     moves_sideways = prim in {P.APPROACH_ABOVE, P.TRANSPORT_TO, P.MOVE_TO}
     if moves_sideways and _low(s):
         return (
@@ -95,7 +82,7 @@ def _precondition(spec: TaskSpec, s: _State, step: Step) -> str | None:
     return None
 
 
-def _advance(spec: TaskSpec, s: _State, step: Step) -> None:
+def _advance(spec: TaskSpec, s: SequenceState, step: Step) -> None:
     prim = step.primitive
     if prim is P.OPEN_GRIPPER:
         if s.holding:
@@ -117,22 +104,3 @@ def _advance(spec: TaskSpec, s: _State, step: Step) -> None:
         s.pose = ("at", step.target)
     else:  # LIFT, RETRACT
         s.pose = ("free", None)
-
-
-def _goal_problem(spec: TaskSpec, s: _State) -> str | None:
-    obj = spec.objects[0]
-    if spec.category is Category.REACH and s.pose != ("at", obj):
-        return f"the plan must end with MOVE_TO({obj}) to reach it"
-    if spec.category is Category.PUSH and not s.pressed:
-        return f"the plan must PRESS the {obj}"
-    if spec.category is Category.PICK_AND_LIFT and (
-        s.holding != obj or s.pose != ("above", spec.destination)
-    ):
-        return f"the plan must end holding the {obj} at the {spec.destination}"
-    if spec.category is Category.PICK_AND_PLACE and (s.delivered < 1 or s.holding):
-        return f"the plan must release the {obj} into the {spec.destination}"
-    if spec.category is Category.PLACE_ON and (s.delivered < 1 or s.holding):
-        return f"the plan must release the {obj} on the {spec.destination}"
-    if spec.category is Category.STACK and (s.delivered != spec.count or s.holding):
-        return f"the plan must place {spec.count} blocks on the {spec.destination} and let go"
-    return None
