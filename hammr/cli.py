@@ -407,20 +407,39 @@ def run_demo(
 
 
 def tasks_listing() -> str:
-    """The simulated tasks: name, RLBench name, variations and example commands."""
+    """Every registered task: its kind, its simulated variations (each parameter's values,
+    once) and example commands; a task the simulator does not offer is listed as such."""
     from hammr.sim.tasks import TASKS
+    from hammr.tasks import registry
 
-    lines = []
-    for task in TASKS.values():
+    blocks = []
+    for planning in registry.all_tasks():
+        task = TASKS.get(planning.name)
+        if task is None:
+            lines = [f"{planning.name}: kind {planning.category.value}, not simulated here"]
+            lines += [f'  hammr plan "{phrase}"' for phrase in planning.examples[:2]]
+            blocks.append("\n".join(lines))
+            continue
+        n = task.num_variations
         aliases = ", ".join(task.aliases)
-        lines.append(f"{task.name} ({aliases}): {task.num_variations} variations")
-        first = task.parameters(0)
-        if first:
-            lines.append(f"  variation 0: {', '.join(f'{k}={v}' for k, v in first.items())}")
-        for phrase in task.descriptions(0)[:2]:
-            lines.append(f'  hammr run --yes "{phrase}"')
-    lines.append("Evaluate: hammr eval --tasks TASK --episodes N (see hammr eval --help).")
-    return "\n".join(lines)
+        lines = [
+            f"{task.name} ({aliases}): {n} variation{'' if n == 1 else 's'}, "
+            f"kind {planning.category.value}"
+        ]
+        lines += [f"  {key}: {', '.join(values)}" for key, values in _variation_values(task)]
+        lines += [f'  hammr run --yes "{phrase}"' for phrase in task.descriptions(0)[:2]]
+        blocks.append("\n".join(lines))
+    blocks.append("Evaluate: hammr eval --tasks TASK --episodes N (see hammr eval --help).")
+    return "\n\n".join(blocks)
+
+
+def _variation_values(task: Any) -> list[tuple[str, list[str]]]:
+    """Each variation parameter of a simulated task and its values, in first-seen order."""
+    values: dict[str, dict[str, None]] = {}
+    for variation in range(task.num_variations):
+        for key, value in task.parameters(variation).items():
+            values.setdefault(key, {})[str(value)] = None
+    return [(key, list(seen)) for key, seen in values.items()]
 
 
 def _tasks_command(args: argparse.Namespace) -> int:

@@ -148,8 +148,25 @@ def test_version_and_tasks(capsys) -> None:
     assert main(["tasks"]) == 0
     out = capsys.readouterr().out
     for task in TASKS.values():
-        assert f"{task.name} ({', '.join(task.aliases)}): {task.num_variations} variations" in out
+        n = task.num_variations
+        head = f"{task.name} ({', '.join(task.aliases)}): {n} variation{'' if n == 1 else 's'}"
+        assert head in out
         assert f'hammr run --yes "{task.descriptions(0)[0]}"' in out
+
+
+def test_tasks_lists_every_variation_compactly(capsys) -> None:
+    from hammr.sim.tasks import TASKS
+
+    assert main(["tasks"]) == 0
+    out = capsys.readouterr().out
+    assert "1 variations" not in out
+    stack = out.split("stack_blocks (")[1].split("\n\n")[0]
+    colours = {str(TASKS["stack_blocks"].parameters(v)["color"]) for v in range(60)}
+    lines = stack.splitlines()
+    assert "  num_blocks: 2, 3, 4" in lines
+    listed = next(line for line in lines if line.startswith("  color: "))
+    assert set(listed.removeprefix("  color: ").split(", ")) == colours and len(colours) == 20
+    assert len(out.splitlines()) < 60  # one line per parameter, not one per variation
 
 
 def test_every_option_has_help() -> None:

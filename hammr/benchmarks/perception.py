@@ -247,19 +247,11 @@ def _yaw_error(estimate: float, truth: float, period: float) -> float:
 
 
 def _asks(task: str, params: dict[str, object]) -> list[tuple[str, str]]:
-    """``(phrase, role prefix)`` pairs a pipeline would ask for in ``task``."""
-    color = str(params.get("color", ""))
-    if task == "reach_target":
-        return [(f"{color} sphere", "target")]
-    if task == "push_button":
-        return [(f"{color} button", "button")]
-    if task == "pick_and_lift":
-        return [(f"{color} cube", "target"), ("lift target", "zone")]
-    if task == "put_rubbish_in_bin":
-        return [("rubbish", "rubbish"), ("bin", "bin")]
-    if task == "stack_blocks":
-        return [(f"{color} cube", "target"), ("target plane", "plane")]
-    raise ValueError(f"unknown task {task!r}")
+    """``(phrase, role prefix)`` pairs a pipeline would ask for in ``task`` (its module's
+    ``asks``)."""
+    from hammr.tasks import registry
+
+    return list(registry.get(task).asks(params))
 
 
 _ABSENT_KIND = {

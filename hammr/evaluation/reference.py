@@ -1,38 +1,30 @@
 """The reference system's published figures (the HAMMR paper, Table 1; its public code's times).
 
-15 trials per task with GPT-5-mini, RLBench variation 0 of each task. Kept here only to be shown
-beside hammr's own figures in tables and plots.
+15 trials per task with GPT-5-mini, RLBench variation 0 of each task; each task's row is stated
+in its own module (``PlanningTask.reference``). Kept only to be shown beside hammr's own figures
+in tables and plots.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Mapping
+
+from hammr.tasks import registry
+from hammr.tasks.base import ReferenceFigures
 
 __all__ = ["REFERENCE", "REFERENCE_EXECUTION_S", "REFERENCE_PLANNING_S", "ReferenceTask"]
 
 
-@dataclass(frozen=True)
-class ReferenceTask:
-    """One row of the reference paper's Table 1."""
-
-    successes: int
-    trials: int
-    cause: str | None
-
-    @property
-    def rate(self) -> float:
-        """Success rate in [0, 1]."""
-        return self.successes / self.trials
+ReferenceTask = ReferenceFigures
+"""One row of the reference paper's Table 1 (each task module states its own)."""
 
 
-REFERENCE: dict[str, ReferenceTask] = {
-    "reach_target": ReferenceTask(15, 15, None),
-    "push_button": ReferenceTask(15, 15, None),
-    "pick_and_lift": ReferenceTask(12, 15, "grasp misalignment"),
-    "put_rubbish_in_bin": ReferenceTask(12, 15, "perception noise"),
-    "stack_blocks": ReferenceTask(13, 15, "placement instability"),
-}
-"""Canonical task name -> the reference system's result."""
+def _reference() -> dict[str, ReferenceFigures]:
+    return {t.name: t.reference for t in registry.all_tasks() if t.reference is not None}
+
+
+REFERENCE: Mapping[str, ReferenceFigures] = registry.Derived(_reference)
+"""Canonical task name -> the reference system's result, from the registered tasks."""
 
 REFERENCE_EXECUTION_S = (16.0, 70.0)
 """Range of the reference code's measured execution time per trial, wall seconds."""

@@ -11,8 +11,7 @@ asking for them is refused with the part named instead of planned without it. Co
 from __future__ import annotations
 
 import re
-from collections.abc import Callable, Iterator, Mapping
-from typing import Generic, TypeVar
+from collections.abc import Mapping
 
 from hammr.tasks import registry
 
@@ -340,33 +339,6 @@ PLACING = frozenset(
 )
 """Action words that put an object somewhere (not those that only pick it up)."""
 
-K = TypeVar("K")
-V = TypeVar("V")
-
-
-class _FromTasks(Mapping[K, V], Generic[K, V]):
-    """A table derived from the registered tasks, rebuilt when the set of tasks changes."""
-
-    def __init__(self, build: Callable[[], dict[K, V]]) -> None:
-        self._build = build
-        self._table: dict[K, V] = {}
-        self._generation = -1
-
-    def _current(self) -> dict[K, V]:
-        now = registry.generation()
-        if now != self._generation:
-            self._table, self._generation = self._build(), now
-        return self._table
-
-    def __getitem__(self, key: K) -> V:
-        return self._current()[key]
-
-    def __iter__(self) -> Iterator[K]:
-        return iter(self._current())
-
-    def __len__(self) -> int:
-        return len(self._current())
-
 
 def _verb_table() -> dict[str, frozenset[str]]:
     table: dict[str, frozenset[str]] = {}
@@ -386,10 +358,10 @@ def _noun_table() -> dict[str, str]:
     return table
 
 
-VERBS: Mapping[str, frozenset[str]] = _FromTasks(_verb_table)
+VERBS: Mapping[str, frozenset[str]] = registry.Derived(_verb_table)
 """Each action word -> the kinds of the registered tasks it may ask for (``"light"`` for
 switching a light)."""
-NOUNS: Mapping[str, str] = _FromTasks(_noun_table)
+NOUNS: Mapping[str, str] = registry.Derived(_noun_table)
 """Each object noun -> its kind: :data:`BASE_NOUNS` and the registered tasks' own nouns."""
 
 LIGHT_PARTICLES = frozenset({"on", "off", "up"})

@@ -15,7 +15,9 @@ import importlib.metadata
 import pkgutil
 import re
 import threading
+from collections.abc import Callable, Iterator, Mapping
 from types import ModuleType
+from typing import Generic, TypeVar
 
 from hammr.errors import InvalidInputError
 from hammr.plan import Category
@@ -23,6 +25,7 @@ from hammr.tasks.base import PlanningTask
 
 __all__ = [
     "ENTRY_POINT_GROUP",
+    "Derived",
     "all_tasks",
     "generation",
     "get",
@@ -202,3 +205,32 @@ def _check_words(task: PlanningTask) -> None:
                 f"Task {task.name} reads {word!r} as a {kind}, but it already names a "
                 f"{nouns[word]}; choose another word."
             )
+
+
+K = TypeVar("K")
+V = TypeVar("V")
+
+
+class Derived(Mapping[K, V], Generic[K, V]):
+    """A read-only table derived from the registered tasks by ``build``, rebuilt whenever the
+    set of tasks changes (the verb table, the reference figures)."""
+
+    def __init__(self, build: Callable[[], dict[K, V]]) -> None:
+        self._build = build
+        self._table: dict[K, V] = {}
+        self._generation = -1
+
+    def _current(self) -> dict[K, V]:
+        now = generation()
+        if now != self._generation:
+            self._table, self._generation = self._build(), now
+        return self._table
+
+    def __getitem__(self, key: K) -> V:
+        return self._current()[key]
+
+    def __iter__(self) -> Iterator[K]:
+        return iter(self._current())
+
+    def __len__(self) -> int:
+        return len(self._current())
