@@ -86,6 +86,14 @@ def _task(w: _Words) -> PlanningTask:
             f"(block, cube, sphere, ball, target, button, rubbish, bin). {supported()}",
             _reading(w),
         )
+    if len(claimed) > 1 and "rubbish" in kinds and graspable:
+        raise PlanningError(
+            f"Only the rubbish goes into the bin ({w.text!r}); blocks and spheres do not. "
+            f"{supported()}"
+        )
+    by_verb = [task for task in claimed if verbs & task.verbs]
+    if len(claimed) > 1 and len(by_verb) == 1:
+        return by_verb[0]  # "hover over the red block": the one task whose action it names
     if len(claimed) > 1:
         if "rubbish" in kinds and graspable:
             raise PlanningError(

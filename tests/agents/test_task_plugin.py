@@ -1,0 +1,187 @@
+"""A task from outside hammr: registered from a module of its own, it plans, is approved and runs.
+
+The module below is written to a temporary folder that is no part of the package, as a user's
+own package would be; it uses only the public extension API (``hammr.tasks``) and the parser's
+machinery (``hammr.language.rules``). Registered once, it plans through the rule-based parser,
+its plan passes the approval gate's derivation (which rebuilds it from the registry), and the
+Motion agent executes it on a scripted backend. A second test installs it as an entry point
+(``hammr.tasks``) and finds it from a fresh interpreter with no import of its own.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import textwrap
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fake_backend import FakeBackend
+
+from hammr.agents import MotionAgent, SceneEstimate
+from hammr.approval import always_approve, request_approval
+from hammr.approval.derive import derive
+from hammr.errors import InvalidInputError, PlanningError
+from hammr.perception.ground import Object3D
+from hammr.plan import Category, RiskLevel
+from hammr.planner import Planner
+from hammr.tasks import registry
+
+HOVER_TASK = '''
+"""hover_over: hold the tool above a coloured block (a task of a user's own)."""
+
+from hammr.language.rules import GRASPABLE, TaskSpec, _colour_of, _of_kind, _span
+from hammr.plan import Category, Primitive, RiskLevel
+from hammr.tasks import ParameterSpec, PlanningTask, raw_step, register
+from hammr.tasks.shared import length
+
+
+class HoverOver(PlanningTask):
+    name = "hover_over"
+    category = Category("hover")
+    summary = "hover over a coloured block ('hover over the red block')"
+    examples = ("hover over the red block",)
+    parameters = (
+        ParameterSpec(
+            "approach_height", 0.12, 0.08, 0.20,
+            "Height of the tool centre above the block's centre.", ("hover height",),
+        ),
+    )
+    verbs = frozenset({"hover", "hold"})
+    roles = frozenset({"to", "of", "particle"})
+    object_kinds = GRASPABLE
+
+    def claims(self, w):
+        return any(m.kind in GRASPABLE for m in w.mentions) and "hover" in w.toks
+
+    def read(self, w):
+        block = _of_kind(w, set(GRASPABLE))[0]
+        colour = _colour_of(w, block, "block")
+        spec = TaskSpec(category=self.category, color=colour, objects=(f"{colour} cube",))
+        return spec, _span(block)
+
+    def steps(self, spec):
+        return [raw_step(Primitive.APPROACH_ABOVE, spec.objects[0], ("approach_height",))]
+
+    def reason(self, spec, step, parameters, holding):
+        return (
+            f"Hold the tool centre {length(parameters, 'approach_height')} above the "
+            f"{spec.objects[0]}'s centre, clear of it."
+        )
+
+    def risk(self, spec):
+        return RiskLevel.LOW, "No object is grasped or moved: the tool only hovers."
+
+    def goal_problem(self, spec, state):
+        obj = spec.objects[0]
+        return None if state.pose == ("above", obj) else f"the plan must end above the {obj}"
+
+    def describe(self, plan):
+        return f"hover over the {plan.objects[0]}"
+
+    def asks(self, parameters):
+        return ((f"{parameters.get('color', '')} cube", "target"),)
+'''
+
+
+def _write_plugin(folder: Path) -> None:
+    (folder / "hover_task.py").write_text(textwrap.dedent(HOVER_TASK))
+
+
+@pytest.fixture
+def hover(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[None]:
+    _write_plugin(tmp_path)
+    (tmp_path / "hover_register.py").write_text(
+        "from hammr.tasks import register\nfrom hover_task import HoverOver\n"
+        "register(HoverOver())\n"
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    import hover_register  # noqa: F401  (registers the task, as a user's package would)
+
+    try:
+        yield
+    finally:
+        registry.unregister("hover_over")
+        for name in ("hover_register", "hover_task"):
+            sys.modules.pop(name, None)
+
+
+def red_cube() -> Object3D:
+    return Object3D(
+        "red cube",
+        np.array([0.5, -0.1, 0.025]),
+        0.05,
+        0.3,
+        np.array([0.05, 0.05, 0.05]),
+        0.9,
+        "red",
+        ("front",),
+        "cube",
+    )
+
+
+def test_a_task_registered_from_outside_plans_is_approved_and_runs(hover: None) -> None:
+    planner = Planner()
+    plan = planner.plan("hover over the red block")
+    assert (plan.task, plan.category, plan.risk) == ("hover_over", "hover", RiskLevel.LOW)
+    assert plan.category == Category("hover") and plan.parameters["approach_height"].value == 0.12
+    assert derive(plan).digest == plan.digest  # the gate rebuilds it from the registry
+    edited = planner.edit(plan, "set hover height to 15 cm")
+    assert edited.value("approach_height") == 0.15
+    backend = FakeBackend()
+    approved = request_approval(edited, always_approve)
+    scene = SceneEstimate({"red cube": (red_cube(),)})
+    result = MotionAgent(backend).execute(approved, scene)
+    assert result.success
+    moves = [c[1] for c in backend.calls if c[0] == "move"]
+    assert moves[-1][0] == pytest.approx((0.5, -0.1, 0.025 + 0.15))
+    with pytest.raises(PlanningError, match="hover over a coloured block"):
+        planner.plan("frobnicate the widget")  # a refusal lists what the registry supports
+
+
+def test_the_built_in_tasks_plan_as_before_beside_it(hover: None) -> None:
+    plan = Planner().plan("pick up the red block and lift it up to the target")
+    assert plan.task == "pick_and_lift"
+
+
+def test_a_task_of_a_taken_name_or_kind_is_refused(hover: None) -> None:
+    from hover_task import HoverOver
+
+    with pytest.raises(InvalidInputError, match="registered already"):
+        registry.register(HoverOver())
+    with pytest.raises(InvalidInputError, match="PlanningTask instance"):
+        registry.register("hover_over")  # type: ignore[arg-type]
+
+
+def test_an_unregistered_task_is_refused_in_a_plan(hover: None) -> None:
+    plan = Planner().plan("hover over the red block")
+    registry.unregister("hover_over")
+    try:
+        with pytest.raises(ValueError, match="hover"):
+            type(plan).model_validate_json(plan.model_dump_json())
+    finally:
+        from hover_task import HoverOver
+
+        registry.register(HoverOver())
+
+
+def test_an_installed_entry_point_is_found_in_a_fresh_interpreter(tmp_path: Path) -> None:
+    _write_plugin(tmp_path)
+    info = tmp_path / "hover_task-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: hover-task\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text("[hammr.tasks]\nhover_over = hover_task:HoverOver\n")
+    code = (
+        "from hammr.planner import Planner; from hammr.tasks import registry; "
+        "p = Planner().plan('hover over the blue block'); "
+        "print(p.task, p.objects[0], [t.name for t in registry.all_tasks()][-1])"
+    )
+    root = Path(__file__).resolve().parents[2]
+    env = {"PYTHONPATH": f"{tmp_path}:{root}", "PATH": "/usr/bin:/bin"}
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["hover_over", "blue", "cube", "hover_over"]
