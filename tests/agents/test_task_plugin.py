@@ -185,3 +185,22 @@ def test_an_installed_entry_point_is_found_in_a_fresh_interpreter(tmp_path: Path
     )
     assert out.returncode == 0, out.stderr
     assert out.stdout.split() == ["hover_over", "blue", "cube", "hover_over"]
+
+
+def test_the_walkthrough_in_docs_tasks_md_plans(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    docs = Path(__file__).resolve().parents[2] / "docs" / "tasks.md"
+    blocks = docs.read_text().split("```python\n")[1:]
+    module = next(b.split("```")[0] for b in blocks if "class HoverOver" in b)
+    (tmp_path / "walkthrough_task.py").write_text(module)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    import walkthrough_task  # noqa: F401  (registers itself, as the page says)
+
+    try:
+        plan = Planner().plan("hover over the red block")
+        assert (plan.task, plan.objects, plan.risk) == ("hover_over", ("red cube",), RiskLevel.LOW)
+        assert derive(plan).digest == plan.digest
+    finally:
+        registry.unregister("hover_over")
+        sys.modules.pop("walkthrough_task", None)
