@@ -13,16 +13,26 @@ from hammr.colors import COLOR_NAMES
 from hammr.errors import InvalidInputError
 from hammr.llm.schemas import MAX_JUSTIFICATION_CHARS
 from hammr.plan import Plan
+from hammr.tasks import registry
 
 __all__ = ["categories_sentence"]
 
 
 def categories_sentence() -> str:
-    return (
-        "reach a coloured target (reach), push a button (push), pick up a block and lift it "
-        "(pick_and_lift), put an object somewhere (pick_and_place, e.g. rubbish in the bin), "
-        "put one block on another (place_on) and stack 2 to 4 blocks (stack)"
-    )
+    """What the registered tasks do, each with its kind: "move the gripper to a coloured
+    target sphere (reach), ... and put one coloured block on a block of another colour
+    (place_on)"."""
+    parts = [f"{t.hint_for_model()} ({t.category.value})" for t in registry.all_tasks()]
+    return parts[0] if len(parts) == 1 else ", ".join(parts[:-1]) + " and " + parts[-1]
+
+
+def _kinds_for_model() -> str:
+    return ", ".join(f'"{t.category.value}" ({t.hint_for_model()})' for t in registry.all_tasks())
+
+
+def _destinations_for_model() -> str:
+    hints = [(t, t.destination_for_model()) for t in registry.all_tasks()]
+    return ", ".join(f"{hint} for {t.category.value}" for t, hint in hints if hint is not None)
 
 
 # --- what the model is told -----------------------------------------------------------------
@@ -94,20 +104,15 @@ def _command_messages(command: str) -> list[dict[str, str]]:
     instructions = (
         "Map the command to one supported task. Reply with a JSON object with exactly these "
         "keys:\n"
-        '- "category": one of "reach" (move the gripper to a coloured target sphere), "push" '
-        '(press a coloured button), "pick_and_lift" (pick up a coloured block and lift it to '
-        'the lift target), "pick_and_place" (put the rubbish into the bin), "stack" (stack 2 to '
-        '4 blocks of one colour on the target plane), "place_on" (put one coloured block on '
-        "a block of another colour), or null when the command asks for none of these or asks "
-        "for more than one of them (a rotation, a direction, a tool, a second place).\n"
+        f'- "category": one of {_kinds_for_model()}, or null when the command asks for none '
+        "of these or asks for more than one of them (a rotation, a direction, a tool, a "
+        "second place).\n"
         f'- "color": the colour of the object to act on, one of {", ".join(COLOR_NAMES)}; '
         "null for the rubbish (it has no colour to choose by).\n"
         '- "count": the number of blocks to stack (2, 3 or 4) for "stack", otherwise 1.\n'
         '- "objects": one phrase naming the object: "COLOUR sphere", "COLOUR button", '
         '"COLOUR cube" or "rubbish", e.g. ["red cube"].\n'
-        '- "destination": "lift target" for pick_and_lift, "bin" for pick_and_place, '
-        '"target plane" for stack, "COLOUR cube" (the block it goes on) for place_on, null '
-        "otherwise.\n"
+        f'- "destination": {_destinations_for_model()}, null otherwise.\n'
         "Only these keys; lower-case words; no coordinates."
     )
     return [

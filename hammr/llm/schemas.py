@@ -17,6 +17,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from hammr.colors import COLOR_NAMES
 from hammr.errors import EditError, PlanningError
+from hammr.tasks import registry
 
 __all__ = [
     "MAX_EDITS",
@@ -66,16 +67,29 @@ def _color_enum(schema: dict[str, Any]) -> None:
             branch["enum"] = list(COLOR_NAMES)
 
 
+def _kind_enum(schema: dict[str, Any]) -> None:
+    """Offer the registered tasks' kinds as the string branch's enum in the JSON schema."""
+    for branch in schema.get("anyOf", []):
+        if branch.get("type") == "string":
+            branch["enum"] = [task.category.value for task in registry.all_tasks()]
+
+
 class CommandReply(_Reply):
     """A command's task, as a model must state it (``category: null`` = no supported task)."""
 
-    category: (
-        Literal["reach", "push", "pick_and_lift", "pick_and_place", "stack", "place_on"] | None
-    )
+    category: str | None = Field(json_schema_extra=_kind_enum)
     color: str | None = Field(json_schema_extra=_color_enum)
     count: int = Field(ge=1, le=4)
     objects: list[str] = Field(min_length=1, max_length=4)
     destination: str | None
+
+    @field_validator("category")
+    @classmethod
+    def _registered_kind(cls, value: str | None) -> str | None:
+        kinds = [task.category.value for task in registry.all_tasks()]
+        if value is not None and value not in kinds:
+            raise ValueError(f"must be one of {', '.join(kinds)}, or null")
+        return value
 
     @field_validator("color")
     @classmethod

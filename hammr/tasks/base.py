@@ -146,6 +146,12 @@ class PlanningTask(ABC):
     the red target')"."""
     examples: ClassVar[tuple[str, ...]] = ()
     """Commands it plans."""
+    model_hint: ClassVar[str] = ""
+    """What the kind means, for a language model choosing among the kinds ("press a coloured
+    button"); empty: the summary."""
+    destination_hint: ClassVar[str | None] = None
+    """How a language model names the destination (``'"bin"'``); ``None``: the fixed
+    destination quoted, or no destination."""
     parameters: ClassVar[tuple[ParameterSpec, ...]] = ()
     """Its adjustable parameters, in display order."""
     reference: ClassVar[ReferenceFigures | None] = None
@@ -249,6 +255,16 @@ class PlanningTask(ABC):
         ``target``, ``button``, ``zone``, ``rubbish``, ``bin``, ``plane``."""
 
     # ---------------------------------------------------------------- derived
+    def hint_for_model(self) -> str:
+        """What the kind means, for a language model: :attr:`model_hint` or the summary."""
+        return self.model_hint or self.summary
+
+    def destination_for_model(self) -> str | None:
+        """How a language model names the destination, or ``None`` for a task without one."""
+        if self.destination_hint is not None:
+            return self.destination_hint
+        return None if self.destination is None else f'"{self.destination}"'
+
     def default_parameters(self) -> dict[str, Parameter]:
         """The task's parameters at their defaults, name -> Parameter."""
         return {spec.name: spec.make() for spec in self.parameters}

@@ -64,6 +64,7 @@ class PickAndLift(PlanningTask):
     )
     examples = ("pick up the red block and lift it up to the target",)
     order = 30
+    model_hint = "pick up a coloured block and lift it to the lift target"
     reference = ReferenceFigures(12, 15, "grasp misalignment")
     parameters = (
         approach_spec(0.15, 0.10, 0.20, APPROACH),

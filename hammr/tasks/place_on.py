@@ -72,6 +72,8 @@ class PlaceOn(PlanningTask):
     summary = "put one block on another ('put the red block on the green block')"
     examples = ("put the red block on the green block",)
     order = 60
+    model_hint = "put one coloured block on a block of another colour"
+    destination_hint = '"COLOUR cube" (the block it goes on)'
     parameters = (
         approach_spec(0.15, 0.10, 0.20, APPROACH),
         grasp_spec(),

@@ -54,6 +54,7 @@ class PushButton(PlanningTask):
     summary = "push a button ('push the maroon button')"
     examples = ("push the maroon button", "press the button to turn on the green light")
     order = 20
+    model_hint = "press a coloured button"
     reference = ReferenceFigures(15, 15, None)
     parameters = (
         approach_spec(

@@ -61,6 +61,7 @@ class PutRubbishInBin(PlanningTask):
     summary = "put the rubbish in the bin ('put rubbish in bin')"
     examples = ("put rubbish in bin", "throw the rubbish away")
     order = 40
+    model_hint = "put the rubbish into the bin"
     reference = ReferenceFigures(12, 15, "perception noise")
     parameters = (
         approach_spec(0.15, 0.10, 0.20, APPROACH),

@@ -55,6 +55,7 @@ class ReachTarget(PlanningTask):
     summary = "reach a coloured target sphere ('reach the red target')"
     examples = ("reach the red target", "move the gripper to the navy target")
     order = 10
+    model_hint = "move the gripper to a coloured target sphere"
     reference = ReferenceFigures(15, 15, None)
     parameters = (
         approach_spec(

@@ -71,6 +71,7 @@ class StackBlocks(PlanningTask):
     summary = "stack 2-4 blocks of one colour ('stack 3 green blocks')"
     examples = ("stack 2 red blocks", "place 2 of the red cubes on top of each other")
     order = 50
+    model_hint = "stack 2 to 4 blocks of one colour on the target plane"
     reference = ReferenceFigures(13, 15, "placement instability")
     parameters = (
         approach_spec(0.15, 0.10, 0.20, APPROACH),

@@ -204,3 +204,14 @@ def test_the_walkthrough_in_docs_tasks_md_plans(
     finally:
         registry.unregister("hover_over")
         sys.modules.pop("walkthrough_task", None)
+
+
+def test_a_language_model_is_offered_the_registered_task(hover: None) -> None:
+    from hammr.llm.prompts import _command_messages
+    from hammr.llm.schemas import CommandReply
+
+    schema = CommandReply.model_json_schema()["properties"]["category"]
+    assert "hover" in next(b["enum"] for b in schema["anyOf"] if b.get("type") == "string")
+    assert '"hover" (hover over a coloured block' in _command_messages("x")[0]["content"]
+    reply = {"category": "hover", "color": "red", "count": 1, "objects": ["red cube"]}
+    assert CommandReply.model_validate({**reply, "destination": None}).category == "hover"
