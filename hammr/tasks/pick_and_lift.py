@@ -141,7 +141,7 @@ class PickAndLift(PlanningTask):
 def _read(w: _Words) -> tuple[TaskSpec, set[int]]:
     objects = _of_kind(w, set(GRASPABLE))
     obj = objects[0]
-    if _has_verb(w, Category.PUSH) or (
+    if _has_verb(w, Category.PRESS) or (
         _has_verb(w, Category.REACH) and not _has_verb(w, Category.PICK_AND_LIFT)
     ):
         raise PlanningError(

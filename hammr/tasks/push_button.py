@@ -194,7 +194,7 @@ def _read(w: _Words) -> tuple[TaskSpec, set[int]]:
             raise _several_colours(w, button_colours)
         raise PlanningError(f"Press one button per command ({w.text!r}). {supported()}")
     light_verb = any(VERBS.get(w.toks[i]) == frozenset({"light"}) for i in _verbs_of(w))
-    if not _has_verb(w, Category.PUSH) and not light_verb:
+    if not _has_verb(w, Category.PRESS) and not light_verb:
         raise _no_verb(w, "button")
     if not buttons and not light_verb:
         raise PlanningError(
@@ -207,7 +207,7 @@ def _read(w: _Words) -> tuple[TaskSpec, set[int]]:
     for m in (*buttons, *lights):
         used |= _span(m)
     spec = TaskSpec(
-        category=Category.PUSH, color=colour, objects=(object_phrase("button", "button", colour),)
+        category=Category.PRESS, color=colour, objects=(object_phrase("button", "button", colour),)
     )
     return spec, used
 

@@ -44,6 +44,7 @@ _NAME = re.compile(r"^[a-z][a-z0-9_]{0,63}$")
 _lock = threading.RLock()
 _tasks: dict[str, PlanningTask] = {}
 _loaded = False
+_failure: InvalidInputError | None = None
 _generation = 0
 
 
@@ -150,7 +151,11 @@ def _bump() -> None:
 
 
 def _ensure_loaded() -> None:
-    global _loaded
+    """Load the built-in modules and the entry points once; a plug-in that failed to load
+    is the same typed error at every later question, never skipped."""
+    global _loaded, _failure
+    if _failure is not None:
+        raise _failure
     if _loaded:
         return
     _loaded = True  # before importing: the modules call register() as they load
@@ -159,8 +164,12 @@ def _ensure_loaded() -> None:
         if info.name in _NOT_TASKS or info.name.startswith("_"):
             continue
         importlib.import_module(f"hammr.tasks.{info.name}")
-    for entry in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP):
-        _load_entry_point(entry)
+    try:
+        for entry in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP):
+            _load_entry_point(entry)
+    except InvalidInputError as exc:
+        _failure = exc
+        raise
 
 
 def _load_entry_point(entry: importlib.metadata.EntryPoint) -> None:

@@ -215,3 +215,27 @@ def test_a_language_model_is_offered_the_registered_task(hover: None) -> None:
     assert '"hover" (hover over a coloured block' in _command_messages("x")[0]["content"]
     reply = {"category": "hover", "color": "red", "count": 1, "objects": ["red cube"]}
     assert CommandReply.model_validate({**reply, "destination": None}).category == "hover"
+
+
+def test_a_broken_entry_point_is_a_typed_error_at_every_question(tmp_path: Path) -> None:
+    info = tmp_path / "broken_task-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: broken-task\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text("[hammr.tasks]\nbroken = no_such_module:Task\n")
+    code = (
+        "from hammr.errors import InvalidInputError\n"
+        "from hammr.planner import Planner\n"
+        "for _ in range(2):\n"
+        "    try:\n"
+        "        Planner().plan('reach the red target')\n"
+        "    except InvalidInputError as exc:\n"
+        "        print(str(exc).splitlines()[0][:60])\n"
+    )
+    root = Path(__file__).resolve().parents[2]
+    env = {"PYTHONPATH": f"{tmp_path}:{root}", "PATH": "/usr/bin:/bin"}
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120
+    )
+    assert out.returncode == 0, out.stderr
+    lines = out.stdout.splitlines()
+    assert len(lines) == 2 and all("task plug-in 'broken'" in line for line in lines)
