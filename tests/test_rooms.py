@@ -44,7 +44,17 @@ def test_rooms(path: Path) -> None:
         )
     if name.startswith(("hammr/agents/", "hammr/perception/")):
         assert not uses(names, "hammr.sim"), "agents and perception speak only the protocol"
-    planning = ("plan", "language", "tasks", "templates", "planner", "approval", "audit", "llm")
+    planning = (
+        "plan",
+        "category",
+        "language",
+        "tasks",
+        "templates",
+        "planner",
+        "approval",
+        "audit",
+        "llm",
+    )
     if name.removesuffix(".py").split("/")[1] in planning:
         for room in ("hammr.backend", "hammr.sim", "hammr.agents", "hammr.pipeline"):
             assert not uses(names, room), "the planning side sees no robot"
