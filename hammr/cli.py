@@ -152,6 +152,21 @@ def build_parser() -> argparse.ArgumentParser:
         help="record cameras, depth, point clouds, detections, the tool path and the plan's "
         "steps to a Rerun file, or open the viewer when no file is given (hammr[rerun])",
     )
+    run.add_argument(
+        "--rerun-fps",
+        type=non_negative,
+        default=None,
+        metavar="FPS",
+        help="camera frames per simulated second that --rerun streams while the arm moves "
+        "(default 2: each frame renders every camera, about 0.1 s a camera on a small CPU; "
+        "0: only the looks)",
+    )
+    run.add_argument(
+        "--viewer",
+        action="store_true",
+        help="watch the simulated scene in MuJoCo's own viewer (a window; needs a display) "
+        "from when the task is loaded until the run ends, motions at their real speed",
+    )
     _add_llm(run)
     _add_detector(run)
     run.set_defaults(handler=_run_command)
@@ -285,6 +300,27 @@ def _check_run_outputs(args: argparse.Namespace) -> None:
         check_output_file(args.rerun, "--rerun", suffixes=(".rrd",))
 
 
+def _rerun_fps(args: argparse.Namespace) -> int:
+    """The camera rate of ``--rerun`` (frames per simulated second), checked before anything
+    runs: ``--rerun-fps`` without ``--rerun`` would change nothing, so it is refused."""
+    from hammr.errors import InvalidInputError
+    from hammr.video.rerun_log import DEFAULT_FPS, MAX_FPS
+
+    if args.rerun_fps is None:
+        return DEFAULT_FPS
+    if args.rerun is None:
+        raise InvalidInputError(
+            "--rerun-fps sets how often --rerun records the cameras; give --rerun FILE.rrd too, "
+            "or leave --rerun-fps out."
+        )
+    if args.rerun_fps > MAX_FPS:
+        raise InvalidInputError(
+            f"--rerun-fps {args.rerun_fps} is more than {MAX_FPS} frames per simulated second; "
+            "each frame renders every camera: choose a lower rate."
+        )
+    return int(args.rerun_fps)
+
+
 def _run_command(args: argparse.Namespace) -> int:
     from hammr.approval import ConsoleApprover, auto_approve
     from hammr.pipeline import run
@@ -293,6 +329,11 @@ def _run_command(args: argparse.Namespace) -> int:
     from hammr.sim.backend import MujocoBackend
 
     _check_run_outputs(args)
+    rerun_fps = _rerun_fps(args)
+    if args.viewer:
+        from hammr.sim.viewer import check_viewer
+
+        check_viewer()  # no display: said before anything is planned, asked or moved
     console = ConsoleApprover("console user", image_dir=args.images)
     approve: Approver
     if args.yes:
@@ -315,9 +356,13 @@ def _run_command(args: argparse.Namespace) -> int:
     if args.rerun is not None:
         from hammr.video.rerun_log import RerunRecording
 
-        listeners.append(RerunRecording(backend, args.rerun or None))
+        listeners.append(RerunRecording(backend, args.rerun or None, fps=rerun_fps))
 
     def on_loaded(task: object) -> None:
+        if args.viewer:
+            from hammr.sim.viewer import SimViewer
+
+            listeners.append(SimViewer(backend))
         if args.video:
             from hammr.video import EpisodeVideo
 
@@ -407,20 +452,39 @@ def run_demo(
 
 
 def tasks_listing() -> str:
-    """The simulated tasks: name, RLBench name, variations and example commands."""
+    """Every registered task: its kind, its simulated variations (each parameter's values,
+    once) and example commands; a task the simulator does not offer is listed as such."""
     from hammr.sim.tasks import TASKS
+    from hammr.tasks import registry
 
-    lines = []
-    for task in TASKS.values():
+    blocks = []
+    for planning in registry.all_tasks():
+        task = TASKS.get(planning.name)
+        if task is None:
+            lines = [f"{planning.name}: kind {planning.category.value}, not simulated here"]
+            lines += [f'  hammr plan "{phrase}"' for phrase in planning.examples[:2]]
+            blocks.append("\n".join(lines))
+            continue
+        n = task.num_variations
         aliases = ", ".join(task.aliases)
-        lines.append(f"{task.name} ({aliases}): {task.num_variations} variations")
-        first = task.parameters(0)
-        if first:
-            lines.append(f"  variation 0: {', '.join(f'{k}={v}' for k, v in first.items())}")
-        for phrase in task.descriptions(0)[:2]:
-            lines.append(f'  hammr run --yes "{phrase}"')
-    lines.append("Evaluate: hammr eval --tasks TASK --episodes N (see hammr eval --help).")
-    return "\n".join(lines)
+        lines = [
+            f"{task.name} ({aliases}): {n} variation{'' if n == 1 else 's'}, "
+            f"kind {planning.category.value}"
+        ]
+        lines += [f"  {key}: {', '.join(values)}" for key, values in _variation_values(task)]
+        lines += [f'  hammr run --yes "{phrase}"' for phrase in task.descriptions(0)[:2]]
+        blocks.append("\n".join(lines))
+    blocks.append("Evaluate: hammr eval --tasks TASK --episodes N (see hammr eval --help).")
+    return "\n\n".join(blocks)
+
+
+def _variation_values(task: Any) -> list[tuple[str, list[str]]]:
+    """Each variation parameter of a simulated task and its values, in first-seen order."""
+    values: dict[str, dict[str, None]] = {}
+    for variation in range(task.num_variations):
+        for key, value in task.parameters(variation).items():
+            values.setdefault(key, {})[str(value)] = None
+    return [(key, list(seen)) for key, seen in values.items()]
 
 
 def _tasks_command(args: argparse.Namespace) -> int:

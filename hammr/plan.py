@@ -51,10 +51,10 @@ from pydantic import (
     model_validator,
 )
 
+from hammr.category import Category
 from hammr.errors import InvalidInputError
 
 __all__ = [
-    "TASKS",
     "Category",
     "FrozenMapping",
     "Parameter",
@@ -69,33 +69,8 @@ __all__ = [
     "place_height",
 ]
 
-TaskName = Literal[
-    "reach_target", "push_button", "pick_and_lift", "put_rubbish_in_bin", "stack_blocks", "place_on"
-]
-"""The simulated task a plan maps to (``hammr.sim.tasks``)."""
-
-
-class Category(str, enum.Enum):
-    """What kind of manipulation a command asks for."""
-
-    REACH = "reach"
-    PUSH = "push"
-    PICK_AND_LIFT = "pick_and_lift"
-    PICK_AND_PLACE = "pick_and_place"
-    STACK = "stack"
-    PLACE_ON = "place_on"
-    """Put one object on another perceived object ("put the red block on the green block")."""
-
-
-TASKS: Mapping[Category, TaskName] = {
-    Category.REACH: "reach_target",
-    Category.PUSH: "push_button",
-    Category.PICK_AND_LIFT: "pick_and_lift",
-    Category.PICK_AND_PLACE: "put_rubbish_in_bin",
-    Category.STACK: "stack_blocks",
-    Category.PLACE_ON: "place_on",
-}
-"""Category -> task name."""
+TaskName = str
+"""A registered task's name (``hammr.tasks``), which the robot side uses too: ``"reach_target"``."""
 
 
 class RiskLevel(enum.Enum):
@@ -342,8 +317,7 @@ class Plan(BaseModel):
 
     @model_validator(mode="after")
     def _check(self) -> Plan:
-        if self.task != TASKS[self.category]:
-            raise ValueError(f"category {self.category.value} maps to task {TASKS[self.category]}")
+        _check_task(self.task, self.category)
         for i, step in enumerate(self.steps, start=1):
             if step.index != i:
                 raise ValueError(
@@ -436,18 +410,23 @@ def format_length(metres: float) -> str:
 
 
 def _describe_task(plan: Plan) -> str:
-    what = plan.objects[0]
-    if plan.category is Category.REACH:
-        return f"move the tool to the {what}"
-    if plan.category is Category.PUSH:
-        return f"press the {what}"
-    if plan.category is Category.PICK_AND_LIFT:
-        return f"pick up the {what} and lift it into the {plan.destination}"
-    if plan.category is Category.PICK_AND_PLACE:
-        return f"pick up the {what} and put it in the {plan.destination}"
-    if plan.category is Category.PLACE_ON:
-        return f"pick up the {what} and put it on the {plan.destination}"
-    return f"stack {plan.count} x {what} on the {plan.destination}"
+    from hammr.tasks import registry
+
+    return registry.get(plan.task).describe(plan)
+
+
+def _check_task(name: str, category: Category) -> None:
+    """A plan's task must be registered and of the plan's kind (ValueError otherwise)."""
+    from hammr.tasks import registry
+
+    try:
+        task = registry.get(name)
+    except InvalidInputError as exc:
+        raise ValueError(str(exc)) from None
+    if task.category != category:
+        raise ValueError(
+            f"category {category.value} maps to task {registry.of_kind(category).name}, not {name}"
+        )
 
 
 def _interpreted_by(plan: Plan) -> str:
