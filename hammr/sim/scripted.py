@@ -28,7 +28,8 @@ from hammr.sim.robot import TIP_OFFSET
 from hammr.sim.workspace import Workspace
 
 if TYPE_CHECKING:
-    from hammr.sim.backend import GroundTruth, MujocoBackend, ObjectTruth
+    from hammr.sim.backend import MujocoBackend
+    from hammr.sim.evaluation_interface import GroundTruth, ObjectTruth
 
 __all__ = [
     "APPROACH_HEIGHT",
