@@ -148,8 +148,25 @@ def test_version_and_tasks(capsys) -> None:
     assert main(["tasks"]) == 0
     out = capsys.readouterr().out
     for task in TASKS.values():
-        assert f"{task.name} ({', '.join(task.aliases)}): {task.num_variations} variations" in out
+        n = task.num_variations
+        head = f"{task.name} ({', '.join(task.aliases)}): {n} variation{'' if n == 1 else 's'}"
+        assert head in out
         assert f'hammr run --yes "{task.descriptions(0)[0]}"' in out
+
+
+def test_tasks_lists_every_variation_compactly(capsys) -> None:
+    from hammr.sim.tasks import TASKS
+
+    assert main(["tasks"]) == 0
+    out = capsys.readouterr().out
+    assert "1 variations" not in out
+    stack = out.split("stack_blocks (")[1].split("\n\n")[0]
+    colours = {str(TASKS["stack_blocks"].parameters(v)["color"]) for v in range(60)}
+    lines = stack.splitlines()
+    assert "  num_blocks: 2, 3, 4" in lines
+    listed = next(line for line in lines if line.startswith("  color: "))
+    assert set(listed.removeprefix("  color: ").split(", ")) == colours and len(colours) == 20
+    assert len(out.splitlines()) < 60  # one line per parameter, not one per variation
 
 
 def test_every_option_has_help() -> None:
@@ -213,6 +230,7 @@ def test_rerun_without_a_file_needs_a_display(monkeypatch, tmp_path: Path, capsy
 
 
 def test_run_writes_an_annotated_video_and_a_rerun_recording(tmp_path: Path, capsys) -> None:
+    import re
     import subprocess
     import sys
 
@@ -244,6 +262,10 @@ def test_run_writes_an_annotated_video_and_a_rerun_recording(tmp_path: Path, cap
         "plan",
     ):
         assert entity in printed
+    # the cameras were streamed while the arm moved (2 a simulated second by default), not
+    # only at the two looks
+    pattern = r"with (\d+) rows \(.*?\) - /world/cameras/front/rgb - "
+    assert sum(int(n) for n in re.findall(pattern, printed)) > 4
 
 
 def test_verbose_logs_what_the_library_does(capsys) -> None:
@@ -362,3 +384,19 @@ def test_an_unknown_camera_is_refused_before_anything_runs(tmp_path: Path, capsy
     assert captured.out == "" and len(captured.err.strip().splitlines()) == 1
     assert "side" in captured.err and "overhead" in captured.err  # what there is instead
     assert not log.exists() and not (tmp_path / "x.mp4").exists()
+
+
+@pytest.mark.parametrize(
+    ("extra", "words"),
+    [(["--rerun-fps", "5"], "give --rerun"), (["--rerun", "r.rrd", "--rerun-fps", "31"], "lower")],
+)
+def test_a_rerun_camera_rate_that_would_do_nothing_or_too_much_is_refused_first(
+    tmp_path: Path, capsys, extra: list[str], words: str
+) -> None:
+    log = tmp_path / "audit.jsonl"
+    extra = [str(tmp_path / x) if x.endswith(".rrd") else x for x in extra]
+    assert main(["run", "reach the red target", "--yes", "--audit", str(log), *extra]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and words in captured.err and "--rerun-fps" in captured.err
+    assert not log.exists()  # nothing planned, asked or moved
+    assert not (tmp_path / "r.rrd").exists()

@@ -1,8 +1,10 @@
 """The image a person approves from: a camera frame with the located objects drawn on it.
 
 Each located object's box (its centre, extents and yaw, robot base frame) is projected into the
-camera through the observation's own intrinsics and pose, and its outline drawn; the result is a
-:class:`~hammr.grounded.DetectionImage` (PNG). Nothing here knows a size or colour of any scene.
+camera through the observation's own intrinsics and pose, its outline drawn and captioned with
+the object's key (``"red cube#2"``), the name the grounded plan's table and steps give it, in
+the outline's colour; the result is a :class:`~hammr.grounded.DetectionImage` (PNG). Nothing
+here knows a size or colour of any scene.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from numpy.typing import NDArray
 
 from hammr.backend import Observation
 from hammr.grounded import DetectionImage, GroundedObject
+from hammr.video.overlay import draw_caption
 
 __all__ = ["detection_image", "encode_png"]
 
@@ -66,26 +69,39 @@ def _project(obs: Observation, points: NDArray[np.float64]) -> NDArray[np.float6
     return uvw[:, :2] / uvw[:, 2:3]
 
 
-def _rectangle(image: NDArray[np.uint8], box: NDArray[np.float64], colour: tuple[int, ...]) -> None:
+def _rectangle(image: NDArray[np.uint8], box: NDArray[np.float64], colour: tuple[int, ...]) -> bool:
+    """The box's outline, 2 pixels wide, clipped to the image; whether any of it is inside."""
     h, w = image.shape[:2]
     u0, v0 = np.floor(box.min(axis=0)).astype(int)
     u1, v1 = np.ceil(box.max(axis=0)).astype(int)
     u0, u1 = max(u0, 0), min(u1, w - 1)
     v0, v1 = max(v0, 0), min(v1, h - 1)
     if u0 > u1 or v0 > v1:
-        return
+        return False
     for t in range(2):  # 2-pixel lines
         image[min(v0 + t, v1), u0 : u1 + 1] = colour
         image[max(v1 - t, v0), u0 : u1 + 1] = colour
         image[v0 : v1 + 1, min(u0 + t, u1)] = colour
         image[v0 : v1 + 1, max(u1 - t, u0)] = colour
+    return True
 
 
 def detection_image(obs: Observation, objects: Sequence[GroundedObject]) -> DetectionImage:
-    """``obs``'s RGB image with the outline of each object's projected box drawn on it."""
+    """``obs``'s RGB image with each object's projected box outlined and captioned with its key.
+
+    Every outline is drawn before any caption, so that no box is drawn over another's key.
+    """
     image = np.array(obs.rgb, dtype=np.uint8, copy=True)
+    drawn = []
     for i, obj in enumerate(objects):
         box = _project(obs, _corners(obj))
         if box is not None:
-            _rectangle(image, box, _PALETTE[i % len(_PALETTE)])
+            colour = _PALETTE[i % len(_PALETTE)]
+            if _rectangle(image, box, colour):
+                drawn.append((obj.key, box, colour))
+    taken: list[tuple[int, int, int, int]] = []
+    for key, box, colour in drawn:
+        u0, v0 = np.floor(box.min(axis=0)).astype(int)
+        u1, v1 = np.ceil(box.max(axis=0)).astype(int)
+        draw_caption(image, key, (int(u0), int(v0), int(u1), int(v1)), colour, taken)
     return DetectionImage(camera=obs.camera, png=encode_png(image))

@@ -70,6 +70,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from hammr.angles import wrap_angle
 from hammr.backend import ObjectDescription, Observation
 from hammr.colors import COLOR_NAMES
 from hammr.errors import PerceptionError
@@ -242,24 +243,15 @@ class _Tally:
 
 
 def _yaw_error(estimate: float, truth: float, period: float) -> float:
-    d = (estimate - truth + period / 2) % period - period / 2
-    return abs(float(d))
+    return abs(wrap_angle(estimate - truth, period))
 
 
 def _asks(task: str, params: dict[str, object]) -> list[tuple[str, str]]:
-    """``(phrase, role prefix)`` pairs a pipeline would ask for in ``task``."""
-    color = str(params.get("color", ""))
-    if task == "reach_target":
-        return [(f"{color} sphere", "target")]
-    if task == "push_button":
-        return [(f"{color} button", "button")]
-    if task == "pick_and_lift":
-        return [(f"{color} cube", "target"), ("lift target", "zone")]
-    if task == "put_rubbish_in_bin":
-        return [("rubbish", "rubbish"), ("bin", "bin")]
-    if task == "stack_blocks":
-        return [(f"{color} cube", "target"), ("target plane", "plane")]
-    raise ValueError(f"unknown task {task!r}")
+    """``(phrase, role prefix)`` pairs a pipeline would ask for in ``task`` (its module's
+    ``asks``)."""
+    from hammr.tasks import registry
+
+    return list(registry.get(task).asks(params))
 
 
 _ABSENT_KIND = {
