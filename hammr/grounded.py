@@ -5,7 +5,8 @@ perceived (neither moves the arm), every step can be bound to a located object a
 that is a :class:`GroundedPlan`. It is what a person approves in the grounded order, what the
 approval seals beside the plan, and what the Motion agent holds the scene to before and during
 motion: each commanded tool position must lie within :attr:`GroundedPlan.tolerance` of the goal
-shown, and each object within that tolerance of where it was shown, or nothing moves.
+shown, and each object within that tolerance of where it was shown and within
+:data:`DEFAULT_YAW_TOLERANCE` of the yaw shown (modulo its symmetry), or nothing moves.
 
 The MCP server, the console and the videos reuse this one type. It is a frozen pydantic model
 with a JSON round trip (``model_dump_json`` / ``model_validate_json``; the image travels as
@@ -26,6 +27,7 @@ from hammr.plan import Primitive, format_length
 
 __all__ = [
     "DEFAULT_TOLERANCE",
+    "DEFAULT_YAW_TOLERANCE",
     "DetectionImage",
     "GroundedObject",
     "GroundedPlan",
@@ -37,6 +39,14 @@ DEFAULT_TOLERANCE = 0.02
 """How far (m) the scene and each commanded tool position may drift from the grounded plan
 shown before the Motion agent refuses to move: about a fifth of the smallest object hammr
 expects to grasp, and four times a move's usual settling error."""
+
+DEFAULT_YAW_TOLERANCE = math.radians(10.0)
+"""How far (rad) each object the plan acts on may have turned about +z from the yaw shown
+(modulo its symmetry: a cube's faces repeat every quarter turn, an oblong footprint's every half
+turn; :mod:`hammr.perception.symmetry`) before the Motion agent refuses to move: the grasp yaw
+approved was chosen for the faces shown, and 10 degrees off them leaves a 5 cm cube 5.8 cm
+across the fingers (``s * (cos + sin)``) where the faces gave 5 cm, within what a two-finger
+grasp closes on squarely; a perceived yaw varies by about 3 degrees from look to look."""
 
 
 def _finite3(value: tuple[float, float, float]) -> tuple[float, float, float]:
@@ -278,7 +288,9 @@ class GroundedPlan(BaseModel):
                 )
         lines.append(
             f"  Tolerance: {format_length(self.tolerance)}: if any object has moved, or any "
-            "goal would lie, farther than this from what is shown, the arm does not move."
+            "goal would lie, farther than this from what is shown, or any object has turned by "
+            f"more than {math.degrees(DEFAULT_YAW_TOLERANCE):.0f} deg from its yaw shown "
+            "(modulo its symmetry), the arm does not move."
         )
         if self.image is not None:
             lines.append(f"  Image: {self.image.camera} camera, detections drawn.")

@@ -8,7 +8,11 @@ cameras as the :class:`~hammr.agents.SensingAgent` does (every frame checked,
 :class:`~hammr.agents.PerceptionAgent` does, with the same detector. Then every object the plan
 acts on, as the scene handed shows it and as the sealed grounded plan shows it, must have an
 instance of its phrase in the new look within the tolerance (the sealed grounded plan's, else
-:data:`hammr.grounded.DEFAULT_TOLERANCE`); otherwise nothing moves. The agent moves in the scene
+:data:`hammr.grounded.DEFAULT_TOLERANCE`) and, where the object has a yaw (a round one has
+none), turned from the yaw shown by at most :data:`hammr.grounded.DEFAULT_YAW_TOLERANCE`
+modulo its footprint's symmetry (a cube's faces repeat every quarter turn,
+:mod:`hammr.perception.symmetry`): the grasp yaw approved was chosen for the faces shown.
+Otherwise nothing moves. The agent moves in the scene
 of its own look. Handed no scene (``execute(approved, None)``), the agent's look is the
 perception: it moves in what it sees, still held to the sealed grounded plan when there is one.
 
@@ -18,6 +22,7 @@ business: it runs once, before the first motion. Base frame, metres.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -32,9 +37,15 @@ from hammr.agents.sensing import SensingAgent, SensingResult
 from hammr.backend import Observation, RobotBackend, RobotState, TaskInfo
 from hammr.backend_checks import checked_state
 from hammr.errors import HammrError, InvalidInputError, PerceptionError
-from hammr.grounded import DEFAULT_TOLERANCE, GroundedObject, GroundedPlan
+from hammr.grounded import (
+    DEFAULT_TOLERANCE,
+    DEFAULT_YAW_TOLERANCE,
+    GroundedObject,
+    GroundedPlan,
+)
 from hammr.perception.detector import Detector
 from hammr.perception.ground import Object3D
+from hammr.perception.symmetry import footprint_turn
 from hammr.plan import Plan
 
 __all__ = ["Eyes", "Look", "Perceiver", "look_first", "moved_since"]
@@ -178,38 +189,88 @@ def moved_since(
     """Why ``seen`` (the agent's own look) does not hold what ``handed`` and ``grounded`` show
     of the objects ``plan`` acts on (a sentence ending in "nothing moves"), or ``None``.
 
+    Each object shown must have an instance of its phrase in ``seen`` within the position
+    tolerance (the sealed grounded plan's, else :data:`~hammr.grounded.DEFAULT_TOLERANCE`) and,
+    where both have a yaw, turned by at most :data:`~hammr.grounded.DEFAULT_YAW_TOLERANCE`
+    modulo its footprint's symmetry (:func:`~hammr.perception.symmetry.footprint_turn`).
     ``handed`` ``None`` (no scene was handed): ``seen`` must hold every phrase the plan acts
     on, and what ``grounded`` shows."""
     tolerance = DEFAULT_TOLERANCE if grounded is None else float(grounded.tolerance)
-    shown: list[tuple[str, str, np.ndarray]] = []
+    shown: list[_Shown] = []
     if grounded is not None:
-        shown += [
-            (f"The {o.key} has moved {{off}} cm since the plan was approved", o.phrase, _at(o))
-            for o in grounded.objects
-        ]
+        shown += [_Shown.sealed(o) for o in grounded.objects]
     if handed is None:
         _acted_on(plan, seen, "The robot's look finds")
     else:
         for phrase, objects in _acted_on(plan, handed, "The scene handed holds"):
-            said = (
-                f"The {phrase!r} of the scene handed is {{off}} cm from where the robot sees it now"
-            )
-            shown += [(said, phrase, _where(o)) for o in objects]
-    for said, phrase, where in shown:
-        found = seen.objects.get(phrase) or ()
+            shown += [_Shown.handed(phrase, o) for o in objects]
+    again = "; nothing moves. Look again and approve a new plan."
+    for one in shown:
+        found = seen.objects.get(one.phrase) or ()
         if not found:
             return (
-                f"The {phrase!r} the plan acts on is no longer located; nothing moves. Look "
+                f"The {one.phrase!r} the plan acts on is no longer located; nothing moves. Look "
                 "again and approve a new plan."
             )
-        off = min(float(np.linalg.norm(_where(o) - where)) for o in found)
+        offs = [float(np.linalg.norm(_where(o) - one.where)) for o in found]
+        off = min(offs)
         if not off <= tolerance:
             return (
-                said.format(off=f"{off * 100:.1f}")
-                + f" (the approved tolerance is {tolerance * 100:.1f} cm); nothing moves. Look "
-                "again and approve a new plan."
+                one.moved.format(off=f"{off * 100:.1f}")
+                + f" (the approved tolerance is {tolerance * 100:.1f} cm){again}"
+            )
+        turns = [one.turn_to(o) for o, d in zip(found, offs, strict=True) if d <= tolerance]
+        if all(t is not None and not t <= DEFAULT_YAW_TOLERANCE for t in turns):
+            turn = min(t for t in turns if t is not None)
+            return (
+                one.turned.format(turn=f"{math.degrees(turn):.0f}")
+                + f" (the approved yaw tolerance is {math.degrees(DEFAULT_YAW_TOLERANCE):.0f} "
+                f"deg){again}"
             )
     return None
+
+
+@dataclass(frozen=True)
+class _Shown:
+    """One object as shown to the approver (sealed) or handed, to find again in the look:
+    the sentences that say it moved (``{off}`` cm) or turned (``{turn}`` deg), its phrase,
+    where it was (base frame, m), its yaw (rad, ``None`` when round) and its extents (m)."""
+
+    moved: str
+    turned: str
+    phrase: str
+    where: np.ndarray
+    yaw: float | None
+    size: tuple[float, ...]
+
+    @classmethod
+    def sealed(cls, o: GroundedObject) -> _Shown:
+        since = "since the plan was approved"
+        return cls(
+            f"The {o.key} has moved {{off}} cm {since}",
+            f"The {o.key} has turned {{turn}} deg {since}",
+            o.phrase,
+            _at(o),
+            o.yaw,
+            tuple(o.size),
+        )
+
+    @classmethod
+    def handed(cls, phrase: str, o: Object3D) -> _Shown:
+        return cls(
+            f"The {phrase!r} of the scene handed is {{off}} cm from where the robot sees it now",
+            f"The {phrase!r} of the scene handed is turned {{turn}} deg from how the robot sees "
+            "it now",
+            phrase,
+            _where(o),
+            _yaw(o),
+            _size(o),
+        )
+
+    def turn_to(self, seen: Object3D) -> float | None:
+        """How far (rad) ``seen`` is turned from this, modulo its symmetry; ``None`` when
+        either is round."""
+        return footprint_turn(seen.kind, self.yaw, self.size, _yaw(seen), _size(seen))
 
 
 def _acted_on(
@@ -231,6 +292,22 @@ def _acted_on(
 
 def _at(obj: GroundedObject) -> np.ndarray:
     return np.asarray(obj.position, dtype=float)
+
+
+def _yaw(obj: Object3D) -> float | None:
+    if obj.yaw is None:
+        return None
+    yaw = float(obj.yaw)
+    if not math.isfinite(yaw):
+        raise PerceptionError(f"{obj.phrase!r} has no finite yaw; nothing moves.")
+    return yaw
+
+
+def _size(obj: Object3D) -> tuple[float, ...]:
+    size = np.asarray(obj.size, dtype=float).reshape(-1)
+    if size.shape[0] < 2 or not np.all(np.isfinite(size[:2])):
+        raise PerceptionError(f"{obj.phrase!r} has no finite footprint; nothing moves.")
+    return tuple(float(v) for v in size)
 
 
 def _where(obj: Object3D) -> np.ndarray:
