@@ -27,6 +27,7 @@ from hammr.approval.recovery import (
     approve_recovery,
     propose_recovery,
     require_recovery,
+    take_recovery,
 )
 from hammr.approval.seal import ApprovedPlan, SealedPlan, require_approval
 
@@ -50,4 +51,5 @@ __all__ = [
     "request_approval",
     "require_approval",
     "require_recovery",
+    "take_recovery",
 ]

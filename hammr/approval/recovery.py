@@ -6,7 +6,8 @@ default where the tool was when the episode began), and open the gripper there. 
 :class:`RecoveryPlan` is derived from those three facts only (:func:`propose_recovery`); one whose
 waypoints are anything else is refused. :func:`approve_recovery` asks an approver (the same kind of
 callable as for plans: it is shown ``recovery.to_text()``) and seals the approved recovery;
-:meth:`hammr.agents.MotionAgent.recover` runs only a sealed one.
+:meth:`hammr.agents.MotionAgent.recover` runs only a sealed one, and only once: it takes the
+approval (:func:`take_recovery`) when it starts, and a second run of it is refused.
 
 Frames and units: robot base frame, metres, metres per second.
 """
@@ -24,6 +25,7 @@ from typing import TYPE_CHECKING, Any, NoReturn, final
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from hammr.approval.decision import approver_failed, valid_decision
+from hammr.approval.once import Uses
 from hammr.errors import ApprovalError, InvalidInputError
 from hammr.grounded import Vec3
 
@@ -36,6 +38,7 @@ __all__ = [
     "approve_recovery",
     "propose_recovery",
     "require_recovery",
+    "take_recovery",
 ]
 
 _KEY = secrets.token_bytes(32)
@@ -172,6 +175,11 @@ class ApprovedRecovery:
         """Who approved it."""
         return _record(self)[1]
 
+    @property
+    def used(self) -> bool:
+        """Whether a run has taken this approval (:func:`take_recovery`); it runs once."""
+        return _USES.used(_record(self)[2])
+
     def __setattr__(self, name: str, value: object) -> NoReturn:
         raise ApprovalError("An ApprovedRecovery cannot be modified.")
 
@@ -185,20 +193,23 @@ class ApprovedRecovery:
         raise ApprovalError("An ApprovedRecovery cannot be copied.")
 
 
-_REGISTRY: weakref.WeakKeyDictionary[ApprovedRecovery, tuple[bytes, str, str]] = (
+_REGISTRY: weakref.WeakKeyDictionary[ApprovedRecovery, tuple[bytes, str, str, str]] = (
     weakref.WeakKeyDictionary()
 )
+_USES = Uses("recovery")
 
 
-def _mac(blob: bytes, approver: str) -> str:
-    return hmac.new(_KEY, blob + b"\x1f" + approver.encode(), hashlib.sha256).hexdigest()
+def _mac(blob: bytes, approver: str, serial: str) -> str:
+    message = b"\x1f".join((blob, approver.encode(), serial.encode()))
+    return hmac.new(_KEY, message, hashlib.sha256).hexdigest()
 
 
-def _record(approved: object) -> tuple[bytes, str]:
+def _record(approved: object) -> tuple[bytes, str, str]:
+    """The sealed recovery's JSON bytes, its approver and its serial (checked)."""
     rec = _REGISTRY.get(approved) if type(approved) is ApprovedRecovery else None
-    if rec is None or not hmac.compare_digest(rec[2], _mac(rec[0], rec[1])):
+    if rec is None or not hmac.compare_digest(rec[3], _mac(rec[0], rec[1], rec[2])):
         raise ApprovalError("This recovery was not approved (forged or damaged); nothing moves.")
-    return rec[0], rec[1]
+    return rec[0], rec[1], rec[2]
 
 
 def require_recovery(approved: object) -> RecoveryPlan:
@@ -209,6 +220,21 @@ def require_recovery(approved: object) -> RecoveryPlan:
             f"{type(approved).__name__}; nothing moves."
         )
     return approved.recovery
+
+
+def take_recovery(approved: object) -> RecoveryPlan:
+    """What a run of a recovery calls when it starts: the approved recovery, taken once.
+
+    The check and the marking are one atomic step: of two runs of one approval, from one
+    thread or several, exactly one gets the recovery.
+
+    Raises:
+        ApprovalError: ``approved`` is not an approved recovery, or a run already took it
+            ("approve the recovery again"); nothing moves.
+    """
+    recovery = require_recovery(approved)
+    _USES.take(_record(approved)[2])
+    return recovery
 
 
 def _ask(approve: Callable[[Any], object], own: RecoveryPlan) -> object:
@@ -270,6 +296,8 @@ def approve_recovery(
             "where it is."
         )
     blob = own.model_dump_json().encode()
+    serial = secrets.token_hex(8)
     approved = object.__new__(ApprovedRecovery)
-    _REGISTRY[approved] = (blob, decision.approver, _mac(blob, decision.approver))
+    _REGISTRY[approved] = (blob, decision.approver, serial, _mac(blob, decision.approver, serial))
+    _USES.forget_with(approved, serial)
     return approved

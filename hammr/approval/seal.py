@@ -5,6 +5,8 @@ module's private registry as plain immutable data (the canonical JSON bytes of t
 the grounded plan, their digests, the approver, the time), bound together by an HMAC under a
 key made when hammr is imported. Every read hands out a fresh copy. The executor takes a
 :class:`SealedPlan` snapshot of those bytes and calls :meth:`SealedPlan.check` before each step.
+Taking the snapshot uses the approval up (:mod:`.once`): an approval runs exactly once,
+whoever presents it, and a second snapshot of it is refused.
 
 What an in-process seal can stop, and what it cannot, is said in docs/approval.md: it stops
 mistakes and careless code (a forged or subclassed approval, a plan changed after approval,
@@ -23,6 +25,7 @@ import weakref
 from dataclasses import dataclass
 from typing import NoReturn, final
 
+from hammr.approval.once import Uses
 from hammr.errors import ApprovalError
 from hammr.grounded import GroundedPlan
 from hammr.plan import Plan
@@ -81,6 +84,7 @@ def _intact(rec: object) -> bool:
 
 
 _REGISTRY: weakref.WeakKeyDictionary[ApprovedPlan, _Record] = weakref.WeakKeyDictionary()
+_USES = Uses("plan")
 
 
 @final
@@ -91,7 +95,8 @@ class ApprovedPlan:
     subclassed (``TypeError``), copied, pickled or modified (:class:`ApprovalError`).
 
     Attributes (read-only; every read returns a fresh copy): ``plan``, ``digest``,
-    ``grounded`` (or ``None``), ``grounded_digest``, ``approver``, ``approved_at`` (UTC).
+    ``grounded`` (or ``None``), ``grounded_digest``, ``approver``, ``approved_at`` (UTC),
+    ``used`` (whether an execution has taken it: an approval runs exactly once).
     """
 
     __slots__ = ("__weakref__",)
@@ -163,9 +168,23 @@ class ApprovedPlan:
                 )
         return Plan.model_validate_json(rec.plan_json)
 
+    @property
+    def used(self) -> bool:
+        """Whether an execution has taken this approval (:meth:`snapshot`); it runs once."""
+        return _USES.used(_record(self).serial)
+
     def snapshot(self) -> SealedPlan:
-        """The executor's private copy: the sealed bytes, checked, as plain immutable data."""
+        """The executor's private copy: the sealed bytes, checked, as plain immutable data.
+
+        Taking it uses the approval: the first snapshot is the one execution it allows, and
+        the check and the marking are one atomic step (two executors at once: one proceeds).
+
+        Raises:
+            ApprovalError: the approval is forged or damaged, or was already used by an
+                execution ("approve the plan again"); nothing may move.
+        """
         rec = _record(self)
+        _USES.take(rec.serial)
         return SealedPlan(rec.plan_json, rec.digest, rec.grounded_json, rec.grounded_digest, rec)
 
     # --------------------------------------------------------------- guards
@@ -271,6 +290,7 @@ def _issue(plan: Plan, grounded: GroundedPlan | None, approver: str) -> Approved
     _REGISTRY[approved] = _Record(
         plan_json, digest, grounded_json, grounded_digest, approver, at, serial, mac
     )
+    _USES.forget_with(approved, serial)
     return approved
 
 

@@ -12,10 +12,16 @@ from fake_backend import FakeBackend
 from test_motion_agent import cube, pick_scene, zone
 
 from hammr.agents import MotionAgent, SceneEstimate
-from hammr.approval import Decision, always_approve, request_approval
+from hammr.approval import (
+    Decision,
+    always_approve,
+    approve_recovery,
+    propose_recovery,
+    request_approval,
+)
 from hammr.audit import AuditLog
 from hammr.backend import MoveResult
-from hammr.errors import ApprovalError
+from hammr.errors import ApprovalError, InvalidInputError
 from hammr.plan import Plan, Step
 from hammr.planner import Planner
 
@@ -97,6 +103,85 @@ def test_nothing_but_an_approved_plan_moves_the_arm() -> None:
         with pytest.raises(ApprovalError):
             MotionAgent(backend).execute(fake, pick_scene())  # type: ignore[arg-type]
     assert backend.motions() == []
+
+
+# ======================================================= an approval runs exactly once
+def _events(path) -> list[str]:  # type: ignore[no-untyped-def]
+    return [json.loads(line)["event"] for line in path.read_text().splitlines()]
+
+
+@pytest.mark.parametrize("second", ["same agent", "another agent", "another robot"])
+def test_an_approval_runs_once_whoever_sends_it(second: str, tmp_path) -> None:  # type: ignore[no-untyped-def]
+    log = AuditLog(tmp_path / "audit.jsonl")
+    approved = request_approval(PLANNER.plan(LIFT), always_approve)
+    backend = FakeBackend()
+    agent = MotionAgent(backend, audit=log)
+    assert agent.execute(approved, pick_scene()).success
+    moved = len(backend.motions())
+    other = FakeBackend() if second == "another robot" else backend
+    again = agent if second == "same agent" else MotionAgent(other, audit=log)
+    for scene in (pick_scene(), None):
+        with pytest.raises(ApprovalError, match=r"already used.*[Aa]pprove the plan again"):
+            again.execute(approved, scene)
+    assert len(backend.motions()) == moved and (other is backend or other.motions() == [])
+    events = _events(tmp_path / "audit.jsonl")
+    assert events.count("execution_started") == 1 and events.count("execution_refused") == 2
+    assert approved.used
+    # a new approval of the same plan runs again
+    assert again.execute(request_approval(approved.plan, always_approve), pick_scene()).success
+
+
+def test_of_two_executions_of_one_approval_at_once_one_runs() -> None:
+    approved = request_approval(PLANNER.plan(LIFT), always_approve)
+    backends = [FakeBackend(), FakeBackend()]
+    start = threading.Barrier(2)
+    results: list[object] = []
+
+    def run(backend: FakeBackend) -> None:
+        agent = MotionAgent(backend)
+        start.wait()
+        try:
+            results.append(agent.execute(approved, pick_scene()))
+        except ApprovalError as exc:
+            results.append(exc)
+
+    threads = [threading.Thread(target=run, args=(b,)) for b in backends]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(60)
+    refused = [r for r in results if isinstance(r, ApprovalError)]
+    assert len(results) == 2 and len(refused) == 1 and "already used" in str(refused[0])
+    assert sorted(bool(b.motions()) for b in backends) == [False, True]
+
+
+def test_a_refused_input_does_not_use_the_approval() -> None:
+    approved = request_approval(PLANNER.plan(LIFT), always_approve)
+    backend = FakeBackend()
+    with pytest.raises(InvalidInputError):
+        MotionAgent(backend).execute(approved, {"red block": (0.4, 0.0, 0.025)})  # type: ignore[arg-type]
+    assert backend.motions() == []
+    assert MotionAgent(backend).execute(approved, pick_scene()).success
+    with pytest.raises(ApprovalError, match="already used"):
+        MotionAgent(backend).execute(approved, pick_scene())
+
+
+def test_an_approved_recovery_runs_once(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    log = AuditLog(tmp_path / "audit.jsonl")
+    backend = FakeBackend()
+    here = tuple(backend.position)
+    recovery = propose_recovery(here, here, from_digest="a" * 64, reason="a test halt")
+    approved = approve_recovery(recovery, lambda r: Decision.approve("ann"))
+    assert MotionAgent(backend, audit=log).recover(approved).success
+    moved = len(backend.motions())
+    backend.position = np.array(here, dtype=float)  # back where the recovery starts
+    for agent in (MotionAgent(backend, audit=log), MotionAgent(FakeBackend())):
+        with pytest.raises(ApprovalError, match=r"already used.*[Aa]pprove the recovery again"):
+            agent.recover(approved)
+    assert len(backend.motions()) == moved
+    events = _events(tmp_path / "audit.jsonl")
+    assert events.count("recovery_started") == 1 and events.count("recovery_refused") == 1
+    assert approved.used
 
 
 @pytest.mark.parametrize(

@@ -140,8 +140,9 @@ class MotionAgent:
                 guided the caller's perception); ``None``: none.
 
         Raises:
-            ApprovalError: ``approved`` is not a valid ApprovedPlan, or its plan is not what the
-                templates build (nothing moves).
+            ApprovalError: ``approved`` is not a valid ApprovedPlan, was already used by an
+                execution (an approval runs once: approve the plan again), or its plan is not
+                what the templates build (nothing moves).
             InvalidInputError: ``scene`` is neither a SceneEstimate nor ``None`` (nothing
                 moves).
         """
@@ -151,7 +152,11 @@ class MotionAgent:
                 f"scene must be a SceneEstimate (where the objects were seen) or None (look "
                 f"and use what the robot sees), got {type(scene).__name__}; nothing moves."
             )
-        sealed = approved.snapshot()
+        try:
+            sealed = approved.snapshot()  # uses the approval up: it runs once, whoever sends it
+        except ApprovalError as exc:
+            self._log("execution_refused", digest=approved.digest, error=str(exc))
+            raise
         plan = sealed.plan()  # the agent's own copy, parsed from the sealed bytes
         if derive(plan).digest != sealed.digest:
             raise ApprovalError(
@@ -271,8 +276,8 @@ class MotionAgent:
         :meth:`execute`.
 
         Raises:
-            ApprovalError: ``approved`` is not an approved recovery, or the arm is no longer
-                where the recovery starts.
+            ApprovalError: ``approved`` is not an approved recovery, it already ran (an
+                approval runs once), or the arm is no longer where the recovery starts.
         """
         return recover(self._arm, approved, cancel=cancel)
 

@@ -15,7 +15,7 @@ from hammr.agents.motion.faults import _Fault, _Interrupted
 from hammr.agents.motion.results import CancelToken, ExecutionResult, HaltCause, StepOutcome, _fmt
 from hammr.agents.motion.state import _Run
 from hammr.agents.perception import SceneEstimate
-from hammr.approval import ApprovedRecovery, RecoveryPlan, require_recovery
+from hammr.approval import ApprovedRecovery, RecoveryPlan, require_recovery, take_recovery
 from hammr.errors import ApprovalError
 from hammr.grounded import DEFAULT_TOLERANCE
 from hammr.plan import Step
@@ -27,8 +27,8 @@ def recover(
     """Carry out ``approved`` on ``arm`` (see :meth:`hammr.agents.MotionAgent.recover`).
 
     Raises:
-        ApprovalError: ``approved`` is not an approved recovery, or the arm is no longer where
-            the recovery starts (within 2 cm).
+        ApprovalError: ``approved`` is not an approved recovery, it already ran (an approval
+            runs once), or the arm is no longer where the recovery starts (within 2 cm).
     """
     recovery = require_recovery(approved)
     here = np.array(arm.state().tool_position, dtype=float)
@@ -38,6 +38,11 @@ def recover(
             f"The tool is {off * 100:.1f} cm from where the recovery starts; propose and "
             "approve a new one. Nothing moves."
         )
+    try:
+        take_recovery(approved)  # an approved recovery runs once, whoever presents it
+    except ApprovalError as exc:
+        arm.log("recovery_refused", digest=recovery.digest, error=str(exc))
+        raise
     started = time.perf_counter()
     arm.log("recovery_started", digest=recovery.digest, from_digest=recovery.from_digest)
     run = _Run(plan=None, scene=SceneEstimate({}), cancel=cancel)  # type: ignore[arg-type]
