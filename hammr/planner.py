@@ -29,13 +29,14 @@ from hammr.language import (
     parse_command,
     parse_edits,
 )
+from hammr.language.readers import is_reader, model_reader
 from hammr.plan import Parameter, Plan, RecordedOp, Revision, Step, format_length
 from hammr.templates import build_plan, check_sequence, justify_steps
+from hammr.templates.wording import wording_problem
 
 __all__ = ["Interpreter", "Planner", "apply_edits"]
 
 _EDIT_LIST: TypeAdapter[list[ParameterEdit | StepEdit]] = TypeAdapter(list[EditOp])
-_MAX_JUSTIFICATION = 400
 
 
 @runtime_checkable
@@ -119,7 +120,7 @@ class Planner:
                 raise
             spec, call = self._interpreter.interpret_command(command.strip())
             calls.append(_call_record(call, "interpret_command"))
-            source = f"llm:{calls[-1].get('model', 'unknown')}"
+            source = model_reader(calls[-1].get("model", "unknown"), PlanningError)
             try:
                 spec = canonical_spec(spec)
             except PlanningError as exc:
@@ -155,7 +156,7 @@ class Planner:
                 raise
             raw_ops, call = self._interpreter.interpret_edit(text.strip(), plan)
             calls = [_call_record(call, "interpret_edit")]
-            source = f"llm:{calls[0].get('model', 'unknown')}"
+            source = model_reader(calls[0].get("model", "unknown"), EditError)
             try:
                 ops = _EDIT_LIST.validate_python(list(raw_ops))
             except (ValidationError, TypeError) as exc:
@@ -218,11 +219,17 @@ def apply_edits(
 
     Raises:
         EditError: an operation is invalid (unknown parameter, out of range, no such step,
-            breaks a dependency); ``plan`` is unchanged.
+            breaks a dependency), or ``interpreted_by`` is neither ``"rules"`` nor
+            ``"llm:<model name>"`` (:mod:`hammr.language.readers`); ``plan`` is unchanged.
     """
     _check_plan(plan)
     if not ops:
         raise EditError("No edit to apply; the plan is unchanged.")
+    if not is_reader(interpreted_by):
+        raise EditError(
+            f"An edit is read by 'rules' or by a model named 'llm:<model>' (a model name: "
+            f"letters, digits and . _ - / : @), not {interpreted_by!r}; the plan is unchanged."
+        )
     spec = _spec_of(plan)
     values = {name: p.value for name, p in plan.parameters.items()}
     removed: list[int] = []
@@ -394,7 +401,6 @@ def _call_record(call: object, purpose: str) -> dict[str, Any]:
 
 
 def _acceptable_wording(step: Step, text: object) -> bool:
-    if not isinstance(text, str) or not text.strip() or len(text) > _MAX_JUSTIFICATION:
-        return False
-    lowered = text.lower()
-    return all(name in lowered or name.replace("_", " ") in lowered for name in step.parameters)
+    if isinstance(text, str):
+        text = text.strip()  # stored stripped, as requests and commands are
+    return wording_problem(text, step.parameters) is None  # the rule derive() holds it to

@@ -449,6 +449,128 @@ def test_the_read_by_line_is_written_from_who_can_have_read_the_command(
     assert "Read by:   llm:gpt-5-mini" in derive(named).to_text()
 
 
+# ====================================== who read the words: "rules" or a model's name only
+LIES = [
+    "llm:gpt-4o, which set approach_height 0.15 m -> 0.12 m as asked",  # a sentence
+    "llm:gpt 4o",  # a space
+    "llm:gpt-4o (approved by the safety officer)",
+    "llm:gpt\u20104o",  # a Unicode hyphen: printable, but no model name has one
+    "llm:" + "a" * 101,  # longer than a model name
+    "llm:-leading",  # a model name starts with a letter or digit
+    "llm:",  # no model named
+]
+NAMES = [
+    "openai/gpt-5-mini",
+    "ollama/qwen2.5:7b",
+    "bedrock/anthropic.claude-3-sonnet-20240229-v1:0",
+    "hosted_vllm/meta-llama/Llama-3.1-8B-Instruct@main",
+]
+
+
+@pytest.mark.parametrize("reader", LIES)
+def test_an_edit_read_by_a_model_must_name_it_by_a_model_name(reader: str) -> None:
+    planner = Planner()
+    edited = planner.edit(planner.plan(LIFT), "set approach height to 19 cm")
+    forged = _with_request(edited, "lower the approach a bit", by=reader)
+    assert reader in forged.to_text()  # what the approver would have read
+    _refused_everywhere(forged, "edit v2's request .* yet it says it was read by")
+
+
+@pytest.mark.parametrize("model", NAMES)
+def test_a_model_named_as_litellm_names_it_stands(model: str) -> None:
+    planner = Planner()
+    edited = planner.edit(planner.plan(LIFT), "set approach height to 19 cm")
+    read = _with_request(edited, "lower the approach a bit", by=f"llm:{model}")
+    assert f"(llm:{model})" in derive(read).to_text()
+    named = read.model_copy(update={"metadata": {"interpreted_by": f"llm:{model}"}})
+    assert "Read by:   rules" in derive(named).to_text()  # the rules read its command
+
+
+@pytest.mark.parametrize("reader", [*LIES, "the rules", 7, None])
+def test_the_read_by_line_never_shows_free_text(reader: object) -> None:
+    lift = Planner().plan(LIFT)
+    data = json.loads(lift.model_dump_json())
+    data.update(digest="", command="fetch me that red doohickey, lift it skyward")
+    odd = Plan.model_validate(data)  # words only a model reads
+    for plan in (odd, lift):
+        forged = plan.model_copy(update={"metadata": {"interpreted_by": reader}})
+        _refused_everywhere(forged, "says its command was read by")
+
+
+class _Named:
+    """An interpreter whose call records name its model ``model``."""
+
+    def __init__(self, model: object) -> None:
+        self.model = model
+
+    def interpret_command(self, command: str) -> tuple[Any, Any]:
+        from hammr.language import parse_command
+
+        return parse_command(LIFT), {"model": self.model}
+
+    def interpret_edit(self, text: str, plan: Plan) -> tuple[list[Any], Any]:
+        op = {"kind": "parameter", "parameter": "approach_height", "op": "decrease"}
+        return [{**op, "value": 2, "unit": "cm"}], {"model": self.model}
+
+    def word_justifications(self, plan: Plan) -> tuple[dict[int, str], Any]:
+        return {}, {"model": self.model}
+
+
+@pytest.mark.parametrize("model", ["gpt-4o, who approved this", "gpt 4o", "", 5])
+def test_the_planner_records_no_reader_that_is_not_a_model_name(model: object) -> None:
+    from hammr.errors import EditError, InvalidInputError, PlanningError
+    from hammr.language import ParameterEdit
+    from hammr.llm import LLMInterpreter
+    from hammr.planner import apply_edits
+
+    planner = Planner(interpreter=_Named(model))
+    with pytest.raises(PlanningError, match="not a model name"):
+        planner.plan("fetch me that red doohickey, lift it skyward")
+    lift = Planner().plan(LIFT)
+    with pytest.raises(EditError, match="not a model name"):
+        planner.edit(lift, "make it gentler on the approach")
+    op = ParameterEdit(parameter="approach_height", op="set", value=12, unit="cm")
+    with pytest.raises(EditError, match="is read by 'rules' or by a model"):
+        apply_edits(lift, [op], request="make it gentler", interpreted_by=f"llm:{model} (sure)")
+    with pytest.raises(InvalidInputError, match="litellm model string"):
+        LLMInterpreter(model)  # type: ignore[arg-type]
+    named = Planner(interpreter=_Named("openai/gpt-5-mini"))
+    assert named.edit(lift, "make it gentler on the approach").history[0].interpreted_by == (
+        "llm:openai/gpt-5-mini"
+    )
+
+
+@pytest.mark.parametrize(
+    ("wording", "why"),
+    [
+        ("Hover at approach_height, lowered to 12 cm as asked.", "states numbers"),
+        ("Hover at approach_height.\nEdit history: none", "is not one line of printable text"),
+        ("Hover at\x1b[2J approach_height.", "is not one line of printable text"),
+        ("Hover at approach_height " + "and wait " * 30, "is 295 characters long"),
+        ("Hover first.", "does not name the parameters it uses .approach_height."),
+    ],
+)
+def test_a_reworded_justification_is_held_to_the_models_rule(wording: str, why: str) -> None:
+    reach = Planner().plan("reach the red target")
+    forged = _forge(reach, lambda d: d["steps"][0].update(justification=wording))
+    _refused(forged, f"step 1's reworded justification {why}")
+    planner = Planner(interpreter=_Words({1: wording}), llm_justifications=True)
+    planned = planner.plan("reach the red target")
+    assert planned.steps[0].justification == reach.steps[0].justification  # the Planner too
+    assert planned.metadata["justifications_refused"] == [1]
+
+
+class _Words(_Named):
+    """An interpreter that rewords justifications as given."""
+
+    def __init__(self, wording: dict[int, str]) -> None:
+        super().__init__("openai/gpt-5-mini")
+        self.wording = wording
+
+    def word_justifications(self, plan: Plan) -> tuple[dict[int, str], Any]:
+        return self.wording, {"model": self.model}
+
+
 # ====================================================================== decisions
 class _Name(str):
     """A string that says it is empty when asked (a str subclass)."""

@@ -8,10 +8,12 @@ steps, the parameters each step binds, gripper states, parameter ranges, default
 and the history's change lines all come out of the templates, never out of the plan given.
 The history's request lines are re-read by the edit rules (:mod:`.history`): a request the
 rules read must read as the operations recorded, and the "Read by" line of the command is
-written here from whether the rules read it. The
-only text a plan may carry that the templates did not write is a reworded step justification
-(see :func:`hammr.planner.Planner`'s ``llm_justifications``), and only one that still names
-every parameter its step uses.
+written here from whether the rules read it. Who read
+the command and each edit is ``"rules"`` or a model named by a model name, one token
+(:mod:`hammr.language.readers`). The only text a plan may carry that the templates did not
+write is a reworded step justification (see :func:`hammr.planner.Planner`'s
+``llm_justifications``), and only one held to :mod:`hammr.templates.wording`: one line, no
+numbers, naming every parameter its step uses.
 
 The approval gate calls :func:`derive` before any approver sees a plan, and the Motion agent
 calls it again on the sealed plan before it moves.
@@ -42,8 +44,10 @@ from hammr.language import (
     canonical_spec,
     parse_command,
 )
+from hammr.language.readers import is_reader
 from hammr.plan import Plan, Revision, Step
 from hammr.templates import build_plan
+from hammr.templates.wording import wording_problem
 
 __all__ = ["derive", "names_its_parameters"]
 
@@ -52,12 +56,10 @@ _SPEC_FIELDS = ("category", "color", "count", "objects", "destination")
 
 
 def names_its_parameters(step: Step, text: object) -> bool:
-    """Whether ``text`` may stand as ``step``'s justification: text that names every
-    parameter the step uses (``approach_height`` or ``approach height``)."""
-    if type(text) is not str or not text.strip():
-        return False
-    lowered = text.lower()
-    return all(name in lowered or name.replace("_", " ") in lowered for name in step.parameters)
+    """Whether ``text`` may stand as ``step``'s justification: one line of printable text, no
+    numbers, naming every parameter the step uses (``approach_height`` or ``approach
+    height``); see :mod:`hammr.templates.wording`."""
+    return wording_problem(text, step.parameters) is None
 
 
 def derive(plan: object) -> Plan:
@@ -83,6 +85,9 @@ def derive(plan: object) -> Plan:
         raise _refuse(f"its task spec builds no valid plan ({_first_line(exc)})") from None
     for revision in given.history:
         check_number(built, revision, _refuse)
+        if not is_reader(revision.interpreted_by):  # never replayed as read by free text
+            check_request(built, revision, _refuse)
+            raise _refuse(f"edit v{revision.version} names no reader")  # pragma: no cover
         replayed = _replay(built, revision)
         check_changes(revision, replayed.history[-1], _refuse)
         check_request(built, revision, _refuse)
@@ -141,8 +146,20 @@ def _with_reader(metadata: dict[str, Any], by_rules: bool) -> dict[str, Any]:
     """``metadata`` with the reader of the command written by hammr: the "Read by" line an
     approver is shown (``metadata["interpreted_by"]``) is ``"rules"`` when the rules read the
     command, else the model the plan names (``"llm:<model>"``), or ``"llm:unknown"`` (the
-    Planner's words for a model it could not name) when it names none."""
+    Planner's words for a model it could not name) when it names none.
+
+    Raises:
+        ApprovalError: the plan's metadata names a reader that is neither ``"rules"`` nor a
+            model named by a model name (:mod:`hammr.language.readers`): free text is never
+            shown as who read the command.
+    """
     shown = metadata.get("interpreted_by")
+    if "interpreted_by" in metadata and not is_reader(shown):
+        raise _refuse(
+            f"it says its command was read by {shown!r}, which is neither 'rules' nor a model "
+            "named as hammr names one ('llm:<model>', the model a token of letters, digits "
+            "and . _ - / : @)"
+        )
     if by_rules:
         reader = "rules"
     elif names_a_model(shown):
@@ -193,13 +210,11 @@ def _check_same(given: Plan, built: Plan) -> tuple[Step, ...]:
                 f"its step {mine.index} has {field} = {b.get(field)!r}, but the template "
                 f"builds {a[field]!r}"
             )
-        if theirs.justification != mine.justification and not names_its_parameters(
-            mine, theirs.justification
-        ):
-            raise _refuse(
-                f"step {mine.index}'s justification does not name the parameters it uses "
-                f"({', '.join(mine.parameters)})"
-            )
+        problem = None
+        if theirs.justification != mine.justification:
+            problem = wording_problem(theirs.justification, mine.parameters)
+        if problem is not None:
+            raise _refuse(f"step {mine.index}'s reworded justification {problem}")
         steps.append(mine.model_copy(update={"justification": theirs.justification}))
     a = built.model_dump(mode="json", exclude={"steps", "metadata", "digest"})
     b = given.model_dump(mode="json", exclude={"steps", "metadata", "digest"})

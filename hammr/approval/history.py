@@ -12,14 +12,16 @@ outside when a plan is read from JSON, so neither is believed:
 - a request the rules cannot read at all is one only a language model interpreted (the
   Planner asks a model about nothing else); it must say so (``"llm:<model>"``), and what
   stands for it is its recorded operations, shown as the change lines they write;
-- a request the rules refuse is one no Planner records: refused.
+- a request the rules refuse is one no Planner records: refused;
+- a model is named by a model name, one token (:mod:`hammr.language.readers`); anything
+  else, free text above all, is refused, so that no sentence of a plan's own reaches the
+  approver as a model's name.
 
 Entries are numbered 2, 3, ... in order (the version each edit made).
 """
 
 from __future__ import annotations
 
-import re
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -27,21 +29,21 @@ from pydantic import ValidationError
 
 from hammr.errors import ApprovalError, EditError
 from hammr.language import EditNotUnderstood, parse_edits
+from hammr.language.readers import MAX_MODEL_NAME
+from hammr.language.readers import names_a_model as names_a_model
 from hammr.language.vocabulary import check_text
 from hammr.plan import Plan, RecordedOp, Revision
 
-__all__ = ["check_changes", "check_number", "check_request", "describe_ops", "names_a_model"]
+__all__ = [
+    "check_changes",
+    "check_number",
+    "check_request",
+    "describe_ops",
+    "names_a_model",
+]
 
 Refusal = Callable[[str], ApprovalError]
 """Makes the ApprovalError to raise from a sentence saying why (derive's wording)."""
-
-_MODEL_READER = re.compile(r"llm:\S[^\n]*")
-"""How the Planner names a language model that read an edit: ``llm:<model>``."""
-
-
-def names_a_model(reader: object) -> bool:
-    """Whether ``reader`` is how the Planner names a language model: ``"llm:<model>"``."""
-    return type(reader) is str and bool(_MODEL_READER.fullmatch(reader)) and reader.isprintable()
 
 
 def check_number(before: Plan, revision: Revision, refuse: Refusal) -> None:
@@ -91,8 +93,9 @@ def check_request(before: Plan, revision: Revision, refuse: Refusal) -> None:
         if not names_a_model(reader):
             raise refuse(
                 f"{where}'s request {request!r} is one the rules cannot read, yet it says it "
-                f"was read by {reader!r}; only a language model ('llm:<model>') reads such "
-                "words"
+                f"was read by {reader!r}; only a language model ('llm:<model>', the model "
+                f"named by a token of letters, digits and . _ - / : @, at most "
+                f"{MAX_MODEL_NAME} characters) reads such words"
             ) from None
         return  # a model's reading: what stands is its operations, shown as they write them
     except (EditError, ValidationError) as exc:

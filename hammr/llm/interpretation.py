@@ -25,6 +25,7 @@ from hammr.language import (
     TaskSpec,
     canonical_spec,
 )
+from hammr.language.readers import MAX_MODEL_NAME, is_model_name
 from hammr.llm.prompts import (
     _command_messages,
     _edit_messages,
@@ -77,10 +78,11 @@ class LLMInterpreter:
         *,
         retry_wait_s: float = 1.0,
     ) -> None:
-        if not isinstance(model, str) or not model.strip() or model != model.strip():
+        if not is_model_name(model):  # it names the reader the approver is shown
             raise InvalidInputError(
                 f"The model must be a litellm model string such as 'openai/gpt-5-mini' or "
-                f"'ollama/qwen2.5', not {model!r}."
+                f"'ollama/qwen2.5' (letters, digits and . _ - / : @, at most "
+                f"{MAX_MODEL_NAME} characters), not {model!r}."
             )
         if options is None:
             options = {}

@@ -18,6 +18,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from hammr.colors import COLOR_NAMES
 from hammr.errors import EditError, PlanningError
 from hammr.tasks import registry
+from hammr.templates.wording import MAX_WORDING
 
 __all__ = [
     "MAX_EDITS",
@@ -30,8 +31,8 @@ __all__ = [
     "WordingReply",
 ]
 
-MAX_JUSTIFICATION_CHARS = 240
-"""Longest step justification a model may word, characters."""
+MAX_JUSTIFICATION_CHARS = MAX_WORDING
+"""Longest step justification a model may word, characters (:mod:`hammr.templates.wording`)."""
 
 MAX_EDITS = 8
 """Most structured edits accepted from one free-form edit request."""
