@@ -8,9 +8,9 @@ steps, the parameters each step binds, gripper states, parameter ranges, default
 and the history's change lines all come out of the templates, never out of the plan given.
 The history's request lines are re-read by the edit rules (:mod:`.history`): a request the
 rules read must read as the operations recorded, and the "Read by" line of the command is
-written here from whether the rules read it. Who read
-the command and each edit is ``"rules"`` or a model named by a model name, one token
-(:mod:`hammr.language.readers`). The only text a plan may carry that the templates did not
+written here from whether the rules read it. Who read the command and each edit is
+``"rules"`` or a model named by a model name, one token (:mod:`hammr.language.readers`).
+The only text a plan may carry that the templates did not
 write is a reworded step justification (see :func:`hammr.planner.Planner`'s
 ``llm_justifications``), and only one held to :mod:`hammr.templates.wording`: one line, no
 numbers, naming every parameter its step uses.
