@@ -69,8 +69,6 @@ class _Guarded:
         if request.method == "POST":
             if not guard.origin_ok(request.headers.get("origin")):
                 return 403, "State changes are accepted from the console's own page only."
-            if request.headers.get("content-type", "").split(";")[0] != "application/json":
-                return 400, "Send JSON (Content-Type: application/json)."
         elif request.method not in ("GET", "HEAD"):
             return 405, "Only GET and POST are served."
         return None
@@ -81,7 +79,11 @@ def _error(status: int, text: str) -> Response:
 
 
 async def _body(request: Request) -> dict[str, Any]:
-    """The request's JSON object, read no further than :data:`limits.MAX_BODY_BYTES`."""
+    """The request's JSON object, read no further than :data:`limits.MAX_BODY_BYTES`; a body
+    not declared as JSON (``Content-Type: application/json``) is refused unread."""
+    kind = request.headers.get("content-type", "").split(";")[0].strip().lower()
+    if kind != "application/json":
+        raise InvalidInputError("Send JSON (Content-Type: application/json).")
     too_large = InputTooLargeError(
         f"The request is too large: at most {limits.MAX_BODY_BYTES} bytes are accepted."
     )

@@ -146,7 +146,9 @@ class Console:
     # ------------------------------------------------------- the operator's decisions
     def approve(self, digest: str, approver: str, grounded_digest: str | None) -> dict[str, Any]:
         """Approve exactly the shown plan ``digest`` (and the grounded view the page shows,
-        when it names one) and start executing it; returns at once.
+        ``grounded_digest``: the operator core refuses an approval that names no view when the
+        plan was grounded, or names another than it holds) and start executing it; returns at
+        once.
 
         One step for the page: the approval and the claim of its one execution are taken
         together, one request at a time, so a second approval of the plan (a double click, a
@@ -166,7 +168,7 @@ class Console:
                 )
             self._lay_out(self.operator.plans.get(digest).plan)
             self.operator.lease.claim(self.holder)  # before the approval: it is not left unused
-            approved = self.operator.approve(digest, approver)
+            approved = self.operator.approve(digest, approver, grounded_digest=grounded_digest)
             claim = self.operator.claim_execution(self.holder, digest)
             with self._lock:
                 self._episode = {

@@ -213,6 +213,7 @@ def build_server(operator: Operator, store: ObservationStore) -> MCPServer:
     ) -> dict[str, Any]:
         """Whether the tool can take this pose (base frame, m; yaw rad), and why not."""
         direction = _approach(approach)
+        yaw = operator.checked_yaw(yaw)
         answer = operator.call(
             lambda: operator.backend.reachable((x, y, z), yaw=yaw, approach=direction)
         )
@@ -227,7 +228,9 @@ def build_server(operator: Operator, store: ObservationStore) -> MCPServer:
         ctx: Context,
         yaw: Radians | None = None,
         approach: Approach | None = None,
-        speed: Annotated[float | None, Field(strict=True, gt=0, allow_inf_nan=False)] = None,
+        speed: Annotated[
+            float | None, Field(strict=True, ge=limits.MIN_SPEED, allow_inf_nan=False)
+        ] = None,
     ) -> dict[str, Any]:
         """Move the tool centre point in a straight line to (x, y, z), base frame, metres.
         yaw: rotation of the finger-opening axis about +z from +x, rad (None keeps it);

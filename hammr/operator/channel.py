@@ -6,7 +6,7 @@ must run as the server's own user), and the operator decides from another termin
 
     python -m hammr.operator.channel --socket PATH pending
     python -m hammr.operator.channel --socket PATH preview DIGEST
-    python -m hammr.operator.channel --socket PATH approve DIGEST
+    python -m hammr.operator.channel --socket PATH approve DIGEST [GROUNDED_DIGEST]
     python -m hammr.operator.channel --socket PATH reject DIGEST "the wrong block"
     python -m hammr.operator.channel --socket PATH stop
     python -m hammr.operator.channel --socket PATH take-over
@@ -14,6 +14,17 @@ must run as the server's own user), and the operator decides from another termin
 One JSON object per line each way: ``{"command": ..., "args": [...], "operator": name}`` and
 ``{"ok": true, "text": ...}`` or ``{"ok": false, "error": ...}``. Nothing an MCP client sends
 reaches this socket; every decision taken here is in the audit log with the operator's name.
+
+An approval is bound to what the operator saw: ``preview`` answers with the grounded plan's
+``grounded_digest`` too, and ``approve DIGEST GROUNDED_DIGEST`` approves exactly that grounded
+plan (refused when the plan was previewed again since, by a client perhaps, in another scene).
+The command line remembers the grounded digest of the last preview it showed of each plan on
+each socket (in the operator's state folder, :func:`hammr.installation.state_dir`) and sends it
+with ``approve DIGEST``; the operator may name another. A plan previewed by nobody is approved
+by its digest alone.
+
+A stop is never refused: any request whose command is ``stop`` stops the arm first, whatever
+else is wrong with it, and then says what was.
 """
 
 from __future__ import annotations
@@ -36,6 +47,7 @@ from pydantic import ValidationError
 from hammr.errors import HammrError, InvalidInputError
 from hammr.operator import limits
 from hammr.operator.core import Operator
+from hammr.operator.seen import remember_preview, seen_preview
 
 __all__ = ["OperatorChannel", "ask", "main"]
 
@@ -77,15 +89,19 @@ class OperatorChannel:
 
     def answer(self, line: bytes) -> dict[str, Any]:
         """The answer to one request line (checked whole before anything runs: a bad request
-        changes nothing, but a stop, which is never refused)."""
+        changes nothing, but a stop, which is never refused: it stops first, then says what
+        was wrong with the request)."""
+        if _asks_stop(line):
+            return self._stop(line)
         try:
             command, args, name = _request(limits.parse_json(line, limit=limits.MAX_LINE_BYTES))
-        except _BadStop as exc:
-            self._operator.stop("operator (name refused)")
-            return {"ok": False, "error": f"The arm was stopped; {exc}"}
         except InvalidInputError as exc:
             return {"ok": False, "error": str(exc)}
         try:
+            if command == "preview":
+                grounded = self._operator.preview(args[0])
+                text = f"Grounded digest: {grounded.digest}\n{grounded.to_text()}"
+                return {"ok": True, "text": text, "grounded_digest": grounded.digest}
             return {"ok": True, "text": self._run(command, args, name)}
         except HammrError as exc:
             return {"ok": False, "error": str(exc)}
@@ -94,6 +110,20 @@ class OperatorChannel:
         except Exception as exc:  # a backend fault: answered, and the channel serves on
             return {"ok": False, "error": f"The robot backend failed: {type(exc).__name__}: {exc}"}
 
+    def _stop(self, line: bytes) -> dict[str, Any]:
+        """Stop the arm for a request whose command is ``stop``, then check the request."""
+        request = _lenient(line)
+        try:
+            who = f"operator {limits.name(request.get('operator'), 'operator')}"
+        except InvalidInputError:
+            who = "operator (name refused)"
+        self._operator.stop(who)
+        try:
+            _request(limits.parse_json(line, limit=limits.MAX_LINE_BYTES))
+        except InvalidInputError as exc:
+            return {"ok": False, "error": f"The arm was stopped (recorded as {who}); {exc}"}
+        return {"ok": True, "text": "Stopped."}
+
     def _run(self, command: str, args: list[str], name: str) -> str:
         op = self._operator
         if command == "pending":
@@ -101,17 +131,14 @@ class OperatorChannel:
             if not records:
                 return "No plan awaits a decision."
             return "\n\n".join(f"{r.plan.digest}\n{r.plan.to_text()}" for r in records)
-        if command == "preview" and len(args) == 1:
-            return op.preview(args[0]).to_text()
-        if command == "approve" and len(args) == 1:
-            approved = op.approve(args[0], name)
-            return f"Approved plan {approved.digest[:12]} as {name}."
+        if command == "approve" and len(args) in (1, 2):
+            seen = args[1] if len(args) == 2 else None
+            approved = op.approve(args[0], name, grounded_digest=seen)
+            what = "" if seen is None else f" (grounded plan {seen[:12]})"
+            return f"Approved plan {approved.digest[:12]}{what} as {name}."
         if command == "reject" and len(args) == 2:
             op.reject(args[0], args[1], name)
             return f"Rejected plan {args[0][:12]}."
-        if command == "stop" and not args:
-            op.stop(f"operator {name}")
-            return "Stopped."
         if command == "take-over" and not args:
             previous = op.lease.take_over(f"operator {name}")
             op.audit.record("control.taken_over", operator=name, previous=previous)
@@ -131,7 +158,7 @@ class OperatorChannel:
 _ARGUMENTS: dict[str, tuple[tuple[str, Callable[[object, str], str]], ...]] = {
     "pending": (),
     "preview": (("digest", limits.digest),),
-    "approve": (("digest", limits.digest),),
+    "approve": (("digest", limits.digest), ("grounded_digest", limits.digest)),
     "reject": (("digest", limits.digest), ("reason", limits.reason)),
     "stop": (),
     "take-over": (),
@@ -139,14 +166,28 @@ _ARGUMENTS: dict[str, tuple[tuple[str, Callable[[object, str], str]], ...]] = {
 }
 """Each command's arguments, in order, with the validator of each."""
 
+_OPTIONAL = {"approve": 1}
+"""How many of a command's last arguments may be left out."""
+
 _USAGE = (
-    "commands: pending, preview DIGEST, approve DIGEST, reject DIGEST REASON, stop, take-over, "
-    "release"
+    "commands: pending, preview DIGEST, approve DIGEST [GROUNDED_DIGEST], reject DIGEST REASON, "
+    "stop, take-over, release"
 )
 
 
-class _BadStop(InvalidInputError):
-    """A stop request whose operator name is refused (the arm stops all the same)."""
+def _lenient(line: bytes) -> dict[str, Any]:
+    """``line`` read as a JSON object however badly formed otherwise (a key twice, NaN, deep
+    nesting), or ``{}`` when it is none: only to see whether it asks for a stop."""
+    try:
+        request = json.loads(line)
+    except (ValueError, RecursionError):
+        return {}
+    return request if isinstance(request, dict) else {}
+
+
+def _asks_stop(line: bytes) -> bool:
+    """Whether the request line's command is ``stop`` (then it stops, whatever is wrong)."""
+    return _lenient(line).get("command") == "stop"
 
 
 def _request(request: object) -> tuple[str, list[str], str]:
@@ -165,15 +206,14 @@ def _request(request: object) -> tuple[str, list[str], str]:
     if not isinstance(args, list):
         raise InvalidInputError("args must be a list of the command's arguments.")
     kinds = _ARGUMENTS[command]
-    if len(args) != len(kinds):
+    fewest = len(kinds) - _OPTIONAL.get(command, 0)
+    if not fewest <= len(args) <= len(kinds):
+        takes = str(len(kinds)) if fewest == len(kinds) else f"{fewest} to {len(kinds)}"
         raise InvalidInputError(
-            f"{command} takes {len(kinds)} arguments, args holds {len(args)}; {_USAGE}."
+            f"{command} takes {takes} arguments, args holds {len(args)}; {_USAGE}."
         )
-    checked = [check(value, what) for (what, check), value in zip(kinds, args, strict=True)]
-    try:
-        name = limits.name(request.get("operator"), "operator")
-    except InvalidInputError as exc:
-        raise (_BadStop(str(exc)) if command == "stop" else exc) from None
+    checked = [check(value, what) for (what, check), value in zip(kinds, args, strict=False)]
+    name = limits.name(request.get("operator"), "operator")
     return command, checked, name
 
 
@@ -218,14 +258,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("command")
     p.add_argument("args", nargs="*")
     a = p.parse_args(argv)
+    args = list(a.args)
+    if a.command == "approve" and len(args) == 1:
+        seen = seen_preview(a.socket, args[0])
+        if seen is not None:
+            args.append(seen)
     try:
-        answer = ask(a.socket, a.command, *a.args, operator=a.operator or getpass.getuser())
+        answer = ask(a.socket, a.command, *args, operator=a.operator or getpass.getuser())
     except OSError as exc:
         print(f"Cannot reach the server at {a.socket}: {exc}", file=sys.stderr)
         return 2
     if not answer.get("ok"):
         print(answer.get("error"), file=sys.stderr)
         return 1
+    if a.command == "preview" and len(args) == 1 and isinstance(answer.get("grounded_digest"), str):
+        remember_preview(a.socket, args[0], answer["grounded_digest"])
     print(answer.get("text"))
     return 0
 

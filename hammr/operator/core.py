@@ -17,6 +17,14 @@ core's lock and the plan book's compare-and-set, so two requests racing on one p
 most one execution and a :class:`~hammr.operator.plans.PlanStateError` for the other. A stop
 cuts the running plan short; its remaining steps never run.
 
+A stop sticks to the work it was given for. Every execution claimed and every raw move or
+gripper action asked for holds a cancel token of its own from the moment it is asked until it
+ends; :meth:`Operator.stop` sets every such token and the guard's flag (the
+:class:`~hammr.operator.guard.StopGuard` refuses motion while it is set). Only the start of a
+piece of work on the robot thread (where work runs one piece at a time) clears the guard's flag,
+and only when that work's own token is not set: a later claim, move or request can never undo a
+stop given to work already running or queued.
+
 ``gated=False`` (trusted set-ups only) executes plans and raw moves without an operator's
 decision; the audit log says so at start and in every execution's approver name.
 """
@@ -25,7 +33,7 @@ from __future__ import annotations
 
 import threading
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import TypeVar
 
 import numpy as np
@@ -35,6 +43,7 @@ from hammr.approval import ApprovedPlan, Approver, Decision, request_approval
 from hammr.audit import AuditLog
 from hammr.backend import (
     GRIPPER_ACTIONS,
+    Capabilities,
     GripperResult,
     MoveResult,
     Observation,
@@ -114,8 +123,10 @@ class Operator:
         self._cameras = tuple(cameras) if cameras is not None else None
         self.scorer = scorer
         self._robot = RobotThread(backend)
-        self._stopped = threading.Event()
+        self._stopped = threading.Event()  # the guard's flag: motion refused while it is set
         self._guarded = StopGuard(backend, self._stopped)
+        self._tokens: set[threading.Event] = set()  # cancel tokens of work asked, not ended
+        self._stopping = threading.Lock()  # a stop and the start of a piece of work
         self._approvals: dict[str, ApprovedPlan] = {}
         self._previews: dict[str, GroundedPlan] = {}
         self._shown: dict[str, GroundedPlan] = {}
@@ -190,10 +201,37 @@ class Operator:
         return self._robot.call(lambda: checked_state(self._guarded.get_state()))
 
     def stop(self, who: str) -> None:
-        """Halt the arm at once and cut any running plan short (never refused)."""
-        self._stopped.set()
+        """Halt the arm at once and cut short every execution, move and gripper action asked
+        for so far, running or queued (never refused)."""
+        with self._stopping:
+            for token in self._tokens:
+                token.set()
+            self._stopped.set()
         self._robot.stop()
         self.audit.record("stop", who=who)
+
+    def _token(self) -> threading.Event:
+        """A cancel token for one piece of work asked for now; :meth:`stop` sets it until
+        :meth:`_ended` is called with it."""
+        token = threading.Event()
+        with self._stopping:
+            self._tokens.add(token)
+        return token
+
+    def _begin(self, token: threading.Event) -> None:
+        """On the robot thread, as a piece of work starts: the guard's flag becomes the work's
+        own token (set when it was stopped while it waited: the guard refuses its motion; not
+        set: a stop of earlier work no longer holds it back)."""
+        with self._stopping:
+            if token.is_set():
+                self._stopped.set()
+            else:
+                self._stopped.clear()
+
+    def _ended(self, token: threading.Event) -> None:
+        """The work of ``token`` ended: later stops no longer concern it."""
+        with self._stopping:
+            self._tokens.discard(token)
 
     # --------------------------------------------------------------------- plans
     def propose(self, who: str, command: str) -> PlanRecord:
@@ -250,24 +288,35 @@ class Operator:
         return grounded
 
     # ------------------------------------------------- the operator's decisions
-    def approve(self, digest: str, approver: str) -> ApprovedPlan:
-        """The operator approves exactly plan ``digest`` (a console's act, never a client's).
+    def approve(
+        self, digest: str, approver: str, *, grounded_digest: str | None = None
+    ) -> ApprovedPlan:
+        """The operator approves exactly plan ``digest`` (a console's act, never a client's)
+        and, when the plan was previewed, exactly the grounded plan ``grounded_digest`` the
+        operator saw.
 
-        A plan is decided once: of two approvals (or an approval and a rejection) of one
-        proposal, racing or not, one is taken and the other refused.
+        The approval is bound to what the approver saw: it is refused when the preview this
+        core holds now is not the one named (someone previewed the plan again since, perhaps
+        in another scene), and when a preview exists but none is named (approving the plain
+        plan is for a plan nobody previewed). A plan is decided once: of two approvals (or an
+        approval and a rejection) of one proposal, racing or not, one is taken and the other
+        refused.
 
         Raises:
-            InvalidInputError: no such plan, or no approver name.
+            InvalidInputError: no such plan, or no approver name, or a malformed digest.
             PlanStateError: the plan is already approved, executing or executed.
-            ApprovalError: the plan was rejected.
+            ApprovalError: the plan was rejected, or the preview held is not the one named.
         """
         if not isinstance(approver, str) or not approver.strip():
             raise InvalidInputError("An approval must name the operator who gives it.")
         name = limits.name(approver)
+        if grounded_digest is not None:
+            grounded_digest = limits.digest(grounded_digest, "grounded_digest")
         with self._lock:  # the check, the seal and the move to "approved": one step
             record = self.plans.expect(digest, ("awaiting_approval",), "approve")
             plan = record.plan
             shown = self._previews.get(plan.digest)
+            _check_seen(plan, shown, grounded_digest)
             approved = request_approval(plan, lambda p: Decision.approve(name), audit=self.audit)
             self.plans.transition(
                 plan.digest,
@@ -359,10 +408,9 @@ class Operator:
                 reason=None,
                 doing="execute",
             )
-            claim = ExecutionClaim(who, record.plan, approver)
-            self._claims.add(claim)
             # A stop from here on cuts this execution short, even one given before it starts.
-            self._stopped.clear()
+            claim = ExecutionClaim(who, record.plan, approver, self._token())
+            self._claims.add(claim)
         return claim
 
     def execute(self, who: str, digest: str) -> EpisodeResult:
@@ -396,27 +444,32 @@ class Operator:
             self._claims.discard(claim)
         plan = claim.plan
         self.audit.record("execute", who=claim.who, digest=plan.digest)
-        try:
-            result = self._robot.call(
-                lambda: run(
-                    plan,
-                    approve=claim.approver,
-                    backend=self._guarded,
-                    scorer=self.scorer,
-                    planner=self._planner,
-                    detector=self._detector,
-                    audit=self.audit,
-                    load_task=False,
-                    cameras=self._cameras,
-                    cancel=self._stopped,
-                )
+
+        def execution() -> EpisodeResult:
+            self._begin(claim.cancel)
+            return run(
+                plan,
+                approve=claim.approver,
+                backend=self._guarded,
+                scorer=self.scorer,
+                planner=self._planner,
+                detector=self._detector,
+                audit=self.audit,
+                load_task=False,
+                cameras=self._cameras,
+                cancel=claim.cancel,
             )
+
+        try:
+            result = self._robot.call(execution)
         except ApprovalError as exc:
             self._settle(plan.digest, "rejected", approver="operator", reason=str(exc))
             raise
         except BaseException:
             self._settle(plan.digest, "awaiting_approval")
             raise
+        finally:
+            self._ended(claim.cancel)
         if result.approved is None:  # the scene was not understood: the approval is used
             self._settle(plan.digest, "awaiting_approval")
             return result
@@ -476,6 +529,16 @@ class Operator:
         self.audit.record("manual_session.opened", **session.to_dict())
         return session
 
+    def checked_yaw(self, yaw: object, capabilities: Capabilities | None = None) -> float | None:
+        """``yaw`` (rad) as a caller may send it: ``None``, or a finite number inside the
+        robot's yaw range (``[-pi, pi]`` where the robot states none); InvalidInputError
+        otherwise."""
+        if yaw is None:
+            return None
+        if capabilities is None:
+            capabilities = self.call(lambda: self._guarded.capabilities)
+        return limits.yaw(yaw, "yaw", capabilities.yaw_range)
+
     def close_manual_session(self, who: str) -> None:
         """End the manual session (raw moves are refused again)."""
         self._manual = None
@@ -503,26 +566,36 @@ class Operator:
         speed: float | None = None,
         approach: tuple[float, float, float] | None = None,
     ) -> MoveResult:
-        """A raw move of controller ``who``, inside the operator's manual session."""
+        """A raw move of controller ``who``, inside the operator's manual session.
+
+        ``speed`` (m/s) must lie in [:data:`~hammr.operator.limits.MIN_SPEED`, the robot's
+        ``max_speed``] and ``yaw`` (rad) in the robot's yaw range (``[-pi, pi]`` where it
+        states none): anything else is refused before the robot is asked to move. A stop given
+        from the moment the move is asked cuts it short, even while it waits its turn.
+        """
         self.lease.claim(who)
         goal = np.asarray(position, dtype=float)
         if goal.shape != (3,) or not np.all(np.isfinite(goal)):
             raise InvalidInputError(f"position must be three finite numbers (m), got {position!r}.")
-        session = self._manual_for(who)
-        capabilities = self.call(lambda: self._guarded.capabilities)
-        if speed is not None and not 0.0 < speed <= capabilities.max_speed:
-            raise InvalidInputError(
-                f"speed must be in (0, {capabilities.max_speed}] m/s (the robot's highest), "
-                f"got {speed!r}."
-            )
-        used = speed
-        if session is not None:
-            requested = speed if speed is not None else capabilities.default_speed
-            used = session.check(who, goal, float(requested))
-        self._stopped.clear()
-        result = self._robot.call(
-            lambda: self._guarded.move_to_position(goal, yaw=yaw, speed=used, approach=approach)
-        )
+        token = self._token()
+        try:
+            capabilities = self.call(lambda: self._guarded.capabilities)
+            if speed is not None:
+                speed = limits.speed(speed, "speed", capabilities.max_speed)
+            yaw = self.checked_yaw(yaw, capabilities)
+            session = self._manual_for(who)
+            used = speed
+            if session is not None:
+                requested = speed if speed is not None else capabilities.default_speed
+                used = session.check(who, goal, float(requested))
+
+            def moving() -> MoveResult:
+                self._begin(token)  # a stop given while it waited: the guard refuses it
+                return self._guarded.move_to_position(goal, yaw=yaw, speed=used, approach=approach)
+
+            result = self._robot.call(moving)
+        finally:
+            self._ended(token)
         self.audit.record(
             "manual.move",
             who=who,
@@ -543,9 +616,17 @@ class Operator:
             raise InvalidInputError(
                 f"Gripper action must be exactly 'open' or 'close', got {action!r}."
             )
-        self._manual_for(who)
-        self._stopped.clear()
-        result = self._robot.call(lambda: self._guarded.control_gripper(action))
+        token = self._token()
+
+        def gripping() -> GripperResult:
+            self._begin(token)  # a stop given while it waited: the guard refuses it
+            return self._guarded.control_gripper(action)
+
+        try:
+            self._manual_for(who)
+            result = self._robot.call(gripping)
+        finally:
+            self._ended(token)
         self.audit.record(
             "manual.gripper",
             who=who,
@@ -574,11 +655,15 @@ class ExecutionClaim:
         plan: the plan claimed.
         approver: who decides at the gate: the operator's approval given earlier, the
             operator's callback, or the ungated core.
+        cancel: this execution's own cancel token, set by every :meth:`Operator.stop` from
+            the claim until the execution ends (a stop given while it waits cuts it short
+            before it moves).
     """
 
     who: str
     plan: Plan
     approver: Approver
+    cancel: threading.Event = field(default_factory=threading.Event, repr=False)
 
 
 class _Given:
@@ -614,6 +699,30 @@ class _Given:
                 self.name,
             )
         return decision
+
+
+def _check_seen(plan: Plan, held: GroundedPlan | None, named: str | None) -> None:
+    """ApprovalError unless the approver named exactly the preview ``held`` now of ``plan``
+    (or, with no preview held, named none)."""
+    if held is None:
+        if named is None:
+            return
+        raise ApprovalError(
+            f"Plan {plan.digest[:12]} has no preview here now, so grounded plan {named[:12]} "
+            "cannot be approved; preview the plan again and approve what you see. Nothing was "
+            "approved."
+        )
+    if named is None:
+        raise ApprovalError(
+            f"Plan {plan.digest[:12]} was previewed; preview it yourself and approve the "
+            "grounded plan you saw, naming its grounded digest. Nothing was approved."
+        )
+    if named != held.digest:
+        raise ApprovalError(
+            f"The preview of plan {plan.digest[:12]} held now is not grounded plan "
+            f"{named[:12]} that you saw (it was previewed again since, and the scene may have "
+            "changed); preview it again and approve what you see. Nothing was approved."
+        )
 
 
 def _callable_name(fn: object) -> str | None:

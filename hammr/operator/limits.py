@@ -39,6 +39,7 @@ __all__ = [
     "MAX_REASON_LENGTH",
     "MAX_SEED",
     "MAX_VARIATION",
+    "MIN_SPEED",
     "check_depth",
     "command",
     "digest",
@@ -50,7 +51,9 @@ __all__ = [
     "parse_json",
     "reason",
     "seed",
+    "speed",
     "variation",
+    "yaw",
 ]
 
 MAX_BODY_BYTES = 16_384
@@ -82,6 +85,10 @@ MAX_SEED = 2**63 - 1
 
 MAX_VARIATION = 2**31 - 1
 """Largest task variation index a request may name (the backend checks its own range)."""
+
+MIN_SPEED = 0.001
+"""Slowest tool speed a caller may ask for, m/s (1 mm/s): a move or a speed cap slower than
+this would keep the robot busy for hours on a few centimetres, so it is refused as bad input."""
 
 _DIGEST = re.compile(r"[0-9a-f]{64}")
 _REFUSED_CATEGORIES = frozenset({"Cc", "Cf", "Cs", "Zl", "Zp"})
@@ -161,6 +168,40 @@ def seed(value: object, what: str = "seed") -> int:
 def variation(value: object, what: str = "variation") -> int:
     """A task variation index: a whole number from 0 to :data:`MAX_VARIATION`."""
     return _whole(value, what, MAX_VARIATION)
+
+
+def _number(value: object, what: str, unit: str) -> float:
+    if not isinstance(value, int | float) or isinstance(value, bool):
+        raise InvalidInputError(f"{what} must be a number of {unit}, not {_kind(value)}.")
+    if not math.isfinite(value):
+        raise InvalidInputError(f"{what} must be a finite number of {unit}, got {value!r}.")
+    return float(value)
+
+
+def speed(value: object, what: str = "speed", top: float | None = None) -> float:
+    """A tool speed, m/s: a finite number from :data:`MIN_SPEED` to ``top`` (the robot's
+    highest; ``None``: no upper bound here)."""
+    given = _number(value, what, "m/s")
+    if given < MIN_SPEED or (top is not None and given > top):
+        upper = "" if top is None else f" to {top:g}"
+        highest = "" if top is None else " (the robot's highest)"
+        raise InvalidInputError(
+            f"{what} must be from {MIN_SPEED:g}{upper} m/s{highest}, got {given!r}; a slower "
+            "move would not end in reasonable time."
+        )
+    return given
+
+
+def yaw(value: object, what: str = "yaw", yaw_range: tuple[float, float] | None = None) -> float:
+    """A tool yaw, rad: a finite number inside ``yaw_range`` (the robot's; ``None``: the
+    robot states none, and ``[-pi, pi]`` applies)."""
+    given = _number(value, what, "radians")
+    low, high = (-math.pi, math.pi) if yaw_range is None else map(float, yaw_range)
+    if not low <= given <= high:
+        raise InvalidInputError(
+            f"{what} must be from {low:.4f} to {high:.4f} rad (the wrist's range), got {given!r}."
+        )
+    return given
 
 
 def _kind(value: object) -> str:

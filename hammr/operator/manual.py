@@ -3,7 +3,8 @@
 Outside a plan, a client may move the tool only while the operator has opened a manual session:
 every commanded tool position must lie inside the session's box (robot base frame, metres) and
 every move runs at no more than the session's speed cap (m/s; faster requests are slowed to the
-cap). A session may expire after a number of seconds.
+cap; a cap below :data:`~hammr.operator.limits.MIN_SPEED` is refused). A session may expire
+after a number of seconds.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hammr.errors import ApprovalError, InvalidInputError
+from hammr.operator.limits import MIN_SPEED
 
 __all__ = ["Bounds", "ManualSession"]
 
@@ -100,9 +102,10 @@ class ManualSession:
     def __post_init__(self) -> None:
         if not isinstance(self.bounds, Bounds):
             raise InvalidInputError("A manual session needs Bounds.")
-        if not _finite(self.speed_cap) or not self.speed_cap > 0:
+        if not _finite(self.speed_cap) or not self.speed_cap >= MIN_SPEED:
             raise InvalidInputError(
-                f"speed_cap must be a positive number of m/s, got {self.speed_cap!r}."
+                f"speed_cap must be a number of m/s from {MIN_SPEED:g} (the slowest move that "
+                f"ends in reasonable time), got {self.speed_cap!r}."
             )
         if not isinstance(self.approver, str) or not self.approver.strip():
             raise InvalidInputError("A manual session must name the operator who opened it.")

@@ -128,6 +128,53 @@ def test_a_stop_with_a_bad_name_still_stops_and_says_so(
         assert last[0]["data"]["who"] == console.operator_name
 
 
+@pytest.mark.parametrize(
+    ("kind", "body"),
+    [
+        ("text/plain", b'{"approver": "alice"}'),
+        ("application/x-www-form-urlencoded", b"approver=alice"),
+        ("multipart/form-data; boundary=x", b"--x--"),
+        (None, b""),
+        (None, b'{"approver": "alice"}'),
+        ("application/json", b"not json"),
+    ],
+)
+def test_a_stop_in_any_body_stops_and_says_what_was_wrong(
+    client: TestClient, console: Console, kind: str | None, body: bytes
+) -> None:
+    headers = {"Origin": BASE} if kind is None else {"Origin": BASE, "Content-Type": kind}
+    before = len(console.audit)
+    error = refused(client.post("/api/stop", content=body, headers=headers))
+    assert "stopped" in error
+    events = [json.loads(line) for line in console.audit.path.read_text().splitlines()]
+    assert [r["event"] for r in events[before:]] == ["stop"]
+
+
+def test_a_state_change_not_sent_as_json_is_refused_unrun(
+    client: TestClient, console: Console
+) -> None:
+    before = len(console.audit)
+    for path, body in sorted(ENDPOINTS.items()):
+        if path == "/api/stop":
+            continue
+        answer = client.post(
+            path,
+            content=json.dumps(body).encode(),
+            headers={"Origin": BASE, "Content-Type": "text/plain"},
+        )
+        assert "Send JSON" in refused(answer)
+    unchanged(console, before, "/api/plan")
+
+
+def test_a_stop_from_another_origin_is_still_refused(client: TestClient, console: Console) -> None:
+    before = len(console.audit)
+    for origin in ("http://evil.example", None):
+        headers = {"Content-Type": "text/plain"} if origin is None else {"Origin": origin}
+        answer = client.post("/api/stop", content=b"{}", headers=headers)
+        assert answer.status_code == 403
+    unchanged(console, before, "/api/plan")
+
+
 @pytest.mark.parametrize("seed", [-1, 2**64, 10**30])
 def test_a_seed_out_of_range_is_bad_input(client: TestClient, console: Console, seed: int) -> None:
     client.post("/api/plan", json={"command": "pick up the red cube"}, headers=JSON_POST)

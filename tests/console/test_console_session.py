@@ -13,9 +13,9 @@ def test_after_a_stop_the_next_plan_runs_on_the_scene_laid_out_again(tmp_path: P
     console = make_console(tmp_path)
     try:
         digest = console.propose("reach the red target")["digest"]
-        console.ground(digest)
+        grounded = console.ground(digest)["digest"]
         console.stop("alice")  # nothing is moving
-        console.approve(digest, "alice", None)
+        console.approve(digest, "alice", grounded)
         assert console.wait(300)
         result = console.episode()["result"]
         assert result["executed"] and result["halted_by"] is None, result

@@ -116,6 +116,12 @@ def test_every_bad_text_argument_is_an_audited_input_error(served) -> None:
         ("edit_plan", {"digest": "A" * 64, "text": "faster"}, "digest"),
         ("control_gripper", {"action": ["open"]}, "action"),
         ("move_to_position", {"x": 0.5, "y": 0.0, "z": nested(40)}, "z"),
+        ("move_to_position", {"x": 0.5, "y": 0.0, "z": 0.2, "speed": 1e-300}, "speed"),
+        ("move_to_position", {"x": 0.5, "y": 0.0, "z": 0.2, "speed": 0.0009}, "speed"),
+        ("move_to_position", {"x": 0.5, "y": 0.0, "z": 0.2, "yaw": 1e300}, "yaw"),
+        ("move_to_position", {"x": 0.5, "y": 0.0, "z": 0.2, "yaw": -4.0}, "yaw"),
+        ("check_reachable", {"x": 0.5, "y": 0.0, "z": 0.2, "yaw": 1e300}, "yaw"),
+        ("check_reachable", {"x": 0.5, "y": 0.0, "z": 0.2, "yaw": 3.2}, "yaw"),
     ],
 )
 def test_unknown_out_of_range_or_coercible_arguments_are_refused(

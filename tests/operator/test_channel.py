@@ -146,3 +146,37 @@ def test_good_requests_still_work_on_one_connection(served) -> None:
     pending, approved = send(path, lines)
     assert pending["ok"] and digest in pending["text"]
     assert approved["ok"] and op.plans.get(digest).status == "approved"
+
+
+@pytest.mark.parametrize(
+    "line",
+    [
+        b'{"command": "stop", "args": ["now"], "operator": "alice"}',
+        b'{"command": "stop", "operator": "alice", "force": true}',
+        b'{"command": "stop", "args": "now", "operator": "alice"}',
+        b'{"command": "stop", "args": {"a": 1}, "operator": "alice"}',
+        b'{"command": "stop", "args": [], "operator": 5}',
+        b'{"command": "stop"}',
+        b'{"command": "stop", "operator": "alice", "operator": "bob"}',
+        b'{"command": "stop", "args": [NaN], "operator": "alice"}',
+        b'{"command": "stop", "args": [[[[[[[[[[[]]]]]]]]]]], "operator": "alice"}',
+    ],
+)
+def test_a_malformed_stop_stops_then_says_what_was_wrong(served, tmp_path: Path, line: bytes):
+    op, path, digest = served
+    robot = op.call(lambda: op.backend._forwarded())
+    before, stops = len(events(tmp_path)), robot.stops
+    (answer,) = send(path, line + b"\n")
+    assert robot.stops == stops + 1  # the arm was stopped
+    assert [e["event"] for e in events(tmp_path)[before:]] == ["stop"]
+    assert answer["ok"] is False and answer["error"].startswith("The arm was stopped")
+    assert op.plans.get(digest).status == "awaiting_approval"
+
+
+def test_a_good_stop_stops_and_says_so(served, tmp_path: Path) -> None:
+    _, path, _ = served
+    (answer,) = send(path, request("stop", []) + b"\n")
+    assert answer == {"ok": True, "text": "Stopped."}
+    assert [e for e in events(tmp_path) if e["event"] == "stop"][-1]["data"]["who"] == (
+        "operator alice"
+    )

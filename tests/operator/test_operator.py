@@ -140,14 +140,14 @@ def test_preview_is_what_the_approval_holds_the_scene_to(tmp_path):
     moved.pop("digest")
     assert "moved 5.0 cm" in differences(shown, GroundedPlan.model_validate(moved))[0]
 
-    op.approve(digest, "alice")
+    op.approve(digest, "alice", grounded_digest=shown.digest)
     result = op.execute("client", digest)
     assert result.executed and result.approved.grounded is not None
 
     assert op.propose("client", command).status == "awaiting_approval"  # asked anew
     op.load_task("client", "pick_and_lift", seed=0, variation=0)
-    op.preview(digest)
-    op.approve(digest, "alice")
+    seen = op.preview(digest)
+    op.approve(digest, "alice", grounded_digest=seen.digest)
     op.load_task("client", "pick_and_lift", seed=1, variation=0)  # the scene changed
     before = op.state().tool_position
     with pytest.raises(ApprovalError, match="no longer matches"):
