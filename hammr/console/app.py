@@ -10,6 +10,9 @@ Routes (all need the token; see :mod:`hammr.console.guard`):
   ``{digest}``, ``/api/approve`` ``{digest, approver, grounded_digest}``, ``/api/reject``
   ``{digest, reason, approver}``, ``/api/stop`` ``{approver}``, ``/api/scene`` ``{seed}``.
 
+Every POST body must be JSON (``Content-Type: application/json``), but a stop's: a stop with the
+token and the page's Origin stops the arm whatever its body, then says what was wrong with it.
+
 Errors come back as ``{"error": sentence}`` with 400 (bad input), 403 (no access), 409 (a stale
 page, a busy robot, or a plan already approved, executing or executed: an approval is used
 once) or 500 (a backend fault); nothing changed on any of them.
