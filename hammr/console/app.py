@@ -40,7 +40,13 @@ from hammr.console.session import ConflictError, Console
 from hammr.errors import HammrError, InputTooLargeError, InvalidInputError
 from hammr.operator import ControlError, PlanStateError, limits
 
-__all__ = ["build_app"]
+__all__ = ["STOP_PATH", "build_app"]
+
+STOP_PATH = "/api/stop"
+"""The stop route: with the token and the page's Origin it stops the arm whatever the request's
+method (but GET and HEAD, which change nothing), body or content type."""
+
+_STOP_METHODS = ["POST", "PUT", "PATCH", "DELETE"]
 
 
 class _Guarded:
@@ -69,11 +75,12 @@ class _Guarded:
         token = request.headers.get(TOKEN_HEADER) or request.query_params.get("token")
         if not guard.token_ok(token):
             return 403, "No access: open the address the server printed, with its token."
-        if request.method == "POST":
-            if not guard.origin_ok(request.headers.get("origin")):
-                return 403, "State changes are accepted from the console's own page only."
-        elif request.method not in ("GET", "HEAD"):
-            return 405, "Only GET and POST are served."
+        if request.method in ("GET", "HEAD"):
+            return None
+        if not guard.origin_ok(request.headers.get("origin")):
+            return 403, "State changes are accepted from the console's own page only."
+        if request.method != "POST" and request.url.path != STOP_PATH:
+            return 405, "Only GET and POST are served."  # a stop is never refused: any method
         return None
 
 
@@ -299,14 +306,14 @@ def build_app(console: Console, guard: AccessGuard) -> ASGIApp:
             methods=["POST"],
         ),
         Route(
-            "/api/stop",
+            STOP_PATH,
             _api(
                 lambda v: console.stop(v["approver"] or ""),
                 {},
                 {"approver": _stopper},
                 bad_input=stop_badly_asked,
             ),
-            methods=["POST"],
+            methods=_STOP_METHODS,
         ),
         Route("/api/scene", _api(scene, {}, {"seed": limits.seed}), methods=["POST"]),
     ]

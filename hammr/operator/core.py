@@ -203,12 +203,17 @@ class Operator:
     def stop(self, who: str) -> None:
         """Halt the arm at once and cut short every execution, move and gripper action asked
         for so far, running or queued (never refused)."""
+        self._cancel_all()
+        self._robot.stop()
+        self.audit.record("stop", who=who)
+
+    def _cancel_all(self) -> None:
+        """Set the cancel token of every piece of work asked for and not ended, and the
+        guard's flag (motion refused until work whose own token is not set starts)."""
         with self._stopping:
             for token in self._tokens:
                 token.set()
             self._stopped.set()
-        self._robot.stop()
-        self.audit.record("stop", who=who)
 
     def _token(self) -> threading.Event:
         """A cancel token for one piece of work asked for now; :meth:`stop` sets it until
@@ -639,7 +644,9 @@ class Operator:
     # ---------------------------------------------------------------------- end
     def close(self) -> None:
         """Stop the arm, finish queued calls, close the backend (its ``close()``, when it has
-        one, run on the robot thread) and end the robot thread."""
+        one, run on the robot thread) and end the robot thread. Work asked for and not ended
+        (queued executions, raw moves) is cut short as by :meth:`stop`."""
+        self._cancel_all()
         self._robot.stop()
         self._robot.close()
         self.audit.record("operator.closed")

@@ -166,6 +166,19 @@ def test_a_state_change_not_sent_as_json_is_refused_unrun(
     unchanged(console, before, "/api/plan")
 
 
+@pytest.mark.parametrize("method", ["PUT", "PATCH", "DELETE"])
+def test_a_stop_by_any_state_changing_method_stops(
+    client: TestClient, console: Console, method: str
+) -> None:
+    before = len(console.audit)
+    answer = client.request(method, "/api/stop", content=b"{}", headers=JSON_POST)
+    assert answer.status_code == 200, answer.text
+    events = [json.loads(line) for line in console.audit.path.read_text().splitlines()]
+    assert [r["event"] for r in events[before:]] == ["stop"]
+    refused_elsewhere = client.request(method, "/api/approve", content=b"{}", headers=JSON_POST)
+    assert refused_elsewhere.status_code == 405
+
+
 def test_a_stop_from_another_origin_is_still_refused(client: TestClient, console: Console) -> None:
     before = len(console.audit)
     for origin in ("http://evil.example", None):

@@ -12,6 +12,7 @@ import numpy as np
 from test_operator import ScriptedRobot
 
 from hammr.audit import AuditLog
+from hammr.errors import BackendError
 from hammr.operator import Operator
 from hammr.sim import MujocoBackend
 
@@ -30,6 +31,11 @@ class HeldSim(MujocoBackend):
         self.in_look = threading.Event()
         self.go = threading.Event()
         self.moves = 0
+        self.stops = 0
+
+    def stop(self) -> None:
+        self.stops += 1
+        super().stop()
 
     def get_camera_observation(self, camera: str) -> Any:
         if self.armed and threading.current_thread().name.startswith("hammr-robot"):
@@ -56,7 +62,16 @@ def _two_approved(tmp_path: Path) -> tuple[HeldSim, Operator, str, str]:
 
 
 def _start(op: Operator, digest: str, out: dict[str, Any]) -> threading.Thread:
-    thread = threading.Thread(target=lambda: out.setdefault(digest, op.execute("client", digest)))
+    """Execute plan ``digest`` on a thread of its own; its result (or the BackendError of a
+    robot thread closed before its turn) lands in ``out[digest]``."""
+
+    def execute() -> None:
+        try:
+            out[digest] = op.execute("client", digest)
+        except BackendError as exc:
+            out[digest] = exc
+
+    thread = threading.Thread(target=execute)
     thread.start()
     return thread
 
@@ -143,3 +158,24 @@ def test_a_move_asked_before_a_stop_does_not_run_after_it(tmp_path):
 
 def _grip(op: Operator) -> Any:
     return op.gripper("client", "open")
+
+
+def test_closing_cuts_short_the_running_and_the_queued_executions(tmp_path):
+    robot, op, a, b = _two_approved(tmp_path)
+    out: dict[str, Any] = {}
+    robot.armed = True
+    first = _start(op, a, out)
+    assert robot.in_look.wait(WAIT)
+    second = _start(op, b, out)
+    while op.plans.get(b).status != "executing":
+        second.join(0.01)
+    closing = threading.Thread(target=op.close)
+    closing.start()  # it finishes the queued calls: none of them may move the arm
+    while not robot.stops:
+        closing.join(0.01)
+    robot.go.set()
+    for thread in (first, second, closing):
+        thread.join(WAIT)
+    assert robot.moves == 0
+    assert not out[a].executed
+    assert isinstance(out[b], BackendError) or not out[b].executed  # closed before its turn
