@@ -271,9 +271,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not answer.get("ok"):
         print(answer.get("error"), file=sys.stderr)
         return 1
-    if a.command == "preview" and len(args) == 1 and isinstance(answer.get("grounded_digest"), str):
-        remember_preview(a.socket, args[0], answer["grounded_digest"])
     print(answer.get("text"))
+    grounded = answer.get("grounded_digest")
+    if a.command == "preview" and len(args) == 1 and isinstance(grounded, str):
+        try:
+            remember_preview(a.socket, args[0], grounded)
+        except (HammrError, OSError) as exc:
+            print(
+                f"This preview could not be remembered ({exc}); approve it by naming its "
+                f"grounded digest: approve {args[0]} {grounded}",
+                file=sys.stderr,
+            )
     return 0
 
 

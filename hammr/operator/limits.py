@@ -17,11 +17,13 @@ from __future__ import annotations
 import contextlib
 import json
 import math
+import numbers
 import re
 import unicodedata
 from collections.abc import Iterator, Mapping, Sequence
 from typing import Any
 
+import numpy as np
 from pydantic import ValidationError
 
 from hammr.errors import InputTooLargeError, InvalidInputError
@@ -171,7 +173,7 @@ def variation(value: object, what: str = "variation") -> int:
 
 
 def _number(value: object, what: str, unit: str) -> float:
-    if not isinstance(value, int | float) or isinstance(value, bool):
+    if not isinstance(value, numbers.Real) or isinstance(value, bool | np.bool_):
         raise InvalidInputError(f"{what} must be a number of {unit}, not {_kind(value)}.")
     if not math.isfinite(value):
         raise InvalidInputError(f"{what} must be a finite number of {unit}, got {value!r}.")

@@ -16,6 +16,7 @@ import os
 import tempfile
 from pathlib import Path
 
+from hammr.errors import InvalidInputError
 from hammr.installation import state_dir
 
 __all__ = ["MAX_REMEMBERED", "remember_preview", "seen_preview"]
@@ -43,7 +44,10 @@ def _read(path: Path) -> dict[str, str]:
 def seen_preview(socket_path: str | os.PathLike[str], digest: str) -> str | None:
     """The grounded digest of the last preview of plan ``digest`` this command line showed
     for the server at ``socket_path``, or ``None``."""
-    path = state_dir(create=False) / _FILE
+    try:
+        path = state_dir(create=False) / _FILE
+    except InvalidInputError:  # no usable state folder: nothing was remembered
+        return None
     return _read(path).get(_key(socket_path, digest))
 
 
