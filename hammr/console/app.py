@@ -10,6 +10,9 @@ Routes (all need the token; see :mod:`hammr.console.guard`):
   ``{digest}``, ``/api/approve`` ``{digest, approver, grounded_digest}``, ``/api/reject``
   ``{digest, reason, approver}``, ``/api/stop`` ``{approver}``, ``/api/scene`` ``{seed}``.
 
+Every POST body must be JSON (``Content-Type: application/json``), but a stop's: a stop with the
+token and the page's Origin stops the arm whatever its body, then says what was wrong with it.
+
 Errors come back as ``{"error": sentence}`` with 400 (bad input), 403 (no access), 409 (a stale
 page, a busy robot, or a plan already approved, executing or executed: an approval is used
 once) or 500 (a backend fault); nothing changed on any of them.
@@ -37,7 +40,13 @@ from hammr.console.session import ConflictError, Console
 from hammr.errors import HammrError, InputTooLargeError, InvalidInputError
 from hammr.operator import ControlError, PlanStateError, limits
 
-__all__ = ["build_app"]
+__all__ = ["STOP_PATH", "build_app"]
+
+STOP_PATH = "/api/stop"
+"""The stop route: with the token and the page's Origin it stops the arm whatever the request's
+method (but GET and HEAD, which change nothing), body or content type."""
+
+_STOP_METHODS = ["POST", "PUT", "PATCH", "DELETE"]
 
 
 class _Guarded:
@@ -66,13 +75,12 @@ class _Guarded:
         token = request.headers.get(TOKEN_HEADER) or request.query_params.get("token")
         if not guard.token_ok(token):
             return 403, "No access: open the address the server printed, with its token."
-        if request.method == "POST":
-            if not guard.origin_ok(request.headers.get("origin")):
-                return 403, "State changes are accepted from the console's own page only."
-            if request.headers.get("content-type", "").split(";")[0] != "application/json":
-                return 400, "Send JSON (Content-Type: application/json)."
-        elif request.method not in ("GET", "HEAD"):
-            return 405, "Only GET and POST are served."
+        if request.method in ("GET", "HEAD"):
+            return None
+        if not guard.origin_ok(request.headers.get("origin")):
+            return 403, "State changes are accepted from the console's own page only."
+        if request.method != "POST" and request.url.path != STOP_PATH:
+            return 405, "Only GET and POST are served."  # a stop is never refused: any method
         return None
 
 
@@ -81,7 +89,11 @@ def _error(status: int, text: str) -> Response:
 
 
 async def _body(request: Request) -> dict[str, Any]:
-    """The request's JSON object, read no further than :data:`limits.MAX_BODY_BYTES`."""
+    """The request's JSON object, read no further than :data:`limits.MAX_BODY_BYTES`; a body
+    not declared as JSON (``Content-Type: application/json``) is refused unread."""
+    kind = request.headers.get("content-type", "").split(";")[0].strip().lower()
+    if kind != "application/json":
+        raise InvalidInputError("Send JSON (Content-Type: application/json).")
     too_large = InputTooLargeError(
         f"The request is too large: at most {limits.MAX_BODY_BYTES} bytes are accepted."
     )
@@ -294,14 +306,14 @@ def build_app(console: Console, guard: AccessGuard) -> ASGIApp:
             methods=["POST"],
         ),
         Route(
-            "/api/stop",
+            STOP_PATH,
             _api(
                 lambda v: console.stop(v["approver"] or ""),
                 {},
                 {"approver": _stopper},
                 bad_input=stop_badly_asked,
             ),
-            methods=["POST"],
+            methods=_STOP_METHODS,
         ),
         Route("/api/scene", _api(scene, {}, {"seed": limits.seed}), methods=["POST"]),
     ]
