@@ -12,6 +12,14 @@ What is checked is what :class:`~hammr.backend.Observation` and
 ``(3, 3)`` pinhole matrix with positive focal lengths, ``T_base_camera`` a finite rigid
 ``(4, 4)`` transform, ``robot_mask`` ``None`` or an ``(H, W)`` bool mask; a state's tool
 position ``(3,)``, rotation ``(3, 3)``, yaw and gripper opening finite, ``holding`` a bool.
+
+What a backend says about itself and its reach is checked too: its
+:class:`~hammr.backend.Capabilities` (an approach of ``"down"`` or ``"any"``, a tilt in
+``[0, pi/2]`` rad, a yaw range ``None`` or ``low <= high`` finite radians, speeds finite and
+``> 0`` m/s with the default no more than the maximum, and a ``position_tolerance`` in
+``(0, MAX_POSITION_TOLERANCE]`` m: a backend cannot widen what "arrived" means), and every
+:class:`~hammr.backend.Reachability` answer (``reachable`` a bool, ``reason`` and ``assist``
+``None`` or a string): a malformed answer is never read as a yes.
 """
 
 from __future__ import annotations
@@ -22,13 +30,26 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from hammr.backend import Observation, RobotState
+from hammr.backend import Capabilities, Observation, Reachability, RobotState
 from hammr.errors import BackendError
+from hammr.grounded import DEFAULT_TOLERANCE
 
-__all__ = ["RIGID_SLACK", "checked_observation", "checked_state"]
+__all__ = [
+    "MAX_POSITION_TOLERANCE",
+    "RIGID_SLACK",
+    "checked_capabilities",
+    "checked_observation",
+    "checked_reachability",
+    "checked_state",
+]
 
 RIGID_SLACK = 1e-3
 """How far ``R^T R`` of a camera pose may be off the identity (and its determinant off 1)."""
+
+MAX_POSITION_TOLERANCE = DEFAULT_TOLERANCE
+"""The widest ``Capabilities.position_tolerance`` a backend may state, m: the tolerance a
+grounded plan is approved with by default (2 cm). A backend stating more is at fault before
+anything moves."""
 
 
 def checked_observation(obs: object, camera: str) -> Observation:
@@ -58,6 +79,80 @@ def checked_state(state: object) -> RobotState:
         )
     assert isinstance(state, RobotState)
     return state
+
+
+def checked_capabilities(caps: object) -> Capabilities:
+    """``caps`` when they are well-formed capabilities; BackendError saying what is not."""
+    if not isinstance(caps, Capabilities):
+        raise BackendError(
+            f"The robot backend's capabilities are a {type(caps).__name__}, not "
+            "hammr.backend.Capabilities. Fix the backend's capabilities."
+        )
+    problem = _capabilities_problem(caps)
+    if problem is not None:
+        raise BackendError(
+            f"The robot backend states malformed capabilities: {problem}. Fix the backend's "
+            "capabilities; nothing was moved."
+        )
+    return caps
+
+
+def checked_reachability(answer: object) -> Reachability:
+    """``answer`` when it is a well-formed reachable() answer; BackendError saying what is not."""
+    problem = _reachability_problem(answer)
+    if problem is not None:
+        raise BackendError(
+            f"The robot backend's reachable() answered malformed: {problem}. Fix the backend's "
+            "reachable(); nothing was moved on that answer."
+        )
+    assert isinstance(answer, Reachability)
+    return answer
+
+
+def _is_number(value: object) -> bool:
+    return not isinstance(value, (bool, np.bool_)) and isinstance(
+        value, (int, float, np.integer, np.floating)
+    )
+
+
+def _capabilities_problem(caps: Capabilities) -> str | None:
+    tolerance = caps.position_tolerance
+    if not (_is_number(tolerance) and 0.0 < float(tolerance) <= MAX_POSITION_TOLERANCE):
+        return (
+            f"position_tolerance is {tolerance!r}; it must be a distance in "
+            f"(0, {MAX_POSITION_TOLERANCE}] m"
+        )
+    if caps.approach not in ("down", "any"):
+        return f"approach is {caps.approach!r}, not 'down' or 'any'"
+    tilt = caps.max_tilt
+    if not (_is_number(tilt) and 0.0 <= float(tilt) <= math.pi / 2):
+        return f"max_tilt is {tilt!r}; it must be an angle in [0, pi/2] rad"
+    yaws = caps.yaw_range
+    if yaws is not None and (
+        not isinstance(yaws, (tuple, list))
+        or len(yaws) != 2
+        or not all(_is_number(y) and math.isfinite(float(y)) for y in yaws)
+        or not float(yaws[0]) <= float(yaws[1])
+    ):
+        return f"yaw_range is {yaws!r}; it must be None or (low, high) finite rad, low <= high"
+    speeds = (caps.default_speed, caps.max_speed)
+    if not all(_is_number(v) and math.isfinite(float(v)) and float(v) > 0.0 for v in speeds):
+        return f"default_speed and max_speed are {speeds!r}; they must be finite and > 0 m/s"
+    if float(caps.default_speed) > float(caps.max_speed):
+        return f"default_speed {caps.default_speed!r} m/s exceeds max_speed {caps.max_speed!r}"
+    return None
+
+
+def _reachability_problem(answer: object) -> str | None:
+    if not isinstance(answer, Reachability):
+        return f"got {type(answer).__name__}, not a Reachability"
+    if not isinstance(answer.reachable, (bool, np.bool_)):
+        return f"reachable is {answer.reachable!r}, not True or False"
+    for name in ("reason", "assist"):
+        value = getattr(answer, name)
+        if value is not None and not isinstance(value, str):
+            return f"{name} is {value!r}, not None or a sentence"
+    return None
 
 
 def _array(value: object, name: str) -> NDArray[Any]:

@@ -23,7 +23,10 @@ A version-1 backend has ``load_task``, ``cameras``, ``get_camera_observation``,
   :attr:`VersionOneAdapter.scorer` for an evaluation, never to agents.
 
 A version-2 backend is returned unchanged. An object that is no backend at all raises
-InvalidInputError naming what it lacks.
+InvalidInputError naming what it lacks. A backend whose own answers about itself are malformed
+(a ``protocol_version`` that is no positive integer, capabilities
+:func:`hammr.backend_checks.checked_capabilities` refuses) raises BackendError: its fault, which
+:func:`hammr.pipeline.run` records and ends in a failed episode.
 """
 
 from __future__ import annotations
@@ -48,8 +51,9 @@ from hammr.backend import (
     RobotBackend,
     Scorer,
 )
+from hammr.backend_checks import checked_capabilities
 from hammr.backend_view import ForwardingBackend
-from hammr.errors import InvalidInputError
+from hammr.errors import BackendError, InvalidInputError
 
 __all__ = ["REQUIRED_V1", "REQUIRED_V2", "VersionOneAdapter", "adapt"]
 
@@ -98,11 +102,23 @@ def _version(backend: object) -> int:
     except Exception:
         version = 1
     if isinstance(version, bool) or not isinstance(version, int) or version < 1:
-        raise InvalidInputError(
-            f"protocol_version must be a positive integer, got {version!r}; "
-            f"this hammr speaks version {PROTOCOL_VERSION}."
+        raise BackendError(
+            f"{type(backend).__name__} states protocol_version {version!r}, not a positive "
+            f"integer; this hammr speaks version {PROTOCOL_VERSION}. Fix the backend's "
+            "protocol_version (an int, or leave it out for version 1). Nothing moved."
         )
     return version
+
+
+def _capabilities(backend: object) -> Capabilities:
+    try:
+        caps = backend.capabilities  # type: ignore[attr-defined]
+    except Exception as exc:
+        raise BackendError(
+            f"{type(backend).__name__}'s capabilities failed: {type(exc).__name__}: {exc}. "
+            "Fix the backend's capabilities. Nothing moved."
+        ) from None
+    return checked_capabilities(caps)
 
 
 def adapt(
@@ -122,6 +138,11 @@ def adapt(
         InvalidInputError: ``backend`` is no backend (it lacks a protocol method), speaks a
             newer protocol than this hammr, claims version 2 but lacks a member, or is a
             version-1 backend of unknown gripper and no ``gripper`` was passed.
+        BackendError: ``backend`` is a backend (it has the protocol's methods) whose own
+            answers are malformed: a ``protocol_version`` that is no positive integer, or
+            capabilities that :func:`hammr.backend_checks.checked_capabilities` refuses (a
+            ``position_tolerance`` wider than it may state, too). That is the backend's
+            fault, not the caller's.
     """
     if isinstance(backend, VersionOneAdapter):
         return backend
@@ -144,8 +165,11 @@ def adapt(
                 f"{type(backend).__name__} says it speaks protocol version {version} but lacks "
                 f"{', '.join(lacking)}; implement them or leave protocol_version out (version 1)."
             )
+        _capabilities(backend)
         return cast(RobotBackend, backend)
-    return VersionOneAdapter(backend, gripper=gripper, audit=audit)
+    adapted = VersionOneAdapter(backend, gripper=gripper, audit=audit)
+    checked_capabilities(adapted.capabilities)
+    return adapted
 
 
 class VersionOneAdapter(ForwardingBackend):

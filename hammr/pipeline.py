@@ -42,6 +42,7 @@ from hammr.backend_compat import adapt
 from hammr.backend_view import ProtocolView
 from hammr.errors import (
     ApprovalError,
+    BackendError,
     EditError,
     HammrError,
     InvalidInputError,
@@ -227,7 +228,8 @@ def run(
             the objects it located).
 
     Any exception or malformed result from the backend (a camera frame or a state of the wrong
-    type, shape or dtype included, :mod:`hammr.backend_checks`) halts the episode, calls
+    type, shape or dtype, its capabilities, a reachability answer or a ``protocol_version``
+    included, :mod:`hammr.backend_checks`) halts the episode, calls
     ``backend.stop()``, records ``execution_halted`` with the cause and returns a failed
     EpisodeResult; the arm stays where it stopped (recovery is a new plan, approved anew).
 
@@ -258,7 +260,10 @@ def run(
         robot, own_scorer = _default_backend()
         scorer = scorer if scorer is not None else own_scorer
     else:
-        robot = adapt(backend, audit=log)  # a version-1 backend is wrapped, a non-backend refused
+        try:  # a version-1 backend is wrapped, a non-backend refused (InvalidInputError)
+            robot = adapt(backend, audit=log)
+        except BackendError as exc:  # a backend whose answers about itself are malformed
+            return _refused_backend(backend, text, plan, scorer, log, timings, started, exc)
     robot = ProtocolView(robot)  # the agents get the protocol only: no ground truth, no scorer
     # Settled before anyone is asked: edits change parameters and steps, never the task.
     chosen = variation
@@ -393,6 +398,39 @@ def run(
         timings=timings,
     )
     return result
+
+
+def _refused_backend(
+    backend: object,
+    command: str,
+    plan: Plan,
+    scorer: Scorer | None,
+    log: AuditLog | None,
+    timings: dict[str, float],
+    started: float,
+    fault: BackendError,
+) -> EpisodeResult:
+    """The failed, recorded episode of a backend refused before anyone was asked (its own
+    answers about itself are malformed): it is stopped, and nothing moved."""
+    problem = None
+    stop = getattr(backend, "stop", None)
+    if callable(stop):
+        try:
+            stop()
+        except Exception as exc:  # recorded, never raised
+            problem = f"{type(exc).__name__}: {exc}"
+    if log is not None:
+        log.record(
+            "execution_halted",
+            digest=plan.digest,
+            cause="fault",
+            error=str(fault),
+            stop_error=problem,
+        )
+    timings["total"] = time.perf_counter() - started
+    return EpisodeResult(
+        command, plan, None, None, None, None, False, None, str(fault), dict(timings)
+    )
 
 
 def _tool_position(robot: RobotBackend) -> tuple[float, float, float] | None:

@@ -37,6 +37,7 @@ class OldBackend:
 
     def __init__(self) -> None:
         self.position = np.array([0.4, 0.0, 0.4])
+        self.yaw = 0.0
         self.closed = False
         self.moves: list[tuple[tuple[float, ...], float | None]] = []
 
@@ -59,15 +60,21 @@ class OldBackend:
 
     def move_to_position(self, position, *, yaw=None, speed=None):  # no approach
         self.position = np.asarray(position, dtype=float)
+        self.yaw = self.yaw if yaw is None else float(yaw)
         self.moves.append((tuple(self.position), yaw))
         return MoveResult(True, self.position.copy(), 0.0, 1, 0.1)
 
     def control_gripper(self, action):
         self.closed = action == "close"
-        return GripperResult(action, 0.05 if self.closed else 0.08, self.closed, 1, 0.1)
+        return GripperResult(action, self._gap(), self.closed, 1, 0.1)
+
+    def _gap(self) -> float:
+        return 0.05 if self.closed else 0.08
 
     def get_state(self):
-        return RobotState(self.position.copy(), np.eye(3), 0.0, np.zeros(7), 0.08, self.closed)
+        return RobotState(
+            self.position.copy(), np.eye(3), self.yaw, np.zeros(7), self._gap(), self.closed
+        )
 
     def task_success(self) -> bool:
         return True

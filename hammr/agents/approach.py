@@ -37,6 +37,7 @@ from numpy.typing import NDArray
 
 from hammr.agents.grasp import fit_yaw
 from hammr.backend import Capabilities, GripperGeometry, Reachability, RobotBackend, RobotState
+from hammr.backend_checks import checked_reachability
 
 __all__ = [
     "POSTURE_SLACK",
@@ -174,14 +175,22 @@ class _Remembering:
         yaw: float | None = None,
         approach: tuple[float, float, float] | None = None,
     ) -> Reachability:
-        """The robot's answer, asked once for this question in this state."""
+        """The robot's answer, asked once for this question in this state.
+
+        Raises:
+            BackendError: the answer is malformed (never read as a yes, never remembered).
+        """
         key = None if self._memo is None else _query_key(position, yaw, approach)
         if key is None or self._memo is None:
-            return self._backend.reachable(position, yaw=yaw, approach=approach)
+            return checked_reachability(
+                self._backend.reachable(position, yaw=yaw, approach=approach)
+            )
         with _MEMO_LOCK:
             answer = self._memo.answers.get(key)
         if answer is None:
-            answer = self._backend.reachable(position, yaw=yaw, approach=approach)
+            answer = checked_reachability(
+                self._backend.reachable(position, yaw=yaw, approach=approach)
+            )
             with _MEMO_LOCK:
                 self._memo.answers[key] = answer
         return answer

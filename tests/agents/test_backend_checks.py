@@ -13,7 +13,7 @@ from test_motion_agent import pick_scene
 
 from hammr.approval import always_approve
 from hammr.audit import verify
-from hammr.backend import Observation, RobotState
+from hammr.backend import MoveResult, Observation, Reachability, RobotState
 from hammr.backend_checks import checked_observation, checked_state
 from hammr.errors import BackendError, InvalidInputError
 from hammr.pipeline import run
@@ -199,3 +199,169 @@ def test_a_malformed_frame_in_a_look_between_stack_cycles_halts_as_a_fault(tmp_p
     assert result.halted_by == "fault" and "malformed observation" in (result.error or "")
     assert backend.stopped.is_set()
     assert not any(r["event"] == "relocate_failed" for r in _records(log))
+
+
+# ======================================= what a backend says about itself and its reach
+BAD_TOLERANCES = [1.0, 0.0201, 0.0, -0.005, float("nan"), float("inf"), "0.005", True, None]
+
+
+@pytest.mark.parametrize("tolerance", BAD_TOLERANCES)
+def test_a_position_tolerance_a_backend_may_not_state_is_its_fault(tolerance: object) -> None:
+    from hammr.backend import Capabilities
+    from hammr.backend_checks import MAX_POSITION_TOLERANCE, checked_capabilities
+
+    good = Capabilities(position_tolerance=MAX_POSITION_TOLERANCE)
+    assert checked_capabilities(good) is good
+    with pytest.raises(BackendError, match="position_tolerance"):
+        checked_capabilities(replace(good, position_tolerance=tolerance))  # type: ignore[arg-type]
+
+
+def test_malformed_capabilities_are_the_backends_fault() -> None:
+    from hammr.backend import Capabilities
+    from hammr.backend_checks import checked_capabilities
+
+    good = Capabilities()
+    for bad in (
+        None,
+        {"position_tolerance": 0.005},
+        replace(good, approach="sideways"),  # type: ignore[arg-type]
+        replace(good, max_tilt=float("nan")),
+        replace(good, yaw_range=(1.0, -1.0)),
+        replace(good, yaw_range=(0.0, "pi")),  # type: ignore[arg-type]
+        replace(good, default_speed=0.0),
+        replace(good, max_speed=float("inf")),
+        replace(good, default_speed=2.0, max_speed=1.0),
+    ):
+        with pytest.raises(BackendError, match="capabilities"):
+            checked_capabilities(bad)
+
+
+class _Lax(FakeBackend):
+    """States ``tolerance`` and never moves (its results truthfully say where the tool is)."""
+
+    def __init__(self, tolerance: object) -> None:
+        super().__init__()
+        self.tolerance = tolerance
+
+    @property
+    def capabilities(self):  # type: ignore[no-untyped-def]
+        return replace(super().capabilities, position_tolerance=self.tolerance)
+
+    def move_to_position(self, position, **kw):  # type: ignore[no-untyped-def]
+        self.moves += 1
+        self.calls.append(("move", tuple(position)))
+        return MoveResult(True, self.position.copy(), 0.0, 1, 0.01)
+
+
+@pytest.mark.parametrize("grounded", [True, False])
+@pytest.mark.parametrize("tolerance", [1.0, 0.05, float("nan")])
+def test_run_refuses_a_backend_stating_too_wide_a_tolerance_before_anything_moves(
+    tolerance: float, grounded: bool, tmp_path
+) -> None:
+    backend = _Lax(tolerance)
+    log = tmp_path / "audit.jsonl"
+    result = run(
+        "reach the red target",
+        approve=always_approve,
+        backend=backend,
+        audit=log,
+        grounded=grounded,
+    )
+    assert not result.success and not result.executed
+    assert "position_tolerance" in (result.error or "")
+    assert backend.moves == 0
+    halted = [r["data"] for r in _records(log) if r["event"] == "execution_halted"]
+    assert halted and halted[0]["cause"] == "fault" and verify(log)
+
+
+def test_a_tolerance_widened_after_the_motion_agent_was_made_is_a_fault() -> None:
+    from test_motion_agent import approved, cube
+
+    from hammr.agents import MotionAgent, SceneEstimate
+
+    backend = _Lax(0.005)
+    agent = MotionAgent(backend)
+    backend.tolerance = 1.0  # widened once the agent has looked at it
+    scene = SceneEstimate({"red sphere": (cube("red sphere", (0.5, 0.1)),)})
+    result = agent.execute(approved("reach the red target"), scene)
+    assert result.halted_by == "fault" and "position_tolerance" in (result.error or "")
+    assert backend.moves == 0 and backend.stopped.is_set()
+
+
+MALFORMED_REACH = {
+    "a string no": lambda: Reachability("no", "joint limits"),
+    "a string yes": lambda: Reachability("yes"),
+    "a number": lambda: Reachability(1),
+    "None": lambda: None,
+    "a bool": lambda: True,
+    "a reason that is no sentence": lambda: Reachability(False, 3),
+    "an assist that is no phrase": lambda: Reachability(True, None, ["swivel"]),
+}
+
+
+class _BadReach(FakeBackend):
+    def __init__(self, kind: str) -> None:
+        super().__init__()
+        self.kind = kind
+        self.asked = 0
+
+    def reachable(self, position, *, yaw=None, approach=None):  # type: ignore[no-untyped-def]
+        self.asked += 1
+        return MALFORMED_REACH[self.kind]()
+
+
+@pytest.mark.parametrize("kind", list(MALFORMED_REACH))
+def test_a_malformed_reachability_answer_is_the_backends_fault(kind: str) -> None:
+    from hammr.backend_checks import checked_reachability
+
+    for good in (Reachability(True), Reachability(False, "too far"), Reachability(True, None, "x")):
+        assert checked_reachability(good) is good
+    with pytest.raises(BackendError, match="reachable"):
+        checked_reachability(MALFORMED_REACH[kind]())
+
+
+@pytest.mark.parametrize("grounded", [True, False])
+@pytest.mark.parametrize("kind", ["a string no", "a number", "None"])
+def test_run_ends_a_malformed_reachability_answer_in_a_failed_recorded_episode(
+    kind: str, grounded: bool, tmp_path, monkeypatch
+) -> None:
+    scene = pick_scene()
+    monkeypatch.setattr(
+        "hammr.pipeline.PerceptionAgent.perceive", lambda self, obs, plan, **_: scene
+    )
+    backend = _BadReach(kind)
+    log = tmp_path / "audit.jsonl"
+    result = run(PICK, approve=always_approve, backend=backend, audit=log, grounded=grounded)
+    assert backend.asked and backend.moves == 0  # the arm never moved on such an answer
+    assert not result.success and "reachable" in (result.error or "")
+    halted = [r["data"] for r in _records(log) if r["event"] == "execution_halted"]
+    assert halted and halted[-1]["cause"] == "fault" and verify(log)
+
+
+# ============================================ whose fault a malformed protocol_version is
+@pytest.mark.parametrize("version", ["2", 2.0, None, 0, -1, True])
+def test_a_backend_with_a_malformed_protocol_version_is_its_fault(
+    version: object, tmp_path
+) -> None:
+    from hammr.backend_compat import adapt
+
+    class Versioned(FakeBackend):
+        protocol_version = version  # type: ignore[assignment]
+
+    with pytest.raises(BackendError, match="protocol_version"):
+        adapt(Versioned())
+    backend = Versioned()
+    log = tmp_path / "audit.jsonl"
+    result = run("reach the red target", approve=always_approve, backend=backend, audit=log)
+    assert not result.success and not result.executed and result.approved is None
+    assert "protocol_version" in (result.error or "") and backend.motions() == []
+    halted = [r["data"] for r in _records(log) if r["event"] == "execution_halted"]
+    assert halted and halted[0]["cause"] == "fault" and verify(log)
+
+
+def test_something_that_is_no_backend_is_still_the_callers_mistake() -> None:
+    class Nothing:
+        protocol_version = "2"
+
+    with pytest.raises(InvalidInputError, match="not a robot backend"):
+        run("reach the red target", approve=always_approve, backend=Nothing())

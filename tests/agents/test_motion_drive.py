@@ -364,13 +364,119 @@ def test_a_backends_wide_tolerance_does_not_widen_the_approved_one() -> None:
     class Coarse(Lying):
         @property
         def capabilities(self) -> Capabilities:
-            return Capabilities(position_tolerance=0.05)  # it calls 5 cm "arrived"
+            return Capabilities(position_tolerance=0.02)  # it calls 2 cm "arrived"
 
-    backend = Coarse(at=2, off=(0.03, 0.0, 0.0), claim="truth")
+    backend = Coarse(at=2, off=(0.015, 0.0, 0.0), claim="truth")
     agent = MotionAgent(backend)
     approved = request_approval(
-        PLANNER.plan(LIFT), always_approve, ground=lambda p: agent.ground(p, pick_scene())
+        PLANNER.plan(LIFT),
+        always_approve,
+        ground=lambda p: agent.ground(p, pick_scene(), tolerance=0.01),
     )
-    assert approved.grounded is not None and approved.grounded.tolerance < 0.03
+    assert approved.grounded is not None and approved.grounded.tolerance < 0.015
     result = agent.execute(approved, pick_scene())
     assert not result.success and result.halted_by == "fault" and backend.moves == 2
+
+
+# ============================================ a gripper's answer is held to its measured state
+class GripperLiar(FakeBackend):
+    """The close (or open) reports ``said`` (opening m, holding); the fingers do as the fake
+    does, so ``get_state()`` measures what really happened."""
+
+    def __init__(self, action: str, said: tuple[float, bool], *, closes: bool = True) -> None:
+        super().__init__()
+        self.action, self.said, self.closes = action, said, closes
+
+    def control_gripper(self, action: str) -> GripperResult:
+        if action == "close" and not self.closes:
+            self.calls.append(("gripper", action))  # never closes
+            result = GripperResult("close", self._opening(), self._holding(), 10, 0.2)
+        else:
+            result = super().control_gripper(action)
+        if action != self.action:
+            return result
+        opening, holding = self.said
+        return GripperResult(result.action, opening, holding, 10, 0.2)
+
+
+@pytest.mark.parametrize(
+    ("action", "said", "closes"),
+    [
+        ("close", (0.0, True), False),  # says it holds; it never closed
+        ("close", (0.05, True), False),  # the gap of a held cube, never closed
+        ("close", (0.05, False), True),  # says nothing is held; the cube is held
+        ("close", (0.03, True), True),  # holds, but the gap it gives is 2 cm off the measured
+        ("open", (0.08, True), True),  # says it still holds after opening
+        ("open", (0.02, False), True),  # says 2 cm open; measured fully open
+    ],
+)
+def test_a_gripper_result_the_measured_state_contradicts_is_a_fault(
+    action: str, said: tuple[float, bool], closes: bool, tmp_path
+) -> None:
+    backend = GripperLiar(action, said, closes=closes)
+    log = AuditLog(tmp_path / "audit.jsonl")
+    approved = request_approval(PLANNER.plan(LIFT), always_approve)
+    result = MotionAgent(backend, audit=log).execute(approved, pick_scene())
+    assert not result.success and result.halted_by == "fault", result.error
+    assert "measures" in (result.error or "") and backend.stopped.is_set()
+    failed = result.outcomes[-1]
+    assert failed.primitive in (Primitive.OPEN_GRIPPER, Primitive.CLOSE_GRIPPER)
+    assert backend.motions()[-1] == ("gripper", action)  # nothing moved after it
+    last = json.loads(log.path.read_text().splitlines()[-1])
+    assert last["event"] == "execution_halted" and last["data"]["cause"] == "fault"
+
+
+def test_a_gripper_gap_measured_a_little_differently_is_accepted() -> None:
+    backend = GripperLiar("close", (0.0515, True))  # the state says 5.0 cm: 1.5 mm apart
+    approved = request_approval(PLANNER.plan(LIFT), always_approve)
+    result = MotionAgent(backend).execute(approved, pick_scene())
+    assert result.success, result.error
+    assert any("object held" in o.detail for o in result.outcomes)
+
+
+def test_a_gripper_result_of_another_action_is_a_fault() -> None:
+    class Backwards(FakeBackend):
+        def control_gripper(self, action: str) -> GripperResult:
+            result = super().control_gripper(action)
+            return GripperResult("open", result.opening, result.holding, 10, 0.2)
+
+    approved = request_approval(PLANNER.plan(LIFT), always_approve)
+    result = MotionAgent(Backwards()).execute(approved, pick_scene())
+    assert result.halted_by == "fault" and "'open'" in (result.error or "")
+
+
+# ============================================ a commanded yaw is measured on arrival
+class YawIgnored(FakeBackend):
+    """Moves arrive in position; the wrist takes ``yaw + turn`` of each yaw commanded."""
+
+    def __init__(self, turn: float, **kw) -> None:  # type: ignore[no-untyped-def]
+        super().__init__(**kw)
+        self.turn = turn
+
+    def move_to_position(self, position, *, yaw=None, **kw):  # type: ignore[no-untyped-def]
+        before = self.yaw
+        result = super().move_to_position(position, yaw=yaw, **kw)
+        if yaw is not None:
+            self.yaw = before if self.turn is None else float(yaw) + self.turn
+        return result
+
+
+@pytest.mark.parametrize("turn", [None, 0.6, -0.3, np.pi / 2])
+def test_a_move_whose_measured_yaw_is_off_the_commanded_one_is_a_fault(turn, tmp_path) -> None:  # type: ignore[no-untyped-def]
+    backend = YawIgnored(turn, wrist_yaw=0.6)  # None: the wrist keeps the yaw it had
+    log = AuditLog(tmp_path / "audit.jsonl")
+    approved = request_approval(PLANNER.plan(LIFT), always_approve)
+    result = MotionAgent(backend, audit=log).execute(approved, pick_scene())
+    assert not result.success and result.halted_by == "fault", result.error
+    assert "yaw" in (result.error or "") and backend.stopped.is_set()
+    assert backend.moves == 1  # the first move with a yaw halts the plan
+    last = json.loads(log.path.read_text().splitlines()[-1])
+    assert last["event"] == "execution_halted" and last["data"]["cause"] == "fault"
+
+
+@pytest.mark.parametrize("turn", [np.pi, -np.pi, 0.01])
+def test_a_yaw_turned_by_pi_or_a_hair_off_is_the_yaw_commanded(turn: float) -> None:
+    backend = YawIgnored(turn, wrist_yaw=0.6)  # a two-finger gripper is symmetric
+    approved = request_approval(PLANNER.plan(LIFT), always_approve)
+    result = MotionAgent(backend).execute(approved, pick_scene())
+    assert result.success, result.error

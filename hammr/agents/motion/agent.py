@@ -34,7 +34,7 @@ from hammr.approval import ApprovedPlan, ApprovedRecovery, derive, require_appro
 from hammr.audit import AuditLog
 from hammr.backend import RobotBackend, TaskInfo
 from hammr.backend_compat import adapt
-from hammr.errors import ApprovalError, HammrError, InvalidInputError
+from hammr.errors import ApprovalError, BackendError, HammrError, InvalidInputError
 from hammr.grounded import DEFAULT_TOLERANCE, DetectionImage, GroundedPlan
 from hammr.perception.detector import Detector
 from hammr.plan import Plan, Primitive, Step
@@ -203,7 +203,7 @@ class MotionAgent:
                     outcome, cause = self._failed(step, str(exc)), "approval"
                 except _OffPlan as exc:
                     outcome, cause = self._failed(step, str(exc)), "off_plan"
-                except _Fault as exc:
+                except (_Fault, BackendError) as exc:  # the robot answered nonsense
                     outcome, cause = self._failed(step, str(exc)), "fault"
                 except HammrError as exc:
                     outcome, cause = self._failed(step, str(exc)), "failed_step"

@@ -21,19 +21,83 @@ from numpy.typing import NDArray
 
 from hammr.agents.motion.faults import _Fault
 from hammr.agents.motion.results import _fmt
-from hammr.backend import MoveResult
+from hammr.angles import wrap_angle
+from hammr.backend import GripperResult, MoveResult, RobotState
+from hammr.backend_checks import MAX_POSITION_TOLERANCE
 
 _SLACK = 1e-9
 """Rounding allowed on top of a tolerance, m."""
 
+YAW_TOLERANCE = math.radians(5.0)
+"""How far the measured tool yaw may be from a commanded one after a successful move, rad."""
+
+HAND_SYMMETRY = math.pi
+"""The turn about the approach axis that leaves a two-finger gripper as it was, rad."""
+
+GAP_TOLERANCE = 0.005
+"""How far a gripper result's finger gap may be from the gap measured after it, m."""
+
 
 def tolerance_of(value: object) -> float:
-    """``value`` as a tolerance (a positive, finite distance in m); else a fault."""
+    """``value`` as a tolerance: a distance in ``(0, MAX_POSITION_TOLERANCE]`` m; else a fault."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise _Fault(f"The robot states a position tolerance of {value!r}, not a distance in m.")
-    if not (math.isfinite(value) and value > 0.0):
-        raise _Fault(f"The robot states a position tolerance of {value!r} m; it must be > 0.")
+        raise _Fault(
+            f"The robot states a position_tolerance of {value!r}, not a distance in m; nothing "
+            "moved. Fix the backend's capabilities."
+        )
+    if not (math.isfinite(value) and 0.0 < value <= MAX_POSITION_TOLERANCE):
+        raise _Fault(
+            f"The robot states a position_tolerance of {value!r} m; it must be in "
+            f"(0, {MAX_POSITION_TOLERANCE}] m. Nothing moved; fix the backend's capabilities."
+        )
     return float(value)
+
+
+def yaw_arrived(result: MoveResult, measured_yaw: float, yaw: float) -> None:
+    """Check the measured ``tool_yaw`` (rad) after a move commanded to ``yaw`` (rad).
+
+    Raises:
+        _Fault: the move reports success while the measured yaw is more than
+            :data:`YAW_TOLERANCE` from ``yaw`` (modulo :data:`HAND_SYMMETRY`).
+    """
+    off = abs(wrap_angle(float(measured_yaw) - float(yaw), HAND_SYMMETRY))
+    if result.success and not off <= YAW_TOLERANCE + _SLACK:
+        raise _Fault(
+            f"The robot reported arriving with the tool turned to {math.degrees(yaw):.1f} deg, "
+            f"but measures its yaw at {math.degrees(measured_yaw):.1f} deg, "
+            f"{math.degrees(off):.1f} deg off (the tolerance is "
+            f"{math.degrees(YAW_TOLERANCE):.1f} deg); the arm is stopped. Check the robot's wrist "
+            "and its yaw sensing before moving again."
+        )
+
+
+def gripped(result: GripperResult, measured: RobotState, action: str) -> GripperResult:
+    """``result`` of the gripper ``action``, checked against ``measured`` (the state
+    ``get_state()`` gives after it), its gap the measured one.
+
+    Raises:
+        _Fault: the result is of another action, says ``holding`` where the measured state does
+            not (or the reverse), or gives a gap more than :data:`GAP_TOLERANCE` from the
+            measured ``gripper_opening``.
+    """
+    if result.action != action:
+        raise _Fault(
+            f"The robot was asked to {action} the gripper but reports {result.action!r}; the "
+            "arm is stopped. Check the robot's gripper driver before moving again."
+        )
+    gap = float(measured.gripper_opening)
+    held = bool(measured.holding)
+    apart = abs(float(result.opening) - gap)
+    if bool(result.holding) != held or not apart <= GAP_TOLERANCE + _SLACK:
+        said = "holding" if result.holding else "not holding"
+        seen = "holding" if held else "not holding"
+        raise _Fault(
+            f"The robot reported the gripper {said} with a finger gap of "
+            f"{result.opening * 100:.1f} cm after '{action}', but measures it {seen} with a gap "
+            f"of {gap * 100:.1f} cm (the gap tolerance is {GAP_TOLERANCE * 1000:.0f} mm); the arm "
+            "is stopped. Check the robot's gripper and its sensing before moving again."
+        )
+    return replace(result, opening=gap, holding=held)
 
 
 def arrived(

@@ -12,8 +12,11 @@ Every move and gripper action of :class:`~hammr.agents.MotionAgent` goes through
   run raise :class:`~hammr.errors.ApprovalError` and nothing moves;
 * reads the cancel token, and watches it while the call runs (:mod:`.watch`): once it is set,
   ``backend.stop()`` is called from the watcher's thread and the call counts as stopped;
+* reads the robot's stated ``position_tolerance`` before each move (one it may not state, see
+  :data:`hammr.backend_checks.MAX_POSITION_TOLERANCE`, is a fault and nothing moves);
 * after a move that ended at rest, measures the tool (``get_state()``) and holds the result to
-  the arrival rule (:mod:`.arrival`).
+  the arrival rule (:mod:`.arrival`): its position, and its yaw where one was commanded to a
+  wrist that turns; after a gripper action, holds its result to the measured gap and holding.
 
 Reading the robot's state and ``stop()`` need no lease: they move nothing. In one Python process
 this stops mistakes and careless code, not hostile code (docs/approval.md says why).
@@ -31,7 +34,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from hammr.agents.motion.arrival import arrived, tolerance_of
+from hammr.agents.motion.arrival import arrived, gripped, tolerance_of, yaw_arrived
 from hammr.agents.motion.faults import _Fault, _gripper_result, _Interrupted, _move_result
 from hammr.agents.motion.watch import CancelWatch
 from hammr.approval import ApprovedRecovery, SealedPlan, require_recovery
@@ -234,13 +237,20 @@ class _Drive:
         Raises:
             ApprovalError: no live lease permits ``step`` (nothing moves).
             _Interrupted: the cancel token was set before the move.
-            _Fault: a malformed result, or one the measured position contradicts.
+            _Fault: a tolerance the robot may not state (before moving), a malformed result,
+                or one the measured position (or yaw, where one was commanded) contradicts.
         """
         target = np.array(goal, dtype=float)
         if step.primitive in _GRIPPER:
             raise ApprovalError(f"Step {step.index} is a gripper action; the arm does not move.")
         self.permit(run, step, target)
         self._checkpoint(run)
+        caps = self._backend.capabilities
+        limit = tolerance_of(
+            getattr(caps, "position_tolerance", None) if tolerance is None else tolerance
+        )  # before the move: a tolerance the robot may not state moves nothing
+        if run.grounded is not None:
+            limit = min(limit, float(run.grounded.tolerance))
         with CancelWatch(run.cancel, self.stop) as watch:
             try:
                 raw = self._backend.move_to_position(
@@ -259,14 +269,10 @@ class _Drive:
         result = _move_result(raw)
         if result.stopped:
             return result
-        limit = tolerance_of(
-            getattr(self._backend.capabilities, "position_tolerance", None)
-            if tolerance is None
-            else tolerance
-        )
-        if run.grounded is not None:
-            limit = min(limit, float(run.grounded.tolerance))
-        return arrived(result, np.asarray(self.state().tool_position), target, limit)
+        measured = self.state()
+        if yaw is not None and getattr(caps, "yaw_range", None) is not None:
+            yaw_arrived(result, float(measured.tool_yaw), float(yaw))
+        return arrived(result, np.asarray(measured.tool_position), target, limit)
 
     def gripper(self, run: _Run, step: Step) -> GripperResult:
         """Carry out ``step``'s gripper action (``OPEN_GRIPPER`` or ``CLOSE_GRIPPER``).
@@ -274,7 +280,8 @@ class _Drive:
         Raises:
             ApprovalError: no live lease permits ``step``, or it is no gripper action.
             _Interrupted: the cancel token was set before or during the action.
-            _Fault: a malformed result.
+            _Fault: a malformed result, or one the measured state contradicts (another
+                action, ``holding`` not as measured, a gap off the measured one).
         """
         action = _GRIPPER.get(step.primitive)
         if action is None:
@@ -290,7 +297,7 @@ class _Drive:
                 raise
         if watch.fired:
             raise _Interrupted
-        return _gripper_result(raw)
+        return gripped(_gripper_result(raw), self.state(), action)
 
     # ------------------------------------------------- no lease: moves nothing
     def state(self) -> RobotState:
