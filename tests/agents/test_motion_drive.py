@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import threading
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -480,3 +481,26 @@ def test_a_yaw_turned_by_pi_or_a_hair_off_is_the_yaw_commanded(turn: float) -> N
     approved = request_approval(PLANNER.plan(LIFT), always_approve)
     result = MotionAgent(backend).execute(approved, pick_scene())
     assert result.success, result.error
+
+
+@pytest.mark.parametrize(
+    "field", [{"stopped": "no"}, {"success": "yes"}, {"blocked": 1}, {"holding": "yes"}]
+)
+def test_a_result_flag_that_is_no_bool_is_a_fault(field: dict[str, object]) -> None:
+    (name, value), *_ = field.items()
+
+    class Flags(FakeBackend):
+        def move_to_position(self, position, **kw):  # type: ignore[no-untyped-def]
+            result = super().move_to_position(position, **kw)
+            return result if name == "holding" else replace(result, **field)
+
+        def control_gripper(self, action: str) -> GripperResult:
+            result = super().control_gripper(action)
+            return replace(result, holding=value) if name == "holding" else result
+
+    backend = Flags()
+    approved = request_approval(PLANNER.plan(LIFT), always_approve)
+    result = MotionAgent(backend).execute(approved, pick_scene())
+    assert result.halted_by == "fault" and f"{name}={value!r}" in (result.error or "")
+    assert backend.stopped.is_set()
+    assert backend.moves == (0 if name == "holding" else 1)  # the first such answer halts it

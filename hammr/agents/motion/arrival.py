@@ -40,12 +40,14 @@ GAP_TOLERANCE = 0.005
 
 def tolerance_of(value: object) -> float:
     """``value`` as a tolerance: a distance in ``(0, MAX_POSITION_TOLERANCE]`` m; else a fault."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
+    if isinstance(value, (bool, np.bool_)) or not isinstance(
+        value, (int, float, np.integer, np.floating)
+    ):
         raise _Fault(
             f"The robot states a position_tolerance of {value!r}, not a distance in m; nothing "
             "moved. Fix the backend's capabilities."
         )
-    if not (math.isfinite(value) and 0.0 < value <= MAX_POSITION_TOLERANCE):
+    if not (math.isfinite(float(value)) and 0.0 < float(value) <= MAX_POSITION_TOLERANCE):
         raise _Fault(
             f"The robot states a position_tolerance of {value!r} m; it must be in "
             f"(0, {MAX_POSITION_TOLERANCE}] m. Nothing moved; fix the backend's capabilities."

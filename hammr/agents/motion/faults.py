@@ -28,6 +28,10 @@ def _move_result(result: object) -> MoveResult:
     """``result`` if it is a well-formed MoveResult; else a fault."""
     if not isinstance(result, MoveResult):
         raise _Fault(f"move_to_position returned {type(result).__name__}, not a MoveResult.")
+    for name in ("success", "blocked", "stopped"):
+        flag = getattr(result, name)
+        if not isinstance(flag, (bool, np.bool_)):
+            raise _Fault(f"move_to_position reported {name}={flag!r}, not True or False.")
     position = np.asarray(result.position, dtype=float)
     if position.shape != (3,) or not np.all(np.isfinite(position)):
         raise _Fault(f"move_to_position reported the tool at {result.position!r}.")
@@ -42,6 +46,8 @@ def _gripper_result(result: object) -> GripperResult:
     """``result`` if it is a well-formed GripperResult; else a fault."""
     if not isinstance(result, GripperResult):
         raise _Fault(f"control_gripper returned {type(result).__name__}, not a GripperResult.")
+    if not isinstance(result.holding, (bool, np.bool_)):
+        raise _Fault(f"control_gripper reported holding={result.holding!r}, not True or False.")
     if not (isinstance(result.opening, (int, float)) and math.isfinite(result.opening)):
         raise _Fault(f"control_gripper reported a finger gap of {result.opening!r} m.")
     if not (isinstance(result.sim_time, (int, float)) and math.isfinite(result.sim_time)):
