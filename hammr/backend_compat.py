@@ -51,7 +51,7 @@ from hammr.backend import (
     RobotBackend,
     Scorer,
 )
-from hammr.backend_checks import checked_capabilities
+from hammr.backend_checks import checked_capabilities, checked_reachability
 from hammr.backend_view import ForwardingBackend
 from hammr.errors import BackendError, InvalidInputError
 
@@ -269,13 +269,12 @@ class VersionOneAdapter(ForwardingBackend):
         yaw: float | None = None,
         approach: tuple[float, float, float] | None = None,
     ) -> Reachability:
-        """The backend's answer, else the pose's form checked and ``reachable`` (the backend
-        cannot tell; a move outside reach fails when tried)."""
+        """The backend's answer (checked: a malformed one is a BackendError), else the pose's
+        form checked and ``reachable`` (the backend cannot tell; a move outside reach fails
+        when tried)."""
         own = getattr(self.inner, "reachable", None)
         if callable(own):
-            result = own(position, yaw=yaw, approach=approach)
-            assert isinstance(result, Reachability)
-            return result
+            return checked_reachability(own(position, yaw=yaw, approach=approach))
         _check_pose(position, yaw, approach)
         return Reachability(True)
 

@@ -172,3 +172,16 @@ def test_an_adapted_backend_runs_the_pipeline(monkeypatch) -> None:
     result = run(PICK, approve=always_approve, backend=robot)
     assert result.executed and result.solved is None and result.success  # no scorer was given
     assert old.moves and old.moves[0][0] == pytest.approx((0.5, -0.1, 0.175))
+
+
+def test_a_version_one_backends_own_malformed_reachable_answer_is_its_fault() -> None:
+    from hammr.backend import Reachability
+    from hammr.errors import BackendError
+
+    class Answers(OldBackend):
+        def reachable(self, position, *, yaw=None, approach=None):  # type: ignore[no-untyped-def]
+            return Reachability("no", "beyond the joint limits")  # type: ignore[arg-type]
+
+    robot = adapt(Answers(), gripper=HAND)
+    with pytest.raises(BackendError, match="reachable is 'no'"):
+        robot.reachable([0.5, 0.0, 0.1])
