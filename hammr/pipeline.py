@@ -37,7 +37,7 @@ from hammr.approval import (
 )
 from hammr.audit import AuditLog
 from hammr.backend import Observation, RobotBackend, Scorer, TaskInfo
-from hammr.backend_checks import checked_state
+from hammr.backend_checks import checked_capabilities, checked_state
 from hammr.backend_compat import adapt
 from hammr.backend_view import ProtocolView
 from hammr.errors import (
@@ -265,16 +265,22 @@ def run(
         except BackendError as exc:  # a backend whose answers about itself are malformed
             return _refused_backend(backend, text, plan, scorer, log, timings, started, exc)
     robot = ProtocolView(robot)  # the agents get the protocol only: no ground truth, no scorer
-    # Settled before anyone is asked: edits change parameters and steps, never the task.
-    chosen = variation
-    if load_task and variation is None:
-        chosen = matching_variation(robot, plan)
-    elif load_task:
-        _check_variation(robot, plan, variation)
+    try:
+        # Settled before anyone is asked: edits change parameters and steps, never the task.
+        chosen = variation
+        if load_task and variation is None:
+            chosen = matching_variation(robot, plan)
+        elif load_task:
+            _check_variation(robot, plan, variation)
+        gripper, capabilities = robot.gripper, checked_capabilities(robot.capabilities)
+    except (InvalidInputError, PlanningError):
+        raise  # the caller's variation, or a command the backend's task cannot do
+    except Exception as exc:  # the backend failed or answered nonsense before anyone was asked
+        return _refused_backend(backend, text, plan, scorer, log, timings, started, exc)
 
     episode = _Episode(text, plan, robot, scorer, log, timings, started, report)
     sensing = SensingAgent(robot, cameras)
-    perception = PerceptionAgent(detector, gripper=robot.gripper, capabilities=robot.capabilities)
+    perception = PerceptionAgent(detector, gripper=gripper, capabilities=capabilities)
     agent_options: dict[str, Any] = {"audit": log, "perception": perception, "cameras": cameras}
     task: TaskInfo | None = None
     scene: SceneEstimate | None = None
@@ -408,10 +414,14 @@ def _refused_backend(
     log: AuditLog | None,
     timings: dict[str, float],
     started: float,
-    fault: BackendError,
+    fault: Exception,
 ) -> EpisodeResult:
-    """The failed, recorded episode of a backend refused before anyone was asked (its own
-    answers about itself are malformed): it is stopped, and nothing moved."""
+    """The failed, recorded episode of a backend refused before anyone was asked (it failed,
+    or its own answers about itself are malformed): it is stopped, and nothing moved."""
+    if isinstance(fault, HammrError):
+        cause = str(fault)
+    else:
+        cause = f"The robot backend failed: {type(fault).__name__}: {fault}"
     problem = None
     stop = getattr(backend, "stop", None)
     if callable(stop):
@@ -424,13 +434,11 @@ def _refused_backend(
             "execution_halted",
             digest=plan.digest,
             cause="fault",
-            error=str(fault),
+            error=cause,
             stop_error=problem,
         )
     timings["total"] = time.perf_counter() - started
-    return EpisodeResult(
-        command, plan, None, None, None, None, False, None, str(fault), dict(timings)
-    )
+    return EpisodeResult(command, plan, None, None, None, None, False, None, cause, dict(timings))
 
 
 def _tool_position(robot: RobotBackend) -> tuple[float, float, float] | None:

@@ -365,3 +365,35 @@ def test_something_that_is_no_backend_is_still_the_callers_mistake() -> None:
 
     with pytest.raises(InvalidInputError, match="not a robot backend"):
         run("reach the red target", approve=always_approve, backend=Nothing())
+
+
+class _FailsLater(FakeBackend):
+    """Answers ``name`` once well (when it is adapted), then raises or answers nonsense."""
+
+    def __init__(self, name: str) -> None:
+        super().__init__()
+        self.name, self.asked = name, 0
+
+    def task_variations(self, name: str):  # type: ignore[no-untyped-def]
+        if self.name == "task_variations":
+            raise RuntimeError("the cell controller is offline")
+        return super().task_variations(name)
+
+    @property
+    def capabilities(self):  # type: ignore[no-untyped-def]
+        self.asked += 1
+        if self.name == "capabilities" and self.asked > 1:
+            return replace(super().capabilities, position_tolerance=0.5)
+        return super().capabilities
+
+
+@pytest.mark.parametrize("name", ["task_variations", "capabilities"])
+def test_a_backend_failing_before_approval_is_a_failed_recorded_episode(
+    name: str, tmp_path
+) -> None:
+    backend = _FailsLater(name)
+    log = tmp_path / "audit.jsonl"
+    result = run("reach the red target", approve=always_approve, backend=backend, audit=log)
+    assert not result.success and result.approved is None and backend.motions() == []
+    halted = [r["data"] for r in _records(log) if r["event"] == "execution_halted"]
+    assert halted and halted[0]["cause"] == "fault" and verify(log)
