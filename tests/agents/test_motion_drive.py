@@ -504,3 +504,34 @@ def test_a_result_flag_that_is_no_bool_is_a_fault(field: dict[str, object]) -> N
     assert result.halted_by == "fault" and f"{name}={value!r}" in (result.error or "")
     assert backend.stopped.is_set()
     assert backend.moves == (0 if name == "holding" else 1)  # the first such answer halts it
+
+
+class _Gap(FakeBackend):
+    """Its close does ``does`` and result and state both say so (they agree on it)."""
+
+    def __init__(self, does: str) -> None:
+        super().__init__()
+        self.does = does
+
+    def _opening(self) -> float:
+        if self.closed and self.does == "nothing":
+            return self._gripper.max_opening  # the fingers never moved
+        if self.closed and self.does == "holds open":
+            return self._gripper.max_opening  # "holding" with the pads fully open
+        if self.closed and self.does == "too wide":
+            return 0.3
+        return super()._opening()
+
+    def _holding(self) -> bool:
+        return True if self.closed and self.does == "holds open" else super()._holding()
+
+
+@pytest.mark.parametrize("does", ["nothing", "holds open", "too wide"])
+@pytest.mark.parametrize("command", ["push the button", LIFT])
+def test_a_gripper_whose_measured_state_cannot_be_is_a_fault(does: str, command: str) -> None:
+    backend = _Gap(does)
+    scene = SceneEstimate({"button": (push_button(),)}) if command != LIFT else pick_scene()
+    approved = request_approval(PLANNER.plan(command), always_approve)
+    result = MotionAgent(backend).execute(approved, scene)
+    assert result.halted_by == "fault" and "measures its gripper" in (result.error or "")
+    assert backend.motions()[-1] == ("gripper", "close") and backend.stopped.is_set()

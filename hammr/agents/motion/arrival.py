@@ -73,14 +73,18 @@ def yaw_arrived(result: MoveResult, measured_yaw: float, yaw: float) -> None:
         )
 
 
-def gripped(result: GripperResult, measured: RobotState, action: str) -> GripperResult:
+def gripped(
+    result: GripperResult, measured: RobotState, action: str, max_opening: float
+) -> GripperResult:
     """``result`` of the gripper ``action``, checked against ``measured`` (the state
-    ``get_state()`` gives after it), its gap the measured one.
+    ``get_state()`` gives after it) and the hand's ``max_opening`` (m), its gap the measured one.
 
     Raises:
         _Fault: the result is of another action, says ``holding`` where the measured state does
             not (or the reverse), or gives a gap more than :data:`GAP_TOLERANCE` from the
-            measured ``gripper_opening``.
+            measured ``gripper_opening``; or the measured state itself cannot be (a gap outside
+            ``[0, max_opening]``, holding with the fingers fully open, or a close that holds
+            nothing with the fingers not closed: the gripper did not close).
     """
     if result.action != action:
         raise _Fault(
@@ -99,7 +103,23 @@ def gripped(result: GripperResult, measured: RobotState, action: str) -> Gripper
             f"of {gap * 100:.1f} cm (the gap tolerance is {GAP_TOLERANCE * 1000:.0f} mm); the arm "
             "is stopped. Check the robot's gripper and its sensing before moving again."
         )
+    _plausible(gap, held, action, float(max_opening))
     return replace(result, opening=gap, holding=held)
+
+
+def _plausible(gap: float, held: bool, action: str, max_opening: float) -> None:
+    problem = None
+    if not -GAP_TOLERANCE <= gap <= max_opening + GAP_TOLERANCE:
+        problem = f"a finger gap of {gap * 100:.1f} cm, outside 0 to {max_opening * 100:.1f} cm"
+    elif held and gap >= max_opening - GAP_TOLERANCE:
+        problem = f"holding with the fingers open ({gap * 100:.1f} cm)"
+    elif action == "close" and not held and gap > GAP_TOLERANCE:
+        problem = f"nothing held, yet the fingers stand {gap * 100:.1f} cm apart: it did not close"
+    if problem is not None:
+        raise _Fault(
+            f"After '{action}', the robot measures its gripper {problem}; the arm is stopped. "
+            "Check the robot's gripper and its sensing before moving again."
+        )
 
 
 def arrived(

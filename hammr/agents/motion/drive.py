@@ -297,7 +297,8 @@ class _Drive:
                 raise
         if watch.fired:
             raise _Interrupted
-        return gripped(_gripper_result(raw), self.state(), action)
+        hand = self._backend.gripper
+        return gripped(_gripper_result(raw), self.state(), action, hand.max_opening)
 
     # ------------------------------------------------- no lease: moves nothing
     def state(self) -> RobotState:
