@@ -118,10 +118,25 @@ class MujocoBackend(EvaluationInterface):
         self.render = render
         self.default_speed = float(speed)
         self.settings = settings or ControllerSettings()
-        self._ik = ArmIK(self.settings)
-        self._reach = ReachProbe(self.settings)
+        self._iks: tuple[ArmIK, ReachProbe] | None = None  # built at first use (see _ik)
         self._episode: Episode | None = None
         self._recorder: Recorder | None = None
+
+    @property
+    def _ik(self) -> ArmIK:
+        """The IK the episodes' controllers share, built (with its library) at first use, so
+        that a backend made at a server's start costs little until a task is laid out."""
+        return self._arm_iks()[0]
+
+    @property
+    def _reach(self) -> ReachProbe:
+        """The reachability probe (its own IK, which leaves the episode's as it is)."""
+        return self._arm_iks()[1]
+
+    def _arm_iks(self) -> tuple[ArmIK, ReachProbe]:
+        if self._iks is None:
+            self._iks = (ArmIK(self.settings), ReachProbe(self.settings))
+        return self._iks
 
     def _validate_target(
         self, position: object, yaw: object, speed: object, *, check_bounds: bool = True

@@ -23,16 +23,22 @@ import math
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import mink
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
 from hammr.sim import robot
 from hammr.sim.arm_ik import ArmIK, ControllerSettings, ProbeResult
+from hammr.sim.lazy import lazy_module
 from hammr.sim.tool_pose import nearest_yaw, site_to_tool, tilt_of, tool_rotation, tool_yaw
 from hammr.tool_frame import DOWN, tool_frame
+
+if TYPE_CHECKING:
+    import mink
+else:  # imported when the first task's IK is built, not when a server starts
+    mink = lazy_module("mink")
 
 __all__ = [
     "DOWN",

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -194,9 +195,12 @@ class MotionAgent:
                     with lease.at(step.index):
                         outcome = self._step(run, step)
                     cause: HaltCause = "failed_step"
-                except (KeyboardInterrupt, _Interrupted):
+                except (KeyboardInterrupt, _Interrupted) as cut:
                     outcome, cause = (
-                        self._failed(step, "Interrupted: the arm was stopped."),
+                        replace(
+                            self._failed(step, "Interrupted: the arm was stopped."),
+                            sim_time=getattr(cut, "sim_time", 0.0),  # the robot time it ran
+                        ),
                         "interrupted",
                     )
                 except ApprovalError as exc:

@@ -16,7 +16,9 @@ Every move and gripper action of :class:`~hammr.agents.MotionAgent` goes through
   :data:`hammr.backend_checks.MAX_POSITION_TOLERANCE`, is a fault and nothing moves);
 * after a move that ended at rest, measures the tool (``get_state()``) and holds the result to
   the arrival rule (:mod:`.arrival`): its position, and its yaw where one was commanded to a
-  wrist that turns; after a gripper action, holds its result to the measured gap and holding.
+  wrist that turns; after a gripper action, holds its result to the measured gap and holding;
+* keeps the robot time of an action cut short: a stopped move's own ``sim_time``, or, where a
+  stop or Ctrl-C left no result, the robot's clock (``RobotState.time``) read before and after.
 
 Reading the robot's state and ``stop()`` need no lease: they move nothing. In one Python process
 this stops mistakes and careless code, not hostile code (docs/approval.md says why).
@@ -236,7 +238,8 @@ class _Drive:
 
         Raises:
             ApprovalError: no live lease permits ``step`` (nothing moves).
-            _Interrupted: the cancel token was set before the move.
+            _Interrupted: the cancel token was set before the move, or Ctrl-C came during it
+                (carrying the robot seconds it ran).
             _Fault: a tolerance the robot may not state (before moving), a malformed result,
                 or one the measured position (or yaw, where one was commanded) contradicts.
         """
@@ -251,20 +254,23 @@ class _Drive:
         )  # before the move: a tolerance the robot may not state moves nothing
         if run.grounded is not None:
             limit = min(limit, float(run.grounded.tolerance))
+        began = self._clock()  # for the robot time of a move cut short without a result
         with CancelWatch(run.cancel, self.stop) as watch:
             try:
                 raw = self._backend.move_to_position(
                     target.copy(), yaw=yaw, speed=speed, approach=approach
                 )
+            except KeyboardInterrupt:  # Ctrl-C inside the driver: no result, but a clock
+                raise _Interrupted(self._since(began)) from None
             except Exception:
                 if watch.fired:  # the stop that cut it short made it fail
-                    raise _Interrupted from None
+                    raise _Interrupted(self._since(began)) from None
                 raise
         if watch.fired:
             try:
                 result = _move_result(raw)
             except _Fault:
-                raise _Interrupted from None
+                raise _Interrupted(self._since(began)) from None
             return replace(result, success=False, stopped=True, reason="stopped: cancelled")
         result = _move_result(raw)
         if result.stopped:
@@ -279,7 +285,8 @@ class _Drive:
 
         Raises:
             ApprovalError: no live lease permits ``step``, or it is no gripper action.
-            _Interrupted: the cancel token was set before or during the action.
+            _Interrupted: the cancel token was set before or during the action, or Ctrl-C came
+                (carrying the robot seconds it ran).
             _Fault: a malformed result, or one the measured state contradicts (another
                 action, ``holding`` not as measured, a gap off the measured one).
         """
@@ -288,15 +295,22 @@ class _Drive:
             raise ApprovalError(f"Step {step.index} is not a gripper action; nothing moves.")
         self.permit(run, step)
         self._checkpoint(run)
+        began = self._clock()
         with CancelWatch(run.cancel, self.stop) as watch:
             try:
                 raw = self._backend.control_gripper(action)
+            except KeyboardInterrupt:  # the agent stops the arm and records it
+                raise _Interrupted(self._since(began)) from None
             except Exception:
                 if watch.fired:
-                    raise _Interrupted from None
+                    raise _Interrupted(self._since(began)) from None
                 raise
         if watch.fired:
-            raise _Interrupted
+            try:
+                spent = _gripper_result(raw).sim_time
+            except _Fault:
+                spent = self._since(began)
+            raise _Interrupted(spent)
         hand = self._backend.gripper
         return gripped(_gripper_result(raw), self.state(), action, hand.max_opening)
 
@@ -312,6 +326,21 @@ class _Drive:
         if not math.isfinite(float(state.tool_yaw)):
             raise _Fault(f"get_state reported a tool yaw of {state.tool_yaw!r}.")
         return state
+
+    def _clock(self) -> float | None:
+        """The robot's clock (``RobotState.time``, s), or ``None`` when it cannot be read."""
+        try:
+            now = float(self._backend.get_state().time)
+        except Exception:  # only the robot time of a stopped move depends on it
+            return None
+        return now if math.isfinite(now) else None
+
+    def _since(self, began: float | None) -> float:
+        """Robot seconds since ``began`` by the robot's clock (0.0 when it cannot say)."""
+        now = self._clock()
+        if began is None or now is None:
+            return 0.0
+        return max(0.0, now - began)
 
     def stop(self) -> str | None:
         """Ask the robot to hold where it is; what went wrong, or ``None``."""

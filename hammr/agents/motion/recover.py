@@ -50,8 +50,15 @@ def recover(
                 with lease.at(index):
                     outcome = _action(arm, run, action.step, action.goal, recovery)
                 cause: HaltCause = "failed_step"
-            except (KeyboardInterrupt, _Interrupted):
-                outcome = StepOutcome(index, primitive, None, False, "Interrupted: stopped.")
+            except (KeyboardInterrupt, _Interrupted) as cut:
+                outcome = StepOutcome(
+                    index,
+                    primitive,
+                    None,
+                    False,
+                    "Interrupted: stopped.",
+                    sim_time=getattr(cut, "sim_time", 0.0),  # the robot time it ran
+                )
                 cause = "interrupted"
             except ApprovalError as exc:
                 outcome = StepOutcome(index, primitive, None, False, str(exc))
@@ -103,7 +110,7 @@ def _action(
     point = np.asarray(goal, dtype=float)
     moved = arm.drive.move(run, step, point, speed=recovery.speed)
     if moved.stopped:
-        raise _Interrupted
+        raise _Interrupted(moved.sim_time)
     return StepOutcome(
         step.index,
         step.primitive,
