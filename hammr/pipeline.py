@@ -37,11 +37,12 @@ from hammr.approval import (
 )
 from hammr.audit import AuditLog
 from hammr.backend import Observation, RobotBackend, Scorer, TaskInfo
-from hammr.backend_checks import checked_state
+from hammr.backend_checks import checked_capabilities, checked_state
 from hammr.backend_compat import adapt
 from hammr.backend_view import ProtocolView
 from hammr.errors import (
     ApprovalError,
+    BackendError,
     EditError,
     HammrError,
     InvalidInputError,
@@ -227,7 +228,8 @@ def run(
             the objects it located).
 
     Any exception or malformed result from the backend (a camera frame or a state of the wrong
-    type, shape or dtype included, :mod:`hammr.backend_checks`) halts the episode, calls
+    type, shape or dtype, its capabilities, a reachability answer or a ``protocol_version``
+    included, :mod:`hammr.backend_checks`) halts the episode, calls
     ``backend.stop()``, records ``execution_halted`` with the cause and returns a failed
     EpisodeResult; the arm stays where it stopped (recovery is a new plan, approved anew).
 
@@ -258,18 +260,27 @@ def run(
         robot, own_scorer = _default_backend()
         scorer = scorer if scorer is not None else own_scorer
     else:
-        robot = adapt(backend, audit=log)  # a version-1 backend is wrapped, a non-backend refused
+        try:  # a version-1 backend is wrapped, a non-backend refused (InvalidInputError)
+            robot = adapt(backend, audit=log)
+        except BackendError as exc:  # a backend whose answers about itself are malformed
+            return _refused_backend(backend, text, plan, scorer, log, timings, started, exc)
     robot = ProtocolView(robot)  # the agents get the protocol only: no ground truth, no scorer
-    # Settled before anyone is asked: edits change parameters and steps, never the task.
-    chosen = variation
-    if load_task and variation is None:
-        chosen = matching_variation(robot, plan)
-    elif load_task:
-        _check_variation(robot, plan, variation)
+    try:
+        # Settled before anyone is asked: edits change parameters and steps, never the task.
+        chosen = variation
+        if load_task and variation is None:
+            chosen = matching_variation(robot, plan)
+        elif load_task:
+            _check_variation(robot, plan, variation)
+        gripper, capabilities = robot.gripper, checked_capabilities(robot.capabilities)
+    except (InvalidInputError, PlanningError):
+        raise  # the caller's variation, or a command the backend's task cannot do
+    except Exception as exc:  # the backend failed or answered nonsense before anyone was asked
+        return _refused_backend(backend, text, plan, scorer, log, timings, started, exc)
 
     episode = _Episode(text, plan, robot, scorer, log, timings, started, report)
     sensing = SensingAgent(robot, cameras)
-    perception = PerceptionAgent(detector, gripper=robot.gripper, capabilities=robot.capabilities)
+    perception = PerceptionAgent(detector, gripper=gripper, capabilities=capabilities)
     agent_options: dict[str, Any] = {"audit": log, "perception": perception, "cameras": cameras}
     task: TaskInfo | None = None
     scene: SceneEstimate | None = None
@@ -393,6 +404,41 @@ def run(
         timings=timings,
     )
     return result
+
+
+def _refused_backend(
+    backend: object,
+    command: str,
+    plan: Plan,
+    scorer: Scorer | None,
+    log: AuditLog | None,
+    timings: dict[str, float],
+    started: float,
+    fault: Exception,
+) -> EpisodeResult:
+    """The failed, recorded episode of a backend refused before anyone was asked (it failed,
+    or its own answers about itself are malformed): it is stopped, and nothing moved."""
+    if isinstance(fault, HammrError):
+        cause = str(fault)
+    else:
+        cause = f"The robot backend failed: {type(fault).__name__}: {fault}"
+    problem = None
+    stop = getattr(backend, "stop", None)
+    if callable(stop):
+        try:
+            stop()
+        except Exception as exc:  # recorded, never raised
+            problem = f"{type(exc).__name__}: {exc}"
+    if log is not None:
+        log.record(
+            "execution_halted",
+            digest=plan.digest,
+            cause="fault",
+            error=cause,
+            stop_error=problem,
+        )
+    timings["total"] = time.perf_counter() - started
+    return EpisodeResult(command, plan, None, None, None, None, False, None, cause, dict(timings))
 
 
 def _tool_position(robot: RobotBackend) -> tuple[float, float, float] | None:
