@@ -26,6 +26,7 @@ from mcp.server.mcpserver.exceptions import ToolError
 from mcp_types import CallToolResult, ImageContent, TextContent
 from pydantic import AfterValidator, Field, ValidationError
 
+from hammr.backend_checks import checked_reachability
 from hammr.errors import BackendError, HammrError, InvalidInputError
 from hammr.mcp.observations import URI_PREFIX, ObservationStore, summarize
 from hammr.mcp.wire import error_text, plain
@@ -248,7 +249,7 @@ def build_server(operator: Operator, store: ObservationStore) -> MCPServer:
         answer = operator.call(
             lambda: operator.backend.reachable((x, y, z), yaw=yaw, approach=direction)
         )
-        return plain(answer)
+        return plain(checked_reachability(answer))  # a malformed answer is the backend's fault
 
     # ------------------------------------------------------------------- motion
     @tool

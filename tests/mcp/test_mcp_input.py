@@ -177,3 +177,20 @@ def test_good_arguments_still_work(served) -> None:
     assert not plan[0] and '"digest"' in plan[1]
     assert loaded[0] and "stands still" in loaded[1]  # it reached the (still) robot
     assert not stopped[0]
+
+
+def test_a_malformed_reachability_answer_is_the_backends_fault(tmp_path: Path) -> None:
+    from hammr.backend import Reachability
+
+    robot = operator_stub.robot()
+    type(robot).reachable = lambda self, position, *, yaw=None, approach=None: Reachability(
+        "no",  # type: ignore[arg-type]
+        "beyond the joint limits",
+    )
+    operator = Operator(robot, audit=AuditLog(tmp_path / "audit.jsonl"))
+    try:
+        server = build_server(operator, ObservationStore(tmp_path / "observations"))
+        [(is_error, text)] = calls(server, ("check_reachable", {"x": 0.5, "y": 0.0, "z": 0.2}))
+        assert is_error and "BackendError" in text and "reachable" in text
+    finally:
+        operator.close()
