@@ -29,29 +29,18 @@ from hammr.language.rules import (
     stacking,
     supported,
 )
-from hammr.plan import (
-    Category,
-    Parameter,
-    Plan,
-    Primitive,
-    RiskLevel,
-    Step,
-)
+from hammr.plan import Category, Parameter, Plan, RiskLevel, Step
+from hammr.plan import Primitive as P
 from hammr.tasks.base import PlanningTask, ReferenceFigures, SequenceState, raw_step
 from hammr.tasks.registry import register
 from hammr.tasks.shared import (
-    APPROACH,
-    approach_spec,
     grasp_cycle,
+    grasp_parameters,
     grasp_reason,
-    grasp_spec,
-    lift_spec,
     open_reason,
 )
 
 __all__ = ["PickAndLift"]
-
-P = Primitive
 
 
 class PickAndLift(PlanningTask):
@@ -66,11 +55,7 @@ class PickAndLift(PlanningTask):
     order = 30
     model_hint = "pick up a coloured block and lift it to the lift target"
     reference = ReferenceFigures(12, 15, "grasp misalignment")
-    parameters = (
-        approach_spec(0.15, 0.10, 0.20, APPROACH),
-        grasp_spec(),
-        lift_spec(0.10, 0.05, 0.20),
-    )
+    parameters = grasp_parameters()
     verbs = GRASP_VERBS | LIFT_VERBS | CARRY_VERBS | {"hoist", "elevate"}
     roles = frozenset({"to", "of", "particle", "on"})
     table_anywhere = True

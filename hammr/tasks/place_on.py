@@ -7,7 +7,7 @@ Units: metres.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 
 from hammr.language.rules import (
     CARRY_VERBS,
@@ -35,36 +35,19 @@ from hammr.language.rules import (
     perceived_destination,
     supported,
 )
-from hammr.plan import (
-    Category,
-    Parameter,
-    Plan,
-    Primitive,
-    RiskLevel,
-    Step,
-)
-from hammr.tasks.base import PlanningTask, SequenceState
+from hammr.plan import Category, Parameter, Plan, RiskLevel
 from hammr.tasks.registry import register
 from hammr.tasks.shared import (
-    APPROACH,
-    approach_spec,
+    PutDownTask,
     drop_spec,
-    grasp_reason,
-    grasp_spec,
+    grasp_parameters,
     length,
-    lift_spec,
-    open_reason,
-    put_down_steps,
-    released_problem,
-    retract_reason,
 )
 
 __all__ = ["PlaceOn"]
 
-P = Primitive
 
-
-class PlaceOn(PlanningTask):
+class PlaceOn(PutDownTask):
     """Put the block of one colour on the block of another."""
 
     name = "place_on"
@@ -75,15 +58,15 @@ class PlaceOn(PlanningTask):
     model_hint = "put one coloured block on a block of another colour"
     destination_hint = '"COLOUR cube" (the block it goes on)'
     parameters = (
-        approach_spec(0.15, 0.10, 0.20, APPROACH),
-        grasp_spec(),
-        lift_spec(0.10, 0.05, 0.20),
+        *grasp_parameters(),
         drop_spec(0.01, 0.0, 0.03, " Here: above the top face of the object it is put on."),
     )
     verbs = GRASP_VERBS | LIFT_VERBS | CARRY_VERBS | PUT_VERBS | STACK_VERBS
     roles = frozenset({"of", "on", "particle"})
     particles = frozenset({"up", "down", "over", "go", "off"})
     object_kinds = GRASPABLE
+    release_to = "onto"
+    rests = "on"
 
     def claims(self, w: _Words) -> bool:
         return sum(m.kind in GRASPABLE for m in w.mentions) >= 2
@@ -97,33 +80,20 @@ class PlaceOn(PlanningTask):
     def canonical_destination(self, spec: TaskSpec) -> str | None:
         return perceived_destination(spec)
 
-    def steps(self, spec: TaskSpec) -> Sequence[Step]:
-        return put_down_steps(spec)
+    def carry_reason(self, spec: TaskSpec, parameters: Mapping[str, Parameter]) -> str:
+        return (
+            f"Carry the {spec.objects[0]} to {length(parameters, 'approach_height')} above the "
+            f"{spec.destination}'s top face, so it passes over the other objects and comes down "
+            "onto it vertically."
+        )
 
-    def reason(
-        self, spec: TaskSpec, step: Step, parameters: Mapping[str, Parameter], holding: bool
-    ) -> str:
-        obj, dest, prim = spec.objects[0], spec.destination, step.primitive
-        shared = grasp_reason(spec, step, parameters)
-        if shared is not None:
-            return shared
-        if prim is P.OPEN_GRIPPER:
-            return open_reason(spec, holding, f"onto the {dest}")
-        if prim is P.TRANSPORT_TO:
-            return (
-                f"Carry the {obj} to {length(parameters, 'approach_height')} above the {dest}'s "
-                "top face, so it passes over the other objects and comes down onto it "
-                "vertically."
-            )
-        if prim is P.PLACE:
-            return (
-                f"Lower the {obj} until its underside is {length(parameters, 'drop_height')} "
-                f"above the {dest}'s top face (both measured by perception), so it is let go "
-                "close to its seat and neither bounces off nor knocks the object below aside."
-            )
-        if prim is P.RETRACT:
-            return retract_reason(parameters, f"the fingers leave the {obj} without dragging it")
-        raise AssertionError(f"place_on has no {prim.value} step")
+    def place_reason(self, spec: TaskSpec, parameters: Mapping[str, Parameter]) -> str:
+        return (
+            f"Lower the {spec.objects[0]} until its underside is "
+            f"{length(parameters, 'drop_height')} above the {spec.destination}'s top face (both "
+            "measured by perception), so it is let go close to its seat and neither bounces off "
+            "nor knocks the object below aside."
+        )
 
     def risk(self, spec: TaskSpec) -> tuple[RiskLevel, str]:
         return (
@@ -131,9 +101,6 @@ class PlaceOn(PlanningTask):
             f"One object is grasped by friction and set down on the {spec.destination}: a "
             "misplaced release can topple it or push the object below aside.",
         )
-
-    def goal_problem(self, spec: TaskSpec, state: SequenceState) -> str | None:
-        return released_problem(spec, state, "on")
 
     def describe(self, plan: Plan) -> str:
         return f"pick up the {plan.objects[0]} and put it on the {plan.destination}"

@@ -25,25 +25,13 @@ from hammr.language.rules import (
     object_phrase,
     supported,
 )
-from hammr.plan import (
-    Category,
-    Parameter,
-    Plan,
-    Primitive,
-    RiskLevel,
-    Step,
-)
+from hammr.plan import Category, Parameter, Plan, RiskLevel, Step
+from hammr.plan import Primitive as P
 from hammr.tasks.base import ParameterSpec, PlanningTask, ReferenceFigures, SequenceState, raw_step
 from hammr.tasks.registry import register
-from hammr.tasks.shared import (
-    approach_spec,
-    length,
-    retract_reason,
-)
+from hammr.tasks.shared import approach_spec, length, retract_reason
 
 __all__ = ["PushButton"]
-
-P = Primitive
 
 
 class PushButton(PlanningTask):

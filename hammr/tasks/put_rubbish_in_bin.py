@@ -7,7 +7,7 @@ never by colour. Units: metres.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 
 from hammr.language.rules import (
     CARRY_VERBS,
@@ -24,36 +24,20 @@ from hammr.language.rules import (
     _Words,
     supported,
 )
-from hammr.plan import (
-    Category,
-    Parameter,
-    Plan,
-    Primitive,
-    RiskLevel,
-    Step,
-)
-from hammr.tasks.base import PlanningTask, ReferenceFigures, SequenceState
+from hammr.plan import Category, Parameter, Plan, RiskLevel
+from hammr.tasks.base import ReferenceFigures
 from hammr.tasks.registry import register
 from hammr.tasks.shared import (
-    APPROACH,
-    approach_spec,
+    PutDownTask,
     drop_spec,
-    grasp_reason,
-    grasp_spec,
+    grasp_parameters,
     length,
-    lift_spec,
-    open_reason,
-    put_down_steps,
-    released_problem,
-    retract_reason,
 )
 
 __all__ = ["PutRubbishInBin"]
 
-P = Primitive
 
-
-class PutRubbishInBin(PlanningTask):
+class PutRubbishInBin(PutDownTask):
     """Put the one piece of rubbish (among tomatoes) into the bin."""
 
     name = "put_rubbish_in_bin"
@@ -64,9 +48,9 @@ class PutRubbishInBin(PlanningTask):
     model_hint = "put the rubbish into the bin"
     reference = ReferenceFigures(12, 15, "perception noise")
     parameters = (
-        approach_spec(0.15, 0.10, 0.20, APPROACH),
-        grasp_spec(),
-        lift_spec(0.25, 0.20, 0.35, " Here: the held object must clear the bin's rim."),
+        *grasp_parameters(
+            lift=(0.25, 0.20, 0.35), lift_extra=" Here: the held object must clear the bin's rim."
+        ),
         drop_spec(0.10, 0.05, 0.15, " Here: above the bin's rim."),
     )
     verbs = (
@@ -98,6 +82,9 @@ class PutRubbishInBin(PlanningTask):
     destination_kind = "bin"
     ignored_colours = frozenset({"silver"})
     colour = "none"
+    release_to = "into"
+    rests = "into"
+    lifted = "rises above the bin's rim before moving sideways"
 
     def claims(self, w: _Words) -> bool:
         return any(m.kind == "rubbish" for m in w.mentions)
@@ -111,33 +98,18 @@ class PutRubbishInBin(PlanningTask):
     def colourless_error(self) -> str:
         return "The rubbish has no colour to choose by; color must be None."
 
-    def steps(self, spec: TaskSpec) -> Sequence[Step]:
-        return put_down_steps(spec)
-
-    def reason(
-        self, spec: TaskSpec, step: Step, parameters: Mapping[str, Parameter], holding: bool
-    ) -> str:
-        obj, dest, prim = spec.objects[0], spec.destination, step.primitive
-        shared = grasp_reason(
-            spec, step, parameters, lift="rises above the bin's rim before moving sideways"
+    def carry_reason(self, spec: TaskSpec, parameters: Mapping[str, Parameter]) -> str:
+        return (
+            f"Carry the {spec.objects[0]} to {length(parameters, 'approach_height')} above the "
+            f"{spec.destination}'s rim, so it passes over the rim without touching it."
         )
-        if shared is not None:
-            return shared
-        if prim is P.OPEN_GRIPPER:
-            return open_reason(spec, holding, f"into the {dest}")
-        if prim is P.TRANSPORT_TO:
-            return (
-                f"Carry the {obj} to {length(parameters, 'approach_height')} above the {dest}'s "
-                "rim, so it passes over the rim without touching it."
-            )
-        if prim is P.PLACE:
-            return (
-                f"Lower the {obj} until it hangs {length(parameters, 'drop_height')} above the "
-                f"{dest}'s rim, so it falls inside and does not bounce off the rim."
-            )
-        if prim is P.RETRACT:
-            return retract_reason(parameters, f"the fingers leave the {obj} without dragging it")
-        raise AssertionError(f"put_rubbish_in_bin has no {prim.value} step")
+
+    def place_reason(self, spec: TaskSpec, parameters: Mapping[str, Parameter]) -> str:
+        return (
+            f"Lower the {spec.objects[0]} until it hangs {length(parameters, 'drop_height')} "
+            f"above the {spec.destination}'s rim, so it falls inside and does not bounce off "
+            "the rim."
+        )
 
     def risk(self, spec: TaskSpec) -> tuple[RiskLevel, str]:
         return (
@@ -145,9 +117,6 @@ class PutRubbishInBin(PlanningTask):
             "One object is grasped by friction and carried over the bin's rim: a slip can drop "
             "it outside the bin.",
         )
-
-    def goal_problem(self, spec: TaskSpec, state: SequenceState) -> str | None:
-        return released_problem(spec, state, "into")
 
     def describe(self, plan: Plan) -> str:
         return f"pick up the {plan.objects[0]} and put it in the {plan.destination}"

@@ -27,24 +27,13 @@ from hammr.language.rules import (
     _Words,
     supported,
 )
-from hammr.plan import (
-    Category,
-    Parameter,
-    Plan,
-    Primitive,
-    RiskLevel,
-    Step,
-)
+from hammr.plan import Category, Parameter, Plan, RiskLevel, Step
+from hammr.plan import Primitive as P
 from hammr.tasks.base import PlanningTask, ReferenceFigures, SequenceState, raw_step
 from hammr.tasks.registry import register
-from hammr.tasks.shared import (
-    approach_spec,
-    length,
-)
+from hammr.tasks.shared import approach_spec, length
 
 __all__ = ["ReachTarget"]
-
-P = Primitive
 
 
 class ReachTarget(PlanningTask):

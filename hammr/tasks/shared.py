@@ -1,15 +1,17 @@
-"""What several tasks share: the grasp cycle's steps and reasons, the parameters' words.
+"""What several tasks share: the grasp cycle's steps and reasons, the parameters' words, and
+:class:`PutDownTask`, the task that carries one object to a destination and lets it go there.
 
 Units: metres. The geometry of every primitive is documented in :mod:`hammr.plan`.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from typing import TYPE_CHECKING
+from abc import abstractmethod
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, ClassVar
 
 from hammr.plan import Parameter, Primitive, Step, format_length
-from hammr.tasks.base import ParameterSpec, SequenceState, raw_step
+from hammr.tasks.base import ParameterSpec, PlanningTask, SequenceState, raw_step
 
 if TYPE_CHECKING:
     from hammr.language.spec import TaskSpec
@@ -23,9 +25,12 @@ __all__ = [
     "GRASP_ALIASES",
     "LIFT",
     "LIFT_ALIASES",
+    "LIFT_CLEARS",
+    "PutDownTask",
     "approach_spec",
     "drop_spec",
     "grasp_cycle",
+    "grasp_parameters",
     "grasp_reason",
     "grasp_spec",
     "length",
@@ -45,6 +50,9 @@ LIFT = (
     "vertical descent), before moving sideways."
 )
 DROP = "Gap between the held object's underside and the destination's top when released."
+
+LIFT_CLEARS = "clears the table and its neighbours before any sideways move"
+"""What the lift does for the held object, in a LIFT step's reason, unless a task says more."""
 
 APPROACH_ALIASES = ("approach height", "approach distance", "hover height", "approach", "hover")
 GRASP_ALIASES = ("grasp offset", "grasp depth", "grip offset", "grip depth", "grasp", "grip")
@@ -80,6 +88,20 @@ def drop_spec(default: float, low: float, high: float, extra: str) -> ParameterS
     return ParameterSpec("drop_height", default, low, high, DROP + extra, DROP_ALIASES)
 
 
+def grasp_parameters(
+    grasp: float = 0.015,
+    lift: tuple[float, float, float] = (0.10, 0.05, 0.20),
+    lift_extra: str = "",
+) -> tuple[ParameterSpec, ParameterSpec, ParameterSpec]:
+    """The grasp cycle's parameters: ``approach_height`` (0.15 m, 0.10-0.20 m), ``grasp_offset``
+    (``grasp`` m) and ``lift_height`` (``lift``: default, min, max, m; ``extra``: why here)."""
+    return (
+        approach_spec(0.15, 0.10, 0.20, APPROACH),
+        grasp_spec(grasp),
+        lift_spec(*lift, lift_extra),
+    )
+
+
 def length(parameters: Mapping[str, Parameter], name: str) -> str:
     """``"approach_height = 15 cm"``."""
     return f"{name} = {format_length(parameters[name].value)}"
@@ -101,7 +123,7 @@ def grasp_reason(
     params: Mapping[str, Parameter],
     *,
     which: str = "",
-    lift: str = "clears the table and its neighbours before any sideways move",
+    lift: str = LIFT_CLEARS,
 ) -> str | None:
     """The reason of a grasp cycle's step (``which``: "(block 2 of 3)"), of the OPEN_GRIPPER
     before it, or ``None`` for any other step."""
@@ -172,3 +194,53 @@ def released_problem(spec: TaskSpec, state: SequenceState, where: str) -> str | 
     if state.delivered < 1 or state.holding:
         return f"the plan must release the {spec.objects[0]} {where} the {spec.destination}"
     return None
+
+
+class PutDownTask(PlanningTask):
+    """A task that grasps one object, carries it to its destination and lets it go there.
+
+    Its steps are :func:`put_down_steps`, its goal :func:`released_problem`; a subclass says
+    where the object is let go (:attr:`release_to`, :attr:`rests`), what the lift is for
+    (:attr:`lifted`) and why the carry and the
+    place are as they are (:meth:`carry_reason`, :meth:`place_reason`). Units: metres.
+    """
+
+    release_to: ClassVar[str]
+    """The OPEN_GRIPPER step's preposition ("into": "release the rubbish into the bin")."""
+    rests: ClassVar[str]
+    """The goal's preposition ("on": "the plan must release the red cube on the green cube")."""
+    lifted: ClassVar[str] = LIFT_CLEARS
+    """What the lift does for the held object, in the LIFT step's reason."""
+
+    def steps(self, spec: TaskSpec) -> Sequence[Step]:
+        return put_down_steps(spec)
+
+    @abstractmethod
+    def carry_reason(self, spec: TaskSpec, parameters: Mapping[str, Parameter]) -> str:
+        """Why the TRANSPORT_TO step goes where it goes."""
+
+    @abstractmethod
+    def place_reason(self, spec: TaskSpec, parameters: Mapping[str, Parameter]) -> str:
+        """Why the PLACE step lowers the object as far as it does."""
+
+    def reason(
+        self, spec: TaskSpec, step: Step, parameters: Mapping[str, Parameter], holding: bool
+    ) -> str:
+        prim = step.primitive
+        shared = grasp_reason(spec, step, parameters, lift=self.lifted)
+        if shared is not None:
+            return shared
+        if prim is P.OPEN_GRIPPER:
+            return open_reason(spec, holding, f"{self.release_to} the {spec.destination}")
+        if prim is P.TRANSPORT_TO:
+            return self.carry_reason(spec, parameters)
+        if prim is P.PLACE:
+            return self.place_reason(spec, parameters)
+        if prim is P.RETRACT:
+            return retract_reason(
+                parameters, f"the fingers leave the {spec.objects[0]} without dragging it"
+            )
+        raise AssertionError(f"{self.name} has no {prim.value} step")
+
+    def goal_problem(self, spec: TaskSpec, state: SequenceState) -> str | None:
+        return released_problem(spec, state, self.rests)

@@ -30,34 +30,21 @@ from hammr.language.rules import (
     stacking,
     supported,
 )
-from hammr.plan import (
-    Category,
-    Parameter,
-    Plan,
-    Primitive,
-    RiskLevel,
-    Step,
-    format_length,
-    place_height,
-)
+from hammr.plan import Category, Parameter, Plan, RiskLevel, Step, format_length, place_height
+from hammr.plan import Primitive as P
 from hammr.tasks.base import ParameterSpec, PlanningTask, ReferenceFigures, SequenceState, raw_step
 from hammr.tasks.registry import register
 from hammr.tasks.shared import (
-    APPROACH,
-    approach_spec,
     drop_spec,
     grasp_cycle,
+    grasp_parameters,
     grasp_reason,
-    grasp_spec,
     length,
-    lift_spec,
     open_reason,
     retract_reason,
 )
 
 __all__ = ["StackBlocks"]
-
-P = Primitive
 
 
 _COUNTS_TEXT = "2, 3 or 4"
@@ -74,9 +61,7 @@ class StackBlocks(PlanningTask):
     model_hint = "stack 2 to 4 blocks of one colour on the target plane"
     reference = ReferenceFigures(13, 15, "placement instability")
     parameters = (
-        approach_spec(0.15, 0.10, 0.20, APPROACH),
-        grasp_spec(0.01),
-        lift_spec(0.10, 0.05, 0.20),
+        *grasp_parameters(grasp=0.01),
         drop_spec(0.01, 0.0, 0.03, " Here: above the top of the stack, as measured."),
         ParameterSpec(
             "stack_clearance",

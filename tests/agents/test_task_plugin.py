@@ -12,13 +12,13 @@ from __future__ import annotations
 
 import subprocess
 import sys
-import textwrap
 from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 import pytest
 from fake_backend import FakeBackend
+from plugin_package import install_dist_info, write_hover_task
 
 from hammr.agents import MotionAgent, SceneEstimate
 from hammr.approval import always_approve, request_approval
@@ -29,70 +29,19 @@ from hammr.plan import Category, RiskLevel
 from hammr.planner import Planner
 from hammr.tasks import registry
 
-HOVER_TASK = '''
-"""hover_over: hold the tool above a coloured block (a task of a user's own)."""
 
-from hammr.language.rules import GRASPABLE, TaskSpec, _colour_of, _of_kind, _span
-from hammr.plan import Category, Primitive, RiskLevel
-from hammr.tasks import ParameterSpec, PlanningTask, raw_step, register
-from hammr.tasks.shared import length
-
-
-class HoverOver(PlanningTask):
-    name = "hover_over"
-    category = Category("hover")
-    summary = "hover over a coloured block ('hover over the red block')"
-    examples = ("hover over the red block",)
-    parameters = (
-        ParameterSpec(
-            "approach_height", 0.12, 0.08, 0.20,
-            "Height of the tool centre above the block's centre.", ("hover height",),
-        ),
+def _fresh_python(folder: Path, code: str) -> subprocess.CompletedProcess[str]:
+    """Run ``code`` in a fresh interpreter that finds ``folder`` and hammr, and nothing else."""
+    root = Path(__file__).resolve().parents[2]
+    env = {"PYTHONPATH": f"{folder}:{root}", "PATH": "/usr/bin:/bin"}
+    return subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120
     )
-    verbs = frozenset({"hover", "hold"})
-    roles = frozenset({"to", "of", "particle"})
-    object_kinds = GRASPABLE
-
-    def claims(self, w):
-        return any(m.kind in GRASPABLE for m in w.mentions) and "hover" in w.toks
-
-    def read(self, w):
-        block = _of_kind(w, set(GRASPABLE))[0]
-        colour = _colour_of(w, block, "block")
-        spec = TaskSpec(category=self.category, color=colour, objects=(f"{colour} cube",))
-        return spec, _span(block)
-
-    def steps(self, spec):
-        return [raw_step(Primitive.APPROACH_ABOVE, spec.objects[0], ("approach_height",))]
-
-    def reason(self, spec, step, parameters, holding):
-        return (
-            f"Hold the tool centre {length(parameters, 'approach_height')} above the "
-            f"{spec.objects[0]}'s centre, clear of it."
-        )
-
-    def risk(self, spec):
-        return RiskLevel.LOW, "No object is grasped or moved: the tool only hovers."
-
-    def goal_problem(self, spec, state):
-        obj = spec.objects[0]
-        return None if state.pose == ("above", obj) else f"the plan must end above the {obj}"
-
-    def describe(self, plan):
-        return f"hover over the {plan.objects[0]}"
-
-    def asks(self, parameters):
-        return ((f"{parameters.get('color', '')} cube", "target"),)
-'''
-
-
-def _write_plugin(folder: Path) -> None:
-    (folder / "hover_task.py").write_text(textwrap.dedent(HOVER_TASK))
 
 
 @pytest.fixture
 def hover(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[None]:
-    _write_plugin(tmp_path)
+    write_hover_task(tmp_path, "hover_task")
     (tmp_path / "hover_register.py").write_text(
         "from hammr.tasks import register\nfrom hover_task import HoverOver\n"
         "register(HoverOver())\n"
@@ -168,21 +117,14 @@ def test_an_unregistered_task_is_refused_in_a_plan(hover: None) -> None:
 
 
 def test_an_installed_entry_point_is_found_in_a_fresh_interpreter(tmp_path: Path) -> None:
-    _write_plugin(tmp_path)
-    info = tmp_path / "hover_task-0.1.dist-info"
-    info.mkdir()
-    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: hover-task\nVersion: 0.1\n")
-    (info / "entry_points.txt").write_text("[hammr.tasks]\nhover_over = hover_task:HoverOver\n")
+    write_hover_task(tmp_path, "hover_task")
+    install_dist_info(tmp_path, "hover-task", "[hammr.tasks]\nhover_over = hover_task:HoverOver\n")
     code = (
         "from hammr.planner import Planner; from hammr.tasks import registry; "
         "p = Planner().plan('hover over the blue block'); "
         "print(p.task, p.objects[0], [t.name for t in registry.all_tasks()][-1])"
     )
-    root = Path(__file__).resolve().parents[2]
-    env = {"PYTHONPATH": f"{tmp_path}:{root}", "PATH": "/usr/bin:/bin"}
-    out = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120
-    )
+    out = _fresh_python(tmp_path, code)
     assert out.returncode == 0, out.stderr
     assert out.stdout.split() == ["hover_over", "blue", "cube", "hover_over"]
 
@@ -218,10 +160,7 @@ def test_a_language_model_is_offered_the_registered_task(hover: None) -> None:
 
 
 def test_a_broken_entry_point_is_a_typed_error_at_every_question(tmp_path: Path) -> None:
-    info = tmp_path / "broken_task-0.1.dist-info"
-    info.mkdir()
-    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: broken-task\nVersion: 0.1\n")
-    (info / "entry_points.txt").write_text("[hammr.tasks]\nbroken = no_such_module:Task\n")
+    install_dist_info(tmp_path, "broken-task", "[hammr.tasks]\nbroken = no_such_module:Task\n")
     code = (
         "from hammr.errors import InvalidInputError\n"
         "from hammr.planner import Planner\n"
@@ -231,11 +170,7 @@ def test_a_broken_entry_point_is_a_typed_error_at_every_question(tmp_path: Path)
         "    except InvalidInputError as exc:\n"
         "        print(str(exc).splitlines()[0][:60])\n"
     )
-    root = Path(__file__).resolve().parents[2]
-    env = {"PYTHONPATH": f"{tmp_path}:{root}", "PATH": "/usr/bin:/bin"}
-    out = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120
-    )
+    out = _fresh_python(tmp_path, code)
     assert out.returncode == 0, out.stderr
     lines = out.stdout.splitlines()
     assert len(lines) == 2 and all("task plug-in 'broken'" in line for line in lines)

@@ -17,61 +17,7 @@ import sys
 import textwrap
 from pathlib import Path
 
-PLANNING = '''
-"""hover_over: hold the tool above a coloured block (the planning side)."""
-
-from hammr.language.rules import GRASPABLE, TaskSpec, _colour_of, _of_kind, _span
-from hammr.plan import Category, Primitive, RiskLevel
-from hammr.tasks import ParameterSpec, PlanningTask, raw_step
-from hammr.tasks.shared import length
-
-
-class HoverOver(PlanningTask):
-    name = "hover_over"
-    category = Category("hover")
-    summary = "hover over a coloured block ('hover over the red block')"
-    examples = ("hover over the red block",)
-    parameters = (
-        ParameterSpec(
-            "approach_height", 0.12, 0.08, 0.20,
-            "Height of the tool centre above the block's centre.", ("hover height",),
-        ),
-    )
-    verbs = frozenset({"hover", "hold"})
-    roles = frozenset({"to", "of", "particle"})
-    object_kinds = GRASPABLE
-
-    def claims(self, w):
-        return any(m.kind in GRASPABLE for m in w.mentions) and "hover" in w.toks
-
-    def read(self, w):
-        block = _of_kind(w, set(GRASPABLE))[0]
-        colour = _colour_of(w, block, "block")
-        spec = TaskSpec(category=self.category, color=colour, objects=(f"{colour} cube",))
-        return spec, _span(block)
-
-    def steps(self, spec):
-        return [raw_step(Primitive.APPROACH_ABOVE, spec.objects[0], ("approach_height",))]
-
-    def reason(self, spec, step, parameters, holding):
-        return (
-            f"Hold the tool centre {length(parameters, 'approach_height')} above the "
-            f"{spec.objects[0]}'s centre, clear of it."
-        )
-
-    def risk(self, spec):
-        return RiskLevel.LOW, "No object is grasped or moved: the tool only hovers."
-
-    def goal_problem(self, spec, state):
-        obj = spec.objects[0]
-        return None if state.pose == ("above", obj) else f"the plan must end above the {obj}"
-
-    def describe(self, plan):
-        return f"hover over the {plan.objects[0]}"
-
-    def asks(self, parameters):
-        return ((f"{parameters.get('color', '')} cube", "target"),)
-'''
+from plugin_package import install_dist_info, write_hover_task
 
 SIMULATED = '''
 """hover_over on hammr's simulator: a 5 cm block on the table, the tool held above it."""
@@ -130,14 +76,13 @@ print([o.success for o in outcomes])
 
 def _package(folder: Path) -> dict[str, str]:
     """``my_cell``, installed beside hammr as a dist-info on the path, declaring both twins."""
-    (folder / "my_cell_tasks.py").write_text(textwrap.dedent(PLANNING))
+    write_hover_task(folder, "my_cell_tasks")
     (folder / "my_cell_sim.py").write_text(textwrap.dedent(SIMULATED))
-    dist = folder / "my_cell-0.1.dist-info"
-    dist.mkdir()
-    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: my-cell\nVersion: 0.1\n")
-    (dist / "entry_points.txt").write_text(
+    install_dist_info(
+        folder,
+        "my-cell",
         "[hammr.tasks]\nhover_over = my_cell_tasks:HoverOver\n\n"
-        "[hammr.sim_tasks]\nhover_over = my_cell_sim:HoverOverSim\n"
+        "[hammr.sim_tasks]\nhover_over = my_cell_sim:HoverOverSim\n",
     )
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join([str(folder), env.get("PYTHONPATH", "")])
