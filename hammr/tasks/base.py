@@ -18,6 +18,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, ClassVar, Literal
 
+from hammr.errors import InvalidInputError
 from hammr.plan import Category, Parameter, Plan, Primitive, RiskLevel, Step
 
 if TYPE_CHECKING:
@@ -158,6 +159,14 @@ class PlanningTask(ABC):
     """A published result to show beside hammr's own, if any."""
     order: ClassVar[int] = 1000
     """Where it is listed (lower first; the built-in tasks take 10-60)."""
+    description: ClassVar[str | None] = None
+    """The task in a few words for a plan's rendering, a template of ``{object}`` (the plan's
+    first object), ``{destination}`` and ``{count}`` ("press the {object}"); ``None``: the
+    task overrides :meth:`describe`."""
+    perceived: ClassVar[tuple[tuple[str, str], ...] | None] = None
+    """What perception is asked to find, ``(phrase, role)`` pairs whose phrases are templates
+    of a variation's parameters (``("{color} cube", "target")``; a parameter the variation
+    lacks reads as empty); ``None``: the task overrides :meth:`asks`."""
 
     verbs: ClassVar[frozenset[str]] = frozenset()
     nouns: ClassVar[Mapping[str, str]] = {}
@@ -243,16 +252,25 @@ class PlanningTask(ABC):
         """A precondition of ``step`` of this task's own, beyond the shared sequence rule."""
         return None
 
-    @abstractmethod
     def describe(self, plan: Plan) -> str:
-        """The task in a few words for the plan's rendering ("press the red button")."""
+        """The task in a few words for the plan's rendering ("press the red button"): the
+        :attr:`description` filled in from ``plan``."""
+        if self.description is None:
+            raise _undeclared(self, "description", "describe")
+        return self.description.format(
+            object=plan.objects[0], destination=plan.destination, count=plan.count
+        )
 
     # ---------------------------------------------------------------- perception
-    @abstractmethod
     def asks(self, parameters: Mapping[str, object]) -> tuple[tuple[str, str], ...]:
         """What perception is asked to find for a variation's ``parameters`` (the robot's
         task parameters, e.g. ``{"color": "red"}``): ``(phrase, role)`` pairs, role one of
-        ``target``, ``button``, ``zone``, ``rubbish``, ``bin``, ``plane``."""
+        ``target``, ``button``, ``zone``, ``rubbish``, ``bin``, ``plane``; by default
+        :attr:`perceived` filled in from ``parameters``."""
+        if self.perceived is None:
+            raise _undeclared(self, "perceived", "asks")
+        values = _Blank(parameters)
+        return tuple((phrase.format_map(values), role) for phrase, role in self.perceived)
 
     # ---------------------------------------------------------------- derived
     def hint_for_model(self) -> str:
@@ -271,3 +289,30 @@ class PlanningTask(ABC):
 
     def __repr__(self) -> str:
         return f"<task {self.name} ({self.category.value})>"
+
+
+class _Blank(dict[str, object]):
+    """A variation's parameters, an absent one reading as empty (``parameters.get(k, "")``)."""
+
+    def __missing__(self, key: str) -> str:
+        return ""
+
+
+def check_declared(task: PlanningTask) -> None:
+    """Refuse a task that neither sets :attr:`~PlanningTask.description` nor overrides
+    ``describe``, or likewise ``perceived`` and ``asks``.
+
+    Raises:
+        InvalidInputError: naming the attribute to set.
+    """
+    for attribute, method in (("description", "describe"), ("perceived", "asks")):
+        overridden = getattr(type(task), method) is not getattr(PlanningTask, method)
+        if getattr(task, attribute) is None and not overridden:
+            raise _undeclared(task, attribute, method)
+
+
+def _undeclared(task: PlanningTask, attribute: str, method: str) -> InvalidInputError:
+    return InvalidInputError(
+        f"Task {task.name} declares no {attribute}; set the class attribute {attribute} or "
+        f"override {method}()."
+    )

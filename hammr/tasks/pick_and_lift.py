@@ -29,7 +29,7 @@ from hammr.language.rules import (
     stacking,
     supported,
 )
-from hammr.plan import Category, Parameter, Plan, RiskLevel, Step
+from hammr.plan import Category, Parameter, RiskLevel, Step
 from hammr.plan import Primitive as P
 from hammr.tasks.base import PlanningTask, ReferenceFigures, SequenceState, raw_step
 from hammr.tasks.registry import register
@@ -53,6 +53,8 @@ class PickAndLift(PlanningTask):
     )
     examples = ("pick up the red block and lift it up to the target",)
     order = 30
+    description = "pick up the {object} and lift it into the {destination}"
+    perceived = (("{color} cube", "target"), ("lift target", "zone"))
     model_hint = "pick up a coloured block and lift it to the lift target"
     reference = ReferenceFigures(12, 15, "grasp misalignment")
     parameters = grasp_parameters()
@@ -115,12 +117,6 @@ class PickAndLift(PlanningTask):
         if state.holding != obj or state.pose != ("above", spec.destination):
             return f"the plan must end holding the {obj} at the {spec.destination}"
         return None
-
-    def describe(self, plan: Plan) -> str:
-        return f"pick up the {plan.objects[0]} and lift it into the {plan.destination}"
-
-    def asks(self, parameters: Mapping[str, object]) -> tuple[tuple[str, str], ...]:
-        return ((f"{parameters.get('color', '')} cube", "target"), ("lift target", "zone"))
 
 
 def _read(w: _Words) -> tuple[TaskSpec, set[int]]:

@@ -35,7 +35,7 @@ from hammr.language.rules import (
     perceived_destination,
     supported,
 )
-from hammr.plan import Category, Parameter, Plan, RiskLevel
+from hammr.plan import Category, Parameter, RiskLevel
 from hammr.tasks.registry import register
 from hammr.tasks.shared import (
     PutDownTask,
@@ -55,6 +55,8 @@ class PlaceOn(PutDownTask):
     summary = "put one block on another ('put the red block on the green block')"
     examples = ("put the red block on the green block",)
     order = 60
+    description = "pick up the {object} and put it on the {destination}"
+    perceived = (("{color} cube", "object"), ("{destination}", "destination"))
     model_hint = "put one coloured block on a block of another colour"
     destination_hint = '"COLOUR cube" (the block it goes on)'
     parameters = (
@@ -100,16 +102,6 @@ class PlaceOn(PutDownTask):
             RiskLevel.MEDIUM,
             f"One object is grasped by friction and set down on the {spec.destination}: a "
             "misplaced release can topple it or push the object below aside.",
-        )
-
-    def describe(self, plan: Plan) -> str:
-        return f"pick up the {plan.objects[0]} and put it on the {plan.destination}"
-
-    def asks(self, parameters: Mapping[str, object]) -> tuple[tuple[str, str], ...]:
-        colour = parameters.get("color", "")
-        return (
-            (f"{colour} cube", "object"),
-            (str(parameters.get("destination", "")), "destination"),
         )
 
 

@@ -25,7 +25,7 @@ from hammr.language.rules import (
     object_phrase,
     supported,
 )
-from hammr.plan import Category, Parameter, Plan, RiskLevel, Step
+from hammr.plan import Category, Parameter, RiskLevel, Step
 from hammr.plan import Primitive as P
 from hammr.tasks.base import ParameterSpec, PlanningTask, ReferenceFigures, SequenceState, raw_step
 from hammr.tasks.registry import register
@@ -42,6 +42,8 @@ class PushButton(PlanningTask):
     summary = "push a button ('push the maroon button')"
     examples = ("push the maroon button", "press the button to turn on the green light")
     order = 20
+    description = "press the {object}"
+    perceived = (("{color} button", "button"),)
     model_hint = "press a coloured button"
     reference = ReferenceFigures(15, 15, None)
     parameters = (
@@ -151,12 +153,6 @@ class PushButton(PlanningTask):
 
     def goal_problem(self, spec: TaskSpec, state: SequenceState) -> str | None:
         return None if state.pressed else f"the plan must PRESS the {spec.objects[0]}"
-
-    def describe(self, plan: Plan) -> str:
-        return f"press the {plan.objects[0]}"
-
-    def asks(self, parameters: Mapping[str, object]) -> tuple[tuple[str, str], ...]:
-        return ((f"{parameters.get('color', '')} button", "button"),)
 
 
 def _read(w: _Words) -> tuple[TaskSpec, set[int]]:

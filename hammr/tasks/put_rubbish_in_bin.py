@@ -24,7 +24,7 @@ from hammr.language.rules import (
     _Words,
     supported,
 )
-from hammr.plan import Category, Parameter, Plan, RiskLevel
+from hammr.plan import Category, Parameter, RiskLevel
 from hammr.tasks.base import ReferenceFigures
 from hammr.tasks.registry import register
 from hammr.tasks.shared import (
@@ -45,6 +45,8 @@ class PutRubbishInBin(PutDownTask):
     summary = "put the rubbish in the bin ('put rubbish in bin')"
     examples = ("put rubbish in bin", "throw the rubbish away")
     order = 40
+    description = "pick up the {object} and put it in the {destination}"
+    perceived = (("rubbish", "rubbish"), ("bin", "bin"))
     model_hint = "put the rubbish into the bin"
     reference = ReferenceFigures(12, 15, "perception noise")
     parameters = (
@@ -117,12 +119,6 @@ class PutRubbishInBin(PutDownTask):
             "One object is grasped by friction and carried over the bin's rim: a slip can drop "
             "it outside the bin.",
         )
-
-    def describe(self, plan: Plan) -> str:
-        return f"pick up the {plan.objects[0]} and put it in the {plan.destination}"
-
-    def asks(self, parameters: Mapping[str, object]) -> tuple[tuple[str, str], ...]:
-        return (("rubbish", "rubbish"), ("bin", "bin"))
 
 
 def _read(w: _Words) -> tuple[TaskSpec, set[int]]:

@@ -27,7 +27,7 @@ from hammr.language.rules import (
     _Words,
     supported,
 )
-from hammr.plan import Category, Parameter, Plan, RiskLevel, Step
+from hammr.plan import Category, Parameter, RiskLevel, Step
 from hammr.plan import Primitive as P
 from hammr.tasks.base import PlanningTask, ReferenceFigures, SequenceState, raw_step
 from hammr.tasks.registry import register
@@ -44,6 +44,8 @@ class ReachTarget(PlanningTask):
     summary = "reach a coloured target sphere ('reach the red target')"
     examples = ("reach the red target", "move the gripper to the navy target")
     order = 10
+    description = "move the tool to the {object}"
+    perceived = (("{color} sphere", "target"),)
     model_hint = "move the gripper to a coloured target sphere"
     reference = ReferenceFigures(15, 15, None)
     parameters = (
@@ -116,12 +118,6 @@ class ReachTarget(PlanningTask):
         if state.pose != ("at", obj):
             return f"the plan must end with MOVE_TO({obj}) to reach it"
         return None
-
-    def describe(self, plan: Plan) -> str:
-        return f"move the tool to the {plan.objects[0]}"
-
-    def asks(self, parameters: Mapping[str, object]) -> tuple[tuple[str, str], ...]:
-        return ((f"{parameters.get('color', '')} sphere", "target"),)
 
 
 def _read(w: _Words) -> tuple[TaskSpec, set[int]]:

@@ -21,7 +21,7 @@ from typing import Generic, TypeVar
 
 from hammr.errors import InvalidInputError
 from hammr.plan import Category
-from hammr.tasks.base import PlanningTask
+from hammr.tasks.base import PlanningTask, check_declared
 
 __all__ = [
     "ENTRY_POINT_GROUP",
@@ -54,7 +54,8 @@ def register(task: PlanningTask) -> PlanningTask:
     Raises:
         InvalidInputError: ``task`` is not a :class:`PlanningTask` instance, its name or kind
             is malformed, another task has its name, or it gives an edit alias or a noun a
-            registered task already uses for something else.
+            registered task already uses for something else, or it neither declares nor
+            overrides how it is described or what perception is asked to find.
     """
     if not isinstance(task, PlanningTask):
         raise InvalidInputError(
@@ -70,6 +71,7 @@ def register(task: PlanningTask) -> PlanningTask:
             f"Task {name}'s category must be a snake_case hammr.plan.Category, e.g. "
             f"Category('slide'), not {kind!r}."
         )
+    check_declared(task)
     with _lock:
         if name in _tasks:
             raise InvalidInputError(

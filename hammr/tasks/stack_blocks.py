@@ -30,7 +30,7 @@ from hammr.language.rules import (
     stacking,
     supported,
 )
-from hammr.plan import Category, Parameter, Plan, RiskLevel, Step, format_length, place_height
+from hammr.plan import Category, Parameter, RiskLevel, Step, format_length, place_height
 from hammr.plan import Primitive as P
 from hammr.tasks.base import ParameterSpec, PlanningTask, ReferenceFigures, SequenceState, raw_step
 from hammr.tasks.registry import register
@@ -58,6 +58,8 @@ class StackBlocks(PlanningTask):
     summary = "stack 2-4 blocks of one colour ('stack 3 green blocks')"
     examples = ("stack 2 red blocks", "place 2 of the red cubes on top of each other")
     order = 50
+    description = "stack {count} x {object} on the {destination}"
+    perceived = (("{color} cube", "target"), ("target plane", "plane"))
     model_hint = "stack 2 to 4 blocks of one colour on the target plane"
     reference = ReferenceFigures(13, 15, "placement instability")
     parameters = (
@@ -186,12 +188,6 @@ class StackBlocks(PlanningTask):
         if state.delivered != spec.count or state.holding:
             return f"the plan must place {spec.count} blocks on the {spec.destination} and let go"
         return None
-
-    def describe(self, plan: Plan) -> str:
-        return f"stack {plan.count} x {plan.objects[0]} on the {plan.destination}"
-
-    def asks(self, parameters: Mapping[str, object]) -> tuple[tuple[str, str], ...]:
-        return ((f"{parameters.get('color', '')} cube", "target"), ("target plane", "plane"))
 
 
 def _read(w: _Words) -> tuple[TaskSpec, set[int]]:
