@@ -15,13 +15,10 @@ from hammr.language.rules import (
     LIFT_VERBS,
     PlanningError,
     TaskSpec,
-    _colour_of,
     _grasping,
     _has_verb,
-    _no_count,
     _no_verb,
     _of_kind,
-    _one_object,
     _several_colours,
     _span,
     _Words,
@@ -37,6 +34,7 @@ from hammr.tasks.shared import (
     grasp_cycle,
     grasp_parameters,
     grasp_reason,
+    one_object_named,
     open_reason,
 )
 
@@ -148,10 +146,7 @@ def _read(w: _Words) -> tuple[TaskSpec, set[int]]:
             f"The lift target has no colour ({w.text!r}); name the colour of the block: 'pick "
             f"up the red block and lift it to the target'. {supported()}"
         )
-    _no_count(w)
-    _one_object(w)
-    noun = "block" if obj.kind == "cube" else obj.noun or "object"
-    colour = _colour_of(w, obj, noun)
+    noun, colour = one_object_named(w, obj)
     if not _has_verb(w, Category.PICK_AND_LIFT):
         raise _no_verb(w, noun)
     if not _grasping(w):  # "move the red block into the zone" may slide it along the table

@@ -20,12 +20,9 @@ from hammr.language.rules import (
     STACK_VERBS,
     PlanningError,
     TaskSpec,
-    _colour_of,
     _has_verb,
-    _no_count,
     _no_verb,
     _of_kind,
-    _one_object,
     _placing,
     _several_colours,
     _span,
@@ -42,6 +39,8 @@ from hammr.tasks.shared import (
     drop_spec,
     grasp_parameters,
     length,
+    noun_of,
+    one_object_named,
 )
 
 __all__ = ["PlaceOn"]
@@ -130,11 +129,8 @@ def _read(w: _Words) -> tuple[TaskSpec, set[int]]:
             f"Put one block on one other block ({w.text!r}); to stack several blocks of one "
             f"colour say 'stack 3 red blocks'. {supported()}"
         )
-    _no_count(w)
-    _one_object(w)
-    noun = "block" if first.kind == "cube" else first.noun or "object"
-    colour = _colour_of(w, first, noun)
-    dest_noun = "block" if second.kind == "cube" else second.noun or "object"
+    noun, colour = one_object_named(w, first)
+    dest_noun = noun_of(second)
     if len(set(second.colors)) > 1:
         raise _several_colours(w, list(dict.fromkeys(second.colors)))
     if not second.colors:

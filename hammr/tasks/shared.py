@@ -10,10 +10,12 @@ from abc import abstractmethod
 from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, ClassVar
 
+from hammr.language.rules import _colour_of, _no_count, _one_object
 from hammr.plan import Parameter, Primitive, Step, format_length
 from hammr.tasks.base import ParameterSpec, PlanningTask, SequenceState, raw_step
 
 if TYPE_CHECKING:
+    from hammr.language.reading import _Mention, _Words
     from hammr.language.spec import TaskSpec
 
 __all__ = [
@@ -35,6 +37,8 @@ __all__ = [
     "grasp_spec",
     "length",
     "lift_spec",
+    "noun_of",
+    "one_object_named",
     "open_reason",
     "put_down_steps",
     "released_problem",
@@ -173,6 +177,25 @@ def retract_reason(params: Mapping[str, Parameter], what: str) -> str:
         f"Rise by {length(params, 'approach_height')}, back along the way in (straight up "
         f"after a vertical descent or a place), so {what}."
     )
+
+
+def noun_of(mention: _Mention) -> str:
+    """What a refusal calls an object: "block" for a cube, else its noun ("object" if none)."""
+    return "block" if mention.kind == "cube" else mention.noun or "object"
+
+
+def one_object_named(w: _Words, mention: _Mention) -> tuple[str, str]:
+    """The noun and colour of the one object ``mention`` a command acts on (``("block",
+    "red")``).
+
+    Raises:
+        PlanningError: the command gives a number, names a second object, or gives the object
+            no single colour.
+    """
+    _no_count(w)
+    _one_object(w)
+    noun = noun_of(mention)
+    return noun, _colour_of(w, mention, noun)
 
 
 def put_down_steps(spec: TaskSpec) -> list[Step]:
