@@ -15,13 +15,10 @@ from hammr.language.rules import (
     LIFT_VERBS,
     PlanningError,
     TaskSpec,
-    _colour_of,
     _grasping,
     _has_verb,
-    _no_count,
     _no_verb,
     _of_kind,
-    _one_object,
     _several_colours,
     _span,
     _Words,
@@ -29,29 +26,19 @@ from hammr.language.rules import (
     stacking,
     supported,
 )
-from hammr.plan import (
-    Category,
-    Parameter,
-    Plan,
-    Primitive,
-    RiskLevel,
-    Step,
-)
+from hammr.plan import Category, Parameter, RiskLevel, Step
+from hammr.plan import Primitive as P
 from hammr.tasks.base import PlanningTask, ReferenceFigures, SequenceState, raw_step
 from hammr.tasks.registry import register
 from hammr.tasks.shared import (
-    APPROACH,
-    approach_spec,
     grasp_cycle,
+    grasp_parameters,
     grasp_reason,
-    grasp_spec,
-    lift_spec,
+    one_object_named,
     open_reason,
 )
 
 __all__ = ["PickAndLift"]
-
-P = Primitive
 
 
 class PickAndLift(PlanningTask):
@@ -64,13 +51,11 @@ class PickAndLift(PlanningTask):
     )
     examples = ("pick up the red block and lift it up to the target",)
     order = 30
+    description = "pick up the {object} and lift it into the {destination}"
+    perceived = (("{color} cube", "target"), ("lift target", "zone"))
     model_hint = "pick up a coloured block and lift it to the lift target"
     reference = ReferenceFigures(12, 15, "grasp misalignment")
-    parameters = (
-        approach_spec(0.15, 0.10, 0.20, APPROACH),
-        grasp_spec(),
-        lift_spec(0.10, 0.05, 0.20),
-    )
+    parameters = grasp_parameters()
     verbs = GRASP_VERBS | LIFT_VERBS | CARRY_VERBS | {"hoist", "elevate"}
     roles = frozenset({"to", "of", "particle", "on"})
     table_anywhere = True
@@ -131,12 +116,6 @@ class PickAndLift(PlanningTask):
             return f"the plan must end holding the {obj} at the {spec.destination}"
         return None
 
-    def describe(self, plan: Plan) -> str:
-        return f"pick up the {plan.objects[0]} and lift it into the {plan.destination}"
-
-    def asks(self, parameters: Mapping[str, object]) -> tuple[tuple[str, str], ...]:
-        return ((f"{parameters.get('color', '')} cube", "target"), ("lift target", "zone"))
-
 
 def _read(w: _Words) -> tuple[TaskSpec, set[int]]:
     objects = _of_kind(w, set(GRASPABLE))
@@ -167,10 +146,7 @@ def _read(w: _Words) -> tuple[TaskSpec, set[int]]:
             f"The lift target has no colour ({w.text!r}); name the colour of the block: 'pick "
             f"up the red block and lift it to the target'. {supported()}"
         )
-    _no_count(w)
-    _one_object(w)
-    noun = "block" if obj.kind == "cube" else obj.noun or "object"
-    colour = _colour_of(w, obj, noun)
+    noun, colour = one_object_named(w, obj)
     if not _has_verb(w, Category.PICK_AND_LIFT):
         raise _no_verb(w, noun)
     if not _grasping(w):  # "move the red block into the zone" may slide it along the table
