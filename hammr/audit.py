@@ -63,8 +63,9 @@ from hammr.chain import (
     replace_file,
     seal,
 )
-from hammr.errors import BackendError, InvalidInputError
+from hammr.errors import AuditLogError, BackendError, InvalidInputError
 from hammr.installation import installation_key
+from hammr.regular_file import NotRegularFile, open_regular
 
 __all__ = [
     "GENESIS",
@@ -245,23 +246,49 @@ def _anchor_file(file: Path, anchor: str | os.PathLike[str] | bool | None) -> Pa
     raise InvalidInputError("anchor= must be a path, None (the log's own) or False (none).")
 
 
+def _open_log(file: Path, *, exclusive: bool, create: bool) -> IO[bytes]:
+    """``file`` opened, unbuffered, for reading and appending (``exclusive``) or reading only;
+    never blocking, and only when it is a regular file (or a link to one)."""
+    flags = os.O_RDWR | os.O_APPEND | (os.O_CREAT if create else 0) if exclusive else os.O_RDONLY
+    what = "nothing was written" if exclusive else "it was not read"
+    try:
+        fd = open_regular(file, flags, 0o644, follow=True)
+    except NotRegularFile as exc:
+        raise AuditLogError(
+            f"The audit log {file} is {exc.kind}, not a regular file; {what}. Move it aside and "
+            "restore the log from a copy, or open a new log at another path."
+        ) from None
+    except FileNotFoundError:
+        raise AuditLogError(
+            f"The audit log {file} disappeared while it was being opened; {what}. Restore "
+            "it, or open a new log."
+        ) from None
+    except OSError as exc:
+        raise AuditLogError(
+            f"The audit log {file} cannot be opened ({exc.strerror}); {what}. Make it a "
+            "readable regular file again, or open a new log at another path."
+        ) from None
+    return os.fdopen(fd, "r+b" if exclusive else "rb", buffering=0)
+
+
+def _read_all(f: IO[bytes]) -> bytes:
+    """Every byte of the open log ``f``, from its start."""
+    f.seek(0)
+    return f.read()
+
+
 @contextmanager
 def _locked(
     file: Path, *, exclusive: bool, timeout: float, create: bool = False
 ) -> Iterator[IO[bytes]]:
     """``file`` opened for appending (``exclusive``) or reading, and locked, waiting up to
-    ``timeout`` seconds for another writer. Only ``create`` makes a missing file."""
-    if exclusive:
-        flags = os.O_WRONLY | os.O_APPEND | (os.O_CREAT if create else 0)
-        try:
-            f: IO[bytes] = os.fdopen(os.open(file, flags, 0o644), "ab")
-        except FileNotFoundError:
-            raise InvalidInputError(
-                f"The audit log {file} disappeared while it was being opened; nothing was "
-                "written. Restore it, or open a new log."
-            ) from None
-    else:
-        f = file.open("rb")
+    ``timeout`` seconds for another writer. Only ``create`` makes a missing file.
+
+    Raises:
+        AuditLogError: the file is no regular file, disappeared or cannot be opened.
+        BackendError: another writer held its lock for ``timeout`` seconds.
+    """
+    f = _open_log(file, exclusive=exclusive, create=create)
     try:
         deadline = time.monotonic() + timeout
         mode = fcntl.LOCK_EX if exclusive else fcntl.LOCK_SH
@@ -318,22 +345,25 @@ def verify(
 
     Raises:
         InvalidInputError: there is no file at ``path`` (the message says what its anchor
-            records, if it has one), the key is malformed, or ``anchor`` names no file.
+            records, if it has one), the key is malformed, or ``anchor`` names no file;
+            :class:`~hammr.errors.AuditLogError` (one of them): what is at ``path`` is no
+            regular file (a directory, a named pipe, a device: refused without blocking) or
+            cannot be read.
         BackendError: a writer held the log's lock for ``lock_timeout`` seconds.
     """
     file = Path(path)
     given = _key(key)
     where = _anchor_file(file, anchor)
-    if not file.is_file():
+    if not os.path.lexists(file):
         kept, _ = _read_anchor(where)
         said = "" if kept is None else f" {_missing_said(kept, where)}"
         raise InvalidInputError(f"There is no audit log at {file}.{said}")
     try:
         with _locked(file, exclusive=False, timeout=float(lock_timeout)) as f:
-            raw = f.read()
+            raw = _read_all(f)
             state = _State(raw, _read_head(file), _read_anchor(where))
     except OSError as exc:
-        raise InvalidInputError(f"The audit log {file} cannot be read: {exc}.") from None
+        raise AuditLogError(f"The audit log {file} cannot be read: {exc}.") from None
     secret = given
     if secret is None and (_keyed_bytes(raw) or (state.anchor[0] and state.anchor[0].keyed)):
         secret = installation_key(create=False)
@@ -509,22 +539,25 @@ class AuditLog:
         self._lock = threading.Lock()
         self._seq = 0
         self._head = GENESIS
+        self._end = 0  # the log's length in bytes after this writer's last record
+        self._last = b""  # that record's line, newline included
         self._anchor = anchor_path(self.path, create=True) if anchored else None
-        if not self.path.exists():
+        if not os.path.lexists(self.path):
             self._refuse_missing()
             return
-        with self._exclusive(), self._lock:
-            self._load()
+        with self._exclusive() as f, self._lock:
+            self._load(f)
             if self._anchor is not None and not self._anchor.exists():
                 self._write_anchor()
 
-    def _read(self) -> _State:
-        """The log's bytes, head file and anchor (under the log's lock)."""
-        return _State(self.path.read_bytes(), _read_head(self.path), _read_anchor(self._anchor))
+    def _read(self, f: IO[bytes]) -> _State:
+        """The bytes of the open log ``f``, its head file and anchor (under the log's lock)."""
+        return _State(_read_all(f), _read_head(self.path), _read_anchor(self._anchor))
 
-    def _load(self) -> None:
+    def _load(self, f: IO[bytes]) -> None:
         where = self._anchor if self._anchor is not None and self._anchor.exists() else None
-        report = _check(self.path, self._read(), self._key, where, None)
+        state = self._read(f)
+        report = _check(self.path, state, self._key, where, None)
         if not report.ok:
             if report.by_anchor:
                 advice = (
@@ -533,31 +566,33 @@ class AuditLog:
                 )
             else:
                 advice = "Move it aside and start a new log."
-            raise InvalidInputError(
+            raise AuditLogError(
                 f"The audit log {self.path} fails verification ({report.problem}); refusing "
                 f"to append to it. {advice}"
             )
         self._seq, self._head = report.records, report.head
+        raw = state.raw
+        self._end, self._last = len(raw), raw[raw.rfind(b"\n", 0, len(raw) - 1) + 1 :]
 
     def _refuse_missing(self) -> None:
         """Refuse a log that is not there although its head file, its anchor or this writer
         says it held records (it was deleted or moved); otherwise it is a new log."""
         where = head_path(self.path)
-        if where.exists():
-            raise InvalidInputError(
+        if os.path.lexists(where):
+            raise AuditLogError(
                 f"The audit log {self.path} is missing, but its head file {where} is there: "
                 "the log was deleted or moved. Restore it, or move the head file aside too "
                 "to start a new log here."
             )
         if self._seq:
-            raise InvalidInputError(
+            raise AuditLogError(
                 f"The audit log {self.path} was deleted after this writer wrote {self._seq} "
                 "records to it; nothing was written. Restore it, or open a new log."
             )
         kept, problem = _read_anchor(self._anchor)
         if problem is not None or (kept is not None and kept.records):
             said = problem or _missing_said(kept, self._anchor)  # type: ignore[arg-type]
-            raise InvalidInputError(
+            raise AuditLogError(
                 f"The audit log {self.path} is missing: {said} To start a new log at this "
                 f"path on purpose, remove that anchor first; nothing was written."
             )
@@ -583,10 +618,10 @@ class AuditLog:
     def verify(self) -> AuditReport:
         """:func:`verify` of this log with its own key and anchor (no key is looked up)."""
         where = self._anchor if self._anchor is not None and self._anchor.exists() else None
-        if not self.path.is_file():
+        if not os.path.lexists(self.path):
             raise InvalidInputError(f"There is no audit log at {self.path}.")
-        with _locked(self.path, exclusive=False, timeout=self._timeout):
-            state = self._read()
+        with _locked(self.path, exclusive=False, timeout=self._timeout) as f:
+            state = self._read(f)
         return _check(self.path, state, self._key, where, None)
 
     def describe(self, *, check: bool = True) -> dict[str, Any]:
@@ -605,8 +640,12 @@ class AuditLog:
             "verified": None,
             "problem": None,
         }
-        if check and self.path.is_file():
-            report = self.verify()
+        if check and os.path.lexists(self.path):
+            try:
+                report = self.verify()
+            except AuditLogError as exc:  # no regular file in the log's place
+                out.update(verified=False, problem=str(exc))
+                return out
             out.update(
                 records=report.records,
                 head=report.head,
@@ -634,10 +673,13 @@ class AuditLog:
                 values are converted).
 
         Raises:
-            InvalidInputError: a bad event name or a value that cannot be recorded, or the log
-                was changed, rolled back or deleted by someone else since; nothing is written.
+            InvalidInputError: a bad event name or a value that cannot be recorded; nothing is
+                written.
+            AuditLogError: (an InvalidInputError) the log was changed, cut, rolled back,
+                replaced or deleted by someone else since this writer's last record, or what
+                is at its path is no regular file; nothing is written.
             BackendError: another writer held the log's lock for ``lock_timeout`` seconds, or
-                the anchor could not be written (the record was).
+                the head file or anchor could not be written (the record was).
         """
         if not isinstance(event, str) or not _EVENT.match(event):
             raise InvalidInputError(
@@ -646,10 +688,10 @@ class AuditLog:
             )
         body = _plain(dict(data), "data")
         with self._lock:
-            if not self.path.exists():
+            if not os.path.lexists(self.path):
                 self._refuse_missing()
             with self._exclusive(create=True) as f:
-                self._catch_up()
+                self._catch_up(f)
                 unsealed = {
                     "seq": self._seq + 1,
                     "time": _dt.datetime.now(_dt.timezone.utc).isoformat(),
@@ -658,22 +700,38 @@ class AuditLog:
                     "prev": self._head,
                 }
                 rec = seal(unsealed, _FORM, self._key)
-                f.write(_FORM.encode(rec) + b"\n")
+                line = _FORM.encode(rec) + b"\n"
+                f.write(line)
                 f.flush()
                 if self._fsync:
                     os.fsync(f.fileno())
                 self._seq += 1
                 self._head = rec["hash"]
+                self._end, self._last = f.tell(), line  # O_APPEND: the end of this record
                 self._write_head()
                 self._write_anchor()
         return rec
 
-    def _size(self) -> int:
-        return self.path.stat().st_size
+    def _unchanged(self, f: IO[bytes]) -> bool:
+        """Whether the open log ``f`` ends, byte for byte, where this writer left it: as long
+        as it was, with this writer's last record as its last line (two system calls)."""
+        if os.fstat(f.fileno()).st_size != self._end:
+            return False
+        n = len(self._last)
+        return os.pread(f.fileno(), n, self._end - n) == self._last
 
-    def _catch_up(self) -> None:
+    def _catch_up(self, f: IO[bytes]) -> None:
         """Take up records another writer appended since this one last wrote, and refuse a log
-        rolled back or rewritten meanwhile (under the lock)."""
+        cut, rolled back, replaced or rewritten meanwhile (under the lock).
+
+        The log itself, its head file and its anchor must all still end where this writer
+        left them; otherwise the whole log is verified again, and must still hold this
+        writer's last record where it wrote it.
+
+        Raises:
+            AuditLogError: the log fails verification, or no longer holds this writer's last
+                record (it was cut or replaced under it, the head file left as it was).
+        """
         kept, _ = _read_head(self.path)
         anchor, _ = _read_anchor(self._anchor)
         anchor_agrees = self._anchor is None or (
@@ -684,18 +742,38 @@ class AuditLog:
             and kept is not None
             and kept["records"] == self._seq
             and kept["head"] == self._head
+            and self._unchanged(f)
         ):
             return
         new = self._anchor is None or anchor is None or anchor.records == 0
-        if kept is None and self._seq == 0 and self._size() == 0 and new:
+        if kept is None and self._seq == 0 and self._end == 0 and new and self._unchanged(f):
             return
-        self._load()
+        seq, head, end, last = self._seq, self._head, self._end, self._last
+        self._load(f)
+        if self._seq < seq or _read_all(f)[end - len(last) : end] != last:
+            self._seq, self._head, self._end, self._last = seq, head, end, last
+            raise AuditLogError(
+                f"The audit log {self.path} changed under this writer: it no longer holds "
+                f"record {seq} (hash {head[:12]}) where this writer wrote it (it was cut, "
+                "replaced or rewritten, and its head file and anchor agree with what is "
+                "there now); nothing was written. Restore the log from a copy, or open a new "
+                "log at another path."
+            )
 
     def _write_head(self) -> None:
         """Replace the head file beside the log (mode 0644, as the log)."""
         signed = None if self._key is None else mac(self._key, _head_text(self._seq, self._head))
         blob = _FORM.text({"records": self._seq, "head": self._head, "mac": signed})
-        replace_file(head_path(self.path), blob + "\n", mode=0o644, fsync=self._fsync)
+        where = head_path(self.path)
+        try:
+            replace_file(where, blob + "\n", mode=0o644, fsync=self._fsync)
+        except OSError as exc:
+            raise BackendError(
+                f"The audit log's head file {where} cannot be written ({exc.strerror}); the "
+                "last record was written, but the log no longer opens until its head file is "
+                "repaired. Make the log's folder writable (remove what stands in the head "
+                "file's place), then restore the log or open a new one."
+            ) from None
 
     def _write_anchor(self) -> None:
         if self._anchor is not None:

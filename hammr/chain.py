@@ -29,11 +29,13 @@ from pathlib import Path
 from typing import Any
 
 from hammr.errors import InvalidInputError
+from hammr.regular_file import open_regular
 
 __all__ = [
     "COMPACT_UTF8",
     "GENESIS",
     "MAX_DEPTH",
+    "MAX_SMALL_FILE",
     "MIN_KEY_BYTES",
     "SPACED_ASCII",
     "Form",
@@ -252,13 +254,27 @@ def loads_strict(raw: bytes) -> tuple[Any, str | None]:
     return value, None
 
 
+MAX_SMALL_FILE = 64 * 1024
+"""The most bytes :func:`load_file` reads: a head or an anchor is well under a kilobyte."""
+
+
 def load_file(where: Path) -> tuple[Any, str | None]:
     """The JSON value of the small file at ``where`` (read as :func:`loads_strict` reads a
     line) and ``None``, or ``None`` and what is wrong (``"cannot be read"`` or
-    :func:`loads_strict`'s sentence). Never raises."""
+    :func:`loads_strict`'s sentence). Never raises, and never blocks: a named pipe, a
+    directory, a device or a link in the file's place cannot be read (such files are only
+    ever replaced by renaming, never linked), and neither can a file larger than
+    :data:`MAX_SMALL_FILE`."""
     try:
-        raw = where.read_bytes()
+        fd = open_regular(where, follow=False)
     except OSError:
+        return None, "cannot be read"
+    try:
+        with os.fdopen(fd, "rb") as f:
+            raw = f.read(MAX_SMALL_FILE + 1)
+    except OSError:
+        return None, "cannot be read"
+    if len(raw) > MAX_SMALL_FILE:
         return None, "cannot be read"
     return loads_strict(raw)
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 __all__ = [
     "ApprovalError",
+    "AuditLogError",
     "BackendError",
     "EditError",
     "HammrError",
@@ -32,6 +33,11 @@ class InvalidInputError(HammrError, ValueError):
 
 class InputTooLargeError(InvalidInputError):
     """A request, a line or a value is larger than hammr accepts (see hammr.operator.limits)."""
+
+
+class AuditLogError(InvalidInputError):
+    """The audit log cannot be written as it stands: it fails verification, was changed, cut,
+    replaced or removed under its writer, or is no regular file; nothing was written."""
 
 
 class WorkspaceError(InvalidInputError):

@@ -42,6 +42,7 @@ from hammr.backend_compat import adapt
 from hammr.backend_view import ProtocolView
 from hammr.errors import (
     ApprovalError,
+    AuditLogError,
     EditError,
     HammrError,
     InvalidInputError,
@@ -339,12 +340,24 @@ def run(
             scene = execution.scene
     except KeyboardInterrupt:
         problem = episode.halt()
-        episode.record("interrupted", digest=plan.digest, stop_error=problem)
+        unrecorded = episode.record_halt("interrupted", digest=plan.digest, stop_error=problem)
         if approved is None:
             raise
         return episode.ended(
-            approved, task, scene, "Interrupted: the arm was stopped.", interrupted=True
+            approved,
+            task,
+            scene,
+            f"Interrupted: the arm was stopped.{unrecorded}",
+            interrupted=True,
         )
+    except AuditLogError as exc:  # the log changed under its writer: stop, write no more to it
+        if approved is None:
+            raise  # nothing has moved: refused, as the log would be at the start
+        problem = episode.halt()
+        cause = f"The audit log failed, so the arm was stopped: {exc}"
+        if problem is not None:
+            cause += f" Stopping the arm failed too: {problem}."
+        return episode.ended(approved, task, scene, cause)
     except (ApprovalError, InvalidInputError, PlanningError, EditError):
         raise  # a decision or the caller's own input: nothing moved, the caller must know
     except Exception as exc:  # the backend failed or answered nonsense: halt, no traceback
@@ -353,7 +366,7 @@ def run(
             cause = str(exc)
         else:
             cause = f"The robot backend failed: {type(exc).__name__}: {exc}"
-        episode.record(
+        cause += episode.record_halt(
             "execution_halted", digest=plan.digest, cause="fault", error=cause, stop_error=problem
         )
         return episode.ended(approved, task, scene, cause)
@@ -440,6 +453,16 @@ class _Episode:
         if self.log is not None:
             self.log.record(event, **data)
 
+    def record_halt(self, event: str, **data: Any) -> str:
+        """Record how the episode ended, never raising: the arm is already stopped, and a log
+        that cannot take the record must not hide why. ``""``, or a sentence (with a leading
+        space) saying why the record could not be written, for the episode's error."""
+        try:
+            self.record(event, **data)
+        except (HammrError, OSError) as exc:
+            return f" The audit log could not record this: {exc}"
+        return ""
+
     def halt(self) -> str | None:
         """Ask the robot to hold where it is; what went wrong, or ``None``."""
         try:
@@ -460,7 +483,7 @@ class _Episode:
     ) -> EpisodeResult:
         self.timings["total"] = time.perf_counter() - self.started
         if event is not None:
-            self.record(event, digest=self.plan.digest, error=error)
+            error += self.record_halt(event, digest=self.plan.digest, error=error)
         try:
             solved = _judge(self.scorer)
         except Exception:  # a scorer failing after a fault says nothing about the task

@@ -6,13 +6,14 @@ import fcntl
 import hashlib
 import json
 import multiprocessing
+import os
 import threading
 from pathlib import Path
 
 import pytest
 
 from hammr.audit import KEY_ENV, AuditLog, anchor_path, head_path, verify
-from hammr.errors import BackendError, InvalidInputError
+from hammr.errors import AuditLogError, BackendError, InvalidInputError
 from hammr.installation import installation_key
 
 KEY = "a key of at least sixteen bytes"
@@ -484,3 +485,167 @@ def test_a_rollback_to_any_earlier_record_with_a_consistent_head_is_caught(
     assert not report.ok and "rolled back" in (report.problem or "")
     with pytest.raises(InvalidInputError, match="rolled back"):
         AuditLog(log.path)
+
+
+# ============================================================ files that are not what they seem
+def _finishes(call, fifo: Path | None = None):  # type: ignore[no-untyped-def]
+    """What ``call()`` returns or raises, or ``"blocked"`` when it is still waiting after a
+    generous 30 s (then ``fifo``'s other end is opened, so that the call ends at last)."""
+    out: list[object] = []
+
+    def target() -> None:
+        try:
+            out.append(call())
+        except BaseException as exc:  # handed to the test
+            out.append(exc)
+
+    thread = threading.Thread(target=target, daemon=True)
+    thread.start()
+    thread.join(30)
+    if thread.is_alive():
+        if fifo is not None:
+            os.close(os.open(fifo, os.O_RDWR | os.O_NONBLOCK))
+        thread.join(30)
+        return "blocked"
+    return out[0]
+
+
+def _head_a_fifo(log: AuditLog) -> Path:
+    head = head_path(log.path)
+    head.unlink()
+    os.mkfifo(head)
+    return head
+
+
+def _log_a_fifo(log: AuditLog) -> Path:
+    log.path.unlink()
+    os.mkfifo(log.path)
+    return log.path
+
+
+def _log_a_directory(log: AuditLog) -> Path:
+    log.path.unlink()
+    log.path.mkdir()
+    return log.path
+
+
+def _head_a_directory(log: AuditLog) -> Path:
+    head = head_path(log.path)
+    head.unlink()
+    head.mkdir()
+    return head
+
+
+def _log_a_link_to_itself(log: AuditLog) -> Path:
+    log.path.unlink()
+    log.path.symlink_to(log.path)
+    return log.path
+
+
+def _head_a_link_to_a_device(log: AuditLog) -> Path:
+    head = head_path(log.path)
+    head.unlink()
+    head.symlink_to("/dev/zero")  # endless: reading it whole never ends
+    return head
+
+
+def _anchor_a_fifo(log: AuditLog) -> Path:
+    where = anchor_path(log.path)
+    where.unlink()
+    os.mkfifo(where)
+    return where
+
+
+TRICKS = [
+    _head_a_fifo,
+    _log_a_fifo,
+    _log_a_directory,
+    _head_a_directory,
+    _log_a_link_to_itself,
+    _head_a_link_to_a_device,
+    _anchor_a_fifo,
+]
+
+
+@pytest.mark.parametrize("trick", TRICKS, ids=lambda t: t.__name__.strip("_"))
+@pytest.mark.parametrize("call", ["verify", "open", "record"])
+def test_a_file_put_in_a_logs_place_is_refused_without_blocking(
+    tmp_path: Path, trick, call: str
+) -> None:
+    log = _log(tmp_path / "a.jsonl")
+    fifo = trick(log)
+    if call == "verify":
+        got = _finishes(lambda: verify(log.path), fifo)
+    elif call == "open":
+        got = _finishes(lambda: AuditLog(log.path), fifo)
+    else:
+        got = _finishes(lambda: log.record("after"), fifo)
+    assert got != "blocked", f"{call} blocked on {fifo.name}"
+    if call == "verify" and not isinstance(got, BaseException):
+        assert not got.ok and got.problem  # type: ignore[attr-defined]
+        return
+    assert isinstance(got, AuditLogError), repr(got)
+    assert isinstance(got, InvalidInputError)  # as every refusal of a log was
+    assert str(log.path) in str(got) or fifo.name in str(got)
+    if fifo == log.path:
+        assert "not a regular file" in str(got) or "cannot be opened" in str(got)
+
+
+def _cut_leaving_the_head(log: AuditLog) -> None:
+    _put(log.path, _lines(log.path)[:10])
+
+
+def _cut_and_rewrite_the_head(log: AuditLog) -> None:
+    """A cut that leaves a consistent log: its head file rewritten to match (unanchored)."""
+    lines = _lines(log.path)[:10]
+    _put(log.path, lines)
+    last = json.loads(lines[-1])
+    head_path(log.path).write_text(
+        json.dumps({"records": 10, "head": last["hash"], "mac": None}, separators=(",", ":")) + "\n"
+    )
+
+
+def _junk_appended(log: AuditLog) -> None:
+    with log.path.open("ab") as f:
+        f.write(b'{"not":"a record"}\n')
+
+
+def _last_record_replaced_by_another_of_one_length(log: AuditLog) -> None:
+    lines = _lines(log.path)
+    rec = json.loads(lines[-1])
+    rec["data"]["text"] = rec["data"]["text"][::-1]  # same length, rehashed
+    _put(log.path, [*lines[:-1], _canonical(_rehash(rec))])
+
+
+@pytest.mark.parametrize(
+    "cut",
+    [
+        _cut_leaving_the_head,
+        _cut_and_rewrite_the_head,
+        _junk_appended,
+        _last_record_replaced_by_another_of_one_length,
+    ],
+    ids=lambda c: c.__name__.strip("_"),
+)
+@pytest.mark.parametrize("anchored", [True, False], ids=["anchored", "unanchored"])
+def test_an_open_writer_never_appends_onto_a_log_changed_under_it(
+    tmp_path: Path, cut, anchored: bool
+) -> None:
+    log = _log(tmp_path / "a.jsonl", n=15, anchored=anchored)
+    cut(log)
+    before = log.path.read_bytes()
+    with pytest.raises(AuditLogError, match=str(log.path)):
+        log.record("stop", who="alice")
+    assert log.path.read_bytes() == before  # nothing was appended
+    with pytest.raises(AuditLogError):  # and it stays refused
+        log.record("stop", who="alice")
+    assert log.path.read_bytes() == before
+    assert len(log) == 15
+
+
+def test_another_writers_records_are_still_taken_up(tmp_path: Path) -> None:
+    first = _log(tmp_path / "a.jsonl", n=3)
+    second = AuditLog(first.path)
+    second.record("other", n=1)
+    first.record("mine", n=2)
+    assert len(first) == 5 and verify(first.path).ok

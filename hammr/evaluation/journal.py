@@ -20,8 +20,10 @@ The chain's mechanics (canonical form, hashing, HMAC, strict reading of a line) 
 
 from __future__ import annotations
 
+import fcntl
 import os
 import secrets
+import stat
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -32,6 +34,7 @@ from hammr.chain import GENESIS, SPACED_ASCII, loads_strict, mac_matches, seal
 from hammr.errors import InvalidInputError
 from hammr.evaluation.records import EpisodeRecord, EpisodeSpec
 from hammr.evaluation.validate import BadRecord, claimed_key, record_from_entry
+from hammr.regular_file import NotRegularFile, file_kind, open_regular
 
 __all__ = [
     "MAX_LINE_BYTES",
@@ -108,9 +111,32 @@ class _Line:
     problem: str | None = None  # what breaks the chain here
 
 
+def _not_regular(file: Path, kind: str) -> InvalidInputError:
+    return InvalidInputError(
+        f"The journal {file} is {kind}, not a regular file; nothing was read or written. Move "
+        "it aside (restore the journal from a copy to resume it), or choose another --jsonl file."
+    )
+
+
+def _size(file: Path) -> int | None:
+    """The journal's length in bytes, ``None`` when there is none; refused, never opened,
+    when it is no regular file (a named pipe would block whoever opens it)."""
+    try:
+        found = os.stat(file)
+    except FileNotFoundError:
+        return None
+    if not stat.S_ISREG(found.st_mode):
+        raise _not_regular(file, file_kind(found.st_mode))
+    return found.st_size
+
+
 def _read_lines(file: Path) -> Iterator[tuple[bytes | None, bool]]:
     """Each line's bytes (``None``: longer than :data:`MAX_LINE_BYTES`) and whether it ended."""
-    with file.open("rb") as f:
+    try:
+        fd = open_regular(file, follow=True)
+    except NotRegularFile as exc:
+        raise _not_regular(file, exc.kind) from None
+    with os.fdopen(fd, "rb") as f:
         while True:
             raw = f.readline(MAX_LINE_BYTES + 1)
             if not raw:
@@ -285,16 +311,20 @@ def check_journal(
 
     Returns:
         A :class:`JournalCheck`: the believed records and a sentence per line not believed.
-        A missing or empty file holds none.
+        A missing or empty file holds none; when its anchor records lines (with ``key``), it
+        was emptied or removed, and that is told.
 
     Raises:
         InvalidInputError: the file is not an evaluation journal, was written by a different
-            evaluation (other tasks, seed, episodes, options), or cannot be read.
+            evaluation (other tasks, seed, episodes, options), is no regular file (a
+            directory, a named pipe: refused without blocking), or cannot be read.
     """
     file = Path(path)
     check = JournalCheck()
     try:
-        if not file.exists() or file.stat().st_size == 0:
+        if not _size(file):
+            if key is not None:
+                _emptied(file, key, check)
             return check
         lines, broken = _parse(file, key)
     except OSError as exc:
@@ -346,6 +376,23 @@ def check_journal(
     return check
 
 
+def _emptied(file: Path, key: bytes, check: JournalCheck) -> None:
+    """Tell of a journal that is empty or missing although its anchor records lines."""
+    anchor, problem = _read_anchor(file, key)
+    how = (
+        "every episode runs again, and the journal and its anchor start afresh. To start "
+        "afresh on purpose, run without --resume (or remove the journal's anchor "
+        f"{anchor_path(file)})."
+    )
+    if anchor is not None and anchor.records:
+        check.tell(
+            f"the journal at {file} was emptied or removed: its anchor in "
+            f"{anchor_path(file).parent} records {anchor.records} lines; {how}"
+        )
+    elif problem is not None:
+        check.tell(f"the journal at {file} is empty or missing, and {problem}; {how}")
+
+
 def _record_fields(entry: Mapping[str, Any] | None) -> dict[str, Any]:
     assert entry is not None
     return {k: v for k, v in entry.items() if k not in ("type", *_CHAIN)}
@@ -395,8 +442,53 @@ def _installation_key(keyed: bool) -> bytes | None:
     return installation_key(create=True)
 
 
+def _lock(fd: int, file: Path) -> None:
+    """Take the journal's exclusive lock on ``fd`` at once, or refuse."""
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        raise InvalidInputError(
+            f"Another evaluation is writing the journal {file} (it holds the journal's lock); "
+            "nothing was written. Wait for it to finish (then --resume continues from it), or "
+            "choose another --jsonl file."
+        ) from None
+
+
+def _open_locked(file: Path) -> int:
+    """The journal at ``file`` opened for reading and appending (made empty if absent), and
+    locked for this writer alone until it is closed.
+
+    Raises:
+        InvalidInputError: it is no regular file, cannot be opened, another writer holds its
+            lock, or it was replaced by another file while it was being locked.
+    """
+    try:
+        fd = open_regular(file, os.O_RDWR | os.O_APPEND | os.O_CREAT, 0o644, follow=True)
+    except NotRegularFile as exc:
+        raise _not_regular(file, exc.kind) from None
+    try:
+        _lock(fd, file)
+        mine, there = os.fstat(fd), os.stat(file)
+        if (mine.st_dev, mine.st_ino) != (there.st_dev, there.st_ino):
+            raise InvalidInputError(
+                f"The journal {file} was replaced while this evaluation opened it (another "
+                "evaluation rewrote it); nothing was written. Run again, or choose another "
+                "--jsonl file."
+            )
+    except BaseException:
+        os.close(fd)
+        raise
+    return fd
+
+
 class Journal:
     """Appends chained episode lines to a JSONL file, each flushed to disk as it is written.
+
+    The journal is locked (``fcntl.flock``, exclusive) from the moment it is opened, before it
+    is read back, until :meth:`close`: a second evaluation writing the same journal is
+    refused at once, with a sentence naming the other writer's lock, instead of interleaving
+    its lines. A rewrite on resume keeps the lock: the new file is locked before it is
+    renamed into the journal's place.
 
     Args:
         path: the file.
@@ -409,7 +501,7 @@ class Journal:
 
     Raises:
         InvalidInputError: see :func:`check_journal`; or the state folder or its key is
-            unusable, or the file cannot be written.
+            unusable, the file cannot be written, or another evaluation holds its lock.
     """
 
     def __init__(
@@ -425,6 +517,22 @@ class Journal:
         self.config = dict(config)
         self._key = _installation_key(keyed)
         self._anchor = None if self._key is None else JOURNAL.path(self.path, create=True)
+        try:
+            fd = _open_locked(self.path)
+        except OSError as exc:
+            raise InvalidInputError(
+                f"The journal {self.path} cannot be opened ({exc.strerror}); choose another "
+                "--jsonl file."
+            ) from None
+        self._file: IO[str] = os.fdopen(fd, "a", encoding="utf-8")
+        try:
+            self._start(resume, specs)
+        except BaseException:
+            self._file.close()  # and the lock with it
+            raise
+
+    def _start(self, resume: bool, specs: Sequence[EpisodeSpec] | None) -> None:
+        """Read the locked journal back (``resume``) and continue it, or start it afresh."""
         check = (
             check_journal(self.path, self.config, specs=specs, key=self._key)
             if resume
@@ -436,11 +544,11 @@ class Journal:
         try:
             if resume and check.intact and check.lines:
                 self._seq, self._head = check.lines, check.head
-                self._file: IO[str] = self.path.open("a", encoding="utf-8")
             elif resume and check.records:
                 self._rewrite(check.records)
             else:
-                self._file = self.path.open("w", encoding="utf-8")
+                self._file.flush()
+                os.ftruncate(self._file.fileno(), 0)  # under the lock, never before it
                 self._write(self._config_entry())
         except OSError as exc:
             raise InvalidInputError(
@@ -452,17 +560,23 @@ class Journal:
         return {"type": "config", "config": self.config, "journal": secrets.token_hex(16)}
 
     def _rewrite(self, records: list[EpisodeRecord]) -> None:
-        """Start a new chain holding only ``records``, then append to it."""
-        tmp = self.path.with_name(self.path.name + ".tmp")
-        self._file = tmp.open("w", encoding="utf-8")
+        """Start a new chain holding only ``records``, then append to it; the new file is
+        locked before it takes the journal's place, so the lock is never let go."""
+        tmp = self.path.with_name(f".{self.path.name}.{secrets.token_hex(6)}.tmp")
+        fd = os.open(tmp, os.O_RDWR | os.O_APPEND | os.O_CREAT | os.O_EXCL, 0o644)
+        old, self._file = self._file, os.fdopen(fd, "a", encoding="utf-8")
         try:
+            fcntl.flock(fd, fcntl.LOCK_EX)  # a new file of its own: nobody else holds it
             for entry in (self._config_entry(), *(self._episode(r) for r in records)):
                 self._write(entry, anchor=False)
-        finally:
+            os.replace(tmp, self.path)
+        except BaseException:
             self._file.close()
-        os.replace(tmp, self.path)
+            self._file = old
+            tmp.unlink(missing_ok=True)
+            raise
+        old.close()
         self._write_anchor()
-        self._file = self.path.open("a", encoding="utf-8")
 
     @staticmethod
     def _episode(record: EpisodeRecord) -> dict[str, Any]:

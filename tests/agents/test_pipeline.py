@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import os
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -419,3 +421,51 @@ def test_agents_get_the_protocol_only_never_the_simulators_evaluation_interface(
     for name in ("ground_truth", "task_success", "calls"):
         assert not hasattr(robot, name)
     assert robot.cameras() == backend.cameras()  # the protocol is forwarded unchanged
+
+
+def _cut_two(log: Path) -> None:
+    log.write_bytes(b"".join(log.read_bytes().splitlines(keepends=True)[:-2]))
+
+
+def _log_a_directory(log: Path) -> None:
+    log.unlink()
+    log.mkdir()
+
+
+def _head_a_fifo(log: Path) -> None:
+    head = log.with_name(log.name + ".head")
+    head.unlink()
+    os.mkfifo(head)
+
+
+def _junk_appended(log: Path) -> None:
+    with log.open("ab") as f:
+        f.write(b"junk\n")
+
+
+@pytest.mark.parametrize(
+    "tamper",
+    [_cut_two, _log_a_directory, _head_a_fifo, _junk_appended],
+    ids=lambda t: t.__name__.strip("_"),
+)
+def test_an_audit_log_tampered_with_mid_run_is_a_recorded_halt_never_a_traceback(
+    perceived, tmp_path: Path, tamper
+) -> None:
+    log = tmp_path / "log.jsonl"
+    seen: list[int] = []
+
+    class Tampered(FakeBackend):
+        def move_to_position(self, position, *, yaw=None, speed=None, approach=None):  # type: ignore[no-untyped-def]
+            result = super().move_to_position(position, yaw=yaw, speed=speed, approach=approach)
+            if not seen:
+                tamper(log)
+                seen.append(len(self.motions()))
+            return result
+
+    backend = Tampered()
+    result = run(PICK, approve=always_approve, backend=backend, audit=log)
+    assert seen, "the episode never moved"
+    assert not result.executed and not result.success
+    assert "audit log" in (result.error or "") and str(log) in (result.error or "")
+    assert backend.stopped.is_set()
+    assert len(backend.motions()) == seen[0]  # nothing moved after the log changed

@@ -451,3 +451,108 @@ def test_unkeyed_a_config_line_rewritten_is_not_believed(tmp_path: Path) -> None
     _write(journal, entries, "rechain")
     check = check_journal(journal, config, specs=specs, key=None)
     assert check.records == [] and check.problems[0].startswith("line 1:")
+
+
+@pytest.mark.parametrize("how", ["emptied", "removed"])
+def test_a_journal_emptied_or_removed_is_told_and_run_again(tmp_path: Path, ran, how: str) -> None:
+    from hammr.evaluation.journal import anchor_path
+
+    journal = _journal(tmp_path, ran)
+    if how == "emptied":
+        journal.write_bytes(b"")
+    else:
+        journal.unlink()
+    told: list[str] = []
+    _evaluate(journal, resume=True, told=told)
+    assert sorted(ran) == [0, 1, 2, 3]
+    said = [t for t in told if "emptied or removed" in t]
+    assert len(said) == 1, told
+    assert str(journal) in said[0] and "records 5 lines" in said[0]
+    assert str(anchor_path(journal).parent) in said[0]
+    assert "without --resume" in said[0]  # how to start afresh on purpose
+    ran.clear()
+    told.clear()
+    _evaluate(journal, resume=True, told=told)  # whole again: nothing told, nothing run
+    assert ran == [] and told == []
+
+
+def test_a_fresh_journal_on_resume_says_nothing(tmp_path: Path, ran) -> None:
+    told: list[str] = []
+    _evaluate(tmp_path / "new.jsonl", resume=True, told=told)
+    assert told == [] and sorted(ran) == [0, 1, 2, 3]
+
+
+def _in_time(call):  # type: ignore[no-untyped-def]
+    """What ``call()`` returns or raises, or ``"blocked"`` after a generous 30 s."""
+    import threading
+
+    out: list[object] = []
+
+    def target() -> None:
+        try:
+            out.append(call())
+        except BaseException as exc:  # handed to the test
+            out.append(exc)
+
+    thread = threading.Thread(target=target, daemon=True)
+    thread.start()
+    thread.join(30)
+    return out[0] if out else "blocked"
+
+
+@pytest.mark.parametrize("resume", [True, False], ids=["resume", "fresh"])
+@pytest.mark.parametrize("what", ["a named pipe", "a directory"])
+def test_a_journal_that_is_no_regular_file_is_refused_without_blocking(
+    tmp_path: Path, ran, what: str, resume: bool
+) -> None:
+    import os
+
+    journal = tmp_path / "eval.jsonl"
+    if what == "a named pipe":
+        os.mkfifo(journal)
+    else:
+        journal.mkdir()
+    got = _in_time(lambda: _evaluate(journal, resume=resume))
+    if got == "blocked":  # let the blocked open go, then fail
+        os.close(os.open(journal, os.O_RDWR | os.O_NONBLOCK))
+    assert isinstance(got, InvalidInputError), repr(got)
+    assert str(journal) in str(got) and what in str(got)
+    assert ran == []
+
+
+@pytest.mark.parametrize("first", ["fresh", "resumed whole", "resumed and rewritten"])
+def test_a_second_evaluation_on_a_journal_being_written_is_refused(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys, first: str
+) -> None:
+    journal = tmp_path / "eval.jsonl"
+    argv = ["--episodes", "4", "--seed", "1", "--tasks", TASK, "--quiet", "--jsonl", str(journal)]
+    armed, second, ran = [False], [], []  # type: ignore[var-annotated]
+
+    def run_in_process(specs: Sequence[EpisodeSpec], options: object) -> Iterator[EpisodeRecord]:
+        for spec in specs:
+            if armed[0]:  # the second evaluation starts while the first writes, once
+                armed[0] = False
+                second.extend([eval_cli.main(argv), eval_cli.main([*argv, "--resume"])])
+            ran.append(spec.episode)
+            yield _record(spec)
+
+    monkeypatch.setattr(runner, "run_in_process", run_in_process)
+    if first != "fresh":
+        _evaluate(journal, resume=False)
+        lines = journal.read_bytes().splitlines(keepends=True)
+        if first == "resumed whole":
+            journal.write_bytes(b"".join(lines[:-1]))  # episode 3 to run again
+        else:
+            journal.write_bytes(b"".join(lines[:-1]) + b"junk\n")  # rewritten on resume
+        ran.clear()
+    armed[0] = True
+    capsys.readouterr()
+    _evaluate(journal, resume=first != "fresh")
+    err = capsys.readouterr().err
+    assert second == [2, 2], err
+    assert err.count("Another evaluation is writing the journal") == 2, err
+    assert str(journal) in err and "lock" in err
+    told: list[str] = []
+    ran.clear()
+    _evaluate(journal, resume=True, told=told)  # the first one's journal is whole
+    assert told == [] and ran == []
