@@ -542,11 +542,14 @@ def _log_a_link_to_itself(log: AuditLog) -> Path:
     return log.path
 
 
-def _head_a_link_to_a_device(log: AuditLog) -> Path:
+def _head_a_link_to_a_fifo(log: AuditLog) -> Path:
+    fifo = log.path.parent / "elsewhere" / "pipe"
+    fifo.parent.mkdir()
+    os.mkfifo(fifo)
     head = head_path(log.path)
     head.unlink()
-    head.symlink_to("/dev/zero")  # endless: reading it whole never ends
-    return head
+    head.symlink_to(fifo)
+    return fifo
 
 
 def _anchor_a_fifo(log: AuditLog) -> Path:
@@ -562,7 +565,7 @@ TRICKS = [
     _log_a_directory,
     _head_a_directory,
     _log_a_link_to_itself,
-    _head_a_link_to_a_device,
+    _head_a_link_to_a_fifo,
     _anchor_a_fifo,
 ]
 
@@ -586,7 +589,9 @@ def test_a_file_put_in_a_logs_place_is_refused_without_blocking(
         return
     assert isinstance(got, AuditLogError), repr(got)
     assert isinstance(got, InvalidInputError)  # as every refusal of a log was
-    assert str(log.path) in str(got) or fifo.name in str(got)
+    assert (
+        str(log.path) in str(got) or head_path(log.path).name in str(got) or fifo.name in str(got)
+    )
     if fifo == log.path:
         assert "not a regular file" in str(got) or "cannot be opened" in str(got)
 
