@@ -493,6 +493,15 @@ def _check(
 
 
 verify_audit_log = verify
+
+
+def _stamp(f: IO[bytes]) -> tuple[int, ...]:
+    """Which file ``f`` is, its length and when it last changed (``st_ctime_ns``: any write,
+    in place or appended, changes it, and no one but the system can set it)."""
+    found = os.fstat(f.fileno())
+    return (found.st_dev, found.st_ino, found.st_size, found.st_ctime_ns)
+
+
 """The same as :func:`verify` (the name exported by ``hammr``)."""
 
 
@@ -541,6 +550,7 @@ class AuditLog:
         self._head = GENESIS
         self._end = 0  # the log's length in bytes after this writer's last record
         self._last = b""  # that record's line, newline included
+        self._stamp: tuple[int, ...] = ()  # the log's file, length and change time then
         self._anchor = anchor_path(self.path, create=True) if anchored else None
         if not os.path.lexists(self.path):
             self._refuse_missing()
@@ -573,6 +583,7 @@ class AuditLog:
         self._seq, self._head = report.records, report.head
         raw = state.raw
         self._end, self._last = len(raw), raw[raw.rfind(b"\n", 0, len(raw) - 1) + 1 :]
+        self._stamp = _stamp(f)
 
     def _refuse_missing(self) -> None:
         """Refuse a log that is not there although its head file, its anchor or this writer
@@ -708,14 +719,16 @@ class AuditLog:
                 self._seq += 1
                 self._head = rec["hash"]
                 self._end, self._last = f.tell(), line  # O_APPEND: the end of this record
+                self._stamp = _stamp(f)
                 self._write_head()
                 self._write_anchor()
         return rec
 
     def _unchanged(self, f: IO[bytes]) -> bool:
-        """Whether the open log ``f`` ends, byte for byte, where this writer left it: as long
-        as it was, with this writer's last record as its last line (two system calls)."""
-        if os.fstat(f.fileno()).st_size != self._end:
+        """Whether the open log ``f`` is as this writer left it: the same file, as long as it
+        was, not changed since (its change time, which no one can set back, is the same), and
+        with this writer's last record as its last line (two system calls)."""
+        if _stamp(f) != self._stamp or os.fstat(f.fileno()).st_size != self._end:
             return False
         n = len(self._last)
         return os.pread(f.fileno(), n, self._end - n) == self._last

@@ -622,9 +622,25 @@ def _last_record_replaced_by_another_of_one_length(log: AuditLog) -> None:
     _put(log.path, [*lines[:-1], _canonical(_rehash(rec))])
 
 
+def _a_record_edited_in_place(log: AuditLog) -> None:
+    """One earlier record's text changed in place: the log's length and last line kept."""
+    import time
+
+    written = log.path.stat().st_ctime_ns
+    edited = log.path.read_bytes().replace(b"record 3", b"record X")
+    deadline = time.monotonic() + 30
+    while True:  # wait for the clock to tick past the writer's last write (an event)
+        with log.path.open("r+b") as f:
+            f.write(edited)
+        if log.path.stat().st_ctime_ns != written or time.monotonic() > deadline:
+            return
+        time.sleep(0.01)
+
+
 @pytest.mark.parametrize(
     "cut",
     [
+        _a_record_edited_in_place,
         _cut_leaving_the_head,
         _cut_and_rewrite_the_head,
         _junk_appended,
