@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -463,7 +464,20 @@ def test_an_audit_log_tampered_with_mid_run_is_a_recorded_halt_never_a_traceback
             return result
 
     backend = Tampered()
-    result = run(PICK, approve=always_approve, backend=backend, audit=log)
+    done: list[object] = []
+    episode = threading.Thread(
+        target=lambda: done.append(run(PICK, approve=always_approve, backend=backend, audit=log)),
+        daemon=True,
+    )
+    episode.start()
+    episode.join(60)  # a generous wait: a log that blocks its writer never ends the episode
+    if not done:  # let a writer blocked on a named pipe go, then fail
+        for fifo in (log, log.with_name(log.name + ".head")):
+            if fifo.is_fifo():
+                os.close(os.open(fifo, os.O_RDWR | os.O_NONBLOCK))
+        episode.join(60)
+    assert done and isinstance(done[0], EpisodeResult), f"run() did not return: {done!r}"
+    result = done[0]
     assert seen, "the episode never moved"
     assert not result.executed and not result.success
     assert "audit log" in (result.error or "") and str(log) in (result.error or "")
