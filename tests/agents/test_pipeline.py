@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import json
+import os
+import threading
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -419,3 +422,64 @@ def test_agents_get_the_protocol_only_never_the_simulators_evaluation_interface(
     for name in ("ground_truth", "task_success", "calls"):
         assert not hasattr(robot, name)
     assert robot.cameras() == backend.cameras()  # the protocol is forwarded unchanged
+
+
+def _cut_two(log: Path) -> None:
+    log.write_bytes(b"".join(log.read_bytes().splitlines(keepends=True)[:-2]))
+
+
+def _log_a_directory(log: Path) -> None:
+    log.unlink()
+    log.mkdir()
+
+
+def _head_a_fifo(log: Path) -> None:
+    head = log.with_name(log.name + ".head")
+    head.unlink()
+    os.mkfifo(head)
+
+
+def _junk_appended(log: Path) -> None:
+    with log.open("ab") as f:
+        f.write(b"junk\n")
+
+
+@pytest.mark.parametrize(
+    "tamper",
+    [_cut_two, _log_a_directory, _head_a_fifo, _junk_appended],
+    ids=lambda t: t.__name__.strip("_"),
+)
+def test_an_audit_log_tampered_with_mid_run_is_a_recorded_halt_never_a_traceback(
+    perceived, tmp_path: Path, tamper
+) -> None:
+    log = tmp_path / "log.jsonl"
+    seen: list[int] = []
+
+    class Tampered(FakeBackend):
+        def move_to_position(self, position, *, yaw=None, speed=None, approach=None):  # type: ignore[no-untyped-def]
+            result = super().move_to_position(position, yaw=yaw, speed=speed, approach=approach)
+            if not seen:
+                tamper(log)
+                seen.append(len(self.motions()))
+            return result
+
+    backend = Tampered()
+    done: list[object] = []
+    episode = threading.Thread(
+        target=lambda: done.append(run(PICK, approve=always_approve, backend=backend, audit=log)),
+        daemon=True,
+    )
+    episode.start()
+    episode.join(60)  # a generous wait: a log that blocks its writer never ends the episode
+    if not done:  # let a writer blocked on a named pipe go, then fail
+        for fifo in (log, log.with_name(log.name + ".head")):
+            if fifo.is_fifo():
+                os.close(os.open(fifo, os.O_RDWR | os.O_NONBLOCK))
+        episode.join(60)
+    assert done and isinstance(done[0], EpisodeResult), f"run() did not return: {done!r}"
+    result = done[0]
+    assert seen, "the episode never moved"
+    assert not result.executed and not result.success
+    assert "audit log" in (result.error or "") and str(log) in (result.error or "")
+    assert backend.stopped.is_set()
+    assert len(backend.motions()) == seen[0]  # nothing moved after the log changed
