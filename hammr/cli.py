@@ -37,6 +37,7 @@ from typing import TYPE_CHECKING, Any
 
 from hammr.argtypes import non_negative, positive
 from hammr.errors import HammrError
+from hammr.shutdown import Shutdown
 
 if TYPE_CHECKING:
     from hammr.approval import Approver, Decision
@@ -376,33 +377,38 @@ def _run_command(args: argparse.Namespace) -> int:
         for listener in listeners:
             listener.on_event(event)
 
-    try:
-        result = run(
-            args.text,
-            approve=approve,
-            backend=backend,
-            scorer=backend.scorer,
-            planner=planner,
-            detector=detector,
-            audit=args.audit,
-            seed=args.seed,
-            variation=args.variation,
-            on_task_loaded=on_loaded,
-            grounded=not args.ungrounded,
-            progress=on_progress,
-        )
-    finally:
-        for listener in listeners:
-            listener.close()
-        backend.close()
-    print(result.summary())
-    if args.video and any(getattr(x, "frames", 0) for x in listeners):
-        print(f"video: {args.video}")
-    if args.rerun:
-        print(f"rerun: {args.rerun}")
-    if result.interrupted:
-        print("hammr run: interrupted; the arm was stopped where it was.", file=sys.stderr)
-        return 130
+    with Shutdown() as ending:  # nested in main's: it hears which signal ended the run
+        try:
+            result = run(
+                args.text,
+                approve=approve,
+                backend=backend,
+                scorer=backend.scorer,
+                planner=planner,
+                detector=detector,
+                audit=args.audit,
+                seed=args.seed,
+                variation=args.variation,
+                on_task_loaded=on_loaded,
+                grounded=not args.ungrounded,
+                progress=on_progress,
+            )
+        finally:
+            ending.hold()  # the recordings and the robot close, whatever signal comes now
+            for listener in listeners:
+                listener.close()
+            backend.close()
+        print(result.summary())
+        if args.video and any(getattr(x, "frames", 0) for x in listeners):
+            print(f"video: {args.video}")
+        if args.rerun:
+            print(f"rerun: {args.rerun}")
+        if result.interrupted:
+            print(f"hammr run: {_why(ending)}the arm was stopped where it was.", file=sys.stderr)
+            return 130
+        if ending.name is not None:
+            print(f"hammr run: {ending.name} after the episode ended; nothing more moves.")
+            return 130
     return 0 if result.success else 1
 
 
@@ -529,18 +535,28 @@ def main(argv: Sequence[str] | None = None) -> int:
         from hammr.logs import enable_logging
 
         enable_logging()
-    try:
-        return int(args.handler(args))
-    except HammrError as exc:
-        print(f"hammr {args.command}: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print(f"hammr {args.command}: interrupted; nothing more moves.", file=sys.stderr)
-        return 130
-    except BrokenPipeError:  # the reader went away (``hammr plan ... | head``): end quietly
-        with contextlib.suppress(OSError, ValueError):  # the final flush must not fail again
-            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return 141
+    with Shutdown() as ending:  # SIGTERM, SIGHUP, SIGQUIT, ... end a command as Ctrl-C does
+        try:
+            return int(args.handler(args))
+        except HammrError as exc:
+            print(f"hammr {args.command}: {exc}", file=sys.stderr)
+            return 2
+        except KeyboardInterrupt:
+            ending.interrupted()
+            ending.hold()
+            print(f"hammr {args.command}: {_why(ending)}nothing more moves.", file=sys.stderr)
+            return 130
+        except BrokenPipeError:  # the reader went away (``hammr plan ... | head``): end quietly
+            with contextlib.suppress(OSError, ValueError):  # the final flush must not fail again
+                os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            return 141
+
+
+def _why(ending: Shutdown) -> str:
+    """How an interrupted command's line begins: ``"interrupted; "``, naming any signal but
+    SIGINT (Ctrl-C) that ended it."""
+    by = "" if ending.name in (None, "SIGINT") else f"{ending.name}: "
+    return f"{by}interrupted; "
 
 
 if __name__ == "__main__":

@@ -4,8 +4,10 @@ It binds to loopback unless ``--allow-remote`` is given, prints the address with
 access token, and serves until interrupted; the audit log is kept in ``--audit`` (default: a
 new file in the state folder's ``audit`` folder), keyed with the installation's key unless
 ``HAMMR_AUDIT_KEY`` or ``--audit-unkeyed`` says otherwise (see :mod:`hammr.server_audit`).
-SIGTERM and SIGHUP end it as Ctrl-C does (the arm stopped, the operator closed, one line on
-stderr; exit status 0, 130 after Ctrl-C): :mod:`hammr.operator.shutdown`.
+SIGTERM, SIGHUP, SIGQUIT, SIGUSR1 and SIGUSR2 end it as Ctrl-C does (the arm stopped, the
+operator closed, one line on stderr, whatever further signal comes; exit status 0 after
+SIGTERM or SIGHUP, 130 after Ctrl-C, 128 + the number after the others):
+:mod:`hammr.operator.shutdown`.
 """
 
 from __future__ import annotations
@@ -159,19 +161,19 @@ def _serve(args: argparse.Namespace) -> int:
     print(f"hammr serve: open {guard.url(args.host, args.port)}", flush=True)
     with Shutdown() as ending:
         try:
-            serve_http(build_app(console, guard), args.host, args.port)
-        except KeyboardInterrupt:  # SIGINT, SIGTERM or SIGHUP, after uvicorn's own shutdown
+            serve_http(build_app(console, guard), args.host, args.port, ending)
+        except KeyboardInterrupt:  # a signal before serving began
             ending.interrupted()
         finally:
             ending.hold()  # the clean-up runs to its end, whatever signal comes now
             console.close()  # stops the arm, closes the operator core once
-    if ending.name is not None:
-        print(
-            f"hammr serve: {ending.name}: the arm was stopped and the console closed "
-            f"(audit log {console.audit.path}).",
-            file=sys.stderr,
-            flush=True,
-        )
+        if ending.name is not None:
+            print(
+                f"hammr serve: {ending.name}: the arm was stopped and the console closed "
+                f"(audit log {console.audit.path}).",
+                file=sys.stderr,
+                flush=True,
+            )
     return ending.exit_status
 
 

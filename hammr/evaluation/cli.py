@@ -1,6 +1,7 @@
 """``hammr eval`` (also ``python -m hammr.evaluation``): the evaluation's command line.
 
-Every output path is checked before the first episode (a bad one: one line, exit 2). Ctrl-C
+Every output path is checked before the first episode (a bad one: one line, exit 2). Ctrl-C,
+and as it SIGTERM, SIGHUP, SIGQUIT, SIGUSR1 or SIGUSR2 (:mod:`hammr.shutdown`), stops the arm,
 writes the summary of the episodes that finished and exits 130 with one line; ``--resume``
 continues from the ``--jsonl`` journal, telling on stderr each line it does not believe
 (:func:`hammr.evaluation.journal.check_journal`) before it runs those episodes again.
@@ -25,6 +26,7 @@ from hammr.evaluation.records import EpisodeRecord
 from hammr.evaluation.runner import EvaluationInterrupted, evaluate
 from hammr.evaluation.summary import format_table, layouts_kept, summarize
 from hammr.outputs import check_output_dir, check_output_file
+from hammr.shutdown import Shutdown
 
 __all__ = ["add_arguments", "build_parser", "main", "run_from_args"]
 
@@ -171,11 +173,17 @@ def _write_outputs(args: argparse.Namespace, records: Sequence[EpisodeRecord]) -
 
 
 def run_from_args(args: argparse.Namespace) -> int:
-    """Run the evaluation ``args`` describe; the exit status (0, 2 bad input, 130 Ctrl-C)."""
+    """Run the evaluation ``args`` describe; the exit status (0, 2 bad input, 130 Ctrl-C or
+    another ending signal)."""
     from hammr.logs import enable_logging
 
     if args.verbose:
         enable_logging(logging.INFO)
+    with Shutdown() as ending:  # SIGTERM, SIGHUP, SIGQUIT, ... end it as Ctrl-C does
+        return _evaluate(args, ending)
+
+
+def _evaluate(args: argparse.Namespace, ending: Shutdown) -> int:
     try:
         if args.resume and not args.jsonl:
             raise HammrError("--resume needs --jsonl FILE: the journal to continue.")
@@ -197,6 +205,8 @@ def run_from_args(args: argparse.Namespace) -> int:
             progress=False if args.quiet else True if args.progress else None,
         )
     except EvaluationInterrupted as stop:
+        ending.interrupted()
+        ending.hold()  # the summary and the outputs are written, whatever signal comes now
         if stop.records:
             print(format_table(summarize(stop.records)))
         with contextlib.suppress(HammrError, OSError):
@@ -206,20 +216,29 @@ def run_from_args(args: argparse.Namespace) -> int:
         if not written and stop.records:
             kept = "; their summary is above"
         again = f" (continue with --resume --jsonl {args.jsonl})" if args.jsonl else ""
+        by = "" if ending.name in (None, "SIGINT") else f"{ending.name}: "
         print(
-            f"interrupted: {len(stop.records)} of {stop.total} episodes finished{kept}{again}.",
+            f"interrupted: {by}{len(stop.records)} of {stop.total} episodes finished{kept}{again}.",
             file=sys.stderr,
         )
         return 130
     except HammrError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # before the first episode began: nothing moved
+        ending.interrupted()
+        print(f"interrupted: {ending.name}: no episode was run.", file=sys.stderr)
+        return 130
+    ending.hold()  # every episode finished: the outputs are written whatever signal comes now
     print(format_table(summarize(records)))
     try:
         _write_outputs(args, records)
     except (HammrError, OSError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    if ending.name is not None:
+        print(f"interrupted: {ending.name} after every episode finished.", file=sys.stderr)
+        return 130
     return 0
 
 

@@ -22,6 +22,7 @@ from hammr.errors import HammrError, InvalidInputError
 if TYPE_CHECKING:
     from hammr.audit import AuditLog
     from hammr.operator import Operator
+    from hammr.operator.shutdown import Shutdown
     from hammr.server_audit import AuditKey
 
 __all__ = ["main"]
@@ -187,10 +188,10 @@ def _serve(args: argparse.Namespace) -> int:
             print(say, file=sys.stderr, flush=True)
             if args.http:
                 token = args.token or secrets.token_urlsafe(32)
-                _serve_http(server, operator, args.host, args.port, token)
+                _serve_http(server, operator, args.host, args.port, token, ending)
             else:  # its reader blocks on stdin: a signal ends the wait, not the transport
                 ending.serve_on_thread(lambda: server.run("stdio"), "hammr-mcp-stdio")
-        except KeyboardInterrupt:  # SIGINT, SIGTERM or SIGHUP
+        except KeyboardInterrupt:  # a signal before serving began
             ending.interrupted()
         finally:
             ending.hold()  # the clean-up runs to its end, whatever signal comes now
@@ -200,17 +201,19 @@ def _serve(args: argparse.Namespace) -> int:
             if channel is not None:
                 channel.close()
             operator.close()  # closes the backend on the robot thread
-    if ending.name is not None:
-        print(
-            f"hammr mcp: {ending.name}: the arm was stopped and the server closed "
-            f"(audit log {audit.path}).",
-            file=sys.stderr,
-            flush=True,
-        )
+        if ending.name is not None:
+            print(
+                f"hammr mcp: {ending.name}: the arm was stopped and the server closed "
+                f"(audit log {audit.path}).",
+                file=sys.stderr,
+                flush=True,
+            )
     return ending.exit_status
 
 
-def _serve_http(server: Any, operator: Operator, host: str, port: int, token: str) -> None:
+def _serve_http(
+    server: Any, operator: Operator, host: str, port: int, token: str, ending: Shutdown
+) -> None:
     from hammr.mcp.http import BearerToken, SessionEnd
     from hammr.mcp.server import controller_name
     from hammr.operator import limits
@@ -228,4 +231,4 @@ def _serve_http(server: Any, operator: Operator, host: str, port: int, token: st
         file=sys.stderr,
         flush=True,
     )
-    serve_http(app, host, port)
+    serve_http(app, host, port, ending)
