@@ -65,6 +65,7 @@ from hammr.chain import (
 )
 from hammr.errors import BackendError, InvalidInputError
 from hammr.installation import installation_key
+from hammr.shutdown import deferred
 
 __all__ = [
     "GENESIS",
@@ -645,7 +646,7 @@ class AuditLog:
                 "starting with a letter (e.g. 'plan', 'motion.step')."
             )
         body = _plain(dict(data), "data")
-        with self._lock:
+        with self._lock, deferred():  # a record and its anchor are written whole, or not at all
             if not self.path.exists():
                 self._refuse_missing()
             with self._exclusive(create=True) as f:

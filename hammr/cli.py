@@ -535,7 +535,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         from hammr.logs import enable_logging
 
         enable_logging()
-    with Shutdown() as ending:  # SIGTERM, SIGHUP, SIGQUIT, ... end a command as Ctrl-C does
+    # SIGTERM, SIGHUP, SIGQUIT, ... end a command as Ctrl-C does
+    with Shutdown(ends_process=True) as ending:
         try:
             return int(args.handler(args))
         except HammrError as exc:

@@ -12,6 +12,8 @@ thread, or, while a transport is served with a wake-up of its own (:meth:`Shutdo
 uvicorn's graceful shutdown, the stdio thread's wait), calls that instead, so that no
 transport's own handlers see the signal and none prints a traceback. Every later signal is
 noted and interrupts nothing: the clean-up runs to its end, and the process says one line.
+A write that must be whole (an audit record and its anchor) is a :func:`deferred` section:
+the interrupt comes when it is done.
 A later signal while uvicorn is still closing its connections hurries that (as a second
 Ctrl-C does in uvicorn), never the clean-up after it.
 
@@ -36,7 +38,7 @@ from collections.abc import Callable, Iterator
 from types import FrameType, TracebackType
 from typing import Any
 
-__all__ = ["ENDING", "EXIT_STATUS", "Shutdown", "Wake"]
+__all__ = ["ENDING", "EXIT_STATUS", "Shutdown", "Wake", "deferred"]
 
 ENDING: tuple[signal.Signals, ...] = tuple(
     getattr(signal, name)
@@ -53,6 +55,47 @@ Wake = Callable[[bool], None]
 signal that ends serving, false for each later one."""
 
 
+class _Critical:
+    """The main thread's sections that an interrupt must not cut (see :func:`deferred`)."""
+
+    depth = 0
+    pending = False
+
+
+def _interrupt() -> None:
+    """Raise ``KeyboardInterrupt`` now, or at the end of the main thread's deferred section."""
+    if _Critical.depth:
+        _Critical.pending = True
+    else:
+        raise KeyboardInterrupt
+
+
+@contextlib.contextmanager
+def deferred() -> Iterator[None]:
+    """A section that an ending signal does not cut: its interrupt comes at the section's end.
+
+    For a write that must be whole (an audit record and its anchor, a journal line and its
+    anchor): a signal in the middle of it would leave a log that its next writer refuses.
+    Only the main thread is interrupted by signals; elsewhere this changes nothing.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    _Critical.depth += 1
+    try:
+        yield
+    except BaseException as exc:
+        _Critical.depth -= 1
+        if _Critical.depth == 0 and _Critical.pending:
+            _Critical.pending = False
+            raise KeyboardInterrupt from exc
+        raise
+    _Critical.depth -= 1
+    if _Critical.depth == 0 and _Critical.pending:
+        _Critical.pending = False
+        raise KeyboardInterrupt
+
+
 class Shutdown:
     """Within ``with Shutdown() as ending:``, every signal of :data:`ENDING` acts as Ctrl-C.
 
@@ -65,12 +108,16 @@ class Shutdown:
     elsewhere this changes nothing.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, *, ends_process: bool = False) -> None:
+        self.ends_process = ends_process
+        """Whether leaving ends the process (a command's ``main``): then, once a signal came,
+        the ending signals are ignored from leaving up to the process's exit."""
         self.signum: int | None = None
         """The signal that ended serving (``None``: none did)."""
         self.later: list[int] = []
         """The signals that came after it, noted only."""
         self._held = False
+        self._signalled = False
         self._wake: Wake | None = None
         self._previous: dict[int, Any] = {}
 
@@ -97,11 +144,21 @@ class Shutdown:
             else:
                 outer.later.append(self.signum)
             outer.later.extend(self.later)
+            outer._signalled = outer._signalled or self._signalled
+        if self.ends_process and self._signalled and outer is None and self._previous:
+            # The process ends now: no signal may cut its exit (atexit, the interpreter's own
+            # finalisation, which puts back the default action of a Python handler, not of
+            # an ignored signal). SIGKILL still ends it.
+            for signum in self._previous:
+                signal.signal(signum, signal.SIG_IGN)
+            self._previous = {}
+            return
         for signum, handler in self._previous.items():
             signal.signal(signum, handler)
         self._previous = {}
 
     def _handle(self, signum: int, frame: FrameType | None) -> None:
+        self._signalled = True
         first = self.signum is None
         if first:
             self.signum = signum
@@ -112,7 +169,7 @@ class Shutdown:
         if self._wake is not None:
             self._wake(first)
         elif first:
-            raise KeyboardInterrupt
+            _interrupt()
         # a later signal before hold(): the first one's interrupt is already ending serving
 
     @contextlib.contextmanager

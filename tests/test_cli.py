@@ -329,3 +329,45 @@ def test_a_rerun_camera_rate_that_would_do_nothing_or_too_much_is_refused_first(
     assert captured.out == "" and words in captured.err and "--rerun-fps" in captured.err
     assert not log.exists()  # nothing planned, asked or moved
     assert not (tmp_path / "r.rrd").exists()
+
+
+@pytest.mark.parametrize("signum", ["SIGTERM", "SIGHUP", "SIGQUIT"])
+def test_hammr_run_ends_on_a_signal_as_on_ctrl_c(tmp_path: Path, signum: str) -> None:
+    """A service manager's SIGTERM, a closed terminal's SIGHUP, Ctrl-\\: the arm stopped, the
+    halt in the audit log, one line naming the signal, exit status 130 as after Ctrl-C; a
+    second signal during that clean-up is a note."""
+    import json
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    audit = tmp_path / "audit.jsonl"
+    code = "import sys; from hammr.cli import main; sys.exit(main(sys.argv[1:]))"
+    argv = [sys.executable, "-c", code, "run", "pick up the red block and lift it up"]
+    argv += ["--yes", "--seed", "0", "--audit", str(audit)]
+    root = str(Path(__file__).resolve().parents[1])
+    process = subprocess.Popen(
+        argv, env={**os.environ, "PYTHONPATH": root}, stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and process.poll() is None:
+            if audit.exists() and "execution_started" in audit.read_text():
+                break
+            time.sleep(0.02)
+        process.send_signal(getattr(signal, signum))
+        time.sleep(0.05)
+        process.send_signal(signal.SIGINT)
+        _out, err = process.communicate(timeout=120)
+    finally:
+        process.kill()
+    events = [json.loads(line)["event"] for line in audit.read_text().splitlines()]
+    if process.returncode in (0, 1) and "interrupted" not in events:
+        pytest.skip("the episode ended before the signal arrived")
+    assert process.returncode == 130, err
+    assert len(err.strip().splitlines()) == 1 and signum in err, err
+    assert "Traceback" not in err
+    assert "interrupted" in events, events  # the halt, recorded after the arm was stopped

@@ -61,3 +61,40 @@ def test_a_signal_before_waking_is_handed_to_the_transport_at_once() -> None:
         with ending.waking(calls.append):
             pass
     assert calls == [True]
+
+
+def test_a_deferred_section_is_not_cut_its_interrupt_comes_at_its_end() -> None:
+    from hammr.shutdown import deferred
+
+    done: list[str] = []
+    with Shutdown() as ending, pytest.raises(KeyboardInterrupt), deferred():
+        signal.raise_signal(signal.SIGTERM)
+        done.append("record")  # an audit record and its anchor: written whole
+        signal.raise_signal(signal.SIGINT)
+        done.append("anchor")
+    assert done == ["record", "anchor"] and ending.name == "SIGTERM"
+    assert ending.later == [signal.SIGINT]
+    with Shutdown(), deferred():  # nothing pending is left behind for the next section
+        pass
+
+
+def test_an_audit_record_cut_by_a_signal_is_still_whole(tmp_path) -> None:
+    from hammr.audit import AuditLog, verify
+
+    log = AuditLog(tmp_path / "audit.jsonl")
+    log.record("first")
+    anchor_written = AuditLog._write_anchor
+
+    def signalled(self: AuditLog) -> None:  # a SIGTERM between a record and its anchor
+        signal.raise_signal(signal.SIGTERM)
+        anchor_written(self)
+
+    with Shutdown(), pytest.raises(KeyboardInterrupt):
+        AuditLog._write_anchor = signalled  # type: ignore[method-assign]
+        try:
+            log.record("second")
+        finally:
+            AuditLog._write_anchor = anchor_written  # type: ignore[method-assign]
+    assert verify(tmp_path / "audit.jsonl").ok
+    log.record("third")  # the next writer takes the log up
+    assert verify(tmp_path / "audit.jsonl").ok

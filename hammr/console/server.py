@@ -159,7 +159,7 @@ def _serve(args: argparse.Namespace) -> int:
     guard = AccessGuard(args.host, args.port)
     print(f"hammr serve: {_audit_line(console)}", file=sys.stderr, flush=True)
     print(f"hammr serve: open {guard.url(args.host, args.port)}", flush=True)
-    with Shutdown() as ending:
+    with Shutdown(ends_process=True) as ending:
         try:
             serve_http(build_app(console, guard), args.host, args.port, ending)
         except KeyboardInterrupt:  # a signal before serving began

@@ -179,7 +179,7 @@ def run_from_args(args: argparse.Namespace) -> int:
 
     if args.verbose:
         enable_logging(logging.INFO)
-    with Shutdown() as ending:  # SIGTERM, SIGHUP, SIGQUIT, ... end it as Ctrl-C does
+    with Shutdown(ends_process=True) as ending:  # SIGTERM, SIGHUP, ... end it as Ctrl-C does
         return _evaluate(args, ending)
 
 

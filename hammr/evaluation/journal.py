@@ -32,6 +32,7 @@ from hammr.chain import GENESIS, SPACED_ASCII, loads_strict, mac_matches, seal
 from hammr.errors import InvalidInputError
 from hammr.evaluation.records import EpisodeRecord, EpisodeSpec
 from hammr.evaluation.validate import BadRecord, claimed_key, record_from_entry
+from hammr.shutdown import deferred
 
 __all__ = [
     "MAX_LINE_BYTES",
@@ -470,12 +471,13 @@ class Journal:
 
     def _write(self, entry: Mapping[str, Any], *, anchor: bool = True) -> None:
         line = seal({**entry, "seq": self._seq + 1, "prev": self._head}, _FORM, self._key)
-        self._file.write(_FORM.text(line) + "\n")
-        self._file.flush()
-        os.fsync(self._file.fileno())
-        self._seq, self._head = line["seq"], line["hash"]
-        if anchor:
-            self._write_anchor()
+        with deferred():  # a line and its anchor are written whole, or not at all
+            self._file.write(_FORM.text(line) + "\n")
+            self._file.flush()
+            os.fsync(self._file.fileno())
+            self._seq, self._head = line["seq"], line["hash"]
+            if anchor:
+                self._write_anchor()
 
     def _write_anchor(self) -> None:
         if self._anchor is not None:

@@ -181,7 +181,8 @@ def _serve(args: argparse.Namespace) -> int:
         say += f" | operator socket {channel.path}"
     if args.ungated:
         say += " | UNGATED: plans and raw moves run without approval"
-    with Shutdown() as ending, tempfile.TemporaryDirectory(prefix="hammr-mcp-") as folder:
+    ending = Shutdown(ends_process=True)
+    with ending, tempfile.TemporaryDirectory(prefix="hammr-mcp-") as folder:
         try:
             store = ObservationStore(Path(folder))
             server = build_server(operator, store)
