@@ -201,3 +201,39 @@ def test_a_bad_depth_noise_is_one_line_before_any_episode(bad: str, capsys) -> N
     assert exc.value.code == 2
     err = capsys.readouterr().err
     assert "--depth-noise" in err and "fraction" in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP])
+def test_a_signal_ends_the_evaluation_as_ctrl_c_and_keeps_the_journal(
+    tmp_path: Path, signum: signal.Signals, capsys
+) -> None:
+    """A service manager's SIGTERM (then, 50 ms later, a Ctrl-C) or a closed terminal's
+    SIGHUP: one line naming it, exit status 130, and a journal that --resume believes."""
+    journal, summary = tmp_path / "eval.jsonl", tmp_path / "eval.json"
+    argv = [sys.executable, "-m", "hammr.evaluation", "--episodes", "3", "--tasks"]
+    argv += ["reach_target", "--jsonl", str(journal), "--json", str(summary)]
+    process = subprocess.Popen(
+        argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=os.environ.copy()
+    )
+    try:
+        while _episodes(journal) < 1 and process.poll() is None:
+            time.sleep(0.01)
+        process.send_signal(signum)
+        time.sleep(0.05)
+        process.send_signal(signal.SIGINT)
+        _out, err = process.communicate(timeout=120)
+    finally:
+        process.kill()
+    if process.returncode == 0:
+        pytest.skip("the evaluation finished before the signal arrived")
+    assert process.returncode == 130, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("interrupted: ") and signum.name in err, err
+    assert "Traceback" not in err
+    finished = json.loads(summary.read_text())["episodes"]
+    assert 1 <= len(finished) < 3 and len(finished) == _episodes(journal)
+    capsys.readouterr()
+    assert main(["eval", "--episodes", "3", "--tasks", "reach_target", "--quiet", "--resume",
+                 "--jsonl", str(journal), "--json", str(summary)]) == 0  # fmt: skip
+    assert capsys.readouterr().err == "", "the journal is believed, line by line"
+    assert [e["episode"] for e in json.loads(summary.read_text())["episodes"]] == [0, 1, 2]
