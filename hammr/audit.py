@@ -66,6 +66,7 @@ from hammr.chain import (
 from hammr.errors import AuditLogError, BackendError, InvalidInputError
 from hammr.installation import installation_key
 from hammr.regular_file import NotRegularFile, open_regular
+from hammr.shutdown import deferred
 
 __all__ = [
     "GENESIS",
@@ -698,7 +699,7 @@ class AuditLog:
                 "starting with a letter (e.g. 'plan', 'motion.step')."
             )
         body = _plain(dict(data), "data")
-        with self._lock:
+        with self._lock, deferred():  # a record and its anchor are written whole, or not at all
             if not os.path.lexists(self.path):
                 self._refuse_missing()
             with self._exclusive(create=True) as f:
