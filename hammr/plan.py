@@ -30,6 +30,14 @@ Step semantics (positions relative to the perceived object, base frame, z up)::
     MOVE_TO           tool centre to the target's centre
     RETRACT           tool up by approach_height, back along the approach after a press
                       (straight up after a vertical press, a place or a release)
+    APPROACH_BEHIND   tool centre above the start of a push: push_standoff behind the target
+                      object's face on the side away from the plan's destination, on the line
+                      from the object's centre through the destination's centre,
+                      approach_height above the object's top; the tool's yaw is kept
+    PUSH_TO           tool straight down until the fingertips are push_height above the table
+                      (the destination's top face), then along that line at push_speed until
+                      the pushed object's centre would be push_overshoot beyond the
+                      destination's centre; the object is pushed, never grasped
 """
 
 from __future__ import annotations
@@ -66,6 +74,7 @@ __all__ = [
     "Step",
     "TaskName",
     "format_length",
+    "format_quantity",
     "place_height",
 ]
 
@@ -122,6 +131,8 @@ class Primitive(str, enum.Enum):
     PRESS = "PRESS"
     MOVE_TO = "MOVE_TO"
     RETRACT = "RETRACT"
+    APPROACH_BEHIND = "APPROACH_BEHIND"
+    PUSH_TO = "PUSH_TO"
 
 
 class FrozenMapping(Mapping[str, Any]):
@@ -171,7 +182,7 @@ class Parameter(BaseModel):
     Attributes:
         name: snake_case identifier (``"approach_height"``).
         value: current value, ``unit`` units, within ``[min, max]``.
-        unit: ``"m"`` (metres).
+        unit: ``"m"`` (metres) or ``"m/s"`` (a speed, metres per second).
         min, max: the allowed range, inclusive.
         default: the template's value, restored by a "reset parameters" edit.
         description: what the number means physically.
@@ -181,7 +192,7 @@ class Parameter(BaseModel):
 
     name: Name
     value: float
-    unit: Literal["m"] = "m"
+    unit: Literal["m", "m/s"] = "m"
     min: float
     max: float
     default: float
@@ -197,16 +208,15 @@ class Parameter(BaseModel):
         for label, x in (("value", self.value), ("default", self.default)):
             if not self.min <= x <= self.max:
                 raise ValueError(
-                    f"parameter {self.name}: {label} {x} m is outside its range "
-                    f"{self.min}-{self.max} m"
+                    f"parameter {self.name}: {label} {x} {self.unit} is outside its range "
+                    f"{self.min}-{self.max} {self.unit}"
                 )
         return self
 
     def describe_range(self) -> str:
-        """``"0.10-0.20 m (10-20 cm)"``."""
-        return (
-            f"{self.min:g}-{self.max:g} m ({format_length(self.min)} to {format_length(self.max)})"
-        )
+        """``"0.10-0.20 m (10-20 cm)"``; a speed ``"0.02-0.1 m/s (2 cm/s to 10 cm/s)"``."""
+        low, high = format_quantity(self.min, self.unit), format_quantity(self.max, self.unit)
+        return f"{self.min:g}-{self.max:g} {self.unit} ({low} to {high})"
 
 
 class Step(BaseModel):
@@ -253,7 +263,7 @@ class RecordedOp(BaseModel):
     op: Literal["set", "increase", "decrease", "remove", "reset_parameters"]
     parameter: str | None = None
     value: float | None = Field(default=None, allow_inf_nan=False)
-    unit: Literal["m", "cm", "mm"] | None = None
+    unit: Literal["m", "cm", "mm", "m/s", "cm/s", "mm/s"] | None = None
     step: int | None = None
 
 
@@ -409,6 +419,14 @@ def format_length(metres: float) -> str:
     return f"{metres * 1000:.3g} mm"
 
 
+def format_quantity(value: float, unit: str) -> str:
+    """A parameter's value for people in its unit: a length as :func:`format_length`, a
+    speed (``unit="m/s"``) as ``"5 cm/s"``."""
+    if unit == "m/s":
+        return f"{format_length(value)}/s"
+    return format_length(value)
+
+
 def _describe_task(plan: Plan) -> str:
     from hammr.tasks import registry
 
@@ -469,8 +487,8 @@ def _plan_text(plan: Plan) -> str:
     lines += ["", "Parameters (edit in words, e.g. 'set approach height to 12 cm'):"]
     for p in plan.parameters.values():
         lines.append(
-            f"  {p.name:<16} {p.value:.4g} m ({format_length(p.value)})  "
-            f"range {p.describe_range()}, default {p.default:g} m"
+            f"  {p.name:<16} {p.value:.4g} {p.unit} ({format_quantity(p.value, p.unit)})  "
+            f"range {p.describe_range()}, default {p.default:g} {p.unit}"
         )
         lines.append(f"  {'':<16} {p.description}")
     lines += ["", "Edit history:"]
@@ -511,7 +529,8 @@ def _plan_markdown(plan: Plan) -> str:
     ]
     for p in plan.parameters.values():
         lines.append(
-            f"| `{p.name}` | {p.value:.4g} m | {p.min:g}-{p.max:g} m | {p.default:g} m "
+            f"| `{p.name}` | {p.value:.4g} {p.unit} | {p.min:g}-{p.max:g} {p.unit} "
+            f"| {p.default:g} {p.unit} "
             f"| {_md_cell(p.description)} |"
         )
     lines += ["", "### Edit history", ""]

@@ -29,7 +29,7 @@ from hammr.language import (
     parse_command,
     parse_edits,
 )
-from hammr.plan import Parameter, Plan, RecordedOp, Revision, Step, format_length
+from hammr.plan import Parameter, Plan, RecordedOp, Revision, Step, format_quantity
 from hammr.templates import build_plan, check_sequence, justify_steps
 
 __all__ = ["Interpreter", "Planner", "apply_edits"]
@@ -286,6 +286,12 @@ def _apply_parameter(plan: Plan, values: dict[str, float], op: ParameterEdit) ->
             f"This plan has no parameter {op.parameter!r}; it has: {names}. The plan is unchanged."
         )
     p: Parameter = plan.parameters[op.parameter]
+    if op.dimension != p.unit:
+        what = "a speed (m/s, cm/s or mm/s)" if p.unit == "m/s" else "a length (m, cm or mm)"
+        raise EditError(
+            f"{p.name} is {what}, not {op.value:g} {op.unit}; give it in its own unit. The "
+            "plan is unchanged."
+        )
     old = values[op.parameter]
     if op.op == "set":
         new = op.metres
@@ -297,13 +303,14 @@ def _apply_parameter(plan: Plan, values: dict[str, float], op: ParameterEdit) ->
         raise EditError(f"An {op.op} of {op.parameter} by 0 changes nothing; give an amount.")
     new = round(new, 9)
     if not p.min <= new <= p.max:
+        u = p.unit
         raise EditError(
-            f"{p.name} must be between {p.min:g} m and {p.max:g} m "
-            f"({format_length(p.min)} to {format_length(p.max)}); the edit asks for "
-            f"{new:.4g} m ({format_length(new)}). The plan is unchanged."
+            f"{p.name} must be between {p.min:g} {u} and {p.max:g} {u} "
+            f"({format_quantity(p.min, u)} to {format_quantity(p.max, u)}); the edit asks for "
+            f"{new:.4g} {u} ({format_quantity(new, u)}). The plan is unchanged."
         )
     values[op.parameter] = new
-    return f"{p.name}: {old:g} m -> {new:g} m"
+    return f"{p.name}: {old:g} {p.unit} -> {new:g} {p.unit}"
 
 
 def _reset(plan: Plan, values: dict[str, float], step: int | None) -> str:

@@ -104,6 +104,10 @@ PHRASINGS = [
     ("put the red block on the green block", PO, "red", 1),
     ("pick up the red block and put it on the blue block", PO, "red", 1),
     ("stack the lime cube on top of the navy cube", PO, "lime", 1),
+    # push a block along the table onto a flat target
+    ("push the red block to the green target", Category("slide"), "red", 1),
+    ("slide the blue cube onto the yellow target", Category("slide"), "blue", 1),
+    ("shove the red block over to the target", Category("slide"), "red", 1),
 ]
 
 

@@ -33,6 +33,8 @@ REFERENCE = {
     Category.STACK: {"approach_height": (0.15, 0.10, 0.20), "grasp_offset": (0.01, 0.01, 0.03)},
     # not in the reference table: as its stacking, one block
     Category.PLACE_ON: {"approach_height": (0.15, 0.10, 0.20), "grasp_offset": (0.015, 0.01, 0.03)},
+    # not in the reference table: as its reach, the tool comes down onto the table
+    Category("slide"): {"approach_height": (0.10, 0.05, 0.15)},
 }
 
 COMMANDS = {
@@ -42,6 +44,7 @@ COMMANDS = {
     Category.PICK_AND_PLACE: "put rubbish in bin",
     Category.STACK: "stack 3 green blocks",
     Category.PLACE_ON: "put the red block on the green block",
+    Category("slide"): "push the red block to the green target",
 }
 
 

@@ -18,7 +18,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from hammr.errors import EditError
 from hammr.language.vocabulary import _NUMBER_WORDS, _ORDINALS, check_text
-from hammr.plan import Parameter, format_length
+from hammr.plan import Parameter, format_quantity
 from hammr.tasks import registry
 
 __all__ = [
@@ -30,7 +30,9 @@ __all__ = [
     "parse_edits",
 ]
 
-_UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}
+_UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001, "m/s": 1.0, "cm/s": 0.01, "mm/s": 0.001}
+"""Each unit an edit may give a value in -> its factor to SI (metres, or metres per second)."""
+Unit = Literal["m", "cm", "mm", "m/s", "cm/s", "mm/s"]
 
 
 class EditNotUnderstood(EditError):
@@ -40,7 +42,8 @@ class EditNotUnderstood(EditError):
 class ParameterEdit(BaseModel):
     """Change one parameter: set it to ``value`` or move it up or down by ``value``.
 
-    ``value`` is in ``unit`` (m, cm or mm), finite and not negative.
+    ``value`` is in ``unit`` (a length in m, cm or mm; a speed in m/s, cm/s or mm/s), finite
+    and not negative.
     """
 
     model_config = ConfigDict(frozen=True, extra="forbid")
@@ -49,12 +52,17 @@ class ParameterEdit(BaseModel):
     parameter: str = Field(min_length=1)
     op: Literal["set", "increase", "decrease"]
     value: float = Field(ge=0, allow_inf_nan=False)
-    unit: Literal["m", "cm", "mm"] = "m"
+    unit: Unit = "m"
 
     @property
     def metres(self) -> float:
-        """``value`` converted to metres."""
+        """``value`` converted to SI: metres, or metres per second for a speed."""
         return self.value * _UNITS[self.unit]
+
+    @property
+    def dimension(self) -> Literal["m", "m/s"]:
+        """What ``unit`` measures: ``"m"`` (a length) or ``"m/s"`` (a speed)."""
+        return "m/s" if self.unit.endswith("/s") else "m"
 
 
 class StepEdit(BaseModel):
@@ -119,7 +127,13 @@ _LIST_WORDS = {"both", "to", "by", "of", "it", "its", "=", "each", "all"}
 _REMOVE = {"remove", "delete", "skip", "drop", "omit", "cut", "leave"}
 _FILLER = {"please", "ok", "okay", "also", "then", "and", "the", "a", "thanks", "plus"}
 
-_UNIT_WORDS: dict[str, Literal["m", "cm", "mm"]] = {
+_UNIT_WORDS: dict[str, Unit] = {
+    "mpers": "m/s",
+    "cmpers": "cm/s",
+    "mmpers": "mm/s",
+    "m/s": "m/s",
+    "cm/s": "cm/s",
+    "mm/s": "mm/s",
     "m": "m",
     "meter": "m",
     "meters": "m",
@@ -147,8 +161,17 @@ _EDIT_EXAMPLES = (
 )
 
 
+_PER_SECOND = re.compile(
+    r"\b(m|cm|mm|metres?|meters?|centimetres?|centimeters?|millimetres?|millimeters?)"
+    r"\s*(?:/\s*s|per\s+second|per\s+sec|a\s+second)\b"
+)
+"""A speed unit in words ("cm/s", "centimetres per second"), rewritten as one word before the
+punctuation is dropped ("cmpers")."""
+
+
 def _edit_words(text: str) -> str:
     text = text.lower().replace("\u2019", "'").replace("_", " ")
+    text = _PER_SECOND.sub(lambda m: f"{_UNIT_WORDS[m.group(1)]}pers", text).replace("/", "")
     text = re.sub(r"(?<=[a-z])-(?=[a-z])", " ", text)
     text = re.sub(r"[^a-z0-9.+=,;\-\s]", " ", text)
     for word, number in {**_NUMBER_WORDS, **_ORDINALS}.items():
@@ -374,11 +397,12 @@ def _parse_clause(
     return list(edits), [], None, None
 
 
-def _displayed_units(parameter: Parameter) -> list[Literal["m", "cm", "mm"]]:
-    """The units a plan shows for ``parameter``: its own (m) and the cm / mm beside it."""
-    units: list[Literal["m", "cm", "mm"]] = [parameter.unit]
+def _displayed_units(parameter: Parameter) -> list[Unit]:
+    """The units a plan shows for ``parameter``: its own (m, m/s) and the cm / mm (cm/s,
+    mm/s) beside it."""
+    units: list[Unit] = [parameter.unit]
     for x in (parameter.value, parameter.min, parameter.max, parameter.default):
-        word = _UNIT_WORDS[format_length(x).split()[-1]]
+        word = _UNIT_WORDS[format_quantity(x, parameter.unit).split()[-1]]
         if word not in units:
             units.append(word)
     return units
@@ -391,13 +415,13 @@ def _shown_unit(
     number: str,
     clause: str,
     shown: Mapping[str, Parameter],
-) -> Literal["m", "cm", "mm"]:
+) -> Unit:
     """The one displayed unit in which a bare ``value`` keeps every target inside its range."""
-    fits: set[Literal["m", "cm", "mm"]] | None = None
+    fits: set[Unit] | None = None
     offered: list[str] = []
     for name in targets:
         p = shown[name]
-        ok: set[Literal["m", "cm", "mm"]] = set()
+        ok: set[Unit] = set()
         for u in _displayed_units(p):
             metres = value * _UNITS[u]
             new = {"set": metres, "increase": p.value + metres, "decrease": p.value - metres}[op]

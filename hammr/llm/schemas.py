@@ -112,13 +112,14 @@ class CommandReply(_Reply):
 
 
 class ParameterEditReply(_Reply):
-    """Change one named plan parameter by or to a value in metres, centimetres or millimetres."""
+    """Change one named plan parameter by or to a value in metres, centimetres or millimetres
+    (a speed: m/s, cm/s or mm/s)."""
 
     kind: Literal["parameter"]
     parameter: str = Field(min_length=1, max_length=64)
     op: Literal["set", "increase", "decrease"]
     value: float = Field(ge=0.0)
-    unit: Literal["m", "cm", "mm"]
+    unit: Literal["m", "cm", "mm", "m/s", "cm/s", "mm/s"]
 
 
 class StepEditReply(_Reply):

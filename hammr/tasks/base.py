@@ -29,13 +29,14 @@ __all__ = ["ParameterSpec", "PlanningTask", "ReferenceFigures", "SequenceState",
 
 @dataclass(frozen=True)
 class ParameterSpec:
-    """Default and inclusive range of one parameter, metres, and the words an edit may use.
+    """Default and inclusive range of one parameter, in its unit, and the words an edit may use.
 
     Attributes:
         name: snake_case identifier (``"approach_height"``).
-        default, min, max: metres.
+        default, min, max: in ``unit``.
         description: what the number means physically.
         aliases: phrases an edit request may name it by (``"hover height"``), besides its name.
+        unit: ``"m"`` (a length, metres) or ``"m/s"`` (a speed, metres per second).
     """
 
     name: str
@@ -44,12 +45,14 @@ class ParameterSpec:
     max: float
     description: str
     aliases: tuple[str, ...] = ()
+    unit: Literal["m", "m/s"] = "m"
 
     def make(self) -> Parameter:
         """The parameter at its default value."""
         return Parameter(
             name=self.name,
             value=self.default,
+            unit=self.unit,
             min=self.min,
             max=self.max,
             default=self.default,
@@ -79,9 +82,10 @@ class SequenceState:
         gripper: ``"open"``, ``"closed"`` or ``"unknown"``.
         holding: the phrase of the object held, or ``None``.
         pose: where the tool is: (``"free"`` | ``"above"`` | ``"grasp"`` | ``"placed"`` |
-            ``"pressed"`` | ``"at"``, the phrase it is at or ``None``).
+            ``"pressed"`` | ``"at"`` | ``"behind"`` (an object to push) | ``"pushed"`` (an
+            object pushed to the phrase), the phrase it is at or ``None``).
         placed: unused by the built-in tasks (kept for tasks of one's own).
-        delivered: objects released at their destination so far.
+        delivered: objects released or pushed to their destination so far.
         pressed: whether a PRESS step ran.
     """
 

@@ -1,6 +1,7 @@
 """The dependency rule every edited plan must still satisfy.
 
-A grasp before a lift, a lift before carrying, a placement before releasing, each task's own
+A grasp before a lift, a lift before carrying, a placement before releasing, the tool behind
+an object with the fingers closed before a push and a rise after it, each task's own
 preconditions (``PlanningTask.step_problem``), and the task's goal reached at the end
 (``PlanningTask.goal_problem``).
 """
@@ -26,7 +27,7 @@ def _describe(step: Step) -> str:
 
 
 def _low(state: SequenceState) -> bool:
-    return state.pose[0] in {"grasp", "pressed", "placed"}
+    return state.pose[0] in {"grasp", "pressed", "placed", "pushed"}
 
 
 def check_sequence(spec: TaskSpec, steps: Sequence[Step]) -> None:
@@ -49,13 +50,13 @@ def check_sequence(spec: TaskSpec, steps: Sequence[Step]) -> None:
 
 def _precondition(spec: TaskSpec, s: SequenceState, step: Step) -> str | None:
     prim = step.primitive
-    moves_sideways = prim in {P.APPROACH_ABOVE, P.TRANSPORT_TO, P.MOVE_TO}
+    moves_sideways = prim in {P.APPROACH_ABOVE, P.APPROACH_BEHIND, P.TRANSPORT_TO, P.MOVE_TO}
     if moves_sideways and _low(s):
         return (
             "would move sideways while the tool is down at an object; it needs the LIFT or "
             "RETRACT before it"
         )
-    if prim in {P.APPROACH_ABOVE, P.MOVE_TO, P.PRESS} and s.holding:
+    if prim in {P.APPROACH_ABOVE, P.APPROACH_BEHIND, P.MOVE_TO, P.PRESS, P.PUSH_TO} and s.holding:
         return f"needs empty fingers, but the {s.holding} is still held"
     if prim is P.DESCEND_TO_GRASP:
         if s.pose != ("above", step.target):
@@ -73,6 +74,11 @@ def _precondition(spec: TaskSpec, s: SequenceState, step: Step) -> str | None:
             return f"needs the TRANSPORT_TO({step.target}) right before it"
     if prim is P.PRESS and s.pose != ("above", step.target):
         return f"needs the APPROACH_ABOVE({step.target}) right before it"
+    if prim is P.PUSH_TO:
+        if s.pose[0] != "behind":
+            return "needs the APPROACH_BEHIND the object to push right before it"
+        if s.gripper != "closed":
+            return "needs the fingers closed first (CLOSE_GRIPPER), so they push as one"
     if (
         prim is P.OPEN_GRIPPER
         and s.holding
@@ -102,5 +108,9 @@ def _advance(spec: TaskSpec, s: SequenceState, step: Step) -> None:
         s.pose, s.pressed = ("pressed", step.target), True
     elif prim is P.MOVE_TO:
         s.pose = ("at", step.target)
+    elif prim is P.APPROACH_BEHIND:
+        s.pose = ("behind", step.target)
+    elif prim is P.PUSH_TO:
+        s.pose, s.delivered = ("pushed", step.target), s.delivered + 1
     else:  # LIFT, RETRACT
         s.pose = ("free", None)

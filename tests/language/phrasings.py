@@ -190,7 +190,6 @@ REFUSED: list[str] = [
     "move the red block to the right",
     "push the red block to the left",
     "push the pink block to the right",
-    "slide the red block towards the green target",
     "put the red block next to the blue block",
     "place the red block behind the green block",
     "put the yellow block in front of the blue block",
@@ -396,7 +395,6 @@ REFUSED += [
 ]
 REFUSED += [
     "put the bin in the rubbish",
-    "push the red block onto the green target",
     "hold the red button down",
     "press the red button and keep it pressed",
     "move the gripper 10 cm up",
@@ -425,4 +423,17 @@ HANDLED += [
     ("form a tower with 3 red cubes", ST, ("red cube",), "target plane", 3),
     ("lift the red cube up into the target sphere", PL, ("red cube",), "lift target", 1),
     ("stack the green block on top of the red block", PO, ("green cube",), "red cube", 1),
+]
+SL = Category("slide")
+HANDLED += [  # RLBench's slide_block_to_color_target, in its authors' and others' words
+    ("push the red block onto the green target", SL, ("red cube",), "green target square", 1),
+    ("slide the red block towards the green target", SL, ("red cube",), "green target square", 1),
+    ("slide the red block to the pink target", SL, ("red cube",), "rose target square", 1),
+    (
+        "nudge the blue cube onto the yellow target square",
+        SL,
+        ("blue cube",),
+        "yellow target square",
+        1,
+    ),
 ]

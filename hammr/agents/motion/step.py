@@ -31,6 +31,7 @@ from hammr.agents.motion.primitives import (
     Retract,
     TransportTo,
 )
+from hammr.agents.motion.push import ApproachBehind, PushTo
 from hammr.agents.motion.results import StepOutcome, _fmt
 from hammr.agents.motion.routes import Routes
 from hammr.agents.motion.state import _Run
@@ -77,6 +78,8 @@ class Steps:
             Primitive.PRESS: Press(targets, arm, moves),
             Primitive.MOVE_TO: MoveTo(targets, arm.slow, moves),
             Primitive.RETRACT: Retract(moves),
+            Primitive.APPROACH_BEHIND: ApproachBehind(arm, targets, routes, moves),
+            Primitive.PUSH_TO: PushTo(arm, targets, moves),
         }
         return cls(arm, targets, Gripper(arm), motions, moves)
 
