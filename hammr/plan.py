@@ -37,7 +37,8 @@ Step semantics (positions relative to the perceived object, base frame, z up)::
     PUSH_TO           tool straight down until the fingertips are push_height above the table
                       (the destination's top face), then along that line at push_speed until
                       the pushed object's centre would be push_overshoot beyond the
-                      destination's centre; the object is pushed, never grasped
+                      destination's centre, then 1.5 cm back along the line, clear of the
+                      object; the object is pushed, never grasped
 """
 
 from __future__ import annotations

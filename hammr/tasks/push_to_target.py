@@ -87,10 +87,11 @@ class PushToTarget(PlanningTask):
         ),
         ParameterSpec(
             "push_height",
-            0.015,
+            0.02,
             0.005,
-            0.03,
-            "Height of the fingertips above the table (the target square's top) while pushing.",
+            0.04,
+            "Height of the fingertips above the table (the target square's top) while pushing: "
+            "near a block's half height, so it slides rather than tips or wedges.",
             ("push height", "pushing height"),
         ),
         ParameterSpec(
@@ -199,7 +200,8 @@ class PushToTarget(PlanningTask):
                 f"{length(parameters, 'push_height')} above the table, then push the {obj} "
                 f"along the line to the {dest} at {_value(parameters, 'push_speed')} until its "
                 f"centre is {length(parameters, 'push_overshoot')} past the {dest}'s centre, "
-                "and stop: slowly, so the block slides without tipping and stops with the tool."
+                "and stop: slowly, so the block slides without tipping and stops with the tool; "
+                "then draw back 1.5 cm along the line, clear of the block."
             )
         if prim is P.RETRACT:
             return (

@@ -105,6 +105,7 @@ def test_registry_names_and_aliases() -> None:
         "put_rubbish_in_bin",
         "stack_blocks",
         "place_on",
+        "push_to_target",
     )
     for alias, name in [
         ("ReachTarget", "reach_target"),
@@ -113,6 +114,7 @@ def test_registry_names_and_aliases() -> None:
         ("PutRubbishInBin", "put_rubbish_in_bin"),
         ("StackBlocks", "stack_blocks"),
         ("PlaceOn", "place_on"),
+        ("SlideBlockToColorTarget", "push_to_target"),
     ]:
         assert get_task(alias) is TASKS[name]
         assert get_task(name) is TASKS[name]
@@ -135,6 +137,7 @@ def test_variation_counts_and_parameters() -> None:
         "put_rubbish_in_bin": 1,
         "stack_blocks": 60,
         "place_on": 380,
+        "push_to_target": 42,
     }
     assert "red" not in BUTTON_COLORS and "lime" not in BUTTON_COLORS
     assert len(set(BUTTON_COLORS)) == 18

@@ -11,6 +11,7 @@ from hammr.sim.tasks.base import Layout, SceneObject, Task, World
 from hammr.sim.tasks.pick_and_lift import PickAndLift
 from hammr.sim.tasks.place_on import PlaceOn
 from hammr.sim.tasks.push_button import PushButton
+from hammr.sim.tasks.push_to_target import PushToTarget
 from hammr.sim.tasks.put_rubbish_in_bin import PutRubbishInBin
 from hammr.sim.tasks.reach_target import ReachTarget
 from hammr.sim.tasks.stack_blocks import StackBlocks
@@ -40,6 +41,7 @@ TASKS: dict[str, Task] = {
         PutRubbishInBin(),
         StackBlocks(),
         PlaceOn(),
+        PushToTarget(),
     )
 }
 """Canonical name -> task: the paper's table in its order, then placing one block on another."""
