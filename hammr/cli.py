@@ -36,10 +36,11 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from hammr.argtypes import non_negative, positive
-from hammr.errors import HammrError
+from hammr.errors import HammrError, InvalidInputError
 
 if TYPE_CHECKING:
     from hammr.approval import Approver, Decision
+    from hammr.backend import TaskInfo
     from hammr.grounded import GroundedPlan
     from hammr.plan import Plan
     from hammr.planner import Planner
@@ -271,7 +272,11 @@ def _plan_command(args: argparse.Namespace) -> int:
 
 class _ShowAndApprove:
     """``--yes``: print the plan (grounded when it is), then approve it with the named
-    always-approve approver."""
+    always-approve approver; with ``image_dir``, write the detection image there as the
+    console approver does."""
+
+    def __init__(self, image_dir: str | None = None) -> None:
+        self.image_dir = None if image_dir is None else Path(image_dir)
 
     def __call__(self, plan: Plan) -> Decision:
         from hammr.approval import always_approve
@@ -281,17 +286,25 @@ class _ShowAndApprove:
         return always_approve(plan)
 
     def review_grounded(self, plan: Plan, grounded: GroundedPlan) -> Decision:
+        from hammr.approval.console import write_detection_image
+
         print(grounded.to_text())
+        if self.image_dir is not None:
+            print(write_detection_image(self.image_dir, plan, grounded))
         return self(plan)
-
-
-_show_and_approve = _ShowAndApprove()
 
 
 def _check_run_outputs(args: argparse.Namespace) -> None:
     """Every output path of ``hammr run``, before anything is planned, asked or moved."""
-    from hammr.outputs import check_output_file
+    from hammr.outputs import check_output_dir, check_output_file
 
+    if args.images is not None:  # an existing folder, as its help says
+        if not Path(args.images).is_dir():
+            raise InvalidInputError(
+                f"--images {args.images}: the folder does not exist; make it first or give "
+                "another folder."
+            )
+        check_output_dir(args.images, "--images")
     if args.video:
         check_output_file(args.video, "--video", suffixes=(".mp4",))
     if args.audit:
@@ -337,7 +350,7 @@ def _run_command(args: argparse.Namespace) -> int:
     console = ConsoleApprover("console user", image_dir=args.images)
     approve: Approver
     if args.yes:
-        approve = _show_and_approve
+        approve = _ShowAndApprove(args.images)
     elif args.auto_approve_low:
         approve = auto_approve(RiskLevel.LOW, person=console)
     else:
@@ -351,14 +364,24 @@ def _run_command(args: argparse.Namespace) -> int:
         detector = GroundingDinoDetector(args.dino_model)
         detector.load()
     planner = _planner(args)
+    seed, drawn = (args.seed, False) if args.seed is not None else (_draw_seed(), True)
     backend = MujocoBackend()
+    unknown = [c for c in args.cameras if c not in backend.cameras()]
+    if unknown:  # said before anything is planned, asked or moved
+        backend.close()
+        raise InvalidInputError(
+            f"--cameras: unknown camera(s) {', '.join(unknown)}; the cameras are "
+            f"{', '.join(backend.cameras())}."
+        )
     listeners: list[Any] = []
     if args.rerun is not None:
         from hammr.video.rerun_log import RerunRecording
 
         listeners.append(RerunRecording(backend, args.rerun or None, fps=rerun_fps))
 
-    def on_loaded(task: object) -> None:
+    def on_loaded(task: TaskInfo) -> None:
+        again = f" (drawn; --seed {seed} lays this scene out again)" if drawn else ""
+        print(f"task {task.name}, variation {task.variation}, seed {seed}{again}", flush=True)
         if args.viewer:
             from hammr.sim.viewer import SimViewer
 
@@ -385,7 +408,7 @@ def _run_command(args: argparse.Namespace) -> int:
             planner=planner,
             detector=detector,
             audit=args.audit,
-            seed=args.seed,
+            seed=seed,
             variation=args.variation,
             on_task_loaded=on_loaded,
             grounded=not args.ungrounded,
@@ -404,6 +427,13 @@ def _run_command(args: argparse.Namespace) -> int:
         print("hammr run: interrupted; the arm was stopped where it was.", file=sys.stderr)
         return 130
     return 0 if result.success else 1
+
+
+def _draw_seed() -> int:
+    """A fresh episode seed, short enough to type back after ``--seed``."""
+    import secrets
+
+    return secrets.randbelow(1_000_000)
 
 
 def run_demo(
@@ -425,11 +455,11 @@ def run_demo(
     """
     import cv2
 
+    from hammr.outputs import check_output_dir
     from hammr.sim.backend import MujocoBackend
     from hammr.sim.oracle import solve
 
-    folder = Path(out)
-    folder.mkdir(parents=True, exist_ok=True)
+    folder = check_output_dir(out, "--out")
     video_path = folder / "demo.mp4"
     image_path = folder / "front.png"
 

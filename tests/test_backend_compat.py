@@ -37,6 +37,7 @@ class OldBackend:
 
     def __init__(self) -> None:
         self.position = np.array([0.4, 0.0, 0.4])
+        self.yaw = 0.0
         self.closed = False
         self.moves: list[tuple[tuple[float, ...], float | None]] = []
 
@@ -59,15 +60,21 @@ class OldBackend:
 
     def move_to_position(self, position, *, yaw=None, speed=None):  # no approach
         self.position = np.asarray(position, dtype=float)
+        self.yaw = self.yaw if yaw is None else float(yaw)
         self.moves.append((tuple(self.position), yaw))
         return MoveResult(True, self.position.copy(), 0.0, 1, 0.1)
 
     def control_gripper(self, action):
         self.closed = action == "close"
-        return GripperResult(action, 0.05 if self.closed else 0.08, self.closed, 1, 0.1)
+        return GripperResult(action, self._gap(), self.closed, 1, 0.1)
+
+    def _gap(self) -> float:
+        return 0.05 if self.closed else 0.08
 
     def get_state(self):
-        return RobotState(self.position.copy(), np.eye(3), 0.0, np.zeros(7), 0.08, self.closed)
+        return RobotState(
+            self.position.copy(), np.eye(3), self.yaw, np.zeros(7), self._gap(), self.closed
+        )
 
     def task_success(self) -> bool:
         return True
@@ -165,3 +172,16 @@ def test_an_adapted_backend_runs_the_pipeline(monkeypatch) -> None:
     result = run(PICK, approve=always_approve, backend=robot)
     assert result.executed and result.solved is None and result.success  # no scorer was given
     assert old.moves and old.moves[0][0] == pytest.approx((0.5, -0.1, 0.175))
+
+
+def test_a_version_one_backends_own_malformed_reachable_answer_is_its_fault() -> None:
+    from hammr.backend import Reachability
+    from hammr.errors import BackendError
+
+    class Answers(OldBackend):
+        def reachable(self, position, *, yaw=None, approach=None):  # type: ignore[no-untyped-def]
+            return Reachability("no", "beyond the joint limits")  # type: ignore[arg-type]
+
+    robot = adapt(Answers(), gripper=HAND)
+    with pytest.raises(BackendError, match="reachable is 'no'"):
+        robot.reachable([0.5, 0.0, 0.1])

@@ -15,8 +15,9 @@ from hammr.errors import InvalidInputError
 from hammr.pipeline import run
 from hammr.planner import Planner
 from hammr.sim import MujocoBackend
+from hammr.sim.oracle import run_episode
 from hammr.sim.tasks import get_task
-from hammr.sim.tasks.push_to_target import COLOURS, PushToTarget, solve
+from hammr.sim.tasks.push_to_target import COLOURS, PushToTarget
 from hammr.sim.tasks.reach import workable
 
 TASK = PushToTarget()
@@ -64,8 +65,8 @@ def test_bad_variation_is_refused() -> None:
 def test_the_oracle_pushes_the_block_onto_its_target(backend: MujocoBackend) -> None:
     backend.load_task("push_to_target", seed=21, variation=9)
     assert not backend.scorer.task_success()  # it starts 10-25 cm away
-    notes = solve(backend)
-    assert backend.scorer.task_success(), notes
+    outcome = run_episode(backend, "push_to_target", variation=9, seed=21)
+    assert outcome.success, outcome.notes
     truth = backend.ground_truth()
     block, square = truth.objects["block"].position, truth.objects["target"].position
     assert math.dist(block[:2], square[:2]) < 0.03

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -34,7 +35,7 @@ from hammr.approval import ApprovedPlan, ApprovedRecovery, derive, require_appro
 from hammr.audit import AuditLog
 from hammr.backend import RobotBackend, TaskInfo
 from hammr.backend_compat import adapt
-from hammr.errors import ApprovalError, HammrError, InvalidInputError
+from hammr.errors import ApprovalError, BackendError, HammrError, InvalidInputError
 from hammr.grounded import DEFAULT_TOLERANCE, DetectionImage, GroundedPlan
 from hammr.perception.detector import Detector
 from hammr.plan import Plan, Primitive, Step
@@ -140,8 +141,9 @@ class MotionAgent:
                 guided the caller's perception); ``None``: none.
 
         Raises:
-            ApprovalError: ``approved`` is not a valid ApprovedPlan, or its plan is not what the
-                templates build (nothing moves).
+            ApprovalError: ``approved`` is not a valid ApprovedPlan, was already used by an
+                execution (an approval runs once: approve the plan again), or its plan is not
+                what the templates build (nothing moves).
             InvalidInputError: ``scene`` is neither a SceneEstimate nor ``None`` (nothing
                 moves).
         """
@@ -151,7 +153,11 @@ class MotionAgent:
                 f"scene must be a SceneEstimate (where the objects were seen) or None (look "
                 f"and use what the robot sees), got {type(scene).__name__}; nothing moves."
             )
-        sealed = approved.snapshot()
+        try:
+            sealed = approved.snapshot()  # uses the approval up: it runs once, whoever sends it
+        except ApprovalError as exc:
+            self._log("execution_refused", digest=approved.digest, error=str(exc))
+            raise
         plan = sealed.plan()  # the agent's own copy, parsed from the sealed bytes
         if derive(plan).digest != sealed.digest:
             raise ApprovalError(
@@ -194,16 +200,19 @@ class MotionAgent:
                     with lease.at(step.index):
                         outcome = self._step(run, step)
                     cause: HaltCause = "failed_step"
-                except (KeyboardInterrupt, _Interrupted):
+                except (KeyboardInterrupt, _Interrupted) as cut:
                     outcome, cause = (
-                        self._failed(step, "Interrupted: the arm was stopped."),
+                        replace(
+                            self._failed(step, "Interrupted: the arm was stopped."),
+                            sim_time=getattr(cut, "sim_time", 0.0),  # the robot time it ran
+                        ),
                         "interrupted",
                     )
                 except ApprovalError as exc:
                     outcome, cause = self._failed(step, str(exc)), "approval"
                 except _OffPlan as exc:
                     outcome, cause = self._failed(step, str(exc)), "off_plan"
-                except _Fault as exc:
+                except (_Fault, BackendError) as exc:  # the robot answered nonsense
                     outcome, cause = self._failed(step, str(exc)), "fault"
                 except HammrError as exc:
                     outcome, cause = self._failed(step, str(exc)), "failed_step"
@@ -271,8 +280,8 @@ class MotionAgent:
         :meth:`execute`.
 
         Raises:
-            ApprovalError: ``approved`` is not an approved recovery, or the arm is no longer
-                where the recovery starts.
+            ApprovalError: ``approved`` is not an approved recovery, it already ran (an
+                approval runs once), or the arm is no longer where the recovery starts.
         """
         return recover(self._arm, approved, cancel=cancel)
 

@@ -12,8 +12,13 @@ Every move and gripper action of :class:`~hammr.agents.MotionAgent` goes through
   run raise :class:`~hammr.errors.ApprovalError` and nothing moves;
 * reads the cancel token, and watches it while the call runs (:mod:`.watch`): once it is set,
   ``backend.stop()`` is called from the watcher's thread and the call counts as stopped;
+* reads the robot's stated ``position_tolerance`` before each move (one it may not state, see
+  :data:`hammr.backend_checks.MAX_POSITION_TOLERANCE`, is a fault and nothing moves);
 * after a move that ended at rest, measures the tool (``get_state()``) and holds the result to
-  the arrival rule (:mod:`.arrival`).
+  the arrival rule (:mod:`.arrival`): its position, and its yaw where one was commanded to a
+  wrist that turns; after a gripper action, holds its result to the measured gap and holding;
+* keeps the robot time of an action cut short: a stopped move's own ``sim_time``, or, where a
+  stop or Ctrl-C left no result, the robot's clock (``RobotState.time``) read before and after.
 
 Reading the robot's state and ``stop()`` need no lease: they move nothing. In one Python process
 this stops mistakes and careless code, not hostile code (docs/approval.md says why).
@@ -31,7 +36,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from hammr.agents.motion.arrival import arrived, tolerance_of
+from hammr.agents.motion.arrival import arrived, gripped, tolerance_of, yaw_arrived
 from hammr.agents.motion.faults import _Fault, _gripper_result, _Interrupted, _move_result
 from hammr.agents.motion.watch import CancelWatch
 from hammr.approval import ApprovedRecovery, SealedPlan, require_recovery
@@ -233,64 +238,81 @@ class _Drive:
 
         Raises:
             ApprovalError: no live lease permits ``step`` (nothing moves).
-            _Interrupted: the cancel token was set before the move.
-            _Fault: a malformed result, or one the measured position contradicts.
+            _Interrupted: the cancel token was set before the move, or Ctrl-C came during it
+                (carrying the robot seconds it ran).
+            _Fault: a tolerance the robot may not state (before moving), a malformed result,
+                or one the measured position (or yaw, where one was commanded) contradicts.
         """
         target = np.array(goal, dtype=float)
         if step.primitive in _GRIPPER:
             raise ApprovalError(f"Step {step.index} is a gripper action; the arm does not move.")
         self.permit(run, step, target)
         self._checkpoint(run)
+        caps = self._backend.capabilities
+        limit = tolerance_of(
+            getattr(caps, "position_tolerance", None) if tolerance is None else tolerance
+        )  # before the move: a tolerance the robot may not state moves nothing
+        if run.grounded is not None:
+            limit = min(limit, float(run.grounded.tolerance))
+        began = self._clock()  # for the robot time of a move cut short without a result
         with CancelWatch(run.cancel, self.stop) as watch:
             try:
                 raw = self._backend.move_to_position(
                     target.copy(), yaw=yaw, speed=speed, approach=approach
                 )
+            except KeyboardInterrupt:  # Ctrl-C inside the driver: no result, but a clock
+                raise _Interrupted(self._since(began)) from None
             except Exception:
                 if watch.fired:  # the stop that cut it short made it fail
-                    raise _Interrupted from None
+                    raise _Interrupted(self._since(began)) from None
                 raise
         if watch.fired:
             try:
                 result = _move_result(raw)
             except _Fault:
-                raise _Interrupted from None
+                raise _Interrupted(self._since(began)) from None
             return replace(result, success=False, stopped=True, reason="stopped: cancelled")
         result = _move_result(raw)
         if result.stopped:
             return result
-        limit = tolerance_of(
-            getattr(self._backend.capabilities, "position_tolerance", None)
-            if tolerance is None
-            else tolerance
-        )
-        if run.grounded is not None:
-            limit = min(limit, float(run.grounded.tolerance))
-        return arrived(result, np.asarray(self.state().tool_position), target, limit)
+        measured = self.state()
+        if yaw is not None and getattr(caps, "yaw_range", None) is not None:
+            yaw_arrived(result, float(measured.tool_yaw), float(yaw))
+        return arrived(result, np.asarray(measured.tool_position), target, limit)
 
     def gripper(self, run: _Run, step: Step) -> GripperResult:
         """Carry out ``step``'s gripper action (``OPEN_GRIPPER`` or ``CLOSE_GRIPPER``).
 
         Raises:
             ApprovalError: no live lease permits ``step``, or it is no gripper action.
-            _Interrupted: the cancel token was set before or during the action.
-            _Fault: a malformed result.
+            _Interrupted: the cancel token was set before or during the action, or Ctrl-C came
+                (carrying the robot seconds it ran).
+            _Fault: a malformed result, or one the measured state contradicts (another
+                action, ``holding`` not as measured, a gap off the measured one).
         """
         action = _GRIPPER.get(step.primitive)
         if action is None:
             raise ApprovalError(f"Step {step.index} is not a gripper action; nothing moves.")
         self.permit(run, step)
         self._checkpoint(run)
+        began = self._clock()
         with CancelWatch(run.cancel, self.stop) as watch:
             try:
                 raw = self._backend.control_gripper(action)
+            except KeyboardInterrupt:  # the agent stops the arm and records it
+                raise _Interrupted(self._since(began)) from None
             except Exception:
                 if watch.fired:
-                    raise _Interrupted from None
+                    raise _Interrupted(self._since(began)) from None
                 raise
         if watch.fired:
-            raise _Interrupted
-        return _gripper_result(raw)
+            try:
+                spent = _gripper_result(raw).sim_time
+            except _Fault:
+                spent = self._since(began)
+            raise _Interrupted(spent)
+        hand = self._backend.gripper
+        return gripped(_gripper_result(raw), self.state(), action, hand.max_opening)
 
     # ------------------------------------------------- no lease: moves nothing
     def state(self) -> RobotState:
@@ -304,6 +326,21 @@ class _Drive:
         if not math.isfinite(float(state.tool_yaw)):
             raise _Fault(f"get_state reported a tool yaw of {state.tool_yaw!r}.")
         return state
+
+    def _clock(self) -> float | None:
+        """The robot's clock (``RobotState.time``, s), or ``None`` when it cannot be read."""
+        try:
+            now = float(self._backend.get_state().time)
+        except Exception:  # only the robot time of a stopped move depends on it
+            return None
+        return now if math.isfinite(now) else None
+
+    def _since(self, began: float | None) -> float:
+        """Robot seconds since ``began`` by the robot's clock (0.0 when it cannot say)."""
+        now = self._clock()
+        if began is None or now is None:
+            return 0.0
+        return max(0.0, now - began)
 
     def stop(self) -> str | None:
         """Ask the robot to hold where it is; what went wrong, or ``None``."""

@@ -49,24 +49,28 @@ class Moves:
 
         Raises:
             ApprovalError: no live seal permits ``step`` (nothing moves).
-            _Interrupted: the cancel token stopped a move.
+            _Interrupted: the cancel token (or Ctrl-C) stopped a move; it carries the step's
+                robot time so far.
         """
         arm = self._arm
         sim_time = 0.0
         result = None
         for point in waypoints:
-            result = arm.drive.move(
-                run,
-                step,
-                point,
-                yaw=run.yaw,
-                speed=speed if speed is not None else arm.speed,
-                approach=run.approach,
-            )
+            try:
+                result = arm.drive.move(
+                    run,
+                    step,
+                    point,
+                    yaw=run.yaw,
+                    speed=speed if speed is not None else arm.speed,
+                    approach=run.approach,
+                )
+            except _Interrupted as cut:  # the earlier waypoints' robot time is kept too
+                raise _Interrupted(sim_time + cut.sim_time) from None
             sim_time += result.sim_time
             arm.acted(step, result)
             if result.stopped:
-                raise _Interrupted
+                raise _Interrupted(sim_time)  # the step's robot time so far is kept
             if not result.success and result.blocked and blocked is not None:
                 done = blocked(run, step, result, point, sim_time)
                 if done is not None:

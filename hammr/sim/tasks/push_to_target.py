@@ -25,31 +25,31 @@ Success (RLBench's): the block's centre lies inside the named target square (wit
 side, in the square's frame) and the block rests on the table (its centre within 1 cm of its
 resting height, not held).
 
-The scripted oracle (:func:`solve`) reads the ground truth and pushes as the plan does: down
-behind the block on the side away from the target with the fingers closed, along the line,
-then up.
+The scripted oracle (:meth:`PushToTarget.solve`) reads the ground truth and pushes as the
+plan does: down behind the block on the side away from the target with the fingers closed,
+along the line, then up.
 """
 
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, ClassVar
+from typing import ClassVar
 
 import numpy as np
 
 from hammr.backend import ObjectDescription
 from hammr.sim.parts import Body, Geom
 from hammr.sim.randomize import NOMINAL, Randomizer
+from hammr.sim.robot import TIP_OFFSET
+from hammr.sim.scripted import SLOW_SPEED, ScriptedRun
+from hammr.sim.tasks import register
 from hammr.sim.tasks.base import Layout, SceneObject, Task, World
 from hammr.sim.tasks.common import CUBE_SIZE, check_variation, cube_body, layout_frame
 from hammr.sim.tasks.placement import Boundary, Placement, place_objects, random_yaw, yaw_quat
 from hammr.sim.tasks.reach import column, robot_obstacle, sample_reachable, to_base
 from hammr.sim.workspace import DEFAULT_WORKSPACE
 
-if TYPE_CHECKING:
-    from hammr.sim.backend import MujocoBackend
-
-__all__ = ["COLOURS", "PushToTarget", "solve"]
+__all__ = ["COLOURS", "PushToTarget"]
 
 COLOURS: tuple[str, ...] = ("red", "green", "blue", "yellow", "cyan", "magenta", "orange")
 """The colours of the targets and the block: well apart in hue, so a flat square on the table
@@ -191,6 +191,32 @@ class PushToTarget(Task):
                 return x, y
         return x, y
 
+    def solve(self, run: ScriptedRun) -> None:
+        """Close the hand, come down behind the block on the side away from the target with
+        the fingers across the line, push it along the line in 2.5 cm moves until its centre
+        is 5 mm past the target's, draw back 1.5 cm and rise (ground truth, base frame)."""
+        truth = run.truth()
+        block, square = truth.objects["block"], truth.objects["target"]
+        b, t = np.asarray(block.position, float), np.asarray(square.position, float)
+        u = (t - b)[:2] / float(np.linalg.norm((t - b)[:2]))
+        heading = math.atan2(float(u[1]), float(u[0]))
+        yaw = math.remainder(heading + math.pi / 2.0, 2.0 * math.pi)  # fingers side by side
+        turned = block.yaw - heading
+        corner = 0.5 * float(block.size[0]) * (abs(math.cos(turned)) + abs(math.sin(turned)))
+        fingers = run.backend.gripper.finger_width / 2.0
+        z = float(square.position[2]) + float(square.size[2]) / 2.0 + 0.02 + TIP_OFFSET
+        start = b[:2] - (corner + fingers + 0.03) * u
+        end = t[:2] + (0.005 - 0.5 * float(block.size[0]) - fingers) * u
+        run.grip("close")
+        run.move(np.array([*start, float(b[2]) + float(block.size[2]) / 2 + 0.10]), yaw=yaw)
+        run.move(np.array([*start, z]), yaw=yaw, speed=SLOW_SPEED)
+        pieces = max(1, math.ceil(float(np.linalg.norm(end - start)) / 0.025))
+        for i in range(1, pieces + 1):  # short moves: a long contact move stalls as blocked
+            run.move(np.array([*(start + (end - start) * i / pieces), z]), yaw=yaw, speed=0.05)
+        back = end - 0.015 * u  # clear of the block before rising
+        run.move(np.array([*back, z]), yaw=yaw, speed=0.05)
+        run.move(np.array([*back, z + 0.10]), yaw=yaw, speed=SLOW_SPEED)
+
     def success(self, world: World, layout: Layout) -> bool:
         square = layout.objects["target"].body
         block = layout.objects["block"].body
@@ -229,39 +255,4 @@ def _push_points(
     return out
 
 
-def solve(backend: MujocoBackend) -> list[str]:
-    """The scripted push of the episode loaded in ``backend``, from its ground truth (base
-    frame, m); returns the notes of moves that did not arrive."""
-    from hammr.sim.robot import TIP_OFFSET
-
-    notes: list[str] = []
-
-    def move(point: np.ndarray, speed: float, yaw: float) -> None:
-        result = backend.move_to_position(point, yaw=yaw, speed=speed)
-        backend.scorer.task_success()
-        if not result.success:
-            notes.append(f"move to {np.round(point, 3).tolist()}: {result.reason}")
-
-    truth = backend.ground_truth()
-    block, square = truth.objects["block"], truth.objects["target"]
-    b, t = np.asarray(block.position, float), np.asarray(square.position, float)
-    u = (t - b)[:2] / float(np.linalg.norm((t - b)[:2]))
-    heading = math.atan2(float(u[1]), float(u[0]))
-    yaw = math.remainder(heading + math.pi / 2.0, 2.0 * math.pi)  # fingers side by side
-    turned = block.yaw - heading
-    corner = 0.5 * float(block.size[0]) * (abs(math.cos(turned)) + abs(math.sin(turned)))
-    fingers = backend.gripper.finger_width / 2.0
-    table = float(square.position[2]) + float(square.size[2]) / 2.0
-    z = table + 0.02 + TIP_OFFSET
-    start = b[:2] - (corner + fingers + 0.03) * u
-    end = t[:2] + (0.005 - 0.5 * float(block.size[0]) - fingers) * u
-    backend.control_gripper("close")
-    move(np.array([*start, float(b[2]) + float(block.size[2]) / 2 + 0.10]), 0.35, yaw)
-    move(np.array([*start, z]), 0.15, yaw)
-    pieces = max(1, math.ceil(float(np.linalg.norm(end - start)) / 0.025))
-    for i in range(1, pieces + 1):  # short moves: a long contact move stalls as blocked
-        move(np.array([*(start + (end - start) * i / pieces), z]), 0.05, yaw)
-    back = end - 0.015 * u  # clear of the block before rising
-    move(np.array([*back, z]), 0.05, yaw)
-    move(np.array([*back, z + 0.10]), 0.15, yaw)
-    return notes
+register(PushToTarget())
