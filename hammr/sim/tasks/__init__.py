@@ -50,6 +50,7 @@ _BUILT_IN = (
     "put_rubbish_in_bin",
     "stack_blocks",
     "place_on",
+    "push_to_target",
 )
 """hammr's own task modules, imported (each registers its task) in the paper's table order."""
 
