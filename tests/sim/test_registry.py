@@ -95,7 +95,9 @@ def test_a_task_from_another_package_is_found_loaded_solved_and_scored(tmp_path:
     out = _run(env, RUN)
     assert out.returncode == 0, out.stderr
     result = json.loads(out.stdout)
-    assert result["names"][:6] == list(task_names()) and result["names"][6:] == ["lift_cube"]
+    built_in = len(task_names())
+    assert result["names"][:built_in] == list(task_names())
+    assert result["names"][built_in:] == ["lift_cube"]
     assert result["task"] == "lift_cube" and result["same"]
     assert result["success"], result["notes"]
 
@@ -206,6 +208,7 @@ def test_each_built_in_task_holds_its_own_oracle() -> None:
         "put_rubbish_in_bin",
         "stack_blocks",
         "place_on",
+        "push_to_target",
     )
     for task in TASKS.values():
         assert type(task).solve.__module__ == type(task).__module__
