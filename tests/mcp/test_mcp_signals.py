@@ -7,33 +7,16 @@ from __future__ import annotations
 import json
 import queue
 import signal
-import socket
 import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 
 import pytest
 from conftest import server_env
+from server_process import EXIT, answering, free_port, lines_of
 
 from hammr.audit import verify
-
-EXIT = {signal.SIGINT: 130, signal.SIGTERM: 0, signal.SIGHUP: 0}
-"""The exit status of a server ended by each signal (docs/mcp.md)."""
-
-
-def lines_of(stream) -> queue.Queue[str]:
-    """The lines of ``stream`` as they come, read on a thread (so that every wait is bounded)."""
-    lines: queue.Queue[str] = queue.Queue()
-
-    def pump() -> None:
-        for line in stream:
-            lines.put(line)
-        lines.put("")
-
-    threading.Thread(target=pump, daemon=True).start()
-    return lines
 
 
 def wait_for(lines: queue.Queue[str], words: str, timeout: float = 60.0) -> str:
@@ -44,22 +27,6 @@ def wait_for(lines: queue.Queue[str], words: str, timeout: float = 60.0) -> str:
         assert line, f"the server ended before saying {words!r}: {seen}"
         seen += line
     return seen
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-def answering(port: int, timeout: float = 60.0) -> None:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        with socket.socket() as s:
-            if s.connect_ex(("127.0.0.1", port)) == 0:
-                return
-        time.sleep(0.05)
-    raise AssertionError(f"nothing listens on port {port}")
 
 
 ENDING = [signal.SIGTERM, signal.SIGHUP, signal.SIGINT, signal.SIGQUIT, signal.SIGUSR1]
